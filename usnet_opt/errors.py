@@ -1,0 +1,80 @@
+"""Exception hierarchy of usnet-opt.
+
+Every error raised on purpose by the toolkit derives from :class:`UsnetError`, and also from
+the builtin exception a caller would expect (``ValueError`` for bad values, ``FileNotFoundError``
+style ``OSError`` for unreadable files, ``RuntimeError`` for failures of a computation), so
+``except ValueError`` keeps working for code that does not know about usnet-opt.
+
+Messages follow one template, e.g.
+"The 'eta' parameter of virtual_graph must be in [0, 1]. Got 1.5 instead."
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "UsnetError",
+    "InvalidParameterError",
+    "InvalidPositionsError",
+    "TooFewUAVsError",
+    "NoSuchMethodError",
+    "DestructionNotFoundError",
+    "DataFileError",
+    "ConvergenceError",
+    "SolverError",
+    "SolverUnavailableError",
+    "parameter_message",
+]
+
+
+class UsnetError(Exception):
+    """Base class of every error raised on purpose by usnet-opt."""
+
+
+class InvalidParameterError(UsnetError, ValueError):
+    """A hyper-parameter or option is outside its admissible range."""
+
+
+class InvalidPositionsError(UsnetError, ValueError):
+    """A positions array has the wrong shape or holds NaN / infinite coordinates."""
+
+
+class TooFewUAVsError(UsnetError, ValueError):
+    """An algorithm needs more remaining UAVs than it was given."""
+
+
+class NoSuchMethodError(UsnetError, KeyError):
+    """No restoration method is registered under the requested name."""
+
+    def __str__(self) -> str:  # KeyError quotes its argument; keep the message readable
+        return str(self.args[0]) if self.args else ""
+
+
+class DestructionNotFoundError(UsnetError, RuntimeError):
+    """No destruction with the requested property (e.g. breaking connectivity) was found."""
+
+
+class DataFileError(UsnetError, OSError):
+    """A positions, scenario or parameter file is unreadable, malformed or tampered with."""
+
+
+class ConvergenceError(UsnetError, RuntimeError):
+    """An iteration did not reach its goal within its bound."""
+
+
+class SolverError(UsnetError, RuntimeError):
+    """An optimisation solver failed or returned an unusable answer."""
+
+
+class SolverUnavailableError(SolverError, ImportError):
+    """A solver backend is not installed."""
+
+
+def parameter_message(parameter: str, owner: str, expected: str, got: object) -> str:
+    """Format the toolkit's standard message for a bad parameter value.
+
+    Examples
+    --------
+    >>> parameter_message("eta", "virtual_graph", "in [0, 1]", 1.5)
+    "The 'eta' parameter of virtual_graph must be in [0, 1]. Got 1.5 instead."
+    """
+    return f"The '{parameter}' parameter of {owner} must be {expected}. Got {got!r} instead."

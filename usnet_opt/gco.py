@@ -1,0 +1,188 @@
+"""The graph convolution operator (GCO) of eq. (virtual_gcn_equ) and its iteration to k*.
+
+G(X) = (I - H L_v) X with H = epsilon / ||A_v||_inf. Proposition 1 of the paper states that G
+is a contraction on the mean-constrained space for 0 < H <= 1/||A_v||_inf, so that iterating G
+gathers the RUAVs towards their centroid; k* is the first iterate whose graph under the link
+model is connected (Sec. III-A, eq. q*), and L_max the largest displacement it implies.
+
+:func:`propagation_matrix` is the one implementation of I - H L_v; the GCN layers of
+``usnet_opt.gcn`` take it from here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import sparse
+
+from usnet_opt._validation import as_positions, check_int, check_positive
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.graph import VirtualGraph, is_connected, virtual_graph
+from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+
+__all__ = [
+    "step_size",
+    "propagation_matrix",
+    "gco_step",
+    "GCOResult",
+    "iterate_to_connected",
+]
+
+
+def step_size(graph: VirtualGraph, epsilon: float = 1.0) -> float:
+    """H = epsilon / ||A_v||_inf (Sec. III-A).
+
+    Raises
+    ------
+    InvalidParameterError
+        When epsilon is not positive, or the VRG has no edge (||A_v||_inf = 0).
+    """
+    epsilon = check_positive(epsilon, "epsilon", "step_size")
+    norm = graph.adjacency_inf_norm
+    if norm <= 0:
+        raise InvalidParameterError(
+            "The 'graph' parameter of step_size must have at least one edge. Got a virtual graph with none instead."
+        )
+    return epsilon / norm
+
+
+def propagation_matrix(
+    graph: VirtualGraph,
+    epsilon: float = 1.0,
+    *,
+    representation: Literal["auto", "dense", "sparse"] = "auto",
+) -> np.ndarray | sparse.csr_matrix:
+    """I - H L_v with H = epsilon / ||A_v||_inf: the matrix of the GCO and of every GCN layer.
+
+    Dense for dense virtual graphs, CSR for sparse ones (or as requested).
+
+    Examples
+    --------
+    >>> from usnet_opt.graph import virtual_graph
+    >>> g = virtual_graph(np.array([[0, 0, 0], [200, 0, 0.0]]), eta=1.0)
+    >>> propagation_matrix(g, 0.5).tolist()
+    [[0.5, 0.5], [0.5, 0.5]]
+    """
+    h = step_size(graph, epsilon)
+    lap = graph.laplacian
+    want_sparse = representation == "sparse" or (representation == "auto" and sparse.issparse(lap))
+    if representation not in ("auto", "dense", "sparse"):
+        raise InvalidParameterError(
+            parameter_message("representation", "propagation_matrix", "'auto', 'dense' or 'sparse'", representation)
+        )
+    if want_sparse:
+        lap = sparse.csr_matrix(lap, dtype=float)
+        return (sparse.identity(lap.shape[0], format="csr") - h * lap).tocsr()
+    dense = lap.toarray() if sparse.issparse(lap) else np.asarray(lap, dtype=float)
+    return np.eye(dense.shape[0]) - h * dense
+
+
+def gco_step(positions: np.ndarray, propagation: np.ndarray | sparse.spmatrix) -> np.ndarray:
+    """One application G(X) = (I - H L_v) X."""
+    return np.asarray(propagation @ positions)
+
+
+@dataclass(frozen=True)
+class GCOResult:
+    """Outcome of iterating the GCO until the link-model graph is connected.
+
+    Attributes
+    ----------
+    positions : ndarray (n, 3)
+        X^{k*} when converged, otherwise the last iterate.
+    k_star : int or None
+        First k >= 0 with a connected iterate (0 when the input is already connected); None
+        when the bound was hit or the iteration diverged.
+    L_max : float or None
+        max_i ||p_i^{k*} - p_i|| (None when not converged).
+    converged : bool
+    reason : str
+        "connected", "already connected", "max_iterations" or "diverged".
+    iterations : int
+        Iterations performed.
+    trajectory : ndarray (iterations + 1, n, 3) or None
+        X^0 .. X^last when requested.
+    graph : VirtualGraph
+    H : float
+    """
+
+    positions: np.ndarray
+    k_star: int | None
+    L_max: float | None
+    converged: bool
+    reason: str
+    iterations: int
+    graph: VirtualGraph
+    H: float
+    trajectory: np.ndarray | None = field(default=None, repr=False)
+
+
+def iterate_to_connected(
+    positions: np.ndarray,
+    *,
+    eta: float = 0.3,
+    epsilon: float = 1.0,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    max_iterations: int = 10_000,
+    record_trajectory: bool = False,
+    graph: VirtualGraph | None = None,
+) -> GCOResult:
+    """Iterate X^k = G(X^{k-1}) until the graph of X^k under ``link_model`` is connected (eq. q*).
+
+    Parameters
+    ----------
+    positions : array (n, 3), n >= 2
+    eta, epsilon : float
+        VRG weight (eq. d_range) and step factor H = epsilon / ||A_v||_inf.
+    link_model : LinkModel
+    max_iterations : int
+        Bound on the iteration; the result says when it was reached (e.g. epsilon = 1 on a
+        two-node VRG swaps the nodes forever).
+    record_trajectory : bool
+        Keep every iterate.
+    graph : VirtualGraph, optional
+        A VRG already built for ``positions`` (saves recomputing it).
+
+    Returns
+    -------
+    GCOResult
+    """
+    positions = as_positions(positions, "iterate_to_connected", min_count=2)
+    max_iterations = check_int(max_iterations, "max_iterations", "iterate_to_connected", minimum=1)
+    vrg = graph if graph is not None else virtual_graph(positions, eta)
+    h = step_size(vrg, epsilon)
+    propagation = propagation_matrix(vrg, epsilon)
+    trajectory = [positions.copy()] if record_trajectory else None
+
+    def finish(current: np.ndarray, k: int | None, reason: str, iterations: int) -> GCOResult:
+        converged = k is not None
+        l_max = float(np.linalg.norm(current - positions, axis=1).max()) if converged else None
+        return GCOResult(
+            positions=current,
+            k_star=k,
+            L_max=l_max,
+            converged=converged,
+            reason=reason,
+            iterations=iterations,
+            graph=vrg,
+            H=h,
+            trajectory=np.stack(trajectory) if trajectory is not None else None,
+        )
+
+    if is_connected(positions, link_model):
+        return finish(positions.copy(), 0, "already connected", 0)
+    current = positions
+    # An iterate far outside the initial spread means the map expands (epsilon too large).
+    spread = float(np.ptp(positions, axis=0).max()) + 1.0
+    centre = positions.mean(axis=0)
+    for k in range(1, max_iterations + 1):
+        current = gco_step(current, propagation)
+        if trajectory is not None:
+            trajectory.append(current.copy())
+        if not np.all(np.isfinite(current)) or np.abs(current - centre).max() > 1e6 * spread:
+            return finish(current, None, "diverged", k)
+        if is_connected(current, link_model):
+            return finish(current, k, "connected", k)
+    return finish(current, None, "max_iterations", max_iterations)

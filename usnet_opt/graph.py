@@ -1,0 +1,323 @@
+"""RUAV graph maths of Sec. II-B and III-A.
+
+Adjacency, degree and Laplacian of the RUAV graph under a link model; clusters by connected
+components (the reliable count) and, separately, by the paper's count of zero eigenvalues of the
+Laplacian (``Omega(lambda = 0 | L_t) = C_t``); the minimum connecting virtual distance d_min of
+Algorithm 1 (literally, and as the bottleneck edge of a Euclidean minimum spanning tree); d_max;
+and the virtual RUAV graph with d_v = eta d_min + (1 - eta) d_max (eq. d_range).
+
+Dense matrices are used up to ``DENSE_LIMIT`` UAVs; beyond it a KD-tree radius query builds a
+sparse graph so that 10,000 UAVs cost milliseconds, not gigabytes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import csgraph
+from scipy.spatial import ConvexHull, QhullError, cKDTree
+from scipy.spatial.distance import pdist, squareform
+
+from usnet_opt._validation import as_positions, check_in_range, check_positive
+from usnet_opt.errors import TooFewUAVsError, parameter_message
+from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold, LinkModel
+
+__all__ = [
+    "DENSE_LIMIT",
+    "pairwise_distances",
+    "adjacency",
+    "degree",
+    "laplacian",
+    "cluster_labels",
+    "number_of_clusters",
+    "is_connected",
+    "eigen_cluster_count",
+    "min_virtual_distance",
+    "min_virtual_distance_literal",
+    "max_virtual_distance",
+    "virtual_distance",
+    "VirtualGraph",
+    "virtual_graph",
+    "minimum_spanning_tree_edges",
+]
+
+#: Up to this many UAVs the adjacency is a dense boolean matrix; beyond it a sparse CSR matrix.
+DENSE_LIMIT = 3000
+
+Representation = Literal["auto", "dense", "sparse"]
+
+
+def pairwise_distances(positions: np.ndarray) -> np.ndarray:
+    """Dense (n, n) Euclidean distance matrix (scipy ``pdist``/``squareform``)."""
+    positions = as_positions(positions, "pairwise_distances")
+    if positions.shape[0] < 2:
+        return np.zeros((positions.shape[0], positions.shape[0]))
+    return squareform(pdist(positions))
+
+
+def _use_sparse(n: int, representation: Representation) -> bool:
+    if representation not in ("auto", "dense", "sparse"):
+        raise ValueError(
+            parameter_message("representation", "adjacency", "'auto', 'dense' or 'sparse'", representation)
+        )
+    return representation == "sparse" or (representation == "auto" and n > DENSE_LIMIT)
+
+
+def adjacency(
+    positions: np.ndarray,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    *,
+    representation: Representation = "auto",
+) -> np.ndarray | sparse.csr_matrix:
+    """Adjacency matrix A_t of the RUAV graph under ``link_model`` (Sec. II-B).
+
+    Parameters
+    ----------
+    positions : array of shape (n, 3)
+        Topology matrix X_t.
+    link_model : LinkModel
+        Decides which distances link (120 m threshold by default).
+    representation : {"auto", "dense", "sparse"}
+        Dense boolean matrix, or a sparse CSR matrix of ones built from a KD-tree radius query
+        (automatic above ``DENSE_LIMIT`` UAVs).
+
+    Returns
+    -------
+    ndarray of bool or scipy.sparse.csr_matrix
+        Symmetric with an empty diagonal.
+
+    Examples
+    --------
+    >>> adjacency(np.array([[0, 0, 0], [100, 0, 0], [300, 0, 0.0]])).astype(int).tolist()
+    [[0, 1, 0], [1, 0, 0], [0, 0, 0]]
+    """
+    positions = as_positions(positions, "adjacency")
+    n = positions.shape[0]
+    if _use_sparse(n, representation):
+        pairs = cKDTree(positions).query_pairs(link_model.range, output_type="ndarray")
+        if pairs.size and not isinstance(link_model, DistanceThreshold):
+            distances = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+            pairs = pairs[link_model.linked(distances)]
+        rows = np.concatenate([pairs[:, 0], pairs[:, 1]]) if pairs.size else np.zeros(0, dtype=int)
+        cols = np.concatenate([pairs[:, 1], pairs[:, 0]]) if pairs.size else np.zeros(0, dtype=int)
+        data = np.ones(rows.shape[0], dtype=np.int8)
+        return sparse.csr_matrix((data, (rows, cols)), shape=(n, n))
+    linked = link_model.linked(pairwise_distances(positions)) if n else np.zeros((0, 0), dtype=bool)
+    np.fill_diagonal(linked, False)
+    return linked
+
+
+def degree(adjacency_matrix: np.ndarray | sparse.spmatrix) -> np.ndarray:
+    """Degrees d_j = sum_j' a_jj' (diagonal of the degree matrix D_t)."""
+    return np.asarray(adjacency_matrix.sum(axis=1)).ravel().astype(float)
+
+
+def laplacian(adjacency_matrix: np.ndarray | sparse.spmatrix) -> np.ndarray | sparse.csr_matrix:
+    """Laplacian L_t = D_t - A_t (symmetric, PSD, zero row sums), dense or sparse like its input."""
+    if sparse.issparse(adjacency_matrix):
+        return csgraph.laplacian(sparse.csr_matrix(adjacency_matrix, dtype=float))
+    return csgraph.laplacian(np.asarray(adjacency_matrix, dtype=float))
+
+
+def cluster_labels(
+    positions: np.ndarray,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    *,
+    representation: Representation = "auto",
+) -> tuple[int, np.ndarray]:
+    """Number of RUAV clusters C_t and a cluster label per UAV, by connected components.
+
+    Returns
+    -------
+    (int, ndarray of int)
+        C_t and labels in 0..C_t-1 (label order follows the lowest UAV index of each cluster).
+    """
+    positions = as_positions(positions, "cluster_labels")
+    if positions.shape[0] == 0:
+        return 0, np.zeros(0, dtype=int)
+    matrix = adjacency(positions, link_model, representation=representation)
+    count, labels = csgraph.connected_components(sparse.csr_matrix(matrix), directed=False)
+    return int(count), labels.astype(int)
+
+
+def number_of_clusters(
+    positions: np.ndarray,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    *,
+    representation: Representation = "auto",
+) -> int:
+    """C_t, the number of RUAV clusters (connected components of the link graph)."""
+    return cluster_labels(positions, link_model, representation=representation)[0]
+
+
+def is_connected(positions: np.ndarray, link_model: LinkModel = DEFAULT_LINK_MODEL) -> bool:
+    """True when the UAVs form one connected communication network (C_t = 1; or n <= 1)."""
+    positions = as_positions(positions, "is_connected")
+    if positions.shape[0] <= 1:
+        return True
+    return number_of_clusters(positions, link_model) == 1
+
+
+def eigen_cluster_count(adjacency_matrix: np.ndarray | sparse.spmatrix, *, tolerance: float = 1e-6) -> int:
+    """The paper's cluster count: eigenvalues of L_t below ``tolerance`` (Sec. II-B).
+
+    Uses the symmetric eigensolver on the dense Laplacian. This equals the number of connected
+    components only while ``tolerance`` separates the zero eigenvalues from the algebraic
+    connectivity of each cluster; a long path of m nodes has lambda_2 = 2 (1 - cos(pi / m)),
+    about 9.9 / m^2, which drops below 1e-6 near m = 3142 (see ``tests``).
+    """
+    check_positive(tolerance, "tolerance", "eigen_cluster_count")
+    dense = adjacency_matrix.toarray() if sparse.issparse(adjacency_matrix) else np.asarray(adjacency_matrix)
+    if dense.shape[0] == 0:
+        return 0
+    eigenvalues = np.linalg.eigvalsh(laplacian(dense.astype(float)))
+    return int(np.count_nonzero(np.abs(eigenvalues) < tolerance))
+
+
+def _require_two(positions: np.ndarray, owner: str) -> np.ndarray:
+    positions = as_positions(positions, owner)
+    if positions.shape[0] < 2:
+        raise TooFewUAVsError(parameter_message("positions", owner, "at least 2 UAVs", f"{positions.shape[0]} UAVs"))
+    return positions
+
+
+def _tree_from_pairs(n: int, pairs: np.ndarray, lengths: np.ndarray) -> sparse.csr_matrix:
+    # scipy reads a stored 0 as "no edge": coincident UAVs get the smallest positive weight.
+    weights = np.maximum(lengths, np.finfo(float).tiny)
+    graph = sparse.coo_matrix((weights, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    return csgraph.minimum_spanning_tree(graph)
+
+
+def minimum_spanning_tree_edges(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges (pairs i < j, sorted by length) and lengths of a Euclidean minimum spanning tree.
+
+    Exact and fast: the MST of the 8-nearest-neighbour graph, when spanning, gives an upper
+    bound B on the bottleneck; every EMST edge is at most the bottleneck, so the MST of the
+    radius-B graph (KD-tree pairs) is an EMST. Spanning trees come from ``scipy.sparse.csgraph``.
+    """
+    positions = _require_two(positions, "minimum_spanning_tree_edges")
+    n = positions.shape[0]
+    tree = cKDTree(positions)
+    neighbours = min(n, 9)
+    knn_distances, knn_indices = tree.query(positions, k=neighbours)
+    knn_pairs = np.column_stack([np.repeat(np.arange(n), neighbours - 1), knn_indices[:, 1:].ravel()])
+    knn_tree = _tree_from_pairs(n, knn_pairs, knn_distances[:, 1:].ravel())
+    if knn_tree.nnz == n - 1:
+        bound = float(knn_tree.data.max()) * (1.0 + 1e-9) + 1e-12
+        pairs = tree.query_pairs(bound, output_type="ndarray")
+    else:
+        rows, cols = np.triu_indices(n, k=1)
+        pairs = np.column_stack([rows, cols])
+    lengths = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+    spanning = _tree_from_pairs(n, pairs, lengths).tocoo()
+    edges = np.column_stack([np.minimum(spanning.row, spanning.col), np.maximum(spanning.row, spanning.col)])
+    edge_lengths = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
+    order = np.argsort(edge_lengths, kind="stable")
+    return edges[order].astype(int), edge_lengths[order]
+
+
+def min_virtual_distance(positions: np.ndarray) -> float:
+    """d_min of Algorithm 1, fast: the longest edge of a Euclidean minimum spanning tree.
+
+    The threshold graph {l <= d} is connected iff d is at least the bottleneck (longest) edge
+    of an MST (cut property), so this equals Algorithm 1's answer exactly.
+
+    Examples
+    --------
+    >>> min_virtual_distance(np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0.0]]))
+    4.0
+    """
+    _, lengths = minimum_spanning_tree_edges(positions)
+    return float(lengths.max())
+
+
+def min_virtual_distance_literal(positions: np.ndarray, *, tolerance: float = 1e-6) -> float:
+    """Algorithm 1 exactly as printed: sort all pairwise distances, and for each one in order
+    build the Laplacian of the virtual graph {l <= m_zeta} and stop when the number of zero
+    eigenvalues is 1. O(n^2) eigendecompositions; kept to check the fast version against.
+    """
+    positions = _require_two(positions, "min_virtual_distance_literal")
+    distances = pairwise_distances(positions)
+    sorted_pairs = np.sort(pdist(positions))
+    for candidate in sorted_pairs:
+        virtual_adjacency = distances <= candidate
+        np.fill_diagonal(virtual_adjacency, False)
+        if eigen_cluster_count(virtual_adjacency, tolerance=tolerance) == 1:
+            return float(candidate)
+    return float(sorted_pairs[-1])
+
+
+def max_virtual_distance(positions: np.ndarray) -> float:
+    """d_max = max_{i,i'} ||p_i - p_i'||, the diameter of the point set.
+
+    For large swarms only the convex hull's vertices are compared (the diameter is attained
+    between two of them).
+    """
+    positions = _require_two(positions, "max_virtual_distance")
+    if positions.shape[0] > 500:
+        try:
+            positions = positions[ConvexHull(positions).vertices]
+        except QhullError:  # degenerate (flat or collinear) swarms: fall back to all points
+            pass
+    return float(pdist(positions).max())
+
+
+def virtual_distance(d_min: float, d_max: float, eta: float) -> float:
+    """d_v = eta d_min + (1 - eta) d_max (eq. d_range), eta in [0, 1]."""
+    eta = check_in_range(eta, "eta", "virtual_distance", 0.0, 1.0)
+    return float(eta * d_min + (1.0 - eta) * d_max)
+
+
+@dataclass(frozen=True)
+class VirtualGraph:
+    """The virtual RUAV graph (VRG) of Sec. III-A.
+
+    Attributes
+    ----------
+    adjacency : ndarray of bool or csr_matrix
+        A_v, pairs within d_v.
+    laplacian : ndarray or csr_matrix
+        L_v = D_v - A_v.
+    d_min, d_max, d_v, eta : float
+        Algorithm 1's threshold, the diameter, and d_v = eta d_min + (1 - eta) d_max.
+    """
+
+    adjacency: np.ndarray | sparse.csr_matrix
+    laplacian: np.ndarray | sparse.csr_matrix
+    d_min: float
+    d_max: float
+    d_v: float
+    eta: float
+
+    @property
+    def adjacency_inf_norm(self) -> float:
+        """||A_v||_inf, the largest row sum (maximum degree) of the VRG."""
+        return float(degree(self.adjacency).max()) if self.adjacency.shape[0] else 0.0
+
+    @property
+    def n(self) -> int:
+        return int(self.adjacency.shape[0])
+
+
+def virtual_graph(
+    positions: np.ndarray,
+    eta: float = 0.3,
+    *,
+    representation: Representation = "auto",
+) -> VirtualGraph:
+    """Build the VRG of ``positions`` with d_v = eta d_min + (1 - eta) d_max (eq. d_range).
+
+    Since d_v >= d_min the VRG is always connected.
+    """
+    positions = _require_two(positions, "virtual_graph")
+    eta = check_in_range(eta, "eta", "virtual_graph", 0.0, 1.0)
+    d_min = min_virtual_distance(positions)
+    d_max = max_virtual_distance(positions)
+    d_v = virtual_distance(d_min, d_max, eta)
+    # Floating error in eta * d_min + (1 - eta) d_max may land just below d_min.
+    d_v = max(d_v, d_min)
+    matrix = adjacency(positions, DistanceThreshold(max(d_v, np.finfo(float).tiny)), representation=representation)
+    return VirtualGraph(matrix, laplacian(matrix), d_min, d_max, d_v, eta)
