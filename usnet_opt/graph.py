@@ -184,35 +184,40 @@ def _require_two(positions: np.ndarray, owner: str) -> np.ndarray:
     return positions
 
 
-def _tree_from_pairs(n: int, pairs: np.ndarray, lengths: np.ndarray) -> sparse.csr_matrix:
+def _spanning_tree_of_pairs(n: int, pairs: np.ndarray, lengths: np.ndarray) -> sparse.csr_matrix:
     # scipy reads a stored 0 as "no edge": coincident UAVs get the smallest positive weight.
     weights = np.maximum(lengths, np.finfo(float).tiny)
-    graph = sparse.coo_matrix((weights, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
+    graph = sparse.csr_matrix((weights, (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     return csgraph.minimum_spanning_tree(graph)
 
 
 def minimum_spanning_tree_edges(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edges (pairs i < j, sorted by length) and lengths of a Euclidean minimum spanning tree.
 
-    Exact and fast: the MST of the 8-nearest-neighbour graph, when spanning, gives an upper
-    bound B on the bottleneck; every EMST edge is at most the bottleneck, so the MST of the
-    radius-B graph (KD-tree pairs) is an EMST. Spanning trees come from ``scipy.sparse.csgraph``.
+    Exact and fast: every EMST edge is at most the bottleneck b, so the MST of the radius-r
+    graph (KD-tree pairs within r) is an EMST as soon as that graph is connected, i.e. r >= b.
+    The radius starts from 1.3 times the largest nearest-neighbour distance (a lower bound on
+    b) and grows by half until the tree spans. Spanning trees come from ``scipy.sparse.csgraph``.
     """
     positions = _require_two(positions, "minimum_spanning_tree_edges")
     n = positions.shape[0]
     tree = cKDTree(positions)
-    neighbours = min(n, 9)
-    knn_distances, knn_indices = tree.query(positions, k=neighbours)
-    knn_pairs = np.column_stack([np.repeat(np.arange(n), neighbours - 1), knn_indices[:, 1:].ravel()])
-    knn_tree = _tree_from_pairs(n, knn_pairs, knn_distances[:, 1:].ravel())
-    if knn_tree.nnz == n - 1:
-        bound = float(knn_tree.data.max()) * (1.0 + 1e-9) + 1e-12
-        pairs = tree.query_pairs(bound, output_type="ndarray")
-    else:
-        rows, cols = np.triu_indices(n, k=1)
-        pairs = np.column_stack([rows, cols])
-    lengths = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
-    spanning = _tree_from_pairs(n, pairs, lengths).tocoo()
+    nearest, _ = tree.query(positions, k=2)
+    radius = 1.3 * float(nearest[:, 1].max()) + 1e-9
+    diameter_bound = float(np.linalg.norm(np.ptp(positions, axis=0))) + 1e-9
+    while True:
+        if radius >= diameter_bound:
+            rows, cols = np.triu_indices(n, k=1)
+            pairs = np.column_stack([rows, cols])
+        else:
+            pairs = tree.query_pairs(radius, output_type="ndarray")
+        if pairs.shape[0] >= n - 1:
+            lengths = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+            spanning = _spanning_tree_of_pairs(n, pairs, lengths)
+            if spanning.nnz == n - 1:
+                break
+        radius *= 1.5
+    spanning = spanning.tocoo()
     edges = np.column_stack([np.minimum(spanning.row, spanning.col), np.maximum(spanning.row, spanning.col)])
     edge_lengths = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
     order = np.argsort(edge_lengths, kind="stable")

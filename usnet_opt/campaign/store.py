@@ -1,0 +1,453 @@
+"""Resumable SQLite store of campaign results, with Parquet export.
+
+One SQLite file holds one row per trial key (a unique primary key, so a trial can never be
+stored twice), written in its own transaction as soon as the trial finishes. The database runs
+in WAL journal mode, so readers (a report, a test polling progress) never block the writing
+campaign, and a campaign killed at any moment leaves a consistent file that loses at most the
+trials that were still running.
+
+Each row keeps the trial (experiment, canonical JSON parameters, seed, version), its status
+(``"ok"`` with the metrics as JSON text, or ``"failed"`` with the error text and traceback),
+and its provenance: package version, git commit, preset name, trial function, wall time,
+host name, start and finish timestamps (UTC, ISO 8601), and the number of attempts.
+
+Metrics are stored as JSON text (never pickles). Non-finite floats in metrics (an infinite
+gap, a NaN objective) are kept with Python's ``NaN`` / ``Infinity`` JSON extension, which
+:mod:`json` and :mod:`pandas` read back.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import pandas as pd
+
+    from usnet_opt.campaign.trial import Trial
+
+__all__ = ["ResultStore", "SCHEMA_VERSION", "STATUSES", "open_store"]
+
+#: Version of the table layout below. A store with another version is refused, never guessed at.
+SCHEMA_VERSION = 1
+
+#: The statuses a stored trial can have.
+STATUSES = ("ok", "failed")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS schema_version (
+    version INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS trials (
+    key TEXT PRIMARY KEY NOT NULL,
+    experiment TEXT NOT NULL,
+    parameters TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    version TEXT,
+    status TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    metrics TEXT,
+    error TEXT,
+    traceback TEXT,
+    function TEXT,
+    package_version TEXT,
+    git_commit TEXT,
+    preset TEXT,
+    wall_time_s REAL,
+    hostname TEXT,
+    started_at TEXT,
+    finished_at TEXT,
+    attempts INTEGER NOT NULL DEFAULT 1
+);
+CREATE INDEX IF NOT EXISTS trials_experiment_status ON trials (experiment, status);
+"""
+
+_COLUMNS = (
+    "key",
+    "experiment",
+    "parameters",
+    "seed",
+    "version",
+    "status",
+    "metrics",
+    "error",
+    "traceback",
+    "function",
+    "package_version",
+    "git_commit",
+    "preset",
+    "wall_time_s",
+    "hostname",
+    "started_at",
+    "finished_at",
+    "attempts",
+)
+
+# A finished trial replaces a failed one (a retry) but never an ok one: results are immutable.
+_UPSERT = f"""
+INSERT INTO trials ({", ".join(_COLUMNS[:-1])}, attempts)
+VALUES ({", ".join("?" for _ in _COLUMNS[:-1])}, 1)
+ON CONFLICT (key) DO UPDATE SET
+    {", ".join(f"{c} = excluded.{c}" for c in _COLUMNS[1:-1])},
+    attempts = trials.attempts + 1
+WHERE trials.status != 'ok'
+"""
+
+
+def _check_status(status: str | None, owner: str) -> None:
+    if status is not None and status not in STATUSES:
+        raise InvalidParameterError(
+            parameter_message("status", owner, "'ok', 'failed' or None", status)
+        )
+
+
+class ResultStore:
+    """A campaign result store backed by one SQLite file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The SQLite file; created (with its parent folder) when missing.
+
+    Raises
+    ------
+    DataFileError
+        If the file is not an SQLite database, is not a campaign store, or was written with a
+        schema version this package does not know.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> with ResultStore(pathlib.Path(tempfile.mkdtemp()) / "results.sqlite") as store:
+    ...     store.summary()["total"]
+    0
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self._connection: sqlite3.Connection | None = None
+        self._open()
+
+    # -- opening and schema -------------------------------------------------------------------
+    def _open(self) -> None:
+        if self.path.is_dir():
+            raise DataFileError(f"The result store path {str(self.path)!r} is a folder, not a file.")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            # isolation_level=None: transactions are explicit (BEGIN IMMEDIATE ... COMMIT).
+            connection = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+        except sqlite3.Error as exc:
+            raise DataFileError(f"Cannot open the result store {str(self.path)!r}: {exc}.") from exc
+        try:
+            self._initialise(connection)
+        except BaseException:
+            connection.close()
+            raise
+        self._connection = connection
+
+    def _initialise(self, connection: sqlite3.Connection) -> None:
+        where = str(self.path)
+        try:
+            tables = {
+                row[0] for row in connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+            }
+        except sqlite3.DatabaseError as exc:
+            raise DataFileError(f"The file {where!r} is not a usnet-opt result store (SQLite says: {exc}).") from exc
+        if tables and "schema_version" not in tables:
+            raise DataFileError(
+                f"The file {where!r} is an SQLite database but not a usnet-opt result store "
+                f"(it has no schema_version table; tables: {sorted(tables)})."
+            )
+        if "schema_version" in tables:
+            versions = [row[0] for row in connection.execute("SELECT version FROM schema_version")]
+            if versions != [SCHEMA_VERSION]:
+                found = versions[0] if len(versions) == 1 else versions
+                raise DataFileError(
+                    f"The result store {where!r} has schema version {found!r}, but this usnet-opt "
+                    f"reads schema version {SCHEMA_VERSION} only. Use the usnet-opt version that "
+                    f"wrote it, or start a new store."
+                )
+        # WAL: readers never block the writer; a killed writer leaves a consistent database.
+        mode = connection.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+        if str(mode).lower() != "wal":  # e.g. some network file systems
+            raise DataFileError(f"The result store {where!r} cannot use WAL journal mode (got {mode!r}).")
+        connection.execute("PRAGMA foreign_keys = ON")
+        if not tables:
+            connection.execute("BEGIN IMMEDIATE")
+            try:
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        connection.execute(statement)
+                # Another process may have created the store between our check and BEGIN.
+                if connection.execute("SELECT COUNT(*) FROM schema_version").fetchone()[0] == 0:
+                    connection.execute("INSERT INTO schema_version (version) VALUES (?)", (SCHEMA_VERSION,))
+                connection.execute("COMMIT")
+            except BaseException:
+                if connection.in_transaction:
+                    connection.execute("ROLLBACK")
+                raise
+
+    @property
+    def connection(self) -> sqlite3.Connection:
+        """The open SQLite connection (raises if the store was closed)."""
+        if self._connection is None:
+            raise DataFileError(f"The result store {str(self.path)!r} is closed.")
+        return self._connection
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"ResultStore({str(self.path)!r})"
+
+    # -- writing ------------------------------------------------------------------------------
+    def write(self, trial: Trial, outcome: Mapping[str, Any], *, function: str | None = None) -> bool:
+        """Store the outcome of one finished trial in its own transaction.
+
+        Parameters
+        ----------
+        trial : Trial
+            The trial that ran.
+        outcome : Mapping[str, object]
+            What :func:`usnet_opt.campaign.executors.execute_trial` returns: ``status``
+            (``"ok"`` or ``"failed"``), ``metrics_json`` (ok) or ``error`` / ``traceback``
+            (failed), and provenance fields (``wall_time_s``, ``hostname``, ``started_at``,
+            ``finished_at``, ``package_version``, ``git_commit``).
+        function : str, optional
+            The ``"module:function"`` that evaluated the trial.
+
+        Returns
+        -------
+        bool
+            True if the row was written; False if the trial was already stored as ok (an ok
+            result is never overwritten).
+        """
+        status = outcome.get("status")
+        _check_status(status, "ResultStore.write")
+        if status is None:
+            raise InvalidParameterError(parameter_message("status", "ResultStore.write", "'ok' or 'failed'", None))
+        metrics = outcome.get("metrics_json") if status == "ok" else None
+        if status == "ok" and not isinstance(metrics, str):
+            raise InvalidParameterError(
+                parameter_message("metrics_json", "ResultStore.write", "JSON text for an ok trial", metrics)
+            )
+        values = (
+            trial.key,
+            trial.experiment,
+            json.dumps(trial.parameters, sort_keys=True, separators=(",", ":"), allow_nan=False),
+            trial.seed,
+            trial.version,
+            status,
+            metrics,
+            outcome.get("error") if status == "failed" else None,
+            outcome.get("traceback") if status == "failed" else None,
+            function,
+            outcome.get("package_version"),
+            outcome.get("git_commit"),
+            trial.preset,
+            outcome.get("wall_time_s"),
+            outcome.get("hostname"),
+            outcome.get("started_at"),
+            outcome.get("finished_at"),
+        )
+        connection = self.connection
+        connection.execute("BEGIN IMMEDIATE")
+        try:
+            cursor = connection.execute(_UPSERT, values)
+            connection.execute("COMMIT")
+        except BaseException:
+            if connection.in_transaction:
+                connection.execute("ROLLBACK")
+            raise
+        return cursor.rowcount > 0
+
+    def delete(self, keys: Iterable[str]) -> int:
+        """Delete the rows of ``keys`` (e.g. to force re-running them); returns how many went."""
+        keys = list(keys)
+        connection = self.connection
+        connection.execute("BEGIN IMMEDIATE")
+        try:
+            removed = 0
+            for key in keys:
+                removed += connection.execute("DELETE FROM trials WHERE key = ?", (key,)).rowcount
+            connection.execute("COMMIT")
+        except BaseException:
+            if connection.in_transaction:
+                connection.execute("ROLLBACK")
+            raise
+        return removed
+
+    # -- reading ------------------------------------------------------------------------------
+    def statuses(self, keys: Iterable[str] | None = None) -> dict[str, str]:
+        """Return ``{key: status}`` for the stored trials among ``keys`` (all trials if None)."""
+        rows = self.connection.execute("SELECT key, status FROM trials").fetchall()
+        found = dict(rows)
+        if keys is None:
+            return found
+        return {key: found[key] for key in keys if key in found}
+
+    def __contains__(self, key: object) -> bool:
+        return (
+            isinstance(key, str)
+            and self.connection.execute("SELECT 1 FROM trials WHERE key = ?", (key,)).fetchone() is not None
+        )
+
+    def __len__(self) -> int:
+        return int(self.connection.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
+
+    def records(self, experiment: str | None = None, status: str | None = "ok") -> list[dict[str, Any]]:
+        """Return stored trials as dicts, ordered by experiment, then key.
+
+        Parameters
+        ----------
+        experiment : str, optional
+            Only this experiment (all experiments if None).
+        status : {"ok", "failed", None}, optional
+            Only trials with this status (default ``"ok"``); None for all.
+
+        Returns
+        -------
+        list of dict
+            One dict per trial with the columns of the store; ``parameters`` and ``metrics`` are
+            decoded from JSON (``metrics`` is None for a failed trial).
+        """
+        _check_status(status, "ResultStore.records")
+        clauses, arguments = [], []
+        if experiment is not None:
+            clauses.append("experiment = ?")
+            arguments.append(experiment)
+        if status is not None:
+            clauses.append("status = ?")
+            arguments.append(status)
+        where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
+        query = f"SELECT {', '.join(_COLUMNS)} FROM trials {where} ORDER BY experiment, key"
+        out = []
+        for row in self.connection.execute(query, arguments):
+            record = dict(zip(_COLUMNS, row))
+            record["parameters"] = json.loads(record["parameters"])
+            record["metrics"] = json.loads(record["metrics"]) if record["metrics"] is not None else None
+            out.append(record)
+        return out
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        """Return the record of ``key`` (any status) or None if it is not stored."""
+        query = f"SELECT {', '.join(_COLUMNS)} FROM trials WHERE key = ?"
+        row = self.connection.execute(query, (key,)).fetchone()
+        if row is None:
+            return None
+        record = dict(zip(_COLUMNS, row))
+        record["parameters"] = json.loads(record["parameters"])
+        record["metrics"] = json.loads(record["metrics"]) if record["metrics"] is not None else None
+        return record
+
+    def summary(self) -> dict[str, Any]:
+        """Count stored trials: ``{"total", "ok", "failed", "by_experiment": {name: {...}}}``."""
+        counts: dict[str, dict[str, int]] = {}
+        rows = self.connection.execute(
+            "SELECT experiment, status, COUNT(*) FROM trials GROUP BY experiment, status ORDER BY experiment"
+        )
+        for experiment, status, count in rows:
+            entry = counts.setdefault(experiment, {"total": 0, "ok": 0, "failed": 0})
+            entry[status] += count
+            entry["total"] += count
+        return {
+            "total": sum(entry["total"] for entry in counts.values()),
+            "ok": sum(entry["ok"] for entry in counts.values()),
+            "failed": sum(entry["failed"] for entry in counts.values()),
+            "by_experiment": counts,
+        }
+
+    def to_pandas(self, experiment: str | None = None, status: str | None = None) -> pd.DataFrame:
+        """Return the stored trials as a DataFrame, parameters and metrics flattened.
+
+        Every top-level parameter becomes a column ``param.<name>`` and every top-level metric
+        a column ``metric.<name>``: the value itself where it is a scalar (number, bool, string,
+        None), its JSON text otherwise (lists, dicts), so the frame can be written to Parquet.
+        A column whose scalars mix strings with numbers is stored as JSON text throughout.
+        The full ``parameters`` and ``metrics`` are also kept as JSON text columns.
+
+        Parameters
+        ----------
+        experiment : str, optional
+            Only this experiment.
+        status : {"ok", "failed", None}, optional
+            Only trials with this status (default: all).
+        """
+        import pandas as pd
+
+        records = self.records(experiment=experiment, status=status)
+        base = [name for name in _COLUMNS if name not in ("parameters", "metrics")] + ["parameters", "metrics"]
+        flat_names: dict[str, None] = {}  # ordered set of flattened column names
+        for record in records:
+            for prefix, values in (("param.", record["parameters"]), ("metric.", record["metrics"] or {})):
+                for name in values:
+                    flat_names[prefix + name] = None
+        columns: dict[str, list[Any]] = {name: [] for name in base}
+        columns.update({name: [] for name in flat_names})
+        for record in records:
+            for name in base:
+                value = record[name]
+                if name in ("parameters", "metrics") and value is not None:
+                    value = json.dumps(value, sort_keys=True)
+                columns[name].append(value)
+            for name in flat_names:
+                prefix, _, inner = name.partition(".")
+                source = record["parameters"] if prefix == "param" else (record["metrics"] or {})
+                columns[name].append(source.get(inner))  # absent -> None (missing)
+        for name in flat_names:
+            columns[name] = _flatten_column(columns[name])
+        return pd.DataFrame(columns)
+
+    def export_parquet(
+        self, path: str | os.PathLike[str], *, experiment: str | None = None, status: str | None = None
+    ) -> Path:
+        """Write :meth:`to_pandas` to a Parquet file (pyarrow) and return its path."""
+        path = Path(path)
+        frame = self.to_pandas(experiment=experiment, status=status)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        frame.to_parquet(path, engine="pyarrow", index=False)
+        return path
+
+
+def _flatten_column(values: list[Any]) -> list[Any]:
+    """Scalars stay; containers, or scalars of kinds Parquet cannot share, become JSON text."""
+    kinds = set()
+    for value in values:
+        if value is None:
+            continue
+        if isinstance(value, (dict, list)):
+            kinds.add("container")
+        elif isinstance(value, str):
+            kinds.add("str")
+        elif isinstance(value, bool):
+            kinds.add("bool")
+        else:
+            kinds.add("number")
+    if len(kinds) <= 1 and "container" not in kinds:
+        return values
+    return [None if value is None else json.dumps(value, sort_keys=True) for value in values]
+
+
+def open_store(store: ResultStore | str | os.PathLike[str]) -> tuple[ResultStore, bool]:
+    """Return ``(store, owned)``: the store itself, or a new one opened from a path (owned=True)."""
+    if isinstance(store, ResultStore):
+        return store, False
+    if isinstance(store, (str, os.PathLike)):
+        return ResultStore(store), True
+    raise InvalidParameterError(
+        parameter_message("store", "run_campaign", "a ResultStore or a path", type(store).__name__)
+    )

@@ -1,0 +1,112 @@
+"""The GCN of CR-MGC (Fig. GCN): Q graph-convolution layers mapped to positions.
+
+X^q = ReLU(P X^{q-1} Theta^q) for q < Q, the last layer without ReLU, then an output map:
+``box`` (the authors' code): 0.5 box (tanh(z) + 1), a point inside the box;
+``displacement``: p + z (the input position plus a learned offset).
+Dropout between layers is optional and drawn from the model's seeded generator.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+from torch import nn
+
+from usnet_opt._validation import check_in_range, check_int
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.gcn.layers import GraphConvolution
+
+__all__ = ["GCN", "build_model"]
+
+
+class GCN(nn.Module):
+    """Q stacked :class:`GraphConvolution` layers 3 -> width -> ... -> width -> 3.
+
+    Parameters
+    ----------
+    width : int
+        Hidden columns (the authors use 500).
+    layers : int
+        Q >= 1 (Q = 1 is a single 3 -> 3 layer).
+    bias : bool
+    dropout : float
+        Drop probability between layers while training; 0 disables it.
+    output : {"box", "displacement"}
+    box : tuple of 3 floats
+        Size of the box for the ``box`` output.
+    seed : int or None
+        Seeds the initialisation and the dropout masks (a private ``torch.Generator``).
+    dtype : torch.dtype
+
+    Notes
+    -----
+    ``forward(positions (n, 3), propagation (n, n)) -> targets (n, 3)``. Inputs are raw metres
+    (not normalised), as in the authors' code.
+    """
+
+    def __init__(
+        self,
+        *,
+        width: int = 500,
+        layers: int = 8,
+        bias: bool = True,
+        dropout: float = 0.0,
+        output: Literal["box", "displacement"] = "box",
+        box: tuple[float, float, float] = (1000.0, 1000.0, 100.0),
+        seed: int | None = 0,
+        dtype: torch.dtype = torch.float32,
+    ) -> None:
+        super().__init__()
+        width = check_int(width, "width", "GCN", minimum=1)
+        layers = check_int(layers, "layers", "GCN", minimum=1)
+        self.dropout = check_in_range(dropout, "dropout", "GCN", 0.0, 1.0, high_open=True)
+        if output not in ("box", "displacement"):
+            raise InvalidParameterError(parameter_message("output", "GCN", "'box' or 'displacement'", output))
+        self.output = output
+        self.width, self.n_layers, self.use_bias = width, layers, bool(bias)
+        sizes = [3] + [width] * (layers - 1) + [3]
+        self.layers = nn.ModuleList(
+            GraphConvolution(a, b, bias=bias, dtype=dtype) for a, b in zip(sizes[:-1], sizes[1:])
+        )
+        self.register_buffer("half_box", 0.5 * torch.tensor(box, dtype=dtype), persistent=False)
+        self.generator = torch.Generator()
+        self.reset_parameters(seed)
+
+    def reset_parameters(self, seed: int | None = 0) -> None:
+        """Re-initialise every layer from ``seed`` (which also restarts the dropout stream)."""
+        if seed is None:
+            self.generator.seed()
+        else:
+            self.generator.manual_seed(int(seed))
+        for layer in self.layers:
+            layer.reset_parameters(self.generator)
+
+    def forward(self, positions: torch.Tensor, propagation: torch.Tensor) -> torch.Tensor:
+        x = positions
+        last = len(self.layers) - 1
+        for q, layer in enumerate(self.layers):
+            x = layer(x, propagation)
+            if q < last:
+                x = torch.relu(x)
+                if self.training and self.dropout > 0:
+                    keep = 1.0 - self.dropout
+                    mask = torch.rand(x.shape, generator=self.generator, dtype=x.dtype) < keep
+                    x = x * mask / keep
+        if self.output == "box":
+            return self.half_box * (torch.tanh(x) + 1.0)
+        return positions + x
+
+
+def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.float32) -> GCN:
+    """A :class:`GCN` from :class:`usnet_opt.gcn.presets.GCNSettings`."""
+    return GCN(
+        width=settings.width,
+        layers=settings.layers,
+        bias=settings.bias,
+        dropout=settings.dropout,
+        output=settings.output,
+        box=tuple(settings.box),
+        seed=seed,
+        dtype=dtype,
+    )

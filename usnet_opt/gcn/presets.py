@@ -1,0 +1,198 @@
+"""GCN settings of CR-MGC: the paper's choices (default) and the authors' code (``reference-code``).
+
+Where the paper (Sec. III-B, Algorithm 2) and the published code differ, ``paper`` follows the
+paper and ``reference-code`` follows the code (``reference-implementation.md``):
+
+=====================  ===============================  =========================================
+setting                paper                            reference-code
+=====================  ===============================  =========================================
+eta, epsilon           0.3, 1.0 (Sec. V-A/B)            0.75, 0.99
+layers Q               8                                8
+width                  ``DEFAULT_WIDTH`` (measured)      500
+on-line episodes M     50                               up to 1000, early stop, lr drop to 1e-5
+meta episodes U0       400                              500
+meta update            eqs. (support_set_update),       Adam step on support, Adam step on query,
+                       (query_set_update): two plain    meta += change of the query step
+                       first-order gradient steps       (first-order), lr 1e-3/1e-4/1e-5
+=====================  ===============================  =========================================
+
+Settings the paper leaves open (the on-line optimiser and its step size, the weight
+initialisation, the output map) take the code's values in both presets: Adam at 1e-4, weights and
+biases uniform in +-1/sqrt(fan_out), output 0.5 box (tanh + 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, Literal
+
+from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt.errors import InvalidParameterError, parameter_message
+
+__all__ = ["DEFAULT_WIDTH", "REFERENCE_WIDTH", "GCNSettings", "GCN_PRESETS", "gcn_settings"]
+
+#: Width of the hidden layers in the authors' code.
+REFERENCE_WIDTH = 500
+#: The ``paper`` preset's width, chosen from the speed/quality comparison of
+#: ``benchmarks/bench_crmgc.py --widths`` (see the module docstring there and the report).
+DEFAULT_WIDTH = 128
+
+Output = Literal["box", "displacement"]
+Surrogate = Literal["mst", "algebraic"]
+
+
+@dataclass(frozen=True)
+class GCNSettings:
+    """Every knob of the CR-MGC network, its on-line training and its meta-learning.
+
+    Attributes
+    ----------
+    name : str
+        Preset the settings came from.
+    eta, epsilon : float
+        VRG weight (eq. d_range) and step factor H = epsilon / ||A_v||_inf.
+    width, layers : int
+        Hidden width and number Q of graph-convolution layers.
+    bias : bool
+    dropout : float
+        Probability of dropping a hidden unit between layers (0 disables).
+    output : {"box", "displacement"}
+        ``box``: 0.5 box (tanh(z) + 1), a position inside the box (the code's);
+        ``displacement``: p + z.
+    box : tuple of 3 floats
+    tau : float
+        Lagrange multiplier of the cluster term in the loss of Sec. III-B.
+    optimizer : {"adam", "sgd"}
+        On-line optimiser (eq. update_rule is a plain gradient step; its step size is not given).
+    learning_rate : float
+    episodes : int
+        On-line training episodes M (the largest number when ``early_stop``).
+    early_stop : bool
+        The code's rule: after ``warmup_steps`` steps, a loss above ``tau`` drops the learning
+        rate to ``lr_drop_to``; more than ``max_bad_steps`` such steps stop training.
+    lr_drop_to : float or None
+    warmup_steps, max_bad_steps : int
+    meta_episodes : int
+        U0, support/query pairs per n.
+    meta_update : {"gradient", "adam-delta"}
+        ``gradient``: eqs. (support_set_update) and (query_set_update) as printed;
+        ``adam-delta``: the code's Adam steps on a temporary copy, meta += query-step change.
+    meta_learning_rate : float
+        alpha_meta of the printed update (``gradient``).
+    meta_lr_schedule : tuple of (first episode, learning rate)
+        Adam learning rates of the code's temporary network (``adam-delta``).
+    surrogate : {None, "mst", "algebraic"}
+        Optional differentiable connectivity term (see ``usnet_opt.gcn.loss``).
+    surrogate_weight : float
+    """
+
+    name: str = "paper"
+    eta: float = 0.3
+    epsilon: float = 1.0
+    width: int = DEFAULT_WIDTH
+    layers: int = 8
+    bias: bool = True
+    dropout: float = 0.0
+    output: Output = "box"
+    box: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
+    tau: float = 1000.0
+    optimizer: Literal["adam", "sgd"] = "adam"
+    learning_rate: float = 1e-4
+    episodes: int = 50
+    early_stop: bool = False
+    lr_drop_to: float | None = None
+    warmup_steps: int = 50
+    max_bad_steps: int = 4
+    meta_episodes: int = 400
+    meta_update: Literal["gradient", "adam-delta"] = "gradient"
+    meta_learning_rate: float = 1e-4
+    meta_lr_schedule: tuple[tuple[int, float], ...] = field(default=((0, 1e-3), (100, 1e-4), (250, 1e-5)))
+    surrogate: Surrogate | None = None
+    surrogate_weight: float = 10.0
+
+    def __post_init__(self) -> None:
+        owner = "GCNSettings"
+        check_in_range(self.eta, "eta", owner, 0.0, 1.0)
+        check_positive(self.epsilon, "epsilon", owner)
+        check_int(self.width, "width", owner, minimum=1)
+        check_int(self.layers, "layers", owner, minimum=1)
+        check_in_range(self.dropout, "dropout", owner, 0.0, 1.0, high_open=True)
+        check_positive(self.tau, "tau", owner, allow_zero=True)
+        check_positive(self.learning_rate, "learning_rate", owner)
+        check_int(self.episodes, "episodes", owner, minimum=0)
+        check_int(self.meta_episodes, "meta_episodes", owner, minimum=1)
+        check_positive(self.meta_learning_rate, "meta_learning_rate", owner)
+        check_positive(self.surrogate_weight, "surrogate_weight", owner, allow_zero=True)
+        choices = {
+            "output": (self.output, ("box", "displacement")),
+            "optimizer": (self.optimizer, ("adam", "sgd")),
+            "meta_update": (self.meta_update, ("gradient", "adam-delta")),
+            "surrogate": (self.surrogate, (None, "mst", "algebraic")),
+        }
+        for key, (value, allowed) in choices.items():
+            if value not in allowed:
+                raise InvalidParameterError(parameter_message(key, owner, f"one of {list(allowed)}", value))
+        if len(self.box) != 3 or any(float(b) <= 0 for b in self.box):
+            raise InvalidParameterError(parameter_message("box", owner, "three positive lengths", self.box))
+
+    def with_changes(self, **changes: Any) -> "GCNSettings":
+        """Copy with some fields replaced (unknown names raise InvalidParameterError)."""
+        unknown = sorted(set(changes) - set(asdict(self)))
+        if unknown:
+            raise InvalidParameterError(
+                parameter_message("option", "GCNSettings.with_changes", f"one of {sorted(asdict(self))}", unknown[0])
+            )
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready copy (tuples become lists)."""
+        out = asdict(self)
+        out["box"] = list(self.box)
+        out["meta_lr_schedule"] = [list(item) for item in self.meta_lr_schedule]
+        return out
+
+    def meta_lr_at(self, episode: int) -> float:
+        """Learning rate of the ``adam-delta`` schedule at 0-based ``episode``."""
+        rate = self.meta_lr_schedule[0][1]
+        for start, value in self.meta_lr_schedule:
+            if episode >= start:
+                rate = value
+        return rate
+
+
+GCN_PRESETS: dict[str, GCNSettings] = {
+    "paper": GCNSettings(),
+    "reference-code": GCNSettings(
+        name="reference-code",
+        eta=0.75,
+        epsilon=0.99,
+        width=REFERENCE_WIDTH,
+        episodes=1000,
+        early_stop=True,
+        lr_drop_to=1e-5,
+        meta_episodes=500,
+        meta_update="adam-delta",
+    ),
+}
+
+
+def gcn_settings(preset: str = "paper", **overrides: Any) -> GCNSettings:
+    """Settings of ``preset`` ("paper" or "reference-code") with keyword ``overrides``.
+
+    Overrides whose value is None are ignored, so callers can pass optional options through.
+
+    Examples
+    --------
+    >>> gcn_settings("reference-code").width
+    500
+    >>> gcn_settings("paper", episodes=10).episodes
+    10
+    """
+    try:
+        base = GCN_PRESETS[preset]
+    except KeyError:
+        raise InvalidParameterError(
+            parameter_message("preset", "gcn_settings", f"one of {sorted(GCN_PRESETS)}", preset)
+        ) from None
+    changes = {key: value for key, value in overrides.items() if value is not None}
+    return base.with_changes(**changes) if changes else base

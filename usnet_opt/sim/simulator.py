@@ -1,0 +1,376 @@
+"""The time-stepped simulator of Sec. II-C: UEDs at their steps, methods called as their kind
+requires, clusters recorded per step; J_s for one-off UEDs and J_c (eq. optimization) for
+general ones.
+
+Time convention: step 0 is the layout right after a one-off UED (destruction "at t = 0"); each
+step t = 1..T first applies the events scheduled at t, updates the monitoring databases when
+they are in use, asks the method for velocities, moves the remaining UAVs and counts the
+clusters C_t of the remaining UAVs on their true positions.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal, Sequence
+
+import numpy as np
+
+from usnet_opt._validation import as_positions, check_int
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.graph import number_of_clusters
+from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+from usnet_opt.methods.base import Controller, Observation, Plan, Planner, PlannerController, checked_plan
+from usnet_opt.params import MotionParameters
+from usnet_opt.sim.ued import DestructionEvent, Scenario
+
+__all__ = ["SimulationResult", "simulate", "controller_plan", "as_controller"]
+
+
+@dataclass
+class SimulationResult:
+    """What one simulated run records.
+
+    Attributes
+    ----------
+    method : str
+    clusters_per_step : ndarray (T + 1,) of int
+        C_t for t = 0..T (0 when no UAV remains).
+    remaining_per_step : ndarray (T + 1,) of int
+        |I_t|.
+    healed : bool
+        One-off: whether the remaining UAVs ever formed one cluster; general UED: whether they
+        are one cluster at the horizon.
+    steps_to_connect : int or None
+        One-off J_s in steps: first t with C_t = 1 (0 when the UED did not disconnect); None
+        when never connected, and always None under a general UED.
+    max_displacement : float or None
+        One-off J_s of problem P1 in metres: max_i ||p_i(t_heal) - p_i(0)|| (None if not healed).
+    J_c : float
+        Connected time-step ratio (1/T) sum_{t=1..T} 1{C_t = 1} (eq. optimization).
+    horizon : int
+    wall_time_s : float
+    alive : ndarray (N,) of bool
+        Final membership of I_T.
+    events : list of (step, indices)
+        Destructions as applied.
+    trajectory : ndarray (T + 1, N, 3) or None
+        Positions of all UAVs per step when recorded.
+    speed_clipped_steps : int
+        Steps at which a method asked for more than v_0 and was clipped to it.
+    information : {"global", "monitoring"}
+    seed : int or None
+    method_info : dict
+        Method-specific facts gathered after the run (plans made, replans, ...).
+    """
+
+    method: str
+    clusters_per_step: np.ndarray
+    remaining_per_step: np.ndarray
+    healed: bool
+    steps_to_connect: int | None
+    max_displacement: float | None
+    J_c: float
+    horizon: int
+    wall_time_s: float
+    alive: np.ndarray
+    events: list[tuple[int, list[int]]]
+    trajectory: np.ndarray | None = field(default=None, repr=False)
+    speed_clipped_steps: int = 0
+    information: str = "global"
+    seed: int | None = 0
+    method_info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def steps_connected(self) -> int:
+        """Number of steps t in 1..T with C_t = 1."""
+        return int(np.count_nonzero(self.clusters_per_step[1:] == 1))
+
+    @property
+    def longest_disconnected_stretch(self) -> int:
+        """Longest run of consecutive steps t in 1..T with C_t > 1."""
+        longest = current = 0
+        for count in self.clusters_per_step[1:]:
+            current = current + 1 if count > 1 else 0
+            longest = max(longest, current)
+        return longest
+
+    @property
+    def script_js(self) -> int:
+        """J_s in the published one-off script's convention: disconnected steps counted after
+        each move, i.e. steps_to_connect - 1 (0 if connected at once), capped at the horizon."""
+        if self.steps_to_connect is None:
+            return self.horizon
+        return max(self.steps_to_connect - 1, 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (without the trajectory)."""
+        return {
+            "method": self.method,
+            "healed": bool(self.healed),
+            "steps_to_connect": self.steps_to_connect,
+            "J_s_steps": self.steps_to_connect,
+            "J_s_m": self.max_displacement,
+            "J_s_script": self.script_js,
+            "J_c": float(self.J_c),
+            "steps_connected": self.steps_connected,
+            "longest_disconnected_stretch": self.longest_disconnected_stretch,
+            "clusters_at_end": int(self.clusters_per_step[-1]),
+            "remaining_at_end": int(self.remaining_per_step[-1]),
+            "horizon": self.horizon,
+            "wall_time_s": float(self.wall_time_s),
+            "information": self.information,
+            "seed": self.seed,
+            "speed_clipped_steps": self.speed_clipped_steps,
+            "events": [{"step": step, "destroyed": indices} for step, indices in self.events],
+            "clusters_per_step": self.clusters_per_step.astype(int).tolist(),
+            "method_info": self.method_info,
+        }
+
+    def to_pandas(self):
+        """Per-step table: step, clusters, remaining, connected."""
+        import pandas as pd
+
+        steps = np.arange(self.clusters_per_step.size)
+        return pd.DataFrame(
+            {
+                "step": steps,
+                "clusters": self.clusters_per_step,
+                "remaining": self.remaining_per_step,
+                "connected": self.clusters_per_step == 1,
+            }
+        )
+
+    def plot(self, ax=None, **kwargs):
+        """Clusters versus time step (as in Figs. 12(d), 13 and 14)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 3.5))
+        ax.step(np.arange(self.clusters_per_step.size), self.clusters_per_step, where="post", label=self.method, **kwargs)
+        ax.set_xlabel("time step")
+        ax.set_ylabel("number of RUAV clusters")
+        return ax
+
+
+def as_controller(method: Controller | Planner, *, arrival_tolerance: float) -> Controller:
+    """A controller for ``method``: planners are flown by :class:`PlannerController`."""
+    if isinstance(method, Controller):
+        return method
+    if isinstance(method, Planner):
+        return PlannerController(method, arrival_tolerance=arrival_tolerance)
+    raise InvalidParameterError(
+        parameter_message("method", "simulate", "a Planner, a Controller or a registered name", type(method).__name__)
+    )
+
+
+def simulate(
+    initial_positions: np.ndarray,
+    method: Controller | Planner | str,
+    *,
+    destroyed: Sequence[int] | np.ndarray | None = None,
+    scenario: Scenario | None = None,
+    horizon: int | None = None,
+    motion: MotionParameters = MotionParameters(),
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    seed: int | None = 0,
+    information: Literal["global", "monitoring"] = "global",
+    monitoring_options: dict[str, Any] | None = None,
+    record_trajectory: bool = False,
+    method_options: dict[str, Any] | None = None,
+) -> SimulationResult:
+    """Run one self-healing process.
+
+    Parameters
+    ----------
+    initial_positions : array (N, 3)
+        The swarm before any destruction.
+    method : Controller, Planner or str
+        A registered name is instantiated with ``method_options``.
+    destroyed : sequence of int, optional
+        A one-off UED applied at t = 0.
+    scenario : Scenario, optional
+        A general UED (events at their steps); its horizon is used unless ``horizon`` is given.
+    horizon : int, optional
+        T (default 450, or the scenario's).
+    motion : MotionParameters
+        v_0 and the arrival tolerance.
+    link_model : LinkModel
+    seed : int or None
+        Seeds the events' random choices and the method.
+    information : {"global", "monitoring"}
+        Whether methods see true positions or the monitoring mechanism's databases (Sec. IV-A).
+    monitoring_options : dict, optional
+        Keyword options of :class:`usnet_opt.sim.monitoring.MonitoringState`.
+    record_trajectory : bool
+    method_options : dict, optional
+
+    Returns
+    -------
+    SimulationResult
+    """
+    start = time.perf_counter()
+    positions = as_positions(initial_positions, "simulate").copy()
+    n_total = positions.shape[0]
+    if isinstance(method, str):
+        from usnet_opt.methods.registry import get_method
+
+        method = get_method(method, **(method_options or {}))
+    if information not in ("global", "monitoring"):
+        raise InvalidParameterError(parameter_message("information", "simulate", "'global' or 'monitoring'", information))
+    controller = as_controller(method, arrival_tolerance=motion.arrival_tolerance_m)
+    horizon = check_int(
+        horizon if horizon is not None else (scenario.horizon if scenario is not None else motion.horizon_steps),
+        "horizon",
+        "simulate",
+        minimum=1,
+    )
+    rng = np.random.default_rng(seed)
+    alive = np.ones(n_total, dtype=bool)
+    events: list[tuple[int, list[int]]] = []
+
+    if destroyed is not None:
+        indices = np.unique(np.asarray(destroyed, dtype=int))
+        if indices.size and (indices.min() < 0 or indices.max() >= n_total):
+            raise InvalidParameterError(
+                parameter_message("destroyed", "simulate", f"indices in [0, {n_total - 1}]", indices.tolist())
+            )
+        alive[indices] = False
+        events.append((0, indices.tolist()))
+
+    def apply_events(step: int) -> np.ndarray:
+        if scenario is None:
+            return np.zeros(0, dtype=int)
+        hit: list[np.ndarray] = []
+        for event in scenario.events_at(step):
+            chosen = event.choose(positions, alive, rng)
+            alive[chosen] = False
+            hit.append(chosen)
+        if not hit:
+            return np.zeros(0, dtype=int)
+        indices = np.unique(np.concatenate(hit))
+        events.append((step, indices.tolist()))
+        return indices
+
+    destroyed_at_zero = apply_events(0)
+    controller.reset(positions.copy(), link_model=link_model, seed=seed)
+    databases = None
+    if information == "monitoring":
+        from usnet_opt.sim.monitoring import MonitoringState
+
+        databases = MonitoringState(positions.copy(), link_model=link_model, **(monitoring_options or {}))
+        initially_destroyed = np.flatnonzero(~alive)
+        databases.update(positions, alive, initially_destroyed)
+
+    def count_clusters() -> int:
+        remaining = positions[alive]
+        return number_of_clusters(remaining, link_model) if remaining.shape[0] else 0
+
+    clusters = np.zeros(horizon + 1, dtype=int)
+    remaining = np.zeros(horizon + 1, dtype=int)
+    clusters[0] = count_clusters()
+    remaining[0] = int(alive.sum())
+    trajectory = np.empty((horizon + 1, n_total, 3)) if record_trajectory else None
+    if trajectory is not None:
+        trajectory[0] = positions
+    origin = positions.copy()
+    # J_s belongs to one-off UEDs; under a general UED "healed" means connected at the end.
+    one_off = scenario is None
+    steps_to_connect: int | None = 0 if (one_off and clusters[0] == 1) else None
+    max_displacement: float | None = 0.0 if (one_off and clusters[0] == 1) else None
+    clipped_steps = 0
+    speed_limit = motion.speed_m_per_step * (1.0 + 1e-9)
+    current_clusters = clusters[0]
+    pending_destroyed = np.union1d(np.flatnonzero(~alive), destroyed_at_zero).astype(int)
+
+    for step in range(1, horizon + 1):
+        destroyed_now = apply_events(step)
+        if destroyed_now.size:
+            current_clusters = count_clusters()
+        if databases is not None and step > 1:
+            databases.update(positions, alive, destroyed_now)
+        observation = Observation(
+            step=step,
+            positions=positions,
+            alive=alive.copy(),
+            destroyed_now=pending_destroyed if step == 1 else destroyed_now,
+            connected=current_clusters == 1,
+            link_model=link_model,
+            speed=motion.speed_m_per_step,
+            rng=rng,
+            information=information,
+            databases=databases,
+        )
+        velocity = np.asarray(controller.velocities(observation), dtype=float)
+        if velocity.shape != positions.shape or not np.all(np.isfinite(velocity[alive])):
+            raise InvalidParameterError(
+                f"The velocities of method {controller.name!r} must be finite with shape {positions.shape}. "
+                f"Got shape {velocity.shape} (finite: {bool(np.all(np.isfinite(velocity)))}) at step {step} instead."
+            )
+        velocity[~alive] = 0.0
+        speeds = np.linalg.norm(velocity, axis=1)
+        too_fast = speeds > speed_limit
+        if too_fast.any():
+            clipped_steps += 1
+            velocity[too_fast] *= (motion.speed_m_per_step / speeds[too_fast])[:, None]
+        moved = bool(np.any(speeds > 0))
+        if moved:
+            positions = positions + velocity
+            current_clusters = count_clusters()
+        clusters[step] = current_clusters
+        remaining[step] = int(alive.sum())
+        if trajectory is not None:
+            trajectory[step] = positions
+        if steps_to_connect is None and current_clusters == 1 and one_off:
+            steps_to_connect = step
+            max_displacement = float(np.linalg.norm(positions[alive] - origin[alive], axis=1).max())
+
+    connected_ratio = float(np.count_nonzero(clusters[1:] == 1)) / horizon
+    method_info = {}
+    if isinstance(controller, PlannerController):
+        method_info["plans"] = [plan.to_dict() for plan in controller.plans]
+    elif hasattr(controller, "run_info"):
+        method_info = dict(controller.run_info())
+    return SimulationResult(
+        method=controller.name,
+        clusters_per_step=clusters,
+        remaining_per_step=remaining,
+        healed=steps_to_connect is not None if one_off else bool(clusters[-1] == 1),
+        steps_to_connect=steps_to_connect,
+        max_displacement=max_displacement,
+        J_c=connected_ratio,
+        horizon=horizon,
+        wall_time_s=time.perf_counter() - start,
+        alive=alive,
+        events=events,
+        trajectory=trajectory,
+        speed_clipped_steps=clipped_steps,
+        information=information,
+        seed=seed,
+        method_info=method_info,
+    )
+
+
+def controller_plan(
+    controller: Controller,
+    positions: np.ndarray,
+    *,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    seed: int | None = 0,
+    motion: MotionParameters = MotionParameters(),
+) -> Plan:
+    """Turn a controller into a planner: fly the given (remaining) UAVs until they connect or the
+    horizon ends, and return where they are then as the plan (re-checked for connectivity)."""
+    positions = as_positions(positions, f"{controller.name}.plan")
+    start = time.perf_counter()
+    result = simulate(positions, controller, motion=motion, link_model=link_model, seed=seed, record_trajectory=True)
+    step = result.steps_to_connect if result.steps_to_connect is not None else result.horizon
+    targets = result.trajectory[step]
+    return checked_plan(
+        positions,
+        targets,
+        method=controller.name,
+        link_model=link_model,
+        wall_time_s=time.perf_counter() - start,
+        info={"steps_to_connect": result.steps_to_connect, "healed": result.healed},
+    )
