@@ -1,0 +1,33 @@
+"""Tests of the GCO planner (usnet_opt.methods.gco)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from usnet_opt.gco import iterate_to_connected
+from usnet_opt.methods.gco import GCOPlanner
+from usnet_opt.sim.ued import destroy_breaking
+
+
+def test_gco_plan_is_x_k_star_and_connected(swarm200):
+    destroyed = destroy_breaking(swarm200, 120, seed=4)
+    remaining = np.delete(swarm200, destroyed, axis=0)
+    plan = GCOPlanner().plan(remaining)
+    reference = iterate_to_connected(remaining, eta=0.3, epsilon=1.0)
+    assert plan.connected
+    assert np.allclose(plan.targets, reference.positions)
+    assert plan.info["k_star"] == reference.k_star
+    assert plan.max_displacement == pytest.approx(reference.L_max)
+
+
+def test_reference_code_preset_uses_its_eta_and_epsilon():
+    planner = GCOPlanner(preset="reference-code")
+    assert planner.parameters.eta == 0.75 and planner.parameters.epsilon == 0.99
+
+
+def test_non_converging_gco_is_never_reported_connected():
+    # epsilon = 1 on two nodes swaps them forever (Proposition 1 does not hold there).
+    plan = GCOPlanner(epsilon=1.0, max_iterations=20).plan(np.array([[0, 0, 0], [500, 0, 0.0]]))
+    assert not plan.connected
+    assert plan.info["gco_reason"] == "max_iterations"
