@@ -409,7 +409,15 @@ class ResultStore:
                 source = record["parameters"] if prefix == "param" else (record["metrics"] or {})
                 columns[name].append(source.get(inner))  # absent -> None (missing)
         for name in flat_names:
-            columns[name] = _flatten_column(columns[name])
+            values = _flatten_column(columns[name])
+            present = [value for value in values if value is not None]
+            if present and len(present) < len(values) and all(
+                isinstance(value, int) and not isinstance(value, bool) for value in present
+            ):
+                # Integers with gaps (a metric failed trials lack) stay integers, not floats.
+                columns[name] = pd.array(values, dtype="Int64")
+            else:
+                columns[name] = values
         return pd.DataFrame(columns)
 
     def export_parquet(

@@ -27,7 +27,9 @@ def to_torch_matrix(matrix: np.ndarray | sparse.spmatrix, *, dtype: torch.dtype 
     if sparse.issparse(matrix):
         coo = sparse.coo_matrix(matrix)
         indices = torch.from_numpy(np.vstack([coo.row, coo.col]).astype(np.int64))
-        return torch.sparse_coo_tensor(indices, torch.from_numpy(coo.data).to(dtype), coo.shape).coalesce()
+        return torch.sparse_coo_tensor(
+            indices, torch.from_numpy(coo.data).to(dtype), coo.shape, check_invariants=True
+        ).coalesce()
     return torch.from_numpy(np.ascontiguousarray(matrix, dtype=float)).to(dtype)
 
 

@@ -35,6 +35,8 @@ class GCN(nn.Module):
     output : {"box", "displacement"}
     box : tuple of 3 floats
         Size of the box for the ``box`` output.
+    displacement_scale : float
+        Metres per output unit for the ``displacement`` output (p + scale z).
     seed : int or None
         Seeds the initialisation and the dropout masks (a private ``torch.Generator``).
     dtype : torch.dtype
@@ -54,6 +56,7 @@ class GCN(nn.Module):
         dropout: float = 0.0,
         output: Literal["box", "displacement"] = "box",
         box: tuple[float, float, float] = (1000.0, 1000.0, 100.0),
+        displacement_scale: float = 500.0,
         seed: int | None = 0,
         dtype: torch.dtype = torch.float32,
     ) -> None:
@@ -64,6 +67,7 @@ class GCN(nn.Module):
         if output not in ("box", "displacement"):
             raise InvalidParameterError(parameter_message("output", "GCN", "'box' or 'displacement'", output))
         self.output = output
+        self.displacement_scale = float(displacement_scale)
         self.width, self.n_layers, self.use_bias = width, layers, bool(bias)
         sizes = [3] + [width] * (layers - 1) + [3]
         self.layers = nn.ModuleList(
@@ -95,7 +99,7 @@ class GCN(nn.Module):
                     x = x * mask / keep
         if self.output == "box":
             return self.half_box * (torch.tanh(x) + 1.0)
-        return positions + x
+        return positions + self.displacement_scale * x
 
 
 def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.float32) -> GCN:
@@ -107,6 +111,7 @@ def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.fl
         dropout=settings.dropout,
         output=settings.output,
         box=tuple(settings.box),
+        displacement_scale=settings.displacement_scale,
         seed=seed,
         dtype=dtype,
     )

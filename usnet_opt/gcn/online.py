@@ -66,6 +66,8 @@ class OnlineResult:
         The VRG (None for the Kipf-Welling propagation).
     model : GCN
         The trained network (its parameters are those after the last update).
+    optimizer : torch.optim.Optimizer
+        Its optimiser (to continue training with its state).
     """
 
     targets: np.ndarray
@@ -82,6 +84,7 @@ class OnlineResult:
     total_time_s: float
     graph: VirtualGraph | None = field(default=None, repr=False)
     model: GCN | None = field(default=None, repr=False)
+    optimizer: torch.optim.Optimizer | None = field(default=None, repr=False)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready facts (no arrays)."""
@@ -263,4 +266,5 @@ def train_online(
         total_time_s=time.perf_counter() - start,
         graph=graph,
         model=model,
+        optimizer=optimizer,
     )

@@ -58,8 +58,11 @@ class GCNSettings:
         Probability of dropping a hidden unit between layers (0 disables).
     output : {"box", "displacement"}
         ``box``: 0.5 box (tanh(z) + 1), a position inside the box (the code's);
-        ``displacement``: p + z.
+        ``displacement``: p + displacement_scale z.
     box : tuple of 3 floats
+    displacement_scale : float
+        Metres per unit of the last layer for the ``displacement`` output (the hidden
+        activations of a freshly initialised network are far below 1).
     tau : float
         Lagrange multiplier of the cluster term in the loss of Sec. III-B.
     optimizer : {"adam", "sgd"}
@@ -95,6 +98,7 @@ class GCNSettings:
     dropout: float = 0.0
     output: Output = "box"
     box: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
+    displacement_scale: float = 500.0
     tau: float = 1000.0
     optimizer: Literal["adam", "sgd"] = "adam"
     learning_rate: float = 1e-4
@@ -117,6 +121,7 @@ class GCNSettings:
         check_int(self.width, "width", owner, minimum=1)
         check_int(self.layers, "layers", owner, minimum=1)
         check_in_range(self.dropout, "dropout", owner, 0.0, 1.0, high_open=True)
+        check_positive(self.displacement_scale, "displacement_scale", owner)
         check_positive(self.tau, "tau", owner, allow_zero=True)
         check_positive(self.learning_rate, "learning_rate", owner)
         check_int(self.episodes, "episodes", owner, minimum=0)

@@ -62,6 +62,8 @@ class SimulationResult:
     seed : int or None
     method_info : dict
         Method-specific facts gathered after the run (plans made, replans, ...).
+    decision_time_s : ndarray (T,)
+        Wall time the method spent deciding the velocities at each step (on-line time, Fig. 17).
     """
 
     method: str
@@ -80,6 +82,17 @@ class SimulationResult:
     information: str = "global"
     seed: int | None = 0
     method_info: dict[str, Any] = field(default_factory=dict)
+    decision_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+
+    @property
+    def online_time_per_step_s(self) -> float:
+        """Mean decision time over the steps at which the swarm was not connected (the steps
+        where the method has work to do; Fig. 17's "on-line execution time at one time step")."""
+        if self.decision_time_s.size == 0:
+            return 0.0
+        busy = self.clusters_per_step[:-1] != 1
+        times = self.decision_time_s[busy] if busy.any() else self.decision_time_s
+        return float(times.mean())
 
     @property
     def steps_connected(self) -> int:
@@ -122,6 +135,8 @@ class SimulationResult:
             "information": self.information,
             "seed": self.seed,
             "speed_clipped_steps": self.speed_clipped_steps,
+            "decision_time_total_s": float(self.decision_time_s.sum()),
+            "online_time_per_step_s": self.online_time_per_step_s,
             "events": [{"step": step, "destroyed": indices} for step, indices in self.events],
             "clusters_per_step": self.clusters_per_step.astype(int).tolist(),
             "method_info": self.method_info,
@@ -282,6 +297,7 @@ def simulate(
     speed_limit = motion.speed_m_per_step * (1.0 + 1e-9)
     current_clusters = clusters[0]
     pending_destroyed = np.union1d(np.flatnonzero(~alive), destroyed_at_zero).astype(int)
+    decision_times: list[float] = []
 
     for step in range(1, horizon + 1):
         destroyed_now = apply_events(step)
@@ -301,7 +317,9 @@ def simulate(
             information=information,
             databases=databases,
         )
+        decision_start = time.perf_counter()
         velocity = np.asarray(controller.velocities(observation), dtype=float)
+        decision_times.append(time.perf_counter() - decision_start)
         if velocity.shape != positions.shape or not np.all(np.isfinite(velocity[alive])):
             raise InvalidParameterError(
                 f"The velocities of method {controller.name!r} must be finite with shape {positions.shape}. "
@@ -348,6 +366,7 @@ def simulate(
         information=information,
         seed=seed,
         method_info=method_info,
+        decision_time_s=np.asarray(decision_times),
     )
 
 

@@ -1,0 +1,293 @@
+"""Benchmarks of CR-MGC (issue 3). Prints medians; quote the printed output, do not time tests.
+
+Sections (``--section``, repeatable; default: online):
+
+online      on-line CR-MGC at n = 200 remaining UAVs, width 500, M = 50: wall time, time per episode
+            and its split (graph work versus network), median of ``--repeats`` runs.
+widths      speed/quality of widths 32..500 (random init, M = 50) on seeded one-off UEDs.
+meta-time   meta-training one n = 200 at width 500, U0 = 400; per-episode time at several n and
+            the estimated time of the full n = 2..200 run.
+oneoff      30 seeded one-off UEDs of a 200-UAV swarm (10..190 destroyed): mean J_s of crmgc with
+            and without meta parameters, gco and cen; share of connected GCN outputs.
+surrogate   the loss options (faithful, mst, algebraic) x outputs (box, displacement): J_s and
+            the share of connected GCN outputs (fallback off).
+sharing     per-n versus shared versus bucketed meta initialisation: on-line loss curves, J_s,
+            storage size.
+
+Example::
+
+    .venv/bin/python benchmarks/bench_crmgc.py --section online --section widths --json results.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+
+def _instances(count: int = 30, seed: int = 0):
+    """30 seeded one-off UEDs of a 200-UAV swarm, destroyed counts spread over 10..190."""
+    from usnet_opt.hyperparameters import one_off_instances
+
+    counts = np.linspace(10, 190, count).round().astype(int).tolist()
+    out = []
+    for i, k in enumerate(counts):
+        out.extend(one_off_instances([k], 1, seed=seed + 7 * i))
+    return out
+
+
+def section_online(args) -> dict:
+    from usnet_opt.gcn.meta import random_disconnected_topology
+    from usnet_opt.gcn.presets import gcn_settings
+    from usnet_opt.methods.crmgc import CRMGC
+
+    rng = np.random.default_rng(0)
+    positions = random_disconnected_topology(200, rng)
+    planner = CRMGC(width=500, episodes=50)
+    planner.plan(positions, seed=0)  # warm-up (allocations, first-call overhead)
+    walls, graph, network, per_episode = [], [], [], []
+    for r in range(args.repeats):
+        x = random_disconnected_topology(200, rng)
+        plan = planner.plan(x, seed=r)
+        walls.append(plan.wall_time_s)
+        graph.append(plan.info["graph_time_s"])
+        network.append(plan.info["network_time_s"])
+        per_episode.append(plan.wall_time_s / 50)
+    out = {
+        "n": 200, "width": 500, "episodes": 50, "repeats": args.repeats, "threads": torch.get_num_threads(),
+        "median_wall_s": statistics.median(walls), "median_per_episode_s": statistics.median(per_episode),
+        "median_graph_s": statistics.median(graph), "median_network_s": statistics.median(network),
+        "walls": walls,
+    }
+    print(f"[online] n=200 width=500 M=50: median {out['median_wall_s']:.3f} s per plan "
+          f"({out['median_per_episode_s'] * 1e3:.1f} ms/episode; graph {out['median_graph_s']:.3f} s, "
+          f"network {out['median_network_s']:.3f} s) over {args.repeats} runs, {out['threads']} threads")
+    return out
+
+
+def section_widths(args) -> dict:
+    from usnet_opt.methods.crmgc import CRMGC
+
+    instances = _instances(args.instances)
+    rows = {}
+    for width in args.widths:
+        planner = CRMGC(width=width, episodes=50, fallback=None)
+        planner.plan(instances[0].positions, seed=0)
+        times, js, conn = [], [], []
+        for i, inst in enumerate(instances):
+            plan = planner.plan(inst.positions, seed=i)
+            times.append(plan.wall_time_s)
+            js.append(plan.info["gcn_max_displacement_m"])
+            conn.append(plan.info["gcn_connected"])
+        rows[width] = {"median_wall_s": statistics.median(times), "mean_J_s_m": float(np.mean(js)),
+                       "median_J_s_m": float(np.median(js)), "connected_share": float(np.mean(conn))}
+        print(f"[widths] width {width:4d}: median {rows[width]['median_wall_s']:.3f} s, mean J_s "
+              f"{rows[width]['mean_J_s_m']:.1f} m, median J_s {rows[width]['median_J_s_m']:.1f} m, "
+              f"connected {rows[width]['connected_share']:.2f} ({len(instances)} instances, random init)")
+    return rows
+
+
+def section_meta_time(args) -> dict:
+    from usnet_opt.gcn.meta import meta_train
+    from usnet_opt.gcn.presets import gcn_settings
+
+    out = {}
+    for width in args.meta_widths:
+        settings = gcn_settings(width=width)
+        t = time.perf_counter()
+        result = meta_train(200, settings=settings, seed=0, episodes=args.u0)
+        full = time.perf_counter() - t
+        per_n = {}
+        for n in (2, 50, 100, 150, 200):
+            t = time.perf_counter()
+            meta_train(n, settings=settings, seed=0, episodes=20)
+            per_n[n] = (time.perf_counter() - t) / 20
+        ns = np.array(sorted(per_n))
+        coeff = np.polyfit(ns, [per_n[n] for n in ns], 2)
+        estimate = float(sum(np.polyval(coeff, n) for n in range(2, 201)) * args.u0)
+        out[width] = {"n200_U0_s": full, "U0": args.u0, "per_episode_s": per_n, "estimated_full_run_s": estimate}
+        print(f"[meta-time] width {width}: n=200, U0={args.u0}: {full:.1f} s; per episode "
+              + ", ".join(f"n={n}: {v * 1e3:.0f} ms" for n, v in per_n.items())
+              + f"; estimated n=2..200: {estimate / 60:.0f} min")
+    return out
+
+
+def _cen_displacement(positions, link_model):
+    from usnet_opt.methods.cen import CEN
+    from usnet_opt.sim.simulator import controller_plan
+
+    plan = controller_plan(CEN(), positions, link_model=link_model, seed=0)
+    return plan.max_displacement, plan.connected
+
+
+def section_oneoff(args) -> dict:
+    from usnet_opt.gcn.meta import meta_train
+    from usnet_opt.gcn.store import MetaStore
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods.crmgc import CRMGC
+    from usnet_opt.methods.gco import GCOPlanner
+
+    instances = _instances(30)
+    width = args.oneoff_width
+    base = CRMGC(width=width, episodes=50)
+    directory = Path(tempfile.mkdtemp(prefix="meta_"))
+    store = MetaStore.create(directory, settings=base.settings, seed=0)
+    t = time.perf_counter()
+    for n in sorted({len(i.positions) for i in instances}):
+        store.save(n, meta_train(n, settings=base.settings, seed=0, episodes=args.u0).state)
+    meta_time = time.perf_counter() - t
+    planners = {
+        "crmgc-random": CRMGC(width=width, episodes=50),
+        "crmgc-meta": CRMGC(width=width, episodes=50, meta_store=directory),
+        "gco": GCOPlanner(),
+    }
+    res = {name: {"J_s": [], "connected": [], "gcn_connected": [], "fallback": [], "wall": []} for name in planners}
+    res["cen"] = {"J_s": [], "connected": []}
+    for i, inst in enumerate(instances):
+        for name, planner in planners.items():
+            plan = planner.plan(inst.positions, seed=i)
+            r = res[name]
+            r["J_s"].append(plan.max_displacement)
+            r["connected"].append(plan.connected)
+            r["wall"].append(plan.wall_time_s)
+            if name.startswith("crmgc"):
+                r["gcn_connected"].append(plan.info["gcn_connected"])
+                r["fallback"].append(plan.info["fallback_used"])
+                r.setdefault("gcn_J_s", []).append(plan.info["gcn_max_displacement_m"])
+        d, c = _cen_displacement(inst.positions, DEFAULT_LINK_MODEL)
+        res["cen"]["J_s"].append(d)
+        res["cen"]["connected"].append(c)
+    summary = {"width": width, "U0": args.u0, "meta_training_s": meta_time, "store_bytes": store.size_bytes}
+    for name, r in res.items():
+        s = {"mean_J_s_m": float(np.mean(r["J_s"])), "connected_share": float(np.mean(r["connected"]))}
+        if "gcn_connected" in r and r["gcn_connected"]:
+            s["gcn_connected_share"] = float(np.mean(r["gcn_connected"]))
+            s["fallback_share"] = float(np.mean(r["fallback"]))
+            s["mean_gcn_J_s_m"] = float(np.mean(r["gcn_J_s"]))
+            s["median_wall_s"] = statistics.median(r["wall"])
+        summary[name] = s
+        print(f"[oneoff] {name:13s} mean J_s {s['mean_J_s_m']:7.1f} m, connected {s['connected_share']:.2f}"
+              + (f", GCN output connected {s['gcn_connected_share']:.2f}, fallback {s['fallback_share']:.2f}, "
+                 f"mean GCN J_s {s['mean_gcn_J_s_m']:.1f} m, median wall {s['median_wall_s']:.2f} s"
+                 if "gcn_connected_share" in s else ""))
+    summary["destroyed"] = [i.destroyed for i in instances]
+    print(f"[oneoff] width {width}, U0 {args.u0}: meta-training of {len({len(i.positions) for i in instances})} n took "
+          f"{meta_time:.0f} s, store {store.size_bytes / 1e6:.1f} MB")
+    return summary
+
+
+def section_surrogate(args) -> dict:
+    from usnet_opt.methods.crmgc import CRMGC
+
+    instances = _instances(args.instances)
+    out = {}
+    for output in ("box", "displacement"):
+        for surrogate in (None, "mst", "algebraic"):
+            for lr in args.surrogate_lrs:
+                planner = CRMGC(width=args.oneoff_width, episodes=50, fallback=None, output=output,
+                                surrogate=surrogate, learning_rate=lr)
+                js, conn, walls = [], [], []
+                for i, inst in enumerate(instances):
+                    plan = planner.plan(inst.positions, seed=i)
+                    js.append(plan.info["gcn_max_displacement_m"])
+                    conn.append(plan.info["gcn_connected"])
+                    walls.append(plan.wall_time_s)
+                key = f"{output}/{surrogate or 'faithful'}/lr={lr:g}"
+                out[key] = {"mean_J_s_m": float(np.mean(js)), "connected_share": float(np.mean(conn)),
+                            "mean_J_s_connected_m": float(np.mean([j for j, c in zip(js, conn) if c])) if any(conn) else None,
+                            "median_wall_s": statistics.median(walls)}
+                s = out[key]
+                print(f"[surrogate] {key:32s} mean J_s {s['mean_J_s_m']:7.1f} m, connected {s['connected_share']:.2f}, "
+                      f"mean J_s of connected {s['mean_J_s_connected_m'] if s['mean_J_s_connected_m'] is None else round(s['mean_J_s_connected_m'], 1)}, "
+                      f"median wall {s['median_wall_s']:.2f} s")
+    return out
+
+
+def section_sharing(args) -> dict:
+    from usnet_opt.gcn.meta import meta_train, online_curves, pretrain
+    from usnet_opt.gcn.presets import gcn_settings
+    from usnet_opt.gcn.store import MetaStore
+
+    settings = gcn_settings(width=args.oneoff_width)
+    instances = _instances(args.instances)
+    ns = sorted({len(i.positions) for i in instances})
+    t = time.perf_counter()
+    per_n = {n: meta_train(n, settings=settings, seed=0, episodes=args.u0).state for n in ns}
+    per_n_time = time.perf_counter() - t
+    t = time.perf_counter()
+    shared = meta_train(list(range(2, 201)), settings=settings, seed=0, episodes=args.u0 * 2).state
+    shared_time = time.perf_counter() - t
+    buckets = [(2, 50), (51, 100), (101, 150), (151, 200)]
+    t = time.perf_counter()
+    bucket_states = {b: meta_train(list(range(b[0], b[1] + 1)), settings=settings, seed=0, episodes=args.u0).state
+                     for b in buckets}
+    bucket_time = time.perf_counter() - t
+    pre = {n: pretrain(n, settings=settings, seed=0, episodes=args.u0).state for n in ns}
+    one = sum(t.numel() * t.element_size() for t in shared.values())
+    curves = {"per-n": [], "shared": [], "buckets": [], "pretrained": [], "random": []}
+    for i, inst in enumerate(instances):
+        n = len(inst.positions)
+        bucket = next(b for b in buckets if b[0] <= n <= b[1])
+        c = online_curves(inst.positions, meta_state=per_n[n], pretrained_state=pre[n], settings=settings, seed=i)
+        curves["per-n"].append(c["meta"])
+        curves["pretrained"].append(c["pretrained"])
+        curves["random"].append(c["random"])
+        curves["shared"].append(online_curves(inst.positions, meta_state=shared, pretrained_state=None,
+                                              settings=settings, seed=i)["meta"])
+        curves["buckets"].append(online_curves(inst.positions, meta_state=bucket_states[bucket], pretrained_state=None,
+                                               settings=settings, seed=i)["meta"])
+    out = {"width": settings.width, "U0": args.u0, "bytes_per_network": one,
+           "storage_bytes": {"per-n (n=2..200)": one * 199, "shared": one, "buckets": one * len(buckets)},
+           "training_s": {"per-n (only the instances' n)": per_n_time, "shared": shared_time, "buckets": bucket_time}}
+    for name, rows in curves.items():
+        arr = np.array(rows)
+        best = np.minimum.accumulate(arr, axis=1)
+        out[name] = {"mean_loss_by_episode": arr.mean(axis=0).tolist(), "mean_best_final": float(best[:, -1].mean()),
+                     "mean_initial": float(arr[:, 0].mean()),
+                     "connected_share": float(np.mean(best[:, -1] < settings.tau))}
+        print(f"[sharing] {name:11s} initial loss {out[name]['mean_initial']:8.1f}, best after M=50 "
+              f"{out[name]['mean_best_final']:8.1f} (J_s when < 1000), share with a connected best "
+              f"{out[name]['connected_share']:.2f}")
+    print(f"[sharing] storage at width {settings.width}: per network {one / 1e6:.2f} MB; per-n 199 networks "
+          f"{one * 199 / 1e6:.0f} MB, shared {one / 1e6:.2f} MB, 4 buckets {one * 4 / 1e6:.2f} MB")
+    return out
+
+
+SECTIONS = {"online": section_online, "widths": section_widths, "meta-time": section_meta_time,
+            "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--section", action="append", choices=sorted(SECTIONS))
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--instances", type=int, default=30)
+    parser.add_argument("--widths", type=int, nargs="+", default=[32, 64, 128, 256, 500])
+    parser.add_argument("--meta-widths", type=int, nargs="+", default=[500])
+    parser.add_argument("--oneoff-width", type=int, default=None, help="width for oneoff/surrogate/sharing (default: paper preset)")
+    parser.add_argument("--u0", type=int, default=400)
+    parser.add_argument("--surrogate-lrs", type=float, nargs="+", default=[1e-4])
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--json", default=None, help="also write the results here")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    if args.oneoff_width is None:
+        from usnet_opt.gcn.presets import DEFAULT_WIDTH
+
+        args.oneoff_width = DEFAULT_WIDTH
+    results = {}
+    for name in args.section or ["online"]:
+        results[name] = SECTIONS[name](args)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,994 @@
+"""The paper's figures (Sec. V), redrawn from stored campaign records only.
+
+Every drawing function takes the records of the result store
+(:meth:`usnet_opt.campaign.ResultStore.records`: dicts with ``experiment``, ``parameters``,
+``seed`` and the trial function's ``metrics``) and returns a :class:`matplotlib.figure.Figure`,
+or None when there is no record to draw. Bare metric dicts (what a trial function returns) are
+accepted too. Records of other experiments are ignored, so the whole store can be passed.
+
+Each figure also has a *measure* function that says in one line what the records show, next to
+what the paper reports (see :data:`FIGURES`). Values a trial stores as None -- a run that did not
+heal, a GCO that did not converge -- are never silently dropped: each caption says how they are
+counted.
+
+Figures are drawn on :class:`~matplotlib.figure.Figure` objects with the Agg canvas, never
+through :mod:`matplotlib.pyplot`, so rendering a report touches no global state and needs no
+display.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+__all__ = [
+    "FigureSpec",
+    "FIGURES",
+    "METHOD_LABELS",
+    "method_label",
+    "figure_png",
+    "figure_6",
+    "figure_7",
+    "figure_8",
+    "figure_9",
+    "figure_10",
+    "figure_11",
+    "figure_12",
+    "figure_13_14",
+    "figure_15_16",
+    "figure_17",
+    "figure_gaps",
+    "measure_6",
+    "measure_7",
+    "measure_8",
+    "measure_9",
+    "measure_10",
+    "measure_11",
+    "measure_12",
+    "measure_13_14",
+    "measure_15_16",
+    "measure_17",
+    "measure_gaps",
+    "DEFAULT_HORIZON",
+]
+
+#: Horizon T of the paper's simulations (Sec. V); used when a record does not carry its own.
+DEFAULT_HORIZON = 450
+
+#: Display names of the registered methods (the paper's spelling).
+METHOD_LABELS = {
+    "crmgc": "CR-MGC",
+    "crmgcm": "CR-MGCM",
+    "crmgcm-glob": "CR-MGCM_glob",
+    "gcn2017": "GCN-2017",
+    "hero": "HERO",
+    "sidr": "SIDR",
+    "csds": "CSDS",
+    "cen": "CEN",
+    "gco": "GCO",
+    "mst-socp": "MST-SOCP",
+    "misocp": "MISOCP",
+    "nlp": "NLP",
+}
+
+#: Methods drawn as dashed reference lines in Fig. 11 (ours, not compared in the paper).
+REFERENCE_METHODS = ("gco", "mst-socp")
+
+_ORDER = ("crmgc", "crmgcm-glob", "crmgcm", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp", "misocp", "nlp")
+_COLORS = {
+    "crmgc": "#d62728",
+    "crmgcm": "#d62728",
+    "crmgcm-glob": "#9467bd",
+    "gcn2017": "#1f77b4",
+    "hero": "#2ca02c",
+    "sidr": "#ff7f0e",
+    "csds": "#8c564b",
+    "cen": "#7f7f7f",
+    "gco": "#17becf",
+    "mst-socp": "#000000",
+    "misocp": "#bcbd22",
+    "nlp": "#e377c2",
+}
+
+
+def method_label(name: str) -> str:
+    """The paper's name of a registered method (the registry name itself when unknown)."""
+    return METHOD_LABELS.get(name, name)
+
+
+def _color(name: str, index: int = 0) -> str:
+    if name in _COLORS:
+        return _COLORS[name]
+    palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
+    return palette[index % len(palette)]
+
+
+def _method_order(names: Iterable[str]) -> list[str]:
+    names = set(names)
+    known = [name for name in _ORDER if name in names]
+    return known + sorted(names - set(known))
+
+
+# -- reading records ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Row:
+    """One ok record: its metrics and parameters (bare metric dicts get empty parameters)."""
+
+    metrics: Mapping[str, Any]
+    parameters: Mapping[str, Any]
+    seed: int | None
+
+
+def _rows(records: Iterable[Mapping[str, Any]] | None, experiment: str) -> list[_Row]:
+    """The ok records of ``experiment`` (records without an ``experiment`` field are kept)."""
+    out = []
+    for record in records or ():
+        if not isinstance(record, Mapping):
+            continue
+        if "metrics" in record or "experiment" in record:
+            if record.get("experiment", experiment) != experiment:
+                continue
+            if record.get("status", "ok") != "ok" or not isinstance(record.get("metrics"), Mapping):
+                continue
+            out.append(_Row(record["metrics"], record.get("parameters") or {}, record.get("seed")))
+        else:  # a bare metrics dict
+            out.append(_Row(record, {}, None))
+    return out
+
+
+def _number(value: Any) -> float | None:
+    """A finite float, or None (None, NaN, infinity, non-numbers)."""
+    if value is None or isinstance(value, bool):
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None
+
+
+def _destroyed(row: _Row) -> int | None:
+    for source in (row.metrics, row.parameters):
+        if source.get("destroyed") is not None:
+            return int(source["destroyed"])
+    n_remaining = row.metrics.get("n_remaining")
+    if n_remaining is not None:
+        return int(row.parameters.get("n_uavs", 200)) - int(n_remaining)
+    return None
+
+
+def _horizon(row: _Row) -> int:
+    return int(row.parameters.get("horizon", DEFAULT_HORIZON))
+
+
+def _js_steps(row: _Row) -> float:
+    """J_s in steps in the published script's convention; a run that did not heal counts as T."""
+    value = _number(row.metrics.get("J_s_script"))
+    if value is not None:
+        return value
+    steps = _number(row.metrics.get("steps_to_connect"))
+    return float(_horizon(row)) if steps is None else max(steps - 1.0, 0.0)
+
+
+def _mean(values: Iterable[float | None]) -> float | None:
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(finite)) if finite else None
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    if value != 0 and (abs(value) >= 10 ** (digits + 1) or abs(value) < 10 ** -(digits - 1)):
+        return f"{value:.{digits - 1}e}"
+    return f"{value:.{digits}g}"
+
+
+def _new_figure(rows: int = 1, cols: int = 1, *, width: float = 7.2, height: float = 3.4) -> tuple[Figure, np.ndarray]:
+    figure = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(figure)  # the Agg canvas: no display, no pyplot state
+    axes = figure.subplots(rows, cols, squeeze=False)
+    return figure, axes
+
+
+def figure_png(figure: Figure, *, dpi: int = 130) -> bytes:
+    """Render ``figure`` to PNG bytes (no metadata, so the same records give the same bytes)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi, metadata={"Software": None})
+    return buffer.getvalue()
+
+
+def _sweep(rows: Sequence[_Row], grid_name: str) -> dict[int | None, dict[float, list[tuple[float | None, float | None, str | None]]]]:
+    """destroyed -> grid value -> [(k*, L_max, reason)] for the GCO sweeps of Figs. 7 and 8."""
+    out: dict[int | None, dict[float, list]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        grid = row.metrics.get(grid_name) or []
+        k_star = row.metrics.get("k_star") or [None] * len(grid)
+        l_max = row.metrics.get("L_max_m") or [None] * len(grid)
+        reasons = row.metrics.get("reason") or [None] * len(grid)
+        for value, k, length, reason in zip(grid, k_star, l_max, reasons):
+            out[_destroyed(row)][float(value)].append((_number(k), _number(length), reason))
+    return out
+
+
+def _sorted_keys(mapping: Mapping[Any, Any]) -> list[Any]:
+    return sorted(mapping, key=lambda key: (key is None, key if key is not None else 0))
+
+
+# -- Fig. 6 ------------------------------------------------------------------------------------
+def _fig6_table(rows: Sequence[_Row]) -> dict[int | None, dict[float, list[float]]]:
+    table: dict[int | None, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        for c, clusters in zip(row.metrics.get("c_values") or [], row.metrics.get("clusters") or []):
+            if _number(clusters) is not None:
+                table[_destroyed(row)][float(c)].append(float(clusters))
+    return table
+
+
+def figure_6(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 6: mean number of clusters of the virtual RUAV graph versus c, per destroyed count.
+
+    The virtual distance is d_v = 120 + c (d_min - 120) with d_min from Algorithm 1; the paper's
+    claim is that the VRG becomes a CCN exactly at c = 1.
+    """
+    table = _fig6_table(_rows(records, "fig6"))
+    if not table:
+        return None
+    figure, axes = _new_figure(width=6.4, height=3.6)
+    ax = axes[0, 0]
+    for index, destroyed in enumerate(_sorted_keys(table)):
+        cs = sorted(table[destroyed])
+        runs = len(table[destroyed][cs[0]])
+        ax.plot(cs, [np.mean(table[destroyed][c]) for c in cs], marker="o", markersize=3.5,
+                color=_color("", index), label=f"{destroyed} destroyed ({runs} runs)")
+    ax.axvline(1.0, color="0.4", linestyle=":", linewidth=1)
+    ax.axhline(1.0, color="0.4", linestyle="--", linewidth=0.8)
+    ax.set_xlabel("c  (d_v = 120 + c (d_min - 120))")
+    ax.set_ylabel("mean number of VRG clusters")
+    ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return figure
+
+
+def measure_6(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: clusters at c = 0 and at c = 1, and whether every run is a CCN from c = 1 on."""
+    table = _fig6_table(_rows(records, "fig6"))
+    if not table:
+        return "No records."
+    parts, exact = [], True
+    for destroyed in _sorted_keys(table):
+        by_c = table[destroyed]
+        first = min(by_c)
+        at_one = by_c.get(1.0)
+        below = [c for c in by_c if c < 1.0 and np.mean(by_c[c]) <= 1.0]
+        above_ok = all(max(by_c[c]) == 1.0 for c in by_c if c >= 1.0)
+        if at_one is None or not above_ok or below:
+            exact = False
+        parts.append(
+            f"{destroyed} destroyed: {np.mean(by_c[first]):.3g} clusters at c = {first:g}, "
+            f"{'n/a' if at_one is None else f'{np.mean(at_one):.3g}'} at c = 1"
+        )
+    verdict = (
+        "every run is a CCN from c = 1 on and none is at a smaller c"
+        if exact
+        else "the CCN threshold is not exactly c = 1 in every run"
+    )
+    return "; ".join(parts) + f"; {verdict}."
+
+
+# -- Figs. 7 and 8 -----------------------------------------------------------------------------
+def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, grid_name: str, symbol: str) -> Figure | None:
+    sweep = _sweep(_rows(records, experiment), grid_name)
+    if not sweep:
+        return None
+    figure, axes = _new_figure(1, 3, width=9.6, height=3.3)
+    ax_k, ax_l, ax_share = axes[0]
+    all_values: dict[float, list] = defaultdict(list)
+    diverged_at: set[float] = set()
+    for index, destroyed in enumerate(_sorted_keys(sweep)):
+        grid = sorted(sweep[destroyed])
+        colour = _color("", index)
+        k_mean = [_mean(k for k, _, _ in sweep[destroyed][g]) for g in grid]
+        l_mean = [_mean(length for _, length, _ in sweep[destroyed][g]) for g in grid]
+        share = [100.0 * np.mean([k is None for k, _, _ in sweep[destroyed][g]]) for g in grid]
+        label = f"{destroyed} destroyed"
+        ax_k.plot(grid, [np.nan if v is None else v for v in k_mean], marker="o", markersize=3, color=colour, label=label)
+        ax_l.plot(grid, [np.nan if v is None else v for v in l_mean], marker="o", markersize=3, color=colour, label=label)
+        ax_share.plot(grid, share, marker="o", markersize=3, color=colour, label=label)
+        for g in grid:
+            all_values[g].extend(sweep[destroyed][g])
+            if any(reason == "diverged" for _, _, reason in sweep[destroyed][g]):
+                diverged_at.add(g)
+    for ax in (ax_k, ax_l, ax_share):
+        ax.set_xlabel(symbol)
+        ax.grid(alpha=0.3)
+        for g in sorted(diverged_at):
+            ax.axvline(g, color="#d62728", alpha=0.15, linewidth=6)
+    if diverged_at:
+        ax_share.plot(sorted(diverged_at), [102.0] * len(diverged_at), "x", color="#d62728", label="diverged (some run)")
+    ax_k.set_ylabel("mean k* (converged runs)")
+    ax_k.set_yscale("log")
+    ax_l.set_ylabel("mean L_max [m] (converged runs)")
+    ax_share.set_ylabel("runs not converged [%]")
+    ax_share.set_ylim(-3, 108)
+    ax_k.legend(fontsize=7)
+    ax_share.legend(fontsize=7)
+    return figure
+
+
+def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, grid_name: str, symbol: str) -> str:
+    sweep = _sweep(_rows(records, experiment), grid_name)
+    if not sweep:
+        return "No records."
+    pooled: dict[float, list] = defaultdict(list)
+    for by_value in sweep.values():
+        for g, values in by_value.items():
+            pooled[g].extend(values)
+    grid = sorted(pooled)
+    k_mean = {g: _mean(k for k, _, _ in pooled[g]) for g in grid}
+    l_mean = {g: _mean(length for _, length, _ in pooled[g]) for g in grid}
+    not_converged = {g: float(np.mean([k is None for k, _, _ in pooled[g]])) for g in grid}
+    diverged = [g for g in grid if any(reason == "diverged" for _, _, reason in pooled[g])]
+    l_best = [g for g in grid if l_mean[g] is not None]
+    best = min(l_best, key=lambda g: l_mean[g]) if l_best else None
+    total = sum(len(pooled[g]) for g in grid)
+    failed = sum(k is None for g in grid for k, _, _ in pooled[g])
+    text = (
+        f"Over all destroyed counts, mean k* goes from {_fmt(k_mean[grid[0]])} ({symbol} = {grid[0]:g}) to "
+        f"{_fmt(k_mean[grid[-1]])} ({symbol} = {grid[-1]:g}); mean L_max is smallest at {symbol} = "
+        f"{'n/a' if best is None else f'{best:g}'} ({_fmt(l_mean.get(best))} m); "
+        f"{failed} of {total} runs did not converge"
+    )
+    if failed:
+        worst = max(grid, key=lambda g: not_converged[g])
+        text += f" (most at {symbol} = {worst:g}: {100 * not_converged[worst]:.0f}%)"
+    text += "; divergence seen at " + (f"{symbol} = " + ", ".join(f"{g:g}" for g in diverged) if diverged else "no value") + "."
+    return text
+
+
+def figure_7(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 7: mean k* and mean L_max of the GCO versus eta (epsilon = 1), and the share of runs
+    that did not converge. Means are over converged runs only."""
+    return _gco_sweep_figure(records, "fig7", "eta_values", "eta")
+
+
+def measure_7(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: k* trend, the eta minimising mean L_max, non-converged runs."""
+    return _gco_sweep_measure(records, "fig7", "eta_values", "eta")
+
+
+def figure_8(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 8: mean k* and mean L_max of the GCO versus epsilon (eta = 0.3); values of epsilon at
+    which some run diverged are shaded red and marked with a cross."""
+    figure = _gco_sweep_figure(records, "fig8", "epsilon_values", "epsilon")
+    if figure is not None:
+        for ax in figure.axes:
+            ax.axvline(1.0, color="0.3", linestyle=":", linewidth=1)
+    return figure
+
+
+def measure_8(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: k* trend, the epsilon minimising mean L_max, where the GCO diverged."""
+    return _gco_sweep_measure(records, "fig8", "epsilon_values", "epsilon")
+
+
+# -- Fig. 9 ------------------------------------------------------------------------------------
+def _curves(rows: Sequence[_Row], name: str) -> dict[int | None, list[float]]:
+    out = {}
+    for row in rows:
+        values = [_number(v) for v in row.metrics.get(name) or []]
+        n = row.metrics.get("n", row.parameters.get("n"))
+        out[None if n is None else int(n)] = [np.nan if v is None else v for v in values]
+    return out
+
+
+def _stack_mean(curves: Iterable[Sequence[float]]) -> np.ndarray:
+    curves = [np.asarray(c, dtype=float) for c in curves if len(c)]
+    if not curves:
+        return np.array([])
+    length = min(len(c) for c in curves)
+    return np.nanmean(np.vstack([c[:length] for c in curves]), axis=0)
+
+
+def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 9: meta-learning loss per episode of the n-th mGCN, support and query sets; the
+    black line is the mean over the mGCNs stored (over the common number of episodes)."""
+    rows = _rows(records, "fig9")
+    if not rows:
+        return None
+    figure, axes = _new_figure(1, 2, width=8.4, height=3.3)
+    for ax, name, title in zip(axes[0], ("support_loss", "query_loss"), ("support set", "query set")):
+        curves = _curves(rows, name)
+        for index, n in enumerate(_sorted_keys(curves)):
+            ax.plot(np.arange(1, len(curves[n]) + 1), curves[n], color=_color("", index), alpha=0.7, linewidth=1, label=f"n = {n}")
+        mean = _stack_mean(curves.values())
+        if mean.size and len(curves) > 1:
+            ax.plot(np.arange(1, mean.size + 1), mean, color="black", linewidth=2, label="mean over n")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("meta episode")
+        ax.set_ylabel("loss")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return figure
+
+
+def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: first and last mean query (and support) loss over the mGCNs."""
+    rows = _rows(records, "fig9")
+    if not rows:
+        return "No records."
+    query = _stack_mean(_curves(rows, "query_loss").values())
+    support = _stack_mean(_curves(rows, "support_loss").values())
+    ns = sorted(int(n) for n in _curves(rows, "query_loss") if n is not None)
+    if not query.size:
+        return "Records hold no loss values."
+    change = "drops" if query[-1] < query[0] else "does not drop"
+    return (
+        f"Mean query loss over n = {', '.join(map(str, ns))} {change}: {_fmt(query[0])} at episode 1, "
+        f"{_fmt(query[-1])} at episode {query.size}"
+        + (f"; support loss {_fmt(support[0])} -> {_fmt(support[-1])}" if support.size else "")
+        + "."
+    )
+
+
+# -- Fig. 10 -----------------------------------------------------------------------------------
+_INITS = (("meta", "meta parameters"), ("pretrained", "pre-trained parameters"), ("random", "random parameters"))
+
+
+def _online(rows: Sequence[_Row]) -> dict[str, list[list[float]]]:
+    out: dict[str, list[list[float]]] = {}
+    for key, _ in _INITS:
+        curves = []
+        for row in rows:
+            values = row.metrics.get(key)
+            if values:
+                curves.append([np.nan if _number(v) is None else float(v) for v in values])
+        if curves:
+            out[key] = curves
+    return out
+
+
+def figure_10(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 10: on-line loss per episode from meta, pre-trained and random parameters (mean over
+    the stored instances, band from the smallest to the largest)."""
+    online = _online(_rows(records, "fig10"))
+    if not online:
+        return None
+    figure, axes = _new_figure(width=6.4, height=3.6)
+    ax = axes[0, 0]
+    colours = {"meta": "#d62728", "pretrained": "#1f77b4", "random": "#7f7f7f"}
+    for key, label in _INITS:
+        if key not in online:
+            continue
+        length = min(len(c) for c in online[key])
+        stack = np.vstack([c[:length] for c in online[key]])
+        episodes = np.arange(length)
+        ax.plot(episodes, np.nanmean(stack, axis=0), color=colours[key], label=f"{label} ({stack.shape[0]} runs)")
+        if stack.shape[0] > 1:
+            ax.fill_between(episodes, np.nanmin(stack, axis=0), np.nanmax(stack, axis=0), color=colours[key], alpha=0.15)
+    ax.set_xlabel("on-line episode")
+    ax.set_ylabel("loss")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return figure
+
+
+def measure_10(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: start and end of the mean curve of each initialisation, and which ends lowest."""
+    online = _online(_rows(records, "fig10"))
+    if not online:
+        return "No records."
+    parts, ends = [], {}
+    for key, _ in _INITS:
+        if key in online:
+            mean = _stack_mean(online[key])
+            ends[key] = mean[-1]
+            parts.append(f"{key} {_fmt(mean[0])} -> {_fmt(mean[-1])}")
+    lowest = min(ends, key=lambda k: ends[k])
+    start_lowest = min(online, key=lambda k: _stack_mean(online[k])[0])
+    return (
+        "Mean on-line loss, first -> last episode: " + ", ".join(parts)
+        + f"; lowest start: {start_lowest}; lowest end: {lowest}."
+    )
+
+
+# -- Fig. 11 -----------------------------------------------------------------------------------
+def _fig11_table(rows: Sequence[_Row]) -> dict[str, dict[int | None, list[_Row]]]:
+    table: dict[str, dict[int | None, list[_Row]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        method = row.metrics.get("method", row.parameters.get("method"))
+        table[str(method)][_destroyed(row)].append(row)
+    return table
+
+
+def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 11: mean J_s versus the number of destroyed UAVs per method with a min-max band.
+
+    Left, J_s in time steps in the published script's convention (a run that did not heal within
+    the horizon counts as T = 450); right, J_s in metres (the largest displacement at the moment
+    of connection; runs that did not heal have none and are left out of that mean). GCO and
+    MST-SOCP are ours, drawn dashed as reference lines.
+    """
+    table = _fig11_table(_rows(records, "fig11"))
+    if not table:
+        return None
+    figure, axes = _new_figure(1, 2, width=9.6, height=3.8)
+    ax_steps, ax_m = axes[0]
+    for index, method in enumerate(_method_order(table)):
+        counts = [k for k in _sorted_keys(table[method]) if k is not None]
+        if not counts:
+            continue
+        reference = method in REFERENCE_METHODS
+        style = {"color": _color(method, index), "linestyle": "--" if reference else "-", "marker": "" if reference else "o",
+                 "markersize": 3, "linewidth": 1.2 if reference else 1.6}
+        label = method_label(method) + (" (reference)" if reference else "")
+        steps = [[_js_steps(row) for row in table[method][k]] for k in counts]
+        ax_steps.plot(counts, [np.mean(s) for s in steps], label=label, **style)
+        metres = [[_number(row.metrics.get("max_displacement_m")) for row in table[method][k]] for k in counts]
+        m_mean = [_mean(m) for m in metres]
+        ax_m.plot(counts, [np.nan if v is None else v for v in m_mean], label=label, **style)
+        if not reference:
+            ax_steps.fill_between(counts, [min(s) for s in steps], [max(s) for s in steps], color=style["color"], alpha=0.12)
+            lows = [min((v for v in m if v is not None), default=np.nan) for m in metres]
+            highs = [max((v for v in m if v is not None), default=np.nan) for m in metres]
+            ax_m.fill_between(counts, lows, highs, color=style["color"], alpha=0.12)
+    ax_steps.set_ylabel("mean J_s [time steps]")
+    ax_m.set_ylabel("mean J_s [m] (largest displacement)")
+    for ax in (ax_steps, ax_m):
+        ax.set_xlabel("destroyed UAVs")
+        ax.grid(alpha=0.3)
+    ax_steps.set_yscale("symlog", linthresh=10)
+    ax_steps.legend(fontsize=7, ncol=2)
+    return figure
+
+
+def _js_means(rows: Sequence[_Row]) -> dict[str, dict[int, float]]:
+    table = _fig11_table(rows)
+    return {
+        method: {k: float(np.mean([_js_steps(row) for row in by_k[k]])) for k in by_k if k is not None}
+        for method, by_k in table.items()
+    }
+
+
+def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: mean J_s per method at the smallest and largest count; is CR-MGC lowest everywhere?"""
+    rows = _rows(records, "fig11")
+    means = _js_means(rows)
+    if not means:
+        return "No records."
+    compared = {m: v for m, v in means.items() if m not in REFERENCE_METHODS}
+    counts = sorted({k for by_k in compared.values() for k in by_k})
+    if not counts:
+        return "Records carry no destroyed count."
+    low, high = counts[0], counts[-1]
+
+    def at(k: int) -> str:
+        return ", ".join(f"{method_label(m)} {_fmt(compared[m][k])}" for m in _method_order(compared) if k in compared[m])
+
+    text = f"Mean J_s [steps] at {low} destroyed: {at(low)}; at {high} destroyed: {at(high)}. "
+    if "crmgc" in compared:
+        losses = [
+            k for k in counts
+            if k in compared["crmgc"] and any(m != "crmgc" and k in v and v[k] < compared["crmgc"][k] for m, v in compared.items())
+        ]
+        ties = [
+            k for k in counts
+            if k in compared["crmgc"] and k not in losses
+            and any(m != "crmgc" and k in v and v[k] == compared["crmgc"][k] for m, v in compared.items())
+        ]
+        if not losses:
+            text += "CR-MGC is lowest at every count" + (f" (tied at {', '.join(map(str, ties))})" if ties else "") + "."
+        else:
+            text += f"CR-MGC is NOT lowest at {len(losses)} of {len(counts)} counts ({', '.join(map(str, losses))})."
+    not_healed = sum(1 for row in rows if row.metrics.get("healed") is False)
+    text += f" {not_healed} of {len(rows)} runs did not heal within the horizon (counted as T)."
+    return text
+
+
+# -- Fig. 12 -----------------------------------------------------------------------------------
+def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 12: one destruction. (a) RUAV clusters after the UED (x-y, one colour per cluster);
+    (b) GCO iterates X^k moving the RUAVs towards their centre; (c) CR-MGC straight flights from
+    start to target; (d) clusters versus time steps for every method."""
+    rows = _rows(records, "fig12")
+    if not rows:
+        return None
+    metrics = rows[0].metrics
+    figure, axes = _new_figure(2, 2, width=9.0, height=8.0)
+    (ax_a, ax_b), (ax_c, ax_d) = axes
+    remaining = np.asarray(metrics.get("remaining") or np.zeros((0, 3)), dtype=float).reshape(-1, 3)
+    labels = np.asarray(metrics.get("labels") or np.zeros(len(remaining)), dtype=int)
+    ax_a.scatter(remaining[:, 0], remaining[:, 1], c=labels, cmap="tab20", s=14, edgecolors="none")
+    ax_a.set_title(f"(a) {metrics.get('clusters_at_start', len(set(labels.tolist())))} RUAV clusters after the UED", fontsize=9)
+    frames = [np.asarray(f, dtype=float).reshape(-1, 3) for f in metrics.get("gco_positions") or []]
+    frame_ids = metrics.get("gco_frames") or list(range(len(frames)))
+    if frames:
+        stack = np.stack(frames)
+        for i in range(stack.shape[1]):
+            ax_b.plot(stack[:, i, 0], stack[:, i, 1], color="0.7", linewidth=0.5, zorder=1)
+        shades = np.linspace(0.25, 1.0, len(frames))
+        for shade, frame, k in zip(shades, frames, frame_ids):
+            ax_b.scatter(frame[:, 0], frame[:, 1], s=8, color=(0.12, 0.47, 0.71, float(shade)), edgecolors="none",
+                         label=f"k = {k}", zorder=2)
+        ax_b.legend(fontsize=6, loc="best")
+    ax_b.set_title(f"(b) GCO iterates (k* = {metrics.get('gco_k_star')})", fontsize=9)
+    targets = metrics.get("targets")
+    method = metrics.get("trajectory_method", "crmgc")
+    if targets is not None and len(remaining):
+        targets = np.asarray(targets, dtype=float).reshape(-1, 3)
+        for start, end in zip(remaining, targets):
+            ax_c.annotate("", xy=(end[0], end[1]), xytext=(start[0], start[1]),
+                          arrowprops={"arrowstyle": "->", "color": "#d62728", "linewidth": 0.6})
+        ax_c.scatter(remaining[:, 0], remaining[:, 1], s=8, color="0.5", label="start")
+        ax_c.scatter(targets[:, 0], targets[:, 1], s=8, color="#d62728", label="target")
+        ax_c.legend(fontsize=7)
+        largest = float(np.linalg.norm(targets - remaining, axis=1).max())
+        ax_c.set_title(f"(c) {method_label(method)} flights (largest {largest:.0f} m)", fontsize=9)
+    else:
+        ax_c.text(0.5, 0.5, f"no {method_label(method)} plan stored", ha="center", va="center", transform=ax_c.transAxes)
+        ax_c.set_title(f"(c) {method_label(method)} flights", fontsize=9)
+    for ax in (ax_a, ax_b, ax_c):
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.2)
+    traces = metrics.get("traces") or {}
+    for index, name in enumerate(_method_order(traces)):
+        clusters = traces[name].get("clusters") or []
+        ax_d.step(np.arange(len(clusters)), clusters, where="post", color=_color(name, index),
+                  linestyle="--" if name in REFERENCE_METHODS else "-", label=method_label(name), linewidth=1.2)
+    ax_d.set_xscale("symlog", linthresh=10)
+    ax_d.set_xlabel("time step")
+    ax_d.set_ylabel("clusters")
+    ax_d.set_title("(d) clusters versus time", fontsize=9)
+    ax_d.grid(alpha=0.3)
+    if traces:
+        ax_d.legend(fontsize=7)
+    return figure
+
+
+def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: clusters after the UED, the planned method's largest displacement, who connects first."""
+    rows = _rows(records, "fig12")
+    if not rows:
+        return "No records."
+    metrics = rows[0].metrics
+    traces = metrics.get("traces") or {}
+    method = metrics.get("trajectory_method", "crmgc")
+    trace = traces.get(method, {})
+    steps = {name: t.get("steps_to_connect") for name, t in traces.items()}
+    healed = {name: s for name, s in steps.items() if s is not None}
+    text = f"{metrics.get('clusters_at_start')} clusters after the UED; GCO k* = {metrics.get('gco_k_star')}; "
+    text += f"{method_label(method)} largest displacement {_fmt(_number(trace.get('max_displacement_m')))} m"
+    text += f", connected at step {trace.get('steps_to_connect', 'n/a') if trace.get('steps_to_connect') is not None else 'never (not healed)'}"
+    if healed:
+        first = min(healed.values())
+        winners = [method_label(n) for n, s in healed.items() if s == first]
+        text += f"; first to connect: {', '.join(winners)} (step {first})"
+    unhealed = sorted(method_label(n) for n, s in steps.items() if s is None)
+    if unhealed:
+        text += f"; not healed within the horizon: {', '.join(unhealed)}"
+    return text + "."
+
+
+# -- Figs. 13-16 -------------------------------------------------------------------------------
+def _general_rows(records: Iterable[Mapping[str, Any]]) -> list[_Row]:
+    return _rows(records, "fig15_16")
+
+
+def _information(row: _Row) -> str:
+    return str(row.metrics.get("information", row.parameters.get("information", "global")))
+
+
+def _scenario(row: _Row) -> str:
+    return str(row.metrics.get("scenario", row.parameters.get("scenario")))
+
+
+def _shown_scenario(rows: Sequence[_Row]) -> str | None:
+    scenarios = sorted({_scenario(row) for row in rows})
+    if not scenarios:
+        return None
+    return "general-01" if "general-01" in scenarios else scenarios[0]
+
+
+def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Figs. 13-14: clusters versus time steps under one general UED (general-01 when stored)
+    for every method, with global information (left, Fig. 13) and with the monitoring mechanism
+    (right, Fig. 14)."""
+    rows = _general_rows(records)
+    scenario = _shown_scenario(rows)
+    if scenario is None:
+        return None
+    figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
+    for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
+        chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
+        by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
+        for index, method in enumerate(_method_order(by_method)):
+            clusters = by_method[method].metrics.get("clusters") or []
+            ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=method_label(method), linewidth=1.1)
+        ax.set_title(f"{title} ({scenario})", fontsize=9)
+        ax.set_xlabel("time step")
+        ax.set_ylabel("clusters")
+        ax.grid(alpha=0.3)
+        if by_method:
+            ax.legend(fontsize=7)
+        else:
+            ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)
+    return figure
+
+
+def measure_13_14(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: per information, which methods spend the most steps connected in the shown scenario."""
+    rows = _general_rows(records)
+    scenario = _shown_scenario(rows)
+    if scenario is None:
+        return "No records."
+    parts = []
+    for information in ("global", "monitoring"):
+        chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
+        if not chosen:
+            parts.append(f"{information}: no records")
+            continue
+        connected = {
+            str(row.metrics.get("method", row.parameters.get("method"))): sum(1 for c in (row.metrics.get("clusters") or [])[1:] if c == 1)
+            for row in chosen
+        }
+        ordered = sorted(connected.items(), key=lambda item: -item[1])
+        parts.append(f"{information}: " + ", ".join(f"{method_label(m)} {s}" for m, s in ordered))
+    return f"Steps with one cluster in {scenario} (most first) -- " + "; ".join(parts) + "."
+
+
+def _jc_values(rows: Sequence[_Row]) -> dict[str, dict[str, list[float]]]:
+    out: dict[str, dict[str, list[float]]] = {"global": defaultdict(list), "monitoring": defaultdict(list)}
+    for row in rows:
+        value = _number(row.metrics.get("J_c"))
+        if value is not None:
+            out.setdefault(_information(row), defaultdict(list))[str(row.metrics.get("method", row.parameters.get("method")))].append(value)
+    return out
+
+
+def figure_15_16(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Figs. 15-16: box plots over the general-UED scenarios of J_c^G (global information, left)
+    and J_c (monitoring mechanism, right) per method; the white diamond is the mean, the dots
+    the scenarios."""
+    values = _jc_values(_general_rows(records))
+    if not any(values.values()):
+        return None
+    figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
+    for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 15: J_c^G, global information", "Fig. 16: J_c, monitoring mechanism")):
+        by_method = values.get(information, {})
+        methods = _method_order(by_method)
+        if methods:
+            data = [by_method[m] for m in methods]
+            ax.boxplot(data, showmeans=True, meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black"})
+            ax.set_xticks(range(1, len(methods) + 1), [method_label(m) for m in methods], rotation=30, fontsize=8)
+            rng = np.random.default_rng(0)  # fixed jitter: the same records give the same picture
+            for position, (method, points) in enumerate(zip(methods, data), start=1):
+                ax.scatter(position + rng.uniform(-0.12, 0.12, len(points)), points, s=9, color=_color(method), alpha=0.7, zorder=3)
+        else:
+            ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel("connected time step ratio")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3, axis="y")
+    return figure
+
+
+def measure_15_16(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: mean J_c^G and J_c per method and J_c(CR-MGCM) / J_c^G(CR-MGCM_glob)."""
+    values = _jc_values(_general_rows(records))
+    if not any(values.values()):
+        return "No records."
+    parts = []
+    for information, symbol in (("global", "J_c^G"), ("monitoring", "J_c")):
+        by_method = values.get(information, {})
+        if by_method:
+            means = {m: float(np.mean(v)) for m, v in by_method.items()}
+            best = max(means, key=means.get)
+            parts.append(
+                f"mean {symbol}: " + ", ".join(f"{method_label(m)} {means[m]:.3f}" for m in _method_order(means))
+                + f" (largest: {method_label(best)})"
+            )
+    glob = values.get("global", {}).get("crmgcm-glob")
+    mon = values.get("monitoring", {}).get("crmgcm")
+    if glob and mon:
+        g, m = float(np.mean(glob)), float(np.mean(mon))
+        parts.append(
+            f"J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) = {m:.3f} / {g:.3f} = " + (f"{100 * m / g:.1f}%" if g > 0 else "undefined (J_c^G = 0)")
+        )
+    return "; ".join(parts) + "."
+
+
+# -- Fig. 17 -----------------------------------------------------------------------------------
+def _online_times(records: Iterable[Mapping[str, Any]]) -> dict[str, list[float]]:
+    records = list(records or ())
+    out: dict[str, list[float]] = defaultdict(list)
+    for row in _rows(records, "fig11"):
+        value = _number(row.metrics.get("online_time_per_step_s"))
+        if value is not None:
+            out[str(row.metrics.get("method", row.parameters.get("method")))].append(value)
+    for row in _general_rows(records):
+        method = str(row.metrics.get("method", row.parameters.get("method")))
+        value = _number(row.metrics.get("online_time_per_step_s"))
+        if method in ("crmgcm", "crmgcm-glob") and value is not None:
+            out[method].append(value)  # the paper's Fig. 17 notes their time equals CR-MGC's
+    return out
+
+
+def figure_17(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 17: mean on-line execution time per time step of each method (log scale; whiskers
+    from the smallest to the largest run). One-off UED runs of Fig. 11; CR-MGCM and CR-MGCM_glob
+    from the general-UED runs."""
+    times = _online_times(records)
+    if not times:
+        return None
+    methods = _method_order(times)
+    figure, axes = _new_figure(width=7.2, height=3.6)
+    ax = axes[0, 0]
+    means = [float(np.mean(times[m])) for m in methods]
+    lows = [m - min(times[name]) for m, name in zip(means, methods)]
+    highs = [max(times[name]) - m for m, name in zip(means, methods)]
+    bars = ax.bar(range(len(methods)), means, color=[_color(m, i) for i, m in enumerate(methods)],
+                  yerr=[lows, highs], capsize=3, ecolor="0.3")
+    for bar, method in zip(bars, methods):
+        if method in REFERENCE_METHODS:
+            bar.set_hatch("//")
+            bar.set_alpha(0.6)
+    ax.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=30, fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("on-line time per step [s]")
+    ax.grid(alpha=0.3, axis="y", which="both")
+    return figure
+
+
+def measure_17(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: mean on-line time per step per method and CR-MGC's ratio to the others."""
+    times = _online_times(records)
+    if not times:
+        return "No records."
+    means = {m: float(np.mean(v)) for m, v in times.items()}
+    text = "Mean on-line time per step: " + ", ".join(f"{method_label(m)} {_fmt(means[m])} s" for m in _method_order(means))
+    if "crmgc" in means and means["crmgc"] > 0:
+        ratios = [f"{method_label(m)} x{means[m] / means['crmgc']:.2g}" for m in _method_order(means) if m != "crmgc"]
+        text += "; relative to CR-MGC: " + ", ".join(ratios)
+    return text + "."
+
+
+# -- gap study ---------------------------------------------------------------------------------
+def _gap_rows(records: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for row in _rows(records, "gaps"):
+        for entry in row.metrics.get("rows") or []:
+            if isinstance(entry, Mapping):
+                out.append(dict(entry))
+    return out
+
+
+def figure_gaps(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Optimality gaps (ours): per planner, the ratio of its J_s [m] to the best certified lower
+    bound (left) and its gap to the best known plan (right), over the stored instances. Plans
+    that are not connected have no ratio; their count is written under each box."""
+    rows = _gap_rows(records)
+    if not rows:
+        return None
+    planners = _method_order({str(r.get("planner")) for r in rows})
+    figure, axes = _new_figure(1, 2, width=9.6, height=3.8)
+    for ax, field, ylabel in zip(axes[0], ("ratio_to_bound", "gap_to_best"), ("J_s / certified lower bound", "gap to best known plan [%]")):
+        data, missing = [], []
+        for planner in planners:
+            values = [_number(r.get(field)) for r in rows if str(r.get("planner")) == planner]
+            finite = [v for v in values if v is not None]
+            if field == "gap_to_best":
+                finite = [100.0 * v for v in finite]
+            data.append(finite if finite else [np.nan])
+            missing.append(len(values) - len(finite))
+        ax.boxplot(data, showmeans=True, meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black"})
+        labels = [f"{method_label(p)}\n({m} n/a)" if m else method_label(p) for p, m in zip(planners, missing)]
+        ax.set_xticks(range(1, len(planners) + 1), labels, rotation=30, fontsize=7)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3, axis="y")
+        if field == "ratio_to_bound":
+            ax.axhline(1.0, color="0.3", linestyle=":", linewidth=1)
+    return figure
+
+
+def measure_gaps(records: Iterable[Mapping[str, Any]]) -> str:
+    """One line: median ratio to the bound per planner and who found the best known plans."""
+    rows = _gap_rows(records)
+    if not rows:
+        return "No records."
+    planners = _method_order({str(r.get("planner")) for r in rows})
+    medians = []
+    for planner in planners:
+        values = [_number(r.get("ratio_to_bound")) for r in rows if str(r.get("planner")) == planner]
+        finite = [v for v in values if v is not None]
+        medians.append(f"{method_label(planner)} {_fmt(float(np.median(finite))) if finite else 'n/a'}")
+    best_by: dict[str, int] = defaultdict(int)
+    instances = 0
+    for row in _rows(records, "gaps"):
+        entries = row.metrics.get("rows") or []
+        if entries:
+            instances += 1
+            best_by[str(entries[0].get("best_known_by"))] += 1
+    best = ", ".join(f"{method_label(p)} {c}" for p, c in sorted(best_by.items(), key=lambda item: -item[1]))
+    return f"Median J_s / bound: {', '.join(medians)}; best known plan of the {instances} instances found by: {best}."
+
+
+# -- the catalogue -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure of the report.
+
+    Attributes
+    ----------
+    key : str
+        Identifier (HTML anchor), e.g. ``"fig11"``.
+    label : str
+        The paper's figure number, e.g. ``"Fig. 11"``.
+    title : str
+        Short title.
+    experiments : tuple of str
+        Store experiments the figure reads.
+    spec_name : str
+        Name of the :class:`validation.experiments.ExperimentSpec` whose ``paper_says`` applies.
+    draw : callable
+        ``draw(records) -> Figure | None``.
+    measure : callable
+        ``measure(records) -> str``: what the records show, in one line.
+    caption : str
+        How the figure is drawn, including how missing values (None) are counted.
+    """
+
+    key: str
+    label: str
+    title: str
+    experiments: tuple[str, ...]
+    spec_name: str
+    draw: Callable[[Iterable[Mapping[str, Any]]], Figure | None]
+    measure: Callable[[Iterable[Mapping[str, Any]]], str]
+    caption: str
+
+
+FIGURES: tuple[FigureSpec, ...] = (
+    FigureSpec("fig6", "Fig. 6", "Clusters of the virtual RUAV graph versus c", ("fig6",), "fig6", figure_6, measure_6,
+               "Mean number of clusters of the VRG with d_v = 120 + c (d_min - 120), d_min from Algorithm 1, one line per "
+               "destroyed count (log scale). Dotted: c = 1; dashed: one cluster."),
+    FigureSpec("fig7", "Fig. 7", "GCO: k* and L_max versus eta (epsilon = 1)", ("fig7",), "fig7", figure_7, measure_7,
+               "Means of k* and L_max are taken over converged runs only (a run that hit the iteration bound or diverged "
+               "has k* = L_max = None); the right panel gives the share of runs that did not converge."),
+    FigureSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)", ("fig8",), "fig8", figure_8, measure_8,
+               "As Fig. 7. Values of epsilon at which some run diverged are shaded red (crosses in the right panel); the "
+               "dotted line is the theoretical bound epsilon = 1."),
+    FigureSpec("fig9", "Fig. 9", "Meta-learning loss of the mGCNs", ("fig9",), "fig9", figure_9, measure_9,
+               "Loss per meta episode of each stored mGCN (support and query sets); black: mean over the stored n."),
+    FigureSpec("fig10", "Fig. 10", "On-line loss from meta, pre-trained and random parameters", ("fig10",), "fig10", figure_10, measure_10,
+               "Mean over the stored instances of the on-line loss per episode; bands from the smallest to the largest run."),
+    FigureSpec("fig11", "Fig. 11", "J_s versus the number of destroyed UAVs", ("fig11",), "fig11", figure_11, measure_11,
+               "Left: J_s in time steps in the published script's convention (steps to connect - 1); a run that did not heal "
+               "within the horizon counts as T = 450, as the paper's script does (symmetric log scale). Right: J_s in metres "
+               "(largest displacement when the network reconnects); runs that did not heal have no value and are left out of "
+               "that mean. Bands: min-max over the runs. GCO and MST-SOCP (dashed) are our reference lines, not in the paper."),
+    FigureSpec("fig12", "Fig. 12", "One destruction of 100 UAVs", ("fig12",), "fig12", figure_12, measure_12,
+               "(a) RUAV clusters (x-y projection); (b) GCO iterates, light grey: paths of each RUAV; (c) straight flights "
+               "start -> target of the planned method; (d) clusters per time step of every method (symmetric log time axis)."),
+    FigureSpec("fig13_14", "Figs. 13-14", "General UED: clusters versus time", ("fig15_16",), "fig15_16", figure_13_14, measure_13_14,
+               "Clusters per time step of each method under one general UED (general-01 when stored), with global information "
+               "(Fig. 13, CR-MGCM_glob) and with the monitoring mechanism (Fig. 14, CR-MGCM)."),
+    FigureSpec("fig15_16", "Figs. 15-16", "General UEDs: connected time step ratio", ("fig15_16",), "fig15_16", figure_15_16, measure_15_16,
+               "Box plots over the stored scenarios (whiskers 1.5 IQR, diamond: mean, dots: scenarios) of J_c^G (global "
+               "information) and J_c (monitoring mechanism)."),
+    FigureSpec("fig17", "Fig. 17", "On-line execution time per step", ("fig11", "fig15_16"), "fig11", figure_17, measure_17,
+               "Mean on-line time per time step (log scale; whiskers: min-max) from the one-off runs of Fig. 11; CR-MGCM and "
+               "CR-MGCM_glob from the general-UED runs. Hatched: our reference methods. Times are of this machine."),
+    FigureSpec("gaps", "Gap study (ours)", "Optimality gaps against certified bounds", ("gaps",), "gaps", figure_gaps, measure_gaps,
+               "Per planner, over the stored instances: J_s [m] divided by the best certified lower bound (>= 1 for any "
+               "connected plan), and the gap to the best known plan. Plans that are not connected have no ratio (n/a)."),
+)

@@ -1,0 +1,507 @@
+"""Exact mixed-integer SOCP of problem P1 (eq. optimization_single), built with cvxpy, solved by SCIP.
+
+Model (threshold link of range R; the CLEC of eq. (CL) through its range, see below)::
+
+    min t
+    s.t. ||x_i - p_i|| <= t                                  every UAV i
+         ||x_i - x_j|| <= R' + M_ij (1 - y_ij)                every candidate pair (i, j)
+         sum y = n - 1,  sum_{j} y_ij >= 1                    (spanning-tree size, no isolated UAV)
+         f_a >= 0,  f_a <= (n - 1) y_e(a)                    arcs a of both directions
+         out-flow - in-flow = n - 1 at UAV 0, = -1 elsewhere  (single-commodity flow)
+         LB <= t <= U,  y binary
+
+The flow sends one unit from UAV 0 to every other UAV along arcs of chosen pairs only, so the
+chosen pairs connect all UAVs; with n - 1 of them they form a spanning tree, and any connected
+final network contains one, so the model is exact for P1 with the links "distance <= R'".
+(For a CLEC link model, R is the model's ``range``: the CLEC holds at every distance in
+(0, range], so a plan whose tree links are within the range is connected under the CLEC.)
+
+Use of the bounds (:mod:`solvers.bounds` and :mod:`solvers.tree_socp`):
+
+* U is the J_s of the improved tree-SOCP plan, LB the best certified lower bound;
+* pruning: a pair with ||p_i - p_j|| > R + 2U cannot be linked by any plan with t <= U
+  (||x_i - x_j|| >= ||p_i - p_j|| - 2t > R), so it is left out;
+* big-M: ||x_i - x_j|| <= ||p_i - p_j|| + 2t <= d_ij + 2U, so M_ij = d_ij + 2U - R' makes the
+  constraint void when y_ij = 0 and is the tightest such constant;
+* the tree-SOCP plan is handed to SCIP as a starting solution.
+
+cvxpy 1.9's SCIP interface builds the SCIP model inside ``solve_via_data`` without a way to add
+a starting solution, and maps SCIP's ``timelimit`` to ``OPTIMAL_INACCURATE`` (which cvxpy
+users read as optimal). So the problem is compiled by cvxpy (``Problem.get_problem_data``) and
+its conic data are loaded into PySCIPOpt here exactly as cvxpy's interface does it (one
+auxiliary variable per cone entry, ``sum s_k^2 <= s_0^2``); the time limit, the starting
+solution, SCIP's status, primal and dual bounds and gap are then read from PySCIPOpt directly,
+and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
+
+Tolerance: R' = :func:`solvers.tree_socp.shrunk_range` (R), and the chosen tree is re-solved
+by the tree SOCP ("polished") so that the returned plan passes the exact connectivity re-check;
+the better of the polished and the raw SCIP plan is returned.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+from scipy.spatial.distance import pdist
+
+from usnet_opt._validation import as_positions, check_in_range, check_positive
+from usnet_opt.errors import InvalidParameterError, SolverError, SolverUnavailableError, TooFewUAVsError
+from usnet_opt.errors import parameter_message
+from usnet_opt.graph import is_connected
+from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+
+from solvers.result import OPTIMALITY_GAP, SolverResult, Status, finalize, relative_gap
+from solvers.tree_socp import connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
+
+__all__ = ["candidate_pairs", "build_misocp", "warm_start_vector", "solve_misocp"]
+
+
+def candidate_pairs(
+    positions: np.ndarray, *, link_range: float, upper_bound: float, prune: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i < j) that a plan with J_s <= ``upper_bound`` could link, and their distances.
+
+    With ``prune`` only pairs with d_ij <= R + 2U are kept (module doc); a relative slack of
+    1e-9 keeps the pairs of the warm-start tree whose links are tight.
+    """
+    n = positions.shape[0]
+    rows, cols = np.triu_indices(n, k=1)
+    distances = pdist(positions)
+    keep = np.ones(distances.shape, dtype=bool)
+    if prune:
+        keep = distances <= (link_range + 2.0 * upper_bound) * (1.0 + 1e-9) + 1e-9
+    return np.column_stack([rows[keep], cols[keep]]), distances[keep]
+
+
+def build_misocp(
+    positions: np.ndarray,
+    *,
+    link_range: float,
+    upper_bound: float,
+    lower_bound: float = 0.0,
+    prune: bool = True,
+    connectivity: str = "multi-flow",
+) -> tuple[Any, dict[str, Any]]:
+    """Build the MISOCP (module doc) with cvxpy.
+
+    Parameters
+    ----------
+    positions : array (n, 3)
+    link_range : float
+        R (shrunk to R' inside).
+    upper_bound : float
+        U, the J_s of a known connected plan (used for pruning, big-M and t <= U).
+    lower_bound : float
+        A certified lower bound (t >= LB).
+    prune : bool
+        Leave out the pairs that no plan with t <= U can link.
+    connectivity : {"multi-flow", "single-flow"}
+        How spanning connectivity is written: one flow of n - 1 units from UAV 0 with arc
+        capacities (n - 1) y (compact, weak relaxation), or one unit flow per other UAV with
+        capacities y (n - 1 times larger, much tighter relaxation: its projection on y is the
+        cut relaxation of the spanning tree, every cut crossed by total weight >= 1).
+
+    Returns
+    -------
+    (cvxpy.Problem, dict)
+        The problem and its variables and candidate pairs.
+    """
+    import cvxpy as cp
+
+    n = positions.shape[0]
+    radius = shrunk_range(link_range)
+    pairs, distances = candidate_pairs(positions, link_range=link_range, upper_bound=upper_bound, prune=prune)
+    m = len(pairs)
+    # Slack so that the warm start (feasible to solver tolerance) stays inside the bounds.
+    upper = upper_bound * (1.0 + 1e-7) + 1e-7
+    big_m = np.maximum(distances + 2.0 * upper - radius, 0.0) + 1e-6
+    arange = np.arange(m)
+    # Edge-node incidence: (E x)_e = x_i - x_j.
+    incidence = sparse.csr_matrix(
+        (np.r_[np.ones(m), -np.ones(m)], (np.r_[arange, arange], np.r_[pairs[:, 0], pairs[:, 1]])), shape=(m, n)
+    )
+    # Node-arc incidence of the 2m arcs (i->j for a < m, j->i for a >= m): +1 at the tail.
+    tails = np.r_[pairs[:, 0], pairs[:, 1]]
+    heads = np.r_[pairs[:, 1], pairs[:, 0]]
+    arcs = np.arange(2 * m)
+    flow_matrix = sparse.csr_matrix(
+        (np.r_[np.ones(2 * m), -np.ones(2 * m)], (np.r_[tails, heads], np.r_[arcs, arcs])), shape=(n, 2 * m)
+    )
+    degree_matrix = abs(incidence).T.tocsr()
+    supply = np.full(n, -1.0)
+    supply[0] = n - 1.0
+
+    if connectivity not in ("multi-flow", "single-flow"):
+        raise InvalidParameterError(
+            parameter_message("connectivity", "build_misocp", "'multi-flow' or 'single-flow'", connectivity)
+        )
+    x = cp.Variable((n, 3), name="x")
+    t = cp.Variable(name="t")
+    y = cp.Variable(m, boolean=True, name="y")
+    yy = cp.hstack([y, y])
+    constraints = [
+        cp.SOC(t * np.ones(n), (x - positions).T, axis=0),
+        cp.SOC(radius + cp.multiply(big_m, 1 - y), (incidence @ x).T, axis=0),
+        cp.sum(y) == n - 1,
+        degree_matrix @ y >= 1,
+        t >= lower_bound,
+        t <= upper,
+    ]
+    # A chosen pair (i, j) needs d_ij <= ||x_i - x_j|| + 2t <= R' + 2t: linear in (t, y_ij) and
+    # much tighter than the big-M cone when y_ij is fractional.
+    far = distances > radius
+    if np.any(far):
+        constraints.append(2.0 * t >= cp.multiply(distances[far] - radius, y[np.flatnonzero(far)]))
+    if connectivity == "single-flow":
+        f = cp.Variable(2 * m, name="f")
+        constraints += [f >= 0, f <= (n - 1) * yy, flow_matrix @ f == supply]
+    else:
+        # Commodity k (one per UAV k >= 1) carries one unit from UAV 0 to UAV k.
+        f = cp.Variable((2 * m, n - 1), name="f")
+        demand = np.zeros((n, n - 1))
+        demand[0, :] = 1.0
+        demand[np.arange(1, n), np.arange(n - 1)] = -1.0
+        constraints += [f >= 0, f <= cp.reshape(yy, (2 * m, 1), order="F") @ np.ones((1, n - 1)), flow_matrix @ f == demand]
+    problem = cp.Problem(cp.Minimize(t), constraints)
+    return problem, {
+        "x": x,
+        "t": t,
+        "y": y,
+        "f": f,
+        "pairs": pairs,
+        "distances": distances,
+        "radius": radius,
+        "upper_bound": upper,
+        "connectivity": connectivity,
+    }
+
+
+def warm_start_vector(
+    data: dict[str, Any], problem_data: dict[str, Any], targets: np.ndarray, tree: np.ndarray
+) -> np.ndarray | None:
+    """The column vector of cvxpy's conic form for a plan (targets on a spanning ``tree``).
+
+    The flow on the arc parent -> child of the tree rooted at UAV 0 is the size of the child's
+    subtree. Returns None when a tree edge is not a candidate pair.
+    """
+    pairs = data["pairs"]
+    n = targets.shape[0]
+    index = {tuple(pair): k for k, pair in enumerate(pairs.tolist())}
+    m = len(pairs)
+    y = np.zeros(m)
+    neighbours: list[list[int]] = [[] for _ in range(n)]
+    for i, j in np.sort(tree, axis=1).tolist():
+        if (i, j) not in index:
+            return None
+        y[index[(i, j)]] = 1.0
+        neighbours[i].append(j)
+        neighbours[j].append(i)
+    parent = np.full(n, -1)
+    order = [0]
+    parent[0] = 0
+    for node in order:  # breadth-first order from the root
+        for other in neighbours[node]:
+            if parent[other] < 0:
+                parent[other] = node
+                order.append(other)
+    size = np.ones(n)
+    single = np.zeros(2 * m)
+    multi = np.zeros((2 * m, n - 1))
+    arc_of = np.zeros(n, dtype=int)
+    for node in order[1:]:
+        a, b = parent[node], node
+        edge = index[(min(a, b), max(a, b))]
+        arc_of[node] = edge if a < b else edge + m
+    for node in reversed(order[1:]):
+        size[parent[node]] += size[node]
+        single[arc_of[node]] = size[node]
+    for k in range(1, n):  # commodity k follows the tree path 0 -> k
+        node = k
+        while node != 0:
+            multi[arc_of[node], k - 1] = 1.0
+            node = parent[node]
+    f = single if data["connectivity"] == "single-flow" else multi
+    values = {
+        data["x"].id: np.asarray(targets, dtype=float).ravel(order="F"),
+        data["t"].id: np.array([float(np.linalg.norm(targets - data["positions"], axis=1).max())]),
+        data["y"].id: y,
+        data["f"].id: f.ravel(order="F"),
+    }
+    columns = problem_data["param_prob"].var_id_to_col
+    vector = np.zeros(len(problem_data["c"]))
+    for var_id, column in columns.items():
+        vector[column : column + values[var_id].size] = values[var_id]
+    return vector
+
+
+def _scip_from_conic(problem_data: dict[str, Any]) -> tuple[Any, list, list[tuple[list, np.ndarray]]]:
+    """Load cvxpy's conic data (A x = b, A x <= b, b - A x in SOC) into a PySCIPOpt model."""
+    from pyscipopt import Model, quicksum
+
+    c = np.asarray(problem_data["c"], dtype=float)
+    matrix = sparse.csr_matrix(problem_data["A"])
+    b = np.asarray(problem_data["b"], dtype=float)
+    dims = problem_data["dims"]
+    binaries = set(problem_data["bool_vars_idx"])
+    integers = set(problem_data["int_vars_idx"])
+    lower = problem_data.get("lower_bounds")
+    upper = problem_data.get("upper_bounds")
+    model = Model("p1-misocp")
+    variables = []
+    for k, cost in enumerate(c):
+        if k in binaries:
+            variables.append(model.addVar(name=f"v{k}", vtype="B", obj=float(cost)))
+            continue
+        lb = None if lower is None or not np.isfinite(lower[k]) else float(lower[k])
+        ub = None if upper is None or not np.isfinite(upper[k]) else float(upper[k])
+        variables.append(model.addVar(name=f"v{k}", vtype="I" if k in integers else "C", lb=lb, ub=ub, obj=float(cost)))
+
+    def row(r: int):
+        start, end = matrix.indptr[r], matrix.indptr[r + 1]
+        return quicksum(float(v) * variables[j] for v, j in zip(matrix.data[start:end], matrix.indices[start:end]))
+
+    for r in range(dims.zero):
+        model.addCons(row(r) == float(b[r]))
+    for r in range(dims.zero, dims.zero + dims.nonneg):
+        model.addCons(row(r) <= float(b[r]))
+    cones = []
+    r = dims.zero + dims.nonneg
+    for size in dims.soc:
+        rows = np.arange(r, r + size)
+        entries = [model.addVar(name=f"s{k}", lb=0.0 if k == r else None, ub=None) for k in rows]
+        for entry, k in zip(entries, rows):
+            model.addCons(entry == float(b[k]) - row(int(k)))
+        model.addCons(quicksum(e * e for e in entries[1:]) <= entries[0] * entries[0])
+        cones.append((entries, rows))
+        r += size
+    if dims.exp or dims.psd or dims.p3d:
+        raise SolverError("The MISOCP compiled to cones other than second-order cones; this is a bug.")
+    return model, variables, cones
+
+
+def _check_solver() -> None:
+    try:
+        import pyscipopt  # noqa: F401
+    except ImportError as exc:
+        raise SolverUnavailableError(
+            "The MISOCP needs SCIP through PySCIPOpt; install it with `pip install pyscipopt`."
+        ) from exc
+
+
+_LIMIT_STATUSES = {"nodelimit", "totalnodelimit", "stallnodelimit", "memlimit", "sollimit", "bestsollimit", "restartlimit"}
+
+
+def solve_misocp(
+    positions: np.ndarray,
+    *,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    time_limit: float = 60.0,
+    gap_limit: float = OPTIMALITY_GAP,
+    prune: bool = True,
+    warm_start: bool = True,
+    use_bounds: bool = True,
+    shortcut: bool = True,
+    connectivity: str = "multi-flow",
+    verbose: bool = False,
+) -> SolverResult:
+    """Solve P1 exactly (up to ``gap_limit``) with the MISOCP of the module doc.
+
+    Parameters
+    ----------
+    positions : array (n, 3), n >= 2
+    link_model : LinkModel
+        Its ``range`` is R.
+    time_limit : float
+        Seconds (> 0) for the whole call; SCIP gets what the bounds and the heuristic leave.
+    gap_limit : float
+        SCIP's ``limits/gap`` (relative gap at which it stops), in [0, 1].
+    prune : bool
+        Leave out the pairs farther apart than R + 2U.
+    warm_start : bool
+        Hand the improved tree-SOCP plan to SCIP.
+    use_bounds : bool
+        Add t >= LB with the certified lower bound of :mod:`solvers.bounds` (U is always used).
+    shortcut : bool
+        Return the heuristic plan without calling SCIP when the certified bound already proves
+        it optimal (gap <= ``gap_limit``).
+    connectivity : {"multi-flow", "single-flow"}
+        Connectivity formulation (see :func:`build_misocp`).
+    verbose : bool
+        Print SCIP's log (it is always kept in ``result.log``).
+
+    Returns
+    -------
+    SolverResult
+        Always the best plan found (SCIP's incumbent, polished, or the heuristic plan), SCIP's
+        dual bound and gap. ``optimal`` only when SCIP closed the gap to ``gap_limit`` (or the
+        certified bound did); ``time_limit`` when the time ran out, never ``optimal``.
+
+    Raises
+    ------
+    TooFewUAVsError, InvalidPositionsError, InvalidParameterError, SolverUnavailableError
+
+    Examples
+    --------
+    >>> result = solve_misocp(np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0.0]]), time_limit=10)
+    >>> result.status.value, round(result.objective, 3)
+    ('optimal', 80.0)
+    """
+    start = time.perf_counter()
+    positions = as_positions(positions, "solve_misocp")
+    if positions.shape[0] < 2:
+        raise TooFewUAVsError(
+            parameter_message("positions", "solve_misocp", "at least 2 UAVs", f"{positions.shape[0]} UAVs")
+        )
+    time_limit = check_positive(time_limit, "time_limit", "solve_misocp")
+    gap_limit = check_in_range(gap_limit, "gap_limit", "solve_misocp", 0.0, 1.0)
+    _check_solver()
+    if is_connected(positions, link_model):
+        return connected_result(positions, link_model=link_model, formulation="misocp", start=start)
+
+    from solvers.bounds import best_lower_bound
+
+    bound, bound_name = best_lower_bound(positions, link_model=link_model)
+    heuristic = improved_tree_socp(
+        positions, link_model=link_model, lower_bound=bound, time_limit=max(0.2 * time_limit, 1e-3)
+    )
+    if heuristic.positions is None or not heuristic.connected:
+        raise SolverError("The tree-SOCP heuristic gave no connected plan to start the MISOCP from.")
+    upper = heuristic.objective
+    info: dict[str, Any] = {
+        "certified_bound": bound,
+        "certified_bound_name": bound_name,
+        "heuristic_objective": upper,
+        "prune": prune,
+        "warm_start": warm_start,
+        "connectivity": connectivity,
+    }
+    if shortcut and relative_gap(upper, bound) <= gap_limit:
+        return finalize(
+            positions,
+            heuristic.positions,
+            link_model=link_model,
+            status=Status.OPTIMAL,
+            lower_bound=bound,
+            wall_time_s=time.perf_counter() - start,
+            solver="CLARABEL",
+            formulation="misocp",
+            log="the tree-SOCP plan meets the certified lower bound; SCIP was not needed",
+            info={**info, "lower_bound_name": bound_name, "scip_status": None},
+        )
+
+    link_range = float(link_model.range)
+    problem, data = build_misocp(
+        positions,
+        link_range=link_range,
+        upper_bound=upper,
+        lower_bound=bound if use_bounds else 0.0,
+        prune=prune,
+        connectivity=connectivity,
+    )
+    data["positions"] = positions
+    import cvxpy as cp
+
+    problem_data, chain, inverse_data = problem.get_problem_data(cp.SCIP)
+    model, variables, cones = _scip_from_conic(problem_data)
+    info["candidate_pairs"] = int(len(data["pairs"]))
+    info["all_pairs"] = positions.shape[0] * (positions.shape[0] - 1) // 2
+
+    warm_accepted = None
+    if warm_start:
+        vector = warm_start_vector(data, problem_data, heuristic.positions, np.asarray(heuristic.info["edges"]))
+        if vector is not None:
+            solution = model.createSol()
+            for variable, value in zip(variables, vector):
+                model.setSolVal(solution, variable, float(value))
+            matrix = sparse.csr_matrix(problem_data["A"])
+            slack = np.asarray(problem_data["b"], dtype=float) - matrix @ vector
+            for entries, rows in cones:
+                for entry, k in zip(entries, rows):
+                    model.setSolVal(solution, entry, float(slack[k]))
+            warm_accepted = bool(model.addSol(solution, free=True))
+    info["warm_start_accepted"] = warm_accepted
+
+    remaining = time_limit - (time.perf_counter() - start)
+    model.setParam("limits/time", max(remaining, 1e-2))
+    model.setParam("limits/gap", gap_limit)
+    model.hideOutput(not verbose)
+    log = ""
+    with tempfile.TemporaryDirectory() as folder:
+        log_path = os.path.join(folder, "scip.log")
+        model.setLogfile(log_path)
+        model.optimize()
+        model.setLogfile(None)
+        if os.path.exists(log_path):
+            with open(log_path) as handle:
+                log = handle.read()
+    scip_status = model.getStatus()
+    dual_bound = float(model.getDualbound())
+    scip_gap = float(model.getGap())
+    info.update(
+        {
+            "scip_status": scip_status,
+            "scip_primal_bound": float(model.getPrimalbound()),
+            "scip_dual_bound": dual_bound,
+            "scip_gap": scip_gap,
+            "scip_nodes": int(model.getNNodes()),
+            "scip_time_s": float(model.getSolvingTime()),
+        }
+    )
+
+    # Candidate plans: the heuristic's, SCIP's incumbent and its polished version.
+    plans = [(heuristic.objective, heuristic.positions, "tree-socp heuristic")]
+    if model.getNSols() > 0:
+        best = model.getBestSol()
+        primal = np.array([model.getSolVal(best, v) for v in variables])
+        problem.unpack_results(
+            {"status": "optimal", "value": float(model.getSolObjVal(best)), "primal": primal, "solve_time": 0.0, "num_iters": 0},
+            chain,
+            inverse_data,
+        )
+        raw = np.asarray(data["x"].value, dtype=float)
+        chosen = data["pairs"][np.asarray(data["y"].value) > 0.5]
+        if is_connected(raw, link_model):
+            plans.append((float(np.linalg.norm(raw - positions, axis=1).max()), raw, "scip"))
+        try:
+            polished = solve_tree_socp(positions, chosen, link_model=link_model, lower_bound=bound)
+        except Exception as exc:  # a broken incumbent tree must not lose the other plans
+            info["polish_error"] = str(exc)
+        else:
+            if polished.connected:
+                plans.append((polished.objective, polished.positions, "scip polished by tree-socp"))
+        info["scip_tree"] = chosen.tolist()
+    objective, targets, source = min(plans, key=lambda plan: plan[0])
+    info["plan_source"] = source
+
+    lower = dual_bound if math.isfinite(dual_bound) else bound
+    lower = max(lower, bound) if use_bounds else lower
+    gap = max(scip_gap, relative_gap(objective, lower)) if math.isfinite(scip_gap) else relative_gap(objective, lower)
+    if scip_status in ("optimal", "gaplimit") and gap <= max(gap_limit, 1e-9):
+        status = Status.OPTIMAL
+    elif scip_status == "timelimit":
+        status = Status.TIME_LIMIT
+    elif scip_status in ("optimal", "gaplimit") or scip_status in _LIMIT_STATUSES:
+        status = Status.FEASIBLE
+    else:
+        # P1 always has a plan (the heuristic's), so "infeasible" or "unknown" is a failure.
+        status = Status.ERROR
+    result = finalize(
+        positions,
+        targets,
+        link_model=link_model,
+        status=status,
+        lower_bound=lower,
+        gap=gap,
+        wall_time_s=time.perf_counter() - start,
+        solver="SCIP",
+        formulation="misocp",
+        log=log,
+        info={**info, "lower_bound_name": "scip-dual-bound"},
+    )
+    return result

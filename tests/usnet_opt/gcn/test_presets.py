@@ -1,0 +1,34 @@
+import pytest
+
+from usnet_opt.errors import InvalidParameterError
+from usnet_opt.gcn.presets import DEFAULT_WIDTH, GCN_PRESETS, REFERENCE_WIDTH, gcn_settings
+
+
+def test_paper_and_reference_differ_where_documented():
+    paper, ref = GCN_PRESETS["paper"], GCN_PRESETS["reference-code"]
+    assert (paper.eta, paper.epsilon, paper.episodes, paper.meta_episodes) == (0.3, 1.0, 50, 400)
+    assert (ref.eta, ref.epsilon, ref.episodes, ref.meta_episodes) == (0.75, 0.99, 1000, 500)
+    assert ref.width == REFERENCE_WIDTH == 500 and paper.width == DEFAULT_WIDTH
+    assert ref.early_stop and not paper.early_stop
+    assert paper.meta_update == "gradient" and ref.meta_update == "adam-delta"
+    assert paper.layers == ref.layers == 8 and paper.tau == ref.tau == 1000
+
+
+def test_overrides_and_errors():
+    assert gcn_settings(width=None).width == DEFAULT_WIDTH
+    assert gcn_settings("reference-code", episodes=3).episodes == 3
+    with pytest.raises(InvalidParameterError, match="preset"):
+        gcn_settings("nope")
+    with pytest.raises(InvalidParameterError, match="eta"):
+        gcn_settings(eta=1.5)
+    with pytest.raises(InvalidParameterError, match="output"):
+        gcn_settings(output="sphere")
+    with pytest.raises(InvalidParameterError, match="option"):
+        gcn_settings().with_changes(colour="red")
+
+
+def test_schedule_and_dict():
+    ref = GCN_PRESETS["reference-code"]
+    assert [ref.meta_lr_at(u) for u in (0, 99, 100, 249, 250, 499)] == [1e-3, 1e-3, 1e-4, 1e-4, 1e-5, 1e-5]
+    d = ref.to_dict()
+    assert d["box"] == [1000.0, 1000.0, 100.0] and d["meta_lr_schedule"][0] == [0, 1e-3]

@@ -1,0 +1,76 @@
+"""Tests of the CEN baseline on hand-made swarms (global information and monitoring)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usnet_opt.links import DEFAULT_LINK_MODEL
+from usnet_opt.methods.base import Observation
+from usnet_opt.methods.cen import CEN, believed_centroids
+from usnet_opt.sim.monitoring import MonitoringState
+from usnet_opt.sim.simulator import simulate
+
+
+def line(xs) -> np.ndarray:
+    return np.array([[float(x), 0.0, 0.0] for x in xs])
+
+
+def observation(positions, alive, *, databases=None, connected=False, destroyed=()):
+    return Observation(
+        step=1,
+        positions=positions,
+        alive=np.asarray(alive, dtype=bool),
+        destroyed_now=np.asarray(destroyed, dtype=int),
+        connected=connected,
+        link_model=DEFAULT_LINK_MODEL,
+        speed=1.0,
+        rng=np.random.default_rng(0),
+        information="monitoring" if databases is not None else "global",
+        databases=databases,
+    )
+
+
+def test_two_clusters_on_a_line_meet_at_the_centroid():
+    # Clusters {0, 1} and {2, 3}, a 300 m gap; everyone flies 1 m/step towards x = 250, so the gap
+    # shrinks by 2 m per step and closes to 120 m after exactly 90 steps.
+    swarm = line([0, 100, 400, 500])
+    velocity = CEN().velocities(observation(swarm, [True] * 4))
+    np.testing.assert_allclose(velocity, [[1, 0, 0], [1, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    result = simulate(swarm, CEN(), horizon=200, record_trajectory=True)
+    assert result.steps_to_connect == 90
+    np.testing.assert_allclose(result.trajectory[90][:, 0], [90, 190, 310, 410])
+    # The oracle stop: nobody moves once connected.
+    np.testing.assert_allclose(result.trajectory[-1], result.trajectory[90])
+
+
+def test_destroyed_uavs_are_ignored_and_connected_swarm_stays():
+    swarm = line([0, 100, 400, 1000])
+    velocity = CEN().velocities(observation(swarm, [True, True, True, False]))
+    # Centroid of the remaining three: x = 166.67.
+    np.testing.assert_allclose(velocity[:3, 0], [1, 1, -1])
+    assert not velocity[3].any()
+    assert not CEN().velocities(observation(swarm, [True] * 4, connected=True)).any()
+
+
+def test_monitoring_uses_each_uavs_own_database():
+    # UAV 3 (x = 500) is in a cluster of its own; the others lose track of it when it moves.
+    swarm = line([0, 100, 150, 500])
+    state = MonitoringState(swarm)
+    alive = np.ones(4, dtype=bool)
+    state.update(swarm, alive, np.zeros(0, dtype=int))
+    moved = swarm.copy()
+    moved[3, 0] = 900.0
+    state.update(moved, alive, np.zeros(0, dtype=int))
+    centres = believed_centroids(observation(moved, alive, databases=state))
+    np.testing.assert_allclose(centres[:3, 0], (0 + 100 + 150 + 500) / 4)  # stale view of UAV 3
+    np.testing.assert_allclose(centres[3, 0], (0 + 100 + 150 + 900) / 4)
+    velocity = CEN().velocities(observation(moved, alive, databases=state))
+    np.testing.assert_allclose(velocity[:, 0], [1, 1, 1, -1])
+
+
+def test_cen_under_monitoring_matches_global_when_clusters_agree():
+    # Both clusters know each other's positions only from t = 0, and CEN moves everyone towards
+    # the same centroid with monitoring as with global information on a symmetric line.
+    swarm = line([0, 100, 400, 500])
+    monitored = simulate(swarm, CEN(), horizon=200, information="monitoring")
+    assert monitored.steps_to_connect == 90

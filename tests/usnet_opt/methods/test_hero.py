@@ -1,0 +1,85 @@
+"""Tests of the HERO baseline (published and fixed variants) on hand-made line swarms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from usnet_opt.errors import InvalidParameterError
+from usnet_opt.methods.hero import HERO
+from usnet_opt.sim.simulator import simulate
+from usnet_opt.sim.ued import DestructionEvent, Scenario
+
+
+def line(xs) -> np.ndarray:
+    return np.array([[float(x), 0.0, 0.0] for x in xs])
+
+
+def test_published_neighbours_head_to_the_lost_uav_and_others_only_creep():
+    # 0 - 1 - [2] - 3 - 4, 100 m apart; destroying 2 leaves clusters {0, 1} and {3, 4} with the
+    # centroid at x = 200. UAVs 1 and 3 lost a neighbour: 0.8 towards x = 200 + 0.2 CEN = 1 m/step.
+    # UAVs 0 and 4 lost none: the published second rule is always zero, so 0.2 m/step (CEN only).
+    swarm = line([0, 100, 200, 300, 400])
+    result = simulate(swarm, HERO(), destroyed=[2], horizon=100, record_trajectory=True)
+    step = result.trajectory[1] - result.trajectory[0]
+    np.testing.assert_allclose(step[[0, 1, 3, 4], 0], [0.2, 1.0, -1.0, -0.2])
+    # Gap 1-3 closes at 2 m per step from 200 m to 120 m in 40 steps, but by then the outer UAVs
+    # have fallen behind (0 -> 1: 100 + 0.8 x 40 = 132 m): three clusters, not one.
+    np.testing.assert_allclose(result.trajectory[40][[0, 1, 3, 4], 0], [8.0, 140.0, 260.0, 392.0])
+    assert result.clusters_per_step[40] == 3
+    assert not result.healed
+
+
+def test_published_targets_initial_positions_even_for_later_destructions():
+    # UAV 4 is destroyed at step 5 after it has moved; its neighbour 3 still heads to 4's
+    # INITIAL position (the published bug), i.e. away from where 4 died.
+    swarm = line([0, 100, 200, 300, 400, 600])
+    scenario = Scenario("late", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=5, indices=(4,))), horizon=8)
+    hero = HERO()
+    result = simulate(swarm, hero, scenario=scenario, record_trajectory=True)
+    trajectory = result.trajectory
+    # From step 6 on, UAV 3 (which lost 2 and 4, initial x = 200 and 400) heads to x = 300.
+    assert trajectory[5][3, 0] < 300.0
+    move = trajectory[7][3, 0] - trajectory[6][3, 0]
+    assert move > 0
+
+
+def test_fixed_variant_synchronises_motion_with_neighbours():
+    # Same line: in the fixed variant UAV 0 follows UAV 1's displacement from step 2 on
+    # (0.8 x 1 + 0.2 CEN = 1 m/step) instead of creeping at 0.2 m/step.
+    swarm = line([0, 100, 200, 300, 400])
+    result = simulate(swarm, HERO(variant="fixed"), destroyed=[2], horizon=100, record_trajectory=True)
+    trajectory = result.trajectory
+    np.testing.assert_allclose(trajectory[1][0, 0], 0.2)
+    np.testing.assert_allclose(trajectory[2][0, 0] - trajectory[1][0, 0], 1.0)
+    assert result.steps_to_connect == 40
+    np.testing.assert_allclose(trajectory[40][0, 0], 0.2 + 39.0)
+
+
+def test_fixed_variant_heads_to_where_the_uav_died():
+    swarm = line([0, 100, 200, 300, 400, 600])
+    scenario = Scenario("late", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=5, indices=(4,))), horizon=8)
+    result = simulate(swarm, HERO(variant="fixed"), scenario=scenario, record_trajectory=True)
+    trajectory = result.trajectory
+    died_at = trajectory[5][4, 0]
+    # UAV 3 and UAV 5 are linked to 4 when it dies: both head to its last position.
+    assert trajectory[7][3, 0] - trajectory[6][3, 0] > 0
+    assert np.sign(trajectory[7][5, 0] - trajectory[6][5, 0]) == np.sign(died_at - trajectory[6][5, 0])
+
+
+def test_runs_under_monitoring_and_documents_information():
+    swarm = line([0, 100, 200, 300, 400])
+    runs = [
+        simulate(swarm, HERO(), destroyed=[2], horizon=3, information=info, record_trajectory=True)
+        for info in ("global", "monitoring")
+    ]
+    # Right after the destruction every database is exact: the first step is the same.
+    np.testing.assert_allclose(runs[0].trajectory[1], runs[1].trajectory[1])
+    assert "initial" in HERO.information_used
+
+
+def test_bad_options():
+    with pytest.raises(InvalidParameterError, match="variant"):
+        HERO(variant="buggy")
+    with pytest.raises(InvalidParameterError, match="hero_weight"):
+        HERO(hero_weight=1.5)

@@ -1,0 +1,233 @@
+"""Unit and property tests of usnet_opt.graph (Sec. II-B, Algorithm 1, eq. d_range)."""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import sparse
+from scipy.spatial.distance import pdist
+
+from usnet_opt import graph as g
+from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
+from usnet_opt.links import CLECLink, DistanceThreshold
+from validation import strategies as vs
+
+SWARMS = st.one_of(vs.swarm_positions(max_n=12), vs.near_duplicate_positions(), vs.clustered_positions())
+
+
+@given(SWARMS, st.sampled_from([DistanceThreshold(), DistanceThreshold(300.0), CLECLink(form="rician")]))
+def test_adjacency_symmetric_empty_diagonal_dense_equals_sparse(positions, link_model):
+    dense = g.adjacency(positions, link_model, representation="dense")
+    sparse_matrix = g.adjacency(positions, link_model, representation="sparse")
+    assert dense.dtype == bool
+    assert np.array_equal(dense, dense.T)
+    assert not np.diag(dense).any()
+    assert sparse.issparse(sparse_matrix)
+    assert np.array_equal(sparse_matrix.toarray().astype(bool), dense)
+    distances = g.pairwise_distances(positions)
+    off = ~np.eye(positions.shape[0], dtype=bool)
+    assert np.array_equal(dense[off], link_model.linked(distances)[off])
+
+
+def test_adjacency_known_instance_and_threshold_edge():
+    positions = np.array([[0, 0, 0], [120, 0, 0], [240.0000001, 0, 0.0]])
+    assert g.adjacency(positions).astype(int).tolist() == [[0, 1, 0], [1, 0, 0], [0, 0, 0]]
+    assert g.number_of_clusters(positions) == 2
+    assert not g.is_connected(positions)
+
+
+def test_adjacency_switches_to_sparse_above_the_dense_limit():
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(0, 1, (g.DENSE_LIMIT + 1, 3)) * [3000, 3000, 100]
+    matrix = g.adjacency(positions)
+    assert sparse.issparse(matrix)
+    degrees = g.degree(matrix)
+    assert degrees.shape == (g.DENSE_LIMIT + 1,)
+    assert degrees.sum() == matrix.nnz
+
+
+def test_adjacency_rejects_a_bad_representation():
+    with pytest.raises(ValueError, match="'representation'"):
+        g.adjacency(np.zeros((2, 3)), representation="csr")
+
+
+@given(SWARMS)
+def test_laplacian_symmetric_psd_zero_row_sums(positions):
+    for representation in ("dense", "sparse"):
+        matrix = g.adjacency(positions, representation=representation)
+        lap = g.laplacian(matrix)
+        dense = lap.toarray() if sparse.issparse(lap) else lap
+        assert sparse.issparse(lap) == (representation == "sparse")
+        assert np.allclose(dense, dense.T)
+        assert np.allclose(dense.sum(axis=1), 0.0)
+        assert np.allclose(np.diag(dense), g.degree(matrix))
+        assert np.linalg.eigvalsh(dense).min() >= -1e-9
+
+
+@given(SWARMS)
+def test_cluster_labels_match_networkx_components(positions):
+    count, labels = g.cluster_labels(positions)
+    reference = nx.from_numpy_array(g.adjacency(positions, representation="dense").astype(int))
+    components = list(nx.connected_components(reference))
+    assert count == len(components) == g.number_of_clusters(positions)
+    for component in components:
+        assert len({labels[i] for i in component}) == 1
+    # labels ordered by the lowest UAV index of each cluster
+    firsts = [int(np.flatnonzero(labels == label)[0]) for label in range(count)]
+    assert firsts == sorted(firsts)
+
+
+@given(st.one_of(vs.adversarial_adjacency(max_n=10), vs.disconnected_adjacency(max_n=10)))
+def test_eigen_count_equals_component_count_on_small_graphs(matrix):
+    components = nx.number_connected_components(nx.from_numpy_array(matrix.astype(int)))
+    assert g.eigen_cluster_count(matrix) == components
+    assert g.eigen_cluster_count(sparse.csr_matrix(matrix)) == components
+
+
+def test_eigen_count_breaks_when_the_tolerance_exceeds_lambda_2():
+    # P_10: lambda_2 = 2 (1 - cos(pi/10)) = 0.0979; a tolerance of 0.1 counts two clusters.
+    path = vs.path_adjacency(10)
+    assert g.eigen_cluster_count(path, tolerance=0.0978) == 1
+    assert g.eigen_cluster_count(path, tolerance=0.0980) == 2
+    assert 2 * (1 - math.cos(math.pi / 10)) == pytest.approx(0.09789, abs=1e-5)
+
+
+def test_eigen_count_of_the_empty_graph_and_bad_tolerance():
+    assert g.eigen_cluster_count(np.zeros((0, 0))) == 0
+    assert g.eigen_cluster_count(np.zeros((3, 3))) == 3
+    with pytest.raises(InvalidParameterError, match="'tolerance' parameter of eigen_cluster_count"):
+        g.eigen_cluster_count(np.zeros((2, 2)), tolerance=0)
+
+
+@settings(max_examples=100)
+@given(st.one_of(vs.swarm_positions(max_n=9), vs.near_duplicate_positions(), vs.clustered_positions()))
+def test_algorithm_1_literal_equals_mst_bottleneck(positions):
+    literal = g.min_virtual_distance_literal(positions)
+    fast = g.min_virtual_distance(positions)
+    assert literal == pytest.approx(fast, abs=1e-9, rel=1e-9)
+    assert literal in set(pdist(positions).tolist()) or literal == pytest.approx(fast)
+
+
+@given(SWARMS)
+def test_mst_edges_form_a_minimum_spanning_tree(positions):
+    edges, lengths = g.minimum_spanning_tree_edges(positions)
+    n = positions.shape[0]
+    assert edges.shape == (n - 1, 2)
+    assert np.all(edges[:, 0] < edges[:, 1])
+    assert np.all(np.diff(lengths) >= 0)
+    assert np.allclose(lengths, np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1))
+    tree = nx.Graph()
+    tree.add_nodes_from(range(n))
+    tree.add_edges_from(edges.tolist())
+    assert nx.is_tree(tree)
+    complete = nx.Graph()
+    for i in range(n):
+        for j in range(i + 1, n):
+            complete.add_edge(i, j, weight=float(np.linalg.norm(positions[i] - positions[j])))
+    reference = nx.minimum_spanning_tree(complete).size(weight="weight")
+    assert lengths.sum() == pytest.approx(reference, rel=1e-9, abs=1e-9)
+
+
+def test_mst_on_a_large_swarm_uses_the_knn_path_and_agrees_with_dense():
+    rng = np.random.default_rng(0)
+    positions = rng.uniform(0, 1, (600, 3)) * [1000, 1000, 100]
+    _, lengths = g.minimum_spanning_tree_edges(positions)
+    from scipy.sparse.csgraph import minimum_spanning_tree
+    from scipy.spatial.distance import squareform
+
+    dense_tree = minimum_spanning_tree(squareform(pdist(positions)))
+    assert lengths.sum() == pytest.approx(dense_tree.sum(), rel=1e-12)
+    assert lengths.max() == pytest.approx(dense_tree.data.max(), rel=1e-12)
+
+
+def test_min_virtual_distance_known_instance():
+    positions = np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0], [30, 0, 0.0]])
+    assert g.min_virtual_distance(positions) == 27.0
+    assert g.min_virtual_distance_literal(positions) == 27.0
+    assert g.max_virtual_distance(positions) == pytest.approx(math.hypot(27, 4))
+
+
+def test_max_virtual_distance_hull_path_and_degenerate_swarms():
+    rng = np.random.default_rng(1)
+    positions = rng.normal(size=(700, 3)) * 100
+    assert g.max_virtual_distance(positions) == pytest.approx(pdist(positions).max())
+    flat = np.column_stack([rng.uniform(0, 1000, 600), rng.uniform(0, 1000, 600), np.zeros(600)])
+    assert g.max_virtual_distance(flat) == pytest.approx(pdist(flat).max())
+
+
+@given(st.floats(0, 1000), st.floats(0, 1000), st.floats(0, 1))
+def test_virtual_distance_interpolates(d_min, d_max, eta):
+    value = g.virtual_distance(d_min, d_max, eta)
+    assert value == pytest.approx(eta * d_min + (1 - eta) * d_max)
+
+
+@pytest.mark.parametrize("eta", [-0.1, 1.5, float("nan")])
+def test_virtual_distance_rejects_eta_out_of_range(eta):
+    with pytest.raises(InvalidParameterError, match="'eta' parameter of virtual_distance must be in"):
+        g.virtual_distance(1.0, 2.0, eta)
+    with pytest.raises(InvalidParameterError, match="'eta' parameter of virtual_graph"):
+        g.virtual_graph(np.array([[0, 0, 0], [1, 0, 0.0]]), eta)
+
+
+@given(vs.swarm_positions(max_n=12), st.floats(0, 1))
+def test_virtual_graph_is_connected_and_consistent(positions, eta):
+    vrg = g.virtual_graph(positions, eta)
+    assert vrg.n == positions.shape[0]
+    assert vrg.d_min <= vrg.d_v <= vrg.d_max + 1e-9
+    count = g.eigen_cluster_count(vrg.adjacency)
+    assert count == 1
+    assert vrg.adjacency_inf_norm == g.degree(vrg.adjacency).max()
+    lap = vrg.laplacian
+    assert np.allclose(lap, g.laplacian(vrg.adjacency))
+
+
+def test_virtual_graph_eta_extremes():
+    positions = np.array([[0, 0, 0], [100, 0, 0], [200, 0, 0], [1000, 0, 0.0]])
+    sparse_vrg = g.virtual_graph(positions, 1.0)
+    assert sparse_vrg.d_v == sparse_vrg.d_min == 800.0
+    complete = g.virtual_graph(positions, 0.0)
+    assert complete.d_v == 1000.0
+    assert complete.adjacency.sum() == 12
+
+
+def test_virtual_graph_of_coincident_uavs():
+    vrg = g.virtual_graph(np.zeros((3, 3)))
+    assert vrg.d_min == vrg.d_max == 0.0
+    assert vrg.adjacency.sum() == 6
+
+
+@pytest.mark.parametrize(
+    "func", [g.min_virtual_distance, g.min_virtual_distance_literal, g.max_virtual_distance, g.virtual_graph]
+)
+def test_too_few_uavs(func):
+    with pytest.raises(TooFewUAVsError, match="'positions' parameter of .* must be at least 2 UAVs"):
+        func(np.zeros((1, 3)))
+
+
+@pytest.mark.parametrize(
+    "bad, pattern",
+    [
+        (np.zeros((3, 2)), r"shape \(n, 3\)"),
+        (np.zeros(3), r"shape \(n, 3\)"),
+        (np.array([[0, 0, np.nan], [1, 1, 1]]), "finite coordinates.*row 0"),
+        (np.array([[0, 0, 0], [np.inf, 1, 1]]), "finite coordinates.*row 1"),
+        ([["a", "b", "c"]], "numbers"),
+    ],
+)
+def test_bad_positions(bad, pattern):
+    with pytest.raises(InvalidPositionsError, match=pattern):
+        g.adjacency(bad)
+    with pytest.raises(InvalidPositionsError, match="'positions' parameter of virtual_graph"):
+        g.virtual_graph(bad)
+
+
+def test_trivial_swarms():
+    assert g.is_connected(np.zeros((0, 3)))
+    assert g.is_connected(np.zeros((1, 3)))
+    assert g.cluster_labels(np.zeros((0, 3)))[0] == 0
+    assert g.pairwise_distances(np.zeros((1, 3))).shape == (1, 1)

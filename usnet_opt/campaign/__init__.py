@@ -1,0 +1,57 @@
+"""Generic experiment campaigns: trials, executors, a resumable result store, progress.
+
+A *trial* is ``(experiment, parameters, seed)``; a *trial function*
+``f(parameters: dict, seed: int) -> dict`` (addressed as ``"module:function"``) turns it into a
+record of metrics. :func:`run_campaign` evaluates the trials a :class:`ResultStore` does not
+hold yet, on local processes (default) or Dask, and stores each record as it completes.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from usnet_opt.campaign import ResultStore, Trial, run_campaign
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "demo.sqlite"
+>>> trials = [Trial("square", {"x": x}, seed=1) for x in (1, 2)]
+>>> _ = run_campaign(trials, "usnet_opt.campaign.examples:square", path, workers=1, progress=False)
+>>> with ResultStore(path) as store:
+...     sorted(r["metrics"]["square"] for r in store.records())
+[1, 4]
+"""
+
+from __future__ import annotations
+
+from usnet_opt.campaign.executors import (
+    DASK_INSTALL_HINT,
+    DaskExecutor,
+    ExecutorError,
+    ExecutorUnavailableError,
+    InProcessExecutor,
+    LocalProcessExecutor,
+    TrialExecutor,
+    execute_trial,
+    get_executor,
+)
+from usnet_opt.campaign.progress import CampaignProgress
+from usnet_opt.campaign.runner import CampaignResult, plan_campaign, run_campaign
+from usnet_opt.campaign.store import SCHEMA_VERSION, ResultStore
+from usnet_opt.campaign.trial import Trial, canonical_json, trial_key
+
+__all__ = [
+    "Trial",
+    "trial_key",
+    "canonical_json",
+    "ResultStore",
+    "SCHEMA_VERSION",
+    "run_campaign",
+    "plan_campaign",
+    "CampaignResult",
+    "CampaignProgress",
+    "TrialExecutor",
+    "InProcessExecutor",
+    "LocalProcessExecutor",
+    "DaskExecutor",
+    "get_executor",
+    "execute_trial",
+    "ExecutorUnavailableError",
+    "ExecutorError",
+    "DASK_INSTALL_HINT",
+]

@@ -1,0 +1,108 @@
+"""Progress reporting of a campaign: a tqdm bar on stderr.
+
+The bar counts the trials this run evaluates (``done/total`` with tqdm's rate and ETA, so the
+remaining count is ``total - done``), and its postfix shows how many of them failed and how many
+trials were skipped because the store already had them. On a terminal it refreshes often; when
+stderr is not a terminal (a log file, CI) it writes a line at most every 30 s and at the end.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import IO, Any
+
+__all__ = ["CampaignProgress"]
+
+#: Refresh interval (seconds) when stderr is not a terminal, to keep logs short.
+NON_TTY_INTERVAL_S = 30.0
+
+
+class CampaignProgress:
+    """Progress of one campaign run.
+
+    Parameters
+    ----------
+    total : int
+        Number of trials this run will evaluate.
+    skipped : int, optional
+        Trials not run because the store already holds them (shown in the postfix).
+    enabled : bool, optional
+        False disables all output.
+    file : file-like, optional
+        Where to write (default: ``sys.stderr`` at construction time).
+    description : str, optional
+        Label in front of the bar.
+
+    Attributes
+    ----------
+    ok, failed, skipped : int
+        Counts so far.
+    """
+
+    def __init__(
+        self,
+        total: int,
+        *,
+        skipped: int = 0,
+        enabled: bool = True,
+        file: IO[str] | None = None,
+        description: str = "campaign",
+    ) -> None:
+        self.total = total
+        self.ok = 0
+        self.failed = 0
+        self.skipped = skipped
+        self._bar: Any = None
+        if not enabled:
+            return
+        from tqdm import tqdm
+
+        stream = file if file is not None else sys.stderr
+        is_tty = bool(getattr(stream, "isatty", lambda: False)())
+        self._bar = tqdm(
+            total=total,
+            desc=description,
+            unit="trial",
+            file=stream,
+            mininterval=0.1 if is_tty else NON_TTY_INTERVAL_S,
+            maxinterval=NON_TTY_INTERVAL_S * 2 if not is_tty else 10.0,
+            dynamic_ncols=is_tty,
+            leave=True,
+        )
+        self._bar.set_postfix(self._postfix(), refresh=False)
+
+    def _postfix(self) -> dict[str, int]:
+        return {"failed": self.failed, "skipped": self.skipped}
+
+    @property
+    def done(self) -> int:
+        """Trials finished in this run (ok or failed)."""
+        return self.ok + self.failed
+
+    @property
+    def remaining(self) -> int:
+        """Trials of this run not finished yet."""
+        return self.total - self.done
+
+    def update(self, status: str) -> None:
+        """Count one finished trial with status ``"ok"`` or ``"failed"``."""
+        if status == "ok":
+            self.ok += 1
+        else:
+            self.failed += 1
+        if self._bar is not None:
+            self._bar.set_postfix(self._postfix(), refresh=False)
+            self._bar.update(1)
+
+    def close(self) -> None:
+        """Draw the final state and release the bar (idempotent)."""
+        if self._bar is not None:
+            self._bar.set_postfix(self._postfix(), refresh=False)
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> CampaignProgress:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()

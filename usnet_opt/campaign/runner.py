@@ -1,0 +1,283 @@
+"""The one entry point of campaigns: :func:`run_campaign`.
+
+It turns trials into stored records: deduplicate the trials by key, skip those the store already
+holds (ok ones always, failed ones unless ``retry_failed``), evaluate the rest on the chosen
+executor, and write each outcome to the store, in the parent process and in its own
+transaction, the moment it completes. A run that is interrupted (Ctrl-C, ``kill -9``, a
+crashed machine) therefore loses at most the trials that were in flight, and running the same
+campaign again resumes where it stopped, with no duplicates.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping
+from contextlib import closing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from usnet_opt.campaign.executors import ExecutorError, TrialExecutor, function_path, get_executor
+from usnet_opt.campaign.progress import CampaignProgress
+from usnet_opt.campaign.store import ResultStore, open_store
+from usnet_opt.campaign.trial import Trial
+from usnet_opt.errors import InvalidParameterError, parameter_message
+
+__all__ = ["run_campaign", "CampaignResult", "plan_campaign", "ExecutorError"]
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """What one :func:`run_campaign` call did.
+
+    Attributes
+    ----------
+    n_trials : int
+        Distinct trials requested (duplicates by key counted once).
+    n_skipped : int
+        Trials not run because the store already had them as ok.
+    n_skipped_failed : int
+        Trials not run because the store had them as failed and ``retry_failed`` was False.
+    n_ok, n_failed : int
+        Trials evaluated by this call that succeeded / failed.
+    wall_time_s : float
+        Duration of the call.
+    keys : tuple of str
+        Keys of the distinct trials, in request order.
+    failed_keys : tuple of str
+        Keys of the trials that failed in this call.
+    store_path : pathlib.Path
+        The store's file.
+    executor : str
+        Description of the executor that ran the trials.
+    """
+
+    n_trials: int
+    n_skipped: int
+    n_skipped_failed: int
+    n_ok: int
+    n_failed: int
+    wall_time_s: float
+    keys: tuple[str, ...]
+    failed_keys: tuple[str, ...]
+    store_path: Path
+    executor: str
+
+    @property
+    def n_run(self) -> int:
+        """Trials evaluated by this call."""
+        return self.n_ok + self.n_failed
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (for ``--json`` output)."""
+        return {
+            "n_trials": self.n_trials,
+            "n_skipped": self.n_skipped,
+            "n_skipped_failed": self.n_skipped_failed,
+            "n_run": self.n_run,
+            "n_ok": self.n_ok,
+            "n_failed": self.n_failed,
+            "wall_time_s": self.wall_time_s,
+            "failed_keys": list(self.failed_keys),
+            "store_path": str(self.store_path),
+            "executor": self.executor,
+        }
+
+
+def _as_trial(item: Any) -> Trial:
+    if isinstance(item, Trial):
+        return item
+    if isinstance(item, Mapping) and {"experiment", "parameters", "seed"} <= set(item):
+        return Trial(item["experiment"], item["parameters"], item["seed"], item.get("version"))
+    raise InvalidParameterError(
+        parameter_message(
+            "trials", "run_campaign", "an iterable of Trial (or dicts with experiment, parameters, seed)",
+            type(item).__name__,
+        )
+    )
+
+
+def _function_resolver(function_or_registry: Any) -> Callable[[Trial], str]:
+    """Return ``trial -> "module:function"``, validating every function up front."""
+    if isinstance(function_or_registry, Mapping):
+        registry = {name: function_path(function) for name, function in function_or_registry.items()}
+
+        def lookup(trial: Trial) -> str:
+            try:
+                return registry[trial.experiment]
+            except KeyError:
+                raise InvalidParameterError(
+                    f"The registry given to run_campaign has no trial function for experiment "
+                    f"{trial.experiment!r}. Known experiments: {sorted(registry)}."
+                ) from None
+
+        return lookup
+    path = function_path(function_or_registry)
+    return lambda trial: path
+
+
+def plan_campaign(
+    trials: Iterable[Trial | Mapping[str, Any]],
+    store: ResultStore,
+    *,
+    retry_failed: bool = False,
+) -> tuple[list[Trial], list[Trial], dict[str, int]]:
+    """Split trials into (all distinct trials, trials to run, counts of skipped ones).
+
+    Parameters
+    ----------
+    trials : iterable of Trial
+        Requested trials; duplicates (same key) are kept once, in first-seen order.
+    store : ResultStore
+        The store consulted for finished trials.
+    retry_failed : bool, optional
+        Run trials stored as failed again.
+
+    Returns
+    -------
+    distinct : list of Trial
+    to_run : list of Trial
+    skipped : dict
+        ``{"ok": trials skipped as already ok, "failed": failed trials not retried}``.
+    """
+    distinct: dict[str, Trial] = {}
+    for item in trials:
+        trial = _as_trial(item)
+        distinct.setdefault(trial.key, trial)
+    statuses = store.statuses(distinct)
+    to_run, skipped = [], {"ok": 0, "failed": 0}
+    for key, trial in distinct.items():
+        status = statuses.get(key)
+        if status == "ok":
+            skipped["ok"] += 1
+        elif status == "failed" and not retry_failed:
+            skipped["failed"] += 1
+        else:
+            to_run.append(trial)
+    return list(distinct.values()), to_run, skipped
+
+
+def run_campaign(
+    trials: Iterable[Trial | Mapping[str, Any]],
+    function_or_registry: str | Callable[..., Any] | Mapping[str, str | Callable[..., Any]],
+    store: ResultStore | str | os.PathLike[str],
+    *,
+    executor: str | TrialExecutor = "local",
+    workers: int | None = None,
+    retry_failed: bool = False,
+    progress: bool = True,
+) -> CampaignResult:
+    """Evaluate the trials not yet in the store and store each record as it finishes.
+
+    Parameters
+    ----------
+    trials : iterable of Trial
+        The campaign (dicts with ``experiment``, ``parameters``, ``seed`` and optional
+        ``version`` are accepted too). Duplicates by key run once.
+    function_or_registry : str, callable or mapping
+        The trial function ``f(parameters: dict, seed: int) -> dict`` for every trial, as an
+        importable ``"module:function"`` string (or a module-level function, converted to
+        one), or a mapping from experiment name to such a function.
+    store : ResultStore or path
+        The result store; a path is opened (created if missing) and closed at the end.
+    executor : str or TrialExecutor, optional
+        ``"local"`` (default: a spawn process pool with ``workers`` processes, in-process when
+        ``workers == 1``), ``"in-process"``, ``"dask-local"`` (a Dask LocalCluster of
+        ``workers`` single-threaded processes), ``"dask://HOST:PORT"`` (an existing Dask
+        scheduler), or an executor instance.
+    workers : int, optional
+        Number of worker processes (default: the CPUs available).
+    retry_failed : bool, optional
+        Run trials again that the store holds as failed (default False: keep the failure).
+    progress : bool, optional
+        Show a tqdm progress bar on stderr (default True).
+
+    Returns
+    -------
+    CampaignResult
+        Counts of skipped, succeeded and failed trials and the keys involved.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad trial, an unimportable trial function, an experiment missing from the
+        registry, or an unknown executor -- all before any trial runs.
+    ExecutorUnavailableError
+        If a Dask executor is requested and ``distributed`` is not installed.
+    ExecutorError
+        If no Dask scheduler answers, or a local worker process died (see Notes).
+    DataFileError
+        If the store is not a result store or has an unknown schema version.
+    KeyboardInterrupt
+        Re-raised after Ctrl-C, once pending trials are cancelled, workers stopped, and the
+        store left consistent (every finished trial stored).
+
+    Notes
+    -----
+    Exceptions raised by a trial function are stored as failed records (error text and
+    traceback); they never stop the campaign. The trial function must be a pure function of
+    ``(parameters, seed)``: the runner passes each trial's seed, and resuming relies on a
+    re-run giving the same result.
+
+    The local executor starts its workers with ``spawn``, which re-imports the calling script
+    in each worker: a script that calls ``run_campaign`` with ``workers > 1`` must do so under
+    ``if __name__ == "__main__":``. A worker process that dies (a crash or the out-of-memory
+    killer inside a trial) stops the local-pool run with :class:`ExecutorError`; finished
+    trials are kept and the rest run on resume. Dask retries a dead worker's task and, after
+    repeated deaths, stores that one trial as failed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from usnet_opt.campaign import Trial, run_campaign
+    >>> trials = [Trial("square", {"x": x}, seed=0) for x in range(3)]
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "results.sqlite"
+    >>> result = run_campaign(trials, "usnet_opt.campaign.examples:square", path,
+    ...                       workers=1, progress=False)
+    >>> result.n_ok, result.n_failed
+    (3, 0)
+    >>> run_campaign(trials, "usnet_opt.campaign.examples:square", path,
+    ...              workers=1, progress=False).n_skipped
+    3
+    """
+    start = time.perf_counter()
+    resolve = _function_resolver(function_or_registry)
+    chosen = get_executor(executor, workers=workers)
+    result_store, owned = open_store(store)
+    try:
+        distinct, to_run, skipped = plan_campaign(trials, result_store, retry_failed=retry_failed)
+        functions = {trial.key: resolve(trial) for trial in distinct}  # fails early for unknown experiments
+        by_key = {trial.key: trial for trial in to_run}
+        tasks = [
+            (functions[trial.key], {"key": trial.key, "parameters": trial.parameters, "seed": trial.seed})
+            for trial in to_run
+        ]
+        failed_keys: list[str] = []
+        bar = CampaignProgress(len(tasks), skipped=skipped["ok"] + skipped["failed"], enabled=progress)
+        try:
+            # closing(): on Ctrl-C or a store error the executor's generator is closed, which
+            # cancels pending trials and stops the workers before the exception propagates.
+            with closing(chosen.run(tasks)) as outcomes:
+                for outcome in outcomes:
+                    trial = by_key[outcome["key"]]
+                    result_store.write(trial, outcome, function=functions[trial.key])
+                    bar.update(outcome["status"])
+                    if outcome["status"] != "ok":
+                        failed_keys.append(trial.key)
+        finally:
+            bar.close()
+        return CampaignResult(
+            n_trials=len(distinct),
+            n_skipped=skipped["ok"],
+            n_skipped_failed=skipped["failed"],
+            n_ok=bar.ok,
+            n_failed=bar.failed,
+            wall_time_s=time.perf_counter() - start,
+            keys=tuple(trial.key for trial in distinct),
+            failed_keys=tuple(failed_keys),
+            store_path=result_store.path,
+            executor=repr(chosen),
+        )
+    finally:
+        if owned:
+            result_store.close()

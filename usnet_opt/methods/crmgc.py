@@ -1,0 +1,146 @@
+"""CR-MGC (Sec. III, Algorithm 2) as the ``crmgc`` planner of the method registry.
+
+On-line part: VRG with eta and epsilon, meta parameters for the n remaining UAVs from a
+:class:`~usnet_opt.gcn.store.MetaStore` (random initialisation when no store is given or it has
+none for n; ``info["initialisation"]`` says which), M episodes of training, the best iterate as
+targets. The plan's ``info`` says whether the GCN's own output is connected
+(``gcn_connected``). When it is not, the default ``fallback="gco"`` returns the GCO's X^{k*}
+instead (connected by construction when the GCO converges) and records ``fallback_used``;
+``fallback=None`` reproduces the paper without that safety net. ``Planner.plan`` re-checks the
+connectivity of whatever is returned, so a disconnected plan is never reported as healed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.gco import iterate_to_connected
+from usnet_opt.graph import is_connected
+from usnet_opt.links import LinkModel
+from usnet_opt.methods.base import Planner
+
+__all__ = ["CRMGC"]
+
+
+class CRMGC(Planner):
+    """Communication-relaxed meta graph convolution (the planner of problem P1).
+
+    Parameters
+    ----------
+    preset : {"paper", "reference-code"}
+        GCN settings (:mod:`usnet_opt.gcn.presets`): eta, epsilon, width, M, early stop, ...
+    width, layers, episodes : int, optional
+        Override the preset's hidden width, Q and M.
+    meta_store : str or Path, optional
+        Directory of stored meta parameters; absent or lacking n: random initialisation.
+    fallback : {"gco", None}
+        What to return when the GCN output is disconnected.
+    surrogate : {None, "mst", "algebraic"}
+        Differentiable connectivity term added to the loss (see :mod:`usnet_opt.gcn.loss`).
+    seed : int, optional
+        Fixes the initialisation / dropout seed; otherwise the ``seed`` of :meth:`plan` is used.
+    **overrides
+        Any other :class:`~usnet_opt.gcn.presets.GCNSettings` field (output, learning_rate,
+        eta, epsilon, dropout, surrogate_weight, ...).
+
+    Examples
+    --------
+    >>> planner = CRMGC(width=8, layers=2, episodes=3)
+    >>> planner.describe()["preset"]
+    'paper'
+    """
+
+    name: ClassVar[str] = "crmgc"
+    information_used: ClassVar[str] = "global positions of the remaining UAVs"
+    propagation: ClassVar[str] = "gco"
+
+    def __init__(
+        self,
+        *,
+        preset: str = "paper",
+        width: int | None = None,
+        layers: int | None = None,
+        episodes: int | None = None,
+        meta_store: str | Path | None = None,
+        fallback: str | None = "gco",
+        surrogate: str | None = None,
+        seed: int | None = None,
+        **overrides: Any,
+    ) -> None:
+        from usnet_opt.gcn.presets import gcn_settings
+
+        if fallback not in ("gco", None):
+            raise InvalidParameterError(parameter_message("fallback", type(self).__name__, "'gco' or None", fallback))
+        self.preset = preset
+        self.settings = gcn_settings(
+            preset, width=width, layers=layers, episodes=episodes, surrogate=surrogate, **overrides
+        )
+        self.meta_store = Path(meta_store) if meta_store is not None else None
+        self.fallback = fallback
+        self.seed = seed
+        self._store = None
+        self._states: dict[int, Any] = {}
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "preset": self.preset,
+            "settings": self.settings.to_dict(),
+            "meta_store": str(self.meta_store) if self.meta_store is not None else None,
+            "fallback": self.fallback,
+            "seed": self.seed,
+        }
+
+    def initial_state(self, n: int):
+        """(state dict or None, "meta" | "random") for n remaining UAVs."""
+        if self.meta_store is None:
+            return None, "random"
+        if self._store is None:
+            from usnet_opt.gcn.store import MetaStore
+
+            self._store = MetaStore.open(self.meta_store)
+        if n not in self._states:
+            # Loaded (and its sha256 verified) once per n; replans of the same size reuse it.
+            self._states[n] = self._store.load(n, settings=self.settings)
+        state = self._states[n]
+        return (state, "meta") if state is not None else (None, "random")
+
+    def _train(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None):
+        from usnet_opt.gcn.online import train_online
+
+        state, how = self.initial_state(len(positions))
+        result = train_online(
+            positions, settings=self.settings, initial_state=state, propagation=self.propagation,  # type: ignore[arg-type]
+            link_model=link_model, seed=seed,
+        )
+        return result, how
+
+    def _targets(
+        self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        seed = self.seed if self.seed is not None else seed
+        base = {"preset": self.preset, "width": self.settings.width, "layers": self.settings.layers,
+                "surrogate": self.settings.surrogate, "fallback": self.fallback}
+        if len(positions) < 2 or is_connected(positions, link_model):
+            return positions.copy(), {**base, "already_connected": True, "gcn_connected": True,
+                                      "fallback_used": False, "episodes": 0, "initialisation": None}
+        result, how = self._train(positions, link_model=link_model, seed=seed)
+        info: dict[str, Any] = {**base, "already_connected": False, "initialisation": how, **result.summary(),
+                                "fallback_used": False, "k_star": None}
+        targets = result.targets
+        if not result.connected and self.fallback == "gco":
+            gco = iterate_to_connected(
+                positions, eta=self.settings.eta, epsilon=self.settings.epsilon, link_model=link_model,
+                graph=result.graph,
+            )
+            info["k_star"] = gco.k_star
+            info["fallback_reason"] = gco.reason
+            if gco.converged:
+                targets = gco.positions
+                info["fallback_used"] = True
+        return targets, info

@@ -1,0 +1,304 @@
+"""CR-MGCM and CR-MGCM_glob (Sec. IV-B, Algorithm 3): CR-MGC run by each UAV on what it knows.
+
+Every remaining UAV i, at every step t (paper's Algorithm 3, ``variant="paper"``, the default):
+
+1. its database D_i,t has been updated by the monitoring mechanism (``usnet_opt.sim.monitoring``);
+2. if its view of the RUAV graph (its individual positions of the UAVs in its IISR) is
+   disconnected and its inertia counter C_I is 0, it runs the on-line part of CR-MGC on that
+   view and keeps its own row of the output as its target Xi_i;
+3. it flies at v_0 towards Xi_i (landing on it, and waiting there, once within one step);
+4. C_I counts the steps since the last plan and returns to 0 after kappa steps (the inertia);
+5. once its view is connected it stops and C_I returns to 0.
+
+CR-MGCM_glob is the same with the global information D_G,t in place of every database.
+
+Shared computation. UAVs whose databases are identical (all UAVs of a cluster right after
+broadcasting) would compute the same plan from the same seed, so one planner run serves every
+UAV of a distinct view; a step costs one run per distinct view among the UAVs that replan, never
+one per UAV. :meth:`CRMGCM.run_info` reports the counts.
+
+Reading of Algorithm 3. As printed, line 10 increments C_I only in the planning branch, so C_I
+would stay at 1 and never reach kappa (the UAV would never replan while disconnected); the text
+says the UAV "maintains the flying directions kappa steps before rerunning", so C_I counts every
+step here. The printed algorithm has no replan at a destruction: a destruction during the flight
+is taken into account at the next replan (kappa steps at most), or at once when the swarm had
+been connected (C_I is 0 then).
+
+The published comparison (``variant="published"``) differs; facts from its code:
+
+* an oracle stop: every velocity is zero while the remaining UAVs are connected on true
+  positions (instead of each UAV's own view);
+* clusters come from true positions; each cluster uses its first member's database for all of
+  its members and replans (CR-MGC on that whole IISR, UAVs of other clusters included at their
+  stale positions, their targets discarded) at every new destruction and whenever a global
+  inertia counter exceeds ``inertia`` (100) steps (reset at each destruction); with global
+  information it replans only at destructions (one plan for the whole swarm);
+* a bug: after a replan the velocities are copied by position in the remaining list instead of
+  by UAV id, so the first step after each replan uses another UAV's direction whenever the view
+  differs from the remaining list (reproduced here; it cannot occur with global information).
+
+Information used: CR-MGCM, the UAV's own database (its IISR and its individual positions);
+CR-MGCM_glob, the true positions of the remaining UAVs at every step.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from usnet_opt._validation import check_int, check_positive
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.graph import cluster_labels, is_connected
+from usnet_opt.links import LinkModel
+from usnet_opt.methods.base import Controller, Observation, Planner, unit_directions
+
+__all__ = ["CRMGCM", "CRMGCMGlobal"]
+
+
+class CRMGCM(Controller):
+    """Algorithm 3: each UAV runs CR-MGC on its own database (shared per distinct view).
+
+    Parameters
+    ----------
+    planner : Planner, optional
+        The planner run on each view. Default: ``get_method(planner_name, **planner_options)``,
+        i.e. CR-MGC, built once at the first :meth:`reset` and reused across runs.
+    planner_name : str
+        Registered planner used when ``planner`` is not given ("crmgc").
+    inertia : int
+        kappa, the number of steps a UAV keeps its direction before replanning (the published
+        comparison's global counter is 100 steps; the paper gives no value).
+    variant : {"paper", "published"}
+        Algorithm 3 as printed (with the counter reading of the module docstring), or the
+        published comparison's behaviour (see the module docstring).
+    arrival_tolerance : float
+        A UAV within this distance of its target has arrived (0.55 m).
+    **planner_options
+        Keyword options of the default planner (e.g. ``preset``, ``width``, ``episodes``).
+    """
+
+    name = "crmgcm"
+    information_used = (
+        "its own database: the UAVs in its IISR at its individual positions of them (the true "
+        "positions of the remaining UAVs when run with global information)"
+    )
+    #: CR-MGCM_glob ignores the databases and uses D_G,t.
+    uses_global_information = False
+
+    def __init__(
+        self,
+        *,
+        planner: Planner | None = None,
+        planner_name: str = "crmgc",
+        inertia: int = 100,
+        variant: str = "paper",
+        arrival_tolerance: float = 0.55,
+        **planner_options: Any,
+    ) -> None:
+        if variant not in ("paper", "published"):
+            raise InvalidParameterError(parameter_message("variant", type(self).__name__, "'paper' or 'published'", variant))
+        if planner is not None and not isinstance(planner, Planner):
+            raise InvalidParameterError(
+                parameter_message("planner", type(self).__name__, "a Planner", type(planner).__name__)
+            )
+        if planner is not None and planner_options:
+            raise InvalidParameterError(
+                f"The planner options {sorted(planner_options)} of {type(self).__name__} apply to the default "
+                f"planner only. Got them together with planner={planner.name!r} instead."
+            )
+        self.planner = planner
+        self.planner_name = planner_name
+        self.planner_options = dict(planner_options)
+        self.inertia = check_int(inertia, "inertia", type(self).__name__, minimum=1)
+        self.variant = variant
+        self.arrival_tolerance = check_positive(arrival_tolerance, "arrival_tolerance", type(self).__name__, allow_zero=True)
+        self._seed: int | None = 0
+        self._link_model: LinkModel | None = None
+        self._reset_state(0)
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _reset_state(self, n: int) -> None:
+        self.targets = np.full((n, 3), np.nan)
+        self.counters = np.zeros(n, dtype=int)
+        self._global_counter = 0
+        self._misrouted: dict[int, np.ndarray] = {}
+        self.planner_runs = 0
+        self.replan_steps: list[int] = []
+        self.distinct_views_per_replan: list[int] = []
+        self.planning_uavs_per_replan: list[int] = []
+        self.plans_connected = 0
+        self.planner_wall_time_s = 0.0
+        self.misrouted_velocities = 0
+
+    def describe(self) -> dict[str, Any]:
+        planner = self.planner.describe() if self.planner is not None else {"name": self.planner_name, **self.planner_options}
+        return {
+            "name": self.name,
+            "kind": self.kind,
+            "variant": self.variant,
+            "inertia": self.inertia,
+            "planner": planner,
+        }
+
+    def reset(self, initial_positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> None:
+        if self.planner is None:
+            from usnet_opt.methods.registry import get_method
+
+            planner = get_method(self.planner_name, **self.planner_options)
+            if not isinstance(planner, Planner):
+                raise InvalidParameterError(
+                    parameter_message("planner_name", type(self).__name__, "the name of a planner", self.planner_name)
+                )
+            self.planner = planner
+        self._seed = seed
+        self._link_model = link_model
+        self._reset_state(np.asarray(initial_positions).shape[0])
+
+    def run_info(self) -> dict[str, Any]:
+        """Counts of the run: planner runs, replans and distinct views per replan, ..."""
+        return {
+            "variant": self.variant,
+            "inertia": self.inertia,
+            "planner": self.planner.name if self.planner is not None else self.planner_name,
+            "planner_runs": int(self.planner_runs),
+            "replans": len(self.replan_steps),
+            "replan_steps": list(self.replan_steps),
+            "distinct_views_per_replan": list(self.distinct_views_per_replan),
+            "planning_uavs_per_replan": list(self.planning_uavs_per_replan),
+            "plans_connected": int(self.plans_connected),
+            "planner_wall_time_s": float(self.planner_wall_time_s),
+            "misrouted_velocities": int(self.misrouted_velocities),
+        }
+
+    # ------------------------------------------------------------------ views
+    def _views(self, observation: Observation) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Distinct views among the remaining UAVs: (members, view indices, view positions)."""
+        alive = observation.alive
+        databases = observation.databases
+        if self.uses_global_information or observation.information != "monitoring" or databases is None:
+            remaining = np.flatnonzero(alive)
+            return [(remaining, remaining, observation.positions[remaining])]
+        views = []
+        for members in databases.distinct_views(alive):
+            indices, positions = databases.view_of(int(members[0]))
+            views.append((members, indices, positions))
+        return views
+
+    def _step_seed(self, step: int) -> int | None:
+        # One seed per step: identical views at one step get identical plans.
+        if self._seed is None:
+            return None
+        return int(np.random.SeedSequence([int(self._seed), int(step)]).generate_state(1)[0])
+
+    def _plan(self, view_positions: np.ndarray, link_model: LinkModel, step: int) -> np.ndarray:
+        start = time.perf_counter()
+        plan = self.planner.plan(view_positions, link_model=link_model, seed=self._step_seed(step))
+        self.planner_wall_time_s += time.perf_counter() - start
+        self.planner_runs += 1
+        self.plans_connected += int(plan.connected)
+        return plan.targets
+
+    def _fly(self, members: np.ndarray, positions: np.ndarray, speed: float) -> np.ndarray:
+        """Velocities of ``members`` towards their targets at v_0, landing within one step."""
+        offset = self.targets[members] - positions[members]
+        offset = np.where(np.isfinite(offset), offset, 0.0)
+        distance = np.linalg.norm(offset, axis=1, keepdims=True)
+        step = np.where(distance > speed, unit_directions(offset) * speed, offset)
+        return np.where(distance > self.arrival_tolerance, step, 0.0)
+
+    # ------------------------------------------------------------------ control
+    def velocities(self, observation: Observation) -> np.ndarray:
+        if self.targets.shape[0] != observation.positions.shape[0]:
+            self.reset(observation.positions, link_model=observation.link_model, seed=self._seed)
+        if self.variant == "published":
+            return self._published(observation)
+        return self._paper(observation)
+
+    def _paper(self, observation: Observation) -> np.ndarray:
+        positions, link_model = observation.positions, observation.link_model
+        velocity = np.zeros_like(positions)
+        views_planned = 0
+        uavs_planned = 0
+        for members, indices, view_positions in self._views(observation):
+            if is_connected(view_positions, link_model):
+                self.counters[members] = 0
+                continue
+            planners = members[self.counters[members] == 0]
+            if planners.size:
+                targets = self._plan(view_positions, link_model, observation.step)
+                rows = np.searchsorted(indices, planners)
+                self.targets[planners] = targets[rows]
+                views_planned += 1
+                uavs_planned += planners.size
+            velocity[members] = self._fly(members, positions, observation.speed)
+            counters = self.counters[members] + 1
+            self.counters[members] = np.where(counters >= self.inertia, 0, counters)
+        if views_planned:
+            self._record_replan(observation.step, views_planned, uavs_planned)
+        return velocity
+
+    def _record_replan(self, step: int, views: int, uavs: int) -> None:
+        self.replan_steps.append(int(step))
+        self.distinct_views_per_replan.append(int(views))
+        self.planning_uavs_per_replan.append(int(uavs))
+
+    def _published(self, observation: Observation) -> np.ndarray:
+        positions, alive, link_model = observation.positions, observation.alive, observation.link_model
+        velocity = np.zeros_like(positions)
+        monitoring = (
+            not self.uses_global_information
+            and observation.information == "monitoring"
+            and observation.databases is not None
+        )
+        destroyed = np.asarray(observation.destroyed_now).size > 0
+        self._global_counter += 1
+        if destroyed:
+            self._global_counter = 0
+        first = not np.isfinite(self.targets[alive]).all()
+        replan = destroyed or first or (monitoring and self._global_counter > self.inertia)
+        if observation.connected:  # the oracle stop on true positions
+            return velocity
+        remaining = np.flatnonzero(alive)
+        if replan:
+            self._global_counter = 0
+            self._misrouted = {}
+            if monitoring:
+                count, labels = cluster_labels(positions[remaining], link_model)
+                groups = [remaining[labels == c] for c in range(count)]
+                sources = [observation.databases.view_of(int(members[0])) for members in groups]
+            else:
+                groups = [remaining]
+                sources = [(remaining, positions[remaining])]
+            for members, (indices, view_positions) in zip(groups, sources):
+                targets = self._plan(view_positions, link_model, observation.step)
+                rows = np.searchsorted(indices, members)
+                self.targets[members] = targets[rows]
+                # The comparison's bug: the first velocities after a replan are taken from the
+                # view's list by each UAV's position in the remaining list, not by its id.
+                directions = unit_directions(targets - view_positions) * observation.speed
+                ranks = np.searchsorted(remaining, members)
+                wrong = np.zeros((members.size, 3))
+                inside = ranks < indices.size
+                wrong[inside] = directions[ranks[inside]]
+                self.misrouted_velocities += int(np.count_nonzero(indices[np.minimum(ranks, indices.size - 1)] != members))
+                self._misrouted.update({int(u): w for u, w in zip(members, wrong)})
+            # The comparison code ran one plan per cluster (even where two clusters' first
+            # members held the same database); planner_runs counts exactly those runs.
+            self._record_replan(observation.step, len(groups), remaining.size)
+            velocity[remaining] = np.stack([self._misrouted[int(u)] for u in remaining])
+            return velocity
+        velocity[remaining] = self._fly(remaining, positions, observation.speed)
+        return velocity
+
+
+class CRMGCMGlobal(CRMGCM):
+    """CR-MGCM_glob: Algorithm 3 with the global information D_G,t at every step (Sec. IV-C).
+
+    Same options as :class:`CRMGCM`; the monitoring databases are never read.
+    """
+
+    name = "crmgcm-glob"
+    information_used = "the true positions of the remaining UAVs (global information D_G,t) at every step"
+    uses_global_information = True

@@ -1,0 +1,12 @@
+"""Declarative specs of the paper's experiments and their trial functions."""
+
+from validation.experiments.specs import (
+    COMPARED_METHODS,
+    PROFILES,
+    ExperimentSpec,
+    campaign_trials,
+    experiment_specs,
+    trial_registry,
+)
+
+__all__ = ["COMPARED_METHODS", "PROFILES", "ExperimentSpec", "campaign_trials", "experiment_specs", "trial_registry"]
