@@ -282,9 +282,16 @@ def main() -> None:
         from usnet_opt.gcn.presets import DEFAULT_WIDTH
 
         args.oneoff_width = DEFAULT_WIDTH
+    import os
+
     results = {}
     for name in args.section or ["online"]:
+        before = os.getloadavg()[0]
         results[name] = SECTIONS[name](args)
+        results[name + ".load_average"] = [before, os.getloadavg()[0]]
+        # Timings are wall-clock: other processes on the machine inflate them; say how busy it was.
+        print(f"[{name}] machine load average (1 min) before/after: {before:.2f} / {os.getloadavg()[0]:.2f} "
+              f"on {os.cpu_count()} cores")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1, default=str))
 

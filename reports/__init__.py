@@ -1,0 +1,32 @@
+"""reports: the campaign report, rendered from the result store only (issue 7).
+
+* :mod:`reports.figures` -- the paper's figures (matplotlib, Agg canvas), one function per
+  figure taking store records and returning a Figure (None without records), and a one-line
+  measured summary per figure;
+* :mod:`reports.tables` -- pandas tables (J_s, J_c, timings, optimality gaps, claims ledger,
+  failed trials, provenance);
+* :mod:`reports.html` -- :func:`build_report`: one self-contained ``index.html`` (figures
+  inlined, no external URL);
+* :mod:`reports.pdf` -- :func:`build_pdf`: ``report.pdf`` from the same HTML with WeasyPrint.
+
+Nothing here runs an experiment. Heavy modules (matplotlib, WeasyPrint) load on first use.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["build_report", "build_pdf", "ReportPaths"]
+
+
+def __getattr__(name: str) -> Any:
+    # Lazy: `import reports` stays cheap, and WeasyPrint is only imported to print a PDF.
+    if name in ("build_report", "ReportPaths"):
+        from reports import html
+
+        return getattr(html, name)
+    if name == "build_pdf":
+        from reports.pdf import build_pdf
+
+        return build_pdf
+    raise AttributeError(f"module 'reports' has no attribute {name!r}")

@@ -104,6 +104,11 @@ def method_label(name: str) -> str:
     return METHOD_LABELS.get(name, name)
 
 
+def _plot_label(name: str) -> str:
+    """Method name for a plot legend (mathtext subscript for CR-MGCM_glob)."""
+    return "CR-MGCM$_{glob}$" if name == "crmgcm-glob" else method_label(name)
+
+
 def _color(name: str, index: int = 0) -> str:
     if name in _COLORS:
         return _COLORS[name]
@@ -250,7 +255,7 @@ def figure_6(records: Iterable[Mapping[str, Any]]) -> Figure | None:
                 color=_color("", index), label=f"{destroyed} destroyed ({runs} runs)")
     ax.axvline(1.0, color="0.4", linestyle=":", linewidth=1)
     ax.axhline(1.0, color="0.4", linestyle="--", linewidth=0.8)
-    ax.set_xlabel("c  (d_v = 120 + c (d_min - 120))")
+    ax.set_xlabel(r"$c$   ($d_v = 120 + c\,(d_{min} - 120)$)")
     ax.set_ylabel("mean number of VRG clusters")
     ax.set_yscale("log")
     ax.legend(fontsize=8)
@@ -314,9 +319,9 @@ def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, gri
             ax.axvline(g, color="#d62728", alpha=0.15, linewidth=6)
     if diverged_at:
         ax_share.plot(sorted(diverged_at), [102.0] * len(diverged_at), "x", color="#d62728", label="diverged (some run)")
-    ax_k.set_ylabel("mean k* (converged runs)")
+    ax_k.set_ylabel(r"mean $k^*$ (converged runs)")
     ax_k.set_yscale("log")
-    ax_l.set_ylabel("mean L_max [m] (converged runs)")
+    ax_l.set_ylabel(r"mean $L_{max}$ [m] (converged runs)")
     ax_share.set_ylabel("runs not converged [%]")
     ax_share.set_ylim(-3, 108)
     ax_k.legend(fontsize=7)
@@ -357,7 +362,7 @@ def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, gr
 def figure_7(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 7: mean k* and mean L_max of the GCO versus eta (epsilon = 1), and the share of runs
     that did not converge. Means are over converged runs only."""
-    return _gco_sweep_figure(records, "fig7", "eta_values", "eta")
+    return _gco_sweep_figure(records, "fig7", "eta_values", r"$\eta$")
 
 
 def measure_7(records: Iterable[Mapping[str, Any]]) -> str:
@@ -368,7 +373,7 @@ def measure_7(records: Iterable[Mapping[str, Any]]) -> str:
 def figure_8(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 8: mean k* and mean L_max of the GCO versus epsilon (eta = 0.3); values of epsilon at
     which some run diverged are shaded red and marked with a cross."""
-    figure = _gco_sweep_figure(records, "fig8", "epsilon_values", "epsilon")
+    figure = _gco_sweep_figure(records, "fig8", "epsilon_values", r"$\epsilon$")
     if figure is not None:
         for ax in figure.axes:
             ax.axvline(1.0, color="0.3", linestyle=":", linewidth=1)
@@ -520,7 +525,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     table = _fig11_table(_rows(records, "fig11"))
     if not table:
         return None
-    figure, axes = _new_figure(1, 2, width=9.6, height=3.8)
+    figure, axes = _new_figure(1, 2, width=9.6, height=4.3)
     ax_steps, ax_m = axes[0]
     for index, method in enumerate(_method_order(table)):
         counts = [k for k in _sorted_keys(table[method]) if k is not None]
@@ -529,7 +534,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         reference = method in REFERENCE_METHODS
         style = {"color": _color(method, index), "linestyle": "--" if reference else "-", "marker": "" if reference else "o",
                  "markersize": 3, "linewidth": 1.2 if reference else 1.6}
-        label = method_label(method) + (" (reference)" if reference else "")
+        label = _plot_label(method) + (" (reference)" if reference else "")
         steps = [[_js_steps(row) for row in table[method][k]] for k in counts]
         ax_steps.plot(counts, [np.mean(s) for s in steps], label=label, **style)
         metres = [[_number(row.metrics.get("max_displacement_m")) for row in table[method][k]] for k in counts]
@@ -540,13 +545,14 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             lows = [min((v for v in m if v is not None), default=np.nan) for m in metres]
             highs = [max((v for v in m if v is not None), default=np.nan) for m in metres]
             ax_m.fill_between(counts, lows, highs, color=style["color"], alpha=0.12)
-    ax_steps.set_ylabel("mean J_s [time steps]")
-    ax_m.set_ylabel("mean J_s [m] (largest displacement)")
+    ax_steps.set_ylabel(r"mean $J_s$ [time steps]")
+    ax_m.set_ylabel(r"mean $J_s$ [m] (largest displacement)")
     for ax in (ax_steps, ax_m):
         ax.set_xlabel("destroyed UAVs")
         ax.grid(alpha=0.3)
     ax_steps.set_yscale("symlog", linthresh=10)
-    ax_steps.legend(fontsize=7, ncol=2)
+    handles, labels = ax_steps.get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 5), fontsize=8, frameon=False)
     return figure
 
 
@@ -619,7 +625,7 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax_b.scatter(frame[:, 0], frame[:, 1], s=8, color=(0.12, 0.47, 0.71, float(shade)), edgecolors="none",
                          label=f"k = {k}", zorder=2)
         ax_b.legend(fontsize=6, loc="best")
-    ax_b.set_title(f"(b) GCO iterates (k* = {metrics.get('gco_k_star')})", fontsize=9)
+    ax_b.set_title(f"(b) GCO iterates ($k^*$ = {metrics.get('gco_k_star')})", fontsize=9)
     targets = metrics.get("targets")
     method = metrics.get("trajectory_method", "crmgc")
     if targets is not None and len(remaining):
@@ -644,7 +650,7 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     for index, name in enumerate(_method_order(traces)):
         clusters = traces[name].get("clusters") or []
         ax_d.step(np.arange(len(clusters)), clusters, where="post", color=_color(name, index),
-                  linestyle="--" if name in REFERENCE_METHODS else "-", label=method_label(name), linewidth=1.2)
+                  linestyle="--" if name in REFERENCE_METHODS else "-", label=_plot_label(name), linewidth=1.2)
     ax_d.set_xscale("symlog", linthresh=10)
     ax_d.set_xlabel("time step")
     ax_d.set_ylabel("clusters")
@@ -713,7 +719,7 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
         for index, method in enumerate(_method_order(by_method)):
             clusters = by_method[method].metrics.get("clusters") or []
-            ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=method_label(method), linewidth=1.1)
+            ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=_plot_label(method), linewidth=1.1)
         ax.set_title(f"{title} ({scenario})", fontsize=9)
         ax.set_xlabel("time step")
         ax.set_ylabel("clusters")
@@ -763,13 +769,13 @@ def figure_15_16(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     if not any(values.values()):
         return None
     figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
-    for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 15: J_c^G, global information", "Fig. 16: J_c, monitoring mechanism")):
+    for ax, information, title in zip(axes[0], ("global", "monitoring"), (r"Fig. 15: $J_c^G$, global information", r"Fig. 16: $J_c$, monitoring mechanism")):
         by_method = values.get(information, {})
         methods = _method_order(by_method)
         if methods:
             data = [by_method[m] for m in methods]
             ax.boxplot(data, showmeans=True, meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black"})
-            ax.set_xticks(range(1, len(methods) + 1), [method_label(m) for m in methods], rotation=30, fontsize=8)
+            ax.set_xticks(range(1, len(methods) + 1), [_plot_label(m) for m in methods], rotation=30, fontsize=8)
             rng = np.random.default_rng(0)  # fixed jitter: the same records give the same picture
             for position, (method, points) in enumerate(zip(methods, data), start=1):
                 ax.scatter(position + rng.uniform(-0.12, 0.12, len(points)), points, s=9, color=_color(method), alpha=0.7, zorder=3)
@@ -842,7 +848,7 @@ def figure_17(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         if method in REFERENCE_METHODS:
             bar.set_hatch("//")
             bar.set_alpha(0.6)
-    ax.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=30, fontsize=8)
+    ax.set_xticks(range(len(methods)), [_plot_label(m) for m in methods], rotation=30, fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("on-line time per step [s]")
     ax.grid(alpha=0.3, axis="y", which="both")
@@ -881,7 +887,7 @@ def figure_gaps(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         return None
     planners = _method_order({str(r.get("planner")) for r in rows})
     figure, axes = _new_figure(1, 2, width=9.6, height=3.8)
-    for ax, field, ylabel in zip(axes[0], ("ratio_to_bound", "gap_to_best"), ("J_s / certified lower bound", "gap to best known plan [%]")):
+    for ax, field, ylabel in zip(axes[0], ("ratio_to_bound", "gap_to_best"), (r"$J_s$ / certified lower bound", "gap to best known plan [%]")):
         data, missing = [], []
         for planner in planners:
             values = [_number(r.get(field)) for r in rows if str(r.get("planner")) == planner]

@@ -33,9 +33,11 @@ auxiliary variable per cone entry, ``sum s_k^2 <= s_0^2``); the time limit, the 
 solution, SCIP's status, primal and dual bounds and gap are then read from PySCIPOpt directly,
 and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
 
-Tolerance: R' = :func:`solvers.tree_socp.shrunk_range` (R), and the chosen tree is re-solved
-by the tree SOCP ("polished") so that the returned plan passes the exact connectivity re-check;
-the better of the polished and the raw SCIP plan is returned.
+Tolerance: R' is halfway between :func:`solvers.tree_socp.shrunk_range` (R) and R (about
+R - 6e-5 m at R = 120 m). SCIP checks the cones in squared form, where the warm start's 1e-8 m
+error of the tree SOCP would be amplified 2R times; the half-step keeps it strictly feasible.
+The chosen tree is also re-solved by the tree SOCP ("polished"); the best of the polished plan,
+the raw SCIP plan and the heuristic plan that passes the exact connectivity re-check is returned.
 """
 
 from __future__ import annotations
@@ -115,7 +117,10 @@ def build_misocp(
     import cvxpy as cp
 
     n = positions.shape[0]
-    radius = shrunk_range(link_range)
+    # Halfway between the tree SOCP's shrunk range and R: the warm start (tight at the shrunk
+    # range up to Clarabel's ~1e-8) then satisfies the squared cones SCIP checks with margin,
+    # and SCIP's own solutions (accurate to ~1e-8 m) still link under R.
+    radius = 0.5 * (shrunk_range(link_range) + link_range)
     pairs, distances = candidate_pairs(positions, link_range=link_range, upper_bound=upper_bound, prune=prune)
     m = len(pairs)
     # Slack so that the warm start (feasible to solver tolerance) stays inside the bounds.
@@ -424,7 +429,9 @@ def solve_misocp(
             for entries, rows in cones:
                 for entry, k in zip(entries, rows):
                     model.setSolVal(solution, entry, float(slack[k]))
-            warm_accepted = bool(model.addSol(solution, free=True))
+            # checkSol reports honestly whether SCIP will accept it; addSol only stores it.
+            warm_accepted = bool(model.checkSol(solution))
+            model.addSol(solution, free=True)
     info["warm_start_accepted"] = warm_accepted
 
     remaining = time_limit - (time.perf_counter() - start)
@@ -443,12 +450,15 @@ def solve_misocp(
     scip_status = model.getStatus()
     dual_bound = float(model.getDualbound())
     scip_gap = float(model.getGap())
+    # SCIP writes "no bound" and "no gap" as its infinity (1e20).
+    dual_bound = -math.inf if model.isInfinity(-dual_bound) else dual_bound
+    scip_gap = math.inf if model.isInfinity(scip_gap) else scip_gap
     info.update(
         {
             "scip_status": scip_status,
             "scip_primal_bound": float(model.getPrimalbound()),
-            "scip_dual_bound": dual_bound,
-            "scip_gap": scip_gap,
+            "scip_dual_bound": dual_bound if math.isfinite(dual_bound) else None,
+            "scip_gap": scip_gap if math.isfinite(scip_gap) else None,
             "scip_nodes": int(model.getNNodes()),
             "scip_time_s": float(model.getSolvingTime()),
         }

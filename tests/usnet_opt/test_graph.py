@@ -149,7 +149,7 @@ def test_min_virtual_distance_known_instance():
     positions = np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0], [30, 0, 0.0]])
     assert g.min_virtual_distance(positions) == 27.0
     assert g.min_virtual_distance_literal(positions) == 27.0
-    assert g.max_virtual_distance(positions) == pytest.approx(math.hypot(27, 4))
+    assert g.max_virtual_distance(positions) == 30.0  # (0,0,0)-(30,0,0) beats hypot(27, 4)
 
 
 def test_max_virtual_distance_hull_path_and_degenerate_swarms():

@@ -57,6 +57,13 @@ def sleepy(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Sleep ``parameters["sleep_s"]`` seconds, then return :func:`square`'s record.
 
     Used to keep trials in flight while a test interrupts a campaign.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"x": number, "sleep_s": seconds}``.
+    seed : int
+        Seed of the :func:`square` record.
     """
     time.sleep(float(parameters["sleep_s"]))
     return square(parameters, seed)
@@ -64,6 +71,13 @@ def sleepy(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 
 def fail_when(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Raise ``ValueError`` when ``parameters["x"]`` is in ``parameters["fail_on"]``; else :func:`square`.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"x": number, "fail_on": [numbers]}``.
+    seed : int
+        Seed of the :func:`square` record.
 
     Examples
     --------
@@ -84,6 +98,13 @@ def bad_metrics(parameters: dict[str, Any], seed: int) -> Any:
 
     With ``kind="object"`` the metrics hold an ``object()``, which has no JSON form. Either way
     the trial is stored as failed, with the reason, and the campaign goes on.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"kind": "list" | "object"}``.
+    seed : int
+        Echoed in the list.
     """
     if parameters.get("kind", "list") == "list":
         return [seed]
@@ -95,6 +116,13 @@ def exit_when(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 
     Simulates a trial that crashes its process (a segfault, the out-of-memory killer); only for
     process-pool executors -- in-process it would end the caller. Otherwise :func:`square`.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"x": number, "exit_on": [numbers], "sleep_s": seconds before exiting}``.
+    seed : int
+        Seed of the :func:`square` record.
     """
     if parameters["x"] in parameters.get("exit_on", []):
         time.sleep(float(parameters.get("sleep_s", 0.0)))

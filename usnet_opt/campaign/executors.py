@@ -84,6 +84,16 @@ class ExecutorError(UsnetError, RuntimeError):
 def resolve_function(path: str) -> Callable[[dict[str, Any], int], Mapping[str, Any]]:
     """Import and return the trial function named by ``"package.module:function"``.
 
+    Parameters
+    ----------
+    path : str
+        ``"module:function"``; the function part may be dotted (``"module:Class.method"``).
+
+    Returns
+    -------
+    callable
+        The trial function (imports are cached per process).
+
     Raises
     ------
     InvalidParameterError
@@ -124,6 +134,16 @@ def function_path(function: str | Callable[..., Any]) -> str:
 
     A callable must be importable by that address (a module-level function), because worker
     processes import it by name; lambdas and nested functions are refused.
+
+    Parameters
+    ----------
+    function : str or callable
+        A ``"module:function"`` string (checked by importing it) or a module-level function.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the function cannot be addressed or imported by name.
     """
     if isinstance(function, str):
         resolve_function(function)
@@ -163,7 +183,7 @@ def package_version() -> str | None:
 
     try:
         return metadata.version("usnet-opt")
-    except metadata.PackageNotFoundError:
+    except Exception:  # noqa: BLE001 - not installed, or broken metadata: provenance is best effort
         return None
 
 
@@ -174,9 +194,9 @@ def git_commit() -> str | None:
     None when git is missing, the package is not in a git checkout, or git does not answer in
     time; provenance is best effort and must never fail a trial.
     """
-    import usnet_opt
-
-    folder = Path(usnet_opt.__file__).resolve().parent
+    # This module's own folder: usnet_opt.__file__ is None when usnet_opt is (mis)resolved as
+    # a namespace package, e.g. shadowed by a tests/usnet_opt folder on sys.path.
+    folder = Path(__file__).resolve().parent
     try:
         completed = subprocess.run(
             ["git", "-C", str(folder), "rev-parse", "HEAD"],
@@ -244,7 +264,7 @@ def execute_trial(function: str, payload: Mapping[str, Any]) -> dict[str, Any]:
         # (with a traceback pointing at it) rather than the parent process.
         outcome["metrics_json"] = json.dumps(dict(metrics), sort_keys=True, default=_json_default)
         outcome["status"] = "ok"
-    except Exception as exc:  # noqa: BLE001 - a failing trial is data, not a crash
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - a failing trial is data, not a crash
         outcome["error"] = f"{type(exc).__name__}: {exc}"
         outcome["traceback"] = traceback_module.format_exc()
     outcome["wall_time_s"] = time.perf_counter() - start
@@ -299,6 +319,11 @@ class TrialExecutor(abc.ABC):
     def run(self, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
         """Yield the outcome (see :func:`execute_trial`) of every task, in completion order.
 
+        Parameters
+        ----------
+        tasks : sequence of (str, Mapping)
+            ``(function, payload)`` pairs as :func:`execute_trial` takes them.
+
         Closing the iterator early (the runner does so on Ctrl-C or on a store error) cancels
         pending tasks and shuts the workers down.
         """
@@ -313,6 +338,7 @@ class InProcessExecutor(TrialExecutor):
     name = "in-process"
 
     def run(self, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
+        """Evaluate the tasks one by one, lazily (see :meth:`TrialExecutor.run`)."""
         for function, payload in tasks:
             yield execute_trial(function, payload)
 
@@ -377,6 +403,13 @@ class LocalProcessExecutor(TrialExecutor):
         return f"LocalProcessExecutor(workers={self.workers}, start_method={self.start_method!r})"
 
     def run(self, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
+        """Evaluate the tasks in the pool (see :meth:`TrialExecutor.run`).
+
+        Raises
+        ------
+        ExecutorError
+            If a worker process dies; outcomes yielded before stay valid.
+        """
         import multiprocessing
         from concurrent.futures import CancelledError, ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -500,6 +533,7 @@ class DaskExecutor(TrialExecutor):
         return f"DaskExecutor({where})"
 
     def run(self, tasks: Sequence[Task]) -> Iterator[dict[str, Any]]:
+        """Evaluate the tasks on the cluster (see :meth:`TrialExecutor.run`)."""
         distributed = _import_distributed()
         if not tasks:
             return

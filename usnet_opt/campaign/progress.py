@@ -85,7 +85,13 @@ class CampaignProgress:
         return self.total - self.done
 
     def update(self, status: str) -> None:
-        """Count one finished trial with status ``"ok"`` or ``"failed"``."""
+        """Count one finished trial.
+
+        Parameters
+        ----------
+        status : {"ok", "failed"}
+            The trial's status.
+        """
         if status == "ok":
             self.ok += 1
         else:

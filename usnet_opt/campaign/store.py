@@ -276,7 +276,18 @@ class ResultStore:
         return cursor.rowcount > 0
 
     def delete(self, keys: Iterable[str]) -> int:
-        """Delete the rows of ``keys`` (e.g. to force re-running them); returns how many went."""
+        """Delete stored trials, e.g. to force them to run again.
+
+        Parameters
+        ----------
+        keys : iterable of str
+            Trial keys; unknown keys are ignored.
+
+        Returns
+        -------
+        int
+            Number of rows deleted.
+        """
         keys = list(keys)
         connection = self.connection
         connection.execute("BEGIN IMMEDIATE")
@@ -293,7 +304,13 @@ class ResultStore:
 
     # -- reading ------------------------------------------------------------------------------
     def statuses(self, keys: Iterable[str] | None = None) -> dict[str, str]:
-        """Return ``{key: status}`` for the stored trials among ``keys`` (all trials if None)."""
+        """Return ``{key: status}`` of stored trials.
+
+        Parameters
+        ----------
+        keys : iterable of str, optional
+            Only these keys (those not stored are absent from the answer); all trials if None.
+        """
         rows = self.connection.execute("SELECT key, status FROM trials").fetchall()
         found = dict(rows)
         if keys is None:
@@ -344,7 +361,13 @@ class ResultStore:
         return out
 
     def get(self, key: str) -> dict[str, Any] | None:
-        """Return the record of ``key`` (any status) or None if it is not stored."""
+        """Return one stored record, as :meth:`records` does, or None.
+
+        Parameters
+        ----------
+        key : str
+            The trial key (any status).
+        """
         query = f"SELECT {', '.join(_COLUMNS)} FROM trials WHERE key = ?"
         row = self.connection.execute(query, (key,)).fetchone()
         if row is None:
@@ -423,7 +446,22 @@ class ResultStore:
     def export_parquet(
         self, path: str | os.PathLike[str], *, experiment: str | None = None, status: str | None = None
     ) -> Path:
-        """Write :meth:`to_pandas` to a Parquet file (pyarrow) and return its path."""
+        """Write :meth:`to_pandas` to a Parquet file (pyarrow engine).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The Parquet file to write (its folder is created).
+        experiment : str, optional
+            Only this experiment.
+        status : {"ok", "failed", None}, optional
+            Only trials with this status (default: all).
+
+        Returns
+        -------
+        pathlib.Path
+            The written file.
+        """
         path = Path(path)
         frame = self.to_pandas(experiment=experiment, status=status)
         path.parent.mkdir(parents=True, exist_ok=True)

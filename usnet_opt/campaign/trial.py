@@ -107,7 +107,28 @@ def trial_key(experiment: str, parameters: Mapping[str, Any], seed: int, version
     """Return the content key of a trial: the hex SHA-256 of its canonical JSON description.
 
     Only the experiment name, the parameters, the seed and the experiment function's version
-    string enter the key.
+    string enter the key (together with :data:`KEY_SCHEME`).
+
+    Parameters
+    ----------
+    experiment : str
+        Experiment name.
+    parameters : Mapping[str, object]
+        JSON-ready parameters (key order does not matter).
+    seed : int
+        The trial's seed.
+    version : str or None, optional
+        Version string of the experiment function.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the parameters are not JSON-ready or hold a non-finite float.
 
     Examples
     --------

@@ -40,7 +40,7 @@ from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Controller, Observation, unit_directions
 from usnet_opt.methods.cen import believed_centroids
 
-__all__ = ["HERO", "believed_alive", "cen_directions"]
+__all__ = ["HERO", "believed_alive", "cen_directions", "check_variant"]
 
 Variant = Literal["published", "fixed"]
 

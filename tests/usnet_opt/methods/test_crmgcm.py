@@ -143,39 +143,50 @@ def test_published_variant_oracle_stop_replans_and_misrouting(small_case):
     assert info["distinct_views_per_replan"] == [1] * len(info["replan_steps"])
     monitored = simulate(
         swarm, CRMGCM(planner=GCOPlanner(), variant="published"), scenario=scenario, seed=0,
-        information="monitoring", monitoring_options={"ghost_relays": True},
+        information="monitoring", monitoring_options={"ghost_relays": True}, record_trajectory=True,
     )
-    # With monitoring one plan per true cluster at each replan.
     minfo = monitored.method_info
-    for step, views in zip(minfo["replan_steps"], minfo["distinct_views_per_replan"]):
-        assert views == monitored.clusters_per_step[step - 1] or views >= 1
-    # The oracle stop: once connected on true positions nobody moves again until an event.
-    connected_steps = np.flatnonzero(monitored.clusters_per_step == 1)
-    assert connected_steps.size
+    assert minfo["planner_runs"] == sum(minfo["distinct_views_per_replan"])
+    # Replans only at destructions or when the global counter passes 100 steps.
+    assert all(step in (5, 60) or step > 100 for step in minfo["replan_steps"])
+    # The oracle stop: after a connected step nobody moves unless an event happens.
+    trajectory = monitored.trajectory
+    for t in range(1, 151):
+        if monitored.clusters_per_step[t - 1] == 1 and t not in (5, 60):
+            np.testing.assert_array_equal(trajectory[t], trajectory[t - 1])
 
 
 def test_published_copy_by_position_bug_when_view_differs_from_remaining_list():
-    # UAV 3 is destroyed unnoticed by cluster {0, 1} (no neighbour of it survives in that
-    # cluster): the view of {0, 1} is [0, 1, 3, 4, 5] while the remaining list is [0, 1, 4, 5],
-    # so copying the first velocities by position misroutes UAV 4 onto 3's row.
-    swarm = line([0, 100, 300, 400, 500, 600])
-    from usnet_opt.methods.base import Observation
-    from usnet_opt.sim.monitoring import MonitoringState
+    # 0 - [1] - [2] - 3 - 4 - 5 on a line: 0 notices 1, 3 notices 2, nobody notices the other.
+    # Cluster {3, 4, 5} sees [0, 1, 3, 4, 5] (1 is a phantom) while the remaining list is
+    # [0, 3, 4, 5]: copying the first velocities by position gives UAV 3 the phantom's row,
+    # UAV 4 UAV 3's row and UAV 5 UAV 4's row.
     from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods.base import Observation, unit_directions
+    from usnet_opt.sim.monitoring import MonitoringState
 
+    swarm = line([0, 100, 200, 300, 400, 500])
     state = MonitoringState(swarm)
-    alive = np.array([True, True, False, True, True, True])
-    state.update(swarm, alive, np.array([2]))
-    controller = CRMGCM(planner=GCOPlanner(), variant="published")
-    controller.reset(swarm, link_model=DEFAULT_LINK_MODEL, seed=0)
+    alive = np.array([True, False, False, True, True, True])
+    state.update(swarm, alive, np.array([1, 2]))
+    indices, view = state.view_of(3)
+    assert indices.tolist() == [0, 1, 3, 4, 5]
     observation = Observation(
-        step=1, positions=swarm, alive=alive, destroyed_now=np.array([2]), connected=False,
+        step=1, positions=swarm, alive=alive, destroyed_now=np.array([1, 2]), connected=False,
         link_model=DEFAULT_LINK_MODEL, speed=1.0, rng=np.random.default_rng(0),
         information="monitoring", databases=state,
     )
-    controller.velocities(observation)
-    # Here 2's neighbour... every remaining UAV noticed 2 (1 at 200 m? no: 100 -> 300 is 200 m).
-    assert controller.run_info()["misrouted_velocities"] >= 0
+    published = CRMGCM(planner=GCOPlanner(), variant="published")
+    published.reset(swarm, link_model=DEFAULT_LINK_MODEL, seed=0)
+    velocity = published.velocities(observation)
+    assert published.run_info()["misrouted_velocities"] == 3
+    directions = unit_directions(GCOPlanner().plan(view).targets - view)
+    np.testing.assert_allclose(velocity[[3, 4, 5]], directions[[1, 2, 3]])
+    # The paper's variant routes by id: UAV 3 flies along its own row.
+    paper = CRMGCM(planner=GCOPlanner())
+    paper.reset(swarm, link_model=DEFAULT_LINK_MODEL, seed=0)
+    velocity = paper.velocities(observation)
+    np.testing.assert_allclose(velocity[[3, 4, 5]], directions[[2, 3, 4]])
 
 
 def test_crmgc_planner_small_network():
@@ -190,7 +201,8 @@ def test_crmgc_planner_small_network():
     result = simulate(swarm, get_method("crmgcm", width=8, layers=2, episodes=3, inertia=30), horizon=61, information="monitoring")
     info = result.method_info
     assert info["planner"] == "crmgc"
-    assert info["replan_steps"] == [1, 31, 61] and info["planner_runs"] == 3
+    assert info["replan_steps"] == [1, 31, 61] and info["distinct_views_per_replan"][0] == 1
+    assert info["planner_runs"] == sum(info["distinct_views_per_replan"])
     assert 0.0 <= result.J_c <= 1.0
 
 

@@ -1,0 +1,379 @@
+"""One self-contained HTML report of a campaign result store (issue 7).
+
+:func:`build_report` reads the result store -- and nothing else: it never runs an experiment --
+and writes ``index.html``: a summary of what was run, the claims ledger, every paper figure
+redrawn beside what the paper reports and what the records show, the optimality-gap tables,
+the timings, every failed trial with its error text, and the provenance of each figure. Figures
+are inlined as base64 PNG and the stylesheet sits in the page, so the file opens offline and
+references no external URL. :func:`reports.pdf.build_pdf` prints the same page to PDF.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import json
+import os
+import platform
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from reports import figures as _figures
+from reports import tables as _tables
+from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
+
+__all__ = ["ReportPaths", "SECTION_TITLES", "build_report", "render_html", "collect_report"]
+
+#: Section anchors and titles, in page order (tests and the table of contents use them).
+SECTION_TITLES: dict[str, str] = {
+    "summary": "Summary",
+    "claims": "Claims ledger",
+    "figures": "Paper figures",
+    "results-tables": "Result tables",
+    "gaps": "Optimality gaps",
+    "timings": "Timings",
+    "failed": "Failed trials",
+    "provenance": "Provenance",
+}
+
+_TEMPLATE = "report.html.j2"
+_TEMPLATES = Path(__file__).with_name("templates")
+#: Figures shown in their own sections rather than under "Paper figures".
+_SECTION_FIGURES = {"gaps": "gaps", "fig17": "timings"}
+#: Width [in] of the widest figure, printed across the full text width.
+_WIDEST_FIGURE_IN = 9.6
+
+
+@dataclass(frozen=True)
+class ReportPaths:
+    """Files written by :func:`build_report`.
+
+    Attributes
+    ----------
+    html : pathlib.Path
+        The self-contained ``index.html``.
+    pdf : pathlib.Path or None
+        ``report.pdf`` when it was asked for.
+    """
+
+    html: Path
+    pdf: Path | None = None
+
+    def as_dict(self) -> dict[str, str | None]:
+        return {"html": str(self.html), "pdf": None if self.pdf is None else str(self.pdf)}
+
+
+def _check_profile(profile: str | None) -> None:
+    if profile is not None and (not isinstance(profile, str) or not profile):
+        raise InvalidParameterError(parameter_message("profile", "build_report", "a profile name or None", profile))
+
+
+def _in_profile(record: Mapping[str, Any], profile: str | None) -> bool:
+    """A record belongs to the profile if it names that profile, or names none at all."""
+    if profile is None:
+        return True
+    named = (record.get("parameters") or {}).get("profile")
+    return named is None or named == profile
+
+
+def _cell(value: Any) -> str:
+    """Display text of one table cell; None / NaN become an en dash."""
+    if value is None or (isinstance(value, float) and value != value):
+        return "\u2013"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if value == 0:
+            return "0"
+        if abs(value) >= 1e5 or abs(value) < 1e-3:
+            return f"{value:.3e}"
+        return f"{value:.4g}"
+    return str(value)
+
+
+#: Readable column headers (they must be able to wrap in a printed table).
+_COLUMN_LABELS = {
+    "n_remaining": "RUAVs",
+    "J_s_m": "J_s [m]",
+    "median_J_s_m": "median J_s [m]",
+    "connected_share": "connected share",
+    "median_ratio_to_bound": "median J_s / bound",
+    "worst_ratio_to_bound": "worst J_s / bound",
+    "ratio_to_bound": "J_s / bound",
+    "median_gap_to_best": "median gap to best (fraction)",
+    "worst_gap_to_best": "worst gap to best (fraction)",
+    "gap_to_best": "gap to best (fraction)",
+    "median_wall_time_s": "median wall time [s]",
+    "wall_time_s": "wall time [s]",
+    "lower_bound": "lower bound [m]",
+    "lower_bound_name": "bound from",
+    "mean_J_c": "mean J_c",
+    "median_J_c": "median J_c",
+    "min_J_c": "min J_c",
+    "max_J_c": "max J_c",
+    "mean_steps_connected": "mean steps connected",
+    "mean_online_time_per_step_s": "mean on-line time per step [s]",
+    "median_online_time_per_step_s": "median on-line time per step [s]",
+    "mean_plan_time_s": "mean planning time [s]",
+    "mean_first_decision_time_s": "mean first decision time [s]",
+}
+
+
+def _column_label(name: str) -> str:
+    return _COLUMN_LABELS.get(name, name.replace("_", " ") if not name.startswith(("J_", "mean_J_")) else name)
+
+
+def _table(frame: pd.DataFrame, *, labels: Mapping[str, str] | None = None) -> dict[str, Any] | None:
+    """A DataFrame as ``{"columns": [...], "rows": [[...]]}`` of display strings (None if empty)."""
+    if frame is None or frame.empty:
+        return None
+    labels = labels or {}
+    columns = [labels.get(str(c), _column_label(str(c))) for c in frame.columns]
+    rows = [[_cell(value) for value in row] for row in frame.itertuples(index=False, name=None)]
+    return {"columns": columns, "rows": rows}
+
+
+def _label_methods(frame: pd.DataFrame, column: str) -> pd.DataFrame:
+    if frame.empty or column not in frame:
+        return frame
+    frame = frame.copy()
+    frame[column] = [_figures.method_label(str(v)) for v in frame[column]]
+    return frame
+
+
+def _versions() -> dict[str, str]:
+    """Versions of the report generator's stack (the trials' own versions are in provenance)."""
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for name in ("usnet-opt", "numpy", "pandas", "matplotlib", "jinja2", "weasyprint"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, int] | None]:
+    """Experiment specs by name, and the planned trial count per experiment for ``profile``
+    (None when the profile is not one of the specs' profiles)."""
+    from validation.experiments.specs import PROFILES, campaign_trials, experiment_specs
+
+    specs = {spec.name: spec for spec in experiment_specs("quick")}
+    planned = None
+    if profile in PROFILES:
+        planned = {}
+        for trial in campaign_trials(profile):
+            planned[trial.experiment] = planned.get(trial.experiment, 0) + 1
+    return specs, planned
+
+
+def _figure_entry(spec: _figures.FigureSpec, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
+                  specs: Mapping[str, Any], store_path: str) -> dict[str, Any]:
+    used = [r for r in ok if r.get("experiment") in spec.experiments]
+    failures = [r for r in failed if r.get("experiment") in spec.experiments]
+    entry: dict[str, Any] = {
+        "key": spec.key,
+        "label": spec.label,
+        "title": spec.title,
+        "caption": spec.caption,
+        "paper_says": getattr(specs.get(spec.spec_name), "paper_says", None) or "(no experiment spec for this figure)",
+        "experiments": ", ".join(spec.experiments),
+        "records": len(used),
+        "failed": len(failures),
+        "provenance": _tables.provenance(used, store_path=store_path),
+        "image": None,
+        "width_pct": 100.0,
+        "error": None,
+    }
+    # A figure that cannot be drawn is reported with its error, never silently left out.
+    try:
+        figure = spec.draw(used)
+        if figure is not None:
+            entry["image"] = base64.b64encode(_figures.figure_png(figure)).decode("ascii")
+            # Printed at its own size relative to the widest figure, so fonts match across figures.
+            entry["width_pct"] = round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)
+        entry["measured"] = spec.measure(used) if used else "No records stored for this figure."
+    except Exception as exc:  # noqa: BLE001 - shown in the report
+        entry["error"] = f"{type(exc).__name__}: {exc}"
+        entry["measured"] = "The figure could not be drawn from the stored records."
+    return entry
+
+
+def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, title: str | None = None) -> dict[str, Any]:
+    """Read the store and compute everything the template shows (a JSON-ready dict).
+
+    Parameters
+    ----------
+    store_path : str or os.PathLike
+        An existing result store (SQLite) written by :func:`usnet_opt.campaign.run_campaign`.
+    profile : str or None
+        Only records of this profile (their ``profile`` parameter; records naming no profile,
+        such as the claims ledger, are always used). None uses every record.
+    title : str, optional
+        Page title.
+
+    Returns
+    -------
+    dict
+        The template context.
+
+    Raises
+    ------
+    DataFileError
+        If ``store_path`` does not exist or is not a result store.
+    """
+    from usnet_opt.campaign import ResultStore
+
+    _check_profile(profile)
+    path = Path(store_path)
+    if not path.is_file():
+        raise DataFileError(f"The result store {str(path)!r} does not exist; run the campaign first.")
+    with ResultStore(path) as store:
+        everything = store.records(status=None)
+    store_text = str(path.resolve())
+    records = [r for r in everything if _in_profile(r, profile)]
+    other_profiles = len(everything) - len(records)
+    ok = [r for r in records if r.get("status") == "ok"]
+    failed = [r for r in records if r.get("status") == "failed"]
+    specs, planned = _specs(profile)
+
+    entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in _figures.FIGURES]
+    by_key = {entry["key"]: entry for entry in entries}
+
+    experiments = sorted({r["experiment"] for r in records} | set(planned or {}))
+    counts = []
+    for name in experiments:
+        n_ok = sum(1 for r in ok if r["experiment"] == name)
+        n_failed = sum(1 for r in failed if r["experiment"] == name)
+        expected = None if planned is None else planned.get(name)
+        counts.append(
+            {
+                "experiment": name,
+                "figure": getattr(specs.get(name), "figure", "ledger" if name == "claims" else ""),
+                "ok": n_ok,
+                "failed": n_failed,
+                "planned": "\u2013" if expected is None else expected,
+                "missing": "\u2013" if expected is None else max(expected - n_ok - n_failed, 0),
+            }
+        )
+    claims = _tables.claims_table(ok)
+    verdict_counts = {verdict: int((claims["verdict"] == verdict).sum()) for verdict in _tables.VERDICTS} if not claims.empty else {}
+    failed_frame = _tables.failed_trials(failed)
+    overall = _tables.provenance(records, store_path=store_text)
+
+    jc = _label_methods(_tables.jc_summary(ok), "method")
+    online = _label_methods(_tables.online_times(ok), "method")
+    gaps_summary = _label_methods(_tables.gap_summary(ok), "planner")
+    gap_rows = _tables.gap_frame(ok)
+    if not gap_rows.empty:
+        keep = [c for c in ("destroyed", "seed", "n_remaining", "planner", "J_s_m", "connected", "status", "lower_bound",
+                            "lower_bound_name", "ratio_to_bound", "gap_to_best", "wall_time_s", "error") if c in gap_rows]
+        gap_rows = _label_methods(gap_rows[keep], "planner")
+
+    return {
+        "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
+        "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "profile": profile or "all",
+        "store": store_text,
+        "sections": SECTION_TITLES,
+        "summary": {
+            "total": len(records),
+            "ok": len(ok),
+            "failed": len(failed),
+            "other_profiles": other_profiles,
+            "planned": None if planned is None else sum(planned.values()),
+            "counts": counts,
+            "provenance": overall,
+            "versions": _versions(),
+            "host": platform.node(),
+        },
+        "claims": [dict(row) for row in claims.to_dict(orient="records")],
+        "verdicts": list(_tables.VERDICTS),
+        "verdict_counts": verdict_counts,
+        "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
+        "gap_figure": by_key.get("gaps"),
+        "timing_figure": by_key.get("fig17"),
+        "tables": {
+            "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
+            "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
+            "jc": _table(jc),
+            "online": _table(online),
+            "gaps_summary": _table(gaps_summary),
+            "gap_rows": _table(gap_rows),
+        },
+        "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
+    }
+
+
+def render_html(context: Mapping[str, Any]) -> str:
+    """Render the report template with a context from :func:`collect_report`."""
+    import jinja2
+
+    environment = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(_TEMPLATES)),
+        autoescape=jinja2.select_autoescape(["html", "j2"]),
+        undefined=jinja2.StrictUndefined,  # a missing field is a bug, not an empty cell
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    environment.filters["verdict_class"] = lambda verdict: "v-" + "-".join(str(verdict).lower().split())
+    environment.filters["tojson_text"] = lambda value: json.dumps(value, sort_keys=True)
+    return environment.get_template(_TEMPLATE).render(**context)
+
+
+def build_report(
+    store_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    profile: str | None,
+    title: str | None = None,
+    pdf: bool = True,
+) -> ReportPaths:
+    """Render the campaign report from a result store.
+
+    Parameters
+    ----------
+    store_path : str or os.PathLike
+        The result store (read only; no experiment is run).
+    out_dir : str or os.PathLike
+        Folder for ``index.html`` (and ``report.pdf``); created when missing.
+    profile : str or None
+        The campaign profile (``"quick"`` or ``"paper"``) whose records are reported; records of
+        other profiles are left out and counted in the summary. None reports every record.
+    title : str, optional
+        Page title.
+    pdf : bool, optional
+        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default True).
+
+    Returns
+    -------
+    ReportPaths
+        The files written.
+
+    Raises
+    ------
+    DataFileError
+        If the store does not exist or is not a result store.
+
+    Examples
+    --------
+    >>> paths = build_report("results.sqlite", "report", profile="quick")  # doctest: +SKIP
+    >>> paths.html.name, paths.pdf.name  # doctest: +SKIP
+    ('index.html', 'report.pdf')
+    """
+    context = collect_report(store_path, profile=profile, title=title)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    html_path = out / "index.html"
+    html_path.write_text(render_html(context), encoding="utf-8")
+    pdf_path = None
+    if pdf:
+        from reports.pdf import build_pdf
+
+        pdf_path = build_pdf(html_path, out / "report.pdf")
+    return ReportPaths(html=html_path, pdf=pdf_path)
