@@ -219,19 +219,29 @@ class PlannerController(Controller):
     """Fly a planner's targets: replan at each destruction, fly straight at v_0, stop on arrival
     (within ``arrival_tolerance``) or as soon as the remaining UAVs are connected.
 
-    The planner sees only the remaining UAVs' true positions (global information); the
-    monitoring variants live in ``usnet_opt.methods.crmgcm``.
+    With global information the planner sees the remaining UAVs' true positions. With the
+    monitoring mechanism every group of UAVs sharing one view (identical databases, e.g. one
+    cluster after broadcasting) gets one plan computed on that view (its IISR at its individual
+    positions), and each UAV flies to its own row of it; groups replan at each destruction and
+    every ``replan_interval`` steps while the swarm is disconnected (the published comparison's
+    global inertia counter of 100 steps). The stop is the oracle of the published comparison:
+    every UAV stops once the true remaining swarm is connected.
     """
 
-    information_used = "global positions of the remaining UAVs at each destruction"
+    information_used = (
+        "global: true positions of the remaining UAVs at each destruction; monitoring: the "
+        "group's shared database (IISR and individual positions)"
+    )
 
-    def __init__(self, planner: Planner, *, arrival_tolerance: float = 0.55) -> None:
+    def __init__(self, planner: Planner, *, arrival_tolerance: float = 0.55, replan_interval: int = 100) -> None:
         self.planner = planner
         self.arrival_tolerance = arrival_tolerance
+        self.replan_interval = replan_interval
         self.name = planner.name  # type: ignore[misc]
         self.targets: np.ndarray | None = None
         self.plans: list[Plan] = []
         self._seed: int | None = 0
+        self._since_plan = 0
 
     def describe(self) -> dict[str, Any]:
         return {**self.planner.describe(), "kind": "planner", "flown_as": "controller"}
@@ -240,18 +250,44 @@ class PlannerController(Controller):
         self.targets = None
         self.plans = []
         self._seed = seed
+        self._since_plan = 0
+
+    def _plan_global(self, observation: Observation) -> None:
+        positions = observation.positions
+        alive = np.flatnonzero(observation.alive)
+        plan = self.planner.plan(positions[alive], link_model=observation.link_model, seed=self._seed)
+        self.plans.append(plan)
+        self.targets = positions.copy()
+        self.targets[alive] = plan.targets
+
+    def _plan_per_view(self, observation: Observation) -> None:
+        databases = observation.databases
+        positions = observation.positions
+        self.targets = positions.copy()
+        for group in databases.distinct_views(observation.alive):
+            indices, view = databases.view_of(int(group[0]))
+            if indices.size < 2 or is_connected(view, observation.link_model):
+                continue  # this group believes the swarm is connected: it holds position
+            plan = self.planner.plan(view, link_model=observation.link_model, seed=self._seed)
+            self.plans.append(plan)
+            rows = np.searchsorted(indices, group)
+            self.targets[group] = plan.targets[rows]
 
     def velocities(self, observation: Observation) -> np.ndarray:
         positions = observation.positions
         velocity = np.zeros_like(positions)
         if observation.connected:
             return velocity
+        monitoring = observation.information == "monitoring" and observation.databases is not None
+        self._since_plan += 1
+        due = monitoring and self._since_plan > self.replan_interval
+        if self.targets is None or observation.destroyed_now.size or due:
+            self._since_plan = 0
+            if monitoring:
+                self._plan_per_view(observation)
+            else:
+                self._plan_global(observation)
         alive = np.flatnonzero(observation.alive)
-        if self.targets is None or observation.destroyed_now.size:
-            plan = self.planner.plan(positions[alive], link_model=observation.link_model, seed=self._seed)
-            self.plans.append(plan)
-            self.targets = positions.copy()
-            self.targets[alive] = plan.targets
         offset = self.targets[alive] - positions[alive]
         distance = np.linalg.norm(offset, axis=1, keepdims=True)
         moving = distance[:, 0] > self.arrival_tolerance
