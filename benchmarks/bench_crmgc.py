@@ -52,10 +52,12 @@ def section_online(args) -> dict:
     positions = random_disconnected_topology(200, rng)
     planner = CRMGC(width=500, episodes=50)
     planner.plan(positions, seed=0)  # warm-up (allocations, first-call overhead)
-    walls, graph, network, per_episode = [], [], [], []
+    walls, graph, network, per_episode, cpu = [], [], [], [], []
     for r in range(args.repeats):
         x = random_disconnected_topology(200, rng)
+        c0 = time.process_time()
         plan = planner.plan(x, seed=r)
+        cpu.append(time.process_time() - c0)
         walls.append(plan.wall_time_s)
         graph.append(plan.info["graph_time_s"])
         network.append(plan.info["network_time_s"])
@@ -64,11 +66,12 @@ def section_online(args) -> dict:
         "n": 200, "width": 500, "episodes": 50, "repeats": args.repeats, "threads": torch.get_num_threads(),
         "median_wall_s": statistics.median(walls), "median_per_episode_s": statistics.median(per_episode),
         "median_graph_s": statistics.median(graph), "median_network_s": statistics.median(network),
-        "walls": walls,
+        "walls": walls, "median_cpu_s": statistics.median(cpu),
     }
     print(f"[online] n=200 width=500 M=50: median {out['median_wall_s']:.3f} s per plan "
           f"({out['median_per_episode_s'] * 1e3:.1f} ms/episode; graph {out['median_graph_s']:.3f} s, "
-          f"network {out['median_network_s']:.3f} s) over {args.repeats} runs, {out['threads']} threads")
+          f"network {out['median_network_s']:.3f} s) over {args.repeats} runs, {out['threads']} threads; "
+          f"median CPU time {out['median_cpu_s']:.3f} s")
     return out
 
 
@@ -80,15 +83,18 @@ def section_widths(args) -> dict:
     for width in args.widths:
         planner = CRMGC(width=width, episodes=50, fallback=None)
         planner.plan(instances[0].positions, seed=0)
-        times, js, conn = [], [], []
+        times, js, conn, cpu = [], [], [], []
         for i, inst in enumerate(instances):
+            c0 = time.process_time()
             plan = planner.plan(inst.positions, seed=i)
+            cpu.append(time.process_time() - c0)
             times.append(plan.wall_time_s)
             js.append(plan.info["gcn_max_displacement_m"])
             conn.append(plan.info["gcn_connected"])
-        rows[width] = {"median_wall_s": statistics.median(times), "mean_J_s_m": float(np.mean(js)),
+        rows[width] = {"median_wall_s": statistics.median(times), "median_cpu_s": statistics.median(cpu), "mean_J_s_m": float(np.mean(js)),
                        "median_J_s_m": float(np.median(js)), "connected_share": float(np.mean(conn))}
-        print(f"[widths] width {width:4d}: median {rows[width]['median_wall_s']:.3f} s, mean J_s "
+        print(f"[widths] width {width:4d}: median wall {rows[width]['median_wall_s']:.3f} s, "
+              f"median CPU {rows[width]['median_cpu_s']:.3f} s, mean J_s "
               f"{rows[width]['mean_J_s_m']:.1f} m, median J_s {rows[width]['median_J_s_m']:.1f} m, "
               f"connected {rows[width]['connected_share']:.2f} ({len(instances)} instances, random init)")
     return rows
@@ -120,11 +126,27 @@ def section_meta_time(args) -> dict:
 
 
 def _cen_displacement(positions, link_model):
+    """CEN flown by the lead's simulator (horizon 450 steps, as in the paper)."""
     from usnet_opt.methods.cen import CEN
     from usnet_opt.sim.simulator import controller_plan
 
     plan = controller_plan(CEN(), positions, link_model=link_model, seed=0)
     return plan.max_displacement, plan.connected
+
+
+def _cen_uncapped(positions, link_model, *, speed=1.0, max_steps=5000):
+    """CEN without a horizon: every UAV steps 1 m towards the current centroid until connected."""
+    from usnet_opt.graph import is_connected
+    from usnet_opt.methods.base import unit_directions
+
+    x = positions.copy()
+    for step in range(max_steps + 1):
+        if is_connected(x, link_model):
+            return float(np.linalg.norm(x - positions, axis=1).max()), step
+        offset = x.mean(axis=0) - x
+        dist = np.linalg.norm(offset, axis=1, keepdims=True)
+        x = x + np.where(dist > speed, unit_directions(offset) * speed, offset)
+    return float(np.linalg.norm(x - positions, axis=1).max()), None
 
 
 def section_oneoff(args) -> dict:
@@ -147,9 +169,12 @@ def section_oneoff(args) -> dict:
         "crmgc-random": CRMGC(width=width, episodes=50),
         "crmgc-meta": CRMGC(width=width, episodes=50, meta_store=directory),
         "gco": GCOPlanner(),
+        # The authors' loop (up to 1000 episodes, early stop, eta 0.75, epsilon 0.99) at this width.
+        "crmgc-reference": CRMGC(preset="reference-code", width=width),
     }
     res = {name: {"J_s": [], "connected": [], "gcn_connected": [], "fallback": [], "wall": []} for name in planners}
     res["cen"] = {"J_s": [], "connected": []}
+    res["cen-uncapped"] = {"J_s": [], "connected": []}
     for i, inst in enumerate(instances):
         for name, planner in planners.items():
             plan = planner.plan(inst.positions, seed=i)
@@ -164,9 +189,13 @@ def section_oneoff(args) -> dict:
         d, c = _cen_displacement(inst.positions, DEFAULT_LINK_MODEL)
         res["cen"]["J_s"].append(d)
         res["cen"]["connected"].append(c)
+        d, steps = _cen_uncapped(inst.positions, DEFAULT_LINK_MODEL)
+        res["cen-uncapped"]["J_s"].append(d)
+        res["cen-uncapped"]["connected"].append(steps is not None)
     summary = {"width": width, "U0": args.u0, "meta_training_s": meta_time, "store_bytes": store.size_bytes}
     for name, r in res.items():
-        s = {"mean_J_s_m": float(np.mean(r["J_s"])), "connected_share": float(np.mean(r["connected"]))}
+        s = {"mean_J_s_m": float(np.mean(r["J_s"])), "connected_share": float(np.mean(r["connected"])),
+             "J_s_m": [float(v) for v in r["J_s"]]}
         if "gcn_connected" in r and r["gcn_connected"]:
             s["gcn_connected_share"] = float(np.mean(r["gcn_connected"]))
             s["fallback_share"] = float(np.mean(r["fallback"]))
@@ -188,24 +217,29 @@ def section_surrogate(args) -> dict:
 
     instances = _instances(args.instances)
     out = {}
-    for output in ("box", "displacement"):
-        for surrogate in (None, "mst", "algebraic"):
+    combos = [("box", None), ("box", "mst"), ("displacement", None), ("displacement", "mst"), ("displacement", "algebraic")]
+    for eta in args.surrogate_etas:
+        for output, surrogate in combos:
             for lr in args.surrogate_lrs:
                 planner = CRMGC(width=args.oneoff_width, episodes=50, fallback=None, output=output,
-                                surrogate=surrogate, learning_rate=lr)
-                js, conn, walls = [], [], []
+                                surrogate=surrogate, learning_rate=lr, eta=eta)
+                js, conn, walls, spread = [], [], [], []
                 for i, inst in enumerate(instances):
                     plan = planner.plan(inst.positions, seed=i)
                     js.append(plan.info["gcn_max_displacement_m"])
                     conn.append(plan.info["gcn_connected"])
                     walls.append(plan.wall_time_s)
-                key = f"{output}/{surrogate or 'faithful'}/lr={lr:g}"
+                    spread.append(float(np.ptp(plan.targets, axis=0).max()))
+                key = f"eta={eta:g}/{output}/{surrogate or 'faithful'}/lr={lr:g}"
+                conn_js = [j for j, c in zip(js, conn) if c]
                 out[key] = {"mean_J_s_m": float(np.mean(js)), "connected_share": float(np.mean(conn)),
-                            "mean_J_s_connected_m": float(np.mean([j for j, c in zip(js, conn) if c])) if any(conn) else None,
-                            "median_wall_s": statistics.median(walls)}
+                            "mean_J_s_connected_m": float(np.mean(conn_js)) if conn_js else None,
+                            "median_wall_s": statistics.median(walls), "median_target_spread_m": float(np.median(spread)),
+                            "J_s_m": js, "connected": conn}
                 s = out[key]
-                print(f"[surrogate] {key:32s} mean J_s {s['mean_J_s_m']:7.1f} m, connected {s['connected_share']:.2f}, "
-                      f"mean J_s of connected {s['mean_J_s_connected_m'] if s['mean_J_s_connected_m'] is None else round(s['mean_J_s_connected_m'], 1)}, "
+                shown = "n/a" if s["mean_J_s_connected_m"] is None else f"{s['mean_J_s_connected_m']:.1f} m"
+                print(f"[surrogate] {key:40s} mean J_s {s['mean_J_s_m']:7.1f} m, connected {s['connected_share']:.2f}, "
+                      f"mean J_s of connected {shown}, median spread of targets {s['median_target_spread_m']:.1f} m, "
                       f"median wall {s['median_wall_s']:.2f} s")
     return out
 
@@ -274,6 +308,7 @@ def main() -> None:
     parser.add_argument("--oneoff-width", type=int, default=None, help="width for oneoff/surrogate/sharing (default: paper preset)")
     parser.add_argument("--u0", type=int, default=400)
     parser.add_argument("--surrogate-lrs", type=float, nargs="+", default=[1e-4])
+    parser.add_argument("--surrogate-etas", type=float, nargs="+", default=[0.3])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--json", default=None, help="also write the results here")
     args = parser.parse_args()

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import ScalarFormatter, SymmetricalLogLocator
 
 __all__ = [
     "FigureSpec",
@@ -181,6 +182,11 @@ def _js_steps(row: _Row) -> float:
         return value
     steps = _number(row.metrics.get("steps_to_connect"))
     return float(_horizon(row)) if steps is None else max(steps - 1.0, 0.0)
+
+
+def _series(values: Iterable[Any] | None) -> np.ndarray:
+    """A stored list of numbers as floats, None (or anything not finite) as NaN (a gap in a line)."""
+    return np.array([np.nan if _number(v) is None else float(v) for v in values or ()], dtype=float)
 
 
 def _mean(values: Iterable[float | None]) -> float | None:
@@ -527,6 +533,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         return None
     figure, axes = _new_figure(1, 2, width=9.6, height=4.3)
     ax_steps, ax_m = axes[0]
+    plotted: list[float] = []
     for index, method in enumerate(_method_order(table)):
         counts = [k for k in _sorted_keys(table[method]) if k is not None]
         if not counts:
@@ -536,6 +543,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
                  "markersize": 3, "linewidth": 1.2 if reference else 1.6}
         label = _plot_label(method) + (" (reference)" if reference else "")
         steps = [[_js_steps(row) for row in table[method][k]] for k in counts]
+        plotted.extend(v for s in steps for v in s)
         ax_steps.plot(counts, [np.mean(s) for s in steps], label=label, **style)
         metres = [[_number(row.metrics.get("max_displacement_m")) for row in table[method][k]] for k in counts]
         m_mean = [_mean(m) for m in metres]
@@ -545,12 +553,22 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             lows = [min((v for v in m if v is not None), default=np.nan) for m in metres]
             highs = [max((v for v in m if v is not None), default=np.nan) for m in metres]
             ax_m.fill_between(counts, lows, highs, color=style["color"], alpha=0.12)
+    horizons = {_horizon(row) for by_k in table.values() for rows in by_k.values() for row in rows
+                if row.metrics.get("healed") is False}
+    for horizon in sorted(horizons):  # where not-healed runs sit in the steps panel
+        ax_steps.axhline(horizon, color="0.35", linestyle=":", linewidth=1)
+        ax_steps.annotate(f"T = {horizon} (not healed)", (0.01, horizon), xycoords=("axes fraction", "data"),
+                          fontsize=7, color="0.35", va="bottom")
+    if plotted:  # explicit limits: the horizon line must not stretch the log axis down to 0
+        ax_steps.set_ylim(max(0.8 * min(plotted), 0.0), 1.25 * max([*plotted, *horizons]))
     ax_steps.set_ylabel(r"mean $J_s$ [time steps]")
     ax_m.set_ylabel(r"mean $J_s$ [m] (largest displacement)")
     for ax in (ax_steps, ax_m):
         ax.set_xlabel("destroyed UAVs")
         ax.grid(alpha=0.3)
-    ax_steps.set_yscale("symlog", linthresh=10)
+    ax_steps.set_yscale("symlog", linthresh=10, subs=[1, 2, 5])
+    ax_steps.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=10, subs=[1, 2, 5]))
+    ax_steps.yaxis.set_major_formatter(ScalarFormatter())
     handles, labels = ax_steps.get_legend_handles_labels()
     figure.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 5), fontsize=8, frameon=False)
     return figure
@@ -648,7 +666,7 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax.grid(alpha=0.2)
     traces = metrics.get("traces") or {}
     for index, name in enumerate(_method_order(traces)):
-        clusters = traces[name].get("clusters") or []
+        clusters = _series(traces[name].get("clusters"))
         ax_d.step(np.arange(len(clusters)), clusters, where="post", color=_color(name, index),
                   linestyle="--" if name in REFERENCE_METHODS else "-", label=_plot_label(name), linewidth=1.2)
     ax_d.set_xscale("symlog", linthresh=10)
@@ -718,7 +736,7 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
         by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
         for index, method in enumerate(_method_order(by_method)):
-            clusters = by_method[method].metrics.get("clusters") or []
+            clusters = _series(by_method[method].metrics.get("clusters"))
             ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=_plot_label(method), linewidth=1.1)
         ax.set_title(f"{title} ({scenario})", fontsize=9)
         ax.set_xlabel("time step")
@@ -994,7 +1012,7 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("fig17", "Fig. 17", "On-line execution time per step", ("fig11", "fig15_16"), "fig11", figure_17, measure_17,
                "Mean on-line time per time step (log scale; whiskers: min-max) from the one-off runs of Fig. 11; CR-MGCM and "
                "CR-MGCM_glob from the general-UED runs. Hatched: our reference methods. Times are of this machine."),
-    FigureSpec("gaps", "Gap study (ours)", "Optimality gaps against certified bounds", ("gaps",), "gaps", figure_gaps, measure_gaps,
+    FigureSpec("gap-study", "Gap study (ours)", "Optimality gaps against certified bounds", ("gaps",), "gaps", figure_gaps, measure_gaps,
                "Per planner, over the stored instances: J_s [m] divided by the best certified lower bound (>= 1 for any "
                "connected plan), and the gap to the best known plan. Plans that are not connected have no ratio (n/a)."),
 )

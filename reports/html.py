@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import base64
 import datetime as _dt
-import json
 import os
 import platform
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,14 +41,14 @@ SECTION_TITLES: dict[str, str] = {
 _TEMPLATE = "report.html.j2"
 _TEMPLATES = Path(__file__).with_name("templates")
 #: Figures shown in their own sections rather than under "Paper figures".
-_SECTION_FIGURES = {"gaps": "gaps", "fig17": "timings"}
+_SECTION_FIGURES = {"gap-study": "gaps", "fig17": "timings"}
 #: Width [in] of the widest figure, printed across the full text width.
 _WIDEST_FIGURE_IN = 9.6
 
 
-@dataclass(frozen=True)
-class ReportPaths:
-    """Files written by :func:`build_report`.
+class ReportPaths(dict):
+    """Files written by :func:`build_report`: a dict ``{"html": Path, "pdf": Path | None}``
+    whose entries are also attributes.
 
     Attributes
     ----------
@@ -60,10 +58,19 @@ class ReportPaths:
         ``report.pdf`` when it was asked for.
     """
 
-    html: Path
-    pdf: Path | None = None
+    def __init__(self, html: Path, pdf: Path | None = None) -> None:
+        super().__init__(html=Path(html), pdf=None if pdf is None else Path(pdf))
+
+    @property
+    def html(self) -> Path:
+        return self["html"]
+
+    @property
+    def pdf(self) -> Path | None:
+        return self["pdf"]
 
     def as_dict(self) -> dict[str, str | None]:
+        """The paths as strings (JSON-ready)."""
         return {"html": str(self.html), "pdf": None if self.pdf is None else str(self.pdf)}
 
 
@@ -158,8 +165,8 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, int] | None]:
-    """Experiment specs by name, and the planned trial count per experiment for ``profile``
+def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, set[str]] | None]:
+    """Experiment specs by name, and the planned trial keys per experiment for ``profile``
     (None when the profile is not one of the specs' profiles)."""
     from validation.experiments.specs import PROFILES, campaign_trials, experiment_specs
 
@@ -168,7 +175,7 @@ def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, int] | None]:
     if profile in PROFILES:
         planned = {}
         for trial in campaign_trials(profile):
-            planned[trial.experiment] = planned.get(trial.experiment, 0) + 1
+            planned.setdefault(trial.experiment, set()).add(trial.key)
     return specs, planned
 
 
@@ -204,7 +211,13 @@ def _figure_entry(spec: _figures.FigureSpec, ok: Sequence[Mapping[str, Any]], fa
     return entry
 
 
-def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, title: str | None = None) -> dict[str, Any]:
+def collect_report(
+    store_path: str | os.PathLike[str],
+    *,
+    profile: str | None,
+    title: str | None = None,
+    only: Sequence[str] | None = None,
+) -> dict[str, Any]:
     """Read the store and compute everything the template shows (a JSON-ready dict).
 
     Parameters
@@ -216,6 +229,9 @@ def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, t
         such as the claims ledger, are always used). None uses every record.
     title : str, optional
         Page title.
+    only : sequence of str, optional
+        Only these experiments (e.g. ``["fig11", "claims"]``): other records are not read and
+        figures of other experiments are left out of the page (the summary says so).
 
     Returns
     -------
@@ -236,29 +252,35 @@ def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, t
     with ResultStore(path) as store:
         everything = store.records(status=None)
     store_text = str(path.resolve())
+    if only is not None:
+        if isinstance(only, str) or not all(isinstance(name, str) for name in only):
+            raise InvalidParameterError(parameter_message("only", "build_report", "a list of experiment names", only))
+        everything = [r for r in everything if r["experiment"] in set(only)]
     records = [r for r in everything if _in_profile(r, profile)]
     other_profiles = len(everything) - len(records)
     ok = [r for r in records if r.get("status") == "ok"]
     failed = [r for r in records if r.get("status") == "failed"]
     specs, planned = _specs(profile)
-
-    entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in _figures.FIGURES]
+    if only is not None and planned is not None:
+        planned = {name: keys for name, keys in planned.items() if name in set(only)}
+    shown = [spec for spec in _figures.FIGURES if only is None or set(spec.experiments) & set(only)]
+    entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
     by_key = {entry["key"]: entry for entry in entries}
 
-    experiments = sorted({r["experiment"] for r in records} | set(planned or {}))
+    experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
     counts = []
     for name in experiments:
-        n_ok = sum(1 for r in ok if r["experiment"] == name)
-        n_failed = sum(1 for r in failed if r["experiment"] == name)
-        expected = None if planned is None else planned.get(name)
+        stored = {r["key"] for r in records if r["experiment"] == name}
+        expected = None if planned is None else planned.get(name, set())
         counts.append(
             {
                 "experiment": name,
                 "figure": getattr(specs.get(name), "figure", "ledger" if name == "claims" else ""),
-                "ok": n_ok,
-                "failed": n_failed,
-                "planned": "\u2013" if expected is None else expected,
-                "missing": "\u2013" if expected is None else max(expected - n_ok - n_failed, 0),
+                "ok": sum(1 for r in ok if r["experiment"] == name),
+                "failed": sum(1 for r in failed if r["experiment"] == name),
+                "planned": "\u2013" if expected is None else len(expected),
+                "missing": "\u2013" if expected is None else len(expected - stored),
+                "unplanned": "\u2013" if expected is None else len(stored - expected),
             }
         )
     claims = _tables.claims_table(ok)
@@ -271,8 +293,14 @@ def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, t
     gaps_summary = _label_methods(_tables.gap_summary(ok), "planner")
     gap_rows = _tables.gap_frame(ok)
     if not gap_rows.empty:
-        keep = [c for c in ("destroyed", "seed", "n_remaining", "planner", "J_s_m", "connected", "status", "lower_bound",
-                            "lower_bound_name", "ratio_to_bound", "gap_to_best", "wall_time_s", "error") if c in gap_rows]
+        gap_rows = gap_rows.copy()
+        if "error" in gap_rows:  # a planner that raised: its error goes with its status
+            gap_rows["status"] = [
+                status if not isinstance(error, str) else f"{status}: {error}"
+                for status, error in zip(gap_rows.get("status", [None] * len(gap_rows)), gap_rows["error"])
+            ]
+        keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound", "lower_bound_name",
+                            "ratio_to_bound", "gap_to_best", "wall_time_s", "status") if c in gap_rows]
         gap_rows = _label_methods(gap_rows[keep], "planner")
 
     return {
@@ -286,7 +314,8 @@ def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, t
             "ok": len(ok),
             "failed": len(failed),
             "other_profiles": other_profiles,
-            "planned": None if planned is None else sum(planned.values()),
+            "only": None if only is None else ", ".join(only),
+            "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
             "counts": counts,
             "provenance": overall,
             "versions": _versions(),
@@ -296,7 +325,7 @@ def collect_report(store_path: str | os.PathLike[str], *, profile: str | None, t
         "verdicts": list(_tables.VERDICTS),
         "verdict_counts": verdict_counts,
         "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
-        "gap_figure": by_key.get("gaps"),
+        "gap_figure": by_key.get("gap-study"),
         "timing_figure": by_key.get("fig17"),
         "tables": {
             "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
@@ -322,7 +351,6 @@ def render_html(context: Mapping[str, Any]) -> str:
         lstrip_blocks=True,
     )
     environment.filters["verdict_class"] = lambda verdict: "v-" + "-".join(str(verdict).lower().split())
-    environment.filters["tojson_text"] = lambda value: json.dumps(value, sort_keys=True)
     return environment.get_template(_TEMPLATE).render(**context)
 
 
@@ -332,7 +360,8 @@ def build_report(
     *,
     profile: str | None,
     title: str | None = None,
-    pdf: bool = True,
+    only: Sequence[str] | None = None,
+    pdf: bool = False,
 ) -> ReportPaths:
     """Render the campaign report from a result store.
 
@@ -347,8 +376,11 @@ def build_report(
         other profiles are left out and counted in the summary. None reports every record.
     title : str, optional
         Page title.
+    only : sequence of str, optional
+        Render only these experiments (see :func:`collect_report`).
     pdf : bool, optional
-        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default True).
+        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default False; the CLI
+        prints the PDF itself).
 
     Returns
     -------
@@ -362,11 +394,11 @@ def build_report(
 
     Examples
     --------
-    >>> paths = build_report("results.sqlite", "report", profile="quick")  # doctest: +SKIP
-    >>> paths.html.name, paths.pdf.name  # doctest: +SKIP
+    >>> paths = build_report("results.sqlite", "report", profile="quick", pdf=True)  # doctest: +SKIP
+    >>> paths["html"].name, paths.pdf.name  # doctest: +SKIP
     ('index.html', 'report.pdf')
     """
-    context = collect_report(store_path, profile=profile, title=title)
+    context = collect_report(store_path, profile=profile, title=title, only=only)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "index.html"

@@ -54,7 +54,7 @@ def build_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str
     Raises
     ------
     DataFileError
-        If the HTML file does not exist.
+        If the HTML file does not exist, or refers to anything but ``data:`` URLs.
     """
     import logging
 
@@ -73,6 +73,14 @@ def build_pdf(html_path: str | os.PathLike[str], pdf_path: str | os.PathLike[str
     try:
         document = HTML(filename=str(source), url_fetcher=_offline_fetcher(), media_type="print")
         document.write_pdf(str(target))
+    except BaseException as exc:  # FatalURLFetchingError is not an Exception subclass
+        # WeasyPrint stops on a URL the offline fetcher refuses; say which rule the page broke.
+        if type(exc).__name__ == "FatalURLFetchingError":
+            raise DataFileError(
+                f"The HTML report {str(source)!r} refers to a resource outside the page ({exc}); "
+                f"a report must be self-contained (data: URLs only)."
+            ) from exc
+        raise
     finally:
         logger.setLevel(level)
     return target

@@ -220,12 +220,30 @@ def gap_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     return summary.sort_values("planner", key=lambda s: s.map(order)).reset_index(drop=True)
 
 
+def _value_text(value: Any, *, depth: int = 0) -> str:
+    """Readable text of one evidence value: 4 significant digits, long lists cut."""
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, Mapping):
+        if depth >= 2:
+            return _short(value)
+        return "{" + ", ".join(f"{key}: {_value_text(item, depth=depth + 1)}" for key, item in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        items = [_value_text(item, depth=depth + 1) for item in value[:6]]
+        more = f", ... ({len(value)} items)" if len(value) > 6 else ""
+        return "[" + ", ".join(items) + more + "]"
+    return str(value)
+
+
 def _evidence_text(evidence: Any) -> str:
+    """Evidence as text: one ``key: value`` line per entry of a dict, a string as it is."""
     if evidence is None:
         return ""
     if isinstance(evidence, Mapping):
-        return "; ".join(f"{key}: {_short(value)}" for key, value in evidence.items())
-    return _short(evidence, limit=600)
+        return "\n".join(f"{key}: {_short(_value_text(value), limit=400)}" for key, value in evidence.items())
+    return _short(evidence if isinstance(evidence, str) else _value_text(evidence), limit=800)
 
 
 def _short(value: Any, *, limit: int = 200) -> str:
@@ -245,7 +263,8 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     -------
     pandas.DataFrame
         ``id, source, statement, check, verdict, evidence, corrected_statement, size_note``,
-        sorted by id; ``evidence`` is flattened to text.
+        sorted by id; ``evidence`` is flattened to text (one ``key: value`` line per entry,
+        numbers to 4 significant digits, lists longer than 6 cut).
     """
     claims = []
     for row in _rows(records, "claims"):
@@ -338,8 +357,8 @@ def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None =
     """What produced ``records``: a dict of display strings.
 
     Keys: ``trials``, ``profiles`` (the ``profile`` parameter), ``presets`` (the stored preset
-    column, i.e. the ``preset`` parameter; "none recorded" where trials ran on the package
-    defaults), ``seeds`` (trial seeds as ranges), ``swarm_seeds``, ``package_versions``,
+    column, i.e. the ``preset`` parameter; "none recorded (package defaults)" where the trials
+    name no preset), ``seeds`` (trial seeds as ranges), ``swarm_seeds``, ``package_versions``,
     ``git_commits`` (12 characters), ``functions`` (and their bare ``function_names``), ``experiment_versions``, ``hosts``,
     ``finished`` (first and last finish time) and ``store``.
     """
@@ -354,7 +373,8 @@ def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None =
     return {
         "trials": str(len(records)),
         "profiles": distinct((r.get("parameters") or {}).get("profile") for r in records),
-        "presets": distinct(r.get("preset") or (r.get("parameters") or {}).get("preset") for r in records),
+        "presets": distinct((r.get("preset") or (r.get("parameters") or {}).get("preset") for r in records),
+                            none="none recorded (package defaults)" if records else "none recorded"),
         "seeds": format_seeds(r.get("seed") for r in records),
         "swarm_seeds": format_seeds((r.get("parameters") or {}).get("swarm_seed") for r in records),
         "package_versions": distinct(r.get("package_version") for r in records),

@@ -61,7 +61,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 from solvers.result import OPTIMALITY_GAP, SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
 
-__all__ = ["candidate_pairs", "build_misocp", "warm_start_vector", "solve_misocp"]
+__all__ = ["candidate_pairs", "build_misocp", "warm_start_vector", "solve_misocp", "SCIP_DEFAULTS"]
 
 
 def candidate_pairs(
@@ -81,6 +81,27 @@ def candidate_pairs(
     return np.column_stack([rows[keep], cols[keep]]), distances[keep]
 
 
+def _two_hop_pairs(positions: np.ndarray, pairs: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index pairs (a, b) of candidate pairs sharing a UAV whose far ends are > 2R' apart."""
+    n = positions.shape[0]
+    incident: list[list[int]] = [[] for _ in range(n)]
+    for index, (i, j) in enumerate(pairs.tolist()):
+        incident[i].append(index)
+        incident[j].append(index)
+    rows_a, rows_b, gains = [], [], []
+    for centre, edges in enumerate(incident):
+        for position, a in enumerate(edges):
+            far_a = pairs[a, 0] + pairs[a, 1] - centre
+            for b in edges[position + 1 :]:
+                far_b = pairs[b, 0] + pairs[b, 1] - centre
+                gain = float(np.linalg.norm(positions[far_a] - positions[far_b])) - 2.0 * radius
+                if gain > 0:
+                    rows_a.append(a)
+                    rows_b.append(b)
+                    gains.append(gain)
+    return np.array(rows_a, dtype=int), np.array(rows_b, dtype=int), np.array(gains)
+
+
 def build_misocp(
     positions: np.ndarray,
     *,
@@ -88,7 +109,8 @@ def build_misocp(
     upper_bound: float,
     lower_bound: float = 0.0,
     prune: bool = True,
-    connectivity: str = "multi-flow",
+    connectivity: str = "single-flow",
+    two_hop: bool = False,
 ) -> tuple[Any, dict[str, Any]]:
     """Build the MISOCP (module doc) with cvxpy.
 
@@ -108,6 +130,8 @@ def build_misocp(
         capacities (n - 1) y (compact, weak relaxation), or one unit flow per other UAV with
         capacities y (n - 1 times larger, much tighter relaxation: its projection on y is the
         cut relaxation of the spanning tree, every cut crossed by total weight >= 1).
+    two_hop : bool
+        Add the valid inequalities 2t >= (d_ik - 2R') (y_ij + y_jk - 1) for pairs sharing a UAV.
 
     Returns
     -------
@@ -163,6 +187,12 @@ def build_misocp(
     far = distances > radius
     if np.any(far):
         constraints.append(2.0 * t >= cp.multiply(distances[far] - radius, y[np.flatnonzero(far)]))
+    if two_hop:
+        # Two chosen pairs (i, j), (j, k) put x_i and x_k within 2R' of each other, so
+        # d_ik <= 2R' + 2t: 2t >= (d_ik - 2R') (y_ij + y_jk - 1), void unless both are chosen.
+        rows_a, rows_b, gains = _two_hop_pairs(positions, pairs, radius)
+        if len(gains):
+            constraints.append(2.0 * t >= cp.multiply(gains, y[rows_a] + y[rows_b] - 1))
     if connectivity == "single-flow":
         f = cp.Variable(2 * m, name="f")
         constraints += [f >= 0, f <= (n - 1) * yy, flow_matrix @ f == supply]
@@ -299,6 +329,10 @@ def _check_solver() -> None:
         ) from exc
 
 
+#: SCIP settings used by default. Without a cap SCIP spends whole time limits in the root
+#: node adding outer-approximation cuts of the cones (thousands of rounds on n = 20).
+SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 20, "separating/maxrounds": 2}
+
 _LIMIT_STATUSES = {"nodelimit", "totalnodelimit", "stallnodelimit", "memlimit", "sollimit", "bestsollimit", "restartlimit"}
 
 
@@ -312,7 +346,8 @@ def solve_misocp(
     warm_start: bool = True,
     use_bounds: bool = True,
     shortcut: bool = True,
-    connectivity: str = "multi-flow",
+    connectivity: str = "single-flow",
+    scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
 ) -> SolverResult:
     """Solve P1 exactly (up to ``gap_limit``) with the MISOCP of the module doc.
@@ -335,8 +370,10 @@ def solve_misocp(
     shortcut : bool
         Return the heuristic plan without calling SCIP when the certified bound already proves
         it optimal (gap <= ``gap_limit``).
-    connectivity : {"multi-flow", "single-flow"}
+    connectivity : {"single-flow", "multi-flow"}
         Connectivity formulation (see :func:`build_misocp`).
+    scip_params : dict, optional
+        Extra SCIP parameters, applied after the defaults of :data:`SCIP_DEFAULTS`.
     verbose : bool
         Print SCIP's log (it is always kept in ``result.log``).
 
@@ -372,8 +409,16 @@ def solve_misocp(
     from solvers.bounds import best_lower_bound
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model)
+    # Every tree edge is a swap candidate here: a good U prunes pairs and tightens big-M.
     heuristic = improved_tree_socp(
-        positions, link_model=link_model, lower_bound=bound, time_limit=max(0.2 * time_limit, 1e-3)
+        positions,
+        link_model=link_model,
+        lower_bound=bound,
+        swaps=positions.shape[0] - 1,
+        per_cut=3,
+        max_rounds=50,
+        first_improvement=False,
+        time_limit=max(0.25 * time_limit, 1e-3),
     )
     if heuristic.positions is None or not heuristic.connected:
         raise SolverError("The tree-SOCP heuristic gave no connected plan to start the MISOCP from.")
@@ -437,6 +482,7 @@ def solve_misocp(
     remaining = time_limit - (time.perf_counter() - start)
     model.setParam("limits/time", max(remaining, 1e-2))
     model.setParam("limits/gap", gap_limit)
+    model.setParams({**SCIP_DEFAULTS, **dict(scip_params or {})})
     model.hideOutput(not verbose)
     log = ""
     with tempfile.TemporaryDirectory() as folder:

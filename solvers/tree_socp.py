@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -157,7 +158,11 @@ def _solve(problem: Any, solver: str) -> None:
             f"The solver {solver!r} is not installed for cvxpy (installed: {cp.installed_solvers()})."
         )
     try:
-        problem.solve(solver=solver)
+        with warnings.catch_warnings():
+            # "Solution may be inaccurate": the status (optimal_inaccurate) is kept in the
+            # result and the plan is re-checked anyway.
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=solver)
     except cp.error.SolverError as exc:
         raise SolverError(f"{solver} failed on the tree SOCP: {exc}") from exc
 
@@ -307,8 +312,9 @@ def improved_tree_socp(
     *,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     max_rounds: int = 10,
-    swaps: int = 3,
+    swaps: int = 10,
     per_cut: int = 2,
+    first_improvement: bool = False,
     time_limit: float | None = None,
     lower_bound: float | None = None,
     solver: str = "CLARABEL",
@@ -319,8 +325,8 @@ def improved_tree_socp(
     (the links the plan wants to use), the MST of the midpoints (p + x) / 2, and, for each of
     the ``swaps`` edges of T with the largest cone multipliers (the binding links), the trees
     T - e + f for the ``per_cut`` closest pairs f across the cut that removing e opens (closest
-    at the planned and at the current positions). Trees already solved are skipped; the best
-    candidate replaces x when it is better. The search stops after ``max_rounds`` rounds, after
+    at the planned and at the current positions). Trees already solved are skipped; the first
+    (or, without ``first_improvement``, the best) better candidate replaces x. The search stops after ``max_rounds`` rounds, after
     a round without improvement, when the certified lower bound is reached, or at
     ``time_limit`` seconds (checked between solves). The result is never worse than
     :func:`mst_socp`.
@@ -333,6 +339,9 @@ def improved_tree_socp(
         At most this many rounds (>= 0; 0 returns the MST plan).
     swaps, per_cut : int
         Edges tried per round, and replacements tried per edge and per anchor.
+    first_improvement : bool
+        Move to the first better tree of a round (candidates in the order above) instead of
+        evaluating the whole round and taking the best.
     time_limit : float, optional
         Seconds (> 0).
     lower_bound : float, optional
@@ -375,6 +384,8 @@ def improved_tree_socp(
             solves += 1
             if candidate.connected and candidate.objective < round_best.objective * (1.0 - 1e-9):
                 round_best = candidate
+                if first_improvement:
+                    break
         improved = round_best is not best
         best = round_best
         if not improved or out_of_time:

@@ -30,7 +30,16 @@ What the checks found (see the module's tests for the instances):
 * Proposition 2 as proved (max_i ||p_i^{k+1} - c||_1 <= delta max_i ||p_i^k - c||_1 with
   delta < 1) fails with the same witnesses; the non-strict version holds for epsilon <= 1
   (each new position is a convex combination of old ones). Individual distances to the
-  centre need not decrease.
+  centre need not decrease, and a displacement can point away from the centre.
+* G^k X converges to the centroid for every X iff L_v is connected and
+  0 < H < 2/lambda_max(L_v), i.e. epsilon < 2 ||A_v||_inf / lambda_max (>= 1; e.g. 1.6 on
+  K_5); for one X iff X has no part on the eigenvectors with |1 - H lambda| >= 1.
+* k* exists whenever the iteration converges (then k* <= ceil(log(R / (2 ||X - C||_F)) /
+  log factor)); it can exist without convergence (a kite on C_4), and does not exist for two
+  UAVs more than R apart at epsilon = 1 (they swap for ever).
+* The eigenvalue count equals the number of components while every cluster's algebraic
+  connectivity is at least the tolerance; by Fiedler's bound a(G) >= 2 (1 - cos(pi/n)) the
+  first miscount at tolerance 1e-6 is the path of 3142 nodes (eigvalsh and numpy's eig alike).
 """
 
 from __future__ import annotations
@@ -154,12 +163,17 @@ def _jsonable(value: Any) -> Any:
 
 
 def as_virtual_graph(graph: VirtualGraph | np.ndarray | sparse.spmatrix) -> VirtualGraph:
-    """Wrap an adjacency matrix as a :class:`VirtualGraph` (distances unknown: NaN).
+    """Wrap an adjacency matrix (or a graph Laplacian) as a :class:`VirtualGraph`
+    (distances unknown: NaN).
+
+    A matrix with zero row sums, off-diagonal entries in {0, -1} and a positive diagonal
+    somewhere is read as a Laplacian L = D - A.
 
     Raises
     ------
     InvalidParameterError
-        When the matrix is not square, not symmetric, not 0/1 or has a non-empty diagonal.
+        When the matrix is not square, not symmetric, not 0/1 (nor a Laplacian) or has a
+        non-empty diagonal.
     """
     if isinstance(graph, VirtualGraph):
         return graph
@@ -167,6 +181,15 @@ def as_virtual_graph(graph: VirtualGraph | np.ndarray | sparse.spmatrix) -> Virt
     owner = "as_virtual_graph"
     if dense.ndim != 2 or dense.shape[0] != dense.shape[1]:
         raise InvalidParameterError(parameter_message("graph", owner, "a square adjacency matrix", f"shape {dense.shape}"))
+    numeric = dense.astype(float)
+    off_diagonal = numeric - np.diag(np.diag(numeric))
+    if (
+        dense.size
+        and np.any(np.diag(numeric) > 0)
+        and np.all((off_diagonal == 0) | (off_diagonal == -1))
+        and np.allclose(numeric.sum(axis=1), 0)
+    ):
+        dense = -off_diagonal
     if not np.all((dense == 0) | (dense == 1)):
         raise InvalidParameterError(parameter_message("graph", owner, "a 0/1 adjacency matrix", "other entries"))
     if not np.array_equal(dense, dense.T) or np.any(np.diag(dense) != 0):
@@ -453,12 +476,21 @@ def check_convergence_condition(
 
 def _critical_part(vrg: VirtualGraph, epsilon: float, deviation: np.ndarray, tolerance: float = 1e-9) -> float:
     """Frobenius norm of the part of a mean-zero signal on eigenvectors with |1 - H lambda| >= 1."""
+    return _modal_split(vrg, epsilon, deviation, tolerance)[0]
+
+
+def _modal_split(
+    vrg: VirtualGraph, epsilon: float, deviation: np.ndarray, tolerance: float = 1e-9
+) -> tuple[float, float]:
+    """(critical part, factor of the other modes): the Frobenius norm of the signal's part on
+    eigenvectors with |1 - H lambda| >= 1 - tolerance, and max |1 - H lambda| over the rest."""
     mu, vectors, _ = _restricted_spectrum(vrg, epsilon)
     critical = np.abs(mu) >= 1.0 - tolerance
+    rest = float(np.abs(mu[~critical]).max()) if np.any(~critical) else 0.0
     if not np.any(critical):
-        return 0.0
+        return 0.0, rest
     coefficients = vectors[:, critical].T @ deviation
-    return float(np.linalg.norm(coefficients))
+    return float(np.linalg.norm(coefficients)), rest
 
 
 def check_convergence(
@@ -519,7 +551,8 @@ def check_convergence(
     if predicted:
         consistent = converged or (reached_budget and needed > max_iterations)
     else:
-        consistent = not converged and deviation >= critical * (1.0 - 1e-6)
+        # The part on modes with |1 - H lambda| >= 1 never shrinks (orthogonal decomposition).
+        consistent = deviation >= critical * (1.0 - 1e-6) - noise * k
     holds = bool(consistent and bound_ok)
     details = {
         "deviation_0": deviation0,
@@ -685,8 +718,11 @@ def check_k_star(
     centre = x0.mean(axis=0)
     deviation0 = float(np.linalg.norm(x0 - centre))
     factor = convergence_factor(vrg, epsilon)
-    critical = _critical_part(vrg, epsilon, x0 - centre)
+    critical, rest = _modal_split(vrg, epsilon, x0 - centre)
     predicted_converges = critical <= 1e-9 * max(deviation0, 1e-300)
+    if predicted_converges:
+        # Only the modes the signal has a part on matter (e.g. a square on C4 at epsilon = 1).
+        factor = rest
     reach = link_model.range
     if deviation0 <= reach / 2.0:
         k_bound: int | None = 0

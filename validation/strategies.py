@@ -10,6 +10,7 @@ Import this module only where hypothesis is installed (the ``test`` extra); noth
 * :func:`adversarial_adjacency` -- paths, stars, cycles, complete and complete bipartite
   graphs, two nodes, and random connected graphs, as 0/1 adjacency matrices;
 * :func:`disconnected_adjacency` -- the disjoint union of two of those;
+* :func:`adversarial_laplacians` -- their Laplacians (the property checks accept either form);
 * :func:`graph_signals`, :func:`graphs_with_signals`, :func:`virtual_graphs_with_positions`,
   :func:`epsilons`.
 
@@ -23,7 +24,7 @@ import numpy as np
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from usnet_opt.graph import VirtualGraph, virtual_graph
+from usnet_opt.graph import VirtualGraph, laplacian, virtual_graph
 
 __all__ = [
     "PAPER_BOX",
@@ -41,6 +42,7 @@ __all__ = [
     "adversarial_adjacency",
     "random_connected_adjacency",
     "disconnected_adjacency",
+    "adversarial_laplacians",
     "graph_signals",
     "graphs_with_signals",
     "virtual_graphs_with_positions",
@@ -192,6 +194,11 @@ def disconnected_adjacency(draw: st.DrawFn, *, max_n: int = 8) -> np.ndarray:
     matrix[:n1, :n1] = first
     matrix[n1:, n1:] = second
     return matrix
+
+
+def adversarial_laplacians(*, min_n: int = 2, max_n: int = 9) -> st.SearchStrategy[np.ndarray]:
+    """The Laplacians L = D - A (float) of :func:`adversarial_adjacency`."""
+    return adversarial_adjacency(min_n=min_n, max_n=max_n).map(lambda matrix: np.asarray(laplacian(matrix), float))
 
 
 def graph_signals(n: int, *, scale: float = 1000.0) -> st.SearchStrategy[np.ndarray]:

@@ -171,3 +171,17 @@ def build_fixture_store(path: Path) -> Path:
 @pytest.fixture(scope="session")
 def fixture_store(tmp_path_factory) -> Path:
     return build_fixture_store(tmp_path_factory.mktemp("store") / "results.sqlite")
+
+
+@pytest.fixture(scope="session")
+def built_report(fixture_store, tmp_path_factory):
+    """The report (HTML and PDF) of the fixture store, built once for all report tests."""
+    from reports import build_report
+
+    return build_report(fixture_store, tmp_path_factory.mktemp("report"), profile=PROFILE, pdf=True)
+
+
+@pytest.fixture(scope="session")
+def fixture_records(fixture_store) -> list[dict]:
+    with ResultStore(fixture_store) as store:
+        return store.records(status=None)

@@ -231,3 +231,18 @@ def test_trivial_swarms():
     assert g.is_connected(np.zeros((1, 3)))
     assert g.cluster_labels(np.zeros((0, 3)))[0] == 0
     assert g.pairwise_distances(np.zeros((1, 3))).shape == (1, 1)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="core bug: with representation='sparse' (automatic above DENSE_LIMIT) the KD-tree radius "
+    "query at r = d_v = d_min (eta = 1) can drop the bottleneck pair, so the VRG is not connected",
+)
+def test_sparse_virtual_graph_at_eta_one_keeps_the_bottleneck_pair():
+    # Two UAVs 1200.1316490989643 m apart: cKDTree.query_pairs(d) misses the pair (it compares
+    # squared distances), query_pairs(d * (1 + 1e-15)) finds it.
+    positions = np.array([[636.962, 269.787, 40.974], [16.528, 813.27, 912.756]])
+    dense = g.virtual_graph(positions, 1.0, representation="dense")
+    assert dense.adjacency.sum() == 2
+    vrg = g.virtual_graph(positions, 1.0, representation="sparse")
+    assert vrg.adjacency.nnz == 2

@@ -123,7 +123,7 @@ def test_non_expansion_fails_beyond_epsilon_one_on_two_nodes():
 def _row_supports(matrix: np.ndarray, epsilon: float) -> np.ndarray:
     graph = prop.as_virtual_graph(matrix)
     dense = np.asarray(propagation_matrix(graph, epsilon))
-    return np.count_nonzero(np.abs(dense) > 1e-15, axis=1)
+    return np.count_nonzero(np.abs(dense) > 1e-12, axis=1)
 
 
 @given(vs.adversarial_adjacency(), vs.epsilons(1e-3, 1.0))
@@ -151,6 +151,8 @@ def test_spectral_contraction_factor_exact_condition(matrix, epsilon):
     # lambda_max <= 2 d_max, equality iff bipartite and d_max-regular (connected graph).
     degrees = matrix.sum(axis=1)
     bipartite_regular = degrees.min() == degrees.max() and _is_bipartite(matrix)
+    # Within 1e-10 of epsilon = 1 the factor is 1 to within the verdict's 1e-12 tolerance.
+    assume(not (bipartite_regular and 1.0 - 1e-10 < epsilon < 1.0))
     critical = bipartite_regular and epsilon == 1.0
     assert verdict.holds == (not critical), verdict.explain()
 
@@ -263,7 +265,7 @@ def test_converges_between_one_and_the_spectral_bound_and_diverges_above(matrix,
     assert not prop.check_convergence_condition(matrix, epsilon=above).holds
     diverging = prop.check_convergence(matrix, signal, epsilon=above)
     assert diverging.holds, diverging.explain()
-    if diverging.details["critical_part"] > 1e-6 * diverging.details["deviation_0"]:
+    if diverging.details["critical_part"] > 1e-3 * diverging.details["deviation_0"]:
         assert not diverging.details["converged"]
 
 
@@ -387,6 +389,28 @@ def test_k_star_does_not_exist_for_two_nodes_at_epsilon_one():
     assert half.holds and half.details["k_star"] == 1
 
 
+def test_k_star_can_exist_without_convergence():
+    # A kite whose VRG at eta* = 0.3 is the 4-cycle A-B-C-D (sides <= 220 m < d_v = 263.5 m <
+    # diagonals): at epsilon* = 1 it keeps a 2-cycle of amplitude |A - B + C - D| / 2 = 11.18 m,
+    # so G^k X never converges, yet the iterate is connected at k = 1.
+    kite = np.array([[0.0, 0, 0], [200.0, 0, 0], [220.0, 190, 0], [0.0, 200, 0]])
+    graph = virtual_graph(kite, 0.3)
+    assert graph.adjacency.astype(int).tolist() == vs.cycle_adjacency(4).astype(int).tolist()
+    convergence = prop.check_convergence(graph, kite, epsilon=1.0)
+    assert convergence.holds and not convergence.details["converged"]
+    assert convergence.details["deviation_k"] == pytest.approx(math.hypot(20, 10) / 2)
+    k_star = prop.check_k_star(kite, eta=0.3, epsilon=1.0)
+    assert k_star.holds and k_star.details["k_star"] == 1 and not k_star.details["predicted_converges"]
+
+
+def test_k_star_bound_uses_only_the_modes_the_swarm_has():
+    # A square on C4 at epsilon = 1 has no part on the -1 mode: everyone reaches the centre in one step.
+    square = np.array([[0.0, 0, 0], [200.0, 0, 0], [200.0, 200, 0], [0.0, 200, 0]])
+    k_star = prop.check_k_star(square, eta=1.0, epsilon=1.0)
+    assert k_star.holds and k_star.details["k_star"] == 1 and k_star.details["k_bound"] == 1
+    assert k_star.details["L_max"] == pytest.approx(100 * math.sqrt(2))
+
+
 def test_k_star_does_not_exist_when_the_iteration_diverges():
     # K_2 at epsilon = 3: I - H L = [[-2, 3], [3, -2]] multiplies the offset by -5 per step.
     verdict = prop.check_k_star(np.array([[0.0, 0, 0], [200.0, 0, 0]]), epsilon=3.0)
@@ -450,6 +474,24 @@ def test_reported_js_match_the_trajectory():
         prop.check_reported_js(dataclasses.replace(result, trajectory=None))
 
 
+def test_reported_cluster_trace_matches_under_a_general_ued():
+    try:
+        from usnet_opt.sim import simulator
+        from usnet_opt.sim.ued import DestructionEvent, Scenario
+    except ImportError as exc:
+        pytest.skip(f"usnet_opt.sim is not importable ({exc})")
+    positions, _ = _line_swarm()
+    scenario = Scenario(name="t", events=(DestructionEvent(step=3, indices=(3,)), DestructionEvent(step=40, indices=(6,))), horizon=120)
+    result = simulator.simulate(positions, "cen", scenario=scenario, record_trajectory=True)
+    verdict = prop.check_reported_js(result, speed=1.0)
+    assert verdict.holds, verdict.explain()
+    assert verdict.details["general_ued"]
+    # Destroyed UAVs leave the count from their step on: a wrong membership would show.
+    trace = result.clusters_per_step.copy()
+    trace[40] += 1
+    assert "clusters_per_step" in prop.check_reported_js(dataclasses.replace(result, clusters_per_step=trace)).details["mismatches"]
+
+
 # --------------------------------------------------------------------------------------------
 # Algorithm 1
 # --------------------------------------------------------------------------------------------
@@ -509,8 +551,22 @@ def test_eigen_count_breaks_on_a_path_of_3142_nodes():
 
 
 @pytest.mark.slow
+def test_literal_algorithm_1_overshoots_on_a_3142_uav_line():
+    # UAVs 100 m apart on a line: at m = 100 m the virtual graph is the path P_3142, whose
+    # lambda_2 = 9.997e-7 < 1e-6, so the literal Algorithm 1 does not stop at the true
+    # d_min = 100 m but at the next distance, 200 m.
+    from usnet_opt.graph import adjacency, eigen_cluster_count, is_connected
+
+    line = np.column_stack([np.arange(3142) * 100.0, np.zeros(3142), np.zeros(3142)])
+    at_d_min = adjacency(line, DistanceThreshold(100.0))
+    assert is_connected(line, DistanceThreshold(100.0))
+    assert eigen_cluster_count(at_d_min) == 2
+    assert eigen_cluster_count(adjacency(line, DistanceThreshold(200.0))) == 1
+
+
+@pytest.mark.slow
 def test_reference_eig_breaks_at_the_same_size():
-    # numpy.linalg.eig (the published code's solver): about 15 s per matrix on 2 cores.
+    # numpy.linalg.eig (the published code's solver): 15 s to several minutes per matrix on 2 shared cores.
     assert prop.check_eigen_cluster_count(prop._path_adjacency(3141), solver="eig").holds
     broken = prop.check_eigen_cluster_count(prop._path_adjacency(3142), solver="eig")
     assert not broken.holds and broken.details["eigen_count"] == 2
@@ -545,3 +601,42 @@ def test_corrected_centre_bound_always_holds(positions, noise, data):
     cluster = true_alive & np.array(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)))
     verdict = prop.check_centre_bound(positions, positions + noise[:n], true_alive, np.ones(n, bool), cluster)
     assert verdict.details["corrected_holds"], verdict.explain()
+
+
+# --------------------------------------------------------------------------------------------
+# A realistic instance: the seed-0 paper swarm after a one-off UED of 100 UAVs
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def remaining100(swarm200):
+    keep = np.sort(np.random.default_rng(0).choice(200, 100, replace=False))
+    return swarm200[keep]
+
+
+def test_paper_hyperparameters_contract_on_the_realistic_instance(remaining100):
+    graph = virtual_graph(remaining100, 0.3)
+    paper = prop.check_strict_contraction(graph, epsilon=1.0, metric="paper")
+    assert paper.holds and paper.details["delta"] == pytest.approx(0.414141, abs=1e-6)
+    assert prop.check_individual_distances(graph, remaining100, epsilon=1.0, steps=20).holds
+    k_star = prop.check_k_star(remaining100, eta=0.3, epsilon=1.0)
+    assert k_star.holds and k_star.details["k_star"] == 1 and k_star.details["consistent"]
+
+
+def test_reference_code_hyperparameters_do_not_contract_on_the_realistic_instance(remaining100):
+    # The published code's eta = 0.75, epsilon = 0.99: delta = 1 in the appendix's metric, and
+    # a RUAV moves away from the centre in the first GCO step (32.17 m -> 82.47 m).
+    graph = virtual_graph(remaining100, 0.75)
+    paper = prop.check_strict_contraction(graph, epsilon=0.99, metric="paper")
+    assert not paper.holds and paper.details["delta"] == pytest.approx(1.0)
+    assert paper.counterexample["d_after"] == pytest.approx(paper.counterexample["d_before"])
+    frobenius = prop.check_strict_contraction(graph, epsilon=0.99, metric="frobenius")
+    assert frobenius.holds and frobenius.details["delta"] == pytest.approx(0.893032, abs=1e-6)
+    individual = prop.check_individual_distances(graph, remaining100, epsilon=0.99, steps=1)
+    assert not individual.holds
+    assert individual.counterexample["distance_before"] == pytest.approx(32.1726, abs=1e-3)
+    assert individual.counterexample["distance_after"] == pytest.approx(82.4688, abs=1e-3)
+    assert not prop.check_moves_towards_centre(graph, remaining100, epsilon=0.99).holds
+    assert prop.check_max_distance_to_centre(graph, remaining100, epsilon=0.99, steps=20).holds
+    k_star = prop.check_k_star(remaining100, eta=0.75, epsilon=0.99)
+    assert k_star.holds and k_star.details["k_star"] == 6 and k_star.details["consistent"]

@@ -134,3 +134,13 @@ def test_boxes():
         assert len(box) == 3 and min(box) > 0
 
     check()
+
+
+@FAST
+@given(vs.adversarial_laplacians(max_n=7))
+def test_laplacians_are_laplacians_and_are_accepted_by_the_checks(lap):
+    from validation.properties import as_virtual_graph
+
+    assert np.allclose(lap, lap.T) and np.allclose(lap.sum(axis=1), 0) and np.all(np.diag(lap) >= 1)
+    graph = as_virtual_graph(lap)
+    assert np.array_equal(np.asarray(graph.adjacency), lap < 0)

@@ -30,7 +30,7 @@ from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import minimum_spanning_tree_edges, number_of_clusters
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
-__all__ = ["LossTerms", "restoration_loss", "mst_surrogate", "algebraic_surrogate", "SURROGATES"]
+__all__ = ["LossTerms", "restoration_loss", "faithful_loss_value", "mst_surrogate", "algebraic_surrogate", "SURROGATES"]
 
 #: Surrogates aim slightly inside the link range so that outputs do not sit on its boundary.
 RANGE_MARGIN = 0.99

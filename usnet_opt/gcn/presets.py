@@ -18,7 +18,11 @@ meta update            eqs. (support_set_update),       Adam step on support, Ad
 
 Settings the paper leaves open (the on-line optimiser and its step size, the weight
 initialisation, the output map) take the code's values in both presets: Adam at 1e-4, weights and
-biases uniform in +-1/sqrt(fan_out), output 0.5 box (tanh + 1).
+biases uniform in +-1/sqrt(fan_out), output 0.5 box (tanh + 1). The paper's alpha_meta is not
+given; the ``gradient`` update uses 1e-4.
+
+Measured caveat: at eta = 0.3 the VRG is nearly complete and every layer nearly averages the
+node features, so the GCN maps all UAVs to one point (see :mod:`usnet_opt.methods.crmgc`).
 """
 
 from __future__ import annotations
@@ -33,8 +37,11 @@ __all__ = ["DEFAULT_WIDTH", "REFERENCE_WIDTH", "GCNSettings", "GCN_PRESETS", "gc
 
 #: Width of the hidden layers in the authors' code.
 REFERENCE_WIDTH = 500
-#: The ``paper`` preset's width, chosen from the speed/quality comparison of
-#: ``benchmarks/bench_crmgc.py --widths`` (see the module docstring there and the report).
+#: The ``paper`` preset's width, chosen from ``benchmarks/bench_crmgc.py --section widths``
+#: (30 seeded one-off UEDs, M = 50, random init, one thread): widths 64 / 128 / 256 / 500 gave the
+#: same mean J_s (622.0 / 622.4 / 623.5 / 626.9 m; width 32: 660.3 m) at median CPU times
+#: 0.108 / 0.158 / 0.296 / 0.865 s per plan. 128 keeps some capacity for meta-learning at
+#: about a fifth of the reference width's cost.
 DEFAULT_WIDTH = 128
 
 Output = Literal["box", "displacement"]

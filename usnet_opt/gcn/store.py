@@ -76,6 +76,7 @@ class MetaStore:
     >>> s = gcn_settings(width=4, layers=2)
     >>> store = MetaStore.create(tempfile.mkdtemp(), settings=s, seed=0)
     >>> store.save(5, build_model(s).state_dict())
+    'n005'
     >>> sorted(store.load(5, settings=s))
     ['layers.0.bias', 'layers.0.weight', 'layers.1.bias', 'layers.1.weight']
     """

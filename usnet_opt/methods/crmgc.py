@@ -8,6 +8,19 @@ targets. The plan's ``info`` says whether the GCN's own output is connected
 instead (connected by construction when the GCO converges) and records ``fallback_used``;
 ``fallback=None`` reproduces the paper without that safety net. ``Planner.plan`` re-checks the
 connectivity of whatever is returned, so a disconnected plan is never reported as healed.
+
+A measured caveat (benchmarks/bench_crmgc.py): at the paper's eta = 0.3 the VRG is nearly
+complete, so I - H L_v is nearly the averaging matrix and after the first layer every UAV has
+the same features: the network sends all UAVs to one point (a connected but poor plan, J_s
+around 600 m). A sparser VRG (eta = 0.75 as in the authors' code, or 1.0) lets the output differ
+per UAV; with ``output="displacement", surrogate="mst"`` it then finds much shorter connected
+plans on many instances.
+
+CR-MGCM (or any caller) can run the on-line part on an arbitrary subset of positions, reusing
+stored meta parameters::
+
+    planner = CRMGC(meta_store="meta/")          # loads Gamma*_n per n on demand, cached
+    plan = planner.plan(subset, seed=7)          # plan.targets, plan.info["gcn_connected"], ...
 """
 
 from __future__ import annotations
@@ -43,6 +56,9 @@ class CRMGC(Planner):
         Differentiable connectivity term added to the loss (see :mod:`usnet_opt.gcn.loss`).
     seed : int, optional
         Fixes the initialisation / dropout seed; otherwise the ``seed`` of :meth:`plan` is used.
+    threads : int, optional
+        torch intra-op threads while training (restored afterwards); None leaves torch's setting.
+        On a busy 2-core machine one thread was faster than two (benchmarks/bench_crmgc.py).
     **overrides
         Any other :class:`~usnet_opt.gcn.presets.GCNSettings` field (output, learning_rate,
         eta, epsilon, dropout, surrogate_weight, ...).
@@ -69,6 +85,7 @@ class CRMGC(Planner):
         fallback: str | None = "gco",
         surrogate: str | None = None,
         seed: int | None = None,
+        threads: int | None = None,
         **overrides: Any,
     ) -> None:
         from usnet_opt.gcn.presets import gcn_settings
@@ -82,6 +99,7 @@ class CRMGC(Planner):
         self.meta_store = Path(meta_store) if meta_store is not None else None
         self.fallback = fallback
         self.seed = seed
+        self.threads = threads
         self._store = None
         self._states: dict[int, Any] = {}
 
@@ -94,6 +112,7 @@ class CRMGC(Planner):
             "meta_store": str(self.meta_store) if self.meta_store is not None else None,
             "fallback": self.fallback,
             "seed": self.seed,
+            "threads": self.threads,
         }
 
     def initial_state(self, n: int):
@@ -109,6 +128,18 @@ class CRMGC(Planner):
             self._states[n] = self._store.load(n, settings=self.settings)
         state = self._states[n]
         return (state, "meta") if state is not None else (None, "random")
+
+    def _with_threads(self, work):
+        if self.threads is None:
+            return work()
+        import torch
+
+        previous = torch.get_num_threads()
+        torch.set_num_threads(int(self.threads))
+        try:
+            return work()
+        finally:
+            torch.set_num_threads(previous)
 
     def _train(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None):
         from usnet_opt.gcn.online import train_online
@@ -129,7 +160,7 @@ class CRMGC(Planner):
         if len(positions) < 2 or is_connected(positions, link_model):
             return positions.copy(), {**base, "already_connected": True, "gcn_connected": True,
                                       "fallback_used": False, "episodes": 0, "initialisation": None}
-        result, how = self._train(positions, link_model=link_model, seed=seed)
+        result, how = self._with_threads(lambda: self._train(positions, link_model=link_model, seed=seed))
         info: dict[str, Any] = {**base, "already_connected": False, "initialisation": how, **result.summary(),
                                 "fallback_used": False, "k_star": None}
         targets = result.targets

@@ -29,7 +29,8 @@ The published comparison (``variant="published"``) differs; facts from its code:
 * an oracle stop: every velocity is zero while the remaining UAVs are connected on true
   positions (instead of each UAV's own view);
 * clusters come from true positions; each cluster uses its first member's database for all of
-  its members and replans (CR-MGC on that whole IISR, UAVs of other clusters included at their
+  its members (clusters whose first members hold identical databases share one planner run
+  here; the comparison code ran one per cluster, with the same result) and replans (CR-MGC on that whole IISR, UAVs of other clusters included at their
   stale positions, their targets discarded) at every new destruction and whenever a global
   inertia counter exceeds ``inertia`` (100) steps (reset at each destruction); with global
   information it replans only at destructions (one plan for the whole swarm);
@@ -271,8 +272,14 @@ class CRMGCM(Controller):
             else:
                 groups = [remaining]
                 sources = [(remaining, positions[remaining])]
+            plans: dict[bytes, np.ndarray] = {}
             for members, (indices, view_positions) in zip(groups, sources):
-                targets = self._plan(view_positions, link_model, observation.step)
+                # Clusters whose first members hold the same database share one computation
+                # (same view, same seed: the same plan the comparison code computed twice).
+                key = indices.tobytes() + view_positions.tobytes()
+                if key not in plans:
+                    plans[key] = self._plan(view_positions, link_model, observation.step)
+                targets = plans[key]
                 rows = np.searchsorted(indices, members)
                 self.targets[members] = targets[rows]
                 # The comparison's bug: the first velocities after a replan are taken from the
@@ -284,9 +291,7 @@ class CRMGCM(Controller):
                 wrong[inside] = directions[ranks[inside]]
                 self.misrouted_velocities += int(np.count_nonzero(indices[np.minimum(ranks, indices.size - 1)] != members))
                 self._misrouted.update({int(u): w for u, w in zip(members, wrong)})
-            # The comparison code ran one plan per cluster (even where two clusters' first
-            # members held the same database); planner_runs counts exactly those runs.
-            self._record_replan(observation.step, len(groups), remaining.size)
+            self._record_replan(observation.step, len(plans), remaining.size)
             velocity[remaining] = np.stack([self._misrouted[int(u)] for u in remaining])
             return velocity
         velocity[remaining] = self._fly(remaining, positions, observation.speed)

@@ -114,3 +114,15 @@ def test_plan_command_with_crmgc(tmp_path, remaining, capsys):
     assert code == (0 if payload["connected"] else 1)
     assert {"max_displacement_m", "connected", "fallback_used", "wall_time_s", "gcn_connected"} <= set(payload)
     assert load_positions(out).shape == remaining.shape
+
+
+def test_threads_option_is_restored(remaining):
+    import torch
+
+    before = torch.get_num_threads()
+    seen = []
+    planner = CRMGC(**TINY, threads=1)
+    original = planner._train
+    planner._train = lambda *a, **k: seen.append(torch.get_num_threads()) or original(*a, **k)
+    planner.plan(remaining)
+    assert seen == [1] and torch.get_num_threads() == before

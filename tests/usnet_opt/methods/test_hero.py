@@ -30,18 +30,15 @@ def test_published_neighbours_head_to_the_lost_uav_and_others_only_creep():
     assert not result.healed
 
 
-def test_published_targets_initial_positions_even_for_later_destructions():
-    # UAV 4 is destroyed at step 5 after it has moved; its neighbour 3 still heads to 4's
-    # INITIAL position (the published bug), i.e. away from where 4 died.
+def test_later_destruction_published_targets_initial_positions_fixed_where_it_died():
+    # UAV 4 dies at step 5 near x = 399. Published: its neighbour 3 (which lost 2 and 4, initial
+    # x = 200 and 400) settles at their mean INITIAL position x = 300. Fixed: 3 heads to x = 399.
     swarm = line([0, 100, 200, 300, 400, 600])
-    scenario = Scenario("late", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=5, indices=(4,))), horizon=8)
-    hero = HERO()
-    result = simulate(swarm, hero, scenario=scenario, record_trajectory=True)
-    trajectory = result.trajectory
-    # From step 6 on, UAV 3 (which lost 2 and 4, initial x = 200 and 400) heads to x = 300.
-    assert trajectory[5][3, 0] < 300.0
-    move = trajectory[7][3, 0] - trajectory[6][3, 0]
-    assert move > 0
+    scenario = Scenario("late", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=5, indices=(4,))), horizon=30)
+    published = simulate(swarm, HERO(), scenario=scenario, record_trajectory=True).trajectory
+    fixed = simulate(swarm, HERO(variant="fixed"), scenario=scenario, record_trajectory=True).trajectory
+    assert abs(published[30][3, 0] - 300.0) < 1.0
+    assert fixed[30][3, 0] > 310.0 and np.all(np.diff(fixed[15:31, 3, 0]) > 0)
 
 
 def test_fixed_variant_synchronises_motion_with_neighbours():
@@ -54,17 +51,6 @@ def test_fixed_variant_synchronises_motion_with_neighbours():
     np.testing.assert_allclose(trajectory[2][0, 0] - trajectory[1][0, 0], 1.0)
     assert result.steps_to_connect == 40
     np.testing.assert_allclose(trajectory[40][0, 0], 0.2 + 39.0)
-
-
-def test_fixed_variant_heads_to_where_the_uav_died():
-    swarm = line([0, 100, 200, 300, 400, 600])
-    scenario = Scenario("late", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=5, indices=(4,))), horizon=8)
-    result = simulate(swarm, HERO(variant="fixed"), scenario=scenario, record_trajectory=True)
-    trajectory = result.trajectory
-    died_at = trajectory[5][4, 0]
-    # UAV 3 and UAV 5 are linked to 4 when it dies: both head to its last position.
-    assert trajectory[7][3, 0] - trajectory[6][3, 0] > 0
-    assert np.sign(trajectory[7][5, 0] - trajectory[6][5, 0]) == np.sign(died_at - trajectory[6][5, 0])
 
 
 def test_runs_under_monitoring_and_documents_information():

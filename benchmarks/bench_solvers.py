@@ -1,0 +1,176 @@
+"""Benchmark of the P1 formulations (issue 5 targets); its printed output is what gets quoted.
+
+Instances: seeded one-off UEDs of a 200-UAV swarm in 1000 x 1000 x 100 m with a 120 m link
+range. For seed s the swarm is ``generate_connected_swarm(200, seed=s)`` and k UAVs chosen by
+``numpy.random.default_rng(s).choice(200, k, replace=False)`` are removed; only destructions that
+disconnect the swarm are kept (seeds are scanned upwards from ``--first-seed``).
+
+Sections (each sized by an option; the defaults are small so that a plain run takes ~2 min):
+
+* ``socp``: wall time of ``mst_socp`` at n = 190 remaining (target: under 0.1 s), after one
+  warm-up call (imports, cvxpy's first compile);
+* ``ratios``: per destruction count 10, 30, ..., 190, the median (and worst) ratio of the
+  mst-socp objective and of the improved heuristic's objective to the best certified lower bound
+  of ``solvers.bounds``;
+* ``misocp``: for each n in ``--misocp-n``, status, gap and time of ``solve_misocp`` with
+  ``--time-limit`` (targets: gap <= 1e-4 for n <= 20 and <= 5% for n = 50 within 60 s).
+
+Examples
+--------
+    .venv/bin/python benchmarks/bench_solvers.py                      # small defaults
+    .venv/bin/python benchmarks/bench_solvers.py --socp-instances 50 --ratio-instances 20 \
+        --misocp-n 10 20 50 --misocp-instances 5 --time-limit 60 --json out.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from functools import lru_cache
+from typing import Iterator
+
+import numpy as np
+
+from usnet_opt.graph import is_connected
+from usnet_opt.swarm import generate_connected_swarm
+
+N_UAVS = 200
+
+
+@lru_cache(maxsize=None)
+def _swarm(seed: int) -> np.ndarray:
+    return generate_connected_swarm(N_UAVS, seed=seed)
+
+
+def destructions(k: int, count: int, first_seed: int = 0, max_seeds: int = 5000) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield ``count`` (seed, remaining positions) pairs whose destruction of k UAVs disconnects."""
+    found = 0
+    for seed in range(first_seed, first_seed + max_seeds):
+        if found >= count:
+            return
+        removed = np.random.default_rng(seed).choice(N_UAVS, k, replace=False)
+        keep = np.ones(N_UAVS, dtype=bool)
+        keep[removed] = False
+        remaining = _swarm(seed)[keep]
+        if not is_connected(remaining):
+            found += 1
+            yield seed, remaining
+
+
+def _summary(values: list[float]) -> str:
+    if not values:
+        return "n/a"
+    return f"median {statistics.median(values):.4g}, worst {max(values):.4g} (of {len(values)})"
+
+
+def bench_socp(instances: int, first_seed: int) -> dict:
+    from solvers.planners import MSTSOCPPlanner
+    from solvers.tree_socp import mst_socp
+
+    cases = list(destructions(10, instances, first_seed))
+    mst_socp(cases[0][1])  # warm-up: imports and cvxpy's first compile
+    times, plan_times, statuses = [], [], []
+    planner = MSTSOCPPlanner()
+    for _, positions in cases:
+        start = time.perf_counter()
+        result = mst_socp(positions)
+        times.append(time.perf_counter() - start)
+        statuses.append(result.status.value)
+        assert result.connected, "an mst-socp plan failed the connectivity re-check"
+        plan_times.append(planner.plan(positions).wall_time_s)
+    print(f"[socp] mst_socp, n = 190 remaining, {len(cases)} destructions: time {_summary(times)} s")
+    print(f"[socp] MSTSOCPPlanner.plan (incl. validation and re-check): {_summary(plan_times)} s")
+    print(f"[socp] statuses: { {s: statuses.count(s) for s in sorted(set(statuses))} }")
+    return {"n": 190, "seeds": [s for s, _ in cases], "times_s": times, "plan_times_s": plan_times, "statuses": statuses}
+
+
+def bench_ratios(instances: int, first_seed: int, counts: list[int]) -> dict:
+    from solvers.bounds import best_lower_bound
+    from solvers.tree_socp import improved_tree_socp, mst_socp
+
+    out = {}
+    print("[ratios] k destroyed | n left | mst-socp / bound | improved / bound | improved time (s) | bound used")
+    for k in counts:
+        rows = []
+        for seed, positions in destructions(k, instances, first_seed):
+            bound, name = best_lower_bound(positions)
+            base = mst_socp(positions, lower_bound=bound)
+            better = improved_tree_socp(positions, lower_bound=bound)
+            rows.append((seed, base.objective / bound, better.objective / bound, better.wall_time_s, name))
+        base_ratios = [r[1] for r in rows]
+        better_ratios = [r[2] for r in rows]
+        names = [r[4] for r in rows]
+        print(
+            f"[ratios] {k:3d} | {N_UAVS - k:3d} | {_summary(base_ratios)} | {_summary(better_ratios)} | "
+            f"{_summary([r[3] for r in rows])} | { {n: names.count(n) for n in sorted(set(names))} }"
+        )
+        out[k] = {"seeds": [r[0] for r in rows], "mst_socp_ratio": base_ratios, "improved_ratio": better_ratios}
+    return out
+
+
+def bench_misocp(instances: int, first_seed: int, sizes: list[int], time_limit: float) -> dict:
+    from solvers.misocp import solve_misocp
+
+    out = {}
+    for n in sizes:
+        rows = []
+        for seed, positions in destructions(N_UAVS - n, instances, first_seed):
+            result = solve_misocp(positions, time_limit=time_limit)
+            rows.append(
+                {
+                    "seed": seed,
+                    "status": result.status.value,
+                    "gap": result.gap,
+                    "objective": result.objective,
+                    "lower_bound": result.lower_bound,
+                    "heuristic": result.info.get("heuristic_objective"),
+                    "time_s": result.wall_time_s,
+                    "nodes": result.info.get("scip_nodes"),
+                }
+            )
+            print(
+                f"[misocp]   n={n} seed={seed}: {result.status.value} J_s={result.objective:.3f} "
+                f"bound={result.lower_bound:.3f} gap={result.gap:.3g} heuristic={rows[-1]['heuristic']:.3f} "
+                f"time={result.wall_time_s:.1f}s nodes={rows[-1]['nodes']}",
+                flush=True,
+            )
+        gaps = [r["gap"] for r in rows]
+        statuses = [r["status"] for r in rows]
+        print(
+            f"[misocp] n = {n}, time limit {time_limit} s: gap {_summary(gaps)}; time {_summary([r['time_s'] for r in rows])} s; "
+            f"gap <= 1e-4 in {sum(g <= 1e-4 for g in gaps)}/{len(gaps)}, <= 5% in {sum(g <= 0.05 for g in gaps)}/{len(gaps)}; "
+            f"statuses { {s: statuses.count(s) for s in sorted(set(statuses))} }"
+        )
+        out[n] = rows
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--socp-instances", type=int, default=20, help="destructions for the timing section (0: skip)")
+    parser.add_argument("--ratio-instances", type=int, default=3, help="destructions per count (0: skip)")
+    parser.add_argument("--counts", type=int, nargs="*", default=list(range(10, 200, 20)), help="destruction counts")
+    parser.add_argument("--misocp-n", type=int, nargs="*", default=[10], help="remaining-UAV counts for the MISOCP")
+    parser.add_argument("--misocp-instances", type=int, default=2, help="destructions per MISOCP size (0: skip)")
+    parser.add_argument("--time-limit", type=float, default=20.0, help="MISOCP time limit (s)")
+    parser.add_argument("--json", default=None, help="also write the raw numbers to this JSON file")
+    args = parser.parse_args(argv)
+    results: dict = {"args": vars(args)}
+    if args.socp_instances > 0:
+        results["socp"] = bench_socp(args.socp_instances, args.first_seed)
+    if args.ratio_instances > 0:
+        results["ratios"] = bench_ratios(args.ratio_instances, args.first_seed, args.counts)
+    if args.misocp_instances > 0 and args.misocp_n:
+        results["misocp"] = bench_misocp(args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit)
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(results, handle, indent=1, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,32 @@
+"""Known-answer catalogue shared by the solver tests: instances of P1 with optima derived by hand.
+
+* ``two-points``: two UAVs 200 m apart, R = 120 m: both move (200 - 120) / 2 = 40 m.
+* ``three-collinear``: 0, 200, 400 m on a line: the ends move 80 m inwards, the middle stays;
+  a tree must be a path a-b-c (a-c is 400 - 2t <= 120 only for t >= 140), and
+  x_c - x_a <= 2R gives 400 - 2t <= 240, t >= 80 = D - R.
+* ``uneven-collinear``: 0, 150, 400 m: x_a = 80, x_b = 200, x_c = 320 is feasible with t = 80;
+  the path argument above gives 400 - 2t <= 240 again, so 80 is optimal.
+* ``connected``: already connected, optimum 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+KNOWN_ANSWERS = {
+    "two-points": (np.array([[0.0, 0.0, 0.0], [200.0, 0.0, 0.0]]), 40.0),
+    "two-points-3d": (np.array([[10.0, 20.0, 5.0], [10.0 + 120.0, 20.0 + 160.0, 5.0]]), 40.0),
+    "three-collinear": (np.array([[0.0, 0.0, 50.0], [200.0, 0.0, 50.0], [400.0, 0.0, 50.0]]), 80.0),
+    "uneven-collinear": (np.array([[0.0, 0.0, 0.0], [150.0, 0.0, 0.0], [400.0, 0.0, 0.0]]), 80.0),
+    "connected": (np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 100.0, 0.0], [0, 50.0, 60.0]]), 0.0),
+}
+
+#: The shrunk range of the convex models costs at most ~1.2e-4 m per hop at R = 120 m.
+ANSWER_TOLERANCE = 1e-3
+
+
+@pytest.fixture(params=sorted(KNOWN_ANSWERS))
+def known_answer(request):
+    positions, optimum = KNOWN_ANSWERS[request.param]
+    return request.param, positions.copy(), optimum

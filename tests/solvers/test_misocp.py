@@ -1,0 +1,107 @@
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from solvers.bounds import best_lower_bound
+from solvers.misocp import build_misocp, candidate_pairs, solve_misocp
+from solvers.result import Status
+from solvers.tree_socp import improved_tree_socp, solve_tree_socp
+from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, SolverUnavailableError, TooFewUAVsError
+from usnet_opt.graph import is_connected
+from usnet_opt.swarm import generate_connected_swarm
+
+from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
+from tests.solvers.strategies import small_swarms
+
+pytestmark = pytest.mark.solver
+
+
+def test_known_answers_through_scip(known_answer):
+    name, positions, optimum = known_answer
+    result = solve_misocp(positions, time_limit=30, shortcut=False)
+    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
+    assert result.status is Status.OPTIMAL
+    assert result.connected and is_connected(result.positions)
+    assert result.lower_bound <= result.objective + 1e-9
+    if optimum > 0:
+        assert result.solver == "SCIP" and result.info["scip_status"] in ("optimal", "gaplimit")
+        assert "SCIP Status" in result.log
+
+
+def _brute_force_optimum(positions):
+    """Exact P1 optimum for tiny n: the best tree SOCP over every spanning tree of K_n."""
+    n = len(positions)
+    best = np.inf
+    for tree in nx.SpanningTreeIterator(nx.complete_graph(n)):
+        edges = np.array(sorted(tuple(sorted(e)) for e in tree.edges()))
+        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).objective)
+    return best
+
+
+@settings(max_examples=15)
+@given(small_swarms(min_size=2, max_size=4))
+def test_misocp_matches_enumeration_of_all_trees(positions):
+    result = solve_misocp(positions, time_limit=30, shortcut=False)
+    assert result.status is Status.OPTIMAL
+    assert result.objective == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
+
+
+@settings(max_examples=20)
+@given(small_swarms(min_size=2, max_size=5))
+def test_bound_below_misocp_below_heuristic_and_pruning_changes_nothing(positions):
+    bound, _ = best_lower_bound(positions)
+    heuristic = improved_tree_socp(positions)
+    pruned = solve_misocp(positions, time_limit=30, shortcut=False, prune=True)
+    full = solve_misocp(positions, time_limit=30, shortcut=False, prune=False)
+    for result in (heuristic, pruned, full):
+        assert result.connected and is_connected(result.positions)
+    assert pruned.status is Status.OPTIMAL and full.status is Status.OPTIMAL
+    assert bound <= pruned.objective + 1e-6
+    assert pruned.lower_bound <= pruned.objective + 1e-6
+    assert pruned.objective <= heuristic.objective + 1e-6
+    assert pruned.objective == pytest.approx(full.objective, rel=2e-4, abs=ANSWER_TOLERANCE)
+
+
+def test_pruning_and_big_m_use_the_upper_bound():
+    positions = np.array([[0, 0, 0], [200.0, 0, 0], [400.0, 0, 0], [2000.0, 0, 0]])
+    pairs, distances = candidate_pairs(positions, link_range=120.0, upper_bound=50.0)
+    assert np.all(distances <= 120 + 2 * 50 + 1e-6)
+    assert pairs.tolist() == [[0, 1], [1, 2]]
+    # U = 80: the end pair (400 m > 120 + 160) can never link; U = 150 keeps it.
+    problem, data = build_misocp(positions[:3], link_range=120.0, upper_bound=80.0, lower_bound=80.0)
+    assert data["pairs"].tolist() == [[0, 1], [1, 2]]
+    assert problem.is_mixed_integer()
+    _, data = build_misocp(positions[:3], link_range=120.0, upper_bound=150.0)
+    assert data["pairs"].tolist() == [[0, 1], [0, 2], [1, 2]]
+    _, data = build_misocp(positions[:3], link_range=120.0, upper_bound=80.0, prune=False)
+    assert len(data["pairs"]) == 3
+
+
+def test_time_limit_is_reported_with_incumbent_and_gap_never_as_optimal():
+    swarm = generate_connected_swarm(200, seed=0)
+    positions = swarm[np.sort(np.random.default_rng(0).choice(200, 20, replace=False))]
+    result = solve_misocp(positions, time_limit=2.0, shortcut=False)
+    assert result.status is Status.TIME_LIMIT
+    assert result.positions is not None and result.connected
+    assert result.gap > 1e-4
+    assert result.lower_bound <= result.objective
+    assert result.info["scip_status"] == "timelimit"
+    assert result.wall_time_s < 10.0
+
+
+def test_bad_inputs(monkeypatch):
+    two = KNOWN_ANSWERS["two-points"][0]
+    with pytest.raises(TooFewUAVsError):
+        solve_misocp(np.zeros((1, 3)))
+    with pytest.raises(InvalidPositionsError):
+        solve_misocp(np.array([[0, 0, 0], [np.inf, 0, 0]]))
+    with pytest.raises(InvalidParameterError):
+        solve_misocp(two, time_limit=0)
+    with pytest.raises(InvalidParameterError):
+        solve_misocp(two, gap_limit=2)
+    with pytest.raises(InvalidParameterError):
+        build_misocp(two, link_range=120, upper_bound=40, connectivity="magic")
+    monkeypatch.setitem(__import__("sys").modules, "pyscipopt", None)
+    with pytest.raises(SolverUnavailableError):
+        solve_misocp(two)
