@@ -61,7 +61,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 from solvers.result import OPTIMALITY_GAP, SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
 
-__all__ = ["candidate_pairs", "build_misocp", "warm_start_vector", "solve_misocp", "SCIP_DEFAULTS"]
+__all__ = ["candidate_pairs", "build_misocp", "tree_flow_values", "warm_start_vector", "solve_misocp", "SCIP_DEFAULTS"]
 
 
 def candidate_pairs(
@@ -217,21 +217,19 @@ def build_misocp(
     }
 
 
-def warm_start_vector(
-    data: dict[str, Any], problem_data: dict[str, Any], targets: np.ndarray, tree: np.ndarray
-) -> np.ndarray | None:
-    """The column vector of cvxpy's conic form for a plan (targets on a spanning ``tree``).
+def tree_flow_values(pairs: np.ndarray, tree: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Values of y and of both flow formulations for a spanning ``tree`` over candidate ``pairs``.
 
-    The flow on the arc parent -> child of the tree rooted at UAV 0 is the size of the child's
-    subtree. Returns None when a tree edge is not a candidate pair.
+    The single flow on the arc parent -> child of the tree rooted at UAV 0 is the size of the
+    child's subtree; commodity k follows the tree path 0 -> k. Arc a < m is pairs[a] in its
+    stored direction (i -> j), arc a + m the reverse. Returns None when a tree edge is not a
+    candidate pair.
     """
-    pairs = data["pairs"]
-    n = targets.shape[0]
-    index = {tuple(pair): k for k, pair in enumerate(pairs.tolist())}
-    m = len(pairs)
+    index = {tuple(pair): k for k, pair in enumerate(np.asarray(pairs).tolist())}
+    m = len(index)
     y = np.zeros(m)
     neighbours: list[list[int]] = [[] for _ in range(n)]
-    for i, j in np.sort(tree, axis=1).tolist():
+    for i, j in np.sort(np.asarray(tree, dtype=int), axis=1).tolist():
         if (i, j) not in index:
             return None
         y[index[(i, j)]] = 1.0
@@ -256,11 +254,26 @@ def warm_start_vector(
     for node in reversed(order[1:]):
         size[parent[node]] += size[node]
         single[arc_of[node]] = size[node]
-    for k in range(1, n):  # commodity k follows the tree path 0 -> k
+    for k in range(1, n):
         node = k
         while node != 0:
             multi[arc_of[node], k - 1] = 1.0
             node = parent[node]
+    return y, single, multi
+
+
+def warm_start_vector(
+    data: dict[str, Any], problem_data: dict[str, Any], targets: np.ndarray, tree: np.ndarray
+) -> np.ndarray | None:
+    """The column vector of cvxpy's conic form for a plan (targets on a spanning ``tree``).
+
+    Returns None when a tree edge is not a candidate pair.
+    """
+    n = targets.shape[0]
+    values_of_tree = tree_flow_values(data["pairs"], tree, n)
+    if values_of_tree is None:
+        return None
+    y, single, multi = values_of_tree
     f = single if data["connectivity"] == "single-flow" else multi
     values = {
         data["x"].id: np.asarray(targets, dtype=float).ravel(order="F"),
@@ -381,7 +394,8 @@ def solve_misocp(
     -------
     SolverResult
         Always the best plan found (SCIP's incumbent, polished, or the heuristic plan), SCIP's
-        dual bound and gap. ``optimal`` only when SCIP closed the gap to ``gap_limit`` (or the
+        dual bound (``lower_bound``) and gap: SCIP's reported gap, or the gap of the returned
+        plan to SCIP's dual bound when that is larger (both are in ``info``). ``optimal`` only when SCIP closed the gap to ``gap_limit`` (or the
         certified bound did); ``time_limit`` when the time ran out, never ``optimal``.
 
     Raises

@@ -359,7 +359,7 @@ def solve_minlp(
     if is_connected(positions, link_model):
         return connected_result(positions, link_model=link_model, formulation="minlp", start=begin)
     from solvers.bounds import best_lower_bound
-    from solvers.misocp import candidate_pairs
+    from solvers.misocp import candidate_pairs, tree_flow_values
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model)
     heuristic = improved_tree_socp(positions, link_model=link_model, lower_bound=bound)
@@ -403,12 +403,15 @@ def solve_minlp(
         solver = casadi.nlpsol("p1_minlp", "bonmin", {"x": variables, "f": s, "g": g}, options)
     except RuntimeError as exc:
         raise SolverUnavailableError(f"Bonmin could not be created through CasADi: {exc}") from exc
+    # Start from the heuristic plan and its tree (y and flows), a feasible point of the MINLP.
+    start_values = tree_flow_values(pairs, np.asarray(heuristic.info["edges"]), n)
+    y0, f0 = (np.zeros(m), np.zeros(2 * m)) if start_values is None else start_values[:2]
     x0 = np.concatenate(
         [
             heuristic.positions.ravel(order="F"),
-            [float(np.sum((heuristic.positions - positions) ** 2, axis=1).max())],
-            np.zeros(m),
-            np.zeros(2 * m),
+            [min(float(np.sum((heuristic.positions - positions) ** 2, axis=1).max()), upper**2)],
+            y0,
+            f0,
         ]
     )
     try:
@@ -426,7 +429,9 @@ def solve_minlp(
     objective, plan, source = min(candidates, key=lambda item: item[0])
     if "LIMIT" in bonmin_status.upper() or "TIME" in bonmin_status.upper():
         status = Status.TIME_LIMIT
-    elif bonmin_status.upper() in ("SUCCESS", "SOLVE_SUCCEEDED"):
+    elif bonmin_status.upper() in ("SUCCESS", "SOLVE_SUCCEEDED") or source != "bonmin":
+        # Bonmin's own failure (it may wrongly report "INFEASIBLE" after numerical trouble in
+        # its NLPs) still leaves the re-checked heuristic plan as a valid answer.
         status = Status.FEASIBLE
     else:
         status = Status.ERROR

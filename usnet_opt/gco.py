@@ -151,6 +151,10 @@ def iterate_to_connected(
     """
     positions = as_positions(positions, "iterate_to_connected", min_count=2)
     max_iterations = check_int(max_iterations, "max_iterations", "iterate_to_connected", minimum=1)
+    if graph is not None and graph.n != positions.shape[0]:
+        raise InvalidParameterError(
+            parameter_message("graph", "iterate_to_connected", f"a virtual graph of {positions.shape[0]} UAVs", f"one of {graph.n}")
+        )
     vrg = graph if graph is not None else virtual_graph(positions, eta)
     h = step_size(vrg, epsilon)
     propagation = propagation_matrix(vrg, epsilon)

@@ -97,9 +97,11 @@ def adjacency(
     positions = as_positions(positions, "adjacency")
     n = positions.shape[0]
     if _use_sparse(n, representation):
-        pairs = cKDTree(positions).query_pairs(link_model.range, output_type="ndarray")
-        if pairs.size and not isinstance(link_model, DistanceThreshold):
-            distances = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+        # The KD-tree's own distance arithmetic may differ from pdist's in the last bit: query a
+        # little beyond the range and decide every candidate on pdist-identical distances.
+        pairs = cKDTree(positions).query_pairs(link_model.range * (1.0 + 1e-9) + 1e-12, output_type="ndarray")
+        if pairs.size:
+            distances = _pair_distances(positions, pairs)
             pairs = pairs[link_model.linked(distances)]
         rows = np.concatenate([pairs[:, 0], pairs[:, 1]]) if pairs.size else np.zeros(0, dtype=int)
         cols = np.concatenate([pairs[:, 1], pairs[:, 0]]) if pairs.size else np.zeros(0, dtype=int)
@@ -108,6 +110,12 @@ def adjacency(
     linked = link_model.linked(pairwise_distances(positions)) if n else np.zeros((0, 0), dtype=bool)
     np.fill_diagonal(linked, False)
     return linked
+
+
+def _pair_distances(positions: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Distances of the given pairs, computed like ``pdist`` (sqrt of the sum of squares)."""
+    difference = positions[pairs[:, 0]] - positions[pairs[:, 1]]
+    return np.sqrt(np.einsum("ij,ij->i", difference, difference))
 
 
 def degree(adjacency_matrix: np.ndarray | sparse.spmatrix) -> np.ndarray:
@@ -212,14 +220,14 @@ def minimum_spanning_tree_edges(positions: np.ndarray) -> tuple[np.ndarray, np.n
         else:
             pairs = tree.query_pairs(radius, output_type="ndarray")
         if pairs.shape[0] >= n - 1:
-            lengths = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+            lengths = _pair_distances(positions, pairs)
             spanning = _spanning_tree_of_pairs(n, pairs, lengths)
             if spanning.nnz == n - 1:
                 break
         radius *= 1.5
     spanning = spanning.tocoo()
     edges = np.column_stack([np.minimum(spanning.row, spanning.col), np.maximum(spanning.row, spanning.col)])
-    edge_lengths = np.linalg.norm(positions[edges[:, 0]] - positions[edges[:, 1]], axis=1)
+    edge_lengths = _pair_distances(positions, edges)
     order = np.argsort(edge_lengths, kind="stable")
     return edges[order].astype(int), edge_lengths[order]
 
@@ -325,4 +333,15 @@ def virtual_graph(
     # Floating error in eta * d_min + (1 - eta) d_max may land just below d_min.
     d_v = max(d_v, d_min)
     matrix = adjacency(positions, DistanceThreshold(max(d_v, np.finfo(float).tiny)), representation=representation)
+    # d_v >= d_min makes the VRG connected in exact arithmetic; adding the MST's edges keeps it
+    # connected when rounding puts the bottleneck pair a hair beyond d_v.
+    edges, _ = minimum_spanning_tree_edges(positions)
+    if sparse.issparse(matrix):
+        matrix = matrix.tolil()
+        matrix[edges[:, 0], edges[:, 1]] = 1
+        matrix[edges[:, 1], edges[:, 0]] = 1
+        matrix = matrix.tocsr()
+    else:
+        matrix[edges[:, 0], edges[:, 1]] = True
+        matrix[edges[:, 1], edges[:, 0]] = True
     return VirtualGraph(matrix, laplacian(matrix), d_min, d_max, d_v, eta)

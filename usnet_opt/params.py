@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt.errors import InvalidParameterError, parameter_message
 
 __all__ = [
     "ChannelParameters",
@@ -73,8 +74,9 @@ class ChannelParameters:
         check_positive(self.scattered_power, "scattered_power", owner)
         check_positive(self.rice_factor, "rice_factor", owner, allow_zero=True)
         for name in ("transmit_power_dbm", "receive_threshold_dbm", "gain_receive_dbi", "gain_transmit_dbi"):
-            if not math.isfinite(getattr(self, name)):
-                check_positive(float("nan"), name, owner)  # raises with the standard message
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InvalidParameterError(parameter_message(name, owner, "a finite number (dB)", value))
 
     @property
     def link_budget_db(self) -> float:
@@ -102,9 +104,7 @@ class SwarmParameters:
     def __post_init__(self) -> None:
         check_int(self.n_uavs, "n_uavs", "SwarmParameters", minimum=1)
         if len(self.box_m) != 3:
-            raise ValueError(
-                f"The 'box_m' parameter of SwarmParameters must have 3 sides. Got {self.box_m!r} instead."
-            )
+            raise InvalidParameterError(parameter_message("box_m", "SwarmParameters", "3 sides", self.box_m))
         for side in self.box_m:
             check_positive(side, "box_m", "SwarmParameters")
 
@@ -186,8 +186,6 @@ def get_preset(name: str) -> Preset:
     InvalidParameterError
         When no preset has that name.
     """
-    from usnet_opt.errors import InvalidParameterError, parameter_message
-
     try:
         return PRESETS[name]
     except KeyError:

@@ -180,7 +180,9 @@ def as_virtual_graph(graph: VirtualGraph | np.ndarray | sparse.spmatrix) -> Virt
     dense = graph.toarray() if sparse.issparse(graph) else np.asarray(graph)
     owner = "as_virtual_graph"
     if dense.ndim != 2 or dense.shape[0] != dense.shape[1]:
-        raise InvalidParameterError(parameter_message("graph", owner, "a square adjacency matrix", f"shape {dense.shape}"))
+        raise InvalidParameterError(
+            parameter_message("graph", owner, "a square adjacency matrix", f"shape {dense.shape}")
+        )
     numeric = dense.astype(float)
     off_diagonal = numeric - np.diag(np.diag(numeric))
     if (
@@ -331,7 +333,9 @@ def contraction_factor(
 def _signal(signal: np.ndarray, n: int, owner: str, name: str = "signal") -> np.ndarray:
     array = np.asarray(signal, dtype=float)
     if array.shape != (n, 3) or not np.all(np.isfinite(array)):
-        raise InvalidParameterError(parameter_message(name, owner, f"a finite array of shape ({n}, 3)", f"shape {array.shape}"))
+        raise InvalidParameterError(
+            parameter_message(name, owner, f"a finite array of shape ({n}, 3)", f"shape {array.shape}")
+        )
     return array
 
 
@@ -357,7 +361,9 @@ def check_centroid_preservation(
     drift = float(np.abs(current.mean(axis=0) - x0.mean(axis=0)).max())
     holds = drift <= rtol * scale * max(steps, 1)
     details = {"drift": drift, "scale": scale, "steps": steps, "epsilon": float(epsilon), "n": vrg.n}
-    counter = None if holds else {"signal": x0, "centroid_before": x0.mean(axis=0), "centroid_after": current.mean(axis=0)}
+    counter = None
+    if not holds:
+        counter = {"signal": x0, "centroid_before": x0.mean(axis=0), "centroid_after": current.mean(axis=0)}
     return PropertyVerdict("gco-centroid-preserved", holds, details, counter)
 
 
@@ -777,11 +783,16 @@ def check_plan_connected(
     goal = np.asarray(targets, dtype=float)
     if goal.shape != start.shape or goal.ndim != 2 or goal.shape[1] != 3:
         raise InvalidParameterError(
-            parameter_message("targets", "check_plan_connected", f"an array of shape {start.shape}", f"shape {goal.shape}")
+            parameter_message(
+                "targets", "check_plan_connected", f"an array of shape {start.shape}", f"shape {goal.shape}"
+            )
         )
     if not np.all(np.isfinite(goal)):
         return PropertyVerdict(
-            "plan-connected", False, {"finite": False, "n": goal.shape[0]}, {"targets": np.where(np.isfinite(goal), goal, 0.0)}
+            "plan-connected",
+            False,
+            {"finite": False, "n": goal.shape[0]},
+            {"targets": np.where(np.isfinite(goal), goal, 0.0)},
         )
     clusters = number_of_clusters(goal, link_model)
     bottleneck = min_virtual_distance(goal) if goal.shape[0] >= 2 else 0.0
@@ -862,7 +873,8 @@ def check_reported_js(
             problems.append("steps_to_connect")
         if first is not None:
             final_alive = alive[first]
-            js_expected = float(np.linalg.norm(trajectory[first][final_alive] - trajectory[0][final_alive], axis=1).max())
+            moved = trajectory[first][final_alive] - trajectory[0][final_alive]
+            js_expected = float(np.linalg.norm(moved, axis=1).max())
             got = simulation_result.max_displacement
             if got is None or abs(float(got) - js_expected) > rtol * max(js_expected, 1.0):
                 problems.append("max_displacement")
@@ -954,7 +966,9 @@ def check_eigen_cluster_count(
     while ``gap >= tolerance``.
     """
     if solver not in ("eigvalsh", "eig"):
-        raise InvalidParameterError(parameter_message("solver", "check_eigen_cluster_count", "'eigvalsh' or 'eig'", solver))
+        raise InvalidParameterError(
+            parameter_message("solver", "check_eigen_cluster_count", "'eigvalsh' or 'eig'", solver)
+        )
     dense = adjacency_matrix.toarray() if sparse.issparse(adjacency_matrix) else np.asarray(adjacency_matrix)
     components = int(csgraph.connected_components(sparse.csr_matrix(dense), directed=False)[0]) if dense.size else 0
     if solver == "eigvalsh":
@@ -996,7 +1010,9 @@ def _path_adjacency(m: int) -> np.ndarray:
     return matrix
 
 
-def find_path_eigen_break(tolerance: float = 1e-6, *, solver: str = "eigvalsh", low: int = 2, high: int | None = None) -> PropertyVerdict:
+def find_path_eigen_break(
+    tolerance: float = 1e-6, *, solver: str = "eigvalsh", low: int = 2, high: int | None = None
+) -> PropertyVerdict:
     """Smallest path length m whose eigen count (with ``solver``) exceeds 1, by bisection on
     [low, high] (the count is monotone in m). Compares it with :func:`path_eigen_break_size`.
 
@@ -1010,7 +1026,8 @@ def find_path_eigen_break(tolerance: float = 1e-6, *, solver: str = "eigvalsh", 
 
     lo, hi = low, high
     if not broken(hi):
-        return PropertyVerdict("eigen-count-path-break", False, {"exact": exact, "found": None, "high": hi, "solver": solver})
+        details = {"exact": exact, "found": None, "high": hi, "solver": solver}
+        return PropertyVerdict("eigen-count-path-break", False, details)
     while lo < hi:
         middle = (lo + hi) // 2
         if broken(middle):
@@ -1063,7 +1080,17 @@ def check_centre_bound(
     b2 = float(np.linalg.norm(q[false].sum(axis=0)) / n_hat) if false.any() else 0.0
     corrected = (others.sum() * b1 + float(np.linalg.norm(q[false] - centre, axis=1).sum())) / n_hat
     holds = varpi <= (b1 + b2) * (1.0 + 1e-12) + 1e-12
-    details = {"varpi": varpi, "b1": b1, "b2": b2, "paper_bound": b1 + b2, "corrected_bound": float(corrected),
-               "corrected_holds": bool(varpi <= corrected * (1 + 1e-12) + 1e-12), "n_true": int(real.sum()), "n_believed": n_hat}
-    counter = None if holds else {"true_positions": p, "believed_positions": q, "true_alive": real, "believed_alive": believed}
+    details = {
+        "varpi": varpi,
+        "b1": b1,
+        "b2": b2,
+        "paper_bound": b1 + b2,
+        "corrected_bound": float(corrected),
+        "corrected_holds": bool(varpi <= corrected * (1 + 1e-12) + 1e-12),
+        "n_true": int(real.sum()),
+        "n_believed": n_hat,
+    }
+    counter = None
+    if not holds:
+        counter = {"true_positions": p, "believed_positions": q, "true_alive": real, "believed_alive": believed}
     return PropertyVerdict("centre-bound-b1-plus-b2", holds, details, counter)

@@ -109,7 +109,7 @@ def swarm_positions(
     side = draw(boxes()) if box is None else box
     n = draw(st.integers(min_n, max_n))
     unit = draw(
-        hnp.arrays(np.float64, (n, 3), elements=st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False, allow_subnormal=False))
+        hnp.arrays(np.float64, (n, 3), elements=st.floats(0.0, 1.0, allow_nan=False, allow_subnormal=False))
     )
     return unit * np.asarray(side, dtype=float)
 
@@ -203,7 +203,8 @@ def adversarial_laplacians(*, min_n: int = 2, max_n: int = 9) -> st.SearchStrate
 
 def graph_signals(n: int, *, scale: float = 1000.0) -> st.SearchStrategy[np.ndarray]:
     """(n, 3) signals with entries in [-scale, scale]."""
-    return hnp.arrays(np.float64, (n, 3), elements=st.floats(-scale, scale, allow_nan=False, allow_infinity=False, allow_subnormal=False))
+    elements = st.floats(-scale, scale, allow_nan=False, allow_infinity=False, allow_subnormal=False)
+    return hnp.arrays(np.float64, (n, 3), elements=elements)
 
 
 @st.composite

@@ -150,11 +150,6 @@ def test_iterate_to_connected_rejects_bad_input(kwargs, error, pattern):
         gco.iterate_to_connected(positions, **kwargs)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug: a VirtualGraph for another number of UAVs reaches numpy's matmul and raises a bare "
-    "ValueError instead of an InvalidParameterError naming 'graph'",
-)
 def test_graph_of_the_wrong_size_is_rejected_clearly():
     graph = virtual_graph(np.array([[0.0, 0, 0], [300.0, 0, 0], [600.0, 0, 0]]))
     with pytest.raises(InvalidParameterError, match="'graph' parameter of iterate_to_connected"):

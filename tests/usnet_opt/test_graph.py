@@ -233,11 +233,6 @@ def test_trivial_swarms():
     assert g.pairwise_distances(np.zeros((1, 3))).shape == (1, 1)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug: with representation='sparse' (automatic above DENSE_LIMIT) the KD-tree radius "
-    "query at r = d_v = d_min (eta = 1) can drop the bottleneck pair, so the VRG is not connected",
-)
 def test_sparse_virtual_graph_at_eta_one_keeps_the_bottleneck_pair():
     # Two UAVs 1200.1316490989643 m apart: cKDTree.query_pairs(d) misses the pair (it compares
     # squared distances), query_pairs(d * (1 + 1e-15)) finds it.

@@ -91,14 +91,11 @@ def test_zero_rice_factor_and_arrival_tolerance_allowed():
     assert MotionParameters(arrival_tolerance_m=0.0).arrival_tolerance_m == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="core bug: SwarmParameters raises a plain ValueError for a box without 3 sides")
 def test_box_with_wrong_number_of_sides_raises_invalid_parameter_error():
     with pytest.raises(InvalidParameterError, match="'box_m' parameter of SwarmParameters"):
         SwarmParameters(box_m=(1.0, 1.0))
 
 
-@pytest.mark.xfail(strict=True, reason="core bug: a NaN dBm value is reported as 'must be a finite number > 0', "
-                   "but negative dBm values are valid")
 def test_non_finite_dbm_message_does_not_demand_a_positive_value():
     assert ChannelParameters(transmit_power_dbm=-10.0).link_budget_db == pytest.approx(0.62)
     with pytest.raises(InvalidParameterError) as info:
