@@ -11,6 +11,7 @@ oneoff      30 seeded one-off UEDs of a 200-UAV swarm (10..190 destroyed): mean 
             and without meta parameters, gco and cen; share of connected GCN outputs.
 surrogate   the loss options (faithful, mst, algebraic) x outputs (box, displacement): J_s and
             the share of connected GCN outputs (fallback off).
+options     non-default options (sparser VRG, displacement output, mst surrogate) with the fallback on.
 sharing     per-n versus shared versus bucketed meta initialisation: on-line loss curves, J_s,
             storage size.
 
@@ -287,14 +288,42 @@ def section_sharing(args) -> dict:
                      "mean_initial": float(arr[:, 0].mean()),
                      "connected_share": float(np.mean(best[:, -1] < settings.tau))}
         print(f"[sharing] {name:11s} initial loss {out[name]['mean_initial']:8.1f}, best after M=50 "
-              f"{out[name]['mean_best_final']:8.1f} (J_s when < 1000), share with a connected best "
+              f"{out[name]['mean_best_final']:8.1f}, share of instances whose best loss is below tau "
               f"{out[name]['connected_share']:.2f}")
     print(f"[sharing] storage at width {settings.width}: per network {one / 1e6:.2f} MB; per-n 199 networks "
           f"{one * 199 / 1e6:.0f} MB, shared {one / 1e6:.2f} MB, 4 buckets {one * 4 / 1e6:.2f} MB")
     return out
 
 
-SECTIONS = {"online": section_online, "widths": section_widths, "meta-time": section_meta_time,
+def section_options(args) -> dict:
+    """Non-default CR-MGC options with the GCO fallback on, on the 30 one-off UEDs (plan level)."""
+    from usnet_opt.methods.crmgc import CRMGC
+
+    instances = _instances(args.instances)
+    configs = {
+        "paper default": {},
+        "eta=0.75 displacement+mst lr=1e-3": dict(eta=0.75, output="displacement", surrogate="mst", learning_rate=1e-3),
+        "eta=1 displacement+mst lr=1e-3": dict(eta=1.0, output="displacement", surrogate="mst", learning_rate=1e-3),
+    }
+    out = {}
+    for label, options in configs.items():
+        planner = CRMGC(width=args.oneoff_width, episodes=50, **options)
+        js, conn, fb, walls = [], [], [], []
+        for i, inst in enumerate(instances):
+            plan = planner.plan(inst.positions, seed=i)
+            js.append(plan.max_displacement)
+            conn.append(plan.connected)
+            fb.append(plan.info["fallback_used"])
+            walls.append(plan.wall_time_s)
+        out[label] = {"mean_J_s_m": float(np.mean(js)), "connected_share": float(np.mean(conn)),
+                      "fallback_share": float(np.mean(fb)), "median_wall_s": statistics.median(walls)}
+        r = out[label]
+        print(f"[options] {label:36s} mean J_s {r['mean_J_s_m']:6.1f} m, plan connected {r['connected_share']:.2f}, "
+              f"fallback used {r['fallback_share']:.2f}, median wall {r['median_wall_s']:.2f} s")
+    return out
+
+
+SECTIONS = {"options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
             "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing}
 
 

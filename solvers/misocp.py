@@ -33,6 +33,18 @@ auxiliary variable per cone entry, ``sum s_k^2 <= s_0^2``); the time limit, the 
 solution, SCIP's status, primal and dual bounds and gap are then read from PySCIPOpt directly,
 and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
 
+Bound raising (``bisection=True``, the default). The big-M relaxation is weak (on 20-UAV
+instances SCIP's dual bound hardly moves above the certified bound), but a model restricted to
+t <= tau is much tighter: pairs farther apart than R + 2 tau are pruned and M is built on tau.
+So :func:`solve_misocp`, after a short round (10% of the time) on the full model, runs rounds
+on tau = LB + s (U - LB), s = 1/2 (halved, down to 1/8, after a round that times out without an
+answer), until 75% of the time limit: SCIP proving the restricted model infeasible certifies
+LB = tau (every plan with t <= tau would be a solution of it); a solution lowers U; a round's
+dual bound D certifies min(D, tau) (plans with t <= tau have t >= D, the others t > tau).
+Then the full model (t <= U, warm start) gets the remaining time. The reported gap is
+relative_gap(U, LB), or SCIP's own gap of the final round when larger; each round's SCIP
+status, bounds, gap and node count are listed in ``info["scip_rounds"]``.
+
 Tolerance: R' is halfway between :func:`solvers.tree_socp.shrunk_range` (R) and R (about
 R - 6e-5 m at R = 120 m). SCIP checks the cones in squared form, where the warm start's 1e-8 m
 error of the tree SOCP would be amplified 2R times; the half-step keeps it strictly feasible.
@@ -111,6 +123,7 @@ def build_misocp(
     prune: bool = True,
     connectivity: str = "single-flow",
     two_hop: bool = False,
+    coupled_cones: bool = False,
 ) -> tuple[Any, dict[str, Any]]:
     """Build the MISOCP (module doc) with cvxpy.
 
@@ -132,6 +145,8 @@ def build_misocp(
         cut relaxation of the spanning tree, every cut crossed by total weight >= 1).
     two_hop : bool
         Add the valid inequalities 2t >= (d_ik - 2R') (y_ij + y_jk - 1) for pairs sharing a UAV.
+    coupled_cones : bool
+        Add the valid cones ||x_i - x_j|| <= (1 - y) d_ij + y (2R' - d_ij) + 2t (see code).
 
     Returns
     -------
@@ -187,6 +202,18 @@ def build_misocp(
     far = distances > radius
     if np.any(far):
         constraints.append(2.0 * t >= cp.multiply(distances[far] - radius, y[np.flatnonzero(far)]))
+    if coupled_cones:
+        # ||x_i - x_j|| <= (1 - y) d_ij + y (2R' - d_ij) + 2t holds at y = 0 by the triangle
+        # inequality (||x_i - x_j|| <= d_ij + 2t) and at y = 1 because ||x_i - x_j|| <= R' and
+        # d_ij <= R' + 2t there; with y fractional it is much tighter than the big-M cone
+        # (R' + 2t instead of about R' + t + U at y = 1/2), and it couples t to the link.
+        constraints.append(
+            cp.SOC(
+                distances + cp.multiply(2.0 * radius - 2.0 * distances, y) + 2.0 * t,
+                (incidence @ x).T,
+                axis=0,
+            )
+        )
     if two_hop:
         # Two chosen pairs (i, j), (j, k) put x_i and x_k within 2R' of each other, so
         # d_ik <= 2R' + 2t: 2t >= (d_ik - 2R') (y_ij + y_jk - 1), void unless both are chosen.
@@ -360,6 +387,8 @@ def solve_misocp(
     use_bounds: bool = True,
     shortcut: bool = True,
     connectivity: str = "single-flow",
+    cuts: tuple[str, ...] = (),
+    bisection: bool = True,
     scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
 ) -> SolverResult:
@@ -385,6 +414,16 @@ def solve_misocp(
         it optimal (gap <= ``gap_limit``).
     connectivity : {"single-flow", "multi-flow"}
         Connectivity formulation (see :func:`build_misocp`).
+    cuts : tuple of {"two-hop", "coupled-cones"}
+        Optional valid inequalities of :func:`build_misocp` (off by default: on the benchmark
+        instances they slowed SCIP down without raising its dual bound).
+    bisection : bool
+        Raise the lower bound first (module doc, "Bound raising"): repeatedly solve the model
+        restricted to t <= tau = LB + s (U - LB) (s = 1/2, halved down to 1/8 after a round that
+        ends without an answer), after a first round of 10% of the time on the full model and
+        until 75% of the time limit; "infeasible" sets LB = tau, a solution lowers U. A last
+        round on the full model (t <= U, warm start) gets what time is left. Without it, one
+        round on the full model.
     scip_params : dict, optional
         Extra SCIP parameters, applied after the defaults of :data:`SCIP_DEFAULTS`.
     verbose : bool
@@ -416,6 +455,11 @@ def solve_misocp(
         )
     time_limit = check_positive(time_limit, "time_limit", "solve_misocp")
     gap_limit = check_in_range(gap_limit, "gap_limit", "solve_misocp", 0.0, 1.0)
+    unknown = set(cuts) - {"two-hop", "coupled-cones"}
+    if unknown:
+        raise InvalidParameterError(
+            parameter_message("cuts", "solve_misocp", "a subset of ('two-hop', 'coupled-cones')", sorted(unknown))
+        )
     _check_solver()
     if is_connected(positions, link_model):
         return connected_result(positions, link_model=link_model, formulation="misocp", start=start)
@@ -459,26 +503,163 @@ def solve_misocp(
             info={**info, "lower_bound_name": bound_name, "scip_status": None},
         )
 
-    link_range = float(link_model.range)
-    problem, data = build_misocp(
-        positions,
-        link_range=link_range,
-        upper_bound=upper,
-        lower_bound=bound if use_bounds else 0.0,
-        prune=prune,
-        connectivity=connectivity,
+    options = {
+        "link_model": link_model,
+        "prune": prune,
+        "connectivity": connectivity,
+        "cuts": cuts,
+        "gap_limit": gap_limit,
+        "scip_params": scip_params,
+        "verbose": verbose,
+        "certified_bound": bound,
+    }
+    deadline = start + time_limit
+    best_objective, best_targets, source = heuristic.objective, heuristic.positions, "tree-socp heuristic"
+    lower = bound if use_bounds else 0.0
+    rounds: list[dict[str, Any]] = []
+    logs: list[str] = []
+
+    def take(found: list[tuple[float, np.ndarray, str]]) -> None:
+        nonlocal best_objective, best_targets, source
+        for objective, targets, origin in found:
+            if objective < best_objective:
+                best_objective, best_targets, source = objective, targets, origin
+
+    stopped_by_time = False
+    scip_gap = math.nan
+
+    def full_round(seconds: float) -> None:
+        nonlocal lower, scip_gap
+        warm = (best_targets, _tree_of(best_targets, positions, heuristic)) if warm_start else None
+        outcome = _scip_round(positions, upper=best_objective, lower=lower, warm=warm, seconds=seconds, **options)
+        rounds.append(outcome["summary"])
+        logs.append(outcome["log"])
+        take(outcome["plans"])
+        lower = max(lower, outcome["dual"])
+        scip_gap = outcome["gap"]
+
+    # A short round on the full model first: small instances are solved outright.
+    full_round(max((0.1 if bisection else 1.0) * (deadline - time.perf_counter()), 1e-2))
+    if bisection:
+        # Bound raising: a model restricted to t <= tau prunes with tau and has big-M built on tau,
+        # so it is much tighter; "infeasible" proves tau is a lower bound, a solution improves U.
+        # Rounds run until 75% of the limit (each gets a third of what is left of that, at least
+        # 10% of the limit); a round that times out without an answer halves the step towards
+        # LB (down to 1/8). The rest goes to a last round on the full model.
+        bisection_deadline = start + 0.75 * time_limit
+        step = 0.5
+        while relative_gap(best_objective, lower) > gap_limit:
+            remaining = bisection_deadline - time.perf_counter()
+            if remaining < 0.3:
+                break
+            tau = lower + step * (best_objective - lower)
+            seconds = min(remaining, max(remaining / 3.0, 0.1 * time_limit))
+            outcome = _scip_round(positions, upper=tau, lower=lower, warm=None, seconds=seconds, **options)
+            rounds.append(outcome["summary"])
+            logs.append(outcome["log"])
+            take(outcome["plans"])
+            scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
+            if outcome["status"] == "infeasible":
+                lower = max(lower, tau)
+            else:
+                # Every plan with t <= tau has t >= the round's dual bound; the others t > tau.
+                lower = max(lower, min(outcome["dual"], tau))
+                if not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit"):
+                    step = max(0.5 * step, 0.125)
+        if relative_gap(best_objective, lower) > gap_limit:
+            remaining = deadline - time.perf_counter()
+            if remaining > 0.3:
+                full_round(remaining)
+    stopped_by_time = relative_gap(best_objective, lower) > gap_limit and time.perf_counter() >= deadline - 0.35
+    last = rounds[-1] if rounds else {}
+    gap = relative_gap(best_objective, lower)
+    if math.isfinite(scip_gap):
+        gap = max(gap, scip_gap)
+    statuses = [r["scip_status"] for r in rounds]
+    if gap <= max(gap_limit, 1e-9):
+        status = Status.OPTIMAL
+    elif stopped_by_time or "timelimit" in statuses:
+        status = Status.TIME_LIMIT
+    elif statuses and all(st in ("optimal", "gaplimit", "infeasible") or st in _LIMIT_STATUSES for st in statuses):
+        status = Status.FEASIBLE
+    else:
+        # P1 always has a plan (the heuristic's), so a failing round is an error of the solver.
+        status = Status.ERROR
+    info.update(
+        {
+            "plan_source": source,
+            "scip_status": last.get("scip_status"),
+            "scip_dual_bound": last.get("dual_bound"),
+            "scip_gap": last.get("gap"),
+            "scip_nodes": int(sum(r["nodes"] for r in rounds)),
+            "scip_time_s": float(sum(r["time_s"] for r in rounds)),
+            "scip_rounds": rounds,
+            "bisection": bisection,
+            "candidate_pairs": last.get("candidate_pairs"),
+            "all_pairs": positions.shape[0] * (positions.shape[0] - 1) // 2,
+            "warm_start_accepted": last.get("warm_start_accepted"),
+        }
     )
-    data["positions"] = positions
+    return finalize(
+        positions,
+        best_targets,
+        link_model=link_model,
+        status=status,
+        lower_bound=lower,
+        gap=gap,
+        wall_time_s=time.perf_counter() - start,
+        solver="SCIP",
+        formulation="misocp",
+        log="\n".join(logs),
+        info={**info, "lower_bound_name": "scip-dual-bound"},
+    )
+
+
+def _tree_of(targets: np.ndarray, positions: np.ndarray, heuristic: SolverResult) -> np.ndarray:
+    """Spanning tree of links of a connected plan (the heuristic's own tree when it is that plan)."""
+    if targets is heuristic.positions:
+        return np.asarray(heuristic.info["edges"], dtype=int)
+    from usnet_opt.graph import minimum_spanning_tree_edges
+
+    return minimum_spanning_tree_edges(targets)[0]
+
+
+def _scip_round(
+    positions: np.ndarray,
+    *,
+    upper: float,
+    lower: float,
+    warm: tuple[np.ndarray, np.ndarray] | None,
+    seconds: float,
+    link_model: LinkModel,
+    prune: bool,
+    connectivity: str,
+    cuts: tuple[str, ...],
+    gap_limit: float,
+    scip_params: dict[str, Any] | None,
+    verbose: bool,
+    certified_bound: float,
+) -> dict[str, Any]:
+    """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back."""
     import cvxpy as cp
 
+    problem, data = build_misocp(
+        positions,
+        link_range=float(link_model.range),
+        upper_bound=upper,
+        lower_bound=lower,
+        prune=prune,
+        connectivity=connectivity,
+        two_hop="two-hop" in cuts,
+        coupled_cones="coupled-cones" in cuts,
+    )
+    data["positions"] = positions
     problem_data, chain, inverse_data = problem.get_problem_data(cp.SCIP)
     model, variables, cones = _scip_from_conic(problem_data)
-    info["candidate_pairs"] = int(len(data["pairs"]))
-    info["all_pairs"] = positions.shape[0] * (positions.shape[0] - 1) // 2
 
     warm_accepted = None
-    if warm_start:
-        vector = warm_start_vector(data, problem_data, heuristic.positions, np.asarray(heuristic.info["edges"]))
+    if warm is not None:
+        vector = warm_start_vector(data, problem_data, warm[0], warm[1])
         if vector is not None:
             solution = model.createSol()
             for variable, value in zip(variables, vector):
@@ -491,10 +672,8 @@ def solve_misocp(
             # checkSol reports honestly whether SCIP will accept it; addSol only stores it.
             warm_accepted = bool(model.checkSol(solution))
             model.addSol(solution, free=True)
-    info["warm_start_accepted"] = warm_accepted
 
-    remaining = time_limit - (time.perf_counter() - start)
-    model.setParam("limits/time", max(remaining, 1e-2))
+    model.setParam("limits/time", max(seconds, 1e-2))
     model.setParam("limits/gap", gap_limit)
     model.setParams({**SCIP_DEFAULTS, **dict(scip_params or {})})
     model.hideOutput(not verbose)
@@ -510,22 +689,15 @@ def solve_misocp(
     scip_status = model.getStatus()
     dual_bound = float(model.getDualbound())
     scip_gap = float(model.getGap())
-    # SCIP writes "no bound" and "no gap" as its infinity (1e20).
-    dual_bound = -math.inf if model.isInfinity(-dual_bound) else dual_bound
+    # SCIP writes "no bound" and "no gap" as its infinity (1e20); an infeasible model has dual +inf.
+    if model.isInfinity(-dual_bound):
+        dual_bound = -math.inf
+    elif model.isInfinity(dual_bound):
+        dual_bound = math.inf
     scip_gap = math.inf if model.isInfinity(scip_gap) else scip_gap
-    info.update(
-        {
-            "scip_status": scip_status,
-            "scip_primal_bound": float(model.getPrimalbound()),
-            "scip_dual_bound": dual_bound if math.isfinite(dual_bound) else None,
-            "scip_gap": scip_gap if math.isfinite(scip_gap) else None,
-            "scip_nodes": int(model.getNNodes()),
-            "scip_time_s": float(model.getSolvingTime()),
-        }
-    )
 
-    # Candidate plans: the heuristic's, SCIP's incumbent and its polished version.
-    plans = [(heuristic.objective, heuristic.positions, "tree-socp heuristic")]
+    plans: list[tuple[float, np.ndarray, str]] = []
+    tree = None
     if model.getNSols() > 0:
         best = model.getBestSol()
         primal = np.array([model.getSolVal(best, v) for v in variables])
@@ -535,43 +707,26 @@ def solve_misocp(
             inverse_data,
         )
         raw = np.asarray(data["x"].value, dtype=float)
-        chosen = data["pairs"][np.asarray(data["y"].value) > 0.5]
+        tree = data["pairs"][np.asarray(data["y"].value) > 0.5]
         if is_connected(raw, link_model):
             plans.append((float(np.linalg.norm(raw - positions, axis=1).max()), raw, "scip"))
         try:
-            polished = solve_tree_socp(positions, chosen, link_model=link_model, lower_bound=bound)
-        except Exception as exc:  # a broken incumbent tree must not lose the other plans
-            info["polish_error"] = str(exc)
+            polished = solve_tree_socp(positions, tree, link_model=link_model, lower_bound=certified_bound)
+        except Exception:  # a broken incumbent tree must not lose the raw plan
+            pass
         else:
             if polished.connected:
                 plans.append((polished.objective, polished.positions, "scip polished by tree-socp"))
-        info["scip_tree"] = chosen.tolist()
-    objective, targets, source = min(plans, key=lambda plan: plan[0])
-    info["plan_source"] = source
-
-    lower = dual_bound if math.isfinite(dual_bound) else bound
-    lower = max(lower, bound) if use_bounds else lower
-    gap = max(scip_gap, relative_gap(objective, lower)) if math.isfinite(scip_gap) else relative_gap(objective, lower)
-    if scip_status in ("optimal", "gaplimit") and gap <= max(gap_limit, 1e-9):
-        status = Status.OPTIMAL
-    elif scip_status == "timelimit":
-        status = Status.TIME_LIMIT
-    elif scip_status in ("optimal", "gaplimit") or scip_status in _LIMIT_STATUSES:
-        status = Status.FEASIBLE
-    else:
-        # P1 always has a plan (the heuristic's), so "infeasible" or "unknown" is a failure.
-        status = Status.ERROR
-    result = finalize(
-        positions,
-        targets,
-        link_model=link_model,
-        status=status,
-        lower_bound=lower,
-        gap=gap,
-        wall_time_s=time.perf_counter() - start,
-        solver="SCIP",
-        formulation="misocp",
-        log=log,
-        info={**info, "lower_bound_name": "scip-dual-bound"},
-    )
-    return result
+    summary = {
+        "upper": float(upper),
+        "lower": float(lower),
+        "scip_status": scip_status,
+        "dual_bound": dual_bound if math.isfinite(dual_bound) else None,
+        "primal_bound": float(model.getPrimalbound()) if model.getNSols() > 0 else None,
+        "gap": scip_gap if math.isfinite(scip_gap) else None,
+        "nodes": int(model.getNNodes()),
+        "time_s": float(model.getSolvingTime()),
+        "candidate_pairs": int(len(data["pairs"])),
+        "warm_start_accepted": warm_accepted,
+    }
+    return {"status": scip_status, "dual": dual_bound, "gap": scip_gap, "plans": plans, "log": log, "summary": summary}

@@ -36,8 +36,10 @@ CasADi does not expose its dual bound, so the reported bound is the certified on
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import sys
 import tempfile
 import time
 from typing import Any
@@ -153,6 +155,23 @@ def _prepare(positions: np.ndarray, owner: str, time_limit: float | None) -> tup
     if time_limit is not None:
         time_limit = check_positive(time_limit, "time_limit", owner)
     return positions, time_limit
+
+
+@contextlib.contextmanager
+def _captured_stdout(path: str):
+    """Send the process's file descriptor 1 to ``path`` (Bonmin and Cbc print there directly)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(path, "w") as handle:
+            os.dup2(handle.fileno(), 1)
+            try:
+                yield
+            finally:
+                sys.stdout.flush()
+                os.dup2(saved, 1)
+    finally:
+        os.close(saved)
 
 
 def _read(path: str) -> str:
@@ -342,7 +361,16 @@ def solve_minlp(
     time_limit : float, optional
         Bonmin's time limit in seconds (> 0).
     max_uavs : int
-        Refuse larger instances (Bonmin through CasADi has no warm start and slows quickly).
+        Refuse larger instances (Bonmin slows quickly).
+
+    Notes
+    -----
+    Measured on this machine (random 6-UAV instances against :func:`solvers.misocp.solve_misocp`):
+    Bonmin sometimes reports ``INFEASIBLE`` on this always-feasible model (the heuristic plan
+    is then returned), sometimes stops at ``SUCCESS`` above the MISOCP optimum (230.7 m vs
+    228.9 m), and overran a 20 s ``bonmin.time_limit`` by minutes of wall time. Treat it as an
+    alternative heuristic, not as a certificate; its status is never ``optimal`` unless the
+    certified bound closes the gap.
 
     Raises
     ------
@@ -414,10 +442,14 @@ def solve_minlp(
             f0,
         ]
     )
-    try:
-        answer = solver(x0=x0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
-    except RuntimeError as exc:
-        raise SolverError(f"Bonmin failed on the P1 MINLP: {exc}") from exc
+    with tempfile.TemporaryDirectory() as folder:
+        log_path = os.path.join(folder, "bonmin.log")
+        try:
+            with _captured_stdout(log_path):
+                answer = solver(x0=x0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+        except RuntimeError as exc:
+            raise SolverError(f"Bonmin failed on the P1 MINLP: {exc}") from exc
+        log = _read(log_path)
     stats = solver.stats()
     bonmin_status = str(stats.get("return_status", "unknown"))
     values = np.asarray(answer["x"]).ravel()
@@ -444,7 +476,7 @@ def solve_minlp(
         wall_time_s=time.perf_counter() - begin,
         solver="BONMIN",
         formulation="minlp",
-        log=f"bonmin return_status={bonmin_status}",
+        log=log or f"bonmin return_status={bonmin_status}",
         info={
             "bonmin_status": bonmin_status,
             "plan_source": source,

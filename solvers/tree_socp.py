@@ -18,7 +18,6 @@ re-check with the core graph code, at a cost of at most about 1e-4 m on J_s at R
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from typing import Any

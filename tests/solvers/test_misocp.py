@@ -25,7 +25,8 @@ def test_known_answers_through_scip(known_answer):
     assert result.connected and is_connected(result.positions)
     assert result.lower_bound <= result.objective + 1e-9
     if optimum > 0:
-        assert result.solver == "SCIP" and result.info["scip_status"] in ("optimal", "gaplimit")
+        # With bound raising the last round may be an infeasibility proof of t <= tau.
+        assert result.solver == "SCIP" and result.info["scip_status"] in ("optimal", "gaplimit", "infeasible")
         assert "SCIP Status" in result.log
 
 
@@ -61,6 +62,27 @@ def test_bound_below_misocp_below_heuristic_and_pruning_changes_nothing(position
     assert pruned.lower_bound <= pruned.objective + 1e-6
     assert pruned.objective <= heuristic.objective + 1e-6
     assert pruned.objective == pytest.approx(full.objective, rel=2e-4, abs=ANSWER_TOLERANCE)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"connectivity": "multi-flow"}, {"cuts": ("two-hop", "coupled-cones")}, {"warm_start": False, "use_bounds": False}],
+)
+@pytest.mark.parametrize("name", ["three-collinear", "uneven-collinear", "two-points-3d"])
+def test_formulation_variants_keep_the_known_optimum(name, options):
+    positions, optimum = KNOWN_ANSWERS[name]
+    result = solve_misocp(positions, time_limit=30, shortcut=False, **options)
+    assert result.status is Status.OPTIMAL
+    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+
+
+@settings(max_examples=10)
+@given(small_swarms(min_size=3, max_size=4))
+def test_optional_cuts_do_not_cut_off_the_optimum(positions):
+    plain = solve_misocp(positions, time_limit=30, shortcut=False)
+    cut = solve_misocp(positions, time_limit=30, shortcut=False, cuts=("two-hop", "coupled-cones"), connectivity="multi-flow")
+    assert plain.status is Status.OPTIMAL and cut.status is Status.OPTIMAL
+    assert cut.objective == pytest.approx(plain.objective, rel=2e-4, abs=ANSWER_TOLERANCE)
 
 
 def test_pruning_and_big_m_use_the_upper_bound():
@@ -102,6 +124,8 @@ def test_bad_inputs(monkeypatch):
         solve_misocp(two, gap_limit=2)
     with pytest.raises(InvalidParameterError):
         build_misocp(two, link_range=120, upper_bound=40, connectivity="magic")
+    with pytest.raises(InvalidParameterError):
+        solve_misocp(two, cuts=("magic",))
     monkeypatch.setitem(__import__("sys").modules, "pyscipopt", None)
     with pytest.raises(SolverUnavailableError):
         solve_misocp(two)

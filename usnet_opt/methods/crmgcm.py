@@ -275,7 +275,8 @@ class CRMGCM(Controller):
             plans: dict[bytes, np.ndarray] = {}
             for members, (indices, view_positions) in zip(groups, sources):
                 # Clusters whose first members hold the same database share one computation
-                # (same view, same seed: the same plan the comparison code computed twice).
+                # (same view, same seed: for a stateless planner the plan the comparison code
+                # computed once per cluster).
                 key = indices.tobytes() + view_positions.tobytes()
                 if key not in plans:
                     plans[key] = self._plan(view_positions, link_model, observation.step)
