@@ -641,15 +641,28 @@ def _fig9(seed: int) -> ClaimOutcome:
 def _jc_ratio(seed: int) -> ClaimOutcome:
     from validation.experiments.trials import general_ued_trial
 
-    base = {"n_uavs": 200, "swarm_seed": 0, "scenario": "general-01", "options": {}}
-    monitored = general_ued_trial({**base, "method": "crmgcm", "information": "monitoring"}, seed)
-    global_ = general_ued_trial({**base, "method": "crmgcm-glob", "information": "global"}, seed)
-    ratio = monitored["J_c"] / global_["J_c"] if global_["J_c"] > 0 else None
-    close = ratio is not None and abs(ratio - 0.9811) <= 0.05
+    base = {"n_uavs": 200, "swarm_seed": 0, "scenario": "general-01"}
+    ratios = {}
+    values = {}
+    for variant, monitoring in (("paper", None), ("published", {"ghost_relays": True})):
+        options = {"variant": variant, "episodes": 20}
+        monitored = general_ued_trial({**base, "method": "crmgcm", "options": options, "information": "monitoring", "monitoring_options": monitoring}, seed)
+        global_ = general_ued_trial({**base, "method": "crmgcm-glob", "options": options, "information": "global"}, seed)
+        values[variant] = {"J_c_crmgcm": monitored["J_c"], "J_c_G_crmgcm_glob": global_["J_c"]}
+        ratios[variant] = monitored["J_c"] / global_["J_c"] if global_["J_c"] > 0 else None
+    paper_ratio = 0.311 / 0.317
+    close = {variant: ratio is not None and abs(ratio - paper_ratio) <= 0.05 for variant, ratio in ratios.items()}
+    verdict = "holds" if close["paper"] else ("holds with correction" if close["published"] else "not reproducible")
     return ClaimOutcome(
-        "holds" if close else "not reproducible",
-        {"J_c_crmgcm": monitored["J_c"], "J_c_G_crmgcm_glob": global_["J_c"], "ratio": ratio, "paper_ratio": 0.311 / 0.317},
-        size_note="One scenario (general-01) and one seed (the paper: ten scenarios).",
+        verdict,
+        {"values": values, "ratio": ratios, "paper_ratio": paper_ratio},
+        None if verdict == "holds" else "With Algorithm 3 as printed (each UAV stops when its own, possibly stale, view is "
+        "connected; no ghost relays) CR-MGCM falls well short of CR-MGCM_glob: stale positions of other clusters make "
+        "views look connected while the swarm is split. The published comparison's mechanism (destroyed UAVs still "
+        "relay broadcasts, an oracle stop on true positions) makes information nearly global, which is what brings "
+        "the ratio close to 1.",
+        size_note="One scenario (general-01), seed 0, CR-MGC with 20 on-line episodes and no meta parameters "
+        "(the paper: ten scenarios, trained meta parameters).",
     )
 
 

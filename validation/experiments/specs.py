@@ -176,19 +176,23 @@ def _general(profile: str) -> list[Trial]:
         for information in ("global", "monitoring"):
             for method in GENERAL_METHODS:
                 name = "crmgcm-glob" if (method == "crmgcm" and information == "global") else method
-                trials.append(
-                    Trial(
-                        "fig15_16",
-                        {
-                            **_base(profile),
-                            "method": name,
-                            "options": _method_options(profile, name),
-                            "scenario": scenario,
-                            "information": information,
-                        },
-                        seed=0,
-                    )
-                )
+                variants = [("", {}, None)]
+                if method == "crmgcm":
+                    # The published comparison's CR-MGCM (oracle stop, replan at destructions, ghost
+                    # relays in the monitoring mechanism) beside Algorithm 3 as printed.
+                    variants.append(("-published", {"variant": "published"}, {"ghost_relays": True} if information == "monitoring" else None))
+                for suffix, extra, monitoring in variants:
+                    parameters = {
+                        **_base(profile),
+                        "method": name,
+                        "label": name + suffix,
+                        "options": {**_method_options(profile, name), **extra},
+                        "scenario": scenario,
+                        "information": information,
+                    }
+                    if monitoring:
+                        parameters["monitoring_options"] = monitoring
+                    trials.append(Trial("fig15_16", parameters, seed=0))
     return trials
 
 

@@ -215,7 +215,8 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         monitoring_options=parameters.get("monitoring_options"),
     )
     return {
-        "method": parameters["method"],
+        "method": parameters.get("label", parameters["method"]),
+        "variant": parameters.get("options", {}).get("variant", "paper"),
         "scenario": scenario.name,
         "information": result.information,
         "J_c": result.J_c,
