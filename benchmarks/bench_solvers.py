@@ -5,7 +5,7 @@ range. For seed s the swarm is ``generate_connected_swarm(200, seed=s)`` and k U
 ``numpy.random.default_rng(s).choice(200, k, replace=False)`` are removed; only destructions that
 disconnect the swarm are kept (seeds are scanned upwards from ``--first-seed``).
 
-Sections (each sized by an option; the defaults are small so that a plain run takes ~2 min):
+Sections (each sized by an option; the defaults are small so that a plain run takes about a minute):
 
 * ``socp``: wall time of ``mst_socp`` at n = 190 remaining (target: under 0.1 s), after one
   warm-up call (imports, cvxpy's first compile);

@@ -530,12 +530,14 @@ def solve_misocp(
 
     def full_round(seconds: float) -> None:
         nonlocal lower, scip_gap
+        upper = best_objective
         warm = (best_targets, _tree_of(best_targets, positions, heuristic)) if warm_start else None
-        outcome = _scip_round(positions, upper=best_objective, lower=lower, warm=warm, seconds=seconds, **options)
+        outcome = _scip_round(positions, upper=upper, lower=lower, warm=warm, seconds=seconds, **options)
         rounds.append(outcome["summary"])
         logs.append(outcome["log"])
         take(outcome["plans"])
-        lower = max(lower, outcome["dual"])
+        # min(., upper): a (numerically) "infeasible" full model must not certify +inf.
+        lower = max(lower, min(outcome["dual"], upper))
         scip_gap = outcome["gap"]
 
     # A short round on the full model first: small instances are solved outright.
