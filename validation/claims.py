@@ -499,12 +499,26 @@ def _centre_bound(seed: int) -> ClaimOutcome:
     from usnet_opt.sim.simulator import simulate
 
     simulate(swarm, Probe(), scenario=scenario, seed=seed, information="monitoring")
-    verdict = "holds" if checks["paper_bound_violations"] == 0 and checks["subset_violations"] == 0 else "fails"
+    # A hand-made counterexample: three RUAVs known exactly, one destroyed UAV at the origin still
+    # in the IISR. b1 = 0 (no stale positions) and b2 = ||p_hat_ghost|| / 4 = 0, yet the centres
+    # differ by 50 m: the bound depends on where the origin is.
+    true_positions = np.array([[100.0, 0, 0], [200.0, 0, 0], [300.0, 0, 0], [0.0, 0, 0]])
+    alive = np.array([True, True, True, False])
+    believed = np.ones(4, dtype=bool)
+    cluster = alive.copy()
+    counter = check_centre_bound(true_positions, true_positions, alive, believed, cluster)
+    simulated_ok = checks["paper_bound_violations"] == 0 and checks["subset_violations"] == 0
+    verdict = "fails" if not counter.holds or not simulated_ok else "holds"
     return ClaimOutcome(
         verdict,
-        {**checks, "worst_varpi_over_bound": worst},
-        None if verdict == "holds" else "The exact identity c_hat - c = (1/|I_hat|)[sum_I (p_hat - p) + sum_{I_hat \\ I} (p_hat - c)] gives the bound that always holds.",
-        size_note="60 UAVs in 500 x 500 x 100 m, two destructions (15 at step 2, 8 at step 40), 120 steps, CEN with monitoring.",
+        {**checks, "worst_varpi_over_bound": worst, "counterexample": counter.to_dict()},
+        None if verdict == "holds" else "The bound b1 + b2 is not translation invariant (b2 is the norm of a sum of "
+        "positions) and fails when a destroyed UAV believed alive sits near the origin. The exact identity "
+        "c_hat - c = (1/|I_hat|)[sum_I (p_hat - p) + sum_{I_hat \\ I} (p_hat - c)] gives the bound "
+        "(|I \\ C| b1 + sum_{I_hat \\ I} ||p_hat - c||) / |I_hat|, which always holds. I_t is a subset of "
+        "every IISR at every simulated step.",
+        size_note="60 UAVs in 500 x 500 x 100 m, two destructions (15 at step 2, 8 at step 40), 120 steps, CEN with "
+        "monitoring; plus the 4-UAV counterexample.",
     )
 
 
@@ -625,9 +639,13 @@ def _fig9(seed: int) -> ClaimOutcome:
     losses = np.asarray(record["query_loss"], dtype=float)
     tenth = max(len(losses) // 10, 1)
     first, last = float(losses[:tenth].mean()), float(losses[-tenth:].mean())
+    reproduced = last < first and last <= 0.6 * first
     return ClaimOutcome(
-        "holds" if last < first else "not reproducible",
-        {"n": 100, "episodes": len(losses), "first_tenth_mean": first, "last_tenth_mean": last},
+        "holds" if reproduced else "not reproducible",
+        {"n": 100, "episodes": len(losses), "first_tenth_mean": first, "last_tenth_mean": last,
+         "decreasing": bool(last < first)},
+        None if reproduced else "At this size the meta-learning loss decreases only from "
+        f"{first:.0f} to {last:.0f}; the paper's drop from about 1000 to 500 is not reproduced.",
         size_note="One mGCN (n = 100), 40 episodes (the paper: 199 mGCNs, U0 = 400).",
     )
 

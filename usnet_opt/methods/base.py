@@ -225,7 +225,9 @@ class PlannerController(Controller):
     positions), and each UAV flies to its own row of it; groups replan at each destruction and
     every ``replan_interval`` steps while the swarm is disconnected (the published comparison's
     global inertia counter of 100 steps). The stop is the oracle of the published comparison:
-    every UAV stops once the true remaining swarm is connected.
+    every UAV stops once the true remaining swarm is connected. A UAV closer to its target than
+    one step lands on it exactly (``exact_landing=True``), or, as in the published comparison,
+    stops once within ``arrival_tolerance`` (``exact_landing=False``).
     """
 
     information_used = (
@@ -233,9 +235,17 @@ class PlannerController(Controller):
         "group's shared database (IISR and individual positions)"
     )
 
-    def __init__(self, planner: Planner, *, arrival_tolerance: float = 0.55, replan_interval: int = 100) -> None:
+    def __init__(
+        self,
+        planner: Planner,
+        *,
+        arrival_tolerance: float = 0.55,
+        replan_interval: int = 100,
+        exact_landing: bool = True,
+    ) -> None:
         self.planner = planner
         self.arrival_tolerance = arrival_tolerance
+        self.exact_landing = exact_landing
         self.replan_interval = replan_interval
         self.name = planner.name  # type: ignore[misc]
         self.targets: np.ndarray | None = None
@@ -290,8 +300,11 @@ class PlannerController(Controller):
         alive = np.flatnonzero(observation.alive)
         offset = self.targets[alive] - positions[alive]
         distance = np.linalg.norm(offset, axis=1, keepdims=True)
-        moving = distance[:, 0] > self.arrival_tolerance
-        # Land exactly on the target when it is closer than one step.
+        # Plans that are tight at the link range (the solvers' are) only connect when every UAV
+        # lands on its target, so by default the last step lands exactly; the published
+        # comparison instead stops within the arrival tolerance (exact_landing=False).
+        threshold = 1e-12 if self.exact_landing else self.arrival_tolerance
+        moving = distance[:, 0] > threshold
         step = np.where(distance > observation.speed, unit_directions(offset) * observation.speed, offset)
         velocity[alive] = np.where(moving[:, None], step, 0.0)
         return velocity

@@ -40,7 +40,7 @@ class ExperimentSpec:
     paper_says: str
     function: str
     build: Callable[[str], list[Trial]] = field(repr=False)
-    version: str = "1"
+    version: str = "2"
 
     def trials(self, profile: str) -> list[Trial]:
         return self.build(profile)
