@@ -111,14 +111,24 @@ def bench_ratios(instances: int, first_seed: int, counts: list[int]) -> dict:
     return out
 
 
-def bench_misocp(instances: int, first_seed: int, sizes: list[int], time_limit: float) -> dict:
+def bench_misocp(
+    instances: int,
+    first_seed: int,
+    sizes: list[int],
+    time_limit: float,
+    connectivity: str | None = None,
+    cuts: list[str] | None = None,
+) -> dict:
     from solvers.misocp import solve_misocp
 
     out = {}
     for n in sizes:
         rows = []
         for seed, positions in destructions(N_UAVS - n, instances, first_seed):
-            result = solve_misocp(positions, time_limit=time_limit)
+            options: dict = {} if connectivity is None else {"connectivity": connectivity}
+            if cuts is not None:
+                options["cuts"] = tuple(c for c in cuts if c != "none")
+            result = solve_misocp(positions, time_limit=time_limit, **options)
             rows.append(
                 {
                     "seed": seed,
@@ -140,7 +150,7 @@ def bench_misocp(instances: int, first_seed: int, sizes: list[int], time_limit: 
         gaps = [r["gap"] for r in rows]
         statuses = [r["status"] for r in rows]
         print(
-            f"[misocp] n = {n}, time limit {time_limit} s: gap {_summary(gaps)}; time {_summary([r['time_s'] for r in rows])} s; "
+            f"[misocp] n = {n}, time limit {time_limit} s, connectivity {connectivity or 'default'}, cuts {cuts if cuts is not None else 'default'}: gap {_summary(gaps)}; time {_summary([r['time_s'] for r in rows])} s; "
             f"gap <= 1e-4 in {sum(g <= 1e-4 for g in gaps)}/{len(gaps)}, <= 5% in {sum(g <= 0.05 for g in gaps)}/{len(gaps)}; "
             f"statuses { {s: statuses.count(s) for s in sorted(set(statuses))} }"
         )
@@ -157,6 +167,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--misocp-n", type=int, nargs="*", default=[10], help="remaining-UAV counts for the MISOCP")
     parser.add_argument("--misocp-instances", type=int, default=2, help="destructions per MISOCP size (0: skip)")
     parser.add_argument("--time-limit", type=float, default=20.0, help="MISOCP time limit (s)")
+    parser.add_argument(
+        "--connectivity",
+        default=None,
+        choices=["cuts", "single-flow", "multi-flow"],
+        help="connectivity formulation of the MISOCP (default: solve_misocp's default)",
+    )
+    parser.add_argument(
+        "--cuts",
+        nargs="*",
+        default=None,
+        choices=["two-hop", "coupled-cones", "none"],
+        help="valid inequalities of the MISOCP ('none': no cuts; default: solve_misocp's default)",
+    )
     parser.add_argument("--json", default=None, help="also write the raw numbers to this JSON file")
     args = parser.parse_args(argv)
     results: dict = {"args": vars(args)}
@@ -165,7 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.ratio_instances > 0:
         results["ratios"] = bench_ratios(args.ratio_instances, args.first_seed, args.counts)
     if args.misocp_instances > 0 and args.misocp_n:
-        results["misocp"] = bench_misocp(args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit)
+        results["misocp"] = bench_misocp(
+            args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit, args.connectivity, args.cuts
+        )
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=1, default=float)

@@ -16,6 +16,12 @@ final network contains one, so the model is exact for P1 with the links "distanc
 (For a CLEC link model, R is the model's ``range``: the CLEC holds at every distance in
 (0, range], so a plan whose tree links are within the range is connected under the CLEC.)
 
+Options: ``connectivity="multi-flow"`` (one unit flow per UAV, tighter but n - 1 times larger)
+and ``connectivity="cuts"`` (no flow; SCIP adds the cut inequalities sum_{delta(S)} y >= 1
+lazily through a constraint handler, exactly separated on fractional points by a Gomory-Hu
+tree). The two-hop inequalities 2t >= (d_ik - 2R')(y_ij + y_jk - 1) are on by default
+(``cuts=("two-hop",)``; ``cuts=()`` is the earlier model).
+
 Use of the bounds (:mod:`solvers.bounds` and :mod:`solvers.tree_socp`):
 
 * U is the J_s of the improved tree-SOCP plan, LB the best certified lower bound;
@@ -72,6 +78,9 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 from solvers.result import OPTIMALITY_GAP, SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
+
+#: Connectivity formulations of :func:`build_misocp`.
+CONNECTIVITIES = ("cuts", "single-flow", "multi-flow")
 
 __all__ = ["candidate_pairs", "build_misocp", "tree_flow_values", "warm_start_vector", "solve_misocp", "SCIP_DEFAULTS"]
 
@@ -138,11 +147,14 @@ def build_misocp(
         A certified lower bound (t >= LB).
     prune : bool
         Leave out the pairs that no plan with t <= U can link.
-    connectivity : {"multi-flow", "single-flow"}
+    connectivity : {"single-flow", "multi-flow", "cuts"}
         How spanning connectivity is written: one flow of n - 1 units from UAV 0 with arc
         capacities (n - 1) y (compact, weak relaxation), or one unit flow per other UAV with
         capacities y (n - 1 times larger, much tighter relaxation: its projection on y is the
-        cut relaxation of the spanning tree, every cut crossed by total weight >= 1).
+        cut relaxation of the spanning tree, every cut crossed by total weight >= 1), or no
+        flow at all ("cuts"): the cut inequalities are then added lazily by a SCIP constraint
+        handler (:func:`_attach_cut_handler`, attached by :func:`solve_misocp`'s rounds; the
+        cvxpy problem alone lacks connectivity and is only a relaxation of P1).
     two_hop : bool
         Add the valid inequalities 2t >= (d_ik - 2R') (y_ij + y_jk - 1) for pairs sharing a UAV.
     coupled_cones : bool
@@ -181,9 +193,9 @@ def build_misocp(
     supply = np.full(n, -1.0)
     supply[0] = n - 1.0
 
-    if connectivity not in ("multi-flow", "single-flow"):
+    if connectivity not in CONNECTIVITIES:
         raise InvalidParameterError(
-            parameter_message("connectivity", "build_misocp", "'multi-flow' or 'single-flow'", connectivity)
+            parameter_message("connectivity", "build_misocp", "'cuts', 'multi-flow' or 'single-flow'", connectivity)
         )
     x = cp.Variable((n, 3), name="x")
     t = cp.Variable(name="t")
@@ -220,7 +232,12 @@ def build_misocp(
         rows_a, rows_b, gains = _two_hop_pairs(positions, pairs, radius)
         if len(gains):
             constraints.append(2.0 * t >= cp.multiply(gains, y[rows_a] + y[rows_b] - 1))
-    if connectivity == "single-flow":
+    f = None
+    if connectivity == "cuts":
+        # No flow: connectivity is enforced by SCIP through the cut constraint handler of
+        # :func:`_attach_cut_handler` (cut inequalities sum_{e in delta(S)} y_e >= 1, added lazily).
+        pass
+    elif connectivity == "single-flow":
         f = cp.Variable(2 * m, name="f")
         constraints += [f >= 0, f <= (n - 1) * yy, flow_matrix @ f == supply]
     else:
@@ -301,13 +318,14 @@ def warm_start_vector(
     if values_of_tree is None:
         return None
     y, single, multi = values_of_tree
-    f = single if data["connectivity"] == "single-flow" else multi
     values = {
         data["x"].id: np.asarray(targets, dtype=float).ravel(order="F"),
         data["t"].id: np.array([float(np.linalg.norm(targets - data["positions"], axis=1).max())]),
         data["y"].id: y,
-        data["f"].id: f.ravel(order="F"),
     }
+    if data["f"] is not None:
+        f = single if data["connectivity"] == "single-flow" else multi
+        values[data["f"].id] = f.ravel(order="F")
     columns = problem_data["param_prob"].var_id_to_col
     vector = np.zeros(len(problem_data["c"]))
     for var_id, column in columns.items():
@@ -387,7 +405,7 @@ def solve_misocp(
     use_bounds: bool = True,
     shortcut: bool = True,
     connectivity: str = "single-flow",
-    cuts: tuple[str, ...] = (),
+    cuts: tuple[str, ...] = ("two-hop",),
     bisection: bool = True,
     scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
@@ -412,11 +430,14 @@ def solve_misocp(
     shortcut : bool
         Return the heuristic plan without calling SCIP when the certified bound already proves
         it optimal (gap <= ``gap_limit``).
-    connectivity : {"single-flow", "multi-flow"}
+    connectivity : {"single-flow", "multi-flow", "cuts"}
         Connectivity formulation (see :func:`build_misocp`).
     cuts : tuple of {"two-hop", "coupled-cones"}
-        Optional valid inequalities of :func:`build_misocp` (off by default: on the benchmark
-        instances they slowed SCIP down without raising its dual bound).
+        Valid inequalities of :func:`build_misocp`. Default ("two-hop",): with bound raising,
+        the two-hop inequalities let the restricted rounds (t <= tau) prove infeasibility or
+        find better plans much sooner (benchmarks/bench_solvers.py, n = 20, 60 s: 3/5
+        instances proven optimal instead of 2/5, 4/5 within 5% instead of 2/5). ``cuts=()``
+        is the previous default; "coupled-cones" slowed SCIP down without raising its bound.
     bisection : bool
         Raise the lower bound first (module doc, "Bound raising"): repeatedly solve the model
         restricted to t <= tau = LB + s (U - LB) (s = 1/2, halved down to 1/8 after a round that
@@ -658,6 +679,9 @@ def _scip_round(
     data["positions"] = positions
     problem_data, chain, inverse_data = problem.get_problem_data(cp.SCIP)
     model, variables, cones = _scip_from_conic(problem_data)
+    if connectivity == "cuts":
+        column = problem_data["param_prob"].var_id_to_col[data["y"].id]
+        _attach_cut_handler(model, variables[column : column + len(data["pairs"])], data["pairs"], positions.shape[0])
 
     warm_accepted = None
     if warm is not None:
@@ -732,3 +756,104 @@ def _scip_round(
         "warm_start_accepted": warm_accepted,
     }
     return {"status": scip_status, "dual": dual_bound, "gap": scip_gap, "plans": plans, "log": log, "summary": summary}
+
+
+def _components(n: int, pairs: np.ndarray, weights: np.ndarray, threshold: float) -> np.ndarray:
+    """Component label of every UAV in the graph of the pairs with weight > threshold."""
+    from scipy.sparse.csgraph import connected_components
+
+    chosen = weights > threshold
+    graph = sparse.coo_matrix((np.ones(int(chosen.sum())), (pairs[chosen, 0], pairs[chosen, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def _attach_cut_handler(model: Any, y_vars: list, pairs: np.ndarray, n: int) -> None:
+    """Enforce spanning connectivity of the chosen pairs with lazily added cut inequalities.
+
+    A set of pairs connects all n UAVs iff every cut (S, V \\ S) is crossed by a chosen pair,
+    i.e. sum_{e in delta(S)} y_e >= 1 for every nonempty proper S. The handler checks a
+    candidate solution's y-graph (y > 1/2), and when it is disconnected adds the cut of each
+    component; fractional LP solutions are separated exactly with a Gomory-Hu tree of the
+    y-weighted graph (every violated minimal cut is one of its n - 1 cuts). Together with
+    sum y = n - 1 this makes the integer solutions exactly the spanning trees, and its LP
+    relaxation is the cut relaxation (as tight as the multi-commodity flow, with no flow
+    variables).
+    """
+    from pyscipopt import Conshdlr, SCIP_RESULT, quicksum
+
+    pairs = np.asarray(pairs, dtype=int)
+
+    class _TreeCuts(Conshdlr):
+        def _values(self, solution):
+            return np.array([self.model.getSolVal(solution, v) for v in y_vars])
+
+        def _vars(self):
+            if not hasattr(self, "_transformed"):
+                self._transformed = [self.model.getTransformedVar(v) for v in y_vars]
+            return self._transformed
+
+        def _add_cut(self, side: np.ndarray) -> None:
+            crossing = np.flatnonzero(side[pairs[:, 0]] != side[pairs[:, 1]])
+            tv = self._vars()
+            self.model.addCons(quicksum(tv[k] for k in crossing) >= 1, removable=False, local=False)
+
+        def _separate_components(self, solution, threshold: float) -> bool:
+            labels = _components(n, pairs, self._values(solution), threshold)
+            count = int(labels.max()) + 1
+            if count == 1:
+                return False
+            for label in range(count):
+                self._add_cut(labels == label)
+            return True
+
+        def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason, completely):
+            labels = _components(n, pairs, self._values(solution), 0.5)
+            return {"result": SCIP_RESULT.FEASIBLE if labels.max() == 0 else SCIP_RESULT.INFEASIBLE}
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):
+            added = self._separate_components(None, 0.5)
+            return {"result": SCIP_RESULT.CONSADDED if added else SCIP_RESULT.FEASIBLE}
+
+        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+            added = self._separate_components(None, 0.5)
+            return {"result": SCIP_RESULT.CONSADDED if added else SCIP_RESULT.FEASIBLE}
+
+        def consenforelax(self, solution, constraints, nusefulconss, solinfeasible):
+            added = self._separate_components(solution, 0.5)
+            return {"result": SCIP_RESULT.CONSADDED if added else SCIP_RESULT.FEASIBLE}
+
+        def conssepalp(self, constraints, nusefulconss):
+            import networkx as nx
+
+            values = self._values(None)
+            if self._separate_components(None, 1e-9):
+                return {"result": SCIP_RESULT.CONSADDED}
+            graph = nx.Graph()
+            graph.add_nodes_from(range(n))
+            for (i, j), value in zip(pairs.tolist(), values.tolist()):
+                if value > 1e-9:
+                    graph.add_edge(i, j, capacity=value)
+            tree = nx.gomory_hu_tree(graph)
+            added = False
+            for a, b, weight in tree.edges(data="weight"):
+                if weight < 1.0 - 1e-6:
+                    cut_tree = tree.copy()
+                    cut_tree.remove_edge(a, b)
+                    side = np.zeros(n, dtype=bool)
+                    side[list(nx.node_connected_component(cut_tree, a))] = True
+                    self._add_cut(side)
+                    added = True
+            return {"result": SCIP_RESULT.CONSADDED if added else SCIP_RESULT.DIDNOTFIND}
+
+        def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+            # Lowering a y can disconnect the chosen pairs (a ">= 1" on y): down-locks.
+            original = constraint.isOriginal()
+            for v in y_vars if original else self._vars():
+                self.model.addVarLocks(v, nlockspos, nlocksneg)
+
+    handler = _TreeCuts()
+    model.includeConshdlr(
+        handler, "p1treecuts", "spanning connectivity by cut inequalities",
+        sepapriority=1, enfopriority=-10, chckpriority=-10, sepafreq=1, needscons=True,
+    )
+    model.addPyCons(model.createCons(handler, "p1treecuts"))

@@ -66,9 +66,19 @@ def test_bound_below_misocp_below_heuristic_and_pruning_changes_nothing(position
 
 @pytest.mark.parametrize(
     "options",
-    [{"connectivity": "multi-flow"}, {"cuts": ("two-hop", "coupled-cones")}, {"warm_start": False, "use_bounds": False}],
+    [
+        {"connectivity": "multi-flow"},
+        {"connectivity": "single-flow"},
+        {"connectivity": "cuts"},
+        {"connectivity": "cuts", "cuts": ()},
+        {"connectivity": "cuts", "cuts": ("two-hop",), "warm_start": False, "use_bounds": False},
+        {"connectivity": "single-flow", "cuts": ("two-hop",)},
+        {"cuts": ("two-hop", "coupled-cones")},
+        {"warm_start": False, "use_bounds": False},
+        {"bisection": False},
+    ],
 )
-@pytest.mark.parametrize("name", ["three-collinear", "uneven-collinear", "two-points-3d"])
+@pytest.mark.parametrize("name", ["three-collinear", "uneven-collinear", "two-points-3d", "two-points"])
 def test_formulation_variants_keep_the_known_optimum(name, options):
     positions, optimum = KNOWN_ANSWERS[name]
     result = solve_misocp(positions, time_limit=30, shortcut=False, **options)
@@ -129,3 +139,57 @@ def test_bad_inputs(monkeypatch):
     monkeypatch.setitem(__import__("sys").modules, "pyscipopt", None)
     with pytest.raises(SolverUnavailableError):
         solve_misocp(two)
+
+
+@pytest.mark.parametrize("connectivity", ["cuts", "single-flow", "multi-flow"])
+@pytest.mark.parametrize("distance", [150.0, 200.0, 333.0])
+def test_two_points_optimum_is_half_the_excess_in_every_formulation(connectivity, distance):
+    positions = np.array([[0.0, 0.0, 0.0], [distance, 0.0, 0.0]])
+    result = solve_misocp(positions, time_limit=30, shortcut=False, connectivity=connectivity)
+    assert result.status is Status.OPTIMAL
+    assert result.objective == pytest.approx((distance - 120.0) / 2, abs=ANSWER_TOLERANCE)
+    assert result.lower_bound <= result.objective + 1e-9
+
+
+@pytest.mark.parametrize("connectivity", ["cuts", "single-flow"])
+def test_connected_swarm_needs_no_move(connectivity):
+    positions, _ = KNOWN_ANSWERS["connected"]
+    result = solve_misocp(positions, time_limit=10, connectivity=connectivity)
+    assert result.status is Status.OPTIMAL and result.objective == pytest.approx(0.0, abs=1e-9)
+
+
+def test_cut_formulation_has_no_flow_and_rejects_unknown_formulations():
+    positions, _ = KNOWN_ANSWERS["three-collinear"]
+    _, data = build_misocp(positions, link_range=120.0, upper_bound=150.0, connectivity="cuts")
+    assert data["f"] is None and data["connectivity"] == "cuts"
+    assert len(data["pairs"]) == 3
+
+
+def test_cut_handler_forces_a_spanning_tree_when_the_cheap_choice_is_disconnected():
+    # Two tight clusters far apart plus a relay: without the connectivity constraints the model
+    # would link each cluster internally (t = 0); the cuts force links to the relay.
+    positions = np.array([[0.0, 0, 0], [10.0, 0, 0], [200.0, 0, 0], [400.0, 0, 0], [410.0, 0, 0]])
+    for connectivity in ("cuts", "single-flow"):
+        result = solve_misocp(positions, time_limit=30, shortcut=False, bisection=False, connectivity=connectivity)
+        assert result.status is Status.OPTIMAL and is_connected(result.positions)
+        # Exact on a line (solvers.bounds.line_optimum): (400 - 10 - 2 R) / 2 = 75.
+        assert result.objective == pytest.approx(75.0, abs=ANSWER_TOLERANCE)
+        assert result.info["connectivity"] == connectivity
+
+
+@settings(max_examples=15)
+@given(small_swarms(min_size=2, max_size=4))
+def test_cut_formulation_matches_enumeration_of_all_trees(positions):
+    result = solve_misocp(positions, time_limit=30, shortcut=False, connectivity="cuts", cuts=("two-hop",))
+    assert result.status is Status.OPTIMAL
+    assert result.lower_bound <= result.objective + 1e-6
+    assert result.objective == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
+
+
+def test_time_limited_cut_formulation_is_never_called_optimal():
+    swarm = generate_connected_swarm(200, seed=0)
+    positions = swarm[np.sort(np.random.default_rng(0).choice(200, 20, replace=False))]
+    result = solve_misocp(positions, time_limit=2.0, shortcut=False, connectivity="cuts", cuts=("two-hop",))
+    assert result.status is Status.TIME_LIMIT
+    assert result.connected and result.gap > 1e-4
+    assert result.lower_bound <= result.objective
