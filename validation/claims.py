@@ -443,9 +443,7 @@ def _k_star(seed: int) -> ClaimOutcome:
 
 
 def _monitoring_run(seed: int):
-    from usnet_opt.sim.simulator import simulate
     from usnet_opt.sim.ued import DestructionEvent, Scenario
-
     from usnet_opt.swarm import generate_connected_swarm
 
     swarm = generate_connected_swarm(60, box=(500.0, 500.0, 100.0), seed=seed)

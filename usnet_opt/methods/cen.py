@@ -8,8 +8,6 @@ The zero-length direction at the centroid is guarded (the published code returns
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
@@ -61,6 +59,3 @@ class CEN(Controller):
         from usnet_opt.sim.simulator import controller_plan
 
         return controller_plan(self, positions, link_model=link_model, seed=seed)
-
-    def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "kind": self.kind}

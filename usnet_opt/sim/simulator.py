@@ -267,7 +267,7 @@ def simulate(
         events.append((step, indices.tolist()))
         return indices
 
-    destroyed_at_zero = apply_events(0)
+    apply_events(0)
     controller.reset(positions.copy(), link_model=link_model, seed=seed)
     databases = None
     if information == "monitoring":
@@ -296,7 +296,8 @@ def simulate(
     clipped_steps = 0
     speed_limit = motion.speed_m_per_step * (1.0 + 1e-9)
     current_clusters = clusters[0]
-    pending_destroyed = np.union1d(np.flatnonzero(~alive), destroyed_at_zero).astype(int)
+    # Controllers learn of the t = 0 destructions (one-off and scheduled) at their first step.
+    pending_destroyed = np.flatnonzero(~alive)
     decision_times: list[float] = []
 
     for step in range(1, horizon + 1):

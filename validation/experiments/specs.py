@@ -90,34 +90,27 @@ def _base(profile: str) -> dict[str, Any]:
     return {"n_uavs": 200, "swarm_seed": 0, "profile": profile}
 
 
-def _fig6(profile: str) -> list[Trial]:
+def _hyper_trials(profile: str, experiment: str, sweep: dict[str, Any]) -> list[Trial]:
+    """Trials of a hyper-parameter figure: every destroyed count x repetition with one sweep."""
     sizes = _sizes(profile)
-    c_values = [round(0.1 * i, 2) for i in range(0, 16)]
     return [
-        Trial("fig6", {**_base(profile), "destroyed": k, "c_values": c_values}, seed=rep)
+        Trial(experiment, {**_base(profile), "destroyed": k, **sweep}, seed=rep)
         for k in sizes["hyper_counts"]
         for rep in range(sizes["hyper_reps"])
     ]
+
+
+def _fig6(profile: str) -> list[Trial]:
+    return _hyper_trials(profile, "fig6", {"c_values": [round(0.1 * i, 2) for i in range(0, 16)]})
 
 
 def _fig7(profile: str) -> list[Trial]:
-    sizes = _sizes(profile)
-    etas = [round(0.1 * i, 2) for i in range(0, 11)]
-    return [
-        Trial("fig7", {**_base(profile), "destroyed": k, "eta_values": etas, "epsilon": 1.0}, seed=rep)
-        for k in sizes["hyper_counts"]
-        for rep in range(sizes["hyper_reps"])
-    ]
+    return _hyper_trials(profile, "fig7", {"eta_values": [round(0.1 * i, 2) for i in range(0, 11)], "epsilon": 1.0})
 
 
 def _fig8(profile: str) -> list[Trial]:
-    sizes = _sizes(profile)
     epsilons = [0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5, 1.75, 2.0, 2.5]
-    return [
-        Trial("fig8", {**_base(profile), "destroyed": k, "epsilon_values": epsilons, "eta": 0.3}, seed=rep)
-        for k in sizes["hyper_counts"]
-        for rep in range(sizes["hyper_reps"])
-    ]
+    return _hyper_trials(profile, "fig8", {"epsilon_values": epsilons, "eta": 0.3})
 
 
 def _fig9(profile: str) -> list[Trial]:
