@@ -118,6 +118,7 @@ def bench_misocp(
     time_limit: float,
     connectivity: str | None = None,
     cuts: list[str] | None = None,
+    tree_search: float | None = None,
 ) -> dict:
     from solvers.misocp import solve_misocp
 
@@ -128,6 +129,8 @@ def bench_misocp(
             options: dict = {} if connectivity is None else {"connectivity": connectivity}
             if cuts is not None:
                 options["cuts"] = tuple(c for c in cuts if c != "none")
+            if tree_search is not None:
+                options["tree_search"] = tree_search
             result = solve_misocp(positions, time_limit=time_limit, **options)
             rows.append(
                 {
@@ -139,18 +142,23 @@ def bench_misocp(
                     "heuristic": result.info.get("heuristic_objective"),
                     "time_s": result.wall_time_s,
                     "nodes": result.info.get("scip_nodes"),
+                    "lower_bound_name": result.info.get("lower_bound_name"),
+                    "tree_search_nodes": (result.info.get("tree_search") or {}).get("nodes"),
                 }
             )
             print(
                 f"[misocp]   n={n} seed={seed}: {result.status.value} J_s={result.objective:.3f} "
                 f"bound={result.lower_bound:.3f} gap={result.gap:.3g} heuristic={rows[-1]['heuristic']:.3f} "
-                f"time={result.wall_time_s:.1f}s nodes={rows[-1]['nodes']}",
+                f"time={result.wall_time_s:.1f}s scip-nodes={rows[-1]['nodes']} tree-nodes={rows[-1]['tree_search_nodes']} "
+                f"bound-by={rows[-1]['lower_bound_name']}",
                 flush=True,
             )
         gaps = [r["gap"] for r in rows]
         statuses = [r["status"] for r in rows]
         print(
-            f"[misocp] n = {n}, time limit {time_limit} s, connectivity {connectivity or 'default'}, cuts {cuts if cuts is not None else 'default'}: gap {_summary(gaps)}; time {_summary([r['time_s'] for r in rows])} s; "
+            f"[misocp] n = {n}, time limit {time_limit} s, connectivity {connectivity or 'default'}, "
+            f"cuts {cuts if cuts is not None else 'default'}, tree search {tree_search if tree_search is not None else 'default'}: "
+            f"gap {_summary(gaps)}; time {_summary([r['time_s'] for r in rows])} s; "
             f"gap <= 1e-4 in {sum(g <= 1e-4 for g in gaps)}/{len(gaps)}, <= 5% in {sum(g <= 0.05 for g in gaps)}/{len(gaps)}; "
             f"statuses { {s: statuses.count(s) for s in sorted(set(statuses))} }"
         )
@@ -180,6 +188,12 @@ def main(argv: list[str] | None = None) -> int:
         choices=["two-hop", "coupled-cones", "none"],
         help="valid inequalities of the MISOCP ('none': no cuts; default: solve_misocp's default)",
     )
+    parser.add_argument(
+        "--tree-search",
+        type=float,
+        default=None,
+        help="share of the MISOCP time limit for the tree search first (0: SCIP only; default: solve_misocp's default)",
+    )
     parser.add_argument("--json", default=None, help="also write the raw numbers to this JSON file")
     args = parser.parse_args(argv)
     results: dict = {"args": vars(args)}
@@ -189,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
         results["ratios"] = bench_ratios(args.ratio_instances, args.first_seed, args.counts)
     if args.misocp_instances > 0 and args.misocp_n:
         results["misocp"] = bench_misocp(
-            args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit, args.connectivity, args.cuts
+            args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit, args.connectivity, args.cuts, args.tree_search
         )
     if args.json:
         with open(args.json, "w") as handle:

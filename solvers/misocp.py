@@ -39,6 +39,13 @@ auxiliary variable per cone entry, ``sum s_k^2 <= s_0^2``); the time limit, the 
 solution, SCIP's status, primal and dual bounds and gap are then read from PySCIPOpt directly,
 and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
 
+Tree search first (``tree_search=0.5``, the default). Before SCIP, the branch and bound over
+spanning trees of :mod:`solvers.tree_search` gets half of the time: it branches on which link
+crosses a cut and bounds each node with the tree SOCP of its forced links, which is much tighter
+than the big-M relaxation. On most benchmark instances it closes the gap by itself in a second or
+two (SCIP is then not called and ``info["lower_bound_name"]`` is ``"tree-search"``); otherwise its
+plan and its certified bound start SCIP's rounds below. ``tree_search=0`` is the SCIP-only solve.
+
 Bound raising (``bisection=True``, the default). The big-M relaxation is weak (on 20-UAV
 instances SCIP's dual bound hardly moves above the certified bound), but a model restricted to
 t <= tau is much tighter: pairs farther apart than R + 2 tau are pruned and M is built on tau.
@@ -407,6 +414,7 @@ def solve_misocp(
     connectivity: str = "single-flow",
     cuts: tuple[str, ...] = ("two-hop",),
     bisection: bool = True,
+    tree_search: float = 0.5,
     scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
 ) -> SolverResult:
@@ -445,6 +453,13 @@ def solve_misocp(
         until 75% of the time limit; "infeasible" sets LB = tau, a solution lowers U. A last
         round on the full model (t <= U, warm start) gets what time is left. Without it, one
         round on the full model.
+    tree_search : float
+        Share of the time limit (in [0, 0.95]) given first to the branch and bound over spanning
+        trees of :mod:`solvers.tree_search` (the tree SOCP as its oracle); its plan and its
+        certified bound then start SCIP's rounds, which get the rest of the time. When it closes
+        the gap SCIP is not called (``info["lower_bound_name"] == "tree-search"``). 0 gives the
+        SCIP-only solve. Default 0.5: on the benchmark instances it proves optimality where SCIP
+        alone stalls (benchmarks/bench_solvers.py, compare ``--tree-search 0``).
     scip_params : dict, optional
         Extra SCIP parameters, applied after the defaults of :data:`SCIP_DEFAULTS`.
     verbose : bool
@@ -476,6 +491,7 @@ def solve_misocp(
         )
     time_limit = check_positive(time_limit, "time_limit", "solve_misocp")
     gap_limit = check_in_range(gap_limit, "gap_limit", "solve_misocp", 0.0, 1.0)
+    tree_search = check_in_range(tree_search, "tree_search", "solve_misocp", 0.0, 0.95)
     unknown = set(cuts) - {"two-hop", "coupled-cones"}
     if unknown:
         raise InvalidParameterError(
@@ -524,6 +540,47 @@ def solve_misocp(
             info={**info, "lower_bound_name": bound_name, "scip_status": None},
         )
 
+    best_objective, best_targets, source = heuristic.objective, heuristic.positions, "tree-socp heuristic"
+    lower = bound if use_bounds else 0.0
+    if tree_search > 0:
+        from solvers.tree_search import tree_branch_and_bound
+
+        searched = tree_branch_and_bound(
+            positions,
+            link_range=float(link_model.range),
+            upper_objective=best_objective,
+            upper_positions=best_targets,
+            upper_tree=[tuple(edge) for edge in np.asarray(heuristic.info["edges"], dtype=int).tolist()],
+            lower_bound=lower,
+            gap_limit=gap_limit,
+            time_limit=max(tree_search * (start + time_limit - time.perf_counter()), 1e-3),
+        )
+        info["tree_search"] = {
+            "objective": searched.objective,
+            "lower_bound": searched.lower_bound,
+            "complete": searched.complete,
+            "stopped_by": searched.stopped_by,
+            "nodes": searched.nodes,
+            "oracle_solves": searched.oracle_solves,
+            "wall_time_s": searched.wall_time_s,
+        }
+        if searched.objective < best_objective and is_connected(searched.positions, link_model):
+            best_objective, best_targets, source = searched.objective, searched.positions, "tree search"
+        lower = max(lower, searched.lower_bound)
+        if relative_gap(best_objective, lower) <= gap_limit:
+            return finalize(
+                positions,
+                best_targets,
+                link_model=link_model,
+                status=Status.OPTIMAL,
+                lower_bound=lower,
+                wall_time_s=time.perf_counter() - start,
+                solver="CLARABEL",
+                formulation="misocp",
+                log=f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
+                info={**info, "plan_source": source, "lower_bound_name": "tree-search", "scip_status": None},
+            )
+
     options = {
         "link_model": link_model,
         "prune": prune,
@@ -535,8 +592,7 @@ def solve_misocp(
         "certified_bound": bound,
     }
     deadline = start + time_limit
-    best_objective, best_targets, source = heuristic.objective, heuristic.positions, "tree-socp heuristic"
-    lower = bound if use_bounds else 0.0
+    tree_bound = lower
     rounds: list[dict[str, Any]] = []
     logs: list[str] = []
 
@@ -562,21 +618,23 @@ def solve_misocp(
         scip_gap = outcome["gap"]
 
     # A short round on the full model first: small instances are solved outright.
-    full_round(max((0.1 if bisection else 1.0) * (deadline - time.perf_counter()), 1e-2))
+    scip_start = time.perf_counter()
+    scip_budget = max(deadline - scip_start, 1e-2)
+    full_round(max((0.1 if bisection else 1.0) * scip_budget, 1e-2))
     if bisection:
         # Bound raising: a model restricted to t <= tau prunes with tau and has big-M built on tau,
         # so it is much tighter; "infeasible" proves tau is a lower bound, a solution improves U.
         # Rounds run until 75% of the limit (each gets a third of what is left of that, at least
         # 10% of the limit); a round that times out without an answer halves the step towards
         # LB (down to 1/8). The rest goes to a last round on the full model.
-        bisection_deadline = start + 0.75 * time_limit
+        bisection_deadline = scip_start + 0.75 * scip_budget
         step = 0.5
         while relative_gap(best_objective, lower) > gap_limit:
             remaining = bisection_deadline - time.perf_counter()
             if remaining < 0.3:
                 break
             tau = lower + step * (best_objective - lower)
-            seconds = min(remaining, max(remaining / 3.0, 0.1 * time_limit))
+            seconds = min(remaining, max(remaining / 3.0, 0.1 * scip_budget))
             outcome = _scip_round(positions, upper=tau, lower=lower, warm=None, seconds=seconds, **options)
             rounds.append(outcome["summary"])
             logs.append(outcome["log"])
@@ -634,8 +692,17 @@ def solve_misocp(
         solver="SCIP",
         formulation="misocp",
         log="\n".join(logs),
-        info={**info, "lower_bound_name": "scip-dual-bound"},
+        info={**info, "lower_bound_name": _bound_name(lower, tree_bound, bound, bound_name)},
     )
+
+
+def _bound_name(lower: float, tree_bound: float, certified: float, certified_name: str) -> str:
+    """Which part certified the final lower bound: SCIP's rounds, the tree search or the bounds."""
+    if lower > tree_bound:
+        return "scip-dual-bound"
+    if tree_bound > certified:
+        return "tree-search"
+    return certified_name
 
 
 def _tree_of(targets: np.ndarray, positions: np.ndarray, heuristic: SolverResult) -> np.ndarray:

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from usnet_opt._validation import check_int, check_positive
+from usnet_opt._validation import check_in_range, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, SolverError, parameter_message
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Planner
@@ -85,21 +85,37 @@ class MISOCPPlanner(Planner):
     gap_limit : float
         Relative gap at which SCIP stops.
     prune, warm_start : bool
+    tree_search : float
+        Share of the time limit for the tree branch and bound first (0: SCIP only); see
+        :func:`solvers.misocp.solve_misocp`.
     """
 
     name: ClassVar[str] = "misocp"
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
 
     def __init__(
-        self, *, time_limit: float = 60.0, gap_limit: float = 1e-4, prune: bool = True, warm_start: bool = True
+        self,
+        *,
+        time_limit: float = 60.0,
+        gap_limit: float = 1e-4,
+        prune: bool = True,
+        warm_start: bool = True,
+        tree_search: float = 0.5,
     ) -> None:
         self.time_limit = check_positive(time_limit, "time_limit", "MISOCPPlanner")
         self.gap_limit = float(gap_limit)
         self.prune = bool(prune)
         self.warm_start = bool(warm_start)
+        self.tree_search = check_in_range(tree_search, "tree_search", "MISOCPPlanner", 0.0, 0.95)
 
     def describe(self) -> dict[str, Any]:
-        return {**super().describe(), "time_limit": self.time_limit, "gap_limit": self.gap_limit, "prune": self.prune}
+        return {
+            **super().describe(),
+            "time_limit": self.time_limit,
+            "gap_limit": self.gap_limit,
+            "prune": self.prune,
+            "tree_search": self.tree_search,
+        }
 
     def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
         from solvers.misocp import solve_misocp
@@ -111,6 +127,7 @@ class MISOCPPlanner(Planner):
             gap_limit=self.gap_limit,
             prune=self.prune,
             warm_start=self.warm_start,
+            tree_search=self.tree_search,
         )
         return _targets_of(result, self.name)
 

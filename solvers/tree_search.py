@@ -1,0 +1,507 @@
+"""Branch and bound over spanning trees for problem P1, with the fixed-topology SOCP as its oracle.
+
+P1 (eq. optimization_single) with the links "distance <= R" is min over spanning trees T of the
+remaining UAVs of f(T), where f(E) is the optimum of the SOCP of :mod:`solvers.tree_socp` with
+the links E::
+
+    f(E) = min t  s.t.  ||x_i - p_i|| <= t (all i),  ||x_i - x_j|| <= R ((i, j) in E).
+
+f only grows when links are added, and it splits over the connected components of E (the
+components do not share variables), so f(E) = max over components of f(component).
+
+Search. A node forces a forest F (links every completion must contain) and excludes a set X of
+pairs. Every spanning tree T with F in T and T disjoint from X has:
+
+* f(T) >= f(F) (monotonicity);
+* for every component C of F, some link e of T leaves C; e is not excluded, and when it joins C
+  to the component D, f(T) >= f(F restricted to C and D, plus e). So
+  f(T) >= max over C of min over the allowed e leaving C of that value (the "look-ahead").
+
+The node's bound is the larger of the two (and of its parent's bound). The node branches on the
+component C with the largest look-ahead (the hardest to join): with the allowed links e_1, e_2,
+... leaving C in increasing order of their look-ahead value, child k forces e_k and excludes
+e_1 .. e_{k-1}. The children partition the trees of the node (every tree of the node has a
+first e_k among the links leaving C), so nothing is lost or counted twice. Pairs farther apart
+than R + 2U (U the incumbent's J_s) are never allowed: any plan linking them has J_s > U.
+
+Nodes are taken best-first (smallest bound), so the smallest bound of the open nodes is a lower
+bound on the optimum at every moment; the search stops when it is within the relative gap of
+the incumbent, when no node is left (the incumbent is optimal), or at the time or node limit.
+
+Incumbent. At every node F is completed into a spanning tree by Kruskal on the pair lengths at
+the node's planned positions (F's SOCP solution, the other UAVs where they are), and the SOCP of
+that tree (on the shrunk range R' of :func:`solvers.tree_socp.shrunk_range`, so the plan passes
+the exact re-check) gives a plan.
+
+Certification. The oracle's values used as bounds are Clarabel's dual objective (the lower of its
+primal and dual objectives) minus its absolute tolerance, solved with the exact range R, so they
+are lower bounds on f up to Clarabel's feasibility tolerance (1e-8 relative).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+from scipy.spatial.distance import pdist, squareform
+
+from usnet_opt._validation import as_positions, check_in_range, check_int, check_positive
+from usnet_opt.errors import InvalidParameterError, SolverError, TooFewUAVsError, parameter_message
+from solvers.result import relative_gap
+from solvers.tree_socp import shrunk_range
+
+__all__ = ["ForestOracle", "TreeSearchOutcome", "tree_branch_and_bound"]
+
+
+class ForestOracle:
+    """f(E) for link sets E over fixed positions, by Clarabel's direct interface, cached.
+
+    Parameters
+    ----------
+    positions : array (n, 3)
+        Current positions p_i.
+    link_range : float
+        The range R used for the bounds; plans use the shrunk range R'.
+    """
+
+    def __init__(self, positions: np.ndarray, link_range: float) -> None:
+        import clarabel
+
+        self._clarabel = clarabel
+        self.positions = np.asarray(positions, dtype=float)
+        self.link_range = float(link_range)
+        self.plan_range = shrunk_range(link_range)
+        self._settings = clarabel.DefaultSettings()
+        self._settings.verbose = False
+        self._bounds: dict[tuple[tuple[int, int], ...], tuple[float, np.ndarray, np.ndarray]] = {}
+        self.solves = 0
+
+    def _solve(self, edges: tuple[tuple[int, int], ...], radius: float) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """Solve f on the UAVs touched by ``edges``; return (primal, lower, nodes, positions)."""
+        nodes = np.unique(np.asarray(edges, dtype=int))
+        local = {int(v): k for k, v in enumerate(nodes)}
+        k = len(nodes)
+        m = len(edges)
+        # Centre the coordinates: the SOCP is translation invariant, and Clarabel is more
+        # accurate on values of the size of the displacements.
+        origin = self.positions[nodes].mean(axis=0)
+        points = self.positions[nodes] - origin
+        t_column = 3 * k
+        rows, cols, vals = [], [], []
+        b = np.zeros(4 * (k + m))
+        for index in range(k):
+            base = 4 * index
+            rows.append(base)
+            cols.append(t_column)
+            vals.append(-1.0)
+            for d in range(3):
+                rows.append(base + 1 + d)
+                cols.append(3 * index + d)
+                vals.append(-1.0)
+                b[base + 1 + d] = -points[index, d]
+        for edge_index, (i, j) in enumerate(edges):
+            base = 4 * (k + edge_index)
+            b[base] = radius
+            li, lj = local[i], local[j]
+            for d in range(3):
+                rows += [base + 1 + d, base + 1 + d]
+                cols += [3 * li + d, 3 * lj + d]
+                vals += [-1.0, 1.0]
+        matrix = sparse.csc_matrix((vals, (rows, cols)), shape=(4 * (k + m), 3 * k + 1))
+        cost = np.zeros(3 * k + 1)
+        cost[t_column] = 1.0
+        cones = [self._clarabel.SecondOrderConeT(4)] * (k + m)
+        solver = self._clarabel.DefaultSolver(sparse.csc_matrix((3 * k + 1, 3 * k + 1)), cost, matrix, b, cones, self._settings)
+        solution = solver.solve()
+        self.solves += 1
+        status = str(solution.status)
+        if "Solved" not in status:
+            raise SolverError(f"Clarabel did not solve a tree SOCP ({status}) on {k} UAVs and {m} links.")
+        primal = float(solution.obj_val)
+        dual = float(solution.obj_val_dual)
+        tolerance = 1e-7 * (1.0 + abs(primal))
+        lower = max(0.0, min(primal, dual) - tolerance)
+        planned = np.asarray(solution.x[: 3 * k]).reshape(k, 3) + origin
+        return primal, lower, nodes, planned
+
+    def bound(self, edges: tuple[tuple[int, int], ...]) -> tuple[float, np.ndarray, np.ndarray]:
+        """A certified lower bound on f(edges) (edges sorted, of one component), with its solution."""
+        if not edges:
+            return 0.0, np.zeros(0, dtype=int), np.zeros((0, 3))
+        cached = self._bounds.get(edges)
+        if cached is None:
+            _, lower, nodes, planned = self._solve(edges, self.link_range)
+            cached = self._bounds[edges] = (lower, nodes, planned)
+        return cached
+
+    def plan(self, tree: list[tuple[int, int]]) -> tuple[float, np.ndarray]:
+        """A plan on the spanning ``tree`` at the shrunk range: (J_s, positions)."""
+        _, _, nodes, planned = self._solve(tuple(tree), self.plan_range)
+        targets = self.positions.copy()
+        targets[nodes] = planned
+        return float(np.linalg.norm(targets - self.positions, axis=1).max()), targets
+
+
+class _UnionFind:
+    def __init__(self, n: int) -> None:
+        self.parent = list(range(n))
+
+    def find(self, a: int) -> int:
+        while self.parent[a] != a:
+            self.parent[a] = self.parent[self.parent[a]]
+            a = self.parent[a]
+        return a
+
+    def union(self, a: int, b: int) -> bool:
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return False
+        self.parent[ra] = rb
+        return True
+
+
+@dataclass(order=True)
+class _Node:
+    # Ties in bound (common: the forest's own bound often decides) go deepest first, which
+    # reaches complete trees, and so better incumbents, sooner.
+    bound: float
+    depth: int
+    order: int
+    forced: tuple[tuple[int, int], ...] = field(compare=False)
+    excluded: frozenset = field(compare=False)
+
+
+@dataclass
+class TreeSearchOutcome:
+    """What :func:`tree_branch_and_bound` found: the incumbent, the proven bound and counts."""
+
+    objective: float
+    positions: np.ndarray
+    tree: list[tuple[int, int]]
+    lower_bound: float
+    complete: bool
+    stopped_by: str
+    nodes: int
+    oracle_solves: int
+    wall_time_s: float
+    improvements: list[tuple[float, float]] = field(default_factory=list)
+
+
+def _components(n: int, forced: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, dict[int, list[tuple[int, int]]]]:
+    union = _UnionFind(n)
+    for i, j in forced:
+        union.union(i, j)
+    labels = np.array([union.find(v) for v in range(n)])
+    edges_of: dict[int, list[tuple[int, int]]] = {}
+    for i, j in forced:
+        edges_of.setdefault(int(labels[i]), []).append((i, j))
+    return labels, edges_of
+
+
+def _bottleneck_cut(
+    roots: list[int], labels: np.ndarray, crossing: list[tuple[float, tuple[int, int]]]
+) -> tuple[float, dict[int, bool]] | None:
+    """Bottleneck of a minimum spanning tree of the components (weights: merged bounds) and its cut.
+
+    Every completion contains links that join all components, i.e. a spanning tree of the
+    component graph, so its f is at least that tree's largest weight, which is at least the
+    bottleneck of a minimum spanning tree. Removing the bottleneck link of the MST splits the
+    components in two sides (``side``), and every link across them weighs at least the
+    bottleneck. Returns None when the components cannot be joined.
+    """
+    position = {root: k for k, root in enumerate(roots)}
+    union = _UnionFind(len(roots))
+    chosen: list[tuple[float, int, int]] = []
+    for value, (i, j) in sorted(crossing):
+        a, b = position[int(labels[i])], position[int(labels[j])]
+        if union.union(a, b):
+            chosen.append((value, a, b))
+    if len(chosen) != len(roots) - 1:
+        return None
+    if not chosen:
+        return 0.0, {root: True for root in roots}
+    heaviest = max(range(len(chosen)), key=lambda k: chosen[k][0])
+    union = _UnionFind(len(roots))
+    for k, (_, a, b) in enumerate(chosen):
+        if k != heaviest:
+            union.union(a, b)
+    anchor = union.find(chosen[heaviest][1])
+    return chosen[heaviest][0], {root: union.find(position[root]) == anchor for root in roots}
+
+
+def _bridges(labels: np.ndarray, crossing: list[tuple[float, tuple[int, int]]]) -> list[tuple[int, int]]:
+    """Links that are bridges of the component multigraph (a single link between two sides)."""
+    import networkx as nx
+
+    graph = nx.Graph()
+    graph.add_nodes_from(set(int(v) for v in labels))
+    links: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for _, pair in crossing:
+        a, b = sorted((int(labels[pair[0]]), int(labels[pair[1]])))
+        links.setdefault((a, b), []).append(pair)
+        graph.add_edge(a, b)
+    found = []
+    for a, b in nx.bridges(graph):
+        key = (min(a, b), max(a, b))
+        if len(links[key]) == 1:
+            found.append(links[key][0])
+    return found
+
+
+def _kruskal(n: int, forced: tuple[tuple[int, int], ...], weighted: list[tuple[float, tuple[int, int]]]) -> list[tuple[int, int]] | None:
+    union = _UnionFind(n)
+    tree = list(forced)
+    for i, j in forced:
+        union.union(i, j)
+    for _, (i, j) in sorted(weighted):
+        if union.union(i, j):
+            tree.append((i, j))
+    return tree if len(tree) == n - 1 else None
+
+
+def _complete(
+    oracle: ForestOracle,
+    positions: np.ndarray,
+    forced: tuple[tuple[int, int], ...],
+    forced_edges: dict[int, list[tuple[int, int]]],
+    crossing: list[tuple[float, tuple[int, int]]],
+) -> list[tuple[int, int]] | None:
+    """A spanning tree containing ``forced``: Kruskal on the lengths at the forest's planned positions."""
+    planned = positions.copy()
+    for edges in forced_edges.values():
+        _, members, solution = oracle.bound(tuple(sorted(edges)))
+        planned[members] = solution
+    weighted = [(float(np.linalg.norm(planned[i] - planned[j])), (i, j)) for _, (i, j) in crossing]
+    return _kruskal(positions.shape[0], forced, weighted)
+
+
+def _improve(
+    oracle: ForestOracle,
+    positions: np.ndarray,
+    forced: tuple[tuple[int, int], ...],
+    tree: list[tuple[int, int]],
+    crossing: list[tuple[float, tuple[int, int]]],
+    rounds: int = 3,
+) -> tuple[float, np.ndarray, list[tuple[int, int]]]:
+    """Plan on ``tree``, then re-plan on the MST (containing ``forced``) of the plan, while it helps."""
+    objective, targets = oracle.plan(tree)
+    seen = {tuple(sorted(tree))}
+    for _ in range(rounds):
+        weighted = [(float(np.linalg.norm(targets[i] - targets[j])), (i, j)) for _, (i, j) in crossing]
+        candidate = _kruskal(positions.shape[0], forced, weighted)
+        if candidate is None or tuple(sorted(candidate)) in seen:
+            break
+        seen.add(tuple(sorted(candidate)))
+        value, planned = oracle.plan(candidate)
+        if value >= objective:
+            break
+        objective, targets, tree = value, planned, candidate
+    return objective, targets, tree
+
+
+def tree_branch_and_bound(
+    positions: np.ndarray,
+    *,
+    link_range: float,
+    upper_objective: float,
+    upper_positions: np.ndarray,
+    upper_tree: list[tuple[int, int]] | None = None,
+    lower_bound: float = 0.0,
+    gap_limit: float = 1e-4,
+    time_limit: float = 60.0,
+    node_limit: int | None = None,
+) -> TreeSearchOutcome:
+    """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
+
+    Parameters
+    ----------
+    positions : array (n, 3), n >= 2
+    link_range : float
+        R.
+    upper_objective, upper_positions, upper_tree
+        A connected plan to start from (its J_s, targets and, optionally, its tree).
+    lower_bound : float
+        A certified lower bound to start from (e.g. :func:`solvers.bounds.best_lower_bound`).
+    gap_limit : float
+        Stop when relative_gap(incumbent, bound) <= gap_limit.
+    time_limit : float
+        Seconds.
+    node_limit : int, optional
+        Stop after this many nodes.
+
+    Returns
+    -------
+    TreeSearchOutcome
+        ``complete`` is True when the search closed the gap (``lower_bound`` then certifies the
+        incumbent within ``gap_limit``); otherwise ``lower_bound`` is still a valid bound.
+    """
+    start = time.perf_counter()
+    owner = "tree_branch_and_bound"
+    positions = as_positions(positions, owner)
+    n = positions.shape[0]
+    if n < 2:
+        raise TooFewUAVsError(parameter_message("positions", owner, "at least 2 UAVs", f"{n} UAVs"))
+    link_range = check_positive(link_range, "link_range", owner)
+    time_limit = check_positive(time_limit, "time_limit", owner)
+    gap_limit = check_in_range(gap_limit, "gap_limit", owner, 0.0, 1.0)
+    if node_limit is not None:
+        node_limit = check_int(node_limit, "node_limit", owner, minimum=1)
+    upper_positions = as_positions(upper_positions, owner)
+    if upper_positions.shape != positions.shape:
+        raise InvalidParameterError(
+            parameter_message("upper_positions", owner, f"an array of shape {positions.shape}", upper_positions.shape)
+        )
+    upper_objective = float(upper_objective)
+    if not math.isfinite(upper_objective) or upper_objective < 0:
+        raise InvalidParameterError(parameter_message("upper_objective", owner, "a finite J_s >= 0", upper_objective))
+    deadline = start + time_limit
+    oracle = ForestOracle(positions, link_range)
+    distance = squareform(pdist(positions))
+    best = float(upper_objective)
+    best_positions = np.asarray(upper_positions, dtype=float)
+    best_tree = list(upper_tree or [])
+    improvements: list[tuple[float, float]] = []
+    counter = itertools.count()
+    heap: list[_Node] = [_Node(float(lower_bound), 0, next(counter), (), frozenset())]
+    global_lower = float(lower_bound)
+    # Smallest bound of a node dropped for being within the gap of the incumbent (not above it).
+    dropped_floor = math.inf
+    nodes = 0
+    stopped_by = "exhausted"
+    pairs_by_length = np.dstack(np.triu_indices(n, k=1))[0]
+    pair_lengths = distance[pairs_by_length[:, 0], pairs_by_length[:, 1]]
+    order = np.argsort(pair_lengths, kind="stable")
+    pairs_by_length = [tuple(int(v) for v in pair) for pair in pairs_by_length[order]]
+    pair_lengths = pair_lengths[order]
+
+    def allowed_limit() -> float:
+        # A link longer than R + 2 * best needs J_s > best.
+        return link_range + 2.0 * best
+
+    def merged_bound(forced_edges: dict[int, list], labels: np.ndarray, edge: tuple[int, int]) -> float:
+        a, b = labels[edge[0]], labels[edge[1]]
+        edges = tuple(sorted(forced_edges.get(int(a), []) + forced_edges.get(int(b), []) + [edge]))
+        return oracle.bound(edges)[0]
+
+    while heap:
+        if time.perf_counter() >= deadline:
+            stopped_by = "time_limit"
+            break
+        if node_limit is not None and nodes >= node_limit:
+            stopped_by = "node_limit"
+            break
+        global_lower = max(global_lower, min(heap[0].bound, best))
+        if relative_gap(best, global_lower) <= gap_limit:
+            stopped_by = "gap"
+            break
+        node = heapq.heappop(heap)
+        if node.bound >= best:
+            continue
+        if relative_gap(best, node.bound) <= gap_limit:
+            dropped_floor = min(dropped_floor, node.bound)
+            continue
+        nodes += 1
+        forced = node.forced
+        # Propagation: links whose merged bound reaches the target are useless; a link that is
+        # the only way left between two parts of the component graph (a bridge) is in every
+        # remaining tree, so it is forced. Repeat until nothing changes.
+        target = best / (1.0 + gap_limit)
+        feasible = True
+        while True:
+            labels, forced_edges = _components(n, forced)
+            forest_bound = max((oracle.bound(tuple(sorted(e)))[0] for e in forced_edges.values()), default=0.0)
+            if forest_bound >= target:
+                feasible = False
+                dropped_floor = min(dropped_floor, max(forest_bound, target)) if forest_bound < best else dropped_floor
+                break
+            limit = allowed_limit()
+            roots = sorted(set(int(v) for v in labels))
+            crossing = []
+            for pair, length in zip(pairs_by_length, pair_lengths):
+                if length > limit:
+                    break
+                if labels[pair[0]] == labels[pair[1]] or pair in node.excluded:
+                    continue
+                value = max(forest_bound, merged_bound(forced_edges, labels, pair))
+                if value >= target:
+                    if value < best:
+                        dropped_floor = min(dropped_floor, value)
+                    continue
+                crossing.append((value, pair))
+            bridges = _bridges(labels, crossing) if len(roots) > 1 else []
+            if not bridges:
+                break
+            forced = tuple(sorted(forced + tuple(bridges)))
+        if not feasible:
+            continue
+        cut = _bottleneck_cut(roots, labels, crossing)
+        if cut is None:
+            continue  # the allowed links cannot join the components: no tree in this node
+        bottleneck, side = cut
+        bound = max(node.bound, forest_bound, bottleneck)
+
+        tree = _complete(oracle, positions, forced, forced_edges, crossing)
+        if tree is not None:
+            objective, targets, tree = _improve(oracle, positions, forced, tree, crossing)
+            if objective < best:
+                best, best_positions, best_tree = objective, targets, tree
+                improvements.append((time.perf_counter() - start, best))
+
+        if bound >= best:
+            continue
+        if relative_gap(best, bound) <= gap_limit:
+            dropped_floor = min(dropped_floor, bound)
+            continue
+        # Branch on the bottleneck cut: every tree of the node crosses it, each child with its
+        # own first crossing link (in increasing order of merged bound).
+        # Of the bottleneck cut and the cuts around single components, the one that leaves the
+        # fewest children below the incumbent (then the one with the larger smallest bound).
+        cuts = [[(value, pair) for value, pair in crossing if side[labels[pair[0]]] != side[labels[pair[1]]]]]
+        around: dict[int, list[tuple[float, tuple[int, int]]]] = {}
+        for value, pair in crossing:
+            around.setdefault(int(labels[pair[0]]), []).append((value, pair))
+            around.setdefault(int(labels[pair[1]]), []).append((value, pair))
+        cuts += list(around.values())
+
+        def score(options: list[tuple[float, tuple[int, int]]]) -> tuple[int, int, float]:
+            # Children whose own bound is no higher than the node's keep the search at this
+            # bound; the fewer of them the better (then the fewer children at all).
+            flat = sum(value <= bound * (1.0 + 1e-9) for value, _ in options)
+            return (flat, sum(value < best for value, _ in options), -min(value for value, _ in options))
+
+        # Only cuts at the bottleneck can raise the bound where it is lowest.
+        tight = [options for options in cuts if min(value for value, _ in options) >= bottleneck - 1e-9 * (1.0 + bottleneck)]
+        options = sorted(min(tight or cuts, key=score))
+        excluded = set(node.excluded)
+        for value, pair in options:
+            child_bound = max(bound, value)
+            if child_bound >= best:
+                break
+            if relative_gap(best, child_bound) <= gap_limit:
+                dropped_floor = min(dropped_floor, child_bound)
+            else:
+                heapq.heappush(
+                    heap,
+                    _Node(child_bound, -len(forced) - 1, next(counter), tuple(sorted(forced + (pair,))), frozenset(excluded)),
+                )
+            excluded.add(pair)
+    open_floor = heap[0].bound if heap else math.inf
+    global_lower = max(global_lower, min(open_floor, dropped_floor, best))
+    return TreeSearchOutcome(
+        objective=best,
+        positions=best_positions,
+        tree=best_tree,
+        lower_bound=min(global_lower, best),
+        complete=relative_gap(best, global_lower) <= gap_limit,
+        stopped_by=stopped_by,
+        nodes=nodes,
+        oracle_solves=oracle.solves,
+        wall_time_s=time.perf_counter() - start,
+        improvements=improvements,
+    )

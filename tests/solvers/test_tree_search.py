@@ -1,0 +1,127 @@
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from solvers.bounds import best_lower_bound
+from solvers.misocp import solve_misocp
+from solvers.result import Status
+from solvers.tree_search import ForestOracle, tree_branch_and_bound
+from solvers.tree_socp import mst_socp, solve_tree_socp
+from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
+from usnet_opt.graph import is_connected
+from usnet_opt.swarm import generate_connected_swarm
+
+from tests.solvers.conftest import ANSWER_TOLERANCE
+from tests.solvers.strategies import small_swarms
+
+
+def _search(positions, **options):
+    bound, _ = best_lower_bound(positions)
+    start = mst_socp(positions, lower_bound=bound)
+    return tree_branch_and_bound(
+        positions,
+        link_range=120.0,
+        upper_objective=start.objective,
+        upper_positions=start.positions,
+        lower_bound=bound,
+        **options,
+    )
+
+
+def _every_tree_optimum(positions):
+    """Exact P1 optimum for tiny n: the best tree SOCP over every spanning tree of K_n."""
+    best = np.inf
+    for tree in nx.SpanningTreeIterator(nx.complete_graph(len(positions))):
+        edges = np.array(sorted(tuple(sorted(e)) for e in tree.edges()))
+        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).objective)
+    return best
+
+
+def _benchmark_instance(remaining: int, seed: int) -> np.ndarray:
+    """The instance of benchmarks/bench_solvers.py: seed s removes 200 - remaining UAVs."""
+    keep = np.ones(200, dtype=bool)
+    keep[np.random.default_rng(seed).choice(200, 200 - remaining, replace=False)] = False
+    positions = generate_connected_swarm(200, seed=seed)[keep]
+    assert not is_connected(positions)
+    return positions
+
+
+def test_known_answers(known_answer):
+    name, positions, optimum = known_answer
+    outcome = _search(positions)
+    assert outcome.complete, name
+    assert outcome.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
+    assert outcome.lower_bound <= outcome.objective + 1e-9
+    assert is_connected(outcome.positions)
+
+
+@settings(max_examples=25)
+@given(small_swarms(min_size=2, max_size=5))
+def test_search_matches_enumeration_of_all_trees(positions):
+    outcome = _search(positions)
+    optimum = _every_tree_optimum(positions)
+    assert outcome.complete
+    assert is_connected(outcome.positions)
+    assert outcome.objective == pytest.approx(optimum, rel=2e-4, abs=ANSWER_TOLERANCE)
+    # The bound is certified: never above the true optimum (up to the shrunk range's cost).
+    assert outcome.lower_bound <= optimum + ANSWER_TOLERANCE
+
+
+def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
+    positions = _benchmark_instance(20, seed=1)
+    full = _search(positions)
+    assert full.complete and full.stopped_by in ("gap", "exhausted")
+    stopped = _search(positions, node_limit=2)
+    assert not stopped.complete and stopped.stopped_by == "node_limit"
+    assert stopped.lower_bound <= full.objective + 1e-6
+    assert stopped.objective >= full.objective - 1e-6
+    assert is_connected(stopped.positions)
+
+
+def test_oracle_single_link_is_half_the_excess_and_grows_with_links():
+    positions = np.array([[0.0, 0, 0], [200.0, 0, 0], [400.0, 0, 0]])
+    oracle = ForestOracle(positions, 120.0)
+    one, _, _ = oracle.bound(((0, 1),))
+    two, nodes, planned = oracle.bound(((0, 1), (1, 2)))
+    assert one == pytest.approx(40.0, abs=1e-5) and two == pytest.approx(80.0, abs=1e-5)
+    assert one <= 40.0 and two <= 80.0  # certified from below
+    assert list(nodes) == [0, 1, 2] and planned.shape == (3, 3)
+    objective, targets = oracle.plan([(0, 1), (1, 2)])
+    assert objective >= two and is_connected(targets)
+
+
+def test_misocp_uses_the_search_and_agrees_with_scip_alone():
+    positions = _benchmark_instance(8, seed=3)
+    combined = solve_misocp(positions, time_limit=30)
+    alone = solve_misocp(positions, time_limit=30, tree_search=0)
+    assert combined.status is Status.OPTIMAL and alone.status is Status.OPTIMAL
+    assert combined.objective == pytest.approx(alone.objective, rel=2e-4)
+    assert "tree_search" in combined.info and "tree_search" not in alone.info
+    assert alone.info["lower_bound_name"] == "scip-dual-bound"
+
+
+def test_misocp_proves_a_twenty_uav_instance_that_scip_alone_left_open():
+    # Seed 1 of benchmarks/bench_solvers.py at n = 20: SCIP alone ended at gap 18% in 60 s.
+    positions = _benchmark_instance(20, seed=1)
+    result = solve_misocp(positions, time_limit=30)
+    assert result.status is Status.OPTIMAL and result.gap <= 1e-4
+    assert result.info["lower_bound_name"] in ("tree-search", "scip-dual-bound")
+    assert result.connected
+
+
+def test_bad_inputs():
+    start = np.array([[0.0, 0, 0], [200.0, 0, 0]])
+    options = {"link_range": 120.0, "upper_objective": 40.0, "upper_positions": start}
+    with pytest.raises(TooFewUAVsError):
+        tree_branch_and_bound(start[:1], **{**options, "upper_positions": start[:1]})
+    with pytest.raises(InvalidPositionsError):
+        tree_branch_and_bound(np.array([[0.0, 0, 0], [np.nan, 0, 0]]), **options)
+    with pytest.raises(InvalidParameterError, match="time_limit"):
+        tree_branch_and_bound(start, time_limit=0, **options)
+    with pytest.raises(InvalidParameterError, match="upper_positions"):
+        tree_branch_and_bound(start, **{**options, "upper_positions": np.zeros((3, 3))})
+    with pytest.raises(InvalidParameterError, match="upper_objective"):
+        tree_branch_and_bound(start, **{**options, "upper_objective": np.inf})
+    with pytest.raises(InvalidParameterError, match="tree_search"):
+        solve_misocp(start, tree_search=1.5)
