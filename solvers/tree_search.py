@@ -125,7 +125,8 @@ class ForestOracle:
             raise SolverError(f"Clarabel did not solve a tree SOCP ({status}) on {k} UAVs and {m} links.")
         primal = float(solution.obj_val)
         dual = float(solution.obj_val_dual)
-        tolerance = 1e-7 * (1.0 + abs(primal))
+        # "AlmostSolved" means Clarabel's reduced tolerances (about 1e-5): a wider margin.
+        tolerance = (1e-7 if status == "Solved" else 1e-4) * (1.0 + abs(primal))
         lower = max(0.0, min(primal, dual) - tolerance)
         planned = np.asarray(solution.x[: 3 * k]).reshape(k, 3) + origin
         return primal, lower, nodes, planned
@@ -396,7 +397,9 @@ def tree_branch_and_bound(
         if node_limit is not None and nodes >= node_limit:
             stopped_by = "node_limit"
             break
-        global_lower = max(global_lower, min(heap[0].bound, best))
+        # Every tree lies in an open node, a dropped node or a pruned one (f >= best), so this
+        # minimum is a lower bound on the optimum; any bound once proven stays proven.
+        global_lower = max(global_lower, min(heap[0].bound, dropped_floor, best))
         if relative_gap(best, global_lower) <= gap_limit:
             stopped_by = "gap"
             break
