@@ -415,6 +415,7 @@ def solve_misocp(
     cuts: tuple[str, ...] = ("two-hop",),
     bisection: bool = True,
     tree_search: float = 0.5,
+    propagate: bool = True,
     scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
 ) -> SolverResult:
@@ -460,6 +461,12 @@ def solve_misocp(
         the gap SCIP is not called (``info["lower_bound_name"] == "tree-search"``). 0 gives the
         SCIP-only solve. Default 0.5: on the benchmark instances it proves optimality where SCIP
         alone stalls (benchmarks/bench_solvers.py, compare ``--tree-search 0``).
+    propagate : bool
+        Give SCIP the forest propagator (:func:`_attach_forest_propagator`): at every node the
+        tree SOCP of the links fixed to 1 cuts the node off or fixes pairs to 0. On the n = 20
+        instance seed 14 of the benchmark, the round restricted to t <= 160 is proven
+        infeasible in 5.0 s and 119 nodes instead of 12.5 s and 805 nodes, and the round
+        t <= 170 is solved (168.76) in 23 s where it timed out at 30 s without.
     scip_params : dict, optional
         Extra SCIP parameters, applied after the defaults of :data:`SCIP_DEFAULTS`.
     verbose : bool
@@ -554,6 +561,9 @@ def solve_misocp(
             lower_bound=lower,
             gap_limit=gap_limit,
             time_limit=max(tree_search * (start + time_limit - time.perf_counter()), 1e-3),
+            # A search that has stopped improving is on a plateau of equal bounds, where
+            # SCIP's rounds (with the forest propagator) do better: they get the time instead.
+            stall_time=max(0.1 * time_limit, 1e-3),
         )
         info["tree_search"] = {
             "objective": searched.objective,
@@ -590,7 +600,14 @@ def solve_misocp(
         "scip_params": scip_params,
         "verbose": verbose,
         "certified_bound": bound,
+        "oracle": None,
     }
+    if propagate:
+        from solvers.tree_search import ForestOracle
+
+        # One oracle for all rounds: its cache of forest bounds carries over.
+        options["oracle"] = ForestOracle(positions, float(link_model.range))
+    info["propagate"] = propagate
     deadline = start + time_limit
     tree_bound = lower
     rounds: list[dict[str, Any]] = []
@@ -729,8 +746,13 @@ def _scip_round(
     scip_params: dict[str, Any] | None,
     verbose: bool,
     certified_bound: float,
+    oracle: Any = None,
 ) -> dict[str, Any]:
-    """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back."""
+    """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back.
+
+    With an ``oracle`` (:class:`solvers.tree_search.ForestOracle`) SCIP also gets the forest
+    propagator of :func:`_attach_forest_propagator` with the threshold ``upper``.
+    """
     import cvxpy as cp
 
     problem, data = build_misocp(
@@ -749,6 +771,9 @@ def _scip_round(
     if connectivity == "cuts":
         column = problem_data["param_prob"].var_id_to_col[data["y"].id]
         _attach_cut_handler(model, variables[column : column + len(data["pairs"])], data["pairs"], positions.shape[0])
+    if oracle is not None:
+        column = problem_data["param_prob"].var_id_to_col[data["y"].id]
+        _attach_forest_propagator(model, variables[column : column + len(data["pairs"])], data["pairs"], oracle, upper)
 
     warm_accepted = None
     if warm is not None:
@@ -823,6 +848,61 @@ def _scip_round(
         "warm_start_accepted": warm_accepted,
     }
     return {"status": scip_status, "dual": dual_bound, "gap": scip_gap, "plans": plans, "log": log, "summary": summary}
+
+
+def _attach_forest_propagator(model: Any, y_vars: list, pairs: np.ndarray, oracle: Any, threshold: float) -> None:
+    """Propagate the tree SOCP bounds of the links fixed at a SCIP node (threshold: t <= ``threshold``).
+
+    At a node, the pairs with y fixed to 1 form a forest F (the model's solutions are spanning
+    trees). With f the tree SOCP optimum of :mod:`solvers.tree_search` (a certified lower bound,
+    computed by ``oracle``), every solution below the node has t >= f(F), and choosing a free pair
+    (i, j) gives t >= f(F_C + F_D + (i, j)) for the components C, D of i and j. So the node is
+    cut off when f(F) > threshold, and a free pair is fixed to 0 when that value exceeds the
+    threshold, or when i and j are already joined by F (it would close a cycle).
+    """
+    from pyscipopt import Prop, SCIP_PROPTIMING, SCIP_RESULT
+
+    from solvers.tree_search import forest_components
+
+    pairs = [tuple(int(v) for v in pair) for pair in np.asarray(pairs, dtype=int).tolist()]
+    n = oracle.positions.shape[0]
+
+    class _ForestPropagator(Prop):
+        def _vars(self):
+            if not hasattr(self, "_transformed"):
+                self._transformed = [self.model.getTransformedVar(v) for v in y_vars]
+            return self._transformed
+
+        def propexec(self, proptiming):
+            variables = self._vars()
+            # Below SCIP's incumbent only better solutions matter (SCIP's own cutoff rule).
+            limit = min(threshold, self.model.getPrimalbound())
+            lower = [v.getLbLocal() for v in variables]
+            upper = [v.getUbLocal() for v in variables]
+            forced = tuple(pair for pair, lb in zip(pairs, lower) if lb > 0.5)
+            labels, edges_of = forest_components(n, forced)
+            for edges in edges_of.values():
+                if oracle.bound(tuple(sorted(edges)))[0] > limit:
+                    return {"result": SCIP_RESULT.CUTOFF}
+            reduced = False
+            for k, (i, j) in enumerate(pairs):
+                if lower[k] > 0.5 or upper[k] < 0.5:
+                    continue
+                a, b = int(labels[i]), int(labels[j])
+                if a != b:
+                    merged = tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [(i, j)]))
+                    if oracle.bound(merged)[0] <= limit:
+                        continue
+                infeasible, tightened = self.model.tightenVarUb(variables[k], 0.0)
+                if infeasible:
+                    return {"result": SCIP_RESULT.CUTOFF}
+                reduced = reduced or tightened
+            return {"result": SCIP_RESULT.REDUCEDDOM if reduced else SCIP_RESULT.DIDNOTFIND}
+
+    model.includeProp(
+        _ForestPropagator(), "p1forest", "tree SOCP bounds of the fixed links",
+        presolpriority=0, presolmaxrounds=0, proptiming=SCIP_PROPTIMING.BEFORELP, priority=100, freq=1, delay=False,
+    )
 
 
 def _components(n: int, pairs: np.ndarray, weights: np.ndarray, threshold: float) -> np.ndarray:

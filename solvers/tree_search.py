@@ -56,7 +56,7 @@ from usnet_opt.errors import InvalidParameterError, SolverError, TooFewUAVsError
 from solvers.result import relative_gap
 from solvers.tree_socp import shrunk_range
 
-__all__ = ["ForestOracle", "TreeSearchOutcome", "tree_branch_and_bound"]
+__all__ = ["ForestOracle", "TreeSearchOutcome", "forest_components", "tree_branch_and_bound"]
 
 
 class ForestOracle:
@@ -194,7 +194,8 @@ class TreeSearchOutcome:
     improvements: list[tuple[float, float]] = field(default_factory=list)
 
 
-def _components(n: int, forced: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, dict[int, list[tuple[int, int]]]]:
+def forest_components(n: int, forced: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, dict[int, list[tuple[int, int]]]]:
+    """Component label of every UAV under the links ``forced``, and the links of each component."""
     union = _UnionFind(n)
     for i, j in forced:
         union.union(i, j)
@@ -317,6 +318,7 @@ def tree_branch_and_bound(
     gap_limit: float = 1e-4,
     time_limit: float = 60.0,
     node_limit: int | None = None,
+    stall_time: float | None = None,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -335,6 +337,10 @@ def tree_branch_and_bound(
         Seconds.
     node_limit : int, optional
         Stop after this many nodes.
+    stall_time : float, optional
+        Stop when neither the incumbent nor the bound improved for this many seconds (the
+        search is then stuck on a plateau of equal bounds; see :func:`solvers.misocp.solve_misocp`,
+        which hands the rest of the time to SCIP).
 
     Returns
     -------
@@ -353,6 +359,8 @@ def tree_branch_and_bound(
     gap_limit = check_in_range(gap_limit, "gap_limit", owner, 0.0, 1.0)
     if node_limit is not None:
         node_limit = check_int(node_limit, "node_limit", owner, minimum=1)
+    if stall_time is not None:
+        stall_time = check_positive(stall_time, "stall_time", owner)
     upper_positions = as_positions(upper_positions, owner)
     if upper_positions.shape != positions.shape:
         raise InvalidParameterError(
@@ -373,6 +381,7 @@ def tree_branch_and_bound(
     global_lower = float(lower_bound)
     # Smallest bound of a node dropped for being within the gap of the incumbent (not above it).
     dropped_floor = math.inf
+    last_best, last_lower, last_progress = best, global_lower, start
     nodes = 0
     stopped_by = "exhausted"
     pairs_by_length = np.dstack(np.triu_indices(n, k=1))[0]
@@ -399,9 +408,16 @@ def tree_branch_and_bound(
             break
         # Every tree lies in an open node, a dropped node or a pruned one (f >= best), so this
         # minimum is a lower bound on the optimum; any bound once proven stays proven.
-        global_lower = max(global_lower, min(heap[0].bound, dropped_floor, best))
+        proven = max(global_lower, min(heap[0].bound, dropped_floor, best))
+        # Progress: the gap shrank by 1% of itself (tiny creeping steps on a plateau do not count).
+        if relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
+            last_best, last_lower, last_progress = best, proven, time.perf_counter()
+        global_lower = proven
         if relative_gap(best, global_lower) <= gap_limit:
             stopped_by = "gap"
+            break
+        if stall_time is not None and time.perf_counter() - last_progress >= stall_time:
+            stopped_by = "stall"
             break
         node = heapq.heappop(heap)
         if node.bound >= best:
@@ -417,7 +433,7 @@ def tree_branch_and_bound(
         target = best / (1.0 + gap_limit)
         feasible = True
         while True:
-            labels, forced_edges = _components(n, forced)
+            labels, forced_edges = forest_components(n, forced)
             forest_bound = max((oracle.bound(tuple(sorted(e)))[0] for e in forced_edges.values()), default=0.0)
             if forest_bound >= target:
                 feasible = False

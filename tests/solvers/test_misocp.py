@@ -193,3 +193,16 @@ def test_time_limited_cut_formulation_is_never_called_optimal():
     assert result.status is Status.TIME_LIMIT
     assert result.connected and result.gap > 1e-4
     assert result.lower_bound <= result.objective
+
+
+def test_forest_propagator_changes_no_optimum():
+    swarm = generate_connected_swarm(200, seed=2)
+    keep = np.ones(200, dtype=bool)
+    keep[np.random.default_rng(2).choice(200, 193, replace=False)] = False
+    positions = swarm[keep]
+    assert not is_connected(positions)
+    with_propagator = solve_misocp(positions, tree_search=0, time_limit=30, shortcut=False, propagate=True)
+    without = solve_misocp(positions, tree_search=0, time_limit=30, shortcut=False, propagate=False)
+    assert with_propagator.status is Status.OPTIMAL and without.status is Status.OPTIMAL
+    assert with_propagator.objective == pytest.approx(without.objective, rel=2e-4)
+    assert with_propagator.info["propagate"] and not without.info["propagate"]
