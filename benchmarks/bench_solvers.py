@@ -13,7 +13,9 @@ Sections (each sized by an option; the defaults are small so that a plain run ta
   mst-socp objective and of the improved heuristic's objective to the best certified lower bound
   of ``solvers.bounds``;
 * ``misocp``: for each n in ``--misocp-n``, status, gap and time of ``solve_misocp`` with
-  ``--time-limit`` (targets: gap <= 1e-4 for n <= 20 and <= 5% for n = 50 within 60 s).
+  ``--time-limit`` (targets: gap <= 1e-4 for n <= 20 and <= 5% for n = 50 within 60 s), and
+  which part certified the bound (tree search, SCIP's rounds or a closed-form bound).
+  ``--tree-search 0`` gives the SCIP-only solve for comparison.
 
 Examples
 --------

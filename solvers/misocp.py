@@ -40,11 +40,18 @@ solution, SCIP's status, primal and dual bounds and gap are then read from PySCI
 and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
 
 Tree search first (``tree_search=0.5``, the default). Before SCIP, the branch and bound over
-spanning trees of :mod:`solvers.tree_search` gets half of the time: it branches on which link
+spanning trees of :mod:`solvers.tree_search` gets up to half of the time (it stops earlier after
+10% of the limit without progress, a plateau that SCIP handles better): it branches on which link
 crosses a cut and bounds each node with the tree SOCP of its forced links, which is much tighter
 than the big-M relaxation. On most benchmark instances it closes the gap by itself in a second or
 two (SCIP is then not called and ``info["lower_bound_name"]`` is ``"tree-search"``); otherwise its
 plan and its certified bound start SCIP's rounds below. ``tree_search=0`` is the SCIP-only solve.
+
+Forest propagator (``propagate=True``, the default). SCIP gets a propagator plugin that, at
+every node, solves the tree SOCP of the links fixed to 1 (through the cached oracle of
+:mod:`solvers.tree_search`): the node is cut off when that bound exceeds the round's upper
+bound (or SCIP's incumbent), and a free pair is fixed to 0 when joining its two components
+would, or when it would close a cycle. The model is unchanged; only SCIP's search is pruned.
 
 Bound raising (``bisection=True``, the default). The big-M relaxation is weak (on 20-UAV
 instances SCIP's dual bound hardly moves above the certified bound), but a model restricted to

@@ -10,28 +10,43 @@ f only grows when links are added, and it splits over the connected components o
 components do not share variables), so f(E) = max over components of f(component).
 
 Search. A node forces a forest F (links every completion must contain) and excludes a set X of
-pairs. Every spanning tree T with F in T and T disjoint from X has:
+pairs. Each allowed pair e (not excluded, not inside a component, at most R + 2U long, U the
+incumbent's J_s: a longer link needs J_s > U) joining the components C and D of F gets the
+merged bound w(e) = f(F_C + F_D + e), a lower bound on f(T) for every tree T of the node that
+contains e (monotonicity). Every such T satisfies:
 
-* f(T) >= f(F) (monotonicity);
-* for every component C of F, some link e of T leaves C; e is not excluded, and when it joins C
-  to the component D, f(T) >= f(F restricted to C and D, plus e). So
-  f(T) >= max over C of min over the allowed e leaving C of that value (the "look-ahead").
+* f(T) >= f(F);
+* its links outside F join all components, so they contain a spanning tree of the component
+  graph, and f(T) >= the largest w on that tree >= the bottleneck (largest weight) of a minimum
+  spanning tree of the component graph under w (the cut bound of :mod:`solvers.bounds`, on
+  components and with SOCP weights).
 
-The node's bound is the larger of the two (and of its parent's bound). The node branches on the
-component C with the largest look-ahead (the hardest to join): with the allowed links e_1, e_2,
-... leaving C in increasing order of their look-ahead value, child k forces e_k and excludes
-e_1 .. e_{k-1}. The children partition the trees of the node (every tree of the node has a
-first e_k among the links leaving C), so nothing is lost or counted twice. Pairs farther apart
-than R + 2U (U the incumbent's J_s) are never allowed: any plan linking them has J_s > U.
+The node's bound is the largest of these and of its parent's bound.
 
-Nodes are taken best-first (smallest bound), so the smallest bound of the open nodes is a lower
-bound on the optimum at every moment; the search stops when it is within the relative gap of
-the incumbent, when no node is left (the incumbent is optimal), or at the time or node limit.
+Propagation, repeated until nothing changes: a pair whose merged bound reaches the target
+U / (1 + gap) is dropped (its trees cannot improve on U by more than the gap; their bound is
+kept for the final certificate), and a pair that is the only one left between two parts of the
+component graph (a bridge) is in every remaining tree, so it is forced.
+
+Branching is on a cut of the component graph that every tree must cross: the bottleneck cut
+(both sides of the minimum spanning tree's heaviest link) or the cut around one component. With
+the allowed pairs e_1, e_2, ... across it in increasing order of w, child k forces e_k and
+excludes e_1 .. e_{k-1}; the children partition the trees of the node (each tree has a first
+e_k across the cut), so nothing is lost or counted twice. Of the cuts whose smallest w reaches
+the bottleneck (only they can raise the bound), the one with the fewest children that keep the
+node's bound, then the fewest children at all, is taken.
+
+Nodes are taken best-first (smallest bound; ties deepest first, which reaches complete trees
+sooner), so the smallest bound of the open and dropped nodes is a lower bound on the optimum at
+every moment. The search stops when that is within the relative gap of the incumbent, when no
+node is left (the incumbent is optimal), at the time or node limit, or after ``stall_time``
+seconds without the gap shrinking by 1% (a plateau of equal bounds, where the search enumerates
+parts of the tree that do not change the bound).
 
 Incumbent. At every node F is completed into a spanning tree by Kruskal on the pair lengths at
-the node's planned positions (F's SOCP solution, the other UAVs where they are), and the SOCP of
+the node's planned positions (F's SOCP solution, the other UAVs where they are); the SOCP of
 that tree (on the shrunk range R' of :func:`solvers.tree_socp.shrunk_range`, so the plan passes
-the exact re-check) gives a plan.
+the exact re-check) gives a plan, which is re-planned on its own MST (keeping F) while that helps.
 
 Certification. The oracle's values used as bounds are Clarabel's dual objective (the lower of its
 primal and dual objectives) minus its absolute tolerance, solved with the exact range R, so they
@@ -49,6 +64,7 @@ from typing import Any
 
 import numpy as np
 from scipy import sparse
+from scipy.sparse import csgraph
 from scipy.spatial.distance import pdist, squareform
 
 from usnet_opt._validation import as_positions, check_in_range, check_int, check_positive
@@ -149,24 +165,6 @@ class ForestOracle:
         return float(np.linalg.norm(targets - self.positions, axis=1).max()), targets
 
 
-class _UnionFind:
-    def __init__(self, n: int) -> None:
-        self.parent = list(range(n))
-
-    def find(self, a: int) -> int:
-        while self.parent[a] != a:
-            self.parent[a] = self.parent[self.parent[a]]
-            a = self.parent[a]
-        return a
-
-    def union(self, a: int, b: int) -> bool:
-        ra, rb = self.find(a), self.find(b)
-        if ra == rb:
-            return False
-        self.parent[ra] = rb
-        return True
-
-
 @dataclass(order=True)
 class _Node:
     # Ties in bound (common: the forest's own bound often decides) go deepest first, which
@@ -196,14 +194,35 @@ class TreeSearchOutcome:
 
 def forest_components(n: int, forced: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, dict[int, list[tuple[int, int]]]]:
     """Component label of every UAV under the links ``forced``, and the links of each component."""
-    union = _UnionFind(n)
-    for i, j in forced:
-        union.union(i, j)
-    labels = np.array([union.find(v) for v in range(n)])
+    edges = np.asarray(forced, dtype=int).reshape(-1, 2)
+    graph = sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    labels = csgraph.connected_components(graph, directed=False)[1]
     edges_of: dict[int, list[tuple[int, int]]] = {}
     for i, j in forced:
         edges_of.setdefault(int(labels[i]), []).append((i, j))
     return labels, edges_of
+
+
+def _spanning_tree(size: int, links: list[tuple[int, int]], weights: np.ndarray) -> np.ndarray | None:
+    """Indices into ``links`` of a minimum spanning tree over ``size`` nodes (SciPy), or None."""
+    if size == 1:
+        return np.zeros(0, dtype=int)
+    if not links:
+        return None
+    ends = np.asarray(links, dtype=int)
+    # SciPy reads a stored 0 as "no edge": shift the weights to be positive, and keep the
+    # cheapest of parallel links (the index is recovered from the chosen pair).
+    order = np.argsort(weights, kind="stable")[::-1]
+    best_of: dict[tuple[int, int], int] = {}
+    for k in order:
+        best_of[(min(ends[k]), max(ends[k]))] = int(k)
+    chosen = np.array(list(best_of.values()))
+    rows, cols = ends[chosen].min(axis=1), ends[chosen].max(axis=1)
+    shifted = 1.0 + weights[chosen] - float(weights.min())
+    tree = csgraph.minimum_spanning_tree(sparse.coo_matrix((shifted, (rows, cols)), shape=(size, size)).tocsr()).tocoo()
+    if tree.nnz != size - 1:
+        return None
+    return np.array([best_of[(min(a, b), max(a, b))] for a, b in zip(tree.row.tolist(), tree.col.tolist())])
 
 
 def _bottleneck_cut(
@@ -218,23 +237,19 @@ def _bottleneck_cut(
     bottleneck. Returns None when the components cannot be joined.
     """
     position = {root: k for k, root in enumerate(roots)}
-    union = _UnionFind(len(roots))
-    chosen: list[tuple[float, int, int]] = []
-    for value, (i, j) in sorted(crossing):
-        a, b = position[int(labels[i])], position[int(labels[j])]
-        if union.union(a, b):
-            chosen.append((value, a, b))
-    if len(chosen) != len(roots) - 1:
+    links = [(position[int(labels[i])], position[int(labels[j])]) for _, (i, j) in crossing]
+    values = np.array([value for value, _ in crossing], dtype=float)
+    tree = _spanning_tree(len(roots), links, values)
+    if tree is None:
         return None
-    if not chosen:
+    if len(tree) == 0:
         return 0.0, {root: True for root in roots}
-    heaviest = max(range(len(chosen)), key=lambda k: chosen[k][0])
-    union = _UnionFind(len(roots))
-    for k, (_, a, b) in enumerate(chosen):
-        if k != heaviest:
-            union.union(a, b)
-    anchor = union.find(chosen[heaviest][1])
-    return chosen[heaviest][0], {root: union.find(position[root]) == anchor for root in roots}
+    heaviest = int(tree[np.argmax(values[tree])])
+    rest = np.array([links[k] for k in tree if k != heaviest], dtype=int).reshape(-1, 2)
+    graph = sparse.coo_matrix((np.ones(len(rest)), (rest[:, 0], rest[:, 1])), shape=(len(roots), len(roots)))
+    sides = csgraph.connected_components(graph, directed=False)[1]
+    anchor = sides[links[heaviest][0]]
+    return float(values[heaviest]), {root: bool(sides[position[root]] == anchor) for root in roots}
 
 
 def _bridges(labels: np.ndarray, crossing: list[tuple[float, tuple[int, int]]]) -> list[tuple[int, int]]:
@@ -257,14 +272,18 @@ def _bridges(labels: np.ndarray, crossing: list[tuple[float, tuple[int, int]]]) 
 
 
 def _kruskal(n: int, forced: tuple[tuple[int, int], ...], weighted: list[tuple[float, tuple[int, int]]]) -> list[tuple[int, int]] | None:
-    union = _UnionFind(n)
-    tree = list(forced)
-    for i, j in forced:
-        union.union(i, j)
-    for _, (i, j) in sorted(weighted):
-        if union.union(i, j):
-            tree.append((i, j))
-    return tree if len(tree) == n - 1 else None
+    """A minimum spanning tree (weights ``weighted``) that contains the forest ``forced``, or None."""
+    links = list(forced) + [pair for _, pair in weighted]
+    if not links and n > 1:
+        return None
+    # The forced links weigh less than any other, so Kruskal's algorithm takes them all.
+    other = np.array([value for value, _ in weighted], dtype=float)
+    floor = float(other.min()) if len(other) else 0.0
+    weights = np.concatenate([np.full(len(forced), floor - 1.0), other])
+    tree = _spanning_tree(n, links, weights)
+    if tree is None:
+        return None
+    return [tuple(int(v) for v in links[k]) for k in tree]
 
 
 def _complete(
