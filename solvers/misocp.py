@@ -403,7 +403,10 @@ def _check_solver() -> None:
 
 #: SCIP settings used by default. Without a cap SCIP spends whole time limits in the root
 #: node adding outer-approximation cuts of the cones (thousands of rounds on n = 20).
-SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 20, "separating/maxrounds": 2}
+#: Five root rounds rather than 20: with the forest propagator, on 20 seeded instances each of
+#: n = 15 and n = 20 (benchmarks/bench_solvers.py's instances, 60 s), 19/20 and 19/20 were proven
+#: optimal against 18/20 and 19/20 with 20 rounds.
+SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 5, "separating/maxrounds": 2}
 
 _LIMIT_STATUSES = {"nodelimit", "totalnodelimit", "stallnodelimit", "memlimit", "sollimit", "bestsollimit", "restartlimit"}
 

@@ -96,44 +96,51 @@ class ForestOracle:
         self._settings = clarabel.DefaultSettings()
         self._settings.verbose = False
         self._bounds: dict[tuple[tuple[int, int], ...], tuple[float, np.ndarray, np.ndarray]] = {}
+        self._zeros: dict[int, sparse.csc_matrix] = {}
         self.solves = 0
 
     def _solve(self, edges: tuple[tuple[int, int], ...], radius: float) -> tuple[float, float, np.ndarray, np.ndarray]:
         """Solve f on the UAVs touched by ``edges``; return (primal, lower, nodes, positions)."""
-        nodes = np.unique(np.asarray(edges, dtype=int))
-        local = {int(v): k for k, v in enumerate(nodes)}
+        ends = np.asarray(edges, dtype=int).reshape(-1, 2)
+        nodes = np.unique(ends)
         k = len(nodes)
-        m = len(edges)
+        m = len(ends)
+        local = np.searchsorted(nodes, ends)
         # Centre the coordinates: the SOCP is translation invariant, and Clarabel is more
         # accurate on values of the size of the displacements.
         origin = self.positions[nodes].mean(axis=0)
         points = self.positions[nodes] - origin
-        t_column = 3 * k
-        rows, cols, vals = [], [], []
+        # Cone of UAV l (rows 4l..4l+3): (t, x_l - p_l); cone of link e (rows 4(k+e)..): (R, x_i - x_j).
+        # Clarabel's form is b - A z in the cone, z = (x flattened row-major, t).
+        axes = np.arange(3)
+        node_rows = (4 * np.arange(k)[:, None] + 1 + axes).ravel()
+        link_rows = (4 * (k + np.arange(m))[:, None] + 1 + axes).ravel()
+        rows = np.concatenate([4 * np.arange(k), node_rows, link_rows, link_rows])
+        cols = np.concatenate(
+            [
+                np.full(k, 3 * k),
+                (3 * np.arange(k)[:, None] + axes).ravel(),
+                (3 * local[:, 0][:, None] + axes).ravel(),
+                (3 * local[:, 1][:, None] + axes).ravel(),
+            ]
+        )
+        vals = np.concatenate([np.full(k + 3 * k + 3 * m, -1.0), np.ones(3 * m)])
+        # Compressed columns built directly: SciPy's (data, (rows, cols)) constructor costs a
+        # tenth of the whole solve on these tiny problems.
+        order = np.lexsort((rows, cols))
+        indptr = np.zeros(3 * k + 2, dtype=np.int64)
+        np.cumsum(np.bincount(cols, minlength=3 * k + 1), out=indptr[1:])
+        matrix = sparse.csc_matrix((vals[order], rows[order], indptr), shape=(4 * (k + m), 3 * k + 1))
         b = np.zeros(4 * (k + m))
-        for index in range(k):
-            base = 4 * index
-            rows.append(base)
-            cols.append(t_column)
-            vals.append(-1.0)
-            for d in range(3):
-                rows.append(base + 1 + d)
-                cols.append(3 * index + d)
-                vals.append(-1.0)
-                b[base + 1 + d] = -points[index, d]
-        for edge_index, (i, j) in enumerate(edges):
-            base = 4 * (k + edge_index)
-            b[base] = radius
-            li, lj = local[i], local[j]
-            for d in range(3):
-                rows += [base + 1 + d, base + 1 + d]
-                cols += [3 * li + d, 3 * lj + d]
-                vals += [-1.0, 1.0]
-        matrix = sparse.csc_matrix((vals, (rows, cols)), shape=(4 * (k + m), 3 * k + 1))
+        b[node_rows] = -points.ravel()
+        b[4 * (k + np.arange(m))] = radius
         cost = np.zeros(3 * k + 1)
-        cost[t_column] = 1.0
+        cost[3 * k] = 1.0
         cones = [self._clarabel.SecondOrderConeT(4)] * (k + m)
-        solver = self._clarabel.DefaultSolver(sparse.csc_matrix((3 * k + 1, 3 * k + 1)), cost, matrix, b, cones, self._settings)
+        zero = self._zeros.get(3 * k + 1)
+        if zero is None:
+            zero = self._zeros[3 * k + 1] = sparse.csc_matrix((3 * k + 1, 3 * k + 1))
+        solver = self._clarabel.DefaultSolver(zero, cost, matrix, b, cones, self._settings)
         solution = solver.solve()
         self.solves += 1
         status = str(solution.status)
