@@ -39,13 +39,17 @@ auxiliary variable per cone entry, ``sum s_k^2 <= s_0^2``); the time limit, the 
 solution, SCIP's status, primal and dual bounds and gap are then read from PySCIPOpt directly,
 and the solution is mapped back through cvxpy's own inverse chain (``Problem.unpack_results``).
 
-Tree search first (``tree_search=0.5``, the default). Before SCIP, the branch and bound over
-spanning trees of :mod:`solvers.tree_search` gets up to half of the time (it stops earlier after
-10% of the limit without progress, a plateau that SCIP handles better): it branches on which link
-crosses a cut and bounds each node with the tree SOCP of its forced links, which is much tighter
-than the big-M relaxation. On most benchmark instances it closes the gap by itself in a second or
-two (SCIP is then not called and ``info["lower_bound_name"]`` is ``"tree-search"``); otherwise its
-plan and its certified bound start SCIP's rounds below. ``tree_search=0`` is the SCIP-only solve.
+Tree search and SCIP (``tree_search=0.5``, ``workers=None``, the defaults). The branch and
+bound over spanning trees of :mod:`solvers.tree_search` branches on which link crosses a cut and
+bounds each node with the tree SOCP of its forced links, much tighter than the big-M relaxation;
+on most instances it closes the gap by itself in a second or two (SCIP's answer is then not
+needed and ``info["lower_bound_name"]`` is ``"tree-search"``). Where it stalls on a plateau of
+equal bounds, SCIP's rounds below (with the forest propagator) are stronger. With two cores
+(``workers=2``) both run side by side for the whole time limit, SCIP in a spawned process, each
+stopping the other when it proves the optimum; the better plan and the higher bound are kept.
+With one (``workers=1``) the tree search gets up to ``tree_search`` of the time (less when it has
+not progressed for 10% of the limit) and SCIP's rounds start from its plan and bound.
+``tree_search=0`` is the SCIP-only solve.
 
 Forest propagator (``propagate=True``, the default). SCIP gets a propagator plugin that, at
 every node, solves the tree SOCP of the links fixed to 1 (through the cached oracle of
@@ -401,6 +405,20 @@ def _check_solver() -> None:
         ) from exc
 
 
+def _check_scip_params(scip_params: dict[str, Any] | None) -> None:
+    """Refuse unknown SCIP parameters or bad values before any work (SCIP raises a bare KeyError)."""
+    from pyscipopt import Model
+
+    model = Model()
+    for name, value in dict(scip_params or {}).items():
+        try:
+            model.setParam(name, value)
+        except (KeyError, LookupError, TypeError, ValueError) as exc:
+            raise InvalidParameterError(
+                parameter_message("scip_params", "solve_misocp", "SCIP parameters by name with valid values", f"{name}={value!r}")
+            ) from exc
+
+
 #: SCIP settings used by default. Without a cap SCIP spends whole time limits in the root
 #: node adding outer-approximation cuts of the cones (thousands of rounds on n = 20).
 #: Five root rounds rather than 20: with the forest propagator, on 20 seeded instances each of
@@ -426,6 +444,7 @@ def solve_misocp(
     bisection: bool = True,
     tree_search: float = 0.5,
     propagate: bool = True,
+    workers: int | None = None,
     scip_params: dict[str, Any] | None = None,
     verbose: bool = False,
 ) -> SolverResult:
@@ -465,18 +484,26 @@ def solve_misocp(
         round on the full model (t <= U, warm start) gets what time is left. Without it, one
         round on the full model.
     tree_search : float
-        Share of the time limit (in [0, 0.95]) given first to the branch and bound over spanning
-        trees of :mod:`solvers.tree_search` (the tree SOCP as its oracle); its plan and its
-        certified bound then start SCIP's rounds, which get the rest of the time. When it closes
-        the gap SCIP is not called (``info["lower_bound_name"] == "tree-search"``). 0 gives the
-        SCIP-only solve. Default 0.5: on the benchmark instances it proves optimality where SCIP
-        alone stalls (benchmarks/bench_solvers.py, compare ``--tree-search 0``).
+        In [0, 0.95]. 0: no tree search (SCIP only). Otherwise the branch and bound over spanning
+        trees of :mod:`solvers.tree_search` runs too (module doc): side by side with SCIP for the
+        whole time (``workers=2``), or first, for this share of the time, with SCIP's rounds
+        starting from its plan and bound (``workers=1``). When it closes the gap,
+        ``info["lower_bound_name"] == "tree-search"``.
     propagate : bool
         Give SCIP the forest propagator (:func:`_attach_forest_propagator`): at every node the
         tree SOCP of the links fixed to 1 cuts the node off or fixes pairs to 0. On the n = 20
         instance seed 14 of the benchmark, the round restricted to t <= 160 is proven
         infeasible in 5.0 s and 119 nodes instead of 12.5 s and 805 nodes, and the round
         t <= 170 is solved (168.76) in 23 s where it timed out at 30 s without.
+    workers : {None, 1, 2}
+        2: the tree search (in this process, for the whole time) and SCIP's rounds (in a spawned
+        process) run side by side, and the better plan and the higher bound are kept; 1: one
+        after the other (the tree search for its share, then SCIP). None (default): 2 where two
+        cores are available, unless this is a daemonic process or the environment variable
+        ``USNET_OPT_SOLVER_PROCESSES`` is ``1`` (campaign workers set it). A script that uses 2
+        needs the usual ``if __name__ == "__main__":`` guard of spawned processes; when SCIP's
+        process fails, its rounds run in this process in the time left
+        (``info["scip_process_error"]`` says why).
     scip_params : dict, optional
         Extra SCIP parameters, applied after the defaults of :data:`SCIP_DEFAULTS`.
     verbose : bool
@@ -509,12 +536,15 @@ def solve_misocp(
     time_limit = check_positive(time_limit, "time_limit", "solve_misocp")
     gap_limit = check_in_range(gap_limit, "gap_limit", "solve_misocp", 0.0, 1.0)
     tree_search = check_in_range(tree_search, "tree_search", "solve_misocp", 0.0, 0.95)
+    if workers not in (None, 1, 2):
+        raise InvalidParameterError(parameter_message("workers", "solve_misocp", "None, 1 or 2", workers))
     unknown = set(cuts) - {"two-hop", "coupled-cones"}
     if unknown:
         raise InvalidParameterError(
             parameter_message("cuts", "solve_misocp", "a subset of ('two-hop', 'coupled-cones')", sorted(unknown))
         )
     _check_solver()
+    _check_scip_params(scip_params)
     if is_connected(positions, link_model):
         return connected_result(positions, link_model=link_model, formulation="misocp", start=start)
 
@@ -558,22 +588,53 @@ def solve_misocp(
         )
 
     best_objective, best_targets, source = heuristic.objective, heuristic.positions, "tree-socp heuristic"
+    best_tree = np.asarray(heuristic.info["edges"], dtype=int)
     lower = bound if use_bounds else 0.0
+    options = {
+        "link_model": link_model,
+        "prune": prune,
+        "connectivity": connectivity,
+        "cuts": cuts,
+        "gap_limit": gap_limit,
+        "scip_params": scip_params,
+        "verbose": verbose,
+        "certified_bound": bound,
+    }
+    info["propagate"] = propagate
+    deadline = start + time_limit
+    parallel = tree_search > 0 and _parallel_workers(workers) == 2
+    info["workers"] = 2 if parallel else 1
+    member = None
+    if parallel:
+        # SCIP's rounds in a second process, side by side with the tree search: each is
+        # stronger on other instances (the search on steady progress, SCIP on plateaus).
+        member = _ScipMember.start(
+            positions,
+            options=options,
+            propagate=propagate,
+            incumbent=(best_objective, best_targets, best_tree, source),
+            lower=lower,
+            seconds=deadline - time.perf_counter(),
+            bisection=bisection,
+            warm_start=warm_start,
+        )
     if tree_search > 0:
         from solvers.tree_search import tree_branch_and_bound
 
+        remaining = deadline - time.perf_counter()
         searched = tree_branch_and_bound(
             positions,
             link_range=float(link_model.range),
             upper_objective=best_objective,
             upper_positions=best_targets,
-            upper_tree=[tuple(edge) for edge in np.asarray(heuristic.info["edges"], dtype=int).tolist()],
+            upper_tree=[tuple(edge) for edge in best_tree.tolist()],
             lower_bound=lower,
             gap_limit=gap_limit,
-            time_limit=max(tree_search * (start + time_limit - time.perf_counter()), 1e-3),
-            # A search that has stopped improving is on a plateau of equal bounds, where
+            time_limit=max((remaining - 0.3) if parallel else tree_search * remaining, 1e-3),
+            # Alone, a search that has stopped improving is on a plateau of equal bounds, where
             # SCIP's rounds (with the forest propagator) do better: they get the time instead.
-            stall_time=max(0.1 * time_limit, 1e-3),
+            stall_time=None if parallel else max(0.1 * time_limit, 1e-3),
+            should_stop=member.done if member is not None else None,
         )
         info["tree_search"] = {
             "objective": searched.objective,
@@ -586,8 +647,11 @@ def solve_misocp(
         }
         if searched.objective < best_objective and is_connected(searched.positions, link_model):
             best_objective, best_targets, source = searched.objective, searched.positions, "tree search"
+            best_tree = np.asarray(searched.tree, dtype=int)
         lower = max(lower, searched.lower_bound)
         if relative_gap(best_objective, lower) <= gap_limit:
+            if member is not None:
+                member.stop()
             return finalize(
                 positions,
                 best_targets,
@@ -600,88 +664,42 @@ def solve_misocp(
                 log=f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
                 info={**info, "plan_source": source, "lower_bound_name": "tree-search", "scip_status": None},
             )
-
-    options = {
-        "link_model": link_model,
-        "prune": prune,
-        "connectivity": connectivity,
-        "cuts": cuts,
-        "gap_limit": gap_limit,
-        "scip_params": scip_params,
-        "verbose": verbose,
-        "certified_bound": bound,
-        "oracle": None,
-    }
-    if propagate:
-        from solvers.tree_search import ForestOracle
-
-        # One oracle for all rounds: its cache of forest bounds carries over.
-        options["oracle"] = ForestOracle(positions, float(link_model.range))
-    info["propagate"] = propagate
-    deadline = start + time_limit
     tree_bound = lower
-    rounds: list[dict[str, Any]] = []
-    logs: list[str] = []
 
-    def take(found: list[tuple[float, np.ndarray, str]]) -> None:
-        nonlocal best_objective, best_targets, source
-        for objective, targets, origin in found:
-            if objective < best_objective:
-                best_objective, best_targets, source = objective, targets, origin
-
-    stopped_by_time = False
-    scip_gap = math.nan
-
-    def full_round(seconds: float) -> None:
-        nonlocal lower, scip_gap
-        upper = best_objective
-        warm = (best_targets, _tree_of(best_targets, positions, heuristic)) if warm_start else None
-        outcome = _scip_round(positions, upper=upper, lower=lower, warm=warm, seconds=seconds, **options)
-        rounds.append(outcome["summary"])
-        logs.append(outcome["log"])
-        take(outcome["plans"])
-        # min(., upper): a (numerically) "infeasible" full model must not certify +inf.
-        lower = max(lower, min(outcome["dual"], upper))
-        scip_gap = outcome["gap"]
-
-    # A short round on the full model first: small instances are solved outright.
-    scip_start = time.perf_counter()
-    scip_budget = max(deadline - scip_start, 1e-2)
-    full_round(max((0.1 if bisection else 1.0) * scip_budget, 1e-2))
-    if bisection:
-        # Bound raising: a model restricted to t <= tau prunes with tau and has big-M built on tau,
-        # so it is much tighter; "infeasible" proves tau is a lower bound, a solution improves U.
-        # Rounds run until 75% of the limit (each gets a third of what is left of that, at least
-        # 10% of the limit); a round that times out without an answer halves the step towards
-        # LB (down to 1/8). The rest goes to a last round on the full model.
-        bisection_deadline = scip_start + 0.75 * scip_budget
-        step = 0.5
-        while relative_gap(best_objective, lower) > gap_limit:
-            remaining = bisection_deadline - time.perf_counter()
-            if remaining < 0.3:
-                break
-            tau = lower + step * (best_objective - lower)
-            seconds = min(remaining, max(remaining / 3.0, 0.1 * scip_budget))
-            outcome = _scip_round(positions, upper=tau, lower=lower, warm=None, seconds=seconds, **options)
-            rounds.append(outcome["summary"])
-            logs.append(outcome["log"])
-            take(outcome["plans"])
-            scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
-            if outcome["status"] == "infeasible":
-                lower = max(lower, tau)
+    if member is not None:
+        outcome = member.collect(deadline)
+        if outcome is None:
+            info["scip_process_error"] = member.failure
+            if deadline - time.perf_counter() > 1.0:
+                member = None  # SCIP's process died early: its rounds run here, in the time left
             else:
-                # Every plan with t <= tau has t >= the round's dual bound; the others t > tau.
-                lower = max(lower, min(outcome["dual"], tau))
-                if not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit"):
-                    step = max(0.5 * step, 0.125)
-        if relative_gap(best_objective, lower) > gap_limit:
-            remaining = deadline - time.perf_counter()
-            if remaining > 0.3:
-                full_round(remaining)
+                outcome = {"plans": [], "lower": lower, "rounds": [], "logs": [member.failure], "scip_gap": math.nan}
+    if member is None:
+        if propagate:
+            from solvers.tree_search import ForestOracle
+
+            # One oracle for all rounds: its cache of forest bounds carries over.
+            options["oracle"] = ForestOracle(positions, float(link_model.range))
+        outcome = _scip_rounds(
+            positions,
+            incumbent=(best_objective, best_targets, best_tree, source),
+            lower=lower,
+            deadline=deadline,
+            bisection=bisection,
+            warm_start=warm_start,
+            options=options,
+        )
+    for objective, targets, origin in outcome["plans"]:
+        if objective < best_objective and is_connected(targets, link_model):
+            best_objective, best_targets, source = objective, targets, origin
+    lower = max(lower, min(outcome["lower"], best_objective))
+    rounds, logs, scip_gap = outcome["rounds"], outcome["logs"], outcome["scip_gap"]
     stopped_by_time = relative_gap(best_objective, lower) > gap_limit and time.perf_counter() >= deadline - 0.35
     last = rounds[-1] if rounds else {}
     gap = relative_gap(best_objective, lower)
-    if math.isfinite(scip_gap):
+    if member is None and math.isfinite(scip_gap):
+        # Alone, SCIP's own gap of its last round is reported when larger (it always is
+        # consistent with the bound); side by side, the other process's plan may be better.
         gap = max(gap, scip_gap)
     statuses = [r["scip_status"] for r in rounds]
     if gap <= max(gap_limit, 1e-9):
@@ -723,6 +741,202 @@ def solve_misocp(
     )
 
 
+def _scip_rounds(
+    positions: np.ndarray,
+    *,
+    incumbent: tuple[float, np.ndarray, np.ndarray, str],
+    lower: float,
+    deadline: float,
+    bisection: bool,
+    warm_start: bool,
+    options: dict[str, Any],
+) -> dict[str, Any]:
+    """SCIP's rounds of :func:`solve_misocp` (module doc, "Bound raising") until ``deadline``.
+
+    Returns the plans found (J_s, targets, origin), the proven lower bound, each round's
+    summary and log, and SCIP's gap of the last full round (nan when the last round was a
+    restricted one).
+    """
+    gap_limit = options["gap_limit"]
+    best_objective, best_targets, best_tree, _ = incumbent
+    rounds: list[dict[str, Any]] = []
+    logs: list[str] = []
+    plans: list[tuple[float, np.ndarray, str]] = []
+    scip_gap = math.nan
+
+    def take(found: list[tuple[float, np.ndarray, str]]) -> None:
+        nonlocal best_objective, best_targets, best_tree
+        for objective, targets, origin in found:
+            plans.append((objective, targets, origin))
+            if objective < best_objective:
+                best_objective, best_targets, best_tree = objective, targets, None
+
+    def full_round(seconds: float) -> None:
+        nonlocal lower, scip_gap
+        upper = best_objective
+        warm = (best_targets, _tree_of(best_targets, best_tree)) if warm_start else None
+        outcome = _scip_round(positions, upper=upper, lower=lower, warm=warm, seconds=seconds, **options)
+        rounds.append(outcome["summary"])
+        logs.append(outcome["log"])
+        take(outcome["plans"])
+        # min(., upper): a (numerically) "infeasible" full model must not certify +inf.
+        lower = max(lower, min(outcome["dual"], upper))
+        scip_gap = outcome["gap"]
+
+    # A short round on the full model first: small instances are solved outright.
+    scip_start = time.perf_counter()
+    scip_budget = max(deadline - scip_start, 1e-2)
+    full_round(max((0.1 if bisection else 1.0) * scip_budget, 1e-2))
+    if bisection:
+        # Bound raising: a model restricted to t <= tau prunes with tau and has big-M built on tau,
+        # so it is much tighter; "infeasible" proves tau is a lower bound, a solution improves U.
+        # Rounds run until 75% of the budget (each gets a third of what is left of that, at least
+        # 10% of the budget); a round that times out without an answer halves the step towards
+        # LB (down to 1/8). The rest goes to a last round on the full model.
+        bisection_deadline = scip_start + 0.75 * scip_budget
+        step = 0.5
+        while relative_gap(best_objective, lower) > gap_limit:
+            remaining = bisection_deadline - time.perf_counter()
+            if remaining < 0.3:
+                break
+            tau = lower + step * (best_objective - lower)
+            seconds = min(remaining, max(remaining / 3.0, 0.1 * scip_budget))
+            outcome = _scip_round(positions, upper=tau, lower=lower, warm=None, seconds=seconds, **options)
+            rounds.append(outcome["summary"])
+            logs.append(outcome["log"])
+            take(outcome["plans"])
+            scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
+            if outcome["status"] == "infeasible":
+                lower = max(lower, tau)
+            else:
+                # Every plan with t <= tau has t >= the round's dual bound; the others t > tau.
+                lower = max(lower, min(outcome["dual"], tau))
+                if not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit"):
+                    step = max(0.5 * step, 0.125)
+        if relative_gap(best_objective, lower) > gap_limit:
+            remaining = deadline - time.perf_counter()
+            if remaining > 0.3:
+                full_round(remaining)
+    return {"plans": plans, "lower": lower, "rounds": rounds, "logs": logs, "scip_gap": scip_gap,
+            "closed": relative_gap(best_objective, lower) <= gap_limit}
+
+
+def _parallel_workers(workers: int | None) -> int:
+    """1 or 2 processes for :func:`solve_misocp` (``None``: 2 where there are two cores to use)."""
+    if workers is not None:
+        return workers
+    import multiprocessing
+
+    # A daemonic process may not start children; a campaign's pool worker (which sets
+    # USNET_OPT_SOLVER_PROCESSES=1) has siblings that already use the other cores.
+    if multiprocessing.current_process().daemon or os.environ.get("USNET_OPT_SOLVER_PROCESSES") == "1":
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def _scip_member_main(channel: Any, solved: Any, positions: np.ndarray, payload: dict[str, Any]) -> None:
+    """Entry point of the SCIP process of :class:`_ScipMember` (runs :func:`_scip_rounds`)."""
+    try:
+        options = dict(payload["options"])
+        if payload["propagate"]:
+            from solvers.tree_search import ForestOracle
+
+            options["oracle"] = ForestOracle(positions, float(options["link_model"].range))
+        deadline = time.perf_counter() + (payload["wall_deadline"] - time.time())
+        outcome = _scip_rounds(
+            positions,
+            incumbent=payload["incumbent"],
+            lower=payload["lower"],
+            deadline=deadline,
+            bisection=payload["bisection"],
+            warm_start=payload["warm_start"],
+            options=options,
+        )
+        channel.put({"ok": True, **outcome})
+        if outcome["closed"]:
+            solved.set()
+    except BaseException as exc:  # reported to the parent, which keeps the tree search's answer
+        channel.put({"ok": False, "error": f"{type(exc).__name__}: {exc}"})
+
+
+class _ScipMember:
+    """SCIP's rounds in a spawned process; the parent polls ``solved`` and collects the outcome."""
+
+    def __init__(self, process: Any, channel: Any, event: Any) -> None:
+        self.process, self.channel, self.event = process, channel, event
+        self.failure = ""
+
+    @classmethod
+    def start(cls, positions: np.ndarray, *, options: dict[str, Any], propagate: bool, incumbent: tuple,
+              lower: float, seconds: float, bisection: bool, warm_start: bool) -> "_ScipMember":
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")
+        channel, event = context.Queue(), context.Event()
+        payload = {
+            "options": options,
+            "propagate": propagate,
+            "incumbent": incumbent,
+            "lower": lower,
+            "wall_deadline": time.time() + seconds,
+            "bisection": bisection,
+            "warm_start": warm_start,
+        }
+        process = context.Process(target=_scip_member_main, args=(channel, event, positions, payload), daemon=True)
+        process.start()
+        return cls(process, channel, event)
+
+    def solved(self) -> bool:
+        return self.event.is_set()
+
+    def ended_early(self) -> bool:
+        """True when the process is gone without having proven the optimum (e.g. it crashed)."""
+        return not self.event.is_set() and not self.process.is_alive()
+
+    def done(self) -> bool:
+        """What the tree search polls: stop when SCIP has proven the optimum or has died."""
+        return self.event.is_set() or not self.process.is_alive()
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            self.process.terminate()
+        self.process.join(5.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(1.0)
+
+    def collect(self, deadline: float) -> dict[str, Any] | None:
+        """The process's outcome, waiting until ``deadline`` (plus a grace for SCIP's last step)."""
+        import queue
+
+        message = None
+        while message is None:
+            try:
+                message = self.channel.get(timeout=0.2)
+            except queue.Empty:
+                if not self.process.is_alive():
+                    try:  # it may have answered just before ending
+                        message = self.channel.get(timeout=0.5)
+                    except queue.Empty:
+                        message = {
+                            "ok": False,
+                            "error": f"SCIP's process ended without an answer (exit code {self.process.exitcode}); "
+                            "a script that calls solve_misocp needs an `if __name__ == \"__main__\":` guard "
+                            "for its spawned process, or workers=1",
+                        }
+                elif time.perf_counter() > deadline + 5.0:
+                    message = {"ok": False, "error": "SCIP's process gave no answer before the time limit"}
+        self.stop()
+        if not message.get("ok"):
+            self.failure = message.get("error", "unknown failure")
+            return None
+        return message
+
+
 def _bound_name(lower: float, tree_bound: float, certified: float, certified_name: str) -> str:
     """Which part certified the final lower bound: SCIP's rounds, the tree search or the bounds."""
     if lower > tree_bound:
@@ -732,10 +946,10 @@ def _bound_name(lower: float, tree_bound: float, certified: float, certified_nam
     return certified_name
 
 
-def _tree_of(targets: np.ndarray, positions: np.ndarray, heuristic: SolverResult) -> np.ndarray:
-    """Spanning tree of links of a connected plan (the heuristic's own tree when it is that plan)."""
-    if targets is heuristic.positions:
-        return np.asarray(heuristic.info["edges"], dtype=int)
+def _tree_of(targets: np.ndarray, tree: np.ndarray | None) -> np.ndarray:
+    """Spanning tree of links of a connected plan: its own ``tree`` when known, else its MST."""
+    if tree is not None:
+        return np.asarray(tree, dtype=int)
     from usnet_opt.graph import minimum_spanning_tree_edges
 
     return minimum_spanning_tree_edges(targets)[0]

@@ -60,7 +60,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from scipy import sparse
@@ -345,6 +345,7 @@ def tree_branch_and_bound(
     time_limit: float = 60.0,
     node_limit: int | None = None,
     stall_time: float | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -367,6 +368,10 @@ def tree_branch_and_bound(
         Stop when neither the incumbent nor the bound improved for this many seconds (the
         search is then stuck on a plateau of equal bounds; see :func:`solvers.misocp.solve_misocp`,
         which hands the rest of the time to SCIP).
+    should_stop : callable, optional
+        Polled at every node; the search stops (``stopped_by="requested"``) when it returns True
+        (:func:`solvers.misocp.solve_misocp` stops it when SCIP, running alongside, has proven
+        the optimum).
 
     Returns
     -------
@@ -431,6 +436,9 @@ def tree_branch_and_bound(
             break
         if node_limit is not None and nodes >= node_limit:
             stopped_by = "node_limit"
+            break
+        if should_stop is not None and should_stop():
+            stopped_by = "requested"
             break
         # Every tree lies in an open node, a dropped node or a pruned one (f >= best), so this
         # minimum is a lower bound on the optimum; any bound once proven stays proven.

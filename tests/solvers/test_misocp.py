@@ -206,3 +206,37 @@ def test_forest_propagator_changes_no_optimum():
     assert with_propagator.status is Status.OPTIMAL and without.status is Status.OPTIMAL
     assert with_propagator.objective == pytest.approx(without.objective, rel=2e-4)
     assert with_propagator.info["propagate"] and not without.info["propagate"]
+
+
+def _benchmark_instance(remaining: int, seed: int) -> np.ndarray:
+    """The instance of benchmarks/bench_solvers.py: seed s removes 200 - remaining UAVs."""
+    keep = np.ones(200, dtype=bool)
+    keep[np.random.default_rng(seed).choice(200, 200 - remaining, replace=False)] = False
+    return generate_connected_swarm(200, seed=seed)[keep]
+
+
+def test_side_by_side_solve_agrees_with_one_process():
+    positions = _benchmark_instance(10, seed=0)
+    parallel = solve_misocp(positions, time_limit=30, workers=2)
+    sequential = solve_misocp(positions, time_limit=30, workers=1)
+    assert parallel.info["workers"] == 2 and sequential.info["workers"] == 1
+    assert parallel.status is Status.OPTIMAL and sequential.status is Status.OPTIMAL
+    assert parallel.objective == pytest.approx(sequential.objective, rel=2e-4)
+
+
+def test_side_by_side_solve_stopped_by_time_is_not_called_optimal():
+    # Seed 14 at n = 20 needs about half a minute even side by side.
+    positions = _benchmark_instance(20, seed=14)
+    result = solve_misocp(positions, time_limit=4.0, workers=2)
+    assert result.status is Status.TIME_LIMIT and result.gap > 1e-4
+    assert result.lower_bound <= result.objective and result.connected
+    assert result.wall_time_s < 12.0  # the SCIP process is collected, not waited for past the limit
+
+
+def test_unknown_scip_parameter_is_a_clear_error_in_both_modes():
+    positions = _benchmark_instance(10, seed=0)
+    for workers in (1, 2):
+        with pytest.raises(InvalidParameterError, match="scip_params"):
+            solve_misocp(positions, time_limit=5, workers=workers, scip_params={"no/such/parameter": 1})
+    with pytest.raises(InvalidParameterError, match="workers"):
+        solve_misocp(positions, workers=3)

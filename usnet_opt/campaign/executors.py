@@ -351,6 +351,9 @@ def _initialise_worker(limit_threads: bool) -> None:
     if limit_threads:
         for variable in _THREAD_VARIABLES:
             os.environ.setdefault(variable, "1")
+    # The pool already uses the cores: solvers that could start helper processes of their own
+    # (solvers.misocp's side-by-side SCIP process) stay in this one.
+    os.environ.setdefault("USNET_OPT_SOLVER_PROCESSES", "1")
 
     # The process that started this worker: the campaign itself with spawn, the fork server
     # (which exits with the campaign) with forkserver.
