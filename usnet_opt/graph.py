@@ -113,9 +113,15 @@ def adjacency(
 
 
 def _pair_distances(positions: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Distances of the given pairs, computed like ``pdist`` (sqrt of the sum of squares)."""
+    """Distances of the given pairs, bit for bit as ``pdist`` computes them.
+
+    The squares are summed in coordinate order with plain float operations: ``einsum`` may fuse
+    multiply-adds and differ from ``pdist`` in the last bit, and then d_min from the MST (these
+    lengths) fails to connect the dense threshold graph (``pdist`` lengths) at d_min.
+    """
     difference = positions[pairs[:, 0]] - positions[pairs[:, 1]]
-    return np.sqrt(np.einsum("ij,ij->i", difference, difference))
+    squares = difference * difference
+    return np.sqrt((squares[:, 0] + squares[:, 1]) + squares[:, 2])
 
 
 def degree(adjacency_matrix: np.ndarray | sparse.spmatrix) -> np.ndarray:

@@ -76,6 +76,7 @@ def gap_rows(
                 wall_time_s=float(plan.wall_time_s),
                 status=plan.info.get("status"),
                 solver_lower_bound=_finite(plan.info.get("lower_bound")),
+                solver_bound_source=plan.info.get("lower_bound_name"),
                 fallback_used=plan.info.get("fallback_used"),
             )
         except Exception as exc:  # a failing planner is a result of the study, not a crash
@@ -86,7 +87,8 @@ def gap_rows(
         # Only a solver's proven bound is certified; a heuristic's "lower bound" field is the same
         # certified bound from solvers.bounds, so taking the max never overstates.
         if proven is not None and proven > bound and row["status"] in ("optimal", "feasible", "time_limit"):
-            bound, bound_name = proven, f"{row['planner']} (solver dual bound)"
+            # Which part of the solver proved it (SCIP's dual bound, the tree search, ...).
+            bound, bound_name = proven, f"{row['planner']} (proven bound: {row.get('solver_bound_source') or 'solver'})"
     connected = [row for row in rows if row["connected"] and row["J_s_m"] is not None]
     best = min(connected, key=lambda row: row["J_s_m"]) if connected else None
     for row in rows:

@@ -241,3 +241,15 @@ def test_sparse_virtual_graph_at_eta_one_keeps_the_bottleneck_pair():
     assert dense.adjacency.sum() == 2
     vrg = g.virtual_graph(positions, 1.0, representation="sparse")
     assert vrg.adjacency.nnz == 2
+
+
+def test_d_min_connects_the_dense_graph_bit_for_bit():
+    # Found by the property suite: with einsum lengths the MST bottleneck was one ulp below the
+    # pdist length of the same pair, so the graph at d_min was disconnected.
+    positions = np.array(
+        [[262.5, 0.0, 0.0], [187.5, 225.0, 30.0], [0.0, 0.0, 0.0], [0.0, 150.0, 0.0], [262.500000001, 1e-9, 1e-9]]
+    )
+    d_min = g.min_virtual_distance(positions)
+    assert d_min == g.min_virtual_distance_literal(positions)
+    assert g.is_connected(positions, DistanceThreshold(d_min))
+    assert not g.is_connected(positions, DistanceThreshold(np.nextafter(d_min, 0.0)))

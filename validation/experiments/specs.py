@@ -236,7 +236,9 @@ _SPECS = (
                    f"{_TRIALS}:general_ued_trial", _general),
     ExperimentSpec("gaps", "(ours)", "Optimality gaps against certified bounds and the best known plan",
                    "The paper claims CR-MGC minimises J_s (problem P1); it reports no optimality gap.",
-                   f"{_TRIALS}:optimality_gap_trial", _gaps),
+                   # Version 3: the MISOCP planner runs the tree search too, and rows name the
+                   # part of the solver that proved the bound.
+                   f"{_TRIALS}:optimality_gap_trial", _gaps, version="3"),
 )
 
 
