@@ -573,18 +573,28 @@ def solve_misocp(
         "warm_start": warm_start,
         "connectivity": connectivity,
     }
-    if shortcut and relative_gap(upper, bound) <= gap_limit:
+
+    def proven_without_scip(targets: np.ndarray, proven: float, log: str, **details: Any) -> SolverResult:
+        # Clarabel's plans and certified bounds closed the gap: SCIP's answer is not needed.
         return finalize(
             positions,
-            heuristic.positions,
+            targets,
             link_model=link_model,
             status=Status.OPTIMAL,
-            lower_bound=bound,
+            lower_bound=proven,
             wall_time_s=time.perf_counter() - start,
             solver="CLARABEL",
             formulation="misocp",
-            log="the tree-SOCP plan meets the certified lower bound; SCIP was not needed",
-            info={**info, "lower_bound_name": bound_name, "scip_status": None},
+            log=log,
+            info={**info, **details, "scip_status": None},
+        )
+
+    if shortcut and relative_gap(upper, bound) <= gap_limit:
+        return proven_without_scip(
+            heuristic.positions,
+            bound,
+            "the tree-SOCP plan meets the certified lower bound; SCIP was not needed",
+            lower_bound_name=bound_name,
         )
 
     best_objective, best_targets, source = heuristic.objective, heuristic.positions, "tree-socp heuristic"
@@ -652,17 +662,12 @@ def solve_misocp(
         if relative_gap(best_objective, lower) <= gap_limit:
             if member is not None:
                 member.stop()
-            return finalize(
-                positions,
+            return proven_without_scip(
                 best_targets,
-                link_model=link_model,
-                status=Status.OPTIMAL,
-                lower_bound=lower,
-                wall_time_s=time.perf_counter() - start,
-                solver="CLARABEL",
-                formulation="misocp",
-                log=f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
-                info={**info, "plan_source": source, "lower_bound_name": "tree-search", "scip_status": None},
+                lower,
+                f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
+                plan_source=source,
+                lower_bound_name="tree-search",
             )
     tree_bound = lower
 
