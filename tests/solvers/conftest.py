@@ -22,6 +22,18 @@ KNOWN_ANSWERS = {
     "connected": (np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 100.0, 0.0], [0, 50.0, 60.0]]), 0.0),
 }
 
+def benchmark_instance(remaining: int, seed: int) -> np.ndarray:
+    """The instance of benchmarks/bench_solvers.py: seed s removes 200 - remaining UAVs."""
+    from usnet_opt.graph import is_connected
+    from usnet_opt.swarm import generate_connected_swarm
+
+    keep = np.ones(200, dtype=bool)
+    keep[np.random.default_rng(seed).choice(200, 200 - remaining, replace=False)] = False
+    positions = generate_connected_swarm(200, seed=seed)[keep]
+    assert not is_connected(positions)
+    return positions
+
+
 #: The shrunk range of the convex models costs at most ~1.2e-4 m per hop at R = 120 m.
 ANSWER_TOLERANCE = 1e-3
 

@@ -11,7 +11,7 @@ from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, Solve
 from usnet_opt.graph import is_connected
 from usnet_opt.swarm import generate_connected_swarm
 
-from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
+from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS, benchmark_instance
 from tests.solvers.strategies import small_swarms
 
 pytestmark = pytest.mark.solver
@@ -196,11 +196,7 @@ def test_time_limited_cut_formulation_is_never_called_optimal():
 
 
 def test_forest_propagator_changes_no_optimum():
-    swarm = generate_connected_swarm(200, seed=2)
-    keep = np.ones(200, dtype=bool)
-    keep[np.random.default_rng(2).choice(200, 193, replace=False)] = False
-    positions = swarm[keep]
-    assert not is_connected(positions)
+    positions = benchmark_instance(7, seed=2)
     with_propagator = solve_misocp(positions, tree_search=0, time_limit=30, shortcut=False, propagate=True)
     without = solve_misocp(positions, tree_search=0, time_limit=30, shortcut=False, propagate=False)
     assert with_propagator.status is Status.OPTIMAL and without.status is Status.OPTIMAL
@@ -208,15 +204,9 @@ def test_forest_propagator_changes_no_optimum():
     assert with_propagator.info["propagate"] and not without.info["propagate"]
 
 
-def _benchmark_instance(remaining: int, seed: int) -> np.ndarray:
-    """The instance of benchmarks/bench_solvers.py: seed s removes 200 - remaining UAVs."""
-    keep = np.ones(200, dtype=bool)
-    keep[np.random.default_rng(seed).choice(200, 200 - remaining, replace=False)] = False
-    return generate_connected_swarm(200, seed=seed)[keep]
-
 
 def test_side_by_side_solve_agrees_with_one_process():
-    positions = _benchmark_instance(10, seed=0)
+    positions = benchmark_instance(10, seed=0)
     parallel = solve_misocp(positions, time_limit=30, workers=2)
     sequential = solve_misocp(positions, time_limit=30, workers=1)
     assert parallel.info["workers"] == 2 and sequential.info["workers"] == 1
@@ -226,7 +216,7 @@ def test_side_by_side_solve_agrees_with_one_process():
 
 def test_side_by_side_solve_stopped_by_time_is_not_called_optimal():
     # Seed 14 at n = 20 needs about half a minute even side by side.
-    positions = _benchmark_instance(20, seed=14)
+    positions = benchmark_instance(20, seed=14)
     result = solve_misocp(positions, time_limit=4.0, workers=2)
     assert result.status is Status.TIME_LIMIT and result.gap > 1e-4
     assert result.lower_bound <= result.objective and result.connected
@@ -234,7 +224,7 @@ def test_side_by_side_solve_stopped_by_time_is_not_called_optimal():
 
 
 def test_unknown_scip_parameter_is_a_clear_error_in_both_modes():
-    positions = _benchmark_instance(10, seed=0)
+    positions = benchmark_instance(10, seed=0)
     for workers in (1, 2):
         with pytest.raises(InvalidParameterError, match="scip_params"):
             solve_misocp(positions, time_limit=5, workers=workers, scip_params={"no/such/parameter": 1})

@@ -10,9 +10,8 @@ from solvers.tree_search import ForestOracle, tree_branch_and_bound
 from solvers.tree_socp import mst_socp, solve_tree_socp
 from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
 from usnet_opt.graph import is_connected
-from usnet_opt.swarm import generate_connected_swarm
 
-from tests.solvers.conftest import ANSWER_TOLERANCE
+from tests.solvers.conftest import ANSWER_TOLERANCE, benchmark_instance
 from tests.solvers.strategies import small_swarms
 
 
@@ -38,14 +37,6 @@ def _every_tree_optimum(positions):
     return best
 
 
-def _benchmark_instance(remaining: int, seed: int) -> np.ndarray:
-    """The instance of benchmarks/bench_solvers.py: seed s removes 200 - remaining UAVs."""
-    keep = np.ones(200, dtype=bool)
-    keep[np.random.default_rng(seed).choice(200, 200 - remaining, replace=False)] = False
-    positions = generate_connected_swarm(200, seed=seed)[keep]
-    assert not is_connected(positions)
-    return positions
-
 
 def test_known_answers(known_answer):
     name, positions, optimum = known_answer
@@ -69,7 +60,7 @@ def test_search_matches_enumeration_of_all_trees(positions):
 
 
 def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
-    positions = _benchmark_instance(20, seed=1)
+    positions = benchmark_instance(20, seed=1)
     full = _search(positions)
     assert full.complete and full.stopped_by in ("gap", "exhausted")
     stopped = _search(positions, node_limit=2)
@@ -92,7 +83,7 @@ def test_oracle_single_link_is_half_the_excess_and_grows_with_links():
 
 
 def test_misocp_uses_the_search_and_agrees_with_scip_alone():
-    positions = _benchmark_instance(8, seed=3)
+    positions = benchmark_instance(8, seed=3)
     combined = solve_misocp(positions, time_limit=30)
     alone = solve_misocp(positions, time_limit=30, tree_search=0)
     assert combined.status is Status.OPTIMAL and alone.status is Status.OPTIMAL
@@ -103,7 +94,7 @@ def test_misocp_uses_the_search_and_agrees_with_scip_alone():
 
 def test_misocp_proves_a_twenty_uav_instance_that_scip_alone_left_open():
     # Seed 1 of benchmarks/bench_solvers.py at n = 20: SCIP alone ended at gap 18% in 60 s.
-    positions = _benchmark_instance(20, seed=1)
+    positions = benchmark_instance(20, seed=1)
     result = solve_misocp(positions, time_limit=30)
     assert result.status is Status.OPTIMAL and result.gap <= 1e-4
     assert result.info["lower_bound_name"] in ("tree-search", "scip-dual-bound")
