@@ -869,7 +869,7 @@ def _scip_member_main(channel: Any, solved: Any, positions: np.ndarray, payload:
 
 
 class _ScipMember:
-    """SCIP's rounds in a spawned process; the parent polls ``solved`` and collects the outcome."""
+    """SCIP's rounds in a spawned process; the parent polls ``done`` and collects the outcome."""
 
     def __init__(self, process: Any, channel: Any, event: Any) -> None:
         self.process, self.channel, self.event = process, channel, event
@@ -894,13 +894,6 @@ class _ScipMember:
         process = context.Process(target=_scip_member_main, args=(channel, event, positions, payload), daemon=True)
         process.start()
         return cls(process, channel, event)
-
-    def solved(self) -> bool:
-        return self.event.is_set()
-
-    def ended_early(self) -> bool:
-        """True when the process is gone without having proven the optimum (e.g. it crashed)."""
-        return not self.event.is_set() and not self.process.is_alive()
 
     def done(self) -> bool:
         """What the tree search polls: stop when SCIP has proven the optimum or has died."""
