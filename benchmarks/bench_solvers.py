@@ -11,7 +11,9 @@ Sections (each sized by an option; the defaults are small so that a plain run ta
   warm-up call (imports, cvxpy's first compile);
 * ``ratios``: per destruction count 10, 30, ..., 190, the median (and worst) ratio of the
   mst-socp objective and of the improved heuristic's objective to the best certified lower bound
-  of ``solvers.bounds``;
+  of ``solvers.bounds``; with ``--ratio-exact-max-n N``, also to the bound the MISOCP proves
+  (``--ratio-exact-time-limit``) where at most N UAVs remain, so the ratio measures the
+  heuristic rather than the weakness of the closed-form bounds;
 * ``misocp``: for each n in ``--misocp-n``, status, gap and time of ``solve_misocp`` with
   ``--time-limit`` (targets: gap <= 1e-4 for n <= 20 and <= 5% for n = 50 within 60 s), and
   which part certified the bound (tree search, SCIP's rounds or a closed-form bound).
@@ -89,27 +91,43 @@ def bench_socp(instances: int, first_seed: int) -> dict:
     return {"n": 190, "seeds": [s for s, _ in cases], "times_s": times, "plan_times_s": plan_times, "statuses": statuses}
 
 
-def bench_ratios(instances: int, first_seed: int, counts: list[int]) -> dict:
+def bench_ratios(instances: int, first_seed: int, counts: list[int], exact_max_n: int = 0, exact_time_limit: float = 20.0) -> dict:
+    """Ratios to the best closed-form certified bound and, for n <= exact_max_n, to the MISOCP's proven bound."""
     from solvers.bounds import best_lower_bound
+    from solvers.misocp import solve_misocp
     from solvers.tree_socp import improved_tree_socp, mst_socp
 
     out = {}
-    print("[ratios] k destroyed | n left | mst-socp / bound | improved / bound | improved time (s) | bound used")
+    exact_header = " | with the MISOCP's bound: mst-socp | improved | MISOCP status" if exact_max_n else ""
+    print("[ratios] k destroyed | n left | mst-socp / bound | improved / bound | improved time (s) | bound used" + exact_header)
     for k in counts:
         rows = []
         for seed, positions in destructions(k, instances, first_seed):
             bound, name = best_lower_bound(positions)
             base = mst_socp(positions, lower_bound=bound)
             better = improved_tree_socp(positions, lower_bound=bound)
-            rows.append((seed, base.objective / bound, better.objective / bound, better.wall_time_s, name))
-        base_ratios = [r[1] for r in rows]
-        better_ratios = [r[2] for r in rows]
-        names = [r[4] for r in rows]
-        print(
-            f"[ratios] {k:3d} | {N_UAVS - k:3d} | {_summary(base_ratios)} | {_summary(better_ratios)} | "
-            f"{_summary([r[3] for r in rows])} | { {n: names.count(n) for n in sorted(set(names))} }"
+            row = {"seed": seed, "mst_socp_ratio": base.objective / bound, "improved_ratio": better.objective / bound,
+                   "improved_time_s": better.wall_time_s, "bound_name": name}
+            if N_UAVS - k <= exact_max_n:
+                exact = solve_misocp(positions, time_limit=exact_time_limit)
+                proven = max(bound, exact.lower_bound)
+                row.update({"misocp_status": exact.status.value, "misocp_lower_bound": proven,
+                            "mst_socp_exact_ratio": base.objective / proven, "improved_exact_ratio": better.objective / proven})
+            rows.append(row)
+        names = [r["bound_name"] for r in rows]
+        line = (
+            f"[ratios] {k:3d} | {N_UAVS - k:3d} | {_summary([r['mst_socp_ratio'] for r in rows])} | "
+            f"{_summary([r['improved_ratio'] for r in rows])} | {_summary([r['improved_time_s'] for r in rows])} | "
+            f"{ {n: names.count(n) for n in sorted(set(names))} }"
         )
-        out[k] = {"seeds": [r[0] for r in rows], "mst_socp_ratio": base_ratios, "improved_ratio": better_ratios}
+        if exact_max_n and N_UAVS - k <= exact_max_n:
+            statuses = [r["misocp_status"] for r in rows]
+            line += (
+                f" | {_summary([r['mst_socp_exact_ratio'] for r in rows])} | {_summary([r['improved_exact_ratio'] for r in rows])}"
+                f" | { {v: statuses.count(v) for v in sorted(set(statuses))} }"
+            )
+        print(line)
+        out[k] = {key: [r.get(key) for r in rows] for key in rows[0]} if rows else {}
     return out
 
 
@@ -173,6 +191,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--socp-instances", type=int, default=20, help="destructions for the timing section (0: skip)")
     parser.add_argument("--ratio-instances", type=int, default=3, help="destructions per count (0: skip)")
+    parser.add_argument(
+        "--ratio-exact-max-n", type=int, default=0,
+        help="also give the ratios to the MISOCP's proven bound where at most this many UAVs remain (0: skip)",
+    )
+    parser.add_argument("--ratio-exact-time-limit", type=float, default=20.0, help="MISOCP time limit of those ratios (s)")
     parser.add_argument("--counts", type=int, nargs="*", default=list(range(10, 200, 20)), help="destruction counts")
     parser.add_argument("--misocp-n", type=int, nargs="*", default=[10], help="remaining-UAV counts for the MISOCP")
     parser.add_argument("--misocp-instances", type=int, default=2, help="destructions per MISOCP size (0: skip)")
@@ -202,7 +225,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.socp_instances > 0:
         results["socp"] = bench_socp(args.socp_instances, args.first_seed)
     if args.ratio_instances > 0:
-        results["ratios"] = bench_ratios(args.ratio_instances, args.first_seed, args.counts)
+        results["ratios"] = bench_ratios(
+            args.ratio_instances, args.first_seed, args.counts, args.ratio_exact_max_n, args.ratio_exact_time_limit
+        )
     if args.misocp_instances > 0 and args.misocp_n:
         results["misocp"] = bench_misocp(
             args.misocp_instances, args.first_seed, args.misocp_n, args.time_limit, args.connectivity, args.cuts, args.tree_search

@@ -55,6 +55,7 @@ __all__ = [
     "measure_11",
     "measure_12",
     "measure_13_14",
+    "scenario_events",
     "measure_15_16",
     "measure_17",
     "measure_gaps",
@@ -723,18 +724,39 @@ def _shown_scenario(rows: Sequence[_Row]) -> str | None:
     return "general-01" if "general-01" in scenarios else scenarios[0]
 
 
+def scenario_events(name: str) -> list[tuple[int, int]]:
+    """(time step, UAVs destroyed) of each event of a shipped general-UED scenario; [] if unknown.
+
+    The records name their scenario; its schedule is the package's shipped definition, which
+    the trials ran (an unknown name, e.g. from a user's own scenario file, gets no markers).
+    """
+    from usnet_opt.errors import InvalidParameterError
+    from usnet_opt.sim.ued import scenario_by_name
+
+    try:
+        scenario = scenario_by_name(name)
+    except InvalidParameterError:
+        return []
+    return [(int(event.step), int(event.count)) for event in scenario.events]
+
+
 def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Figs. 13-14: clusters versus time steps under one general UED (general-01 when stored)
     for every method, with global information (left, Fig. 13) and with the monitoring mechanism
-    (right, Fig. 14)."""
+    (right, Fig. 14); dotted lines mark the destruction events, labelled with their UAV counts."""
     rows = _general_rows(records)
     scenario = _shown_scenario(rows)
     if scenario is None:
         return None
+    events = scenario_events(scenario)
     figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
     for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
         chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
         by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
+        for step, count in events:
+            ax.axvline(step, color="0.45", linestyle=":", linewidth=0.9, zorder=0)
+            ax.annotate(f"-{count}", (step, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -9),
+                        textcoords="offset points", fontsize=6, color="0.35")
         for index, method in enumerate(_method_order(by_method)):
             clusters = _series(by_method[method].metrics.get("clusters"))
             ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=_plot_label(method), linewidth=1.1)
@@ -767,7 +789,9 @@ def measure_13_14(records: Iterable[Mapping[str, Any]]) -> str:
         }
         ordered = sorted(connected.items(), key=lambda item: -item[1])
         parts.append(f"{information}: " + ", ".join(f"{method_label(m)} {s}" for m, s in ordered))
-    return f"Steps with one cluster in {scenario} (most first) -- " + "; ".join(parts) + "."
+    events = ", ".join(f"{count} at step {step}" for step, count in scenario_events(scenario))
+    schedule = f" Destructions: {events}." if events else ""
+    return f"Steps with one cluster in {scenario} (most first) -- " + "; ".join(parts) + "." + schedule
 
 
 def _jc_values(rows: Sequence[_Row]) -> dict[str, dict[str, list[float]]]:

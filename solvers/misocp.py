@@ -78,6 +78,7 @@ the raw SCIP plan and the heuristic plan that passes the exact connectivity re-c
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import tempfile
@@ -94,6 +95,7 @@ from usnet_opt.errors import parameter_message
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
+from solvers.output_capture import captured_descriptor, read_text
 from solvers.result import OPTIMALITY_GAP, SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
 
@@ -1017,15 +1019,19 @@ def _scip_round(
     model.setParam("limits/gap", gap_limit)
     model.setParams({**SCIP_DEFAULTS, **dict(scip_params or {})})
     model.hideOutput(not verbose)
-    log = ""
     with tempfile.TemporaryDirectory() as folder:
         log_path = os.path.join(folder, "scip.log")
+        stderr_path = os.path.join(folder, "stderr.txt")
         model.setLogfile(log_path)
-        model.optimize()
+        # Verbose runs show everything on the terminal; otherwise the LP solver's direct
+        # writes to stderr go into the log.
+        with captured_descriptor(2, stderr_path) if not verbose else contextlib.nullcontext():
+            model.optimize()
         model.setLogfile(None)
-        if os.path.exists(log_path):
-            with open(log_path) as handle:
-                log = handle.read()
+        log = read_text(log_path)
+        written = read_text(stderr_path).strip()
+        if written:
+            log += "\n[written by the LP solver to stderr]\n" + written + "\n"
     scip_status = model.getStatus()
     dual_bound = float(model.getDualbound())
     scip_gap = float(model.getGap())

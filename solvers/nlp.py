@@ -36,10 +36,8 @@ CasADi does not expose its dual bound, so the reported bound is the certified on
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import sys
 import tempfile
 import time
 from typing import Any
@@ -53,6 +51,7 @@ from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, CLECLink, DistanceThreshold, LinkModel
 from usnet_opt.params import ChannelParameters
 
+from solvers.output_capture import captured_descriptor, read_text
 from solvers.result import SolverResult, Status, finalize
 from solvers.tree_socp import check_edges, connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
 
@@ -155,30 +154,6 @@ def _prepare(positions: np.ndarray, owner: str, time_limit: float | None) -> tup
     if time_limit is not None:
         time_limit = check_positive(time_limit, "time_limit", owner)
     return positions, time_limit
-
-
-@contextlib.contextmanager
-def _captured_stdout(path: str):
-    """Send the process's file descriptor 1 to ``path`` (Bonmin and Cbc print there directly)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(path, "w") as handle:
-            os.dup2(handle.fileno(), 1)
-            try:
-                yield
-            finally:
-                sys.stdout.flush()
-                os.dup2(saved, 1)
-    finally:
-        os.close(saved)
-
-
-def _read(path: str) -> str:
-    if os.path.exists(path):
-        with open(path) as handle:
-            return handle.read()
-    return ""
 
 
 def solve_nlp(
@@ -299,7 +274,7 @@ def solve_nlp(
         except RuntimeError as exc:
             raise SolverError(f"IPOPT failed on the P1 NLP: {exc}") from exc
         stats = solver.stats()
-        log = _read(log_path)
+        log = read_text(log_path)
     ipopt_status = str(stats.get("return_status", "unknown"))
     values = np.asarray(answer["x"]).ravel()
     targets = values[: 3 * n].reshape((n, 3), order="F")
@@ -445,11 +420,11 @@ def solve_minlp(
     with tempfile.TemporaryDirectory() as folder:
         log_path = os.path.join(folder, "bonmin.log")
         try:
-            with _captured_stdout(log_path):
+            with captured_descriptor(1, log_path):
                 answer = solver(x0=x0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
         except RuntimeError as exc:
             raise SolverError(f"Bonmin failed on the P1 MINLP: {exc}") from exc
-        log = _read(log_path)
+        log = read_text(log_path)
     stats = solver.stats()
     bonmin_status = str(stats.get("return_status", "unknown"))
     values = np.asarray(answer["x"]).ravel()

@@ -20,7 +20,8 @@ from typing import Sequence
 import numpy as np
 
 from usnet_opt._validation import check_int
-from usnet_opt.gco import iterate_to_connected
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.gco import GCOResult, iterate_to_connected
 from usnet_opt.graph import min_virtual_distance, number_of_clusters
 from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold, LinkModel
 from usnet_opt.swarm import generate_connected_swarm
@@ -31,6 +32,7 @@ __all__ = [
     "VirtualDistanceStudy",
     "virtual_distance_study",
     "GCOStudy",
+    "gco_sweep",
     "eta_study",
     "epsilon_study",
 ]
@@ -145,16 +147,42 @@ class GCOStudy:
         return asdict(self)
 
 
+def gco_sweep(
+    positions: np.ndarray,
+    etas: Sequence[float],
+    epsilons: Sequence[float],
+    *,
+    max_iterations: int = 10_000,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+) -> list[GCOResult]:
+    """The GCO (Algorithm 2's iteration, eq. GCO) on one instance for each (eta, epsilon) pair.
+
+    The loop behind Figs. 7 and 8: ``etas[j]`` goes with ``epsilons[j]``; each result carries
+    k*, L_max and why the iteration stopped.
+    """
+    if len(etas) != len(epsilons):
+        raise InvalidParameterError(
+            parameter_message("epsilons", "gco_sweep", f"as many values as etas ({len(etas)})", f"{len(epsilons)} values")
+        )
+    return [
+        iterate_to_connected(positions, eta=float(eta), epsilon=float(epsilon), max_iterations=max_iterations, link_model=link_model)
+        for eta, epsilon in zip(etas, epsilons)
+    ]
+
+
 def _gco_study(parameter, values, fixed, destroyed, repetitions, n_uavs, seed, max_iterations, link_model) -> GCOStudy:
     instances = one_off_instances(destroyed, repetitions, n_uavs=n_uavs, seed=seed, link_model=link_model)
     study = GCOStudy(parameter, [float(v) for v in values], dict(fixed), [int(k) for k in destroyed], repetitions, seed)
+    other = "epsilon" if parameter == "eta" else "eta"
     for count in study.destroyed:
         group = [i for i in instances if i.destroyed == count]
+        swept = study.values
+        held = [float(fixed[other])] * len(swept)
+        etas, epsilons = (swept, held) if parameter == "eta" else (held, swept)
+        sweeps = [gco_sweep(i.positions, etas, epsilons, max_iterations=max_iterations, link_model=link_model) for i in group]
         k_row, l_row, share_row = [], [], []
-        for value in study.values:
-            options = {**fixed, parameter: value}
-            runs = [iterate_to_connected(i.positions, link_model=link_model, max_iterations=max_iterations, **options)
-                    for i in group]
+        for j in range(len(swept)):
+            runs = [sweep[j] for sweep in sweeps]
             ok = [r for r in runs if r.converged]
             k_row.append(float(np.mean([r.k_star for r in ok])) if ok else None)
             l_row.append(float(np.mean([r.L_max for r in ok])) if ok else None)

@@ -281,6 +281,21 @@ def test_only_renders_the_chosen_experiments(fixture_store, tmp_path):
         collect_report(fixture_store, profile="quick", only="fig11")
 
 
+def test_figures_13_14_mark_the_destruction_events():
+    general = {"experiment": "fig15_16", "status": "ok", "parameters": {}, "seed": 0,
+               "metrics": {"method": "cen", "scenario": "general-01", "information": "monitoring",
+                           "clusters": [1] * 12 + [4] * 3 + [1] * 20}}
+    # general-01 as the paper's Fig. 13/14 text gives it, plus the shipped file's last event.
+    expected = [(10, 50), (90, 8), (100, 9), (131, 7), (230, 20), (310, 1)]
+    assert figures.scenario_events("general-01") == expected
+    assert figures.scenario_events("my-own-scenario") == []
+    figure = figures.figure_13_14([general])
+    for ax in figure.axes:
+        marked = sorted(int(line.get_xdata()[0]) for line in ax.lines if line.get_linestyle() == ":")
+        assert marked == [step for step, _ in expected]
+    assert "Destructions: 50 at step 10, 8 at step 90" in figures.measure_13_14([general])
+
+
 def test_figures_tolerate_none_values():
     """None (not healed, not converged, a missing step) never breaks a figure."""
     general = {"experiment": "fig15_16", "status": "ok", "parameters": {}, "seed": 0,

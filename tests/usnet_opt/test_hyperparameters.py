@@ -9,7 +9,8 @@ import pytest
 
 from usnet_opt.gco import iterate_to_connected
 from usnet_opt.graph import is_connected
-from usnet_opt.hyperparameters import epsilon_study, eta_study, one_off_instances, virtual_distance_study
+from usnet_opt.errors import InvalidParameterError
+from usnet_opt.hyperparameters import epsilon_study, eta_study, gco_sweep, one_off_instances, virtual_distance_study
 
 
 def test_instances_are_disconnected_and_seeded():
@@ -30,6 +31,16 @@ def test_virtual_distance_study_fig6():
         assert all(a >= b for a, b in zip(row, row[1:]))  # more range, fewer clusters
         assert len(raw[0]) == 2
     json.dumps(study.to_dict())
+
+
+def test_gco_sweep_pairs_eta_with_epsilon():
+    positions = one_off_instances([100], 1, seed=3)[0].positions
+    results = gco_sweep(positions, [0.3, 0.6], [1.0, 0.5], max_iterations=500)
+    for result, (eta, epsilon) in zip(results, [(0.3, 1.0), (0.6, 0.5)]):
+        alone = iterate_to_connected(positions, eta=eta, epsilon=epsilon, max_iterations=500)
+        assert (result.k_star, result.L_max, result.reason) == (alone.k_star, alone.L_max, alone.reason)
+    with pytest.raises(InvalidParameterError, match="epsilons"):
+        gco_sweep(positions, [0.3, 0.6], [1.0])
 
 
 def test_eta_and_epsilon_studies_use_the_gco():

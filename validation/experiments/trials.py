@@ -58,15 +58,14 @@ def virtual_clusters_trial(parameters: dict[str, Any], seed: int) -> dict[str, A
 
 
 def _gco_sweep(remaining: np.ndarray, etas: list[float], epsilons: list[float], max_iterations: int) -> dict[str, Any]:
-    from usnet_opt.gco import iterate_to_connected
+    from usnet_opt.hyperparameters import gco_sweep
 
-    k_star, l_max, reasons = [], [], []
-    for eta, epsilon in zip(etas, epsilons):
-        result = iterate_to_connected(remaining, eta=float(eta), epsilon=float(epsilon), max_iterations=max_iterations)
-        k_star.append(result.k_star)
-        l_max.append(result.L_max)
-        reasons.append(result.reason)
-    return {"k_star": k_star, "L_max_m": l_max, "reason": reasons}
+    results = gco_sweep(remaining, etas, epsilons, max_iterations=max_iterations)
+    return {
+        "k_star": [r.k_star for r in results],
+        "L_max_m": [r.L_max for r in results],
+        "reason": [r.reason for r in results],
+    }
 
 
 def gco_eta_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
