@@ -101,14 +101,26 @@ _COLORS = {
 }
 
 
+#: Suffix of the trial labels of the published code's CR-MGCM variant (see validation.experiments.specs).
+_PUBLISHED = "-published"
+
+
 def method_label(name: str) -> str:
-    """The paper's name of a registered method (the registry name itself when unknown)."""
+    """The paper's name of a registered method (the registry name itself when unknown).
+
+    A label ending in ``-published`` (the published code's variant) reads "NAME (published code)".
+    """
+    if name.endswith(_PUBLISHED) and name[: -len(_PUBLISHED)] in METHOD_LABELS:
+        return f"{METHOD_LABELS[name[: -len(_PUBLISHED)]]} (published code)"
     return METHOD_LABELS.get(name, name)
 
 
 def _plot_label(name: str) -> str:
     """Method name for a plot legend (mathtext subscript for CR-MGCM_glob)."""
-    return "CR-MGCM$_{glob}$" if name == "crmgcm-glob" else method_label(name)
+    base = name[: -len(_PUBLISHED)] if name.endswith(_PUBLISHED) else name
+    if base == "crmgcm-glob":
+        return "CR-MGCM$_{glob}$" + (" (published code)" if base != name else "")
+    return method_label(name)
 
 
 def _color(name: str, index: int = 0) -> str:
@@ -743,7 +755,7 @@ def scenario_events(name: str) -> list[tuple[int, int]]:
 def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Figs. 13-14: clusters versus time steps under one general UED (general-01 when stored)
     for every method, with global information (left, Fig. 13) and with the monitoring mechanism
-    (right, Fig. 14); dotted lines mark the destruction events, labelled with their UAV counts."""
+    (right, Fig. 14); dotted lines mark the destruction events, with their UAV counts on the top axis."""
     rows = _general_rows(records)
     scenario = _shown_scenario(rows)
     if scenario is None:
@@ -753,10 +765,14 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
         chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
         by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
-        for step, count in events:
+        for step, _ in events:
             ax.axvline(step, color="0.45", linestyle=":", linewidth=0.9, zorder=0)
-            ax.annotate(f"-{count}", (step, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -9),
-                        textcoords="offset points", fontsize=6, color="0.35")
+        if events:
+            # The counts sit on a top axis, clear of the curves and the legend.
+            top = ax.secondary_xaxis("top")
+            top.set_xticks([step for step, _ in events], labels=[str(count) for _, count in events], fontsize=6)
+            top.tick_params(length=2, pad=1, colors="0.35")
+            top.set_xlabel("UAVs destroyed", fontsize=7, color="0.35", labelpad=2)
         for index, method in enumerate(_method_order(by_method)):
             clusters = _series(by_method[method].metrics.get("clusters"))
             ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=_plot_label(method), linewidth=1.1)

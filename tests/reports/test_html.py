@@ -296,6 +296,12 @@ def test_figures_13_14_mark_the_destruction_events():
     assert "Destructions: 50 at step 10, 8 at step 90" in figures.measure_13_14([general])
 
 
+def test_published_variants_get_readable_labels():
+    assert figures.method_label("crmgcm-published") == figures.method_label("crmgcm") + " (published code)"
+    assert figures.method_label("crmgcm-glob-published").endswith("(published code)")
+    assert figures.method_label("something-published") == "something-published"
+
+
 def test_figures_tolerate_none_values():
     """None (not healed, not converged, a missing step) never breaks a figure."""
     general = {"experiment": "fig15_16", "status": "ok", "parameters": {}, "seed": 0,
