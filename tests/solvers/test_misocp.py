@@ -230,4 +230,3 @@ def test_unknown_scip_parameter_is_a_clear_error_in_both_modes():
             solve_misocp(positions, time_limit=5, workers=workers, scip_params={"no/such/parameter": 1})
     with pytest.raises(InvalidParameterError, match="workers"):
         solve_misocp(positions, workers=3)
-
