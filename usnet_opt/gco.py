@@ -19,7 +19,7 @@ from scipy import sparse
 
 from usnet_opt._validation import as_positions, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
-from usnet_opt.graph import VirtualGraph, is_connected, virtual_graph
+from usnet_opt.graph import DEFAULT_ETA_READING, EtaReading, VirtualGraph, is_connected, virtual_graph
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 __all__ = [
@@ -124,6 +124,7 @@ def iterate_to_connected(
     *,
     eta: float = 0.3,
     epsilon: float = 1.0,
+    eta_reading: EtaReading = DEFAULT_ETA_READING,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     max_iterations: int = 10_000,
     record_trajectory: bool = False,
@@ -136,6 +137,8 @@ def iterate_to_connected(
     positions : array (n, 3), n >= 2
     eta, epsilon : float
         VRG weight (eq. d_range) and step factor H = epsilon / ||A_v||_inf.
+    eta_reading : {"printed", "swapped"}
+        Reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
     link_model : LinkModel
     max_iterations : int
         Bound on the iteration; the result says when it was reached (e.g. epsilon = 1 on a
@@ -155,7 +158,7 @@ def iterate_to_connected(
         raise InvalidParameterError(
             parameter_message("graph", "iterate_to_connected", f"a virtual graph of {positions.shape[0]} UAVs", f"one of {graph.n}")
         )
-    vrg = graph if graph is not None else virtual_graph(positions, eta)
+    vrg = graph if graph is not None else virtual_graph(positions, eta, eta_reading=eta_reading)
     h = step_size(vrg, epsilon)
     propagation = propagation_matrix(vrg, epsilon)
     trajectory = [positions.copy()] if record_trajectory else None

@@ -4,7 +4,14 @@ Adjacency, degree and Laplacian of the RUAV graph under a link model; clusters b
 components (the reliable count) and, separately, by the paper's count of zero eigenvalues of the
 Laplacian (``Omega(lambda = 0 | L_t) = C_t``); the minimum connecting virtual distance d_min of
 Algorithm 1 (literally, and as the bottleneck edge of a Euclidean minimum spanning tree); d_max;
-and the virtual RUAV graph with d_v = eta d_min + (1 - eta) d_max (eq. d_range).
+and the virtual RUAV graph with d_v from eq. (d_range).
+
+Two readings of eq. (d_range) exist (``eta_reading``): ``"printed"``, d_v = eta d_min + (1 - eta) d_max
+as the equation is printed, and ``"swapped"``, d_v = (1 - eta) d_min + eta d_max, the reading under
+which Sec. V-B's text holds (k* drops as eta grows; the claims ledger's ``eta-reading`` entry has the
+two Fig. 7 sweeps). The authors' code, d_v = d_min + 0.25 (d_max - d_min), is eta = 0.25 in the
+swapped reading, next to the paper's eta* = 0.3; in the printed one it is eta = 0.75.
+:data:`DEFAULT_ETA_READING` is the swapped one.
 
 Dense matrices are used up to ``DENSE_LIMIT`` UAVs; beyond it a KD-tree radius query builds a
 sparse graph so that 10,000 UAVs cost milliseconds, not gigabytes.
@@ -24,9 +31,12 @@ from scipy.spatial.distance import pdist, squareform
 from usnet_opt._validation import as_positions, check_in_range, check_positive
 from usnet_opt.errors import TooFewUAVsError, parameter_message
 from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold, LinkModel
+from usnet_opt.params import DEFAULT_ETA_READING, ETA_READINGS, EtaReading, check_eta_reading
 
 __all__ = [
     "DENSE_LIMIT",
+    "ETA_READINGS",
+    "DEFAULT_ETA_READING",
     "pairwise_distances",
     "adjacency",
     "degree",
@@ -38,6 +48,7 @@ __all__ = [
     "min_virtual_distance",
     "min_virtual_distance_literal",
     "max_virtual_distance",
+    "check_eta_reading",
     "virtual_distance",
     "VirtualGraph",
     "virtual_graph",
@@ -284,10 +295,24 @@ def max_virtual_distance(positions: np.ndarray) -> float:
     return float(pdist(positions).max())
 
 
-def virtual_distance(d_min: float, d_max: float, eta: float) -> float:
-    """d_v = eta d_min + (1 - eta) d_max (eq. d_range), eta in [0, 1]."""
+def virtual_distance(d_min: float, d_max: float, eta: float, *, eta_reading: EtaReading = DEFAULT_ETA_READING) -> float:
+    """d_v of eq. (d_range), eta in [0, 1].
+
+    ``eta_reading="printed"``: d_v = eta d_min + (1 - eta) d_max, as the equation is printed;
+    ``eta_reading="swapped"`` (default): d_v = (1 - eta) d_min + eta d_max, the reading under which
+    Sec. V-B's text holds.
+
+    Examples
+    --------
+    >>> virtual_distance(100.0, 1000.0, 0.25)
+    325.0
+    >>> virtual_distance(100.0, 1000.0, 0.25, eta_reading="printed")
+    775.0
+    """
     eta = check_in_range(eta, "eta", "virtual_distance", 0.0, 1.0)
-    return float(eta * d_min + (1.0 - eta) * d_max)
+    check_eta_reading(eta_reading, "virtual_distance")
+    weight_of_d_min = eta if eta_reading == "printed" else 1.0 - eta
+    return float(weight_of_d_min * d_min + (1.0 - weight_of_d_min) * d_max)
 
 
 @dataclass(frozen=True)
@@ -301,7 +326,9 @@ class VirtualGraph:
     laplacian : ndarray or csr_matrix
         L_v = D_v - A_v.
     d_min, d_max, d_v, eta : float
-        Algorithm 1's threshold, the diameter, and d_v = eta d_min + (1 - eta) d_max.
+        Algorithm 1's threshold, the diameter, and d_v of eq. (d_range) for eta.
+    eta_reading : {"printed", "swapped"}
+        The reading of eq. (d_range) that gave d_v (see :func:`virtual_distance`).
     """
 
     adjacency: np.ndarray | sparse.csr_matrix
@@ -310,6 +337,7 @@ class VirtualGraph:
     d_max: float
     d_v: float
     eta: float
+    eta_reading: str = DEFAULT_ETA_READING
 
     @property
     def adjacency_inf_norm(self) -> float:
@@ -325,17 +353,19 @@ def virtual_graph(
     positions: np.ndarray,
     eta: float = 0.3,
     *,
+    eta_reading: EtaReading = DEFAULT_ETA_READING,
     representation: Representation = "auto",
 ) -> VirtualGraph:
-    """Build the VRG of ``positions`` with d_v = eta d_min + (1 - eta) d_max (eq. d_range).
+    """Build the VRG of ``positions`` with d_v of eq. (d_range) (see :func:`virtual_distance`).
 
     Since d_v >= d_min the VRG is always connected.
     """
     positions = _require_two(positions, "virtual_graph")
     eta = check_in_range(eta, "eta", "virtual_graph", 0.0, 1.0)
+    check_eta_reading(eta_reading, "virtual_graph")
     d_min = min_virtual_distance(positions)
     d_max = max_virtual_distance(positions)
-    d_v = virtual_distance(d_min, d_max, eta)
+    d_v = virtual_distance(d_min, d_max, eta, eta_reading=eta_reading)
     # Floating error in eta * d_min + (1 - eta) d_max may land just below d_min.
     d_v = max(d_v, d_min)
     matrix = adjacency(positions, DistanceThreshold(max(d_v, np.finfo(float).tiny)), representation=representation)
@@ -350,4 +380,4 @@ def virtual_graph(
     else:
         matrix[edges[:, 0], edges[:, 1]] = True
         matrix[edges[:, 1], edges[:, 0]] = True
-    return VirtualGraph(matrix, laplacian(matrix), d_min, d_max, d_v, eta)
+    return VirtualGraph(matrix, laplacian(matrix), d_min, d_max, d_v, eta, eta_reading)

@@ -4,7 +4,8 @@
   where d_v = 120 + c (d_min - 120): below c = 1 the VRG may still be split, at c = 1 it is
   connected (d_v = d_min, Algorithm 1).
 * Fig. 7 (:func:`eta_study`): average k* and L_max of the GCO (``usnet_opt.gco.iterate_to_connected``)
-  versus eta at epsilon = 1.
+  versus eta at epsilon = 1, under either reading of eq. (d_range) (``eta_reading``; the
+  claims ledger's ``eta-reading`` entry runs both).
 * Fig. 8 (:func:`epsilon_study`): the same versus epsilon at eta = 0.3.
 
 Instances are one-off UEDs of seeded connected swarms whose remaining UAVs are disconnected
@@ -22,7 +23,7 @@ import numpy as np
 from usnet_opt._validation import check_int
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.gco import GCOResult, iterate_to_connected
-from usnet_opt.graph import min_virtual_distance, number_of_clusters
+from usnet_opt.graph import DEFAULT_ETA_READING, check_eta_reading, min_virtual_distance, number_of_clusters
 from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold, LinkModel
 from usnet_opt.swarm import generate_connected_swarm
 
@@ -139,6 +140,7 @@ class GCOStudy:
     destroyed: list[int]
     repetitions: int
     seed: int
+    eta_reading: str = DEFAULT_ETA_READING
     k_star_mean: list[list[float | None]] = field(default_factory=list)
     L_max_mean: list[list[float | None]] = field(default_factory=list)
     converged_share: list[list[float]] = field(default_factory=list)
@@ -154,32 +156,41 @@ def gco_sweep(
     *,
     max_iterations: int = 10_000,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
+    eta_reading: str = DEFAULT_ETA_READING,
 ) -> list[GCOResult]:
     """The GCO (Algorithm 2's iteration, eq. GCO) on one instance for each (eta, epsilon) pair.
 
     The loop behind Figs. 7 and 8: ``etas[j]`` goes with ``epsilons[j]``; each result carries
-    k*, L_max and why the iteration stopped.
+    k*, L_max and why the iteration stopped. ``eta_reading`` is the reading of eq. (d_range).
     """
+    check_eta_reading(eta_reading, "gco_sweep")
     if len(etas) != len(epsilons):
         raise InvalidParameterError(
             parameter_message("epsilons", "gco_sweep", f"as many values as etas ({len(etas)})", f"{len(epsilons)} values")
         )
     return [
-        iterate_to_connected(positions, eta=float(eta), epsilon=float(epsilon), max_iterations=max_iterations, link_model=link_model)
+        iterate_to_connected(
+            positions, eta=float(eta), epsilon=float(epsilon), max_iterations=max_iterations, link_model=link_model,
+            eta_reading=eta_reading,  # type: ignore[arg-type]
+        )
         for eta, epsilon in zip(etas, epsilons)
     ]
 
 
-def _gco_study(parameter, values, fixed, destroyed, repetitions, n_uavs, seed, max_iterations, link_model) -> GCOStudy:
+def _gco_study(parameter, values, fixed, destroyed, repetitions, n_uavs, seed, max_iterations, link_model, eta_reading) -> GCOStudy:
+    check_eta_reading(eta_reading, f"{parameter}_study")
     instances = one_off_instances(destroyed, repetitions, n_uavs=n_uavs, seed=seed, link_model=link_model)
-    study = GCOStudy(parameter, [float(v) for v in values], dict(fixed), [int(k) for k in destroyed], repetitions, seed)
+    study = GCOStudy(parameter, [float(v) for v in values], dict(fixed), [int(k) for k in destroyed], repetitions, seed, eta_reading)
     other = "epsilon" if parameter == "eta" else "eta"
     for count in study.destroyed:
         group = [i for i in instances if i.destroyed == count]
         swept = study.values
         held = [float(fixed[other])] * len(swept)
         etas, epsilons = (swept, held) if parameter == "eta" else (held, swept)
-        sweeps = [gco_sweep(i.positions, etas, epsilons, max_iterations=max_iterations, link_model=link_model) for i in group]
+        sweeps = [
+            gco_sweep(i.positions, etas, epsilons, max_iterations=max_iterations, link_model=link_model, eta_reading=eta_reading)
+            for i in group
+        ]
         k_row, l_row, share_row = [], [], []
         for j in range(len(swept)):
             runs = [sweep[j] for sweep in sweeps]
@@ -203,9 +214,12 @@ def eta_study(
     seed: int = 0,
     max_iterations: int = 10_000,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
+    eta_reading: str = DEFAULT_ETA_READING,
 ) -> GCOStudy:
-    """Average k* and L_max versus eta at fixed epsilon (Fig. 7, epsilon = 1)."""
-    return _gco_study("eta", eta_values, {"epsilon": epsilon}, destroyed, repetitions, n_uavs, seed, max_iterations, link_model)
+    """Average k* and L_max versus eta at fixed epsilon (Fig. 7, epsilon = 1), under ``eta_reading``."""
+    return _gco_study(
+        "eta", eta_values, {"epsilon": epsilon}, destroyed, repetitions, n_uavs, seed, max_iterations, link_model, eta_reading
+    )
 
 
 def epsilon_study(
@@ -218,6 +232,9 @@ def epsilon_study(
     seed: int = 0,
     max_iterations: int = 10_000,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
+    eta_reading: str = DEFAULT_ETA_READING,
 ) -> GCOStudy:
-    """Average k* and L_max versus epsilon at fixed eta (Fig. 8, eta = 0.3)."""
-    return _gco_study("epsilon", epsilon_values, {"eta": eta}, destroyed, repetitions, n_uavs, seed, max_iterations, link_model)
+    """Average k* and L_max versus epsilon at fixed eta (Fig. 8, eta = 0.3), under ``eta_reading``."""
+    return _gco_study(
+        "epsilon", epsilon_values, {"eta": eta}, destroyed, repetitions, n_uavs, seed, max_iterations, link_model, eta_reading
+    )

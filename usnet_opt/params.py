@@ -18,6 +18,10 @@ from usnet_opt._validation import check_in_range, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
 __all__ = [
+    "EtaReading",
+    "ETA_READINGS",
+    "DEFAULT_ETA_READING",
+    "check_eta_reading",
     "ChannelParameters",
     "SwarmParameters",
     "MotionParameters",
@@ -124,6 +128,21 @@ class MotionParameters:
         check_positive(self.arrival_tolerance_m, "arrival_tolerance_m", owner, allow_zero=True)
 
 
+EtaReading = Literal["printed", "swapped"]
+#: The two readings of eq. (d_range): "printed", d_v = eta d_min + (1 - eta) d_max, and
+#: "swapped", d_v = (1 - eta) d_min + eta d_max (see :func:`usnet_opt.graph.virtual_distance`).
+ETA_READINGS: tuple[str, ...] = ("printed", "swapped")
+#: The reading the evidence supports (Sec. V-B's trends; the claims ledger's ``eta-reading``).
+DEFAULT_ETA_READING: EtaReading = "swapped"
+
+
+def check_eta_reading(reading: str, owner: str) -> str:
+    """Return ``reading`` if it is one of :data:`ETA_READINGS`, else raise InvalidParameterError."""
+    if reading not in ETA_READINGS:
+        raise InvalidParameterError(parameter_message("eta_reading", owner, f"one of {list(ETA_READINGS)}", reading))
+    return reading
+
+
 @dataclass(frozen=True)
 class GCOParameters:
     """Hyper-parameters of the virtual graph and the GCO (Sec. III-A).
@@ -131,20 +150,25 @@ class GCOParameters:
     Attributes
     ----------
     eta : float
-        Weight of d_min in d_v = eta d_min + (1 - eta) d_max (eq. d_range); paper eta* = 0.3.
+        VRG weight of eq. (d_range); paper eta* = 0.3.
     epsilon : float
         H = epsilon / ||A_v||_inf; paper epsilon* = 1, stated convergence range (0, 1].
     max_iterations : int
         Bound on the GCO iteration to k* (the reference code uses 10,000).
+    eta_reading : {"printed", "swapped"}
+        Reading of eq. (d_range): ``swapped``, d_v = (1 - eta) d_min + eta d_max (the one Sec. V-B's
+        trends support), or ``printed``, d_v = eta d_min + (1 - eta) d_max.
     """
 
     eta: float = 0.3
     epsilon: float = 1.0
     max_iterations: int = 10_000
+    eta_reading: str = DEFAULT_ETA_READING
 
     def __post_init__(self) -> None:
         owner = "GCOParameters"
         check_in_range(self.eta, "eta", owner, 0.0, 1.0)
+        check_eta_reading(self.eta_reading, owner)
         check_positive(self.epsilon, "epsilon", owner)
         check_int(self.max_iterations, "max_iterations", owner, minimum=1)
 
@@ -169,10 +193,11 @@ class Preset:
 
 PRESETS: dict[str, Preset] = {
     "paper": Preset(name="paper"),
-    # The authors' code: d_v = d_min + 0.25 (d_max - d_min) is eta = 0.75; H = 0.99 / ||A_v||_inf.
+    # The authors' code: d_v = d_min + 0.25 (d_max - d_min), eta = 0.25 in the swapped reading of
+    # eq. (d_range) (0.75 in the printed one); H = 0.99 / ||A_v||_inf.
     "reference-code": Preset(
         name="reference-code",
-        gco=GCOParameters(eta=0.75, epsilon=0.99, max_iterations=10_000),
+        gco=GCOParameters(eta=0.25, epsilon=0.99, max_iterations=10_000, eta_reading="swapped"),
         variant="published",
     ),
 }

@@ -238,10 +238,14 @@ def _adversarial_graphs() -> dict[str, np.ndarray]:
     }
 
 
-def _vrgs(seed: int):
+def _vrgs(seed: int, eta_reading: str = "swapped"):
+    """VRGs at the paper's eta* = 0.3 of seeded UEDs, under the settled reading of eq. (d_range)."""
     from usnet_opt.graph import virtual_graph
 
-    return [virtual_graph(remaining, 0.3) for _, _, remaining in _destroyed_instances([50, 150], 2, seed)]
+    return [
+        virtual_graph(remaining, 0.3, eta_reading=eta_reading)  # type: ignore[arg-type]
+        for _, _, remaining in _destroyed_instances([50, 150], 2, seed)
+    ]
 
 
 @_claim(
@@ -258,6 +262,8 @@ def _proposition_1(seed: int) -> ClaimOutcome:
     adversarial = {name: check_strict_contraction(a, epsilon=1.0, metric="paper") for name, a in graphs.items()}
     frobenius = {name: check_strict_contraction(a, epsilon=1.0, metric="frobenius") for name, a in graphs.items()}
     swarm_verdicts = [check_strict_contraction(g, epsilon=1.0) for g in _vrgs(seed)]
+    printed_verdicts = [check_strict_contraction(g, epsilon=1.0) for g in _vrgs(seed, "printed")]
+    spectral = [check_strict_contraction(g, epsilon=1.0, metric="spectral") for g in _vrgs(seed)]
     failing = {name: v.details.get("delta") for name, v in adversarial.items() if not v.holds}
     two_nodes = adversarial["two nodes"]
     return ClaimOutcome(
@@ -267,12 +273,18 @@ def _proposition_1(seed: int) -> ClaimOutcome:
             "delta_frobenius_metric": {name: v.details.get("delta") for name, v in frobenius.items()},
             "failing_graphs": failing,
             "delta_on_uav_vrgs_appendix_metric": [v.details.get("delta") for v in swarm_verdicts],
+            "delta_on_uav_vrgs_appendix_metric_printed_eta_reading": [v.details.get("delta") for v in printed_verdicts],
+            "delta_on_uav_vrgs_spectral_metric": [v.details.get("delta") for v in spectral],
             "minimal_counterexample": two_nodes.to_dict().get("counterexample") if not two_nodes.holds else None,
         },
         "I - H L_v is a strict contraction on the mean-zero space iff the VRG is connected and "
-        "0 < H < 2 / lambda_max(L_v); at H = 1/||A_v||_inf it is only non-expansive for regular bipartite graphs "
-        "(two nodes, even cycles, K_m,m: factor exactly 1). On the dense VRGs of real UEDs the factor is < 1.",
-        size_note="6 adversarial graphs and 4 VRGs of seeded UEDs (50 and 150 destroyed).",
+        "0 < H < 2 / lambda_max(L_v) in the 2-norm; at H = 1/||A_v||_inf it is only non-expansive for regular "
+        "bipartite graphs (two nodes, even cycles, K_m,m: factor exactly 1). In the appendix's metric (the largest "
+        "row 1-norm) the factor is exactly 1 on every VRG with a UAV of degree below n/2, which is the case on the "
+        "VRGs of real UEDs at eta* = 0.3 under the settled reading of eq. (d_range); only the nearly complete VRGs "
+        "of the printed reading give a factor below 1 there. In the 2-norm the factor is below 1 on all of them.",
+        size_note="6 adversarial graphs and 4 VRGs of seeded UEDs (50 and 150 destroyed), eta = 0.3 under both "
+        "readings of eq. (d_range).",
     )
 
 

@@ -707,10 +707,13 @@ def check_k_star(
     *,
     eta: float = 0.3,
     epsilon: float = 1.0,
+    eta_reading: str = "swapped",
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     max_iterations: int = 10_000,
 ) -> PropertyVerdict:
     """Existence of k* (Sec. III-A): the GCO iteration reaches a connected configuration.
+
+    ``eta_reading`` is the reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
 
     ``holds`` is that :func:`usnet_opt.gco.iterate_to_connected` found k*. The details also say
     whether that agrees with the theory: when the iteration converges for this X (see
@@ -719,7 +722,10 @@ def check_k_star(
     log(factor))``, so k* <= k_bound must hold (``details['consistent']``).
     """
     x0 = np.asarray(positions, dtype=float)
-    result = iterate_to_connected(x0, eta=eta, epsilon=epsilon, link_model=link_model, max_iterations=max_iterations)
+    result = iterate_to_connected(
+        x0, eta=eta, epsilon=epsilon, eta_reading=eta_reading, link_model=link_model,  # type: ignore[arg-type]
+        max_iterations=max_iterations,
+    )
     vrg = result.graph
     centre = x0.mean(axis=0)
     deviation0 = float(np.linalg.norm(x0 - centre))

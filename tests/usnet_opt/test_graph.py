@@ -162,8 +162,20 @@ def test_max_virtual_distance_hull_path_and_degenerate_swarms():
 
 @given(st.floats(0, 1000), st.floats(0, 1000), st.floats(0, 1))
 def test_virtual_distance_interpolates(d_min, d_max, eta):
-    value = g.virtual_distance(d_min, d_max, eta)
-    assert value == pytest.approx(eta * d_min + (1 - eta) * d_max)
+    printed = g.virtual_distance(d_min, d_max, eta, eta_reading="printed")
+    assert printed == pytest.approx(eta * d_min + (1 - eta) * d_max)
+    swapped = g.virtual_distance(d_min, d_max, eta, eta_reading="swapped")
+    assert swapped == pytest.approx((1 - eta) * d_min + eta * d_max)
+    # The default is the reading the evidence supports (claims ledger "eta-reading").
+    assert g.virtual_distance(d_min, d_max, eta) == swapped
+    assert g.virtual_distance(d_min, d_max, 1 - eta, eta_reading="printed") == pytest.approx(swapped)
+
+
+def test_unknown_eta_reading_is_refused():
+    with pytest.raises(InvalidParameterError, match="'eta_reading' parameter of virtual_distance"):
+        g.virtual_distance(1.0, 2.0, 0.3, eta_reading="literal")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="'eta_reading' parameter of virtual_graph"):
+        g.virtual_graph(np.array([[0, 0, 0], [1, 0, 0.0]]), 0.3, eta_reading="x")  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("eta", [-0.1, 1.5, float("nan")])
@@ -188,11 +200,13 @@ def test_virtual_graph_is_connected_and_consistent(positions, eta):
 
 def test_virtual_graph_eta_extremes():
     positions = np.array([[0, 0, 0], [100, 0, 0], [200, 0, 0], [1000, 0, 0.0]])
-    sparse_vrg = g.virtual_graph(positions, 1.0)
-    assert sparse_vrg.d_v == sparse_vrg.d_min == 800.0
-    complete = g.virtual_graph(positions, 0.0)
+    sparse_vrg = g.virtual_graph(positions, 0.0)
+    assert sparse_vrg.d_v == sparse_vrg.d_min == 800.0 and sparse_vrg.eta_reading == "swapped"
+    complete = g.virtual_graph(positions, 1.0)
     assert complete.d_v == 1000.0
     assert complete.adjacency.sum() == 12
+    printed = g.virtual_graph(positions, 1.0, eta_reading="printed")
+    assert printed.d_v == 800.0 and printed.eta_reading == "printed"
 
 
 def test_virtual_graph_of_coincident_uavs():

@@ -41,7 +41,8 @@ def test_presets():
     paper = get_preset("paper")
     assert paper.gco.eta == 0.3 and paper.gco.epsilon == 1.0 and paper.variant == "paper"
     reference = get_preset("reference-code")
-    assert reference.gco.eta == 0.75 and reference.gco.epsilon == 0.99 and reference.variant == "published"
+    assert reference.gco.eta == 0.25 and reference.gco.epsilon == 0.99 and reference.variant == "published"
+    assert paper.gco.eta_reading == reference.gco.eta_reading == "swapped"
     assert reference.eigen_tolerance == 1e-6 and reference.link_range_m == 120.0
     changed = paper.with_changes(link_range_m=100.0)
     assert changed.link_range_m == 100.0 and paper.link_range_m == 120.0 and isinstance(changed, Preset)

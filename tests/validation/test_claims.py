@@ -38,7 +38,12 @@ def test_proposition_1_counterexample_is_the_two_node_swap():
     record = run_claim("proposition-1-contraction")
     assert record["verdict"] == "fails"
     assert record["evidence"]["delta_appendix_metric"]["two nodes"] == pytest.approx(1.0)
-    assert all(delta < 1 for delta in record["evidence"]["delta_on_uav_vrgs_appendix_metric"])
+    evidence = record["evidence"]
+    # Sparse VRGs (the settled reading at eta = 0.3) have rows with more than n/2 zeros: factor 1
+    # in the appendix's row-sum metric; the nearly complete VRGs of the printed reading contract.
+    assert all(delta == pytest.approx(1.0) for delta in evidence["delta_on_uav_vrgs_appendix_metric"])
+    assert all(delta < 1 for delta in evidence["delta_on_uav_vrgs_appendix_metric_printed_eta_reading"])
+    assert all(delta < 1 for delta in evidence["delta_on_uav_vrgs_spectral_metric"])
 
 
 def test_fast_claims_run_with_known_verdicts():

@@ -336,11 +336,12 @@ def test_max_distance_can_grow_for_epsilon_above_one():
     assert verdict.counterexample["r_k_plus_1"] == pytest.approx(2 * verdict.counterexample["r_k"])
 
 
-def test_individual_distance_to_centre_can_grow_with_the_papers_hyperparameters():
-    # Seeded search, 5 UAVs in the paper's box, eta* = 0.3, epsilon* = 1: UAV 1 is at
-    # 11.01 m from the centre after 3 GCO steps and at 15.36 m after the 4th.
+def test_individual_distance_to_centre_can_grow_with_the_printed_reading_of_eta():
+    # Seeded search, 5 UAVs in the paper's box, eta* = 0.3 read as printed, epsilon* = 1: UAV 1
+    # is at 11.01 m from the centre after 3 GCO steps and at 15.36 m after the 4th.
     positions = np.array([[941, 759, 9], [790, 123, 52], [214, 172, 53], [884, 84, 21], [485, 955, 36]], float)
-    verdict = prop.check_individual_distances(virtual_graph(positions, 0.3), positions, epsilon=1.0, steps=10)
+    graph = virtual_graph(positions, 0.3, eta_reading="printed")
+    verdict = prop.check_individual_distances(graph, positions, epsilon=1.0, steps=10)
     assert not verdict.holds
     assert verdict.counterexample["uav"] == 1 and verdict.counterexample["step"] == 3
     assert verdict.counterexample["distance_before"] == pytest.approx(11.0074, abs=1e-3)
@@ -406,7 +407,7 @@ def test_k_star_can_exist_without_convergence():
 def test_k_star_bound_uses_only_the_modes_the_swarm_has():
     # A square on C4 at epsilon = 1 has no part on the -1 mode: everyone reaches the centre in one step.
     square = np.array([[0.0, 0, 0], [200.0, 0, 0], [200.0, 200, 0], [0.0, 200, 0]])
-    k_star = prop.check_k_star(square, eta=1.0, epsilon=1.0)
+    k_star = prop.check_k_star(square, eta=0.0, epsilon=1.0)
     assert k_star.holds and k_star.details["k_star"] == 1 and k_star.details["k_bound"] == 1
     assert k_star.details["L_max"] == pytest.approx(100 * math.sqrt(2))
 
@@ -614,19 +615,21 @@ def remaining100(swarm200):
     return swarm200[keep]
 
 
-def test_paper_hyperparameters_contract_on_the_realistic_instance(remaining100):
-    graph = virtual_graph(remaining100, 0.3)
+def test_printed_reading_of_the_papers_hyperparameters_contracts_on_the_realistic_instance(remaining100):
+    graph = virtual_graph(remaining100, 0.3, eta_reading="printed")
     paper = prop.check_strict_contraction(graph, epsilon=1.0, metric="paper")
     assert paper.holds and paper.details["delta"] == pytest.approx(0.414141, abs=1e-6)
     assert prop.check_individual_distances(graph, remaining100, epsilon=1.0, steps=20).holds
-    k_star = prop.check_k_star(remaining100, eta=0.3, epsilon=1.0)
+    k_star = prop.check_k_star(remaining100, eta=0.3, epsilon=1.0, eta_reading="printed")
     assert k_star.holds and k_star.details["k_star"] == 1 and k_star.details["consistent"]
 
 
 def test_reference_code_hyperparameters_do_not_contract_on_the_realistic_instance(remaining100):
-    # The published code's eta = 0.75, epsilon = 0.99: delta = 1 in the appendix's metric, and
-    # a RUAV moves away from the centre in the first GCO step (32.17 m -> 82.47 m).
-    graph = virtual_graph(remaining100, 0.75)
+    # The published code's d_v = d_min + 0.25 (d_max - d_min) (eta = 0.25, swapped reading),
+    # epsilon = 0.99: delta = 1 in the appendix's metric, and a RUAV moves away from the centre in
+    # the first GCO step (32.17 m -> 82.47 m).
+    graph = virtual_graph(remaining100, 0.25)
+    assert graph.d_v == pytest.approx(virtual_graph(remaining100, 0.75, eta_reading="printed").d_v)
     paper = prop.check_strict_contraction(graph, epsilon=0.99, metric="paper")
     assert not paper.holds and paper.details["delta"] == pytest.approx(1.0)
     assert paper.counterexample["d_after"] == pytest.approx(paper.counterexample["d_before"])
@@ -638,5 +641,5 @@ def test_reference_code_hyperparameters_do_not_contract_on_the_realistic_instanc
     assert individual.counterexample["distance_after"] == pytest.approx(82.4688, abs=1e-3)
     assert not prop.check_moves_towards_centre(graph, remaining100, epsilon=0.99).holds
     assert prop.check_max_distance_to_centre(graph, remaining100, epsilon=0.99, steps=20).holds
-    k_star = prop.check_k_star(remaining100, eta=0.75, epsilon=0.99)
+    k_star = prop.check_k_star(remaining100, eta=0.25, epsilon=0.99)
     assert k_star.holds and k_star.details["k_star"] == 6 and k_star.details["consistent"]

@@ -39,7 +39,8 @@ def register(subparsers) -> None:
     parser.add_argument("--n-max", type=int, default=200, help="largest number of remaining UAVs (default 200)")
     parser.add_argument("--episodes", type=int, default=None, help="U0, meta episodes per n (default: the preset's)")
     parser.add_argument("--out", required=True, help="store directory (created, or resumed when it exists)")
-    parser.add_argument("--preset", default="paper", choices=["paper", "reference-code"])
+    parser.add_argument("--preset", default="fair", choices=["fair", "paper", "reference-code"],
+                        help="GCN settings (default: fair, the toolkit's default CR-MGC)")
     parser.add_argument("--width", type=int, default=None, help="hidden width (default: the preset's)")
     parser.add_argument("--layers", type=int, default=None, help="number of layers Q (default 8)")
     parser.add_argument("--seed", type=int, default=0)

@@ -39,7 +39,7 @@ from usnet_opt._validation import check_int
 from usnet_opt.errors import DestructionNotFoundError, InvalidParameterError, parameter_message
 from usnet_opt.gcn.loss import restoration_loss
 from usnet_opt.gcn.model import build_model
-from usnet_opt.gcn.online import prepare_propagation, train_online
+from usnet_opt.gcn.online import make_optimizer, prepare_propagation, train_online
 from usnet_opt.gcn.presets import GCNSettings, gcn_settings
 from usnet_opt.gcn.store import MetaStore
 from usnet_opt.graph import is_connected
@@ -119,7 +119,9 @@ def _loss(params, model, x, matrix, settings, link_model):
 
 def _instance(n, rng, settings, link_model):
     positions = random_disconnected_topology(n, rng, box=tuple(settings.box), link_model=link_model)
-    matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon, link_model=link_model)
+    matrix, _ = prepare_propagation(
+        positions, eta=settings.eta, epsilon=settings.epsilon, eta_reading=settings.eta_reading, link_model=link_model
+    )
     return torch.from_numpy(positions).to(torch.float32), matrix
 
 
@@ -127,7 +129,7 @@ def meta_train(
     n: int | Sequence[int],
     *,
     settings: GCNSettings | None = None,
-    preset: str = "paper",
+    preset: str = "fair",
     seed: int = 0,
     episodes: int | None = None,
     initial_state: Mapping[str, torch.Tensor] | None = None,
@@ -224,7 +226,7 @@ def pretrain(
     n: int | Sequence[int],
     *,
     settings: GCNSettings | None = None,
-    preset: str = "paper",
+    preset: str = "fair",
     seed: int = 0,
     episodes: int | None = None,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
@@ -241,11 +243,7 @@ def pretrain(
     rng = np.random.default_rng([int(seed), *sorted(set(ns))[:1], len(ns)])
     model = build_model(settings, seed=seed)
     model.train()
-    optimizer = (
-        torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
-        if settings.optimizer == "adam"
-        else torch.optim.SGD(model.parameters(), lr=settings.learning_rate)
-    )
+    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
     result = MetaTrainingResult(state={})
     for _ in range(episodes):
         n_u = ns[0] if len(ns) == 1 else int(rng.choice(ns))
@@ -275,7 +273,7 @@ def meta_train_range(
     n_min: int = 2,
     n_max: int = 200,
     settings: GCNSettings | None = None,
-    preset: str = "paper",
+    preset: str = "fair",
     seed: int = 0,
     episodes: int | None = None,
     mode: str = "per-n",
@@ -361,7 +359,7 @@ def online_curves(
     meta_state: Mapping[str, torch.Tensor] | None,
     pretrained_state: Mapping[str, torch.Tensor] | None,
     settings: GCNSettings | None = None,
-    preset: str = "paper",
+    preset: str = "fair",
     seed: int = 0,
     episodes: int | None = None,
     link_model: LinkModel = DEFAULT_LINK_MODEL,

@@ -32,10 +32,10 @@ from usnet_opt.gcn.layers import gco_propagation, kipf_welling_propagation
 from usnet_opt.gcn.loss import restoration_loss
 from usnet_opt.gcn.model import GCN, build_model
 from usnet_opt.gcn.presets import GCNSettings, gcn_settings
-from usnet_opt.graph import VirtualGraph, virtual_graph
+from usnet_opt.graph import DEFAULT_ETA_READING, VirtualGraph, virtual_graph
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
-__all__ = ["OnlineResult", "prepare_propagation", "train_online"]
+__all__ = ["OnlineResult", "make_optimizer", "prepare_propagation", "train_online"]
 
 Propagation = Literal["gco", "kipf-welling"]
 
@@ -111,17 +111,20 @@ def prepare_propagation(
     kind: Propagation = "gco",
     eta: float = 0.3,
     epsilon: float = 1.0,
+    eta_reading: str = DEFAULT_ETA_READING,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     dtype: torch.dtype = torch.float32,
 ) -> tuple[torch.Tensor, VirtualGraph | None]:
     """The propagation matrix of one instance: I - H L_v of the VRG, or Kipf-Welling's.
+
+    ``eta_reading`` is the reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
 
     Returns
     -------
     (tensor (n, n), VirtualGraph or None)
     """
     if kind == "gco":
-        graph = virtual_graph(positions, eta)
+        graph = virtual_graph(positions, eta, eta_reading=eta_reading)  # type: ignore[arg-type]
         return gco_propagation(graph, epsilon, dtype=dtype), graph
     if kind == "kipf-welling":
         return kipf_welling_propagation(positions, link_model=link_model, dtype=dtype), None
@@ -130,17 +133,25 @@ def prepare_propagation(
     )
 
 
-def _optimizer(model: GCN, settings: GCNSettings, learning_rate: float) -> torch.optim.Optimizer:
+def make_optimizer(parameters, settings: GCNSettings, learning_rate: float) -> torch.optim.Optimizer:
+    """The on-line optimiser of ``settings`` (Adam or plain gradient steps) at ``learning_rate``.
+
+    Adam uses torch's fused CPU kernel when every parameter is a float32 CPU tensor: the same
+    update as the default loop over tensors, in about a third of its time on the GCN's 16 small
+    tensors (measured: 0.28 ms against 0.97 ms per step at width 128).
+    """
+    parameters = list(parameters)
     if settings.optimizer == "adam":
-        return torch.optim.Adam(model.parameters(), lr=learning_rate)
-    return torch.optim.SGD(model.parameters(), lr=learning_rate)
+        fused = all(p.device.type == "cpu" and p.dtype == torch.float32 for p in parameters)
+        return torch.optim.Adam(parameters, lr=learning_rate, fused=fused or None)
+    return torch.optim.SGD(parameters, lr=learning_rate)
 
 
 def train_online(
     positions: np.ndarray,
     *,
     settings: GCNSettings | None = None,
-    preset: str = "paper",
+    preset: str = "fair",
     initial_state: Mapping[str, torch.Tensor] | None = None,
     model: GCN | None = None,
     optimizer: torch.optim.Optimizer | None = None,
@@ -189,7 +200,8 @@ def train_online(
 
     tick = time.perf_counter()
     matrix, graph = prepare_propagation(
-        positions, kind=propagation, eta=settings.eta, epsilon=settings.epsilon, link_model=link_model
+        positions, kind=propagation, eta=settings.eta, epsilon=settings.epsilon, eta_reading=settings.eta_reading,
+        link_model=link_model,
     )
     graph_time = time.perf_counter() - tick
     if model is None:
@@ -199,7 +211,7 @@ def train_online(
     elif seed is not None:
         model.generator.manual_seed(int(seed))
     if optimizer is None:
-        optimizer = _optimizer(model, settings, rate)
+        optimizer = make_optimizer(model.parameters(), settings, rate)
     x = torch.from_numpy(positions).to(torch.float32)
 
     loss_kwargs = dict(
@@ -209,6 +221,7 @@ def train_online(
     best: tuple[float, int, np.ndarray, int, float] | None = None
     bad_steps = 0
     stopped_early = False
+    patience = settings.patience
     updates = 0
     network_time = 0.0
 
@@ -237,6 +250,9 @@ def train_online(
         else:
             terms = evaluate(out, episode)
         if episode == episodes:
+            break
+        if patience is not None and best is not None and episode - best[1] >= patience:
+            stopped_early = True
             break
         if settings.early_stop and episode >= settings.warmup_steps and terms.faithful > settings.tau:
             bad_steps += 1

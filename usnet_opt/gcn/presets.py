@@ -1,28 +1,47 @@
-"""GCN settings of CR-MGC: the paper's choices (default) and the authors' code (``reference-code``).
+"""GCN settings of CR-MGC: the fair default, the paper's printed settings and the authors' code.
 
-Where the paper (Sec. III-B, Algorithm 2) and the published code differ, ``paper`` follows the
-paper and ``reference-code`` follows the code (``reference-implementation.md``):
+Three presets (``gcn_settings(name)``; ``CRMGC(preset=name)``):
 
-=====================  ===============================  =========================================
-setting                paper                            reference-code
-=====================  ===============================  =========================================
-eta, epsilon           0.3, 1.0 (Sec. V-A/B)            0.75, 0.99
-layers Q               8                                8
-width                  ``DEFAULT_WIDTH`` (measured)      500
-on-line episodes M     50                               up to 1000, early stop, lr drop to 1e-5
-meta episodes U0       400                              500
-meta update            eqs. (support_set_update),       Adam step on support, Adam step on query,
-                       (query_set_update): two plain    meta += change of the query step
-                       first-order gradient steps       (first-order), lr 1e-3/1e-4/1e-5
-=====================  ===============================  =========================================
+=====================  ======================  ======================  ===============================
+setting                ``fair`` (the default)  ``paper``               ``reference-code``
+=====================  ======================  ======================  ===============================
+eta, epsilon           0.3, 1.0                0.3, 1.0 (Sec. V-B)     0.25, 0.99 (d_v = d_min +
+                                                                       0.25 (d_max - d_min))
+reading of eq. d_range swapped                 swapped                 swapped (the code's formula)
+layers Q, width        8, 128                  8, 128                  8, 500
+on-line optimiser      Adam, 1e-3              Adam, 1e-3              Adam, 1e-4; 1e-5 once the loss
+                                                                       exceeds tau after step 50
+on-line episodes M     200                     50 (Sec. V-C)           up to 1000; stops after 5
+                                                                       steps above tau past step 50
+meta episodes U0       400                     400                     500
+meta update            as ``paper``            eqs. (support_set_      Adam step on support, Adam step
+                                               update), (query_set_    on query, meta += change of the
+                                               update): first-order    query step, lr 1e-3/1e-4/1e-5
+=====================  ======================  ======================  ===============================
 
-Settings the paper leaves open (the on-line optimiser and its step size, the weight
-initialisation, the output map) take the code's values in both presets: Adam at 1e-4, weights and
-biases uniform in +-1/sqrt(fan_out), output 0.5 box (tanh + 1). The paper's alpha_meta is not
-given; the ``gradient`` update uses 1e-4.
+Why ``fair`` is the default. The paper's text and figures fix eta*, epsilon*, Q and M; it leaves
+open the optimiser and its step, the width, the initialisation and the output map. Two of its
+printed settings, read literally, make CR-MGC degenerate or idle, and a verdict on the paper must
+not rest on them:
 
-Measured caveat: at eta = 0.3 the VRG is nearly complete and every layer nearly averages the
-node features, so the GCN maps all UAVs to one point (see :mod:`usnet_opt.methods.crmgc`).
+* eq. (d_range) as printed, d_v = eta d_min + (1 - eta) d_max with eta* = 0.3, makes the VRG nearly
+  complete, every layer then averages the node features and the GCN sends every UAV to one point
+  (J_s around 600 m). Sec. V-B's trends (k* drops as eta grows) hold only for the swapped reading
+  d_v = (1 - eta) d_min + eta d_max, under which the authors' code is eta = 0.25, next to 0.3
+  (claims ledger ``eta-reading``). All presets use the swapped reading; ``eta_reading="printed"``
+  keeps the literal one as an option.
+* eq. (update_rule) is a plain gradient step at alpha_meta = 0.01 (Table II); on raw metre inputs
+  it never improved the initial output (6 of 6 seeded cases, 200 episodes; at 1e-3 neither, at
+  1e-4 by 3-7%), while Adam at 1e-3 more than halved it.
+  Adam at 1e-4 (the code's) needs about 1000 episodes; at 1e-3 it reaches the same quality in
+  about 200 (``benchmarks/bench_crmgc.py --section presets``), and 3e-3 is unstable.
+
+``fair`` keeps every setting the paper states except M: with the paper's M = 50 the network has
+not converged from a random start (the meta initialisation is what the paper relies on, see
+:mod:`usnet_opt.gcn.meta`), so ``fair`` trains 200 episodes. ``paper`` keeps M = 50.
+
+Settings neither source fixes take the code's values in every preset: weights and biases uniform in
++-1/sqrt(fan_out), output 0.5 box (tanh + 1), dropout 0, tau = 1000.
 """
 
 from __future__ import annotations
@@ -32,16 +51,14 @@ from typing import Any, Literal
 
 from usnet_opt._validation import check_in_range, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.params import DEFAULT_ETA_READING, check_eta_reading
 
 __all__ = ["DEFAULT_WIDTH", "REFERENCE_WIDTH", "GCNSettings", "GCN_PRESETS", "gcn_settings"]
 
 #: Width of the hidden layers in the authors' code.
 REFERENCE_WIDTH = 500
-#: The ``paper`` preset's width, chosen from ``benchmarks/bench_crmgc.py --section widths``
-#: (30 seeded one-off UEDs, M = 50, random init, one thread): widths 64 / 128 / 256 / 500 gave the
-#: same mean J_s (622.0 / 622.4 / 623.5 / 626.9 m; width 32: 660.3 m) at median CPU times
-#: 0.108 / 0.158 / 0.296 / 0.865 s per plan. 128 keeps some capacity for meta-learning at
-#: about a fifth of the reference width's cost.
+#: The width of the ``fair`` and ``paper`` presets (``benchmarks/bench_crmgc.py --section widths``
+#: measures the trade-off; the paper does not give one).
 DEFAULT_WIDTH = 128
 
 Output = Literal["box", "displacement"]
@@ -58,6 +75,8 @@ class GCNSettings:
         Preset the settings came from.
     eta, epsilon : float
         VRG weight (eq. d_range) and step factor H = epsilon / ||A_v||_inf.
+    eta_reading : {"printed", "swapped"}
+        Reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
     width, layers : int
         Hidden width and number Q of graph-convolution layers.
     bias : bool
@@ -82,6 +101,8 @@ class GCNSettings:
         rate to ``lr_drop_to``; more than ``max_bad_steps`` such steps stop training.
     lr_drop_to : float or None
     warmup_steps, max_bad_steps : int
+    patience : int or None
+        Stop once the best faithful loss has not improved for this many episodes (None: never).
     meta_episodes : int
         U0, support/query pairs per n.
     meta_update : {"gradient", "adam-delta"}
@@ -96,9 +117,10 @@ class GCNSettings:
     surrogate_weight : float
     """
 
-    name: str = "paper"
+    name: str = "fair"
     eta: float = 0.3
     epsilon: float = 1.0
+    eta_reading: str = DEFAULT_ETA_READING
     width: int = DEFAULT_WIDTH
     layers: int = 8
     bias: bool = True
@@ -108,12 +130,13 @@ class GCNSettings:
     displacement_scale: float = 500.0
     tau: float = 1000.0
     optimizer: Literal["adam", "sgd"] = "adam"
-    learning_rate: float = 1e-4
-    episodes: int = 50
+    learning_rate: float = 1e-3
+    episodes: int = 200
     early_stop: bool = False
     lr_drop_to: float | None = None
     warmup_steps: int = 50
     max_bad_steps: int = 4
+    patience: int | None = None
     meta_episodes: int = 400
     meta_update: Literal["gradient", "adam-delta"] = "gradient"
     meta_learning_rate: float = 1e-4
@@ -124,6 +147,7 @@ class GCNSettings:
     def __post_init__(self) -> None:
         owner = "GCNSettings"
         check_in_range(self.eta, "eta", owner, 0.0, 1.0)
+        check_eta_reading(self.eta_reading, owner)
         check_positive(self.epsilon, "epsilon", owner)
         check_int(self.width, "width", owner, minimum=1)
         check_int(self.layers, "layers", owner, minimum=1)
@@ -132,6 +156,8 @@ class GCNSettings:
         check_positive(self.tau, "tau", owner, allow_zero=True)
         check_positive(self.learning_rate, "learning_rate", owner)
         check_int(self.episodes, "episodes", owner, minimum=0)
+        if self.patience is not None:
+            check_int(self.patience, "patience", owner, minimum=1)
         check_int(self.meta_episodes, "meta_episodes", owner, minimum=1)
         check_positive(self.meta_learning_rate, "meta_learning_rate", owner)
         check_positive(self.surrogate_weight, "surrogate_weight", owner, allow_zero=True)
@@ -173,12 +199,14 @@ class GCNSettings:
 
 
 GCN_PRESETS: dict[str, GCNSettings] = {
-    "paper": GCNSettings(),
+    "fair": GCNSettings(),
+    "paper": GCNSettings(name="paper", episodes=50),
     "reference-code": GCNSettings(
         name="reference-code",
-        eta=0.75,
+        eta=0.25,
         epsilon=0.99,
         width=REFERENCE_WIDTH,
+        learning_rate=1e-4,
         episodes=1000,
         early_stop=True,
         lr_drop_to=1e-5,
@@ -188,8 +216,8 @@ GCN_PRESETS: dict[str, GCNSettings] = {
 }
 
 
-def gcn_settings(preset: str = "paper", **overrides: Any) -> GCNSettings:
-    """Settings of ``preset`` ("paper" or "reference-code") with keyword ``overrides``.
+def gcn_settings(preset: str = "fair", **overrides: Any) -> GCNSettings:
+    """Settings of ``preset`` ("fair", "paper" or "reference-code") with keyword ``overrides``.
 
     Overrides whose value is None are ignored, so callers can pass optional options through.
 
@@ -199,6 +227,8 @@ def gcn_settings(preset: str = "paper", **overrides: Any) -> GCNSettings:
     500
     >>> gcn_settings("paper", episodes=10).episodes
     10
+    >>> gcn_settings().name, gcn_settings().episodes
+    ('fair', 200)
     """
     try:
         base = GCN_PRESETS[preset]

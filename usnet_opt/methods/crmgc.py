@@ -44,7 +44,7 @@ class CRMGC(Planner):
 
     Parameters
     ----------
-    preset : {"paper", "reference-code"}
+    preset : {"fair", "paper", "reference-code"}
         GCN settings (:mod:`usnet_opt.gcn.presets`): eta, epsilon, width, M, early stop, ...
     width, layers, episodes : int, optional
         Override the preset's hidden width, Q and M.
@@ -67,7 +67,7 @@ class CRMGC(Planner):
     --------
     >>> planner = CRMGC(width=8, layers=2, episodes=3)
     >>> planner.describe()["preset"]
-    'paper'
+    'fair'
     """
 
     name: ClassVar[str] = "crmgc"
@@ -77,7 +77,7 @@ class CRMGC(Planner):
     def __init__(
         self,
         *,
-        preset: str = "paper",
+        preset: str = "fair",
         width: int | None = None,
         layers: int | None = None,
         episodes: int | None = None,
@@ -166,7 +166,8 @@ class CRMGC(Planner):
         targets = result.targets
         if not result.connected and self.fallback == "gco":
             gco = iterate_to_connected(
-                positions, eta=self.settings.eta, epsilon=self.settings.epsilon, link_model=link_model,
+                positions, eta=self.settings.eta, epsilon=self.settings.epsilon,
+                eta_reading=self.settings.eta_reading, link_model=link_model,  # type: ignore[arg-type]
                 graph=result.graph,
             )
             info["k_star"] = gco.k_star

@@ -6,8 +6,9 @@ I - H L_v of the virtual graph; the matrix is block-diagonal when the swarm is s
 do not see each other. Always randomly initialised (no meta-learning).
 
 Defaults per preset: ``reference-code`` follows the published comparison (Adam 1e-5, a fixed
-1000 steps, no early stop); ``paper`` uses CR-MGC's paper loop (M = 50, Adam 1e-4), the paper
-giving no settings for this baseline. ``persistent=True`` keeps training the same network (and
+1000 steps, no early stop); ``fair`` (the default) and ``paper`` use CR-MGC's loop of the same
+preset (:mod:`usnet_opt.gcn.presets`), the paper giving no settings for this baseline, so that
+both networks are trained on an equal footing. ``persistent=True`` keeps training the same network (and
 its optimiser) across replans, as the published general-UED runs do.
 """
 
@@ -23,6 +24,7 @@ from usnet_opt.methods.crmgc import CRMGC
 __all__ = ["GCN2017"]
 
 _PRESET_DEFAULTS = {
+    "fair": {},
     "paper": {},
     "reference-code": {"learning_rate": 1e-5, "episodes": 1000, "early_stop": False, "lr_drop_to": None},
 }
@@ -33,7 +35,7 @@ class GCN2017(CRMGC):
 
     Parameters
     ----------
-    preset : {"paper", "reference-code"}
+    preset : {"fair", "paper", "reference-code"}
     persistent : bool
         Keep one network and optimiser across :meth:`plan` calls (call :meth:`reset` to forget).
     fallback : {None, "gco"}
@@ -46,7 +48,7 @@ class GCN2017(CRMGC):
     name: ClassVar[str] = "gcn2017"
     propagation: ClassVar[str] = "kipf-welling"
 
-    def __init__(self, *, preset: str = "paper", persistent: bool = False, fallback: str | None = None, **options: Any):
+    def __init__(self, *, preset: str = "fair", persistent: bool = False, fallback: str | None = None, **options: Any):
         if "meta_store" in options:
             from usnet_opt.errors import InvalidParameterError
 

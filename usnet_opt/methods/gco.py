@@ -24,8 +24,11 @@ class GCOPlanner(Planner):
     Parameters
     ----------
     preset : {"paper", "reference-code"}
-        Supplies eta, epsilon and the iteration bound unless given explicitly.
+        Supplies eta, epsilon, the reading of eq. (d_range) and the iteration bound unless given
+        explicitly.
     eta, epsilon, max_iterations : optional overrides.
+    eta_reading : {"printed", "swapped"}, optional
+        Override of the reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
     """
 
     name = "gco"
@@ -37,6 +40,7 @@ class GCOPlanner(Planner):
         eta: float | None = None,
         epsilon: float | None = None,
         max_iterations: int | None = None,
+        eta_reading: str | None = None,
     ) -> None:
         base = get_preset(preset).gco
         self.preset = preset
@@ -44,6 +48,7 @@ class GCOPlanner(Planner):
             eta=base.eta if eta is None else eta,
             epsilon=base.epsilon if epsilon is None else epsilon,
             max_iterations=base.max_iterations if max_iterations is None else max_iterations,
+            eta_reading=base.eta_reading if eta_reading is None else eta_reading,
         )
 
     def describe(self) -> dict[str, Any]:
@@ -53,6 +58,7 @@ class GCOPlanner(Planner):
             "preset": self.preset,
             "eta": self.parameters.eta,
             "epsilon": self.parameters.epsilon,
+            "eta_reading": self.parameters.eta_reading,
         }
 
     def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> tuple[np.ndarray, dict]:
@@ -62,6 +68,7 @@ class GCOPlanner(Planner):
             positions,
             eta=self.parameters.eta,
             epsilon=self.parameters.epsilon,
+            eta_reading=self.parameters.eta_reading,  # type: ignore[arg-type]
             link_model=link_model,
             max_iterations=self.parameters.max_iterations,
         )

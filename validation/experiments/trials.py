@@ -89,7 +89,7 @@ def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
     from usnet_opt.gcn.meta import meta_train
     from usnet_opt.gcn.presets import gcn_settings
 
-    settings = gcn_settings(parameters.get("preset", "paper"), **parameters.get("gcn", {}))
+    settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
     result = meta_train(int(parameters["n"]), settings=settings, seed=seed, episodes=int(parameters["episodes"]))
     return {
         "n": int(parameters["n"]),
@@ -108,7 +108,7 @@ def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
     from usnet_opt.gcn.meta import meta_train, online_curves, pretrain
     from usnet_opt.gcn.presets import gcn_settings
 
-    settings = gcn_settings(parameters.get("preset", "paper"), **parameters.get("gcn", {}))
+    settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
     _, _, remaining = _remaining_after_one_off(parameters, seed)
     n = remaining.shape[0]
     meta = meta_train(n, settings=settings, seed=seed, episodes=int(parameters["meta_episodes"]))

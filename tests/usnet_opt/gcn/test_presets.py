@@ -2,16 +2,27 @@ import pytest
 
 from usnet_opt.errors import InvalidParameterError
 from usnet_opt.gcn.presets import DEFAULT_WIDTH, GCN_PRESETS, REFERENCE_WIDTH, gcn_settings
+from usnet_opt.graph import virtual_distance
 
 
 def test_paper_and_reference_differ_where_documented():
     paper, ref = GCN_PRESETS["paper"], GCN_PRESETS["reference-code"]
     assert (paper.eta, paper.epsilon, paper.episodes, paper.meta_episodes) == (0.3, 1.0, 50, 400)
-    assert (ref.eta, ref.epsilon, ref.episodes, ref.meta_episodes) == (0.75, 0.99, 1000, 500)
+    assert (ref.eta, ref.epsilon, ref.episodes, ref.meta_episodes) == (0.25, 0.99, 1000, 500)
+    assert paper.eta_reading == ref.eta_reading == "swapped"
+    # The authors' code computes d_v = d_min + 0.25 (d_max - d_min).
+    assert virtual_distance(100.0, 900.0, ref.eta, eta_reading=ref.eta_reading) == pytest.approx(100.0 + 0.25 * 800.0)
+    assert (paper.learning_rate, ref.learning_rate) == (1e-3, 1e-4)
     assert ref.width == REFERENCE_WIDTH == 500 and paper.width == DEFAULT_WIDTH
     assert ref.early_stop and not paper.early_stop
     assert paper.meta_update == "gradient" and ref.meta_update == "adam-delta"
     assert paper.layers == ref.layers == 8 and paper.tau == ref.tau == 1000
+
+
+def test_fair_default_keeps_the_papers_settings_but_m():
+    fair, paper = gcn_settings(), GCN_PRESETS["paper"]
+    assert fair.name == "fair" and fair.episodes == 200
+    assert fair.with_changes(name="paper", episodes=50) == paper
 
 
 def test_overrides_and_errors():
@@ -21,6 +32,10 @@ def test_overrides_and_errors():
         gcn_settings("nope")
     with pytest.raises(InvalidParameterError, match="eta"):
         gcn_settings(eta=1.5)
+    with pytest.raises(InvalidParameterError, match="eta_reading"):
+        gcn_settings(eta_reading="sideways")
+    with pytest.raises(InvalidParameterError, match="patience"):
+        gcn_settings(patience=0)
     with pytest.raises(InvalidParameterError, match="output"):
         gcn_settings(output="sphere")
     with pytest.raises(InvalidParameterError, match="option"):

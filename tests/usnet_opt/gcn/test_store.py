@@ -28,7 +28,7 @@ def test_roundtrip(store):
     assert store.has(7) and not store.has(8)
     assert store.load(8, settings=S) is None
     manifest = json.loads((store.directory / "manifest.json").read_text())
-    assert manifest["width"] == 6 and manifest["layers"] == 3 and manifest["preset"] == "paper"
+    assert manifest["width"] == 6 and manifest["layers"] == 3 and manifest["preset"] == "fair"
     assert manifest["seed"] == 0 and manifest["version"] == 1
     assert len(manifest["entries"]["n007"]["sha256"]) == 64
     # No pickles: the tensor file is safetensors (8-byte header length, then JSON).

@@ -29,7 +29,7 @@ def remaining():
 def test_registry_builds_crmgc_with_options():
     planner = get_method("crmgc", preset="reference-code", width=12, episodes=3, seed=1)
     assert isinstance(planner, CRMGC) and planner.name == "crmgc"
-    assert planner.settings.width == 12 and planner.settings.episodes == 3 and planner.settings.eta == 0.75
+    assert planner.settings.width == 12 and planner.settings.episodes == 3 and planner.settings.eta == 0.25
     with pytest.raises(InvalidParameterError):
         CRMGC(fallback="cen")
 

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from usnet_opt.errors import InvalidParameterError
+from usnet_opt.methods.crmgc import CRMGC
 from usnet_opt.methods.gcn2017 import GCN2017
 from usnet_opt.methods.registry import get_method
 from usnet_opt.sim.ued import destroy_breaking
@@ -25,8 +26,9 @@ def remaining():
 def test_preset_defaults():
     ref = GCN2017(preset="reference-code")
     assert ref.settings.learning_rate == 1e-5 and ref.settings.episodes == 1000 and not ref.settings.early_stop
-    paper = GCN2017()
-    assert paper.settings.episodes == 50 and paper.fallback is None
+    default = GCN2017()
+    assert default.settings == CRMGC().settings and default.fallback is None
+    assert GCN2017(preset="paper").settings.episodes == 50
     assert GCN2017(preset="reference-code", episodes=7).settings.episodes == 7
     with pytest.raises(InvalidParameterError):
         GCN2017(meta_store="x")

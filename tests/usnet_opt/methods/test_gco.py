@@ -23,7 +23,9 @@ def test_gco_plan_is_x_k_star_and_connected(swarm200):
 
 def test_reference_code_preset_uses_its_eta_and_epsilon():
     planner = GCOPlanner(preset="reference-code")
-    assert planner.parameters.eta == 0.75 and planner.parameters.epsilon == 0.99
+    assert planner.parameters.eta == 0.25 and planner.parameters.epsilon == 0.99
+    assert planner.describe()["eta_reading"] == "swapped"
+    assert GCOPlanner(eta_reading="printed").parameters.eta_reading == "printed"
 
 
 def test_non_converging_gco_is_never_reported_connected():
