@@ -1,6 +1,15 @@
-"""Benchmarks of CR-MGC (issue 3). Prints medians; quote the printed output, do not time tests.
+"""Benchmarks of CR-MGC (issues 3 and 16). Prints medians; quote the printed output, do not time tests.
 
-Sections (``--section``, repeatable; default: online):
+Sections (``--section``, repeatable; default: presets):
+
+presets     every GCN preset (fair default, paper, reference-code, and with the shipped meta
+            initialisation when it exists) on the same seeded cases: mean J_s on 30 one-off UEDs
+            (10..190 destroyed) against the reference-code preset, the share of degenerate plans,
+            and the median and worst time per plan at n = 190, 110 and 50.
+profile     where one on-line episode's time goes (VRG once; forward, backward, optimiser step and
+            cluster count per episode) for a preset at n = 190.
+threads     one plan alone, then two plans at once in two processes: the slowdown, under the
+            default thread policy and with two torch threads forced.
 
 online      on-line CR-MGC at n = 200 remaining UAVs, width 500, M = 50: wall time, time per episode
             and its split (graph work versus network), median of ``--repeats`` runs.
@@ -17,7 +26,7 @@ sharing     per-n versus shared versus bucketed meta initialisation: on-line los
 
 Example::
 
-    .venv/bin/python benchmarks/bench_crmgc.py --section online --section widths --json results.json
+    .venv/bin/python benchmarks/bench_crmgc.py --section presets --section threads --json results.json
 """
 
 from __future__ import annotations
@@ -323,14 +332,180 @@ def section_options(args) -> dict:
     return out
 
 
-SECTIONS = {"options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
+
+# Presets compared by ``--section presets``: label -> CRMGC options. The reference is first.
+PRESETS = {
+    "reference-code": {"preset": "reference-code"},
+    "fair (default)": {},
+    "paper": {"preset": "paper"},
+}
+SHIPPED_PRESETS = {
+    "fair + shipped meta": {"meta_store": "shipped"},
+    "paper + shipped meta": {"preset": "paper", "meta_store": "shipped"},
+}
+
+
+def _shipped_available() -> bool:
+    from usnet_opt.errors import UsnetError
+    from usnet_opt.methods.crmgc import CRMGC
+
+    try:
+        CRMGC(meta_store="shipped").initial_state(50)
+    except (UsnetError, OSError, TypeError, ValueError):
+        return False
+    return True
+
+
+def _timing_cases(count: int) -> dict[int, list]:
+    """``count`` seeded one-off UEDs per n in (190, 110, 50) remaining UAVs (10, 90, 150 destroyed)."""
+    from usnet_opt.hyperparameters import one_off_instances
+
+    return {n: one_off_instances([200 - n], count, seed=500) for n in (190, 110, 50)}
+
+
+def _degenerate(plan) -> bool:
+    """All targets within 10 m of their centroid: the collapse of the printed eta reading."""
+    centre = plan.targets.mean(axis=0)
+    return bool(np.linalg.norm(plan.targets - centre, axis=1).max() < 10.0)
+
+
+def section_presets(args) -> dict:
+    from usnet_opt.methods.crmgc import CRMGC
+
+    presets = dict(PRESETS)
+    if _shipped_available():
+        presets.update(SHIPPED_PRESETS)
+    else:
+        print("[presets] no shipped meta initialisation in this checkout: its rows are left out")
+    instances = _instances(args.instances)
+    timing = _timing_cases(args.timing_cases)
+    out: dict = {"instances": len(instances), "timing_cases_per_n": args.timing_cases, "repeats": args.repeats}
+    for label, options in presets.items():
+        planner = CRMGC(**options)
+        planner.plan(instances[0].positions, seed=0)  # warm-up: first-call allocations, store loading
+        js, degenerate, fallback, connected = [], [], [], []
+        for i, inst in enumerate(instances):
+            plan = planner.plan(inst.positions, seed=i)
+            js.append(plan.max_displacement)
+            degenerate.append(_degenerate(plan))
+            fallback.append(bool(plan.info.get("fallback_used")))
+            connected.append(plan.connected)
+        times: dict[int, dict] = {}
+        for n, cases in timing.items():
+            per_case = []
+            for r, inst in enumerate(cases):
+                runs = [planner.plan(inst.positions, seed=r).wall_time_s for _ in range(args.repeats)]
+                per_case.append(statistics.median(runs))
+            times[n] = {"median_s": statistics.median(per_case), "worst_s": max(per_case), "per_case_s": per_case}
+        out[label] = {"options": options, "mean_J_s_m": float(np.mean(js)), "J_s_m": [float(v) for v in js],
+                      "degenerate": int(sum(degenerate)), "fallback": int(sum(fallback)),
+                      "connected": int(sum(connected)), "time_per_plan": times}
+    reference = out["reference-code"]["mean_J_s_m"]
+    print(f"[presets] {len(instances)} seeded one-off UEDs (10..190 destroyed) for J_s; {args.timing_cases} cases x "
+          f"{args.repeats} repeats (median per case) at each n for time; torch threads: CR-MGC's policy")
+    print(f"[presets] {'preset':22s} {'mean J_s':>9s} {'vs ref':>7s} {'degen.':>6s} {'fallb.':>6s} "
+          + " ".join(f"{'n=' + str(n) + ' med/worst':>18s}" for n in timing))
+    for label in presets:
+        r = out[label]
+        cells = " ".join(f"{r['time_per_plan'][n]['median_s']:8.2f} /{r['time_per_plan'][n]['worst_s']:6.2f} s" for n in timing)
+        print(f"[presets] {label:22s} {r['mean_J_s_m']:7.1f} m {r['mean_J_s_m'] / reference - 1:+7.1%} "
+              f"{r['degenerate']:6d} {r['fallback']:6d} {cells}")
+    return out
+
+
+def section_profile(args) -> dict:
+    """Time of each part of an episode, replaying train_online's loop with timers around each part."""
+    from usnet_opt.gcn.loss import restoration_loss
+    from usnet_opt.gcn.model import build_model
+    from usnet_opt.gcn.online import make_optimizer, prepare_propagation
+    from usnet_opt.gcn.presets import gcn_settings
+
+    settings = gcn_settings(args.profile_preset)
+    positions = _timing_cases(1)[190][0].positions
+    torch.set_num_threads(1)
+    tick = time.perf_counter()
+    matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon, eta_reading=settings.eta_reading)
+    vrg_s = time.perf_counter() - tick
+    model = build_model(settings, seed=0)
+    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
+    x = torch.from_numpy(positions).float()
+    parts = {"forward": [], "loss and cluster count": [], "backward": [], "optimiser step": []}
+    for _ in range(args.profile_episodes):
+        t0 = time.perf_counter()
+        out = model(x, matrix)
+        t1 = time.perf_counter()
+        terms = restoration_loss(out, x, tau=settings.tau)
+        t2 = time.perf_counter()
+        optimizer.zero_grad(set_to_none=True)
+        terms.total.backward()
+        t3 = time.perf_counter()
+        optimizer.step()
+        t4 = time.perf_counter()
+        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+            parts[key].append(value)
+    medians = {key: statistics.median(v) for key, v in parts.items()}
+    total = sum(medians.values())
+    print(f"[profile] preset {settings.name}, n = 190, width {settings.width}, 1 thread: VRG and propagation "
+          f"matrix once {vrg_s * 1e3:.1f} ms; per episode (median of {args.profile_episodes}) {total * 1e3:.2f} ms:")
+    for key, value in medians.items():
+        print(f"[profile]   {key:24s} {value * 1e3:6.2f} ms ({value / total:5.1%})")
+    return {"preset": settings.name, "vrg_s": vrg_s, "per_episode_s": medians, "episodes": args.profile_episodes}
+
+
+def _plan_worker(options, positions, threads, seed, queue):  # runs in a spawned process
+    import torch as _torch
+
+    from usnet_opt.methods.crmgc import CRMGC
+
+    if threads is not None:
+        _torch.set_num_threads(threads)
+    planner = CRMGC(**options)
+    planner.plan(positions, seed=seed)  # warm-up, as in the single run
+    queue.put(planner.plan(positions, seed=seed).wall_time_s)
+
+
+def _timed_in_processes(options, positions, threads, copies: int) -> list[float]:
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    processes = [context.Process(target=_plan_worker, args=(options, positions, threads, 0, queue)) for _ in range(copies)]
+    for process in processes:
+        process.start()
+    times = [queue.get() for _ in processes]
+    for process in processes:
+        process.join()
+    return times
+
+
+def section_threads(args) -> dict:
+    positions = _timing_cases(1)[190][0].positions
+    out = {}
+    policies = {"policy (threads='auto')": ({}, 2), "2 torch threads forced": ({"threads": 2}, 2)}
+    for label, (options, process_threads) in policies.items():
+        alone, pair = [], []
+        for _ in range(args.repeats):
+            alone.extend(_timed_in_processes(options, positions, process_threads, 1))
+            pair.extend(_timed_in_processes(options, positions, process_threads, 2))
+        a, p = statistics.median(alone), statistics.median(pair)
+        out[label] = {"alone_s": alone, "two_at_once_s": pair, "slowdown": p / a}
+        print(f"[threads] fair preset, n = 190, {label:24s}: alone {a:.2f} s, two processes at once {p:.2f} s "
+              f"each (median of {len(pair)}): slowdown {p / a:.2f}x")
+    return out
+
+
+SECTIONS = {"presets": section_presets, "profile": section_profile, "threads": section_threads,
+            "options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
             "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--section", action="append", choices=sorted(SECTIONS))
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=3, help="runs per timed case (their median is kept)")
+    parser.add_argument("--timing-cases", type=int, default=5, help="presets: timed cases per n (190, 110, 50)")
+    parser.add_argument("--profile-preset", default="fair", help="profile: the preset to profile")
+    parser.add_argument("--profile-episodes", type=int, default=200, help="profile: episodes timed")
     parser.add_argument("--instances", type=int, default=30)
     parser.add_argument("--widths", type=int, nargs="+", default=[32, 64, 128, 256, 500])
     parser.add_argument("--meta-widths", type=int, nargs="+", default=[500])
@@ -349,7 +524,7 @@ def main() -> None:
     import os
 
     results = {}
-    for name in args.section or ["online"]:
+    for name in args.section or ["presets"]:
         before = os.getloadavg()[0]
         results[name] = SECTIONS[name](args)
         results[name + ".load_average"] = [before, os.getloadavg()[0]]

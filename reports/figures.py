@@ -11,6 +11,14 @@ what the paper reports (see :data:`FIGURES`). Values a trial stores as None -- a
 heal, a GCO that did not converge -- are never silently dropped: each caption says how they are
 counted.
 
+Methods are keyed by their trial *label* (``label`` in the record or its parameters, else the
+method's name): CR-MGC and CR-MGCM also run under the paper's settings and the authors' code's
+(``crmgc-paper``, ``crmgc-reference-code``, ``crmgcm-published``, ...). :func:`method_label` names
+them ("CR-MGC (paper settings)"); :data:`VARIANT_LABELS`, next to :data:`METHOD_LABELS`, is the
+one mapping of settings to names, and each variant has its own colour and line style. Figures
+9-10 draw one panel per setting; the measures of Figs. 11 and 15-16 state their verdicts per
+setting.
+
 Figures are drawn on :class:`~matplotlib.figure.Figure` objects with the Agg canvas, never
 through :mod:`matplotlib.pyplot`, so rendering a report touches no global state and needs no
 display.
@@ -34,7 +42,11 @@ __all__ = [
     "FigureSpec",
     "FIGURES",
     "METHOD_LABELS",
+    "VARIANT_LABELS",
+    "DEFAULT_SETTING_LABEL",
     "method_label",
+    "split_label",
+    "setting_label",
     "figure_png",
     "figure_6",
     "figure_7",
@@ -81,10 +93,23 @@ METHOD_LABELS = {
     "nlp": "NLP",
 }
 
+#: What the setting suffix of a trial label adds to its method's display name: a label is the
+#: registered method's name (the toolkit's default), or ``NAME-SETTING`` for one of these settings
+#: (``validation.experiments.specs.METHOD_VARIANTS`` gives each label its options).
+VARIANT_LABELS = {
+    "meta": "meta",
+    "paper": "paper settings",
+    "reference-code": "authors' code settings",
+    "published": "authors' code",
+}
+#: Display name of a bare method name's setting, where a text names the setting itself.
+DEFAULT_SETTING_LABEL = "toolkit default"
+
 #: Methods drawn as dashed reference lines in Fig. 11 (ours, not compared in the paper).
 REFERENCE_METHODS = ("gco", "mst-socp")
 
 _ORDER = ("crmgc", "crmgcm-glob", "crmgcm", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp", "misocp", "nlp")
+_SETTING_ORDER = (None, "meta", "paper", "reference-code", "published")
 _COLORS = {
     "crmgc": "#d62728",
     "crmgcm": "#d62728",
@@ -98,42 +123,100 @@ _COLORS = {
     "mst-socp": "#000000",
     "misocp": "#bcbd22",
     "nlp": "#e377c2",
+    # The variants of one method in shades of its colour (magenta for the meta start), so a
+    # legend groups them; their line styles tell them apart in print.
+    "crmgc-meta": "#e7298a",
+    "crmgc-paper": "#7b0d1e",
+    "crmgc-reference-code": "#f08080",
+    "crmgcm-paper": "#7b0d1e",
+    "crmgcm-published": "#f08080",
+    "crmgcm-glob-paper": "#3f007d",
+    "crmgcm-glob-published": "#c5b0d5",
+}
+# Line style and marker per setting; plain dashes stay the reference methods' own.
+_DASH_DOT_DOT = (0, (4, 1.5, 1, 1.5, 1, 1.5))
+_SETTING_LINES = {
+    None: ("-", "o"),
+    "meta": ("-", "s"),
+    "paper": ("-.", "^"),
+    "reference-code": (_DASH_DOT_DOT, "v"),
+    "published": (_DASH_DOT_DOT, "v"),
 }
 
 
-#: Suffix of the trial labels of the published code's CR-MGCM variant (see validation.experiments.specs).
-_PUBLISHED = "-published"
+def split_label(name: str) -> tuple[str, str | None]:
+    """(registered method, setting) of a trial label; the setting is None for a bare name.
+
+    Examples
+    --------
+    >>> split_label("crmgc-reference-code")
+    ('crmgc', 'reference-code')
+    >>> split_label("crmgcm-glob")
+    ('crmgcm-glob', None)
+    """
+    for setting in sorted(VARIANT_LABELS, key=len, reverse=True):
+        base = name[: -len(setting) - 1]
+        if name.endswith("-" + setting) and base in METHOD_LABELS:
+            return base, setting
+    return name, None
+
+
+def setting_label(setting: str | None) -> str:
+    """Display name of a setting (:data:`VARIANT_LABELS`; None is the toolkit's default)."""
+    return DEFAULT_SETTING_LABEL if setting is None else VARIANT_LABELS.get(setting, setting)
 
 
 def method_label(name: str) -> str:
-    """The paper's name of a registered method (the registry name itself when unknown).
+    """The paper's name of a registered method or trial label (the label itself when unknown).
 
-    A label ending in ``-published`` (the published code's variant) reads "NAME (published code)".
+    A label ``NAME-SETTING`` reads "NAME (setting)", e.g. "CR-MGC (paper settings)",
+    "CR-MGCM (authors' code)" (see :data:`VARIANT_LABELS`).
     """
-    if name.endswith(_PUBLISHED) and name[: -len(_PUBLISHED)] in METHOD_LABELS:
-        return f"{METHOD_LABELS[name[: -len(_PUBLISHED)]]} (published code)"
+    base, setting = split_label(name)
+    if setting is not None:
+        return f"{METHOD_LABELS[base]} ({VARIANT_LABELS[setting]})"
     return METHOD_LABELS.get(name, name)
 
 
 def _plot_label(name: str) -> str:
     """Method name for a plot legend (mathtext subscript for CR-MGCM_glob)."""
-    base = name[: -len(_PUBLISHED)] if name.endswith(_PUBLISHED) else name
+    base, setting = split_label(name)
     if base == "crmgcm-glob":
-        return "CR-MGCM$_{glob}$" + (" (published code)" if base != name else "")
+        return "CR-MGCM$_{glob}$" + (f" ({VARIANT_LABELS[setting]})" if setting else "")
     return method_label(name)
 
 
 def _color(name: str, index: int = 0) -> str:
     if name in _COLORS:
         return _COLORS[name]
+    base, _ = split_label(name)
+    if base in _COLORS:
+        return _COLORS[base]
     palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
     return palette[index % len(palette)]
 
 
+def _line(name: str, index: int = 0) -> dict[str, Any]:
+    """Colour, line style and marker of a method's line: dashed without markers for the
+    reference methods, a style per setting otherwise."""
+    if name in REFERENCE_METHODS:
+        return {"color": _color(name, index), "linestyle": "--", "marker": ""}
+    linestyle, marker = _SETTING_LINES.get(split_label(name)[1], ("-", "o"))
+    return {"color": _color(name, index), "linestyle": linestyle, "marker": marker}
+
+
+#: Method names under a box or bar: slanted, anchored at their tick, so long variant names do not overlap.
+_TICKS = {"rotation": 35, "ha": "right", "rotation_mode": "anchor", "fontsize": 7.5}
+
+
 def _method_order(names: Iterable[str]) -> list[str]:
-    names = set(names)
-    known = [name for name in _ORDER if name in names]
-    return known + sorted(names - set(known))
+    """Known methods in the paper's order, each followed by its variants; unknown names last."""
+    def key(name: str) -> tuple:
+        base, setting = split_label(name)
+        rank = _SETTING_ORDER.index(setting) if setting in _SETTING_ORDER else len(_SETTING_ORDER)
+        return (_ORDER.index(base), rank) if base in _ORDER else (len(_ORDER), 0, name)
+
+    return sorted(set(names), key=key)
 
 
 # -- reading records ---------------------------------------------------------------------------
@@ -161,6 +244,14 @@ def _rows(records: Iterable[Mapping[str, Any]] | None, experiment: str) -> list[
         else:  # a bare metrics dict
             out.append(_Row(record, {}, None))
     return out
+
+
+def _label_of(row: _Row) -> str:
+    """The trial label of a record: its ``label`` (metrics, then parameters), else its method."""
+    for source in (row.metrics, row.parameters):
+        if source.get("label") is not None:
+            return str(source["label"])
+    return str(row.metrics.get("method", row.parameters.get("method")))
 
 
 def _number(value: Any) -> float | None:
@@ -404,7 +495,23 @@ def measure_8(records: Iterable[Mapping[str, Any]]) -> str:
     return _gco_sweep_measure(records, "fig8", "epsilon_values", "epsilon")
 
 
-# -- Fig. 9 ------------------------------------------------------------------------------------
+# -- Figs. 9 and 10: per setting ---------------------------------------------------------------
+def _setting_of(row: _Row) -> str | None:
+    """The GCN setting of a Fig. 9 / 10 record: its label's suffix, else its preset's name."""
+    if row.metrics.get("label") is not None or row.parameters.get("label") is not None:
+        return split_label(_label_of(row))[1]
+    preset = row.metrics.get("preset", row.parameters.get("preset"))
+    return preset if preset in VARIANT_LABELS else None
+
+
+def _by_setting(rows: Sequence[_Row]) -> dict[str | None, list[_Row]]:
+    groups: dict[str | None, list[_Row]] = defaultdict(list)
+    for row in rows:
+        groups[_setting_of(row)].append(row)
+    order = {setting: i for i, setting in enumerate(_SETTING_ORDER)}
+    return dict(sorted(groups.items(), key=lambda item: order.get(item[0], len(order))))
+
+
 def _curves(rows: Sequence[_Row], name: str) -> dict[int | None, list[float]]:
     out = {}
     for row in rows:
@@ -422,48 +529,61 @@ def _stack_mean(curves: Iterable[Sequence[float]]) -> np.ndarray:
     return np.nanmean(np.vstack([c[:length] for c in curves]), axis=0)
 
 
+def _update_of(rows: Sequence[_Row]) -> str | None:
+    updates = sorted({str(row.metrics.get("meta_update") or (row.parameters.get("gcn") or {}).get("meta_update"))
+                      for row in rows} - {"None"})
+    return ", ".join(updates) if updates else None
+
+
 def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
-    """Fig. 9: meta-learning loss per episode of the n-th mGCN, support and query sets; the
-    black line is the mean over the mGCNs stored (over the common number of episodes)."""
-    rows = _rows(records, "fig9")
-    if not rows:
+    """Fig. 9: meta-learning loss per episode of the n-th mGCN, support and query sets, one row
+    per setting (the paper's update and the authors' code's); the black line is the mean over
+    the mGCNs stored (over the common number of episodes)."""
+    groups = _by_setting(_rows(records, "fig9"))
+    if not groups:
         return None
-    figure, axes = _new_figure(1, 2, width=8.4, height=3.3)
-    for ax, name, title in zip(axes[0], ("support_loss", "query_loss"), ("support set", "query set")):
-        curves = _curves(rows, name)
-        for index, n in enumerate(_sorted_keys(curves)):
-            ax.plot(np.arange(1, len(curves[n]) + 1), curves[n], color=_color("", index), alpha=0.7, linewidth=1, label=f"n = {n}")
-        mean = _stack_mean(curves.values())
-        if mean.size and len(curves) > 1:
-            ax.plot(np.arange(1, mean.size + 1), mean, color="black", linewidth=2, label="mean over n")
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel("meta episode")
-        ax.set_ylabel("loss")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+    figure, axes = _new_figure(len(groups), 2, width=8.4, height=3.0 * len(groups) + 0.3)
+    for row_axes, (setting, rows) in zip(axes, groups.items()):
+        update = _update_of(rows)
+        for ax, name, title in zip(row_axes, ("support_loss", "query_loss"), ("support set", "query set")):
+            curves = _curves(rows, name)
+            for index, n in enumerate(_sorted_keys(curves)):
+                ax.plot(np.arange(1, len(curves[n]) + 1), curves[n], color=_color("", index), alpha=0.7, linewidth=1, label=f"n = {n}")
+            mean = _stack_mean(curves.values())
+            if mean.size and len(curves) > 1:
+                ax.plot(np.arange(1, mean.size + 1), mean, color="black", linewidth=2, label="mean over n")
+            ax.set_title(f"{setting_label(setting)}" + (f" ({update} update)" if update else "") + f": {title}", fontsize=9)
+            ax.set_xlabel("meta episode")
+            ax.set_ylabel("loss")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
     return figure
 
 
 def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
-    """One line: first and last mean query (and support) loss over the mGCNs."""
-    rows = _rows(records, "fig9")
-    if not rows:
+    """One line per setting: first and last mean query (and support) loss over the mGCNs."""
+    groups = _by_setting(_rows(records, "fig9"))
+    if not groups:
         return "No records."
-    query = _stack_mean(_curves(rows, "query_loss").values())
-    support = _stack_mean(_curves(rows, "support_loss").values())
-    ns = sorted(int(n) for n in _curves(rows, "query_loss") if n is not None)
-    if not query.size:
-        return "Records hold no loss values."
-    change = "drops" if query[-1] < query[0] else "does not drop"
-    return (
-        f"Mean query loss over n = {', '.join(map(str, ns))} {change}: {_fmt(query[0])} at episode 1, "
-        f"{_fmt(query[-1])} at episode {query.size}"
-        + (f"; support loss {_fmt(support[0])} -> {_fmt(support[-1])}" if support.size else "")
-        + "."
-    )
+    parts = []
+    for setting, rows in groups.items():
+        query = _stack_mean(_curves(rows, "query_loss").values())
+        support = _stack_mean(_curves(rows, "support_loss").values())
+        ns = sorted(int(n) for n in _curves(rows, "query_loss") if n is not None)
+        update = _update_of(rows)
+        head = setting_label(setting) + (f" ({update} update)" if update else "")
+        if not query.size:
+            parts.append(f"{head}: records hold no loss values")
+            continue
+        change = "drops" if query[-1] < query[0] else "does not drop"
+        parts.append(
+            f"{head}: mean query loss over n = {', '.join(map(str, ns))} {change}: {_fmt(query[0])} at episode 1, "
+            f"{_fmt(query[-1])} at episode {query.size}"
+            + (f"; support loss {_fmt(support[0])} -> {_fmt(support[-1])}" if support.size else "")
+        )
+    return ". ".join(parts) + "."
 
 
-# -- Fig. 10 -----------------------------------------------------------------------------------
 _INITS = (("meta", "meta parameters"), ("pretrained", "pre-trained parameters"), ("random", "random parameters"))
 
 
@@ -480,56 +600,92 @@ def _online(rows: Sequence[_Row]) -> dict[str, list[list[float]]]:
     return out
 
 
+def _meta_sources(rows: Sequence[_Row]) -> str:
+    sources = sorted({str(row.metrics["meta_source"]) for row in rows if row.metrics.get("meta_source")})
+    return ", ".join(sources) if sources else "meta-trained in the trial"
+
+
 def figure_10(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 10: on-line loss per episode from meta, pre-trained and random parameters (mean over
-    the stored instances, band from the smallest to the largest)."""
-    online = _online(_rows(records, "fig10"))
-    if not online:
+    the stored instances, band from the smallest to the largest), one panel per setting (the
+    paper's, meta parameters from the shipped store; the authors' code's)."""
+    groups = {setting: _online(rows) for setting, rows in _by_setting(_rows(records, "fig10")).items()}
+    groups = {setting: online for setting, online in groups.items() if online}
+    if not groups:
         return None
-    figure, axes = _new_figure(width=6.4, height=3.6)
-    ax = axes[0, 0]
+    figure, axes = _new_figure(1, len(groups), width=6.4 if len(groups) == 1 else 9.6, height=3.6)
     colours = {"meta": "#d62728", "pretrained": "#1f77b4", "random": "#7f7f7f"}
-    for key, label in _INITS:
-        if key not in online:
-            continue
-        length = min(len(c) for c in online[key])
-        stack = np.vstack([c[:length] for c in online[key]])
-        episodes = np.arange(length)
-        ax.plot(episodes, np.nanmean(stack, axis=0), color=colours[key], label=f"{label} ({stack.shape[0]} runs)")
-        if stack.shape[0] > 1:
-            ax.fill_between(episodes, np.nanmin(stack, axis=0), np.nanmax(stack, axis=0), color=colours[key], alpha=0.15)
-    ax.set_xlabel("on-line episode")
-    ax.set_ylabel("loss")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    sources = {setting: _meta_sources(rows) for setting, rows in _by_setting(_rows(records, "fig10")).items()}
+    for ax, (setting, online) in zip(axes[0], groups.items()):
+        for key, label in _INITS:
+            if key not in online:
+                continue
+            length = min(len(c) for c in online[key])
+            stack = np.vstack([c[:length] for c in online[key]])
+            episodes = np.arange(length)
+            ax.plot(episodes, np.nanmean(stack, axis=0), color=colours[key], label=f"{label} ({stack.shape[0]} runs)")
+            if stack.shape[0] > 1:
+                ax.fill_between(episodes, np.nanmin(stack, axis=0), np.nanmax(stack, axis=0), color=colours[key], alpha=0.15)
+        ax.set_title(f"{setting_label(setting)} (meta: {sources[setting]})", fontsize=8)
+        ax.set_xlabel("on-line episode")
+        ax.set_ylabel("loss")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
     return figure
 
 
+def _relative(value: float, other: float, *, tolerance: float = 0.01) -> str:
+    """``"lower by 12%"``, ``"higher by 3%"`` or ``"the same within 1%"`` (value against other)."""
+    if not (math.isfinite(value) and math.isfinite(other)) or other == 0:
+        return "not comparable"
+    change = (value - other) / abs(other)
+    if abs(change) <= tolerance:
+        return f"the same within {100 * tolerance:.0f}%"
+    return f"{'lower' if change < 0 else 'higher'} by {100 * abs(change):.0f}%"
+
+
 def measure_10(records: Iterable[Mapping[str, Any]]) -> str:
-    """One line: start and end of the mean curve of each initialisation, and which ends lowest."""
-    online = _online(_rows(records, "fig10"))
-    if not online:
+    """One line per setting: start and end of the mean curve of each initialisation, which ends
+    lowest, and the meta parameters' effect against the random start, stated whatever it is."""
+    by_setting = _by_setting(_rows(records, "fig10"))
+    parts = []
+    for setting, rows in by_setting.items():
+        online = _online(rows)
+        if not online:
+            continue
+        means = {key: _stack_mean(online[key]) for key, _ in _INITS if key in online}
+        # With an early stop (the authors' code) the curves end at different episodes.
+        lengths = {mean.size for mean in means.values()}
+        curves = ", ".join(f"{key} {_fmt(mean[0])} -> {_fmt(mean[-1])}" + (f" ({mean.size} episodes)" if len(lengths) > 1 else "")
+                           for key, mean in means.items())
+        lowest = min(means, key=lambda k: means[k][-1])
+        start_lowest = min(means, key=lambda k: means[k][0])
+        text = (f"{setting_label(setting)} (meta: {_meta_sources(rows)}): mean on-line loss, first -> last episode: "
+                f"{curves}; lowest start: {start_lowest}; lowest end: {lowest}")
+        if "meta" in means and "random" in means:
+            def versus(a: float, b: float) -> str:
+                return f"{_fmt(a)} versus {_fmt(b)} ({_relative(a, b)})"
+
+            meta, random = means["meta"], means["random"]
+            text += (f"; the meta parameters against the random start: first episode {versus(meta[0], random[0])}, "
+                     f"last episode {versus(meta[-1], random[-1])}, best loss "
+                     f"{versus(float(np.nanmin(meta)), float(np.nanmin(random)))}")
+        elif "random" in means:
+            text += "; no meta curve (no meta parameters for this n)"
+        pretrain = sorted({int(row.metrics["pretrain_episodes"]) for row in rows if row.metrics.get("pretrain_episodes")})
+        if pretrain and "pretrained" in means:
+            text += f"; pre-trained for {', '.join(map(str, pretrain))} episodes in the trial"
+        parts.append(text)
+    if not parts:
         return "No records."
-    parts, ends = [], {}
-    for key, _ in _INITS:
-        if key in online:
-            mean = _stack_mean(online[key])
-            ends[key] = mean[-1]
-            parts.append(f"{key} {_fmt(mean[0])} -> {_fmt(mean[-1])}")
-    lowest = min(ends, key=lambda k: ends[k])
-    start_lowest = min(online, key=lambda k: _stack_mean(online[k])[0])
-    return (
-        "Mean on-line loss, first -> last episode: " + ", ".join(parts)
-        + f"; lowest start: {start_lowest}; lowest end: {lowest}."
-    )
+    return ". ".join(parts) + "."
 
 
 # -- Fig. 11 -----------------------------------------------------------------------------------
 def _fig11_table(rows: Sequence[_Row]) -> dict[str, dict[int | None, list[_Row]]]:
     table: dict[str, dict[int | None, list[_Row]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        method = row.metrics.get("method", row.parameters.get("method"))
-        table[str(method)][_destroyed(row)].append(row)
+        table[_label_of(row)][_destroyed(row)].append(row)
     return table
 
 
@@ -552,8 +708,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         if not counts:
             continue
         reference = method in REFERENCE_METHODS
-        style = {"color": _color(method, index), "linestyle": "--" if reference else "-", "marker": "" if reference else "o",
-                 "markersize": 3, "linewidth": 1.2 if reference else 1.6}
+        style = {**_line(method, index), "markersize": 3, "linewidth": 1.2 if reference else 1.6}
         label = _plot_label(method) + (" (reference)" if reference else "")
         steps = [[_js_steps(row) for row in table[method][k]] for k in counts]
         plotted.extend(v for s in steps for v in s)
@@ -583,7 +738,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     ax_steps.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=10, subs=[1, 2, 5]))
     ax_steps.yaxis.set_major_formatter(ScalarFormatter())
     handles, labels = ax_steps.get_legend_handles_labels()
-    figure.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 5), fontsize=8, frameon=False)
+    figure.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4), fontsize=8, frameon=False)
     return figure
 
 
@@ -595,8 +750,69 @@ def _js_means(rows: Sequence[_Row]) -> dict[str, dict[int, float]]:
     }
 
 
+def _lowest_at(mine: Mapping[int, float], others: Mapping[str, Mapping[int, float]], counts: Sequence[int]) -> str:
+    """"lowest at every count", or "lowest at 2 of 5 counts (not at 10, 50, 100; tied at 150)", against ``others``."""
+    shared = [k for k in counts if k in mine and any(k in v for v in others.values())]
+    if not shared:
+        return "no count shared with the other methods"
+    losses = [k for k in shared if any(k in v and v[k] < mine[k] for v in others.values())]
+    ties = [k for k in shared if k not in losses and any(k in v and v[k] == mine[k] for v in others.values())]
+    tied = f"tied at {', '.join(map(str, ties))}" if ties else ""
+    if not losses:
+        return "lowest at every count" + (f" ({tied})" if tied else "")
+    return (f"lowest at {len(shared) - len(losses)} of {len(shared)} counts (not at {', '.join(map(str, losses))}"
+            + (f"; {tied}" if tied else "") + ")")
+
+
+def _paired(rows: Sequence[_Row], label: str, other: str) -> list[tuple[_Row, _Row]]:
+    """Runs of ``label`` and ``other`` on the same case (destroyed count and seed)."""
+    cases: dict[tuple, dict[str, _Row]] = defaultdict(dict)
+    for row in rows:
+        if _label_of(row) in (label, other):
+            cases[(_destroyed(row), row.seed)][_label_of(row)] = row
+    return [(case[label], case[other]) for case in cases.values() if label in case and other in case]
+
+
+def _meta_effect(rows: Sequence[_Row], label: str = "crmgc-meta", other: str = "crmgc") -> str | None:
+    """The shipped meta initialisation's effect in Fig. 11: ``label`` against ``other`` on the
+    same cases, in steps and metres, stated whatever it is."""
+    pairs = _paired(rows, label, other)
+    if not pairs:
+        return None
+    steps = [(_js_steps(a), _js_steps(b)) for a, b in pairs]
+    metres = [(_number(a.metrics.get("max_displacement_m")), _number(b.metrics.get("max_displacement_m"))) for a, b in pairs]
+    metres = [(a, b) for a, b in metres if a is not None and b is not None]
+    faster = sum(a < b for a, b in steps)
+    slower = sum(a > b for a, b in steps)
+    mean_a, mean_b = float(np.mean([a for a, _ in steps])), float(np.mean([b for _, b in steps]))
+    text = (f"{method_label(label)} against {method_label(other)} on the same {len(pairs)} cases: mean J_s "
+            f"{_fmt(mean_a)} versus {_fmt(mean_b)} steps ({_relative(mean_a, mean_b)}); faster in {faster}, slower in "
+            f"{slower}, equal in {len(steps) - faster - slower} cases")
+    if metres:
+        m_a, m_b = float(np.mean([a for a, _ in metres])), float(np.mean([b for _, b in metres]))
+        text += f"; {_fmt(m_a)} versus {_fmt(m_b)} m over the {len(metres)} cases both healed ({_relative(m_a, m_b)})"
+    return text
+
+
+def _random_starts(rows: Sequence[_Row]) -> str | None:
+    """Runs of labels that asked for a meta store but started from random parameters."""
+    counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+    for row in rows:
+        if (row.parameters.get("options") or {}).get("meta_store") is None:
+            continue
+        how = row.metrics.get("initialisation")
+        if how in ("meta", "random"):
+            counts[_label_of(row)][0] += how == "random"
+            counts[_label_of(row)][1] += 1
+    notes = [f"{method_label(label)} {random} of {total}" for label, (random, total) in sorted(counts.items()) if random]
+    if not notes:
+        return None
+    return "runs with a meta store that found no meta parameters for their n and started at random: " + ", ".join(notes)
+
+
 def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
-    """One line: mean J_s per method at the smallest and largest count; is CR-MGC lowest everywhere?"""
+    """One line: mean J_s per method at the smallest and largest count; under each setting,
+    at how many counts CR-MGC is lowest; the shipped meta initialisation's effect."""
     rows = _rows(records, "fig11")
     means = _js_means(rows)
     if not means:
@@ -611,22 +827,20 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
         return ", ".join(f"{method_label(m)} {_fmt(compared[m][k])}" for m in _method_order(compared) if k in compared[m])
 
     text = f"Mean J_s [steps] at {low} destroyed: {at(low)}; at {high} destroyed: {at(high)}. "
-    if "crmgc" in compared:
-        losses = [
-            k for k in counts
-            if k in compared["crmgc"] and any(m != "crmgc" and k in v and v[k] < compared["crmgc"][k] for m, v in compared.items())
-        ]
-        ties = [
-            k for k in counts
-            if k in compared["crmgc"] and k not in losses
-            and any(m != "crmgc" and k in v and v[k] == compared["crmgc"][k] for m, v in compared.items())
-        ]
-        if not losses:
-            text += "CR-MGC is lowest at every count" + (f" (tied at {', '.join(map(str, ties))})" if ties else "") + "."
-        else:
-            text += f"CR-MGC is NOT lowest at {len(losses)} of {len(counts)} counts ({', '.join(map(str, losses))})."
+    family = [m for m in _method_order(compared) if split_label(m)[0] == "crmgc"]
+    others = {m: v for m, v in compared.items() if split_label(m)[0] != "crmgc"}
+    if family and others:
+        # Each CR-MGC setting against the other algorithms, never against another CR-MGC setting.
+        verdicts = [f"{method_label(m)}: {_lowest_at(compared[m], others, counts)}" for m in family]
+        text += f"Against {', '.join(method_label(m) for m in _method_order(others))}: " + "; ".join(verdicts) + ". "
+    effect = _meta_effect(rows)
+    if effect:
+        text += f"Shipped meta initialisation: {effect}. "
+    random_starts = _random_starts(rows)
+    if random_starts:
+        text += random_starts[0].upper() + random_starts[1:] + ". "
     not_healed = sum(1 for row in rows if row.metrics.get("healed") is False)
-    text += f" {not_healed} of {len(rows)} runs did not heal within the horizon (counted as T)."
+    text += f"{not_healed} of {len(rows)} runs did not heal within the horizon (counted as T)."
     return text
 
 
@@ -680,8 +894,9 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     traces = metrics.get("traces") or {}
     for index, name in enumerate(_method_order(traces)):
         clusters = _series(traces[name].get("clusters"))
-        ax_d.step(np.arange(len(clusters)), clusters, where="post", color=_color(name, index),
-                  linestyle="--" if name in REFERENCE_METHODS else "-", label=_plot_label(name), linewidth=1.2)
+        line = _line(name, index)
+        ax_d.step(np.arange(len(clusters)), clusters, where="post", color=line["color"], linestyle=line["linestyle"],
+                  label=_plot_label(name), linewidth=1.2)
     ax_d.set_xscale("symlog", linthresh=10)
     ax_d.set_xlabel("time step")
     ax_d.set_ylabel("clusters")
@@ -713,6 +928,15 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
     unhealed = sorted(method_label(n) for n, s in steps.items() if s is None)
     if unhealed:
         text += f"; not healed within the horizon: {', '.join(unhealed)}"
+    variants = [n for n in _method_order(traces) if split_label(n)[0] == split_label(method)[0] and n != method]
+    if variants:
+        def said(name: str) -> str:
+            trace = traces[name]
+            connected = trace.get("steps_to_connect")
+            return (f"{method_label(name)} {_fmt(_number(trace.get('max_displacement_m')))} m, "
+                    + (f"step {connected}" if connected is not None else "not healed"))
+
+        text += "; under the other settings (largest displacement, connected at): " + ", ".join(said(n) for n in variants)
     return text + "."
 
 
@@ -764,7 +988,7 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
     for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
         chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
-        by_method = {str(row.metrics.get("method", row.parameters.get("method"))): row for row in chosen}
+        by_method = {_label_of(row): row for row in chosen}
         for step, _ in events:
             ax.axvline(step, color="0.45", linestyle=":", linewidth=0.9, zorder=0)
         if events:
@@ -775,7 +999,9 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             top.set_xlabel("UAVs destroyed", fontsize=7, color="0.35", labelpad=2)
         for index, method in enumerate(_method_order(by_method)):
             clusters = _series(by_method[method].metrics.get("clusters"))
-            ax.step(np.arange(len(clusters)), clusters, where="post", color=_color(method, index), label=_plot_label(method), linewidth=1.1)
+            line = _line(method, index)
+            ax.step(np.arange(len(clusters)), clusters, where="post", color=line["color"], linestyle=line["linestyle"],
+                    label=_plot_label(method), linewidth=1.1)
         ax.set_title(f"{title} ({scenario})", fontsize=9)
         ax.set_xlabel("time step")
         ax.set_ylabel("clusters")
@@ -800,7 +1026,7 @@ def measure_13_14(records: Iterable[Mapping[str, Any]]) -> str:
             parts.append(f"{information}: no records")
             continue
         connected = {
-            str(row.metrics.get("method", row.parameters.get("method"))): sum(1 for c in (row.metrics.get("clusters") or [])[1:] if c == 1)
+            _label_of(row): sum(1 for c in (row.metrics.get("clusters") or [])[1:] if c == 1)
             for row in chosen
         }
         ordered = sorted(connected.items(), key=lambda item: -item[1])
@@ -815,7 +1041,7 @@ def _jc_values(rows: Sequence[_Row]) -> dict[str, dict[str, list[float]]]:
     for row in rows:
         value = _number(row.metrics.get("J_c"))
         if value is not None:
-            out.setdefault(_information(row), defaultdict(list))[str(row.metrics.get("method", row.parameters.get("method")))].append(value)
+            out.setdefault(_information(row), defaultdict(list))[_label_of(row)].append(value)
     return out
 
 
@@ -826,14 +1052,14 @@ def figure_15_16(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     values = _jc_values(_general_rows(records))
     if not any(values.values()):
         return None
-    figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
+    figure, axes = _new_figure(1, 2, width=9.6, height=4.2)
     for ax, information, title in zip(axes[0], ("global", "monitoring"), (r"Fig. 15: $J_c^G$, global information", r"Fig. 16: $J_c$, monitoring mechanism")):
         by_method = values.get(information, {})
         methods = _method_order(by_method)
         if methods:
             data = [by_method[m] for m in methods]
             ax.boxplot(data, showmeans=True, meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black"})
-            ax.set_xticks(range(1, len(methods) + 1), [_plot_label(m) for m in methods], rotation=30, fontsize=8)
+            ax.set_xticks(range(1, len(methods) + 1), [_plot_label(m) for m in methods], **_TICKS)
             rng = np.random.default_rng(0)  # fixed jitter: the same records give the same picture
             for position, (method, points) in enumerate(zip(methods, data), start=1):
                 ax.scatter(position + rng.uniform(-0.12, 0.12, len(points)), points, s=9, color=_color(method), alpha=0.7, zorder=3)
@@ -861,13 +1087,18 @@ def measure_15_16(records: Iterable[Mapping[str, Any]]) -> str:
                 f"mean {symbol}: " + ", ".join(f"{method_label(m)} {means[m]:.3f}" for m in _method_order(means))
                 + f" (largest: {method_label(best)})"
             )
-    glob = values.get("global", {}).get("crmgcm-glob")
-    mon = values.get("monitoring", {}).get("crmgcm")
-    if glob and mon:
-        g, m = float(np.mean(glob)), float(np.mean(mon))
-        parts.append(
-            f"J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) = {m:.3f} / {g:.3f} = " + (f"{100 * m / g:.1f}%" if g > 0 else "undefined (J_c^G = 0)")
-        )
+    ratios = []
+    for setting in _SETTING_ORDER:
+        # The paper's ratio under each setting: CR-MGCM and CR-MGCM_glob of the same setting.
+        suffix = "" if setting is None else f"-{setting}"
+        glob = values.get("global", {}).get("crmgcm-glob" + suffix)
+        mon = values.get("monitoring", {}).get("crmgcm" + suffix)
+        if glob and mon:
+            g, m = float(np.mean(glob)), float(np.mean(mon))
+            ratio = f"{100 * m / g:.1f}%" if g > 0 else "undefined (J_c^G = 0)"
+            ratios.append(f"= {m:.3f} / {g:.3f} = {ratio} ({setting_label(setting)})")
+    if ratios:
+        parts.append("J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) " + ", ".join(ratios))
     return "; ".join(parts) + "."
 
 
@@ -878,11 +1109,11 @@ def _online_times(records: Iterable[Mapping[str, Any]]) -> dict[str, list[float]
     for row in _rows(records, "fig11"):
         value = _number(row.metrics.get("online_time_per_step_s"))
         if value is not None:
-            out[str(row.metrics.get("method", row.parameters.get("method")))].append(value)
+            out[_label_of(row)].append(value)
     for row in _general_rows(records):
-        method = str(row.metrics.get("method", row.parameters.get("method")))
+        method = _label_of(row)
         value = _number(row.metrics.get("online_time_per_step_s"))
-        if method in ("crmgcm", "crmgcm-glob") and value is not None:
+        if split_label(method)[0] in ("crmgcm", "crmgcm-glob") and value is not None:
             out[method].append(value)  # the paper's Fig. 17 notes their time equals CR-MGC's
     return out
 
@@ -895,7 +1126,7 @@ def figure_17(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     if not times:
         return None
     methods = _method_order(times)
-    figure, axes = _new_figure(width=7.2, height=3.6)
+    figure, axes = _new_figure(width=min(9.6, 3.0 + 0.45 * len(methods)), height=3.8)
     ax = axes[0, 0]
     means = [float(np.mean(times[m])) for m in methods]
     lows = [m - min(times[name]) for m, name in zip(means, methods)]
@@ -906,7 +1137,7 @@ def figure_17(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         if method in REFERENCE_METHODS:
             bar.set_hatch("//")
             bar.set_alpha(0.6)
-    ax.set_xticks(range(len(methods)), [_plot_label(m) for m in methods], rotation=30, fontsize=8)
+    ax.set_xticks(range(len(methods)), [_plot_label(m) for m in methods], **_TICKS)
     ax.set_yscale("log")
     ax.set_ylabel("on-line time per step [s]")
     ax.grid(alpha=0.3, axis="y", which="both")
@@ -956,7 +1187,7 @@ def figure_gaps(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             missing.append(len(values) - len(finite))
         ax.boxplot(data, showmeans=True, meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "black"})
         labels = [f"{method_label(p)}\n({m} n/a)" if m else method_label(p) for p, m in zip(planners, missing)]
-        ax.set_xticks(range(1, len(planners) + 1), labels, rotation=30, fontsize=7)
+        ax.set_xticks(range(1, len(planners) + 1), labels, **{**_TICKS, "fontsize": 7})
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3, axis="y")
         if field == "ratio_to_bound":
@@ -1032,26 +1263,39 @@ FIGURES: tuple[FigureSpec, ...] = (
                "As Fig. 7. Values of epsilon at which some run diverged are shaded red (crosses in the right panel); the "
                "dotted line is the theoretical bound epsilon = 1."),
     FigureSpec("fig9", "Fig. 9", "Meta-learning loss of the mGCNs", ("fig9",), "fig9", figure_9, measure_9,
-               "Loss per meta episode of each stored mGCN (support and query sets); black: mean over the stored n."),
+               "Loss per meta episode of each stored mGCN (support and query sets); black: mean over the stored n. One row per "
+               "setting: the paper's (preset paper, the printed gradient update) and the authors' code's (preset "
+               "reference-code, its Adam-delta update)."),
     FigureSpec("fig10", "Fig. 10", "On-line loss from meta, pre-trained and random parameters", ("fig10",), "fig10", figure_10, measure_10,
-               "Mean over the stored instances of the on-line loss per episode; bands from the smallest to the largest run."),
+               "Mean over the stored instances of the on-line loss per episode; bands from the smallest to the largest run. "
+               "Left: the paper's settings (M = 50), meta parameters from the shipped store; right: the authors' code's "
+               "settings (up to 1000 episodes with its early stop, so curves end where the runs stopped), meta parameters "
+               "trained in the trial. The pre-trained start is trained in the trial under both."),
     FigureSpec("fig11", "Fig. 11", "J_s versus the number of destroyed UAVs", ("fig11",), "fig11", figure_11, measure_11,
                "Left: J_s in time steps in the published script's convention (steps to connect - 1); a run that did not heal "
                "within the horizon counts as T = 450, as the paper's script does (symmetric log scale). Right: J_s in metres "
                "(largest displacement when the network reconnects); runs that did not heal have no value and are left out of "
-               "that mean. Bands: min-max over the runs. GCO and MST-SOCP (dashed) are our reference lines, not in the paper."),
+               "that mean. Bands: min-max over the runs. GCO and MST-SOCP (dashed) are our reference lines, not in the paper. "
+               "CR-MGC runs under four settings: the toolkit's default (random start), with the shipped meta "
+               "initialisation (meta), the paper's settings (preset paper, M = 50, shipped meta initialisation) and the "
+               "authors' code's settings (preset reference-code)."),
     FigureSpec("fig12", "Fig. 12", "One destruction of 100 UAVs", ("fig12",), "fig12", figure_12, measure_12,
                "(a) RUAV clusters (x-y projection); (b) GCO iterates, light grey: paths of each RUAV; (c) straight flights "
-               "start -> target of the planned method; (d) clusters per time step of every method (symmetric log time axis)."),
+               "start -> target of the planned method; (d) clusters per time step of every method, CR-MGC under the four "
+               "settings of Fig. 11 (symmetric log time axis)."),
     FigureSpec("fig13_14", "Figs. 13-14", "General UED: clusters versus time", ("fig15_16",), "fig15_16", figure_13_14, measure_13_14,
                "Clusters per time step of each method under one general UED (general-01 when stored), with global information "
-               "(Fig. 13, CR-MGCM_glob) and with the monitoring mechanism (Fig. 14, CR-MGCM)."),
+               "(Fig. 13, CR-MGCM_glob) and with the monitoring mechanism (Fig. 14, CR-MGCM). CR-MGCM and CR-MGCM_glob under "
+               "the toolkit's default, the paper's settings (preset paper, shipped meta initialisation) and the authors' "
+               "code (its CR-MGCM variant, its GCN settings, ghost relays in the monitoring mechanism)."),
     FigureSpec("fig15_16", "Figs. 15-16", "General UEDs: connected time step ratio", ("fig15_16",), "fig15_16", figure_15_16, measure_15_16,
                "Box plots over the stored scenarios (whiskers 1.5 IQR, diamond: mean, dots: scenarios) of J_c^G (global "
-               "information) and J_c (monitoring mechanism)."),
+               "information) and J_c (monitoring mechanism); CR-MGCM and CR-MGCM_glob under the three settings of Figs. "
+               "13-14."),
     FigureSpec("fig17", "Fig. 17", "On-line execution time per step", ("fig11", "fig15_16"), "fig11", figure_17, measure_17,
                "Mean on-line time per time step (log scale; whiskers: min-max) from the one-off runs of Fig. 11; CR-MGCM and "
-               "CR-MGCM_glob from the general-UED runs. Hatched: our reference methods. Times are of this machine."),
+               "CR-MGCM_glob from the general-UED runs, each method under each of its settings. Hatched: our reference "
+               "methods. Times are of this machine."),
     FigureSpec("gap-study", "Gap study (ours)", "Optimality gaps against certified bounds", ("gaps",), "gaps", figure_gaps, measure_gaps,
                "Per planner, over the stored instances: J_s [m] divided by the best certified lower bound (>= 1 for any "
                "connected plan), and the gap to the best known plan. Plans that are not connected have no ratio (n/a)."),

@@ -179,6 +179,30 @@ def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, set[str]] | N
     return specs, planned
 
 
+def _variant_table() -> dict[str, Any] | None:
+    """What each method label of the figures runs (:data:`validation.experiments.specs.METHOD_VARIANTS`)."""
+    import json
+
+    from validation.experiments.specs import METHOD_VARIANTS
+
+    def dump(options: Mapping[str, Any] | None, default: str) -> str:
+        return json.dumps(dict(options), sort_keys=True) if options else default
+
+    frame = pd.DataFrame(
+        [
+            {
+                "name in figures and tables": _figures.method_label(label),
+                "trial label": label,
+                "method": variant.method,
+                "options": dump(variant.options, "defaults (GCN preset fair, random initialisation)"),
+                "monitoring mechanism": dump(variant.monitoring_options, "as printed"),
+            }
+            for label, variant in METHOD_VARIANTS.items()
+        ]
+    )
+    return _table(frame)
+
+
 def _figure_entry(spec: _figures.FigureSpec, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
                   specs: Mapping[str, Any], store_path: str) -> dict[str, Any]:
     used = [r for r in ok if r.get("experiment") in spec.experiments]
@@ -336,6 +360,7 @@ def collect_report(
             "gap_rows": _table(gap_rows),
         },
         "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
+        "variants": _variant_table(),
     }
 
 

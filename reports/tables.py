@@ -24,7 +24,7 @@ import pandas as pd
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
-from reports.figures import _destroyed, _js_steps, _method_order, _number, _rows, method_label
+from reports.figures import _destroyed, _js_steps, _label_of, _method_order, _number, _rows, method_label
 
 __all__ = [
     "VERDICTS",
@@ -45,7 +45,7 @@ VERDICTS = ("holds", "holds with correction", "fails", "not reproducible", "not 
 
 
 def _method(row) -> str:
-    return str(row.metrics.get("method", row.parameters.get("method")))
+    return _label_of(row)
 
 
 def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
@@ -353,14 +353,29 @@ def _time_span(stamps: list[str]) -> str:
     return f"{first.strftime('%Y-%m-%d %H:%M')} .. {end}{zone}"
 
 
+#: Methods that take a GCN preset (``usnet_opt.gcn.presets``; "fair" when the trial names none).
+_GCN_METHODS = ("crmgc", "crmgcm", "crmgcm-glob")
+
+
+def _preset_of(record: Mapping[str, Any]) -> str | None:
+    """The preset a record ran with: the store's column, the ``preset`` parameter, or the
+    preset option of a GCN method (its default "fair" when it names none)."""
+    parameters = record.get("parameters") or {}
+    named = record.get("preset") or parameters.get("preset") or (parameters.get("options") or {}).get("preset")
+    if named:
+        return str(named)
+    return "fair" if parameters.get("method") in _GCN_METHODS else None
+
+
 def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None = None) -> dict[str, Any]:
     """What produced ``records``: a dict of display strings.
 
     Keys: ``trials``, ``profiles`` (the ``profile`` parameter), ``presets`` (the stored preset
-    column, i.e. the ``preset`` parameter; "none recorded (package defaults)" where the trials
-    name no preset), ``seeds`` (trial seeds as ranges), ``swarm_seeds``, ``package_versions``,
-    ``git_commits`` (12 characters), ``functions`` (and their bare ``function_names``), ``experiment_versions``, ``hosts``,
-    ``finished`` (first and last finish time) and ``store``.
+    column, i.e. the ``preset`` parameter, else a GCN method's ``preset`` option, "fair" when it
+    names none; "none recorded (package defaults)" where no trial names or implies a preset),
+    ``seeds`` (trial seeds as ranges), ``swarm_seeds``, ``package_versions``, ``git_commits`` (12
+    characters), ``functions`` (and their bare ``function_names``), ``experiment_versions``,
+    ``hosts``, ``finished`` (first and last finish time) and ``store``.
     """
     records = [r for r in records or () if isinstance(r, Mapping)]
 
@@ -373,7 +388,7 @@ def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None =
     return {
         "trials": str(len(records)),
         "profiles": distinct((r.get("parameters") or {}).get("profile") for r in records),
-        "presets": distinct((r.get("preset") or (r.get("parameters") or {}).get("preset") for r in records),
+        "presets": distinct((_preset_of(r) for r in records),
                             none="none recorded (package defaults)" if records else "none recorded"),
         "seeds": format_seeds(r.get("seed") for r in records),
         "swarm_seeds": format_seeds((r.get("parameters") or {}).get("swarm_seed") for r in records),

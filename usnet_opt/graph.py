@@ -20,6 +20,7 @@ sparse graph so that 10,000 UAVs cost milliseconds, not gigabytes.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -161,11 +162,40 @@ def cluster_labels(
         C_t and labels in 0..C_t-1 (label order follows the lowest UAV index of each cluster).
     """
     positions = as_positions(positions, "cluster_labels")
-    if positions.shape[0] == 0:
+    n = positions.shape[0]
+    if n == 0:
         return 0, np.zeros(0, dtype=int)
-    matrix = adjacency(positions, link_model, representation=representation)
-    count, labels = csgraph.connected_components(sparse.csr_matrix(matrix), directed=False)
+    if n == 1:
+        return 1, np.zeros(1, dtype=int)
+    if _use_sparse(n, representation):
+        matrix = sparse.csr_matrix(adjacency(positions, link_model, representation=representation))
+    else:
+        # The condensed pdist vector goes straight into CSR form: no dense n x n matrix to build
+        # and convert (CR-MGC counts clusters at every training episode; this path takes a
+        # quarter of the time of the dense one at n = 190).
+        matrix = _upper_triangle_graph(n, link_model.linked(pdist(positions)))
+    count, labels = csgraph.connected_components(matrix, directed=False)
     return int(count), labels.astype(int)
+
+
+@lru_cache(maxsize=4)
+def _condensed_layout(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start of each row's pairs in a condensed distance vector, and each pair's column."""
+    lengths = np.arange(n - 1, 0, -1)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    columns = np.triu_indices(n, k=1)[1].astype(np.int32)
+    return starts, columns
+
+
+def _upper_triangle_graph(n: int, linked: np.ndarray) -> sparse.csr_matrix:
+    """CSR matrix of the pairs i < j flagged in ``linked`` (condensed order, as pdist's)."""
+    starts, columns = _condensed_layout(n)
+    per_row = np.add.reduceat(linked.astype(np.int64), starts)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(per_row, out=indptr[1:n])
+    indptr[n] = indptr[n - 1]
+    chosen = columns[linked]
+    return sparse.csr_matrix((np.ones(chosen.size, dtype=np.int8), chosen, indptr), shape=(n, n))
 
 
 def number_of_clusters(

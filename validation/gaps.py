@@ -34,6 +34,7 @@ def gap_rows(
     *,
     seed: int = 0,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
+    method_names: Mapping[str, str] | None = None,
 ) -> list[dict[str, Any]]:
     """One row per planner for one instance.
 
@@ -42,9 +43,12 @@ def gap_rows(
     positions : array (n, 3)
         Remaining UAVs.
     planners : mapping name -> options
-        Registered method names and their constructor options.
+        Registered method names (or labels, see ``method_names``) and their constructor options.
     seed : int
     link_model : LinkModel
+    method_names : mapping label -> name, optional
+        The registered method of each key of ``planners`` that is a label rather than a name
+        (e.g. ``{"crmgc-paper": "crmgc"}``), so one method can run under several settings.
 
     Returns
     -------
@@ -60,10 +64,11 @@ def gap_rows(
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model, seed=seed)
     rows: list[dict[str, Any]] = []
+    names = dict(method_names or {})
     for name, options in planners.items():
         row: dict[str, Any] = {"planner": name}
         try:
-            method = get_method(name, **dict(options))
+            method = get_method(names.get(name, name), **dict(options))
             if hasattr(method, "plan"):
                 plan = method.plan(positions, link_model=link_model, seed=seed)
             elif isinstance(method, Controller):
@@ -112,13 +117,14 @@ def gap_table(
     *,
     seed: int = 0,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
+    method_names: Mapping[str, str] | None = None,
 ):
     """Rows of :func:`gap_rows` for each ``(instance_id, positions)``, as a pandas DataFrame."""
     import pandas as pd
 
     records = []
     for instance_id, positions in instances:
-        for row in gap_rows(positions, planners, seed=seed, link_model=link_model):
+        for row in gap_rows(positions, planners, seed=seed, link_model=link_model, method_names=method_names):
             records.append({"instance": instance_id, "n": int(np.asarray(positions).shape[0]), **row})
     return pd.DataFrame.from_records(records)
 

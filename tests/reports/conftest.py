@@ -4,6 +4,9 @@ Records are written through :class:`usnet_opt.campaign.ResultStore` exactly as a
 writes them (``Trial`` + an outcome with ``metrics_json``), with metrics of the shapes the trial
 functions of :mod:`validation.experiments.trials` return. The numbers are small hand-made
 fixtures (the tests check rendering, not results), plus one failed trial and a claims ledger.
+Methods run under the labels of ``validation.experiments.specs.METHOD_VARIANTS`` (CR-MGC and
+CR-MGCM under several settings); ``test_variants.py`` renders records of the real trial
+functions.
 """
 
 from __future__ import annotations
@@ -15,11 +18,22 @@ import numpy as np
 import pytest
 
 from usnet_opt.campaign import ResultStore, Trial
+from validation.experiments.specs import METHOD_VARIANTS
 
 PROFILE = "quick"
 FAILED_ERROR = "SolverError: fixture failure of csds at 150 destroyed"
 _METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp")
 _GENERAL = ("crmgcm", "gcn2017", "hero", "sidr", "csds", "cen")
+#: CR-MGC's labels besides the default in the one-off figures, and a speed factor of each.
+CRMGC_VARIANTS = {"crmgc-meta": 0.95, "crmgc-paper": 1.7, "crmgc-reference-code": 1.2}
+#: The settings of Figs. 9-10 (labels) and of CR-MGCM in Figs. 13-16 (suffixes).
+GCN_SETTINGS = {"crmgc-paper": ("paper", "gradient"), "crmgc-reference-code": ("reference-code", "adam-delta")}
+CRMGCM_SUFFIXES = {"": 0.0, "-paper": 0.1, "-published": 0.3}
+
+
+def _options(label: str) -> dict:
+    variant = METHOD_VARIANTS.get(label)
+    return {} if variant is None else dict(variant.options)
 
 
 def _outcome(metrics: dict, *, wall: float = 0.5) -> dict:
@@ -71,38 +85,50 @@ def build_fixture_store(path: Path) -> Path:
                 put("fig8", {**_base(), "destroyed": k, "epsilon_values": epsilons, "eta": 0.3}, rep,
                     {"epsilon_values": epsilons, "k_star": k_eps, "L_max_m": l_eps, "reason": r_eps, "n_remaining": 200 - k},
                     "gco_epsilon_trial")
-        for n in (20, 100):
-            episodes = np.arange(30)
-            put("fig9", {"preset": "paper", "n": n, "episodes": 30, "profile": PROFILE}, 0,
-                {"n": n, "support_loss": (1000 * np.exp(-episodes / 40) + n).tolist(),
-                 "query_loss": (1000 * np.exp(-episodes / 45) + n + 5).tolist(), "time_s": 3.2},
-                "meta_training_trial")
-        for rep in range(2):
-            e = np.arange(51)
-            put("fig10", {**_base(), "destroyed": 100, "preset": "paper", "meta_episodes": 30, "online_episodes": 50}, rep,
-                {"n_remaining": 100, "meta": (570 * np.exp(-e / 60) + rep).tolist(),
-                 "pretrained": (700 * np.exp(-e / 70)).tolist(), "random": (900 * np.exp(-e / 90)).tolist(),
-                 "episode": e.tolist()},
-                "online_curves_trial")
-        speed = {"crmgc": 1.0, "gcn2017": 2.5, "hero": 1.6, "sidr": 1.4, "csds": 1.8, "cen": 2.0, "gco": 1.3, "mst-socp": 0.9}
-        cost = {"crmgc": 2e-3, "gcn2017": 0.4, "hero": 1e-3, "sidr": 2e-3, "csds": 0.08, "cen": 1e-4, "gco": 5e-4, "mst-socp": 0.2}
-        for method in _METHODS:
+        for label, (preset, update) in GCN_SETTINGS.items():
+            for n in (20, 100):
+                episodes = np.arange(30)
+                put("fig9", {"label": label, "preset": preset, "gcn": {"meta_update": update}, "n": n, "episodes": 30,
+                             "profile": PROFILE}, 0,
+                    {"label": label, "preset": preset, "meta_update": update, "n": n,
+                     "support_loss": (1000 * np.exp(-episodes / 40) + n).tolist(),
+                     "query_loss": (1000 * np.exp(-episodes / 45) + n + 5).tolist(), "time_s": 3.2},
+                    "meta_training_trial")
+            for rep in range(2):
+                e = np.arange(51 if preset == "paper" else 80)
+                put("fig10", {**_base(), "label": label, "destroyed": 100, "preset": preset, "meta_episodes": 30,
+                              "online_episodes": 50}, rep,
+                    {"label": label, "preset": preset, "meta_source": "store shipped" if preset == "paper" else
+                     "meta-trained in the trial (30 episodes)", "pretrain_episodes": 30, "n_remaining": 100,
+                     "meta": (570 * np.exp(-e / 60) + rep).tolist(),
+                     "pretrained": (700 * np.exp(-e / 70)).tolist(), "random": (900 * np.exp(-e / 90)).tolist(),
+                     "episode": e.tolist()},
+                    "online_curves_trial")
+        speed = {"crmgc": 1.0, "gcn2017": 2.5, "hero": 1.6, "sidr": 1.4, "csds": 1.8, "cen": 2.0, "gco": 1.3, "mst-socp": 0.9,
+                 **CRMGC_VARIANTS}
+        cost = {"crmgc": 2e-3, "gcn2017": 0.4, "hero": 1e-3, "sidr": 2e-3, "csds": 0.08, "cen": 1e-4, "gco": 5e-4, "mst-socp": 0.2,
+                **{label: 2e-3 for label in CRMGC_VARIANTS}}
+        for label in (*_METHODS, *CRMGC_VARIANTS):
+            method = METHOD_VARIANTS[label].method if label in METHOD_VARIANTS else label
             for k in (10, 50, 100, 150, 190):
                 for rep in range(2):
                     if method == "csds" and k == 150 and rep == 1:
                         continue  # the failed trial below
                     healed = not (method == "cen" and k == 190 and rep == 0)
-                    steps = int(speed[method] * (20 + k / 2) + rep) if healed else None
-                    put("fig11", {**_base(), "method": method, "options": {}, "destroyed": k}, rep,
-                        {"method": method, "destroyed": k, "healed": healed, "steps_to_connect": steps,
+                    steps = int(speed[label] * (20 + k / 2) + rep) if healed else None
+                    options = _options(label)
+                    put("fig11", {**_base(), "method": method, "label": label, "options": options, "destroyed": k}, rep,
+                        {"method": method, "label": label, "preset": options.get("preset", "fair") if method == "crmgc" else None,
+                         "initialisation": ("meta" if "meta_store" in options else "random") if method == "crmgc" else None,
+                         "destroyed": k, "healed": healed, "steps_to_connect": steps,
                          "J_s_script": 450 if steps is None else steps - 1,
                          "max_displacement_m": None if steps is None else float(steps),
                          "plan_connected": True, "plan_max_displacement_m": float(steps or 450),
-                         "fallback_used": False, "gcn_connected": True, "plan_time_s": cost[method] * 10,
-                         "online_time_per_step_s": cost[method] * (1 + 0.1 * rep), "first_decision_time_s": cost[method],
+                         "fallback_used": False, "gcn_connected": True, "plan_time_s": cost[label] * 10,
+                         "online_time_per_step_s": cost[label] * (1 + 0.1 * rep), "first_decision_time_s": cost[label],
                          "wall_time_s": 1.0, "clusters_at_start": 3 + k // 20},
                         "one_off_trial")
-        failed = Trial("fig11", {**_base(), "method": "csds", "options": {}, "destroyed": 150}, seed=1, version="1")
+        failed = Trial("fig11", {**_base(), "method": "csds", "label": "csds", "options": {}, "destroyed": 150}, seed=1, version="1")
         store.write(failed, {"status": "failed", "error": FAILED_ERROR,
                              "traceback": "Traceback (most recent call last):\n  File \"trials.py\", line 1\n" + FAILED_ERROR,
                              "wall_time_s": 0.1, "hostname": "fixture-host", "package_version": "0.1.0",
@@ -115,12 +141,16 @@ def build_fixture_store(path: Path) -> Path:
         gco_positions = [(centre + (remaining - centre) * (1 - f / 15)).round(3).tolist() for f in frames]
         targets = (centre + (remaining - centre) * 0.6).round(3)
         traces = {}
-        for method in (*_METHODS[:-1],):
+        shown = (*_METHODS[:-1], *CRMGC_VARIANTS)
+        for label in shown:
             start = int(labels.max()) + 1
-            length = int(40 * speed[method])
+            length = int(40 * speed[label])
             clusters = [max(1, start - int(start * t / length)) for t in range(451)]
-            traces[method] = {"clusters": clusters, "steps_to_connect": length, "max_displacement_m": 170.0 * speed[method]}
-        put("fig12", {**_base(), "destroyed": 100, "methods": {m: {} for m in _METHODS[:-1]}, "trajectory_method": "crmgc"}, 0,
+            traces[label] = {"method": METHOD_VARIANTS[label].method if label in METHOD_VARIANTS else label, "clusters": clusters,
+                             "steps_to_connect": length, "max_displacement_m": 170.0 * speed[label],
+                             "initialisation": "meta" if "meta_store" in _options(label) else "random"}
+        put("fig12", {**_base(), "destroyed": 100, "methods": {m: _options(m) for m in shown},
+                      "method_names": {m: "crmgc" for m in CRMGC_VARIANTS}, "trajectory_method": "crmgc"}, 0,
             {"remaining": remaining.round(3).tolist(), "labels": labels.tolist(), "clusters_at_start": int(len(set(labels.tolist()))),
              "gco_frames": frames, "gco_positions": gco_positions, "gco_k_star": 12, "trajectory_method": "crmgc",
              "targets": targets.tolist(), "traces": traces},
@@ -129,24 +159,32 @@ def build_fixture_store(path: Path) -> Path:
             for information in ("global", "monitoring"):
                 for method in _GENERAL:
                     name = "crmgcm-glob" if (method == "crmgcm" and information == "global") else method
-                    share = {"crmgcm": 0.31, "crmgcm-glob": 0.317}.get(name, 0.15) + rng.uniform(-0.02, 0.02)
-                    clusters = [1 if (t % 100) > 100 * (1 - share) else 2 + (t % 7) for t in range(451)]
-                    put("fig15_16", {**_base(), "method": name, "options": {}, "scenario": scenario, "information": information}, 0,
-                        {"method": name, "scenario": scenario, "information": information, "J_c": float(share),
-                         "steps_connected": int(share * 450), "longest_disconnected_stretch": 70, "clusters": clusters,
-                         "online_time_per_step_s": cost.get(method, 2e-3), "wall_time_s": 2.0,
-                         "method_info": {"replans": 5}},
-                        "general_ued_trial")
+                    for suffix, extra in (CRMGCM_SUFFIXES.items() if method == "crmgcm" else [("", 0.0)]):
+                        label = name + suffix
+                        share = {"crmgcm": 0.31, "crmgcm-glob": 0.317}.get(name, 0.15) + extra + rng.uniform(-0.02, 0.02)
+                        clusters = [1 if (t % 100) > 100 * (1 - share) else 2 + (t % 7) for t in range(451)]
+                        options = _options(label)
+                        put("fig15_16", {**_base(), "method": name, "label": label, "options": options, "scenario": scenario,
+                                         "information": information}, 0,
+                            {"method": name, "label": label, "variant": options.get("variant", "paper"),
+                             "preset": options.get("preset", "fair") if method == "crmgcm" else None,
+                             "scenario": scenario, "information": information,
+                             "J_c": float(share),
+                             "steps_connected": int(share * 450), "longest_disconnected_stretch": 70, "clusters": clusters,
+                             "online_time_per_step_s": cost.get(method, 2e-3), "wall_time_s": 2.0,
+                             "method_info": {"replans": 5}},
+                            "general_ued_trial")
         for k in (180, 190):
             rows = []
-            for planner, js in (("cen", 320.0), ("gco", 250.0), ("crmgc", 180.0), ("gcn2017", None), ("mst-socp", 150.0), ("misocp", 140.0)):
+            for planner, js in (("cen", 320.0), ("gco", 250.0), ("crmgc", 180.0), ("crmgc-reference-code", 200.0), ("gcn2017", None),
+                                ("mst-socp", 150.0), ("misocp", 140.0)):
                 rows.append({"planner": planner, "J_s_m": js, "connected": js is not None, "wall_time_s": 0.5,
                              "status": "optimal" if planner == "misocp" else None, "solver_lower_bound": 120.0 if planner == "misocp" else None,
                              "fallback_used": None, "lower_bound": 120.0, "lower_bound_name": "misocp (solver dual bound)",
                              "best_known_m": 140.0, "best_known_by": "misocp",
                              "ratio_to_bound": None if js is None else js / 120.0,
                              "gap_to_best": None if js is None else (js - 140.0) / 140.0})
-            put("gaps", {**_base(), "destroyed": k, "planners": {}}, 0,
+            put("gaps", {**_base(), "destroyed": k, "planners": {}, "method_names": {"crmgc-reference-code": "crmgc"}}, 0,
                 {"n_remaining": 200 - k, "destroyed": k, "rows": rows, "time_s": 12.0}, "optimality_gap_trial")
         claims = [
             ("C1", "Sec. V-A, Fig. 6", "The VRG forms a CCN exactly at c = 1.", "property check on 100 swarms", "holds",

@@ -175,10 +175,13 @@ def test_paper_and_measured_notes(page, fixture_records):
         assert str(escape(specs[spec.spec_name].paper_says)) in block, spec.key
     # the J_c ratio of Figs. 15-16, recomputed here from the records
     general = [r["metrics"] for r in fixture_records if r["experiment"] == "fig15_16"]
-    glob = np.mean([m["J_c"] for m in general if m["method"] == "crmgcm-glob"])
-    mon = np.mean([m["J_c"] for m in general if m["method"] == "crmgcm" and m["information"] == "monitoring"])
-    assert f"= {mon:.3f} / {glob:.3f} = {100 * mon / glob:.1f}%" in text
-    assert "CR-MGC is lowest at every count" in text
+    for suffix, setting in (("", "toolkit default"), ("-paper", "paper settings"), ("-published", "authors&#39; code")):
+        glob = np.mean([m["J_c"] for m in general if m["label"] == "crmgcm-glob" + suffix])
+        mon = np.mean([m["J_c"] for m in general if m["label"] == "crmgcm" + suffix and m["information"] == "monitoring"])
+        assert f"= {mon:.3f} / {glob:.3f} = {100 * mon / glob:.1f}% ({setting})" in text
+    # per setting; the fixture's CR-MGC (paper settings) is slower than SIDR and HERO everywhere
+    assert "CR-MGC: lowest at every count" in text and "CR-MGC (meta): lowest at every count" in text
+    assert "CR-MGC (paper settings): lowest at 0 of 5 counts (not at 10, 50, 100, 150, 190)" in text
 
 
 def test_provenance_of_every_figure(page):
@@ -222,7 +225,7 @@ def test_gap_summary_uses_connected_plans(fixture_records):
     assert summary.loc["gcn2017", "connected_share"] == 0
     assert np.isnan(summary.loc["gcn2017", "median_ratio_to_bound"])
     assert summary.loc["misocp", "median_ratio_to_bound"] == pytest.approx(140 / 120)
-    assert list(summary.index)[:3] == ["crmgc", "gcn2017", "cen"]
+    assert list(summary.index)[:4] == ["crmgc", "crmgc-reference-code", "gcn2017", "cen"]
 
 
 def test_tables_of_times_and_jc(fixture_records):
@@ -296,9 +299,15 @@ def test_figures_13_14_mark_the_destruction_events():
     assert "Destructions: 50 at step 10, 8 at step 90" in figures.measure_13_14([general])
 
 
-def test_published_variants_get_readable_labels():
-    assert figures.method_label("crmgcm-published") == figures.method_label("crmgcm") + " (published code)"
-    assert figures.method_label("crmgcm-glob-published").endswith("(published code)")
+def test_variant_labels_read_as_the_settings():
+    assert figures.method_label("crmgc") == "CR-MGC"
+    assert figures.method_label("crmgc-meta") == "CR-MGC (meta)"
+    assert figures.method_label("crmgc-paper") == "CR-MGC (paper settings)"
+    assert figures.method_label("crmgc-reference-code") == "CR-MGC (authors' code settings)"
+    assert figures.method_label("crmgcm-paper") == "CR-MGCM (paper settings)"
+    assert figures.method_label("crmgcm-published") == "CR-MGCM (authors' code)"
+    assert figures.method_label("crmgcm-glob-published") == "CR-MGCM_glob (authors' code)"
+    assert figures.split_label("crmgcm-glob") == ("crmgcm-glob", None)
     assert figures.method_label("something-published") == "something-published"
 
 

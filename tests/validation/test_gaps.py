@@ -42,3 +42,11 @@ def test_table_and_summary():
     assert (summary["connected_share"] == 1.0).all()
     # No planner beats the certified bound.
     assert (frame["J_s_m"] >= frame["lower_bound"] - 1e-6).all()
+
+
+def test_planners_under_labels():
+    # One method under two settings, each row named by its label.
+    positions = np.array([[0.0, 0, 0], [300.0, 0, 0]])
+    rows = gap_rows(positions, {"cen": {}, "cen-again": {}}, method_names={"cen-again": "cen"})
+    assert [row["planner"] for row in rows] == ["cen", "cen-again"]
+    assert rows[0]["J_s_m"] == pytest.approx(rows[1]["J_s_m"]) and "error" not in rows[1]

@@ -52,7 +52,7 @@ def campaign_for(profile: str, only: list[str] | None):
     experiments = None if only is None else [name for name in only if name != "claims"]
     trials = campaign_trials(profile, only=experiments) if experiments is None or experiments else []
     if only is None or "claims" in only:
-        trials += [Trial("claims", {"id": claim_id, "profile": profile}, seed=0, version="1") for claim_id in claim_ids()]
+        trials += [Trial("claims", {"id": claim_id, "profile": profile}, seed=0, version="2") for claim_id in claim_ids()]
     registry = {**trial_registry(), "claims": "validation.claims:claim_trial"}
     return trials, registry
 

@@ -20,6 +20,66 @@ parameters Gamma_n in two steps:
 then draws its n from the given list; the GCN's parameters do not depend on n).
 :func:`meta_train_range` runs n = n_min..n_max into a :class:`~usnet_opt.gcn.store.MetaStore`,
 resumable per n, saving loss curves (Fig. 9). :func:`online_curves` returns Fig. 10's curves.
+
+Why plain meta-learning drifts, and the connectivity guard
+----------------------------------------------------------
+The loss of Sec. III-B has no gradient for its cluster term (:mod:`usnet_opt.gcn.loss`): both
+steps of an episode only shrink the largest displacement, i.e. pull the outputs towards the
+inputs. On-line, the cluster term still acts, through the choice of the lowest-loss iterate;
+off-line nothing selects, so Gamma drifts until its outputs fall apart: the query loss of a
+shared n = 2..200 initialisation grows from about 650 to 1300+ over 400 episodes (most query
+outputs disconnected) and, with the code's update, its output on unseen swarms starts
+disconnected on 17-50 % of them (three seeds).
+
+``guard="connected"`` gives the cluster term the same role off-line that it has on-line:
+the query step's change is applied to Gamma only when the temporary network's output on the
+query topology Z^(u) *after* the query step is connected (C = 1, one forward pass, no
+gradient); otherwise Gamma^u = Gamma^(u-1). The support step and the query step themselves are
+unchanged (eqs. support_set_update / query_set_update, or the code's Adam steps), so this is a
+selection of updates, not a new loss. With ``adam-delta`` the Adam moments of the temporary
+network keep the rejected step (they belong to the temporary optimiser; only Gamma is guarded).
+:attr:`MetaTrainingResult.accepted` records each decision.
+
+What was measured before choosing the shipped configuration (dev set: 30 seeded one-off UEDs
+from ``benchmarks/bench_meta.py``'s generator at seed 20000, neither the bench nor the held-out
+set; one shared initialisation for n = 2..200 unless stated, width 128, on-line ``fair``
+settings; mean best faithful loss at M = 0 / 50 / 200 on-line episodes, mean over the
+meta-training seeds listed; a loss above tau = 1000 is a disconnected output):
+
+======================================================  ======  ======  =======  =======
+meta-training (U0 episodes)                             M = 0   M = 50  M = 200  seeds
+======================================================  ======  ======  =======  =======
+random initialisation (no meta-training)                890     534     310      -
+``gradient`` (printed rule), alpha 1e-4, U0 = 1000      1017    447     319      0, 1
+  same + ``guard="connected"``                          707     576     362      0
+``adam-delta``, constant 3e-4, U0 = 1000                2763    387     320      0
+  same + guard                                          2099    418     303      0
+``adam-delta``, constant 1e-3, U0 = 100                 839     346     290      0, 1, 2
+``adam-delta``, code's schedule, U0 = 400               1097    365     292      0, 1, 2
+  **same + guard** (shipped, seed 0)                    801     363     278      0, 1, 2, 3
+  same + guard, 4 buckets (2-50, ..., 151-200)          741     371     279      0, 1
+  same, 4 buckets, no guard                             1464    380     320      0
+pre-training (:func:`pretrain`), Adam 1e-3, U0 = 400    1834    769     749      0, 1
+  same + guard                                          1570    654     640      0, 1
+======================================================  ======  ======  =======  =======
+
+Per seed the values spread by about +-30 at M = 50. Without the guard one meta-training seed in
+three left a case disconnected after 200 on-line episodes; with it none of four did, and its
+M = 200 spread was 274-283. Buckets cost four times the storage and training for no gain, so
+the shipped store is one shared initialisation. Guard variants that judge the candidate Gamma^u
+instead of the temporary network (on Z, or on Y and Z), or that keep a step only when the query
+loss does not grow, did no better (M = 200: 297-308 at constant 3e-4). Picking the meta iterate
+by a validation score on random topologies was tried too and rejected: the score did not track
+the UED cases (one seed kept the last iterate, M = 50 412). The check on the bench and held-out
+sets is ``benchmarks/bench_meta.py``.
+
+The shipped store (``CRMGC(meta_store="shipped")``, :func:`usnet_opt.gcn.store.shipped_store_path`)
+is the bold row at seed 0, made by::
+
+    usnet-opt meta-train --mode shared --n-min 2 --n-max 200 --episodes 400 --seed 0 \
+        --meta-update adam-delta --guard connected --threads 1 --out usnet_opt/gcn/data/meta
+
+(about 10-15 s of training on one thread; the safetensors file is byte-identical from run to run).
 """
 
 from __future__ import annotations
@@ -46,7 +106,11 @@ from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 from usnet_opt.swarm import uniform_positions
 
+#: Choices of the ``guard`` option of :func:`meta_train` (None: every step applied, as printed).
+GUARDS = (None, "connected")
+
 __all__ = [
+    "GUARDS",
     "random_disconnected_topology",
     "MetaTrainingResult",
     "meta_train",
@@ -95,6 +159,8 @@ class MetaTrainingResult:
         (before the query step), per episode.
     n_values : list of int
         n of each episode.
+    accepted : list of bool
+        Whether episode u changed Gamma (always True without a guard).
     time_s : float
     """
 
@@ -102,11 +168,13 @@ class MetaTrainingResult:
     support_losses: list[float] = field(default_factory=list)
     query_losses: list[float] = field(default_factory=list)
     n_values: list[int] = field(default_factory=list)
+    accepted: list[bool] = field(default_factory=list)
     time_s: float = 0.0
 
     def curves(self) -> dict[str, list]:
         """JSON-ready curves."""
-        return {"support_loss": self.support_losses, "query_loss": self.query_losses, "n": self.n_values}
+        return {"support_loss": self.support_losses, "query_loss": self.query_losses, "n": self.n_values,
+                "accepted": self.accepted}
 
 
 def _loss(params, model, x, matrix, settings, link_model):
@@ -115,6 +183,27 @@ def _loss(params, model, x, matrix, settings, link_model):
         out, x, link_model=link_model, tau=settings.tau, surrogate=settings.surrogate,
         surrogate_weight=settings.surrogate_weight,
     )
+
+
+def _check_guard(guard, owner):
+    if guard not in GUARDS:
+        raise InvalidParameterError(parameter_message("guard", owner, f"one of {list(GUARDS)}", guard))
+    return guard
+
+
+def _query_output_connected(params, model, z, p_z, link_model) -> bool:
+    """Whether the network with ``params`` maps the query topology to one cluster (no gradient)."""
+    from usnet_opt.graph import number_of_clusters
+
+    # The deterministic network is judged: no dropout sample, and the dropout stream is not consumed.
+    was_training = model.training
+    model.eval()
+    try:
+        with torch.no_grad():
+            out = functional_call(model, params, (z, p_z))
+    finally:
+        model.train(was_training)
+    return number_of_clusters(out.double().numpy(), link_model) == 1
 
 
 def _instance(n, rng, settings, link_model):
@@ -133,10 +222,11 @@ def meta_train(
     seed: int = 0,
     episodes: int | None = None,
     initial_state: Mapping[str, torch.Tensor] | None = None,
+    guard: str | None = None,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     progress: Callable[[int], None] | None = None,
 ) -> MetaTrainingResult:
-    """Meta-train the n-th mGCN (or one shared initialisation for a list of n).
+    """Meta-train the n-th mGCN (or one shared initialisation for a list of n), Algorithm 2.
 
     Parameters
     ----------
@@ -150,6 +240,10 @@ def meta_train(
         U0 (defaults to ``settings.meta_episodes``).
     initial_state : mapping, optional
         Gamma^0 (random from ``seed`` otherwise).
+    guard : {None, "connected"}
+        None: every query step updates Gamma (eq. query_set_update). ``"connected"``: only when
+        the temporary network's output on Z^(u) after its query step is connected (see the
+        module docstring).
     link_model : LinkModel
     progress : callable, optional
         Called with 1 after each episode (e.g. ``tqdm.update``).
@@ -157,8 +251,14 @@ def meta_train(
     Returns
     -------
     MetaTrainingResult
+
+    Raises
+    ------
+    InvalidParameterError
+        For n below 2, episodes below 1 or an unknown guard.
     """
     start = time.perf_counter()
+    guard = _check_guard(guard, "meta_train")
     settings = settings if settings is not None else gcn_settings(preset)
     ns = [int(n)] if np.isscalar(n) else [int(v) for v in n]
     if not ns or min(ns) < 2:
@@ -193,7 +293,14 @@ def meta_train(
             }
             query = _loss(pi_dd, model, z, p_z, settings, link_model)
             grads = torch.autograd.grad(query.total, list(pi_dd.values()), allow_unused=True)
-            meta = {k: (v - alpha * g if g is not None else v).detach() for (k, v), g in zip(meta.items(), grads)}
+            steps = {
+                k: (alpha * g if g is not None else torch.zeros_like(v)) for (k, v), g in zip(pi_dd.items(), grads)
+            }
+            accept = guard is None or _query_output_connected(
+                {k: (v - steps[k]).detach() for k, v in pi_dd.items()}, model, z, p_z, link_model
+            )
+            if accept:
+                meta = {k: (v - steps[k]).detach() for k, v in meta.items()}
         else:
             assert temp is not None and optimizer is not None
             for group in optimizer.param_groups:
@@ -210,7 +317,10 @@ def meta_train(
             optimizer.zero_grad(set_to_none=True)
             query.total.backward()
             optimizer.step()
-            meta = {name: meta[name] + (p.detach() - before[name]) for name, p in temp.named_parameters()}
+            accept = guard is None or _query_output_connected(dict(temp.named_parameters()), temp, z, p_z, link_model)
+            if accept:
+                meta = {name: meta[name] + (p.detach() - before[name]) for name, p in temp.named_parameters()}
+        result.accepted.append(bool(accept))
         result.support_losses.append(support.faithful)
         result.query_losses.append(query.faithful)
         result.n_values.append(n_u)
@@ -229,14 +339,21 @@ def pretrain(
     preset: str = "fair",
     seed: int = 0,
     episodes: int | None = None,
+    guard: str | None = None,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
 ) -> MetaTrainingResult:
     """Conventional pre-training on the same data as :func:`meta_train` (Fig. 10's "pre-trained").
 
     One network, one optimiser (``settings.optimizer`` at ``settings.learning_rate``), two plain
-    steps per episode: on Y^(u), then on Z^(u). No inner/outer split.
+    steps per episode: on Y^(u), then on Z^(u). No inner/outer split. The same ``seed``, n and
+    ``episodes`` draw the same topologies as :func:`meta_train`.
+
+    ``guard="connected"`` (a control for the meta guard, not part of the paper): an episode's two
+    steps are kept only when the network's output on Z^(u) after them is connected; otherwise the
+    parameters return to their values before the episode (the optimiser's moments keep it).
     """
     start = time.perf_counter()
+    guard = _check_guard(guard, "pretrain")
     settings = settings if settings is not None else gcn_settings(preset)
     ns = [int(n)] if np.isscalar(n) else [int(v) for v in n]
     episodes = settings.meta_episodes if episodes is None else check_int(episodes, "episodes", "pretrain", minimum=1)
@@ -248,12 +365,21 @@ def pretrain(
     for _ in range(episodes):
         n_u = ns[0] if len(ns) == 1 else int(rng.choice(ns))
         values = []
-        for x, matrix in (_instance(n_u, rng, settings, link_model), _instance(n_u, rng, settings, link_model)):
+        before = {name: p.detach().clone() for name, p in model.named_parameters()} if guard else None
+        pair = (_instance(n_u, rng, settings, link_model), _instance(n_u, rng, settings, link_model))
+        for x, matrix in pair:
             terms = _loss(dict(model.named_parameters()), model, x, matrix, settings, link_model)
             optimizer.zero_grad(set_to_none=True)
             terms.total.backward()
             optimizer.step()
             values.append(terms.faithful)
+        accept = guard is None or _query_output_connected(dict(model.named_parameters()), model, *pair[1], link_model)
+        if not accept:
+            assert before is not None
+            with torch.no_grad():
+                for name, p in model.named_parameters():
+                    p.copy_(before[name])
+        result.accepted.append(bool(accept))
         result.support_losses.append(values[0])
         result.query_losses.append(values[1])
         result.n_values.append(n_u)
@@ -278,6 +404,7 @@ def meta_train_range(
     episodes: int | None = None,
     mode: str = "per-n",
     buckets: list[tuple[int, int]] | None = None,
+    guard: str | None = None,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     progress: bool = True,
 ) -> dict[str, Any]:
@@ -286,7 +413,9 @@ def meta_train_range(
     ``mode="per-n"`` trains one network per n (Algorithm 2); ``"shared"`` one initialisation for
     the whole range (n drawn per episode); ``"buckets"`` one per n-range of ``buckets``. Entries
     already in the store are skipped, so a stopped run continues where it stopped. Loss curves go
-    to ``directory/curves/<key>.json`` and ``directory/curves.csv`` (Fig. 9).
+    to ``directory/curves/<key>.json`` and ``directory/curves.csv`` (Fig. 9). ``guard`` is
+    :func:`meta_train`'s, recorded in the manifest (``"training"``, empty without a guard); a
+    store is resumed only with the same one.
 
     Returns
     -------
@@ -294,6 +423,7 @@ def meta_train_range(
         ``{"trained": [...keys], "skipped": [...keys], "time_s": float, "store_bytes": int}``.
     """
     settings = settings if settings is not None else gcn_settings(preset)
+    guard = _check_guard(guard, "meta_train_range")
     n_min = check_int(n_min, "n_min", "meta_train_range", minimum=2)
     n_max = check_int(n_max, "n_max", "meta_train_range", minimum=n_min)
     episodes = settings.meta_episodes if episodes is None else check_int(episodes, "episodes", "meta_train_range", minimum=1)
@@ -310,7 +440,11 @@ def meta_train_range(
         jobs = [(f"b{lo:03d}-{hi:03d}", list(range(lo, hi + 1))) for lo, hi in store_buckets]
     else:
         raise InvalidParameterError(parameter_message("mode", "meta_train_range", "'per-n', 'shared' or 'buckets'", mode))
-    store = MetaStore.create(directory, settings=settings, seed=seed, mode=mode, buckets=store_buckets)  # type: ignore[arg-type]
+    store = MetaStore.create(
+        directory, settings=settings, seed=seed, mode=mode, buckets=store_buckets,  # type: ignore[arg-type]
+        # Recorded only when set, so stores made before the option existed resume unchanged.
+        training={"guard": guard} if guard is not None else {},
+    )
     curves_dir = Path(directory) / "curves"
     curves_dir.mkdir(exist_ok=True)
     todo = [(key, ns) for key, ns in jobs if not store.has_key(key)]
@@ -327,12 +461,13 @@ def meta_train_range(
             if bar is not None:
                 bar.set_postfix_str(key)
             result = meta_train(
-                ns if len(ns) > 1 else ns[0], settings=settings, seed=seed, episodes=episodes,
+                ns if len(ns) > 1 else ns[0], settings=settings, seed=seed, episodes=episodes, guard=guard,
                 link_model=link_model, progress=bar.update if bar is not None else None,
             )
             # Curves first: an entry counts as done only once its parameters are in the manifest.
             (curves_dir / f"{key}.json").write_text(json.dumps({"key": key, **result.curves()}))
-            store.save(ns[0], result.state, key=key, n_range=[ns[0], ns[-1]], meta_episodes=episodes, time_s=result.time_s)
+            store.save(ns[0], result.state, key=key, n_range=[ns[0], ns[-1]], meta_episodes=episodes,
+                       time_s=result.time_s, accepted_episodes=int(sum(result.accepted)))
             trained.append(key)
     finally:
         if bar is not None:
@@ -345,11 +480,12 @@ def _write_curves_csv(curves_dir: Path, path: Path) -> None:
     rows = []
     for file in sorted(curves_dir.glob("*.json")):
         data = json.loads(file.read_text())
-        for episode, (s, q, n) in enumerate(zip(data["support_loss"], data["query_loss"], data["n"])):
-            rows.append([data["key"], n, episode, s, q])
+        accepted = data.get("accepted") or [True] * len(data["n"])
+        for episode, (s, q, n, a) in enumerate(zip(data["support_loss"], data["query_loss"], data["n"], accepted)):
+            rows.append([data["key"], n, episode, s, q, int(a)])
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["key", "n", "episode", "support_loss", "query_loss"])
+        writer.writerow(["key", "n", "episode", "support_loss", "query_loss", "accepted"])
         writer.writerows(rows)
 
 

@@ -3,7 +3,10 @@
 Layout of a store directory::
 
     manifest.json          format, version, width, layers, bias, output, preset, seed, mode,
-                           buckets, and per entry: file, sha256, n range, episodes, shapes
+                           buckets, settings, training (meta-training options such as the
+                           guard), provenance (command, wall_time_s, torch_version: see
+                           MetaStore.annotate), and per entry: file, sha256, n range,
+                           episodes, shapes
     n002.safetensors ...   one file per entry ("per-n": one per n; "shared": one; "buckets": one
                            per n-range)
     curves/                meta-training loss curves (JSON per entry, curves.csv)
@@ -11,6 +14,17 @@ Layout of a store directory::
 :meth:`MetaStore.load` refuses (``DataFileError``) a manifest of another format or version, a
 store whose network settings differ from the caller's, a tensor file whose sha256 differs from
 the manifest's (tampering or corruption), and tensors whose names or shapes do not fit.
+
+Coverage. A store serves the n it was trained for: "per-n" the stored n, "buckets" the stored
+buckets, "shared" the n range recorded with its entry (``n_range``; the network's parameters do
+not depend on n, but an initialisation has only been learnt for that range).
+:meth:`MetaStore.coverage` lists those ranges; a caller that finds no entry for its n must say so
+(:class:`MetaStoreCoverageWarning`), not start from random parameters silently.
+
+The shipped store. ``usnet_opt/gcn/data/meta/`` holds one store trained by the command recorded
+in its manifest (``"command"``); :func:`shipped_store_path` finds it inside the installed
+package (``pip install -e .`` or a wheel; nothing outside the package is read), and
+``CRMGC(meta_store="shipped")`` uses it.
 """
 
 from __future__ import annotations
@@ -18,6 +32,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, Mapping
 
@@ -28,7 +43,15 @@ from safetensors.torch import load_file, save_file
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 from usnet_opt.gcn.presets import GCNSettings
 
-__all__ = ["STORE_FORMAT", "STORE_VERSION", "MetaStore", "expected_shapes"]
+__all__ = [
+    "STORE_FORMAT",
+    "STORE_VERSION",
+    "SHIPPED",
+    "MetaStore",
+    "MetaStoreCoverageWarning",
+    "expected_shapes",
+    "shipped_store_path",
+]
 
 STORE_FORMAT = "usnet-opt-gcn-meta"
 STORE_VERSION = 1
@@ -36,6 +59,34 @@ MANIFEST = "manifest.json"
 Mode = Literal["per-n", "shared", "buckets"]
 #: Settings that change the parameters' shapes or meaning; a store must match them.
 _NETWORK_KEYS = ("width", "layers", "bias", "output")
+#: The name that selects the store shipped inside the package (``CRMGC(meta_store="shipped")``).
+SHIPPED = "shipped"
+#: Where the shipped store lies, relative to the ``usnet_opt.gcn`` package.
+_SHIPPED_PARTS = ("data", "meta")
+
+
+class MetaStoreCoverageWarning(UserWarning):
+    """A meta-parameter store has no entry for the swarm's n: the GCN starts from random parameters."""
+
+
+def shipped_store_path() -> Path:
+    """Directory of the meta-parameter store shipped as package data.
+
+    Raises
+    ------
+    DataFileError
+        When the installed package lacks it (a build that dropped the package data).
+    """
+    root = resources.files("usnet_opt.gcn")
+    for part in _SHIPPED_PARTS:
+        root = root / part
+    path = Path(str(root))
+    if not (path / MANIFEST).is_file():
+        raise DataFileError(
+            f"The shipped meta-parameter store is missing from the installed package ({path / MANIFEST} not found); "
+            "reinstall usnet-opt with its package data."
+        )
+    return path
 
 
 def expected_shapes(*, width: int, layers: int, bias: bool) -> dict[str, list[int]]:
@@ -95,13 +146,22 @@ class MetaStore:
         seed: int,
         mode: Mode = "per-n",
         buckets: list[tuple[int, int]] | None = None,
+        training: Mapping[str, Any] | None = None,
     ) -> "MetaStore":
         """Create a store, or reopen an existing one made with the same settings (resume).
+
+        Parameters
+        ----------
+        training : mapping, optional
+            Meta-training options beyond ``settings`` (e.g. the guard and selection of
+            :func:`usnet_opt.gcn.meta.meta_train`), recorded as ``"training"``; a resumed store
+            must have been made with the same ones.
 
         Raises
         ------
         DataFileError
-            When ``directory`` holds a store made with other settings, seed or mode.
+            When ``directory`` holds a store made with other settings, seed, mode or training
+            options.
         """
         if mode not in ("per-n", "shared", "buckets"):
             raise InvalidParameterError(parameter_message("mode", "MetaStore.create", "'per-n', 'shared' or 'buckets'", mode))
@@ -119,12 +179,14 @@ class MetaStore:
             "mode": mode,
             "buckets": [list(map(int, b)) for b in (buckets or [])],
             "settings": settings.to_dict(),
+            "training": json.loads(json.dumps(dict(training or {}))),
             "entries": {},
         }
         if (directory / MANIFEST).exists():
             store = cls.open(directory)
-            for key in (*_NETWORK_KEYS, "preset", "seed", "mode", "buckets"):
-                if store.manifest.get(key) != wanted[key]:
+            for key in (*_NETWORK_KEYS, "preset", "seed", "mode", "buckets", "training"):
+                # Stores written before "training" was recorded were made without extra options.
+                if store.manifest.get(key, {} if key == "training" else None) != wanted[key]:
                     raise DataFileError(
                         f"The store {directory} was made with {key}={store.manifest.get(key)!r}; "
                         f"this run asks for {key}={wanted[key]!r}. Use another directory."
@@ -175,9 +237,36 @@ class MetaStore:
         return None
 
     def has(self, n: int) -> bool:
-        """Whether parameters for n are stored."""
+        """Whether the store covers n: an entry for it exists (and, for "shared", n is in its range)."""
         key = self.key_for(n)
-        return key is not None and key in self.manifest["entries"]
+        if key is None or key not in self.manifest["entries"]:
+            return False
+        n_range = self.manifest["entries"][key].get("n_range")
+        return n_range is None or int(n_range[0]) <= int(n) <= int(n_range[1])
+
+    def coverage(self) -> list[list[int]]:
+        """The n ranges ``[low, high]`` the stored entries serve, merged and sorted."""
+        spans = []
+        for key, entry in self.manifest["entries"].items():
+            if entry.get("n_range") is not None:
+                spans.append([int(entry["n_range"][0]), int(entry["n_range"][1])])
+            elif key.startswith("n") and key[1:].isdigit():
+                spans.append([int(key[1:]), int(key[1:])])
+        spans.sort()
+        merged: list[list[int]] = []
+        for low, high in spans:
+            if merged and low <= merged[-1][1] + 1:
+                merged[-1][1] = max(merged[-1][1], high)
+            else:
+                merged.append([low, high])
+        return merged
+
+    def describe_coverage(self) -> str:
+        """Human-readable :meth:`coverage`, e.g. ``"n = 2..200"`` or ``"no n (the store is empty)"``."""
+        spans = self.coverage()
+        if not spans:
+            return "no n (the store is empty)"
+        return "n = " + ", ".join(f"{a}" if a == b else f"{a}..{b}" for a, b in spans)
 
     def has_key(self, key: str) -> bool:
         return key in self.manifest["entries"]
@@ -196,6 +285,24 @@ class MetaStore:
                     f"the GCN asks for {key}={getattr(settings, key)!r}."
                 )
 
+    def annotate(self, **fields: Any) -> None:
+        """Record JSON-ready provenance (e.g. the training command and its wall time) in the manifest.
+
+        Raises
+        ------
+        InvalidParameterError
+            For a field that would overwrite one the store itself keeps.
+        """
+        reserved = {"format", "version", *_NETWORK_KEYS, "preset", "seed", "mode", "buckets", "settings",
+                    "training", "entries"}
+        clash = sorted(set(fields) & reserved)
+        if clash:
+            raise InvalidParameterError(
+                parameter_message("field", "MetaStore.annotate", f"not one of {sorted(reserved)}", clash[0])
+            )
+        self.manifest.update(json.loads(json.dumps(fields)))
+        _write_json_atomic(self.directory / MANIFEST, self.manifest)
+
     # -- tensors ---------------------------------------------------------------------------------
     def save(self, n: int, state: Mapping[str, torch.Tensor], *, key: str | None = None, **extra: Any) -> str:
         """Store ``state`` for n (or under ``key``), record its sha256; returns the key."""
@@ -205,8 +312,12 @@ class MetaStore:
         tensors = {name: t.detach().cpu().contiguous() for name, t in state.items()}
         filename = f"{key}.safetensors"
         tmp = self.directory / (filename + ".tmp")
-        save_file(tensors, str(tmp), metadata={"format": STORE_FORMAT, "key": key})
+        # One metadata entry only: safetensors writes its metadata map in hash order, so two
+        # entries made the bytes (and the sha256) of identical tensors differ from run to run.
+        save_file(tensors, str(tmp), metadata={"format": STORE_FORMAT})
         os.replace(tmp, self.directory / filename)
+        # safetensors writes 0600; a store is data to share (package data, other users' runs).
+        os.chmod(self.directory / filename, 0o644)
         self.manifest["entries"][key] = {
             "file": filename,
             "sha256": _sha256(self.directory / filename),
@@ -217,7 +328,7 @@ class MetaStore:
         return key
 
     def load(self, n: int, *, settings: GCNSettings | None = None, key: str | None = None) -> dict[str, torch.Tensor] | None:
-        """Parameters for n (None when the store has none for n).
+        """Parameters for n (None when the store does not cover n, see :meth:`has`).
 
         Raises
         ------
@@ -227,7 +338,10 @@ class MetaStore:
         """
         if settings is not None:
             self.check_settings(settings)
-        key = key or self.key_for(n)
+        if key is None:
+            if not self.has(n):
+                return None
+            key = self.key_for(n)
         if key is None or key not in self.manifest["entries"]:
             return None
         entry = self.manifest["entries"][key]

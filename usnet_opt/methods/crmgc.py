@@ -1,11 +1,16 @@
 """CR-MGC (Sec. III, Algorithm 2) as the ``crmgc`` planner of the method registry.
 
 On-line part: VRG with eta and epsilon, meta parameters for the n remaining UAVs from a
-:class:`~usnet_opt.gcn.store.MetaStore` (random initialisation when no store is given or it has
-none for n; ``info["initialisation"]`` says which), M episodes of training, the best iterate as
-targets. The plan's ``info`` says whether the GCN's own output is connected
-(``gcn_connected``). When it is not, the default ``fallback="gco"`` returns the GCO's X^{k*}
-instead (connected by construction when the GCO converges) and records ``fallback_used``;
+:class:`~usnet_opt.gcn.store.MetaStore` (``meta_store="shipped"`` is the store shipped with the
+package, :func:`usnet_opt.gcn.store.shipped_store_path`), M episodes of training, the best
+iterate as targets. ``info["initialisation"]`` says which start was used: ``"meta"``, or
+``"random"`` when no store is given or the store does not cover n. The latter is never silent:
+it emits a :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning` (a ``UserWarning``, printed on
+stderr by Python's default warning filter, so also by the CLI) naming the store, n and what the
+store covers, and records ``meta_store_missing_n`` and ``initialisation_reason`` in the info.
+The plan's ``info`` says whether the GCN's own output is connected (``gcn_connected``). When
+it is not, the default ``fallback="gco"`` returns the GCO's X^{k*} instead (connected by
+construction when the GCO converges) and records ``fallback_used``;
 ``fallback=None`` reproduces the paper without that safety net. ``Planner.plan`` re-checks the
 connectivity of whatever is returned, so a disconnected plan is never reported as healed.
 
@@ -25,6 +30,7 @@ stored meta parameters::
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -36,7 +42,29 @@ from usnet_opt.graph import is_connected
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Planner
 
-__all__ = ["CRMGC"]
+__all__ = ["CRMGC", "AUTO_SINGLE_THREAD_SIZE", "online_threads"]
+
+#: Up to this many hidden activations (n UAVs x width) the on-line training runs on one torch
+#: thread. Measured (benchmarks/bench_crmgc.py --section threads): at n = 190 and width 128 or
+#: 500 a second intra-op thread saves little on an idle 2-core machine, and on a busy one it made
+#: each episode 4-13 times slower (OpenMP threads waiting on descheduled peers).
+AUTO_SINGLE_THREAD_SIZE = 200 * 512
+
+
+def online_threads(n: int, width: int, *, available: int) -> int:
+    """torch intra-op threads for one on-line training of ``n`` UAVs at ``width`` (the policy).
+
+    One thread up to :data:`AUTO_SINGLE_THREAD_SIZE` hidden activations, else ``available`` (torch's
+    current setting, which campaign workers cap at one).
+
+    Examples
+    --------
+    >>> online_threads(190, 128, available=2)
+    1
+    >>> online_threads(2000, 128, available=2)
+    2
+    """
+    return 1 if int(n) * int(width) <= AUTO_SINGLE_THREAD_SIZE else max(1, int(available))
 
 
 class CRMGC(Planner):
@@ -49,16 +77,20 @@ class CRMGC(Planner):
     width, layers, episodes : int, optional
         Override the preset's hidden width, Q and M.
     meta_store : str or Path, optional
-        Directory of stored meta parameters; absent or lacking n: random initialisation.
+        Directory of stored meta parameters, or ``"shipped"`` for the store shipped with the
+        package (a local directory of that name is ``"./shipped"``). None: random
+        initialisation; a store that does not cover n: random initialisation with a
+        :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning`.
     fallback : {"gco", None}
         What to return when the GCN output is disconnected.
     surrogate : {None, "mst", "algebraic"}
         Differentiable connectivity term added to the loss (see :mod:`usnet_opt.gcn.loss`).
     seed : int, optional
         Fixes the initialisation / dropout seed; otherwise the ``seed`` of :meth:`plan` is used.
-    threads : int, optional
-        torch intra-op threads while training (restored afterwards); None leaves torch's setting.
-        On a busy 2-core machine one thread was faster than two (benchmarks/bench_crmgc.py).
+    threads : int, "auto" or None
+        torch intra-op threads while training (restored afterwards). ``"auto"`` (the default) is
+        the thread policy of :func:`online_threads`: one thread for the paper's sizes, torch's own
+        setting beyond. None leaves torch's setting; an int forces it.
     **overrides
         Any other :class:`~usnet_opt.gcn.presets.GCNSettings` field (output, learning_rate,
         eta, epsilon, dropout, surrogate_weight, ...).
@@ -85,10 +117,11 @@ class CRMGC(Planner):
         fallback: str | None = "gco",
         surrogate: str | None = None,
         seed: int | None = None,
-        threads: int | None = None,
+        threads: int | str | None = "auto",
         **overrides: Any,
     ) -> None:
         from usnet_opt.gcn.presets import gcn_settings
+        from usnet_opt.gcn.store import SHIPPED, shipped_store_path
 
         if fallback not in ("gco", None):
             raise InvalidParameterError(parameter_message("fallback", type(self).__name__, "'gco' or None", fallback))
@@ -96,12 +129,25 @@ class CRMGC(Planner):
         self.settings = gcn_settings(
             preset, width=width, layers=layers, episodes=episodes, surrogate=surrogate, **overrides
         )
-        self.meta_store = Path(meta_store) if meta_store is not None else None
+        # The literal name (not a Path) selects the shipped store; it is resolved now so that a
+        # build without the package data fails at construction, not in the middle of a run.
+        self.meta_store_name = (
+            SHIPPED if isinstance(meta_store, str) and meta_store == SHIPPED
+            else (str(meta_store) if meta_store is not None else None)
+        )
+        if self.meta_store_name == SHIPPED:
+            self.meta_store: Path | None = shipped_store_path()
+        else:
+            self.meta_store = Path(meta_store) if meta_store is not None else None
         self.fallback = fallback
         self.seed = seed
+        if not (threads is None or threads == "auto" or (isinstance(threads, int) and threads >= 1)):
+            raise InvalidParameterError(parameter_message("threads", type(self).__name__, "'auto', None or an int >= 1", threads))
         self.threads = threads
         self._store = None
-        self._states: dict[int, Any] = {}
+        # Loaded (and sha256-verified) once per store entry: a shared store is read once.
+        self._states: dict[str, Any] = {}
+        self._last_missing: dict[str, Any] | None = None
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -109,33 +155,61 @@ class CRMGC(Planner):
             "kind": self.kind,
             "preset": self.preset,
             "settings": self.settings.to_dict(),
-            "meta_store": str(self.meta_store) if self.meta_store is not None else None,
+            "meta_store": self.meta_store_name,
+            "meta_store_path": str(self.meta_store) if self.meta_store is not None else None,
             "fallback": self.fallback,
             "seed": self.seed,
             "threads": self.threads,
         }
 
     def initial_state(self, n: int):
-        """(state dict or None, "meta" | "random") for n remaining UAVs."""
+        """(state dict or None, "meta" | "random") for n remaining UAVs.
+
+        A store that does not cover n gives ``(None, "random")`` with a
+        :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning`.
+
+        Raises
+        ------
+        DataFileError
+            The store is missing or unreadable, its network settings differ from the planner's,
+            or the file for n fails its sha256 check.
+        """
+        self._last_missing = None
         if self.meta_store is None:
             return None, "random"
+        from usnet_opt.gcn.store import MetaStore, MetaStoreCoverageWarning
+
         if self._store is None:
-            from usnet_opt.gcn.store import MetaStore
-
             self._store = MetaStore.open(self.meta_store)
-        if n not in self._states:
-            # Loaded (and its sha256 verified) once per n; replans of the same size reuse it.
-            self._states[n] = self._store.load(n, settings=self.settings)
-        state = self._states[n]
-        return (state, "meta") if state is not None else (None, "random")
+        # Refused before anything else, also for an n the store lacks: a mismatched store is
+        # a configuration error, not a coverage gap.
+        self._store.check_settings(self.settings)
+        if not self._store.has(n):
+            covers = self._store.describe_coverage()
+            where = (self.meta_store_name if self.meta_store_name == str(self.meta_store)
+                     else f"{self.meta_store_name} ({self.meta_store})")
+            reason = (f"the meta-parameter store {where} has no parameters for n = {n} remaining UAVs "
+                      f"(it covers {covers})")
+            self._last_missing = {"meta_store_missing_n": int(n), "initialisation_reason": reason}
+            warnings.warn(f"CR-MGC: {reason}; starting from a random initialisation.", MetaStoreCoverageWarning,
+                          stacklevel=2)
+            return None, "random"
+        key = self._store.key_for(n)
+        assert key is not None
+        if key not in self._states:
+            self._states[key] = self._store.load(n, settings=self.settings, key=key)
+        return self._states[key], "meta"
 
-    def _with_threads(self, work):
+    def _with_threads(self, work, n: int):
         if self.threads is None:
             return work()
         import torch
 
         previous = torch.get_num_threads()
-        torch.set_num_threads(int(self.threads))
+        wanted = online_threads(n, self.settings.width, available=previous) if self.threads == "auto" else int(self.threads)
+        if wanted == previous:
+            return work()
+        torch.set_num_threads(wanted)
         try:
             return work()
         finally:
@@ -160,9 +234,13 @@ class CRMGC(Planner):
         if len(positions) < 2 or is_connected(positions, link_model):
             return positions.copy(), {**base, "already_connected": True, "gcn_connected": True,
                                       "fallback_used": False, "episodes": 0, "initialisation": None}
-        result, how = self._with_threads(lambda: self._train(positions, link_model=link_model, seed=seed))
+        result, how = self._with_threads(lambda: self._train(positions, link_model=link_model, seed=seed), len(positions))
         info: dict[str, Any] = {**base, "already_connected": False, "initialisation": how, **result.summary(),
                                 "fallback_used": False, "k_star": None}
+        if self.meta_store is not None:
+            info["meta_store"] = self.meta_store_name
+        if self._last_missing is not None:
+            info.update(self._last_missing)
         targets = result.targets
         if not result.connected and self.fallback == "gco":
             gco = iterate_to_connected(

@@ -3,12 +3,13 @@
 Every remaining UAV i, at every step t (paper's Algorithm 3, ``variant="paper"``, the default):
 
 1. its database D_i,t has been updated by the monitoring mechanism (``usnet_opt.sim.monitoring``);
-2. if its view of the RUAV graph (its individual positions of the UAVs in its IISR) is
-   disconnected and its inertia counter C_I is 0, it runs the on-line part of CR-MGC on that
-   view and keeps its own row of the output as its target Xi_i;
+2. if it cannot tell that the RUAV graph is a CCN (line 4, Omega(lambda = 0 | L_t) > 1; see
+   "Reading of the connectivity test" below) and its inertia counter C_I is 0, it runs the
+   on-line part of CR-MGC on its view (its individual positions of the UAVs in its IISR) and
+   keeps its own row of the output as its target Xi_i;
 3. it flies at v_0 towards Xi_i (landing on it, and waiting there, once within one step);
 4. C_I counts the steps since the last plan and returns to 0 after kappa steps (the inertia);
-5. once its view is connected it stops and C_I returns to 0.
+5. once it knows the RUAV graph is a CCN it stops and C_I returns to 0.
 
 CR-MGCM_glob is the same with the global information D_G,t in place of every database.
 
@@ -17,12 +18,42 @@ broadcasting) would compute the same plan from the same seed, so one planner run
 UAV of a distinct view; a step costs one run per distinct view among the UAVs that replan, never
 one per UAV. :meth:`CRMGCM.run_info` reports the counts.
 
-Reading of Algorithm 3. As printed, line 10 increments C_I only in the planning branch, so C_I
-would stay at 1 and never reach kappa (the UAV would never replan while disconnected); the text
-says the UAV "maintains the flying directions kappa steps before rerunning", so C_I counts every
-step here. The printed algorithm has no replan at a destruction: a destruction during the flight
-is taken into account at the next replan (kappa steps at most), or at once when the swarm had
-been connected (C_I is 0 then).
+Reading of Algorithm 3's counter. As printed, line 10 increments C_I only in the planning
+branch, so C_I would stay at 1 and never reach kappa (the UAV would never replan while
+disconnected); the text says the UAV "maintains the flying directions kappa steps before
+rerunning", so C_I counts every step here. The printed algorithm has no replan at a
+destruction: a destruction during the flight is taken into account at the next replan (kappa
+steps at most), or at once when the swarm had been connected (C_I is 0 then).
+
+Reading of the connectivity test (option ``connectivity_test``). Line 3 computes L_t from "the
+RUAV graph formed by" the individual positions. Read literally (``"positions"``), the graph is
+drawn on the view's positions, stale ones and destroyed-but-unnoticed UAVs included. After a
+split every cluster keeps the others at the positions they had when last heard, so a cluster's
+view soon looks connected while the true swarm is split, and its UAVs stop for good. Measured on
+general-01 (200 UAVs, seed 0): the destruction at step 10 leaves a lone UAV that noticed only
+its own destroyed neighbours (49 destroyed UAVs stay in its IISR) and holds everybody at step-9
+positions; its view looks connected from step 43 (CR-MGC, reference-code preset, width 64) or 26
+(GCO), it stops there, and the swarm stays split to the horizon (J_c = 0.02 with both planners;
+with the GCO the main cluster's stale view looks connected from step 72 as well). This
+contradicts Sec. IV-A itself: a broadcast reaches the sender's whole cluster at step t (eq.
+id_1, no delay), so a UAV that did not hear from a member of its IISR knows that member is
+outside its cluster, i.e. that the RUAV graph is not a CCN; and the text says that at the steps
+when the RUAV graph forms a CCN every UAV holds D_G,t.
+
+The default ``"broadcasts"`` reads line 4 with this knowledge: the UAV takes the else branch
+(stop, C_I <- 0) only when it heard every member of its IISR at this step
+(:meth:`usnet_opt.sim.monitoring.MonitoringState.hears_whole_iisr`) and its view, then made of
+current positions only, is connected (automatic without ghost relays, where the UAVs heard are
+the UAV's cluster; with ghost relays broadcasts also cross dead UAVs between clusters, so the
+positions still decide). Otherwise it is in the Omega > 1 branch; it reruns CR-MGC when C_I is 0
+and its view's positions are disconnected, and keeps its target Xi_i when they look connected
+(CR-MGC on a connected input returns the input itself, which would be the same false stop by
+another way).
+
+A UAV with a destroyed UAV that no survivor noticed (eq. id_3 needs a surviving neighbour) in
+its IISR never hears it, so it never takes the stop branch: it waits at its target and reruns
+every kappa steps while that phantom looks disconnected in its view. With global information
+both tests coincide.
 
 The published comparison (``variant="published"``) differs; facts from its code:
 
@@ -72,8 +103,15 @@ class CRMGCM(Controller):
         kappa, the number of steps a UAV keeps its direction before replanning (the published
         comparison's global counter is 100 steps; the paper gives no value).
     variant : {"paper", "published"}
-        Algorithm 3 as printed (with the counter reading of the module docstring), or the
-        published comparison's behaviour (see the module docstring).
+        Algorithm 3 (with the readings of the module docstring), or the published comparison's
+        behaviour (see the module docstring).
+    connectivity_test : {"broadcasts", "positions"}
+        How a UAV decides line 4 of Algorithm 3 in the ``"paper"`` variant (see the module
+        docstring): ``"broadcasts"`` (default), the RUAV graph is a CCN only when the UAV heard
+        every member of its IISR at this step (and their current positions are connected);
+        ``"positions"``, Algorithm 3 read literally, the
+        graph of its individual positions (stale ones included). Ignored by ``"published"``
+        (the oracle stop) and equivalent under global information.
     arrival_tolerance : float
         A UAV within this distance of its target has arrived (0.55 m).
     **planner_options
@@ -95,11 +133,16 @@ class CRMGCM(Controller):
         planner_name: str = "crmgc",
         inertia: int = 100,
         variant: str = "paper",
+        connectivity_test: str = "broadcasts",
         arrival_tolerance: float = 0.55,
         **planner_options: Any,
     ) -> None:
         if variant not in ("paper", "published"):
             raise InvalidParameterError(parameter_message("variant", type(self).__name__, "'paper' or 'published'", variant))
+        if connectivity_test not in ("broadcasts", "positions"):
+            raise InvalidParameterError(
+                parameter_message("connectivity_test", type(self).__name__, "'broadcasts' or 'positions'", connectivity_test)
+            )
         if planner is not None and not isinstance(planner, Planner):
             raise InvalidParameterError(
                 parameter_message("planner", type(self).__name__, "a Planner", type(planner).__name__)
@@ -114,6 +157,7 @@ class CRMGCM(Controller):
         self.planner_options = dict(planner_options)
         self.inertia = check_int(inertia, "inertia", type(self).__name__, minimum=1)
         self.variant = variant
+        self.connectivity_test = connectivity_test
         self.arrival_tolerance = check_positive(arrival_tolerance, "arrival_tolerance", type(self).__name__, allow_zero=True)
         self._seed: int | None = 0
         self._link_model: LinkModel | None = None
@@ -132,6 +176,8 @@ class CRMGCM(Controller):
         self.plans_connected = 0
         self.planner_wall_time_s = 0.0
         self.misrouted_velocities = 0
+        self.views_connected_but_unheard = 0
+        self.uav_steps_stopped_while_split = 0
 
     def describe(self) -> dict[str, Any]:
         planner = self.planner.describe() if self.planner is not None else {"name": self.planner_name, **self.planner_options}
@@ -139,6 +185,7 @@ class CRMGCM(Controller):
             "name": self.name,
             "kind": self.kind,
             "variant": self.variant,
+            "connectivity_test": self.connectivity_test,
             "inertia": self.inertia,
             "planner": planner,
         }
@@ -158,9 +205,19 @@ class CRMGCM(Controller):
         self._reset_state(np.asarray(initial_positions).shape[0])
 
     def run_info(self) -> dict[str, Any]:
-        """Counts of the run: planner runs, replans and distinct views per replan, ..."""
+        """Counts of the run: planner runs, replans and distinct views per replan, ...
+
+        ``views_connected_but_unheard`` counts the (step, distinct view) pairs of the paper
+        variant whose individual positions looked connected while its holders had not heard
+        every member of their IISR (where the two connectivity tests differ: ``"positions"``
+        stops there, ``"broadcasts"`` keeps flying); ``uav_steps_stopped_while_split`` counts
+        the (step, UAV) pairs at which a remaining UAV was told to stop by the connectivity
+        test although the true swarm was split (a diagnostic from the simulator's truth, never
+        used for a decision).
+        """
         return {
             "variant": self.variant,
+            "connectivity_test": self.connectivity_test,
             "inertia": self.inertia,
             "planner": self.planner.name if self.planner is not None else self.planner_name,
             "planner_runs": int(self.planner_runs),
@@ -171,14 +228,24 @@ class CRMGCM(Controller):
             "plans_connected": int(self.plans_connected),
             "planner_wall_time_s": float(self.planner_wall_time_s),
             "misrouted_velocities": int(self.misrouted_velocities),
+            "views_connected_but_unheard": int(self.views_connected_but_unheard),
+            "uav_steps_stopped_while_split": int(self.uav_steps_stopped_while_split),
         }
 
     # ------------------------------------------------------------------ views
+    def _monitoring(self, observation: Observation) -> bool:
+        """Whether the UAVs decide from their own databases (not D_G,t)."""
+        return (
+            not self.uses_global_information
+            and observation.information == "monitoring"
+            and observation.databases is not None
+        )
+
     def _views(self, observation: Observation) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Distinct views among the remaining UAVs: (members, view indices, view positions)."""
         alive = observation.alive
         databases = observation.databases
-        if self.uses_global_information or observation.information != "monitoring" or databases is None:
+        if not self._monitoring(observation):
             remaining = np.flatnonzero(alive)
             return [(remaining, remaining, observation.positions[remaining])]
         views = []
@@ -186,6 +253,19 @@ class CRMGCM(Controller):
             indices, positions = databases.view_of(int(members[0]))
             views.append((members, indices, positions))
         return views
+
+    def _heard_whole_iisr(self, observation: Observation) -> np.ndarray | None:
+        """Per UAV, whether it heard every member of its IISR at this step (None with global
+        information, where the view is the truth and the positions decide)."""
+        if not self._monitoring(observation):
+            return None
+        hears = getattr(observation.databases, "hears_whole_iisr", None)
+        if hears is None:
+            raise InvalidParameterError(
+                f"{type(self).__name__} needs databases that record who heard whom "
+                f"(usnet_opt.sim.monitoring.MonitoringState). Got {type(observation.databases).__name__} instead."
+            )
+        return np.asarray(hears(), dtype=bool)
 
     def _step_seed(self, step: int) -> int | None:
         # One seed per step: identical views at one step get identical plans.
@@ -218,24 +298,40 @@ class CRMGCM(Controller):
         return self._paper(observation)
 
     def _paper(self, observation: Observation) -> np.ndarray:
+        """Algorithm 3 for every remaining UAV, one decision per distinct view."""
         positions, link_model = observation.positions, observation.link_model
         velocity = np.zeros_like(positions)
+        heard = self._heard_whole_iisr(observation)
         views_planned = 0
         uavs_planned = 0
         for members, indices, view_positions in self._views(observation):
-            if is_connected(view_positions, link_model):
-                self.counters[members] = 0
+            looks_connected = is_connected(view_positions, link_model)
+            if heard is not None and looks_connected and not heard[members].all():
+                self.views_connected_but_unheard += 1
+            stopping = np.full(members.size, looks_connected)
+            if heard is not None and self.connectivity_test == "broadcasts":
+                # Heard positions are current ones; without ghost relays the heard UAVs form the
+                # UAV's cluster (connected by definition), with them they may span clusters.
+                stopping &= heard[members]
+            # Line 15: the UAVs that take the RUAV graph for a CCN stop.
+            self.counters[members[stopping]] = 0
+            if not observation.connected:
+                self.uav_steps_stopped_while_split += int(np.count_nonzero(stopping))
+            active = members[~stopping]
+            if active.size == 0:
                 continue
-            planners = members[self.counters[members] == 0]
-            if planners.size:
+            planners = active[self.counters[active] == 0]
+            # A view that looks connected gives CR-MGC nothing to heal (its plan would be the
+            # view itself); those UAVs keep their targets instead of stopping through the plan.
+            if planners.size and not looks_connected:
                 targets = self._plan(view_positions, link_model, observation.step)
                 rows = np.searchsorted(indices, planners)
                 self.targets[planners] = targets[rows]
                 views_planned += 1
                 uavs_planned += planners.size
-            velocity[members] = self._fly(members, positions, observation.speed)
-            counters = self.counters[members] + 1
-            self.counters[members] = np.where(counters >= self.inertia, 0, counters)
+            velocity[active] = self._fly(active, positions, observation.speed)
+            counters = self.counters[active] + 1
+            self.counters[active] = np.where(counters >= self.inertia, 0, counters)
         if views_planned:
             self._record_replan(observation.step, views_planned, uavs_planned)
         return velocity
@@ -248,11 +344,7 @@ class CRMGCM(Controller):
     def _published(self, observation: Observation) -> np.ndarray:
         positions, alive, link_model = observation.positions, observation.alive, observation.link_model
         velocity = np.zeros_like(positions)
-        monitoring = (
-            not self.uses_global_information
-            and observation.information == "monitoring"
-            and observation.databases is not None
-        )
+        monitoring = self._monitoring(observation)
         destroyed = np.asarray(observation.destroyed_now).size > 0
         self._global_counter += 1
         if destroyed:

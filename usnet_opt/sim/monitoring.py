@@ -21,6 +21,16 @@ Two models of who hears what are offered:
   one over the graph of *all* UAVs. Information is then nearly global right after a destruction.
   IISRs are still intersected within clusters of remaining UAVs, as in the paper.
 
+Who heard whom. eq. id_1 makes a broadcast reach exactly the sender's cluster at step t (no
+delay), so each UAV also knows which members of its IISR it did *not* hear from at this step:
+those are in another cluster (or destroyed without its knowledge). :attr:`MonitoringState.heard_group`
+records the broadcast group of every UAV at the last update, :meth:`MonitoringState.heard_from`
+lists whom a UAV heard, and :meth:`MonitoringState.hears_whole_iisr` says whether it heard every
+member of its IISR -- the only case in which it can know that the RUAV graph is a CCN (used by
+CR-MGCM's ``connectivity_test="broadcasts"``, see ``usnet_opt.methods.crmgcm``). Without ghost
+relays the UAVs heard are exactly the UAV's cluster; with ghost relays they can span several
+clusters (dead relays between them), so hearing everybody no longer implies a CCN.
+
 The remarks of Sec. IV-C are checked by :func:`remaining_in_every_iisr` (I_t is a subset of every
 IISR) and :func:`matches_global_information` (at a connected step every database equals the
 global information D_G,t). The second remark needs one assumption the paper leaves implicit:
@@ -69,6 +79,10 @@ class MonitoringState:
         ``known_positions[i, j]`` is UAV i's individual position of UAV j.
     iisr : ndarray (N, N) of bool
         ``iisr[i, j]`` is True when UAV i believes UAV j remains.
+    heard_group : ndarray (N,) of int
+        The broadcast group of each UAV at the last update (eq. id_1): UAV i heard UAV j's
+        broadcast iff both are remaining and ``heard_group[i] == heard_group[j]``; -1 for
+        destroyed UAVs. All zeros before the first update (the CCN at t = 0).
     updates : int
         Number of calls of :meth:`update`.
 
@@ -98,6 +112,7 @@ class MonitoringState:
         # D_i,0 = D_G,0 for every UAV (the USNET is a CCN at t = 0).
         self.known_positions = np.broadcast_to(positions, (n, n, 3)).copy()
         self.iisr = np.ones((n, n), dtype=bool)
+        self.heard_group = np.zeros(n, dtype=int)
         self.updates = 0
 
     # ------------------------------------------------------------------ update
@@ -127,6 +142,7 @@ class MonitoringState:
             )
         self.updates += 1
         remaining = np.flatnonzero(alive)
+        self.heard_group = np.full(self.n, -1, dtype=int)
         if remaining.size == 0:
             return
         # Clusters of the remaining UAVs: the groups that share IISRs (eq. id_4) and, without
@@ -142,9 +158,10 @@ class MonitoringState:
             self._notice_by_neighbours(positions, remaining, destroyed_now)
             broadcast_groups = [(members, members) for members in clusters]
         # eq. id_1: every receiver of a group stores the current positions of its senders.
-        for receivers, senders in broadcast_groups:
+        for group, (receivers, senders) in enumerate(broadcast_groups):
             if receivers.size and senders.size:
                 self.known_positions[receivers[:, None], senders[None, :]] = positions[senders][None, :, :]
+                self.heard_group[receivers] = group
         # eq. id_4: the IISRs of a cluster are intersected and shared by all of its members.
         for members in clusters:
             if members.size > 1:
@@ -178,6 +195,37 @@ class MonitoringState:
         indices = np.flatnonzero(self.iisr[i])
         return indices, self.known_positions[i, indices].copy()
 
+    def heard_from(self, i: int) -> np.ndarray:
+        """The remaining UAVs whose broadcasts reached UAV i at the last update (eq. id_1), i
+        itself included; empty when i is destroyed."""
+        i = int(i)
+        if not 0 <= i < self.n:
+            raise InvalidParameterError(parameter_message("i", "MonitoringState.heard_from", f"in [0, {self.n - 1}]", i))
+        if self.heard_group[i] < 0:
+            return np.zeros(0, dtype=int)
+        return np.flatnonzero(self.heard_group == self.heard_group[i])
+
+    def hears_whole_iisr(self) -> np.ndarray:
+        """Per UAV: did it hear every member of its IISR at the last update?
+
+        Broadcasts reach the whole cluster at once (eq. id_1), so an IISR member that UAV i did
+        not hear from is outside its cluster or destroyed: only when this is True can UAV i know
+        that the RUAV graph is a CCN (the converse of the remark of Sec. IV-C that every database
+        equals D_G,t at a connected step). Stale individual positions never enter this test.
+        Without ghost relays True implies that the RUAV graph is a CCN (I_t lies within the
+        IISR, which lies within the UAV's cluster); the converse fails only for a destroyed UAV
+        that nobody noticed (it stays in the IISRs and is never heard). With ghost relays the
+        UAVs heard may span several clusters, so True says nothing about connectivity.
+
+        Returns
+        -------
+        ndarray (N,) of bool
+            False for destroyed UAVs.
+        """
+        groups = self.heard_group
+        unheard = self.iisr & (groups[None, :] != groups[:, None])
+        return (groups >= 0) & ~unheard.any(axis=1)
+
     def distinct_views(self, alive: np.ndarray) -> list[np.ndarray]:
         """Group the remaining UAVs whose views (IISR and positions over it) are identical.
 
@@ -200,8 +248,12 @@ class MonitoringState:
         return sorted((np.asarray(g, dtype=int) for g in groups.values()), key=lambda g: int(g[0]))
 
     def snapshot(self) -> dict[str, Any]:
-        """Copies of the databases (for tests and inspection)."""
-        return {"known_positions": self.known_positions.copy(), "iisr": self.iisr.copy()}
+        """Copies of the databases and of the last broadcast groups (for tests and inspection)."""
+        return {
+            "known_positions": self.known_positions.copy(),
+            "iisr": self.iisr.copy(),
+            "heard_group": self.heard_group.copy(),
+        }
 
 
 def _groups(labels: np.ndarray, indices: np.ndarray) -> list[np.ndarray]:

@@ -304,7 +304,9 @@ def simulate(
         destroyed_now = apply_events(step)
         if destroyed_now.size:
             current_clusters = count_clusters()
-        if databases is not None and step > 1:
+        # At step 1 nobody has moved since the update at t = 0, but destructions scheduled at
+        # step 1 must still be noticed (eq. id_3).
+        if databases is not None and (step > 1 or destroyed_now.size):
             databases.update(positions, alive, destroyed_now)
         observation = Observation(
             step=step,

@@ -2,11 +2,22 @@
 
 from validation.experiments.specs import (
     COMPARED_METHODS,
+    METHOD_VARIANTS,
     PROFILES,
     ExperimentSpec,
+    MethodVariant,
     campaign_trials,
     experiment_specs,
     trial_registry,
 )
 
-__all__ = ["COMPARED_METHODS", "PROFILES", "ExperimentSpec", "campaign_trials", "experiment_specs", "trial_registry"]
+__all__ = [
+    "COMPARED_METHODS",
+    "METHOD_VARIANTS",
+    "PROFILES",
+    "ExperimentSpec",
+    "MethodVariant",
+    "campaign_trials",
+    "experiment_specs",
+    "trial_registry",
+]

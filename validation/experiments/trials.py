@@ -5,6 +5,11 @@ stores the returned dict and reuses it on a re-run). The initial USNET is a seed
 swarm (``swarm_seed``, ``n_uavs``); the trial seed draws the destruction and seeds the method.
 Imports of torch and the solvers happen inside the functions, so workers import only what a
 trial needs.
+
+A method runs under a *label* (``parameters["label"]``, the method's name by default; see
+``validation.experiments.specs.METHOD_VARIANTS``), which every record carries beside the
+registered ``method``. Trials of several methods (Fig. 12, the gap study) key them by label and
+name the registered method of each label that is not one in ``parameters["method_names"]``.
 """
 
 from __future__ import annotations
@@ -84,6 +89,10 @@ def gco_epsilon_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     return {"epsilon_values": epsilons, **sweep, "n_remaining": len(remaining)}
 
 
+def _label(parameters: dict[str, Any]) -> str:
+    return str(parameters.get("label", parameters.get("method", "crmgc")))
+
+
 def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Fig. 9: support and query loss per meta episode for the n-th mGCN."""
     from usnet_opt.gcn.meta import meta_train
@@ -92,6 +101,9 @@ def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
     settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
     result = meta_train(int(parameters["n"]), settings=settings, seed=seed, episodes=int(parameters["episodes"]))
     return {
+        "label": _label(parameters),
+        "preset": settings.name,
+        "meta_update": settings.meta_update,
         "n": int(parameters["n"]),
         "support_loss": [float(v) for v in result.support_losses],
         "query_loss": [float(v) for v in result.query_losses],
@@ -102,8 +114,12 @@ def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
 def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Fig. 10: on-line loss per episode from meta, pre-trained and random parameters.
 
-    Meta and pre-trained parameters are trained inside the trial for the instance's n (seeded,
-    with the given episode counts), so the trial is self-contained and reproducible.
+    Pre-trained parameters are trained inside the trial for the instance's n (seeded, for
+    ``meta_episodes``). Meta parameters come from the store ``parameters["meta_store"]`` when
+    given (e.g. ``"shipped"``, the package's; an n the store lacks leaves the meta curve out and
+    ``meta_source`` says so), else they are meta-trained inside the trial the same way, so the
+    trial is reproducible. ``online_episodes`` is M (the preset's M, with its early stop, when
+    absent).
     """
     from usnet_opt.gcn.meta import meta_train, online_curves, pretrain
     from usnet_opt.gcn.presets import gcn_settings
@@ -111,17 +127,29 @@ def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
     settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
     _, _, remaining = _remaining_after_one_off(parameters, seed)
     n = remaining.shape[0]
-    meta = meta_train(n, settings=settings, seed=seed, episodes=int(parameters["meta_episodes"]))
-    pre = pretrain(n, settings=settings, seed=seed, episodes=int(parameters["meta_episodes"]))
+    episodes = int(parameters["meta_episodes"])
+    store = parameters.get("meta_store")
+    if store is not None:
+        from usnet_opt.methods.crmgc import CRMGC
+
+        meta_state, how = CRMGC(preset=parameters.get("preset", "fair"), meta_store=store,
+                                **parameters.get("gcn", {})).initial_state(n)
+        meta_source = f"store {store}" if how == "meta" else f"store {store} (no parameters for n = {n})"
+    else:
+        meta_state = meta_train(n, settings=settings, seed=seed, episodes=episodes).state
+        meta_source = f"meta-trained in the trial ({episodes} episodes)"
+    pre = pretrain(n, settings=settings, seed=seed, episodes=episodes)
+    online = parameters.get("online_episodes")
     curves = online_curves(
         remaining,
-        meta_state=meta.state,
+        meta_state=meta_state,
         pretrained_state=getattr(pre, "state", pre),
         settings=settings,
         seed=seed,
-        episodes=int(parameters["online_episodes"]),
+        episodes=None if online is None else int(online),
     )
-    return {"n_remaining": n, **curves}
+    return {"label": _label(parameters), "preset": settings.name, "meta_source": meta_source,
+            "pretrain_episodes": episodes, "n_remaining": n, **curves}
 
 
 def _method(parameters: dict[str, Any]):
@@ -140,6 +168,9 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     first_plan = plans[0] if plans else {}
     return {
         "method": parameters["method"],
+        "label": _label(parameters),
+        "preset": first_plan.get("preset"),
+        "initialisation": first_plan.get("initialisation"),
         "destroyed": int(parameters["destroyed"]),
         "healed": bool(result.healed),
         "steps_to_connect": result.steps_to_connect,
@@ -160,7 +191,8 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Fig. 12: one destruction of ``destroyed`` UAVs: the clusters, the GCO iterates, the
     CR-MGC trajectories (straight lines from start to target) and clusters versus time of every
-    method."""
+    method (``methods``: options by label; ``method_names``: the registered method of a label
+    that is not one)."""
     from usnet_opt.gco import iterate_to_connected
     from usnet_opt.graph import cluster_labels
     from usnet_opt.methods.registry import get_method
@@ -173,17 +205,20 @@ def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str,
     frames = np.unique(np.linspace(0, gco.trajectory.shape[0] - 1, keep).round().astype(int))
     traces: dict[str, Any] = {}
     targets = None
-    for name, options in parameters["methods"].items():
+    names = parameters.get("method_names", {})
+    for label, options in parameters["methods"].items():
+        name = names.get(label, label)
         result = simulate(swarm, get_method(name, **options), destroyed=destroyed, seed=seed, horizon=int(parameters.get("horizon", 450)))
-        traces[name] = {
+        plans = result.method_info.get("plans", [])
+        traces[label] = {
+            "method": name,
             "clusters": result.clusters_per_step.astype(int).tolist(),
             "steps_to_connect": result.steps_to_connect,
             "max_displacement_m": result.max_displacement,
+            "initialisation": plans[0].get("initialisation") if plans else None,
         }
-        if name == parameters.get("trajectory_method", "crmgc"):
-            plans = result.method_info.get("plans", [])
-            if plans:
-                targets = get_method(name, **options).plan(remaining, seed=seed).targets
+        if label == parameters.get("trajectory_method", "crmgc") and plans:
+            targets = get_method(name, **options).plan(remaining, seed=seed).targets
     return {
         "remaining": remaining.round(3).tolist(),
         "labels": labels.tolist(),
@@ -214,8 +249,11 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         monitoring_options=parameters.get("monitoring_options"),
     )
     return {
-        "method": parameters.get("label", parameters["method"]),
+        "method": parameters["method"],
+        "label": _label(parameters),
         "variant": parameters.get("options", {}).get("variant", "paper"),
+        # CR-MGCM's planner preset (the method's own default when it names none); other methods have none.
+        "preset": parameters.get("options", {}).get("preset", "fair") if parameters["method"].startswith("crmgcm") else None,
         "scenario": scenario.name,
         "information": result.information,
         "J_c": result.J_c,
@@ -229,11 +267,12 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 
 
 def optimality_gap_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
-    """The optimality-gap study: every planner on one instance against the certified bound and
-    the best known plan (see :mod:`validation.gaps`)."""
+    """The optimality-gap study: every planner (options by label, ``method_names`` for labels that
+    are not a method's name) on one instance against the certified bound and the best known plan
+    (see :mod:`validation.gaps`); each row's ``planner`` is the label."""
     from validation.gaps import gap_rows
 
     _, _, remaining = _remaining_after_one_off(parameters, seed)
     start = time.perf_counter()
-    rows = gap_rows(remaining, parameters["planners"], seed=seed)
+    rows = gap_rows(remaining, parameters["planners"], seed=seed, method_names=parameters.get("method_names"))
     return {"n_remaining": int(remaining.shape[0]), "destroyed": int(parameters["destroyed"]), "rows": rows, "time_s": time.perf_counter() - start}

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from usnet_opt.errors import DataFileError
+from usnet_opt.errors import DataFileError, InvalidParameterError
 from usnet_opt.gcn.model import build_model
 from usnet_opt.gcn.presets import gcn_settings
 from usnet_opt.gcn.store import MetaStore, expected_shapes
@@ -97,3 +97,101 @@ def test_shared_and_bucket_keys(tmp_path):
 
 def test_expected_shapes():
     assert expected_shapes(width=5, layers=2, bias=False) == {"layers.0.weight": [3, 5], "layers.1.weight": [5, 3]}
+
+
+def test_deterministic_bytes(tmp_path):
+    # Identical tensors give identical files (and sha256), run after run.
+    state = build_model(S, seed=1).state_dict()
+    digests = []
+    for name in ("a", "b"):
+        s = MetaStore.create(tmp_path / name, settings=S, seed=0)
+        s.save(7, state)
+        digests.append(s.manifest["entries"]["n007"]["sha256"])
+    assert digests[0] == digests[1]
+    assert (tmp_path / "a" / "n007.safetensors").stat().st_mode & 0o044 == 0o044  # readable by others
+
+
+def test_coverage_of_each_mode(tmp_path):
+    per_n = MetaStore.create(tmp_path / "p", settings=S, seed=0)
+    assert per_n.coverage() == [] and per_n.describe_coverage() == "no n (the store is empty)"
+    for n in (3, 4, 5, 9):
+        per_n.save(n, build_model(S, seed=n).state_dict(), n_range=[n, n])
+    assert per_n.coverage() == [[3, 5], [9, 9]] and per_n.describe_coverage() == "n = 3..5, 9"
+    shared = MetaStore.create(tmp_path / "s", settings=S, seed=0, mode="shared")
+    shared.save(2, build_model(S).state_dict(), key="shared", n_range=[2, 50])
+    # A shared initialisation serves the n range it was trained for, not every n.
+    assert shared.has(2) and shared.has(50) and not shared.has(51)
+    assert shared.load(51, settings=S) is None and shared.load(50, settings=S) is not None
+    assert shared.describe_coverage() == "n = 2..50"
+
+
+def test_annotate_records_provenance_but_not_over_the_store_fields(store):
+    store.annotate(command="usnet-opt meta-train ...", wall_time_s=1.5)
+    manifest = MetaStore.open(store.directory).manifest
+    assert manifest["command"] == "usnet-opt meta-train ..." and manifest["wall_time_s"] == 1.5
+    with pytest.raises(InvalidParameterError, match="'field'"):
+        store.annotate(entries={})
+
+
+# -- the shipped store (package data) ------------------------------------------------------------
+
+def test_shipped_store_loads_and_its_sha256_verifies():
+    import hashlib
+
+    from usnet_opt.gcn.store import shipped_store_path
+
+    path = shipped_store_path()
+    assert path.parts[-3:] == ("gcn", "data", "meta")
+    store = MetaStore.open(path)
+    fair = gcn_settings("fair")
+    assert {k: store.manifest[k] for k in ("width", "layers", "bias", "output")} == {
+        "width": fair.width, "layers": fair.layers, "bias": fair.bias, "output": fair.output}
+    assert store.manifest["mode"] == "shared" and store.coverage() == [[2, 200]]
+    assert store.manifest["command"].startswith("usnet-opt meta-train ")
+    total = 0
+    for entry in store.manifest["entries"].values():
+        raw = (path / entry["file"]).read_bytes()
+        total += len(raw)
+        assert hashlib.sha256(raw).hexdigest() == entry["sha256"]
+    assert total <= 5_000_000
+    state = store.load(100, settings=fair)
+    assert set(state) == set(expected_shapes(width=128, layers=8, bias=True))
+    assert all(torch.isfinite(t).all() for t in state.values())
+
+
+def test_a_tampered_copy_of_the_shipped_store_is_refused(tmp_path):
+    import shutil
+
+    from usnet_opt.gcn.store import shipped_store_path
+
+    copy = tmp_path / "meta"
+    shutil.copytree(shipped_store_path(), copy)
+    fair = gcn_settings("fair")
+    assert MetaStore.open(copy).load(50, settings=fair) is not None  # an intact copy loads
+    target = copy / "shared.safetensors"
+    data = bytearray(target.read_bytes())
+    data[len(data) // 2] ^= 0x01  # one bit of one weight
+    target.write_bytes(bytes(data))
+    with pytest.raises(DataFileError, match="sha256"):
+        MetaStore.open(copy).load(50, settings=fair)
+    with pytest.raises(DataFileError, match="width"):
+        MetaStore.open(shipped_store_path()).load(50, settings=gcn_settings("reference-code"))
+
+
+def test_shipped_store_is_declared_as_package_data():
+    from pathlib import Path, PurePosixPath
+
+    tomllib = pytest.importorskip("tomllib")
+
+    from usnet_opt.gcn.store import shipped_store_path
+
+    root = Path(__file__).resolve().parents[3]
+    config = tomllib.loads((root / "pyproject.toml").read_text())
+    patterns = config["tool"]["setuptools"]["package-data"]["usnet_opt.gcn"]
+    package = shipped_store_path().parents[1]
+    for file in shipped_store_path().rglob("*"):
+        if file.is_file():
+            relative = PurePosixPath(file.relative_to(package).as_posix())
+            # setuptools' "*" does not cross "/": match part by part.
+            fits = [p for p in patterns if len(relative.parts) == len(PurePosixPath(p).parts) and relative.match(p)]
+            assert fits, relative

@@ -6,8 +6,11 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from usnet_opt.errors import DataFileError, InvalidParameterError
+from usnet_opt.gcn.store import MetaStoreCoverageWarning
 from usnet_opt.gco import iterate_to_connected
 from usnet_opt.graph import is_connected
 from usnet_opt.methods.base import PlannerController
@@ -84,7 +87,9 @@ def test_meta_store_is_used_for_stored_n_only(tmp_path, remaining):
     with_meta = CRMGC(**TINY, meta_store=tmp_path / "m")
     plan = with_meta.plan(remaining, seed=0)
     assert plan.info["initialisation"] == "meta"
-    assert with_meta.plan(remaining[:-1], seed=0).info["initialisation"] == "random" or is_connected(remaining[:-1])
+    if not is_connected(remaining[:-1]):
+        with pytest.warns(MetaStoreCoverageWarning):
+            assert with_meta.plan(remaining[:-1], seed=0).info["initialisation"] == "random"
     with pytest.raises(DataFileError, match="width"):
         CRMGC(**dict(TINY, width=20), meta_store=tmp_path / "m").plan(remaining)
     with pytest.raises(DataFileError):
@@ -126,3 +131,117 @@ def test_threads_option_is_restored(remaining):
     planner._train = lambda *a, **k: seen.append(torch.get_num_threads()) or original(*a, **k)
     planner.plan(remaining)
     assert seen == [1] and torch.get_num_threads() == before
+
+
+# -- meta stores: the shipped one, and no silent fallback to random parameters -----------------------
+
+def test_shipped_store_plans_with_meta_initialisation(remaining):
+    import warnings
+
+    planner = CRMGC(meta_store="shipped", episodes=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MetaStoreCoverageWarning)
+        plan = planner.plan(remaining, seed=0)
+    assert plan.info["initialisation"] == "meta" and plan.info["meta_store"] == "shipped"
+    assert "meta_store_missing_n" not in plan.info
+    described = planner.describe()
+    assert described["meta_store"] == "shipped" and described["meta_store_path"].endswith("meta")
+    json.dumps(plan.to_dict())
+    # The shipped network is the fair preset's (width 128); another width is refused, clearly.
+    with pytest.raises(DataFileError, match="width=128"):
+        CRMGC(meta_store="shipped", width=64, episodes=1).plan(remaining)
+
+
+def test_a_store_without_n_warns_and_says_so_in_the_info(tmp_path, remaining):
+    from usnet_opt.gcn.meta import meta_train_range
+
+    n = len(remaining)
+    planner = CRMGC(**TINY)
+    meta_train_range(tmp_path / "m", n_min=n - 3, n_max=n - 2, settings=planner.settings, episodes=1, progress=False)
+    with pytest.warns(MetaStoreCoverageWarning, match=rf"n = {n} remaining UAVs \(it covers n = {n - 3}\.\.{n - 2}\)"):
+        plan = CRMGC(**TINY, meta_store=tmp_path / "m").plan(remaining, seed=0)
+    info = plan.info
+    assert info["initialisation"] == "random" and info["meta_store_missing_n"] == n
+    assert str(tmp_path / "m") in info["initialisation_reason"] and "covers n = " in info["initialisation_reason"]
+    # A shared store outside the range it was trained for is not used silently either.
+    meta_train_range(tmp_path / "s", n_min=2, n_max=10, settings=planner.settings, episodes=1, mode="shared",
+                     progress=False)
+    with pytest.warns(MetaStoreCoverageWarning, match="covers n = 2..10"):
+        shared = CRMGC(**TINY, meta_store=tmp_path / "s").plan(remaining, seed=0)
+    assert shared.info["meta_store_missing_n"] == n and shared.info["initialisation"] == "random"
+
+
+def test_a_covered_n_does_not_warn_and_a_shared_store_is_read_once(tmp_path, remaining):
+    import warnings
+
+    from usnet_opt.gcn.meta import meta_train_range
+    from usnet_opt.gcn.store import MetaStore
+
+    planner = CRMGC(**TINY)
+    meta_train_range(tmp_path / "s", n_min=2, n_max=200, settings=planner.settings, episodes=1, mode="shared",
+                     progress=False)
+    with_meta = CRMGC(**TINY, meta_store=tmp_path / "s")
+    calls = []
+    original = MetaStore.load
+    MetaStore.load = lambda self, *a, **k: calls.append(a) or original(self, *a, **k)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", MetaStoreCoverageWarning)
+            for subset in (remaining, remaining[:-5]):
+                info = with_meta.plan(subset, seed=0).info
+                assert info["initialisation"] == "meta" or info["already_connected"]
+    finally:
+        MetaStore.load = original
+    assert len(calls) == 1
+
+
+def test_plan_command_with_the_shipped_store(tmp_path, remaining, capsys):
+    from usnet_opt.cli import main
+    from usnet_opt.swarm import save_positions
+
+    path = save_positions(tmp_path / "rest.csv", remaining)
+    code = main(["plan", "--positions", str(path), "--method", "crmgc", "--option", "meta_store=shipped",
+                 "--option", "episodes=2", "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == (0 if payload["connected"] else 1)
+    assert payload["initialisation"] == "meta" and payload["meta_store"] == "shipped"
+
+
+def _largest_distance_to_centroid(targets: np.ndarray) -> float:
+    return float(np.linalg.norm(targets - targets.mean(axis=0), axis=1).max())
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), destroyed=st.integers(10, 150))
+def test_default_crmgc_is_not_degenerate(seed, destroyed):
+    # The degenerate default (eq. d_range as printed, eta = 0.3: a nearly complete VRG) sent
+    # every UAV to one point, within a metre of it; a fair plan keeps the swarm's extent.
+    from usnet_opt.swarm import generate_connected_swarm
+
+    swarm = generate_connected_swarm(200, seed=seed)
+    remaining = np.delete(swarm, destroy_breaking(swarm, destroyed, seed=seed), axis=0)
+    plan = CRMGC().plan(remaining, seed=seed)
+    assert plan.connected
+    assert _largest_distance_to_centroid(plan.targets) > 100.0
+
+
+def test_printed_eta_reading_is_the_degenerate_one(remaining):
+    # The same planner with eq. (d_range) read as printed collapses the swarm: the property
+    # above would have caught the old default.
+    collapsed = CRMGC(eta_reading="printed", episodes=50).plan(remaining, seed=0)
+    assert _largest_distance_to_centroid(collapsed.targets) < 5.0
+    fair = CRMGC(episodes=50).plan(remaining, seed=0)
+    assert _largest_distance_to_centroid(fair.targets) > 100.0
+
+
+def test_threads_policy():
+    from usnet_opt.methods.crmgc import AUTO_SINGLE_THREAD_SIZE, online_threads
+
+    assert online_threads(190, 128, available=2) == 1
+    assert online_threads(200, 500, available=2) == 1  # the authors' width at the paper's N
+    assert online_threads(AUTO_SINGLE_THREAD_SIZE // 64 + 1, 64, available=2) == 2
+    assert online_threads(10_000, 128, available=1) == 1  # a campaign worker's cap is kept
+    with pytest.raises(InvalidParameterError, match="threads"):
+        CRMGC(threads=0)
+    with pytest.raises(InvalidParameterError, match="threads"):
+        CRMGC(threads="many")

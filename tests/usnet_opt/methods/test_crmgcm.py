@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from usnet_opt.errors import InvalidParameterError
-from usnet_opt.graph import number_of_clusters
+from usnet_opt.graph import is_connected, number_of_clusters
 from usnet_opt.methods.base import Planner
 from usnet_opt.methods.crmgcm import CRMGCM, CRMGCMGlobal
 from usnet_opt.methods.gco import GCOPlanner
@@ -206,6 +206,130 @@ def test_crmgc_planner_small_network():
     assert 0.0 <= result.J_c <= 1.0
 
 
+def _pinned_gco() -> GCOPlanner:
+    # The GCO settings are pinned so that preset changes elsewhere cannot move these cases.
+    return GCOPlanner(eta=0.3, epsilon=1.0, max_iterations=10000, eta_reading="swapped")
+
+
+def test_uav_that_did_not_hear_its_whole_iisr_does_not_stop():
+    # 0 - 1 - 2 - 3 - 4 at 100 m, then 3 and 4 fly 50 m away: clusters {0, 1, 2} and {3, 4}.
+    # {0, 1, 2} still hold 3 and 4 at x = 300, 400: their view looks connected, but they did
+    # not hear 3 and 4 at this step, so the RUAV graph is not a CCN and they must keep flying.
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods.base import Observation
+    from usnet_opt.sim.monitoring import MonitoringState
+
+    start = line([0, 100, 200, 300, 400])
+    moved = line([0, 100, 200, 350, 450])
+    state = MonitoringState(start)
+    alive = np.ones(5, dtype=bool)
+    state.update(moved, alive, np.zeros(0, dtype=int))
+    assert is_connected(state.view_of(0)[1], DEFAULT_LINK_MODEL)
+    observation = Observation(
+        step=2, positions=moved, alive=alive, destroyed_now=np.zeros(0, dtype=int), connected=False,
+        link_model=DEFAULT_LINK_MODEL, speed=1.0, rng=np.random.default_rng(0),
+        information="monitoring", databases=state,
+    )
+
+    def mid_flight(test, counter):
+        planner = CountingGCO()
+        controller = CRMGCM(planner=planner, connectivity_test=test)
+        controller.reset(start, link_model=DEFAULT_LINK_MODEL, seed=0)
+        controller.targets[[0, 1, 2]] = moved[[0, 1, 2]] + np.array([10.0, 0.0, 0.0])
+        controller.counters[[0, 1, 2]] = counter
+        return controller, planner, controller.velocities(observation)
+
+    controller, planner, velocity = mid_flight("broadcasts", 5)
+    np.testing.assert_allclose(velocity[[0, 1, 2]], [[1.0, 0.0, 0.0]] * 3)
+    assert controller.counters[[0, 1, 2]].tolist() == [6, 6, 6]
+    # {3, 4} see a disconnected view and plan (one run); the connected-looking view is not rerun.
+    assert len(planner.calls) == 1 and np.all(np.linalg.norm(velocity[[3, 4]], axis=1) > 0)
+    assert controller.run_info()["views_connected_but_unheard"] == 1
+    assert controller.run_info()["uav_steps_stopped_while_split"] == 0
+    # Due for a rerun (C_I = 0) on a view that looks connected: CR-MGC would return the view
+    # itself, so the UAVs keep their targets rather than stop through the plan.
+    controller, planner, velocity = mid_flight("broadcasts", 0)
+    np.testing.assert_allclose(velocity[[0, 1, 2]], [[1.0, 0.0, 0.0]] * 3)
+    assert len(planner.calls) == 1
+    # Algorithm 3 read literally: the stale view looks connected, so 0, 1 and 2 stop.
+    controller, _, velocity = mid_flight("positions", 5)
+    np.testing.assert_array_equal(velocity[[0, 1, 2]], 0.0)
+    assert controller.counters[[0, 1, 2]].tolist() == [0, 0, 0]
+    assert controller.run_info()["uav_steps_stopped_while_split"] == 3
+    # Once every IISR member is heard again the UAVs know the swarm is a CCN and stop.
+    state.update(start, alive, np.zeros(0, dtype=int))
+    reconnected = Observation(
+        step=3, positions=start, alive=alive, destroyed_now=np.zeros(0, dtype=int), connected=True,
+        link_model=DEFAULT_LINK_MODEL, speed=1.0, rng=np.random.default_rng(0),
+        information="monitoring", databases=state,
+    )
+    controller, _, _ = mid_flight("broadcasts", 5)
+    np.testing.assert_array_equal(controller.velocities(reconnected), 0.0)
+    assert controller.counters.tolist() == [0] * 5
+
+
+def test_ghost_relays_hearing_everybody_does_not_stop_a_split_swarm():
+    # 0 - 1 - 2 - [3] - 4 - 5: with ghost relays the dead UAV 3 relays, so every UAV hears the
+    # whole IISR, yet the two clusters are 200 m apart: the (current) positions must still
+    # decide, and the UAVs plan instead of stopping.
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods.base import Observation
+    from usnet_opt.sim.monitoring import MonitoringState
+
+    swarm = line([0, 100, 200, 300, 400, 500])
+    state = MonitoringState(swarm, ghost_relays=True)
+    alive = np.array([True, True, True, False, True, True])
+    state.update(swarm, alive, np.array([3]))
+    assert state.hears_whole_iisr()[alive].all()
+    observation = Observation(
+        step=1, positions=swarm, alive=alive, destroyed_now=np.array([3]), connected=False,
+        link_model=DEFAULT_LINK_MODEL, speed=1.0, rng=np.random.default_rng(0),
+        information="monitoring", databases=state,
+    )
+    controller = CRMGCM(planner=_pinned_gco())
+    controller.reset(swarm, link_model=DEFAULT_LINK_MODEL, seed=0)
+    velocity = controller.velocities(observation)
+    assert np.all(np.linalg.norm(velocity[alive], axis=1) > 0)
+    assert controller.run_info()["uav_steps_stopped_while_split"] == 0
+
+
+@pytest.mark.parametrize(("swarm_seed", "count", "seed"), [(5, 9, 2), (4, 12, 0)])
+def test_monitoring_reconnects_after_a_split(swarm_seed, count, seed):
+    # A 30-UAV swarm split at step 5. Under the paper's text (no ghost relays) the small
+    # clusters miss most destructions and keep the others at stale positions; read literally,
+    # Algorithm 3 stops them as soon as those stale views look connected and the swarm never
+    # reconnects. With the broadcasts test no UAV stops while the swarm is split, and it
+    # reconnects.
+    swarm = generate_connected_swarm(30, box=(500.0, 500.0, 50.0), seed=swarm_seed)
+    scenario = Scenario("split", (DestructionEvent(step=5, count=count),), horizon=150)
+    result = simulate(swarm, CRMGCM(planner=_pinned_gco(), inertia=50), scenario=scenario, seed=seed, information="monitoring")
+    clusters = result.clusters_per_step
+    assert clusters[5] > 1
+    assert np.any(clusters[6:] == 1) and clusters[-1] == 1
+    assert result.method_info["uav_steps_stopped_while_split"] == 0
+    literal = simulate(
+        swarm, CRMGCM(planner=_pinned_gco(), inertia=50, connectivity_test="positions"),
+        scenario=scenario, seed=seed, information="monitoring",
+    )
+    assert not np.any(literal.clusters_per_step[5:] == 1)
+    assert literal.method_info["uav_steps_stopped_while_split"] > 0
+    assert literal.method_info["views_connected_but_unheard"] > 0
+
+
+def test_monitoring_reconnects_after_a_split_with_crmgc():
+    pytest.importorskip("torch")
+    options = dict(preset="reference-code", width=16, episodes=10, inertia=50)
+    try:
+        CRMGCM(**options).reset(np.zeros((2, 3)), link_model=__import__("usnet_opt.links").links.DEFAULT_LINK_MODEL, seed=0)
+    except Exception as exc:  # the CR-MGC module is written in parallel
+        pytest.skip(f"crmgc unavailable: {exc}")
+    swarm = generate_connected_swarm(30, box=(500.0, 500.0, 50.0), seed=5)
+    scenario = Scenario("split", (DestructionEvent(step=5, count=9),), horizon=150)
+    result = simulate(swarm, CRMGCM(**options), scenario=scenario, seed=2, information="monitoring")
+    assert result.clusters_per_step[5] > 1 and result.clusters_per_step[-1] == 1
+    assert result.method_info["uav_steps_stopped_while_split"] == 0
+
+
 def test_registry_names_and_bad_options():
     assert get_method("crmgcm", planner=GCOPlanner()).name == "crmgcm"
     assert get_method("crmgcm-glob", planner=GCOPlanner()).name == "crmgcm-glob"
@@ -213,6 +337,9 @@ def test_registry_names_and_bad_options():
         CRMGCM(planner=GCOPlanner(), variant="fixed")
     with pytest.raises(InvalidParameterError, match="inertia"):
         CRMGCM(planner=GCOPlanner(), inertia=0)
+    with pytest.raises(InvalidParameterError, match="connectivity_test"):
+        CRMGCM(planner=GCOPlanner(), connectivity_test="stale")
+    assert CRMGCM(planner=GCOPlanner()).describe()["connectivity_test"] == "broadcasts"
     with pytest.raises(InvalidParameterError, match="planner"):
         CRMGCM(planner="gco")
     with pytest.raises(InvalidParameterError, match="default planner"):

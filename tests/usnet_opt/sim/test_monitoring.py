@@ -141,6 +141,47 @@ def test_view_of_and_distinct_views_follow_clusters():
         assert set(np.flatnonzero(alive)) <= set(indices.tolist())
 
 
+def test_heard_from_and_hears_whole_iisr_follow_the_broadcasts():
+    # 0 - 1 - 2 - 3 - 4, 100 m apart, then 3 and 4 fly 50 m away: clusters {0, 1, 2} and {3, 4}.
+    # {0, 1, 2} keep 3 and 4 at x = 300, 400, so their view still looks connected, but they know
+    # they did not hear 3 and 4 at this step (eq. id_1 reaches the whole cluster at once).
+    state = MonitoringState(line([0, 100, 200, 300, 400]))
+    assert state.hears_whole_iisr().all()  # D_i,0 = D_G,0 at the CCN of t = 0
+    moved = line([0, 100, 200, 350, 450])
+    alive = np.ones(5, dtype=bool)
+    state.update(moved, alive, np.zeros(0, dtype=int))
+    assert state.heard_from(0).tolist() == [0, 1, 2] and state.heard_from(4).tolist() == [3, 4]
+    indices, view = state.view_of(0)
+    assert indices.tolist() == [0, 1, 2, 3, 4] and view[:, 0].tolist() == [0, 100, 200, 300, 400]
+    assert not state.hears_whole_iisr().any()
+    # Reconnected: everybody hears everybody again.
+    state.update(line([0, 100, 200, 300, 400]), alive, np.zeros(0, dtype=int))
+    assert state.hears_whole_iisr().all() and state.heard_from(2).tolist() == [0, 1, 2, 3, 4]
+    # A destroyed UAV hears nothing and is heard by nobody.
+    alive = mask(5, [4])
+    state.update(line([0, 100, 200, 300, 400]), alive, np.array([4]))
+    assert state.heard_from(4).size == 0 and state.heard_group[4] == -1
+    assert state.hears_whole_iisr().tolist() == [True, True, True, True, False]
+    with pytest.raises(InvalidParameterError, match="'i' parameter"):
+        state.heard_from(9)
+
+
+def test_unnoticed_destruction_is_never_heard_and_ghost_relays_carry_broadcasts():
+    # 3 is linked only to 2; destroying both leaves 3 in the IISR of 0 and 1 (nobody noticed it):
+    # the swarm is connected, but 0 and 1 cannot know it.
+    positions = line([0, 100, 200, 300])
+    state = MonitoringState(positions)
+    state.update(positions, mask(4, [2, 3]), np.array([2, 3]))
+    assert state.iisr[0, 3] and not state.hears_whole_iisr()[[0, 1]].any()
+    # Through the ghost of 3 the two clusters of 0 - 1 - 2 - [3] - 4 - 5 hear each other.
+    positions = line([0, 100, 200, 300, 400, 500])
+    paper, published = MonitoringState(positions), MonitoringState(positions, ghost_relays=True)
+    for state in (paper, published):
+        state.update(positions, mask(6, [3]), np.array([3]))
+    assert paper.heard_from(0).tolist() == [0, 1, 2] and not paper.hears_whole_iisr()[0]
+    assert published.heard_from(0).tolist() == [0, 1, 2, 4, 5] and published.hears_whole_iisr()[0]
+
+
 # ---------------------------------------------------------------- against a per-pair reference
 def _reference_update(known, iisr, positions, alive, destroyed, radius=120.0):
     """Eqs. id_3, id_1, id_4 written per UAV and per pair, with a breadth-first search."""
@@ -173,6 +214,7 @@ def _reference_update(known, iisr, positions, alive, destroyed, radius=120.0):
             common &= iisr[u]
         for u in members:
             iisr[u] = common
+    return cluster_of
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -193,10 +235,16 @@ def test_vectorised_update_matches_per_pair_reference(seed):
         moved[alive] += rng.normal(scale=15.0, size=(int(alive.sum()), 3))
         positions = moved
         state.update(positions, alive, destroyed)
-        _reference_update(known, iisr, positions, alive, destroyed)
+        cluster_of = _reference_update(known, iisr, positions, alive, destroyed)
         np.testing.assert_array_equal(state.iisr, iisr)
         np.testing.assert_array_equal(state.known_positions[alive], known[alive])
         assert remaining_in_every_iisr(state, alive)
+        # Whom each UAV heard (eq. id_1) is its cluster; it heard its whole IISR iff the IISR
+        # lies within that cluster.
+        for i in np.flatnonzero(alive):
+            assert set(state.heard_from(int(i)).tolist()) == set(cluster_of[int(i)])
+            assert state.hears_whole_iisr()[i] == (set(np.flatnonzero(iisr[i]).tolist()) <= cluster_of[int(i)])
+        assert not state.hears_whole_iisr()[~alive].any()
 
 
 # ---------------------------------------------------------------- inside the simulator
@@ -233,6 +281,28 @@ def test_remarks_hold_along_a_monitored_general_ued():
     assert connected and all(report["positions_global"] for report in connected)
     assert all(report["iisr_global"] for report in connected if not report["unnoticeable"])
     assert 0.0 <= result.J_c <= 1.0
+
+
+class _Recording(Controller):
+    """Still UAVs; records each UAV's IISR row at every step."""
+
+    name = "recording"
+
+    def __init__(self):
+        self.iisr = []
+
+    def velocities(self, observation):
+        self.iisr.append(observation.databases.iisr.copy())
+        return np.zeros_like(observation.positions)
+
+
+def test_destruction_at_step_one_is_noticed():
+    # 0 - 1 - 2 - 3: destroying 1 at step 1 must reach the databases at step 1 (eq. id_3 for its
+    # neighbours 0 and 2, eq. id_4 for 3), as a destruction at any later step does.
+    recorder = _Recording()
+    scenario = Scenario("step-one", (DestructionEvent(step=1, indices=(1,)),), horizon=3)
+    simulate(line([0, 100, 200, 300]), recorder, scenario=scenario, seed=0, information="monitoring")
+    assert not recorder.iisr[0][[0, 2, 3], 1].any()
 
 
 # ---------------------------------------------------------------- errors
