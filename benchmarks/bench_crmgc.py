@@ -13,7 +13,7 @@ threads     one plan alone, then two plans at once in two processes: the slowdow
 
 online      on-line CR-MGC at n = 200 remaining UAVs, width 500, M = 50: wall time, time per episode
             and its split (graph work versus network), median of ``--repeats`` runs.
-widths      speed/quality of widths 32..500 (random init, M = 50) on seeded one-off UEDs.
+widths      speed/quality of widths 32..500 (the fair preset otherwise) on seeded one-off UEDs.
 meta-time   meta-training one n = 200 at width 500, U0 = 400; per-episode time at several n and
             the estimated time of the full n = 2..200 run.
 oneoff      30 seeded one-off UEDs of a 200-UAV swarm (10..190 destroyed): mean J_s of crmgc with
@@ -91,7 +91,7 @@ def section_widths(args) -> dict:
     instances = _instances(args.instances)
     rows = {}
     for width in args.widths:
-        planner = CRMGC(width=width, episodes=50, fallback=None)
+        planner = CRMGC(width=width, fallback=None)
         planner.plan(instances[0].positions, seed=0)
         times, js, conn, cpu = [], [], [], []
         for i, inst in enumerate(instances):
