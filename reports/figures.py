@@ -1257,8 +1257,11 @@ FIGURES: tuple[FigureSpec, ...] = (
                "Mean number of clusters of the VRG with d_v = 120 + c (d_min - 120), d_min from Algorithm 1, one line per "
                "destroyed count (log scale). Dotted: c = 1; dashed: one cluster."),
     FigureSpec("fig7", "Fig. 7", "GCO: k* and L_max versus eta (epsilon = 1)", ("fig7",), "fig7", figure_7, measure_7,
-               "Means of k* and L_max are taken over converged runs only (a run that hit the iteration bound or diverged "
-               "has k* = L_max = None); the right panel gives the share of runs that did not converge."),
+               "The virtual distance is eq. (d_range) in its swapped reading, d_v = (1 - eta) d_min + eta d_max, the one "
+               "under which Sec. V-B's trends hold (the printed reading mirrors these curves about eta = 0.5; the claims "
+               "ledger's eta-reading entry runs both). Means of k* and L_max are taken over converged runs only (a run "
+               "that hit the iteration bound or diverged has k* = L_max = None); the right panel gives the share of "
+               "runs that did not converge."),
     FigureSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)", ("fig8",), "fig8", figure_8, measure_8,
                "As Fig. 7. Values of epsilon at which some run diverged are shaded red (crosses in the right panel); the "
                "dotted line is the theoretical bound epsilon = 1."),

@@ -362,10 +362,11 @@ _SPECS = (
                    f"{_TRIALS}:virtual_clusters_trial", _fig6),
     ExperimentSpec("fig7", "Fig. 7", "GCO: k* and L_max versus eta (epsilon = 1)",
                    "k* drops as eta grows; L_max decreases slightly up to eta = 0.3 and grows beyond: eta* = 0.3.",
-                   f"{_TRIALS}:gco_eta_trial", _fig7),
+                   # Version 3: eq. (d_range) in the settled (swapped) reading.
+                   f"{_TRIALS}:gco_eta_trial", _fig7, version="3"),
     ExperimentSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)",
                    "For epsilon in [0, 1.5] k* drops and L_max grows; beyond 1.5 the GCO diverges: epsilon* = 1.",
-                   f"{_TRIALS}:gco_epsilon_trial", _fig8),
+                   f"{_TRIALS}:gco_epsilon_trial", _fig8, version="3"),
     ExperimentSpec("fig9", "Fig. 9", "Meta-learning loss of the mGCNs",
                    "The average meta-learning loss starts near 1000 and drops steadily to about 500.",
                    # Version 3: under the paper's and the authors' code's settings, each labelled.

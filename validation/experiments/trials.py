@@ -62,22 +62,33 @@ def virtual_clusters_trial(parameters: dict[str, Any], seed: int) -> dict[str, A
     return {"c_values": list(parameters["c_values"]), "clusters": clusters, "d_min_m": d_min, "n_remaining": len(remaining)}
 
 
-def _gco_sweep(remaining: np.ndarray, etas: list[float], epsilons: list[float], max_iterations: int) -> dict[str, Any]:
+def _gco_sweep(remaining: np.ndarray, etas: list[float], epsilons: list[float], max_iterations: int, eta_reading: str) -> dict[str, Any]:
     from usnet_opt.hyperparameters import gco_sweep
 
-    results = gco_sweep(remaining, etas, epsilons, max_iterations=max_iterations)
+    results = gco_sweep(remaining, etas, epsilons, max_iterations=max_iterations, eta_reading=eta_reading)
     return {
         "k_star": [r.k_star for r in results],
         "L_max_m": [r.L_max for r in results],
         "reason": [r.reason for r in results],
+        "eta_reading": eta_reading,
     }
 
 
+def _eta_reading(parameters: dict[str, Any]) -> str:
+    from usnet_opt.params import DEFAULT_ETA_READING
+
+    return str(parameters.get("eta_reading", DEFAULT_ETA_READING))
+
+
 def gco_eta_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
-    """Fig. 7: k* and L_max of the GCO versus eta at fixed epsilon (None where not converged)."""
+    """Fig. 7: k* and L_max of the GCO versus eta at fixed epsilon (None where not converged), under
+    the reading ``eta_reading`` of eq. (d_range) (default: the settled one)."""
     _, _, remaining = _remaining_after_one_off(parameters, seed)
     etas = [float(v) for v in parameters["eta_values"]]
-    sweep = _gco_sweep(remaining, etas, [float(parameters.get("epsilon", 1.0))] * len(etas), int(parameters.get("max_iterations", 2000)))
+    sweep = _gco_sweep(
+        remaining, etas, [float(parameters.get("epsilon", 1.0))] * len(etas), int(parameters.get("max_iterations", 2000)),
+        _eta_reading(parameters),
+    )
     return {"eta_values": etas, **sweep, "n_remaining": len(remaining)}
 
 
@@ -85,7 +96,10 @@ def gco_epsilon_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     """Fig. 8: k* and L_max of the GCO versus epsilon at fixed eta."""
     _, _, remaining = _remaining_after_one_off(parameters, seed)
     epsilons = [float(v) for v in parameters["epsilon_values"]]
-    sweep = _gco_sweep(remaining, [float(parameters.get("eta", 0.3))] * len(epsilons), epsilons, int(parameters.get("max_iterations", 2000)))
+    sweep = _gco_sweep(
+        remaining, [float(parameters.get("eta", 0.3))] * len(epsilons), epsilons, int(parameters.get("max_iterations", 2000)),
+        _eta_reading(parameters),
+    )
     return {"epsilon_values": epsilons, **sweep, "n_remaining": len(remaining)}
 
 

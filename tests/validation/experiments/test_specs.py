@@ -40,6 +40,10 @@ def test_hyper_parameter_trials_shapes():
     assert fig6["clusters"][1] == 1 and fig6["clusters"][0] >= 1
     fig7 = gco_eta_trial({**base, "eta_values": [0.3, 1.0], "epsilon": 1.0}, 0)
     assert len(fig7["k_star"]) == 2 and all(k is not None for k in fig7["k_star"])
+    assert fig7["eta_reading"] == "swapped" and fig7["k_star"][0] >= fig7["k_star"][1]
+    # The printed reading mirrors the sweep: its eta = 0.7 is the swapped eta = 0.3.
+    printed = gco_eta_trial({**base, "eta_values": [0.7], "epsilon": 1.0, "eta_reading": "printed"}, 0)
+    assert printed["eta_reading"] == "printed" and printed["k_star"][0] == fig7["k_star"][0]
     fig8 = gco_epsilon_trial({**base, "epsilon_values": [1.0, 3.0], "eta": 0.3}, 0)
     assert fig8["reason"][1] == "diverged" and fig8["L_max_m"][1] is None
 
