@@ -2,8 +2,8 @@
 
 Sections (``--section``, repeatable; default: presets):
 
-presets     every GCN preset (fair default, paper, reference-code, and with the shipped meta
-            initialisation when it exists) on the same seeded cases: mean J_s on 30 one-off UEDs
+presets     every GCN preset (fair default, paper, reference-code, and the first two with the
+            shipped meta initialisation) on the same seeded cases: mean J_s on 30 one-off UEDs
             (10..190 destroyed) against the reference-code preset, the share of degenerate plans,
             and the median and worst time per plan at n = 190, 110 and 50.
 profile     where one on-line episode's time goes (VRG once; forward, backward, optimiser step and
@@ -338,22 +338,9 @@ PRESETS = {
     "reference-code": {"preset": "reference-code"},
     "fair (default)": {},
     "paper": {"preset": "paper"},
-}
-SHIPPED_PRESETS = {
     "fair + shipped meta": {"meta_store": "shipped"},
     "paper + shipped meta": {"preset": "paper", "meta_store": "shipped"},
 }
-
-
-def _shipped_available() -> bool:
-    from usnet_opt.errors import UsnetError
-    from usnet_opt.methods.crmgc import CRMGC
-
-    try:
-        CRMGC(meta_store="shipped").initial_state(50)
-    except (UsnetError, OSError, TypeError, ValueError):
-        return False
-    return True
 
 
 def _timing_cases(count: int) -> dict[int, list]:
@@ -372,11 +359,7 @@ def _degenerate(plan) -> bool:
 def section_presets(args) -> dict:
     from usnet_opt.methods.crmgc import CRMGC
 
-    presets = dict(PRESETS)
-    if _shipped_available():
-        presets.update(SHIPPED_PRESETS)
-    else:
-        print("[presets] no shipped meta initialisation in this checkout: its rows are left out")
+    presets = PRESETS
     instances = _instances(args.instances)
     timing = _timing_cases(args.timing_cases)
     out: dict = {"instances": len(instances), "timing_cases_per_n": args.timing_cases, "repeats": args.repeats}

@@ -731,9 +731,7 @@ _SETTING_LABELS = {
     "reference-code": "the authors' code (preset reference-code)",
     "fair": "the toolkit's fair default (preset fair)",
 }
-#: Meta episodes of meta parameters trained inside a check while no shipped store exists (the
-#: paper: U0 = 400 per n); n is drawn from 2..200 per episode for the shared initialisation.
-_IN_CHECK_META_EPISODES = 100
+#: The n of a shared initialisation trained inside a check (drawn from 2..200 per episode).
 _SHARED_N = list(range(2, 201))
 
 
@@ -751,86 +749,31 @@ def _setting_facts(setting: str) -> dict[str, Any]:
 
 
 def _shipped_meta_state(n: int) -> dict[str, Any] | None:
-    """Gamma*_n of the shipped meta initialisation of preset ``paper``; None while none ships.
-
-    Asked through ``CRMGC(meta_store="shipped")`` so that the check uses the store as soon as the
-    planner accepts it, whatever its layout.
-    """
-    import warnings
-
-    from usnet_opt.errors import UsnetError
+    """Gamma*_n of the meta initialisation shipped with the package, for preset ``paper`` (None
+    for an n it does not cover)."""
     from usnet_opt.methods.crmgc import CRMGC
 
-    try:
-        with warnings.catch_warnings():
-            # A probe: a store that lacks n warns, and the caller falls back to its own parameters.
-            warnings.simplefilter("ignore")
-            state, how = CRMGC(preset="paper", meta_store="shipped").initial_state(n)
-    except (UsnetError, OSError, TypeError, ValueError):
-        return None
+    state, how = CRMGC(preset="paper", meta_store="shipped").initial_state(n)
     return state if how == "meta" else None
 
 
 def _shipped_store_facts() -> dict[str, Any]:
-    """What the shipped store's manifest says it is (preset, mode, coverage, command), if readable."""
-    try:
-        from usnet_opt.gcn.store import MetaStore, shipped_store_path  # type: ignore[attr-defined]
+    """What the shipped store's manifest says it is (preset, mode, width, seed, command)."""
+    from usnet_opt.gcn.store import MetaStore, shipped_store_path
 
-        manifest = MetaStore.open(shipped_store_path()).manifest
-    except (ImportError, OSError, ValueError):
-        return {}
+    manifest = MetaStore.open(shipped_store_path()).manifest
     return {f"shipped_store_{key}": manifest.get(key) for key in ("preset", "mode", "width", "seed", "command")}
 
 
-def _paper_meta(seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
-    """CR-MGC options that give the paper's setting its meta parameters, and what they are.
-
-    The shipped store when there is one; otherwise one initialisation for every n, meta-trained
-    here (preset ``paper``, seeded) and kept in a temporary store for the rest of the ledger run.
-    """
-    key = f"paper-meta-{seed}"
-    if key in _CACHE:
-        return _CACHE[key]
-    if _shipped_meta_state(100) is not None:
-        result: tuple[dict[str, Any], dict[str, Any]] = (
-            {"meta_store": "shipped"},
-            {"meta_parameters": "the shipped meta initialisation (CRMGC(meta_store='shipped'))", **_shipped_store_facts()},
-        )
-    else:
-        import tempfile
-
-        from usnet_opt.gcn.meta import meta_train
-        from usnet_opt.gcn.presets import gcn_settings
-        from usnet_opt.gcn.store import MetaStore
-
-        settings = gcn_settings("paper")
-        trained = meta_train(_SHARED_N, settings=settings, seed=seed, episodes=_IN_CHECK_META_EPISODES)
-        directory = tempfile.TemporaryDirectory(prefix="usnet-ledger-meta-")
-        store = MetaStore.create(directory.name, settings=settings, seed=seed, mode="shared")
-        store.save(_SHARED_N[0], trained.state, key="shared", n_range=[_SHARED_N[0], _SHARED_N[-1]],
-                   meta_episodes=_IN_CHECK_META_EPISODES)
-        # The directory object lives in the cache, so the store outlives this call and is removed at exit.
-        _CACHE[key + "-directory"] = directory
-        result = (
-            {"meta_store": directory.name},
-            {
-                "meta_parameters": f"no shipped store: one initialisation for n = {_SHARED_N[0]}..{_SHARED_N[-1]} "
-                f"meta-trained inside the check (preset paper, {_IN_CHECK_META_EPISODES} episodes, seed {seed}; the "
-                "paper: one per n, U0 = 400)",
-                "meta_training_time_s": trained.time_s,
-            },
-        )
-    _CACHE[key] = result
-    return result
-
-
-def _crmgc_options(setting: str, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(CR-MGC constructor options, facts about the setting) for ``setting``."""
+def _crmgc_options(setting: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(CR-MGC constructor options, facts about the setting) for ``setting``; the paper's setting
+    takes its meta parameters from the shipped store."""
     facts = _setting_facts(setting)
     options: dict[str, Any] = {"preset": _SETTING_PRESETS[setting]}
     if setting == "paper":
-        meta_options, meta_facts = _paper_meta(seed)
-        return {**options, **meta_options}, {**facts, **meta_facts}
+        meta_facts = {"meta_parameters": "the shipped meta initialisation (CRMGC(meta_store='shipped'))",
+                      **_shipped_store_facts()}
+        return {**options, "meta_store": "shipped"}, {**facts, **meta_facts}
     return options, {**facts, "meta_parameters": None, "initialisation": "random (seeded)"}
 
 
@@ -1148,7 +1091,7 @@ def _small_one_off(seed: int) -> dict[str, list[dict[str, Any]]]:
     if key not in _CACHE:
         campaign = {"baselines": _one_off_campaign(seed, _SMALL_COUNTS, _SMALL_REPS, _BASELINES)}
         for setting in _CAMPAIGN_SETTINGS:
-            options, _ = _crmgc_options(setting, seed)
+            options, _ = _crmgc_options(setting)
             campaign[setting] = _one_off_campaign(seed, _SMALL_COUNTS, _SMALL_REPS, {"crmgc": options})
         _CACHE[key] = campaign
     return _CACHE[key]
@@ -1173,7 +1116,7 @@ def _fig11(seed: int) -> ClaimOutcome:
         fastest = {k: crmgc[k] <= baselines[fastest_baseline[k]][k] for k in _SMALL_COUNTS}
         by_setting[setting] = "holds" if all(fastest.values()) else "fails"
         blocks[setting] = {
-            "setting": _crmgc_options(setting, seed)[1],
+            "setting": _crmgc_options(setting)[1],
             "crmgc_mean_steps_to_connect": crmgc,
             "crmgc_fastest_per_count": fastest,
             "crmgc_mean_plan_max_displacement_m": {
@@ -1224,7 +1167,7 @@ def _fig17(seed: int) -> ClaimOutcome:
         below_heavy = all(first < base_first[m] for m in ("csds", "gcn2017"))
         by_setting[setting] = "holds" if same_as_light and below_heavy else "fails"
         blocks[setting] = {
-            "setting": _crmgc_options(setting, seed)[1],
+            "setting": _crmgc_options(setting)[1],
             "crmgc_mean_time_per_step_s": step,
             "crmgc_mean_first_decision_time_s": first,
             "same_magnitude_as_hero_cen_sidr": same_as_light,
@@ -1382,7 +1325,7 @@ def _jc_ratio(seed: int) -> ClaimOutcome:
     monitoring_options = {"paper": None, "published": {"ghost_relays": True}}
     blocks, by_setting = {}, {}
     for setting, variants in runs.items():
-        options, facts = _crmgc_options(setting, seed)
+        options, facts = _crmgc_options(setting)
         values, ratios = {}, {}
         for variant in variants:
             method_options = {"variant": variant, **options}
@@ -1434,7 +1377,7 @@ def _crmgc_minimises(seed: int) -> ClaimOutcome:
     from validation.gaps import gap_rows
 
     planners = {"gco": {}, "cen": {}, "mst-socp": {}, "misocp": {"time_limit": 30.0}}
-    settings = {setting: _crmgc_options(setting, seed) for setting in _CAMPAIGN_SETTINGS}
+    settings = {setting: _crmgc_options(setting) for setting in _CAMPAIGN_SETTINGS}
     instances = []
     for k, trial_seed, remaining in _destroyed_instances([188, 190], 2, seed):
         rows = {row["planner"]: row for row in gap_rows(remaining, planners, seed=trial_seed)}

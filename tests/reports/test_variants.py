@@ -17,19 +17,9 @@ from validation.experiments import campaign_trials, trial_registry
 from tests.reports.conftest import _outcome
 
 TINY = {"width": 8, "episodes": 3}
-#: The one-off labels run here (the meta labels need the shipped store, see the last test).
+#: The one-off labels run here (the meta labels run in the last test).
 ONE_OFF = ("crmgc", "crmgc-reference-code", "cen", "gco")
 GENERAL = ("crmgcm", "crmgcm-published", "crmgcm-glob", "crmgcm-glob-published", "cen")
-
-
-def shipped_meta_store_available() -> bool:
-    """Whether the package ships its meta initialisation (``CRMGC(meta_store="shipped")``)."""
-    try:
-        from usnet_opt.methods.crmgc import CRMGC
-
-        return CRMGC(meta_store="shipped").initial_state(50)[1] == "meta"
-    except Exception:  # noqa: BLE001 - any failure means "not shipped yet"
-        return False
 
 
 def _tiny(options: dict) -> dict:
@@ -52,8 +42,6 @@ def _shrunk(trial: Trial) -> Trial | None:
     elif trial.experiment == "fig10":
         if trial.seed != 0:
             return None
-        if "meta_store" in p and not shipped_meta_store_available():
-            del p["meta_store"]  # meta-trained in the trial instead, until the store lands
         p.update(destroyed=190, meta_episodes=2, gcn={"episodes": 4} if "meta_store" in p else {"width": 8, "episodes": 4})
     elif trial.experiment == "fig12":
         p.update(destroyed=190, methods={label: _tiny(o) if label.startswith("crmgc") else o
@@ -178,8 +166,6 @@ def test_report_names_the_settings(variant_store, tmp_path):
     assert "preset: fair, reference-code" in text  # Fig. 11's provenance names both presets
 
 
-@pytest.mark.skipif(not shipped_meta_store_available(),
-                    reason="the shipped meta initialisation (meta_store='shipped') has not landed")
 def test_shipped_meta_effect_is_stated(tmp_path):
     chosen = [t for t in campaign_trials("quick", only=["fig11"])
               if t.parameters["label"] in ("crmgc", "crmgc-meta", "crmgc-paper") and t.parameters["destroyed"] == 190]

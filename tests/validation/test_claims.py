@@ -272,14 +272,14 @@ def test_fig9_is_judged_under_the_paper_and_the_reference_code():
 
 
 def test_paper_setting_uses_meta_parameters_and_says_which():
-    options, facts = claims._crmgc_options("paper", 0)
+    options, facts = claims._crmgc_options("paper")
     assert options["preset"] == "paper" and "meta_store" in options
     assert "shipped" in facts["meta_parameters"] or "trained inside the check" in facts["meta_parameters"]
     from usnet_opt.methods.crmgc import CRMGC
 
     state, how = CRMGC(**options).initial_state(57)
     assert how == "meta" and state is not None
-    ref_options, ref_facts = claims._crmgc_options("reference-code", 0)
+    ref_options, ref_facts = claims._crmgc_options("reference-code")
     assert ref_options == {"preset": "reference-code"} and ref_facts["width"] == 500
 
 

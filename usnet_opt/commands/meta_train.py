@@ -9,13 +9,8 @@ curves (Fig. 9) go to ``OUT/curves/*.json`` and ``OUT/curves.csv``. The command 
 wall time of the run that finished the store are recorded in its manifest (``"command"``,
 ``"wall_time_s"``).
 
-The shipped store (``usnet_opt/gcn/data/meta``, ``CRMGC(meta_store="shipped")``) was made by::
-
-    usnet-opt meta-train --mode shared --n-min 2 --n-max 200 --episodes 400 --seed 0 \
-        --meta-update adam-delta --guard connected --threads 1 --out usnet_opt/gcn/data/meta
-
-(the ``fair`` network, width 128, Q = 8; the code's Adam-delta update with its learning-rate
-schedule 1e-3 / 1e-4 / 1e-5, and the connectivity guard of :mod:`usnet_opt.gcn.meta`).
+The shipped store (``usnet_opt/gcn/data/meta``, ``CRMGC(meta_store="shipped")``) records the
+command that made it in its manifest; :mod:`usnet_opt.gcn.meta` says why those options.
 """
 
 from __future__ import annotations

@@ -147,7 +147,6 @@ class CRMGC(Planner):
         self._store = None
         # Loaded (and sha256-verified) once per store entry: a shared store is read once.
         self._states: dict[str, Any] = {}
-        self._last_missing: dict[str, Any] | None = None
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -174,7 +173,6 @@ class CRMGC(Planner):
             The store is missing or unreadable, its network settings differ from the planner's,
             or the file for n fails its sha256 check.
         """
-        self._last_missing = None
         if self.meta_store is None:
             return None, "random"
         from usnet_opt.gcn.store import MetaStore, MetaStoreCoverageWarning
@@ -185,12 +183,7 @@ class CRMGC(Planner):
         # a configuration error, not a coverage gap.
         self._store.check_settings(self.settings)
         if not self._store.has(n):
-            covers = self._store.describe_coverage()
-            where = (self.meta_store_name if self.meta_store_name == str(self.meta_store)
-                     else f"{self.meta_store_name} ({self.meta_store})")
-            reason = (f"the meta-parameter store {where} has no parameters for n = {n} remaining UAVs "
-                      f"(it covers {covers})")
-            self._last_missing = {"meta_store_missing_n": int(n), "initialisation_reason": reason}
+            reason = self._coverage_gap(n)["initialisation_reason"]
             warnings.warn(f"CR-MGC: {reason}; starting from a random initialisation.", MetaStoreCoverageWarning,
                           stacklevel=2)
             return None, "random"
@@ -199,6 +192,15 @@ class CRMGC(Planner):
         if key not in self._states:
             self._states[key] = self._store.load(n, settings=self.settings, key=key)
         return self._states[key], "meta"
+
+    def _coverage_gap(self, n: int) -> dict[str, Any]:
+        """Plan-info entries saying that the opened store has no parameters for n."""
+        assert self._store is not None
+        where = (self.meta_store_name if self.meta_store_name == str(self.meta_store)
+                 else f"{self.meta_store_name} ({self.meta_store})")
+        reason = (f"the meta-parameter store {where} has no parameters for n = {n} remaining UAVs "
+                  f"(it covers {self._store.describe_coverage()})")
+        return {"meta_store_missing_n": int(n), "initialisation_reason": reason}
 
     def _with_threads(self, work, n: int):
         if self.threads is None:
@@ -239,8 +241,8 @@ class CRMGC(Planner):
                                 "fallback_used": False, "k_star": None}
         if self.meta_store is not None:
             info["meta_store"] = self.meta_store_name
-        if self._last_missing is not None:
-            info.update(self._last_missing)
+        if how == "random" and self._store is not None:
+            info.update(self._coverage_gap(len(positions)))
         targets = result.targets
         if not result.connected and self.fallback == "gco":
             gco = iterate_to_connected(

@@ -81,7 +81,8 @@ COMPARED_METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen")
 #: CR-MGCM_glob (global information).
 GENERAL_METHODS = ("crmgcm", "gcn2017", "hero", "sidr", "csds", "cen")
 
-#: ``meta_store`` value of CR-MGC that loads the meta initialisation shipped with the package.
+#: ``meta_store`` value of CR-MGC that loads the meta initialisation shipped with the package
+#: (``usnet_opt.gcn.store.SHIPPED``, spelled out so that building specs does not import torch).
 SHIPPED_META_STORE = "shipped"
 
 

@@ -25,20 +25,6 @@ def _tiny(label: str) -> dict:
     return {**METHOD_VARIANTS[label].options, **TINY}
 
 
-def shipped_meta_store_available() -> bool:
-    """Whether the package ships its meta initialisation (``CRMGC(meta_store="shipped")``)."""
-    try:
-        from usnet_opt.methods.crmgc import CRMGC
-
-        return CRMGC(meta_store="shipped").initial_state(50)[1] == "meta"
-    except Exception:  # noqa: BLE001 - any failure means "not shipped yet"
-        return False
-
-
-needs_shipped_store = pytest.mark.skipif(not shipped_meta_store_available(),
-                                         reason="the shipped meta initialisation (meta_store='shipped') has not landed")
-
-
 def test_one_off_record_carries_label_preset_and_initialisation():
     record = one_off_trial({**BASE, "method": "crmgc", "label": "crmgc-reference-code", "options": _tiny("crmgc-reference-code"),
                             "destroyed": 190}, 0)
@@ -107,7 +93,6 @@ def test_online_curves_from_a_meta_store(tmp_path):
     assert online_curves_trial(parameters, 0)["meta_source"] == "meta-trained in the trial (2 episodes)"
 
 
-@needs_shipped_store
 @pytest.mark.parametrize("label", ["crmgc-meta", "crmgc-paper"])
 def test_shipped_meta_initialisation_is_used(label):
     options = {**METHOD_VARIANTS[label].options, "episodes": 2}  # the shipped store fixes the width
