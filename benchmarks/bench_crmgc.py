@@ -138,9 +138,9 @@ def section_meta_time(args) -> dict:
 def _cen_displacement(positions, link_model):
     """CEN flown by the lead's simulator (horizon 450 steps, as in the paper)."""
     from usnet_opt.methods.cen import CEN
-    from usnet_opt.sim.simulator import controller_plan
+    from usnet_opt.sim.planning import plan_with
 
-    plan = controller_plan(CEN(), positions, link_model=link_model, seed=0)
+    plan = plan_with(CEN(), positions, link_model=link_model, seed=0)
     return plan.max_displacement, plan.connected
 
 

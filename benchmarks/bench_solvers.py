@@ -140,18 +140,21 @@ def bench_misocp(
     cuts: list[str] | None = None,
     tree_search: float | None = None,
 ) -> dict:
-    from solvers.misocp import solve_misocp
+    from solvers.misocp import MisocpOptions, solve_misocp
 
-    out = {}
+    fields: dict = {"time_limit": time_limit}
+    if connectivity is not None:
+        fields["connectivity"] = connectivity
+    if cuts is not None:
+        fields["cuts"] = tuple(c for c in cuts if c != "none")
+    if tree_search is not None:
+        fields["tree_search"] = tree_search
+    options = MisocpOptions(**fields)
+    out: dict = {"options": options.to_dict()}
     for n in sizes:
         rows = []
         for seed, positions in destructions(N_UAVS - n, instances, first_seed):
-            options: dict = {} if connectivity is None else {"connectivity": connectivity}
-            if cuts is not None:
-                options["cuts"] = tuple(c for c in cuts if c != "none")
-            if tree_search is not None:
-                options["tree_search"] = tree_search
-            result = solve_misocp(positions, time_limit=time_limit, **options)
+            result = solve_misocp(positions, options=options)
             rows.append(
                 {
                     "seed": seed,
@@ -159,6 +162,7 @@ def bench_misocp(
                     "gap": result.gap,
                     "objective": result.objective,
                     "lower_bound": result.lower_bound,
+                    "a_priori_bound": result.info.get("a_priori_bound"),
                     "heuristic": result.info.get("heuristic_objective"),
                     "time_s": result.wall_time_s,
                     "nodes": result.info.get("scip_nodes"),

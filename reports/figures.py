@@ -1,19 +1,21 @@
 """The paper's figures (Sec. V), redrawn from stored campaign records only.
 
 Every drawing function takes the records of the result store
-(:meth:`usnet_opt.campaign.ResultStore.records`: dicts with ``experiment``, ``parameters``,
-``seed`` and the trial function's ``metrics``) and returns a :class:`matplotlib.figure.Figure`,
-or None when there is no record to draw. Bare metric dicts (what a trial function returns) are
-accepted too. Records of other experiments are ignored, so the whole store can be passed.
+(:meth:`usnet_opt.campaign.ResultStore.records`: dicts with ``experiment``, ``status``, ``seed``
+and the trial function's ``metrics``) and returns a :class:`matplotlib.figure.Figure`, or None
+when there is no record to draw. It reads the metrics only as the experiment's typed ``Record``
+(:func:`reports.records.read_rows`), so a record of another schema is an error, never an empty
+figure. Records of other experiments are ignored, so the whole store can be passed; nothing
+else is read (the destruction events of Figs. 13-14 are in the records too).
 
 Each figure also has a *measure* function that says in one line what the records show, next to
 what the paper reports (see :data:`FIGURES`). Values a trial stores as None -- a run that did not
 heal, a GCO that did not converge -- are never silently dropped: each caption says how they are
 counted.
 
-Methods are keyed by their trial *label* (``label`` in the record or its parameters, else the
-method's name): CR-MGC and CR-MGCM also run under the paper's settings and the authors' code's
-(``crmgc-paper``, ``crmgc-reference-code``, ``crmgcm-published``, ...). :func:`method_label` names
+Methods are keyed by their trial *label* (the records' ``label``): CR-MGC and CR-MGCM also run
+under the paper's settings and the authors' code's (``crmgc-paper``, ``crmgc-reference-code``,
+``crmgcm-published``, ...). :func:`method_label` names
 them ("CR-MGC (paper settings)"); :data:`VARIANT_LABELS`, next to :data:`METHOD_LABELS`, is the
 one mapping of settings to names, and each variant has its own colour and line style. Figures
 9-10 draw one panel per setting; the measures of Figs. 11 and 15-16 state their verdicts per
@@ -37,6 +39,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter, SymmetricalLogLocator
+
+from reports.records import Row, finite_mean, js_steps, number, read_rows
+from usnet_opt.params import DEFAULT_HORIZON_STEPS
 
 __all__ = [
     "FigureSpec",
@@ -67,15 +72,10 @@ __all__ = [
     "measure_11",
     "measure_12",
     "measure_13_14",
-    "scenario_events",
     "measure_15_16",
     "measure_17",
     "measure_gaps",
-    "DEFAULT_HORIZON",
 ]
-
-#: Horizon T of the paper's simulations (Sec. V); used when a record does not carry its own.
-DEFAULT_HORIZON = 450
 
 #: Display names of the registered methods (the paper's spelling).
 METHOD_LABELS = {
@@ -95,7 +95,7 @@ METHOD_LABELS = {
 
 #: What the setting suffix of a trial label adds to its method's display name: a label is the
 #: registered method's name (the toolkit's default), or ``NAME-SETTING`` for one of these settings
-#: (``validation.experiments.specs.METHOD_VARIANTS`` gives each label its options).
+#: (``validation.experiments.variants.METHOD_VARIANTS`` gives each label its options).
 VARIANT_LABELS = {
     "meta": "meta",
     "paper": "paper settings",
@@ -220,82 +220,9 @@ def _method_order(names: Iterable[str]) -> list[str]:
 
 
 # -- reading records ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Row:
-    """One ok record: its metrics and parameters (bare metric dicts get empty parameters)."""
-
-    metrics: Mapping[str, Any]
-    parameters: Mapping[str, Any]
-    seed: int | None
-
-
-def _rows(records: Iterable[Mapping[str, Any]] | None, experiment: str) -> list[_Row]:
-    """The ok records of ``experiment`` (records without an ``experiment`` field are kept)."""
-    out = []
-    for record in records or ():
-        if not isinstance(record, Mapping):
-            continue
-        if "metrics" in record or "experiment" in record:
-            if record.get("experiment", experiment) != experiment:
-                continue
-            if record.get("status", "ok") != "ok" or not isinstance(record.get("metrics"), Mapping):
-                continue
-            out.append(_Row(record["metrics"], record.get("parameters") or {}, record.get("seed")))
-        else:  # a bare metrics dict
-            out.append(_Row(record, {}, None))
-    return out
-
-
-def _label_of(row: _Row) -> str:
-    """The trial label of a record: its ``label`` (metrics, then parameters), else its method."""
-    for source in (row.metrics, row.parameters):
-        if source.get("label") is not None:
-            return str(source["label"])
-    return str(row.metrics.get("method", row.parameters.get("method")))
-
-
-def _number(value: Any) -> float | None:
-    """A finite float, or None (None, NaN, infinity, non-numbers)."""
-    if value is None or isinstance(value, bool):
-        return None
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        return None
-    return number if math.isfinite(number) else None
-
-
-def _destroyed(row: _Row) -> int | None:
-    for source in (row.metrics, row.parameters):
-        if source.get("destroyed") is not None:
-            return int(source["destroyed"])
-    n_remaining = row.metrics.get("n_remaining")
-    if n_remaining is not None:
-        return int(row.parameters.get("n_uavs", 200)) - int(n_remaining)
-    return None
-
-
-def _horizon(row: _Row) -> int:
-    return int(row.parameters.get("horizon", DEFAULT_HORIZON))
-
-
-def _js_steps(row: _Row) -> float:
-    """J_s in steps in the published script's convention; a run that did not heal counts as T."""
-    value = _number(row.metrics.get("J_s_script"))
-    if value is not None:
-        return value
-    steps = _number(row.metrics.get("steps_to_connect"))
-    return float(_horizon(row)) if steps is None else max(steps - 1.0, 0.0)
-
-
 def _series(values: Iterable[Any] | None) -> np.ndarray:
     """A stored list of numbers as floats, None (or anything not finite) as NaN (a gap in a line)."""
-    return np.array([np.nan if _number(v) is None else float(v) for v in values or ()], dtype=float)
-
-
-def _mean(values: Iterable[float | None]) -> float | None:
-    finite = [v for v in values if v is not None and math.isfinite(v)]
-    return float(np.mean(finite)) if finite else None
+    return np.array([np.nan if number(v) is None else float(v) for v in values or ()], dtype=float)
 
 
 def _fmt(value: float | None, digits: int = 3) -> str:
@@ -320,16 +247,13 @@ def figure_png(figure: Figure, *, dpi: int = 130) -> bytes:
     return buffer.getvalue()
 
 
-def _sweep(rows: Sequence[_Row], grid_name: str) -> dict[int | None, dict[float, list[tuple[float | None, float | None, str | None]]]]:
+def _sweep(rows: Sequence[Row]) -> dict[int, dict[float, list[tuple[float | None, float | None, str]]]]:
     """destroyed -> grid value -> [(k*, L_max, reason)] for the GCO sweeps of Figs. 7 and 8."""
-    out: dict[int | None, dict[float, list]] = defaultdict(lambda: defaultdict(list))
+    out: dict[int, dict[float, list]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        grid = row.metrics.get(grid_name) or []
-        k_star = row.metrics.get("k_star") or [None] * len(grid)
-        l_max = row.metrics.get("L_max_m") or [None] * len(grid)
-        reasons = row.metrics.get("reason") or [None] * len(grid)
-        for value, k, length, reason in zip(grid, k_star, l_max, reasons):
-            out[_destroyed(row)][float(value)].append((_number(k), _number(length), reason))
+        sweep = row.record
+        for value, k, length, reason in zip(sweep.grid, sweep.k_star, sweep.L_max_m, sweep.reason):
+            out[sweep.destroyed][float(value)].append((number(k), number(length), reason))
     return out
 
 
@@ -338,12 +262,11 @@ def _sorted_keys(mapping: Mapping[Any, Any]) -> list[Any]:
 
 
 # -- Fig. 6 ------------------------------------------------------------------------------------
-def _fig6_table(rows: Sequence[_Row]) -> dict[int | None, dict[float, list[float]]]:
-    table: dict[int | None, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
+def _fig6_table(rows: Sequence[Row]) -> dict[int, dict[float, list[float]]]:
+    table: dict[int, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        for c, clusters in zip(row.metrics.get("c_values") or [], row.metrics.get("clusters") or []):
-            if _number(clusters) is not None:
-                table[_destroyed(row)][float(c)].append(float(clusters))
+        for c, clusters in zip(row.record.c_values, row.record.clusters):
+            table[row.record.destroyed][float(c)].append(float(clusters))
     return table
 
 
@@ -353,7 +276,7 @@ def figure_6(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     The virtual distance is d_v = 120 + c (d_min - 120) with d_min from Algorithm 1; the paper's
     claim is that the VRG becomes a CCN exactly at c = 1.
     """
-    table = _fig6_table(_rows(records, "fig6"))
+    table = _fig6_table(read_rows(records, "fig6"))
     if not table:
         return None
     figure, axes = _new_figure(width=6.4, height=3.6)
@@ -375,7 +298,7 @@ def figure_6(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 def measure_6(records: Iterable[Mapping[str, Any]]) -> str:
     """One line: clusters at c = 0 and at c = 1, and whether every run is a CCN from c = 1 on."""
-    table = _fig6_table(_rows(records, "fig6"))
+    table = _fig6_table(read_rows(records, "fig6"))
     if not table:
         return "No records."
     parts, exact = [], True
@@ -400,8 +323,8 @@ def measure_6(records: Iterable[Mapping[str, Any]]) -> str:
 
 
 # -- Figs. 7 and 8 -----------------------------------------------------------------------------
-def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, grid_name: str, symbol: str) -> Figure | None:
-    sweep = _sweep(_rows(records, experiment), grid_name)
+def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, symbol: str) -> Figure | None:
+    sweep = _sweep(read_rows(records, experiment))
     if not sweep:
         return None
     figure, axes = _new_figure(1, 3, width=9.6, height=3.3)
@@ -411,8 +334,8 @@ def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, gri
     for index, destroyed in enumerate(_sorted_keys(sweep)):
         grid = sorted(sweep[destroyed])
         colour = _color("", index)
-        k_mean = [_mean(k for k, _, _ in sweep[destroyed][g]) for g in grid]
-        l_mean = [_mean(length for _, length, _ in sweep[destroyed][g]) for g in grid]
+        k_mean = [finite_mean(k for k, _, _ in sweep[destroyed][g]) for g in grid]
+        l_mean = [finite_mean(length for _, length, _ in sweep[destroyed][g]) for g in grid]
         share = [100.0 * np.mean([k is None for k, _, _ in sweep[destroyed][g]]) for g in grid]
         label = f"{destroyed} destroyed"
         ax_k.plot(grid, [np.nan if v is None else v for v in k_mean], marker="o", markersize=3, color=colour, label=label)
@@ -439,8 +362,8 @@ def _gco_sweep_figure(records: Iterable[Mapping[str, Any]], experiment: str, gri
     return figure
 
 
-def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, grid_name: str, symbol: str) -> str:
-    sweep = _sweep(_rows(records, experiment), grid_name)
+def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, symbol: str) -> str:
+    sweep = _sweep(read_rows(records, experiment))
     if not sweep:
         return "No records."
     pooled: dict[float, list] = defaultdict(list)
@@ -448,8 +371,8 @@ def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, gr
         for g, values in by_value.items():
             pooled[g].extend(values)
     grid = sorted(pooled)
-    k_mean = {g: _mean(k for k, _, _ in pooled[g]) for g in grid}
-    l_mean = {g: _mean(length for _, length, _ in pooled[g]) for g in grid}
+    k_mean = {g: finite_mean(k for k, _, _ in pooled[g]) for g in grid}
+    l_mean = {g: finite_mean(length for _, length, _ in pooled[g]) for g in grid}
     not_converged = {g: float(np.mean([k is None for k, _, _ in pooled[g]])) for g in grid}
     diverged = [g for g in grid if any(reason == "diverged" for _, _, reason in pooled[g])]
     l_best = [g for g in grid if l_mean[g] is not None]
@@ -472,18 +395,18 @@ def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, gr
 def figure_7(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 7: mean k* and mean L_max of the GCO versus eta (epsilon = 1), and the share of runs
     that did not converge. Means are over converged runs only."""
-    return _gco_sweep_figure(records, "fig7", "eta_values", r"$\eta$")
+    return _gco_sweep_figure(records, "fig7", r"$\eta$")
 
 
 def measure_7(records: Iterable[Mapping[str, Any]]) -> str:
     """One line: k* trend, the eta minimising mean L_max, non-converged runs."""
-    return _gco_sweep_measure(records, "fig7", "eta_values", "eta")
+    return _gco_sweep_measure(records, "fig7", "eta")
 
 
 def figure_8(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 8: mean k* and mean L_max of the GCO versus epsilon (eta = 0.3); values of epsilon at
     which some run diverged are shaded red and marked with a cross."""
-    figure = _gco_sweep_figure(records, "fig8", "epsilon_values", r"$\epsilon$")
+    figure = _gco_sweep_figure(records, "fig8", r"$\epsilon$")
     if figure is not None:
         for ax in figure.axes:
             ax.axvline(1.0, color="0.3", linestyle=":", linewidth=1)
@@ -492,33 +415,21 @@ def figure_8(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 def measure_8(records: Iterable[Mapping[str, Any]]) -> str:
     """One line: k* trend, the epsilon minimising mean L_max, where the GCO diverged."""
-    return _gco_sweep_measure(records, "fig8", "epsilon_values", "epsilon")
+    return _gco_sweep_measure(records, "fig8", "epsilon")
 
 
 # -- Figs. 9 and 10: per setting ---------------------------------------------------------------
-def _setting_of(row: _Row) -> str | None:
-    """The GCN setting of a Fig. 9 / 10 record: its label's suffix, else its preset's name."""
-    if row.metrics.get("label") is not None or row.parameters.get("label") is not None:
-        return split_label(_label_of(row))[1]
-    preset = row.metrics.get("preset", row.parameters.get("preset"))
-    return preset if preset in VARIANT_LABELS else None
-
-
-def _by_setting(rows: Sequence[_Row]) -> dict[str | None, list[_Row]]:
-    groups: dict[str | None, list[_Row]] = defaultdict(list)
+def _by_setting(rows: Sequence[Row]) -> dict[str | None, list[Row]]:
+    """Fig. 9 / 10 records by the setting of their label (its suffix), in the settings' order."""
+    groups: dict[str | None, list[Row]] = defaultdict(list)
     for row in rows:
-        groups[_setting_of(row)].append(row)
+        groups[split_label(row.record.label)[1]].append(row)
     order = {setting: i for i, setting in enumerate(_SETTING_ORDER)}
     return dict(sorted(groups.items(), key=lambda item: order.get(item[0], len(order))))
 
 
-def _curves(rows: Sequence[_Row], name: str) -> dict[int | None, list[float]]:
-    out = {}
-    for row in rows:
-        values = [_number(v) for v in row.metrics.get(name) or []]
-        n = row.metrics.get("n", row.parameters.get("n"))
-        out[None if n is None else int(n)] = [np.nan if v is None else v for v in values]
-    return out
+def _curves(rows: Sequence[Row], name: str) -> dict[int, np.ndarray]:
+    return {row.record.n: _series(getattr(row.record, name)) for row in rows}
 
 
 def _stack_mean(curves: Iterable[Sequence[float]]) -> np.ndarray:
@@ -529,9 +440,8 @@ def _stack_mean(curves: Iterable[Sequence[float]]) -> np.ndarray:
     return np.nanmean(np.vstack([c[:length] for c in curves]), axis=0)
 
 
-def _update_of(rows: Sequence[_Row]) -> str | None:
-    updates = sorted({str(row.metrics.get("meta_update") or (row.parameters.get("gcn") or {}).get("meta_update"))
-                      for row in rows} - {"None"})
+def _update_of(rows: Sequence[Row]) -> str | None:
+    updates = sorted({row.record.meta_update for row in rows if row.record.meta_update})
     return ", ".join(updates) if updates else None
 
 
@@ -539,7 +449,7 @@ def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 9: meta-learning loss per episode of the n-th mGCN, support and query sets, one row
     per setting (the paper's update and the authors' code's); the black line is the mean over
     the mGCNs stored (over the common number of episodes)."""
-    groups = _by_setting(_rows(records, "fig9"))
+    groups = _by_setting(read_rows(records, "fig9"))
     if not groups:
         return None
     figure, axes = _new_figure(len(groups), 2, width=8.4, height=3.0 * len(groups) + 0.3)
@@ -562,7 +472,7 @@ def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
     """One line per setting: first and last mean query (and support) loss over the mGCNs."""
-    groups = _by_setting(_rows(records, "fig9"))
+    groups = _by_setting(read_rows(records, "fig9"))
     if not groups:
         return "No records."
     parts = []
@@ -587,35 +497,31 @@ def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
 _INITS = (("meta", "meta parameters"), ("pretrained", "pre-trained parameters"), ("random", "random parameters"))
 
 
-def _online(rows: Sequence[_Row]) -> dict[str, list[list[float]]]:
-    out: dict[str, list[list[float]]] = {}
+def _online(rows: Sequence[Row]) -> dict[str, list[np.ndarray]]:
+    """Initialisation -> its curve in each record that has one."""
+    out: dict[str, list[np.ndarray]] = {}
     for key, _ in _INITS:
-        curves = []
-        for row in rows:
-            values = row.metrics.get(key)
-            if values:
-                curves.append([np.nan if _number(v) is None else float(v) for v in values])
+        curves = [_series(getattr(row.record, key)) for row in rows if getattr(row.record, key)]
         if curves:
             out[key] = curves
     return out
 
 
-def _meta_sources(rows: Sequence[_Row]) -> str:
-    sources = sorted({str(row.metrics["meta_source"]) for row in rows if row.metrics.get("meta_source")})
-    return ", ".join(sources) if sources else "meta-trained in the trial"
+def _meta_sources(rows: Sequence[Row]) -> str:
+    return ", ".join(sorted({row.record.meta_source for row in rows}))
 
 
 def figure_10(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 10: on-line loss per episode from meta, pre-trained and random parameters (mean over
     the stored instances, band from the smallest to the largest), one panel per setting (the
     paper's, meta parameters from the shipped store; the authors' code's)."""
-    groups = {setting: _online(rows) for setting, rows in _by_setting(_rows(records, "fig10")).items()}
+    groups = {setting: _online(rows) for setting, rows in _by_setting(read_rows(records, "fig10")).items()}
     groups = {setting: online for setting, online in groups.items() if online}
     if not groups:
         return None
     figure, axes = _new_figure(1, len(groups), width=6.4 if len(groups) == 1 else 9.6, height=3.6)
     colours = {"meta": "#d62728", "pretrained": "#1f77b4", "random": "#7f7f7f"}
-    sources = {setting: _meta_sources(rows) for setting, rows in _by_setting(_rows(records, "fig10")).items()}
+    sources = {setting: _meta_sources(rows) for setting, rows in _by_setting(read_rows(records, "fig10")).items()}
     for ax, (setting, online) in zip(axes[0], groups.items()):
         for key, label in _INITS:
             if key not in online:
@@ -647,7 +553,7 @@ def _relative(value: float, other: float, *, tolerance: float = 0.01) -> str:
 def measure_10(records: Iterable[Mapping[str, Any]]) -> str:
     """One line per setting: start and end of the mean curve of each initialisation, which ends
     lowest, and the meta parameters' effect against the random start, stated whatever it is."""
-    by_setting = _by_setting(_rows(records, "fig10"))
+    by_setting = _by_setting(read_rows(records, "fig10"))
     parts = []
     for setting, rows in by_setting.items():
         online = _online(rows)
@@ -672,7 +578,7 @@ def measure_10(records: Iterable[Mapping[str, Any]]) -> str:
                      f"{versus(float(np.nanmin(meta)), float(np.nanmin(random)))}")
         elif "random" in means:
             text += "; no meta curve (no meta parameters for this n)"
-        pretrain = sorted({int(row.metrics["pretrain_episodes"]) for row in rows if row.metrics.get("pretrain_episodes")})
+        pretrain = sorted({row.record.pretrain_episodes for row in rows if row.record.pretrain_episodes})
         if pretrain and "pretrained" in means:
             text += f"; pre-trained for {', '.join(map(str, pretrain))} episodes in the trial"
         parts.append(text)
@@ -682,10 +588,10 @@ def measure_10(records: Iterable[Mapping[str, Any]]) -> str:
 
 
 # -- Fig. 11 -----------------------------------------------------------------------------------
-def _fig11_table(rows: Sequence[_Row]) -> dict[str, dict[int | None, list[_Row]]]:
-    table: dict[str, dict[int | None, list[_Row]]] = defaultdict(lambda: defaultdict(list))
+def _fig11_table(rows: Sequence[Row]) -> dict[str, dict[int, list[Row]]]:
+    table: dict[str, dict[int, list[Row]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        table[_label_of(row)][_destroyed(row)].append(row)
+        table[row.record.label][row.record.destroyed].append(row)
     return table
 
 
@@ -693,36 +599,34 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 11: mean J_s versus the number of destroyed UAVs per method with a min-max band.
 
     Left, J_s in time steps in the published script's convention (a run that did not heal within
-    the horizon counts as T = 450); right, J_s in metres (the largest displacement at the moment
+    the horizon counts as its T); right, J_s in metres (the largest displacement at the moment
     of connection; runs that did not heal have none and are left out of that mean). GCO and
     MST-SOCP are ours, drawn dashed as reference lines.
     """
-    table = _fig11_table(_rows(records, "fig11"))
+    table = _fig11_table(read_rows(records, "fig11"))
     if not table:
         return None
     figure, axes = _new_figure(1, 2, width=9.6, height=4.3)
     ax_steps, ax_m = axes[0]
     plotted: list[float] = []
     for index, method in enumerate(_method_order(table)):
-        counts = [k for k in _sorted_keys(table[method]) if k is not None]
-        if not counts:
-            continue
+        counts = sorted(table[method])
         reference = method in REFERENCE_METHODS
         style = {**_line(method, index), "markersize": 3, "linewidth": 1.2 if reference else 1.6}
         label = _plot_label(method) + (" (reference)" if reference else "")
-        steps = [[_js_steps(row) for row in table[method][k]] for k in counts]
+        steps = [[js_steps(row.record) for row in table[method][k]] for k in counts]
         plotted.extend(v for s in steps for v in s)
         ax_steps.plot(counts, [np.mean(s) for s in steps], label=label, **style)
-        metres = [[_number(row.metrics.get("max_displacement_m")) for row in table[method][k]] for k in counts]
-        m_mean = [_mean(m) for m in metres]
+        metres = [[number(row.record.max_displacement_m) for row in table[method][k]] for k in counts]
+        m_mean = [finite_mean(m) for m in metres]
         ax_m.plot(counts, [np.nan if v is None else v for v in m_mean], label=label, **style)
         if not reference:
             ax_steps.fill_between(counts, [min(s) for s in steps], [max(s) for s in steps], color=style["color"], alpha=0.12)
             lows = [min((v for v in m if v is not None), default=np.nan) for m in metres]
             highs = [max((v for v in m if v is not None), default=np.nan) for m in metres]
             ax_m.fill_between(counts, lows, highs, color=style["color"], alpha=0.12)
-    horizons = {_horizon(row) for by_k in table.values() for rows in by_k.values() for row in rows
-                if row.metrics.get("healed") is False}
+    horizons = {row.record.horizon for by_k in table.values() for rows in by_k.values() for row in rows
+                if not row.record.healed}
     for horizon in sorted(horizons):  # where not-healed runs sit in the steps panel
         ax_steps.axhline(horizon, color="0.35", linestyle=":", linewidth=1)
         ax_steps.annotate(f"T = {horizon} (not healed)", (0.01, horizon), xycoords=("axes fraction", "data"),
@@ -742,10 +646,10 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     return figure
 
 
-def _js_means(rows: Sequence[_Row]) -> dict[str, dict[int, float]]:
+def _js_means(rows: Sequence[Row]) -> dict[str, dict[int, float]]:
     table = _fig11_table(rows)
     return {
-        method: {k: float(np.mean([_js_steps(row) for row in by_k[k]])) for k in by_k if k is not None}
+        method: {k: float(np.mean([js_steps(row.record) for row in by_k[k]])) for k in by_k}
         for method, by_k in table.items()
     }
 
@@ -764,23 +668,23 @@ def _lowest_at(mine: Mapping[int, float], others: Mapping[str, Mapping[int, floa
             + (f"; {tied}" if tied else "") + ")")
 
 
-def _paired(rows: Sequence[_Row], label: str, other: str) -> list[tuple[_Row, _Row]]:
-    """Runs of ``label`` and ``other`` on the same case (destroyed count and seed)."""
-    cases: dict[tuple, dict[str, _Row]] = defaultdict(dict)
+def _paired(rows: Sequence[Row], label: str, other: str) -> list[tuple[Any, Any]]:
+    """Records of ``label`` and ``other`` on the same case (destroyed count and seed)."""
+    cases: dict[tuple, dict[str, Any]] = defaultdict(dict)
     for row in rows:
-        if _label_of(row) in (label, other):
-            cases[(_destroyed(row), row.seed)][_label_of(row)] = row
+        if row.record.label in (label, other):
+            cases[(row.record.destroyed, row.seed)][row.record.label] = row.record
     return [(case[label], case[other]) for case in cases.values() if label in case and other in case]
 
 
-def _meta_effect(rows: Sequence[_Row], label: str = "crmgc-meta", other: str = "crmgc") -> str | None:
+def _meta_effect(rows: Sequence[Row], label: str = "crmgc-meta", other: str = "crmgc") -> str | None:
     """The shipped meta initialisation's effect in Fig. 11: ``label`` against ``other`` on the
     same cases, in steps and metres, stated whatever it is."""
     pairs = _paired(rows, label, other)
     if not pairs:
         return None
-    steps = [(_js_steps(a), _js_steps(b)) for a, b in pairs]
-    metres = [(_number(a.metrics.get("max_displacement_m")), _number(b.metrics.get("max_displacement_m"))) for a, b in pairs]
+    steps = [(js_steps(a), js_steps(b)) for a, b in pairs]
+    metres = [(number(a.max_displacement_m), number(b.max_displacement_m)) for a, b in pairs]
     metres = [(a, b) for a, b in metres if a is not None and b is not None]
     faster = sum(a < b for a, b in steps)
     slower = sum(a > b for a, b in steps)
@@ -794,16 +698,14 @@ def _meta_effect(rows: Sequence[_Row], label: str = "crmgc-meta", other: str = "
     return text
 
 
-def _random_starts(rows: Sequence[_Row]) -> str | None:
+def _random_starts(rows: Sequence[Row]) -> str | None:
     """Runs of labels that asked for a meta store but started from random parameters."""
     counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
     for row in rows:
-        if (row.parameters.get("options") or {}).get("meta_store") is None:
-            continue
-        how = row.metrics.get("initialisation")
-        if how in ("meta", "random"):
-            counts[_label_of(row)][0] += how == "random"
-            counts[_label_of(row)][1] += 1
+        record = row.record
+        if record.meta_store is not None and record.initialisation in ("meta", "random"):
+            counts[record.label][0] += record.initialisation == "random"
+            counts[record.label][1] += 1
     notes = [f"{method_label(label)} {random} of {total}" for label, (random, total) in sorted(counts.items()) if random]
     if not notes:
         return None
@@ -813,14 +715,14 @@ def _random_starts(rows: Sequence[_Row]) -> str | None:
 def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     """One line: mean J_s per method at the smallest and largest count; under each setting,
     at how many counts CR-MGC is lowest; the shipped meta initialisation's effect."""
-    rows = _rows(records, "fig11")
+    rows = read_rows(records, "fig11")
     means = _js_means(rows)
     if not means:
         return "No records."
     compared = {m: v for m, v in means.items() if m not in REFERENCE_METHODS}
     counts = sorted({k for by_k in compared.values() for k in by_k})
     if not counts:
-        return "Records carry no destroyed count."
+        return "Records of the reference methods only: " + ", ".join(method_label(m) for m in _method_order(means)) + "."
     low, high = counts[0], counts[-1]
 
     def at(k: int) -> str:
@@ -839,7 +741,7 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     random_starts = _random_starts(rows)
     if random_starts:
         text += random_starts[0].upper() + random_starts[1:] + ". "
-    not_healed = sum(1 for row in rows if row.metrics.get("healed") is False)
+    not_healed = sum(1 for row in rows if not row.record.healed)
     text += f"{not_healed} of {len(rows)} runs did not heal within the horizon (counted as T)."
     return text
 
@@ -849,18 +751,18 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 12: one destruction. (a) RUAV clusters after the UED (x-y, one colour per cluster);
     (b) GCO iterates X^k moving the RUAVs towards their centre; (c) CR-MGC straight flights from
     start to target; (d) clusters versus time steps for every method."""
-    rows = _rows(records, "fig12")
+    rows = read_rows(records, "fig12")
     if not rows:
         return None
-    metrics = rows[0].metrics
+    record = rows[0].record
     figure, axes = _new_figure(2, 2, width=9.0, height=8.0)
     (ax_a, ax_b), (ax_c, ax_d) = axes
-    remaining = np.asarray(metrics.get("remaining") or np.zeros((0, 3)), dtype=float).reshape(-1, 3)
-    labels = np.asarray(metrics.get("labels") or np.zeros(len(remaining)), dtype=int)
+    remaining = np.asarray(record.remaining, dtype=float).reshape(-1, 3)
+    labels = np.asarray(record.labels, dtype=int)
     ax_a.scatter(remaining[:, 0], remaining[:, 1], c=labels, cmap="tab20", s=14, edgecolors="none")
-    ax_a.set_title(f"(a) {metrics.get('clusters_at_start', len(set(labels.tolist())))} RUAV clusters after the UED", fontsize=9)
-    frames = [np.asarray(f, dtype=float).reshape(-1, 3) for f in metrics.get("gco_positions") or []]
-    frame_ids = metrics.get("gco_frames") or list(range(len(frames)))
+    ax_a.set_title(f"(a) {record.clusters_at_start} RUAV clusters after the UED", fontsize=9)
+    frames = [np.asarray(f, dtype=float).reshape(-1, 3) for f in record.gco_positions]
+    frame_ids = record.gco_frames
     if frames:
         stack = np.stack(frames)
         for i in range(stack.shape[1]):
@@ -870,9 +772,9 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax_b.scatter(frame[:, 0], frame[:, 1], s=8, color=(0.12, 0.47, 0.71, float(shade)), edgecolors="none",
                          label=f"k = {k}", zorder=2)
         ax_b.legend(fontsize=6, loc="best")
-    ax_b.set_title(f"(b) GCO iterates ($k^*$ = {metrics.get('gco_k_star')})", fontsize=9)
-    targets = metrics.get("targets")
-    method = metrics.get("trajectory_method", "crmgc")
+    ax_b.set_title(f"(b) GCO iterates ($k^*$ = {record.gco_k_star})", fontsize=9)
+    targets = record.targets
+    method = record.trajectory_method
     if targets is not None and len(remaining):
         targets = np.asarray(targets, dtype=float).reshape(-1, 3)
         for start, end in zip(remaining, targets):
@@ -891,9 +793,9 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax.set_ylabel("y [m]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.2)
-    traces = metrics.get("traces") or {}
+    traces = record.traces
     for index, name in enumerate(_method_order(traces)):
-        clusters = _series(traces[name].get("clusters"))
+        clusters = _series(traces[name].clusters)
         line = _line(name, index)
         ax_d.step(np.arange(len(clusters)), clusters, where="post", color=line["color"], linestyle=line["linestyle"],
                   label=_plot_label(name), linewidth=1.2)
@@ -909,18 +811,22 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
     """One line: clusters after the UED, the planned method's largest displacement, who connects first."""
-    rows = _rows(records, "fig12")
+    rows = read_rows(records, "fig12")
     if not rows:
         return "No records."
-    metrics = rows[0].metrics
-    traces = metrics.get("traces") or {}
-    method = metrics.get("trajectory_method", "crmgc")
-    trace = traces.get(method, {})
-    steps = {name: t.get("steps_to_connect") for name, t in traces.items()}
+    record = rows[0].record
+    traces = record.traces
+    method = record.trajectory_method
+    steps = {name: t.steps_to_connect for name, t in traces.items()}
     healed = {name: s for name, s in steps.items() if s is not None}
-    text = f"{metrics.get('clusters_at_start')} clusters after the UED; GCO k* = {metrics.get('gco_k_star')}; "
-    text += f"{method_label(method)} largest displacement {_fmt(_number(trace.get('max_displacement_m')))} m"
-    text += f", connected at step {trace.get('steps_to_connect', 'n/a') if trace.get('steps_to_connect') is not None else 'never (not healed)'}"
+    text = f"{record.clusters_at_start} clusters after the UED; GCO k* = {record.gco_k_star}; "
+    trace = traces.get(method)
+    if trace is None:
+        text += f"{method_label(method)} did not run"
+    else:
+        connected = trace.steps_to_connect
+        text += f"{method_label(method)} largest displacement {_fmt(number(trace.max_displacement_m))} m"
+        text += f", connected at step {connected}" if connected is not None else ", connected never (not healed)"
     if healed:
         first = min(healed.values())
         winners = [method_label(n) for n, s in healed.items() if s == first]
@@ -932,8 +838,8 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
     if variants:
         def said(name: str) -> str:
             trace = traces[name]
-            connected = trace.get("steps_to_connect")
-            return (f"{method_label(name)} {_fmt(_number(trace.get('max_displacement_m')))} m, "
+            connected = trace.steps_to_connect
+            return (f"{method_label(name)} {_fmt(number(trace.max_displacement_m))} m, "
                     + (f"step {connected}" if connected is not None else "not healed"))
 
         text += "; under the other settings (largest displacement, connected at): " + ", ".join(said(n) for n in variants)
@@ -941,39 +847,26 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
 
 
 # -- Figs. 13-16 -------------------------------------------------------------------------------
-def _general_rows(records: Iterable[Mapping[str, Any]]) -> list[_Row]:
-    return _rows(records, "fig15_16")
+def _general_rows(records: Iterable[Mapping[str, Any]]) -> list[Row]:
+    return read_rows(records, "fig15_16")
 
 
-def _information(row: _Row) -> str:
-    return str(row.metrics.get("information", row.parameters.get("information", "global")))
-
-
-def _scenario(row: _Row) -> str:
-    return str(row.metrics.get("scenario", row.parameters.get("scenario")))
-
-
-def _shown_scenario(rows: Sequence[_Row]) -> str | None:
-    scenarios = sorted({_scenario(row) for row in rows})
+def _shown_scenario(rows: Sequence[Row]) -> str | None:
+    scenarios = sorted({row.record.scenario for row in rows})
     if not scenarios:
         return None
     return "general-01" if "general-01" in scenarios else scenarios[0]
 
 
-def scenario_events(name: str) -> list[tuple[int, int]]:
-    """(time step, UAVs destroyed) of each event of a shipped general-UED scenario; [] if unknown.
+def _events(rows: Sequence[Row], scenario: str) -> list[tuple[int, int]]:
+    """(time step, UAVs destroyed) of the scenario's destructions, as its records applied them.
 
-    The records name their scenario; its schedule is the package's shipped definition, which
-    the trials ran (an unknown name, e.g. from a user's own scenario file, gets no markers).
+    Every method faced the same schedule; a record of a shorter run (a smaller horizon) has
+    fewer events, so the record with the most is the schedule.
     """
-    from usnet_opt.errors import InvalidParameterError
-    from usnet_opt.sim.ued import scenario_by_name
-
-    try:
-        scenario = scenario_by_name(name)
-    except InvalidParameterError:
-        return []
-    return [(int(event.step), int(event.count)) for event in scenario.events]
+    shown = [row.record for row in rows if row.record.scenario == scenario]
+    longest = max(shown, key=lambda record: len(record.events), default=None)
+    return [] if longest is None else [(int(step), int(count)) for step, count in longest.events]
 
 
 def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
@@ -984,11 +877,11 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     scenario = _shown_scenario(rows)
     if scenario is None:
         return None
-    events = scenario_events(scenario)
+    events = _events(rows, scenario)
     figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
     for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
-        chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
-        by_method = {_label_of(row): row for row in chosen}
+        by_method = {row.record.label: row.record for row in rows
+                     if row.record.scenario == scenario and row.record.information == information}
         for step, _ in events:
             ax.axvline(step, color="0.45", linestyle=":", linewidth=0.9, zorder=0)
         if events:
@@ -998,7 +891,7 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             top.tick_params(length=2, pad=1, colors="0.35")
             top.set_xlabel("UAVs destroyed", fontsize=7, color="0.35", labelpad=2)
         for index, method in enumerate(_method_order(by_method)):
-            clusters = _series(by_method[method].metrics.get("clusters"))
+            clusters = _series(by_method[method].clusters)
             line = _line(method, index)
             ax.step(np.arange(len(clusters)), clusters, where="post", color=line["color"], linestyle=line["linestyle"],
                     label=_plot_label(method), linewidth=1.1)
@@ -1021,27 +914,24 @@ def measure_13_14(records: Iterable[Mapping[str, Any]]) -> str:
         return "No records."
     parts = []
     for information in ("global", "monitoring"):
-        chosen = [row for row in rows if _scenario(row) == scenario and _information(row) == information]
+        chosen = [row.record for row in rows if row.record.scenario == scenario and row.record.information == information]
         if not chosen:
             parts.append(f"{information}: no records")
             continue
-        connected = {
-            _label_of(row): sum(1 for c in (row.metrics.get("clusters") or [])[1:] if c == 1)
-            for row in chosen
-        }
+        connected = {record.label: sum(1 for c in record.clusters[1:] if c == 1) for record in chosen}
         ordered = sorted(connected.items(), key=lambda item: -item[1])
         parts.append(f"{information}: " + ", ".join(f"{method_label(m)} {s}" for m, s in ordered))
-    events = ", ".join(f"{count} at step {step}" for step, count in scenario_events(scenario))
+    events = ", ".join(f"{count} at step {step}" for step, count in _events(rows, scenario))
     schedule = f" Destructions: {events}." if events else ""
     return f"Steps with one cluster in {scenario} (most first) -- " + "; ".join(parts) + "." + schedule
 
 
-def _jc_values(rows: Sequence[_Row]) -> dict[str, dict[str, list[float]]]:
+def _jc_values(rows: Sequence[Row]) -> dict[str, dict[str, list[float]]]:
     out: dict[str, dict[str, list[float]]] = {"global": defaultdict(list), "monitoring": defaultdict(list)}
     for row in rows:
-        value = _number(row.metrics.get("J_c"))
+        value = number(row.record.J_c)
         if value is not None:
-            out.setdefault(_information(row), defaultdict(list))[_label_of(row)].append(value)
+            out.setdefault(row.record.information, defaultdict(list))[row.record.label].append(value)
     return out
 
 
@@ -1106,13 +996,13 @@ def measure_15_16(records: Iterable[Mapping[str, Any]]) -> str:
 def _online_times(records: Iterable[Mapping[str, Any]]) -> dict[str, list[float]]:
     records = list(records or ())
     out: dict[str, list[float]] = defaultdict(list)
-    for row in _rows(records, "fig11"):
-        value = _number(row.metrics.get("online_time_per_step_s"))
+    for row in read_rows(records, "fig11"):
+        value = number(row.record.online_time_per_step_s)
         if value is not None:
-            out[_label_of(row)].append(value)
+            out[row.record.label].append(value)
     for row in _general_rows(records):
-        method = _label_of(row)
-        value = _number(row.metrics.get("online_time_per_step_s"))
+        method = row.record.label
+        value = number(row.record.online_time_per_step_s)
         if split_label(method)[0] in ("crmgcm", "crmgcm-glob") and value is not None:
             out[method].append(value)  # the paper's Fig. 17 notes their time equals CR-MGC's
     return out
@@ -1158,13 +1048,9 @@ def measure_17(records: Iterable[Mapping[str, Any]]) -> str:
 
 
 # -- gap study ---------------------------------------------------------------------------------
-def _gap_rows(records: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    out = []
-    for row in _rows(records, "gaps"):
-        for entry in row.metrics.get("rows") or []:
-            if isinstance(entry, Mapping):
-                out.append(dict(entry))
-    return out
+def _gap_rows(records: Iterable[Mapping[str, Any]]) -> list[Any]:
+    """Every planner's row of every stored gap-study instance."""
+    return [entry for row in read_rows(records, "gaps") for entry in row.record.rows]
 
 
 def figure_gaps(records: Iterable[Mapping[str, Any]]) -> Figure | None:
@@ -1174,12 +1060,12 @@ def figure_gaps(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     rows = _gap_rows(records)
     if not rows:
         return None
-    planners = _method_order({str(r.get("planner")) for r in rows})
+    planners = _method_order({r.planner for r in rows})
     figure, axes = _new_figure(1, 2, width=9.6, height=3.8)
     for ax, field, ylabel in zip(axes[0], ("ratio_to_bound", "gap_to_best"), (r"$J_s$ / certified lower bound", "gap to best known plan [%]")):
         data, missing = [], []
         for planner in planners:
-            values = [_number(r.get(field)) for r in rows if str(r.get("planner")) == planner]
+            values = [number(getattr(r, field)) for r in rows if r.planner == planner]
             finite = [v for v in values if v is not None]
             if field == "gap_to_best":
                 finite = [100.0 * v for v in finite]
@@ -1200,19 +1086,18 @@ def measure_gaps(records: Iterable[Mapping[str, Any]]) -> str:
     rows = _gap_rows(records)
     if not rows:
         return "No records."
-    planners = _method_order({str(r.get("planner")) for r in rows})
+    planners = _method_order({r.planner for r in rows})
     medians = []
     for planner in planners:
-        values = [_number(r.get("ratio_to_bound")) for r in rows if str(r.get("planner")) == planner]
+        values = [number(r.ratio_to_bound) for r in rows if r.planner == planner]
         finite = [v for v in values if v is not None]
         medians.append(f"{method_label(planner)} {_fmt(float(np.median(finite))) if finite else 'n/a'}")
     best_by: dict[str, int] = defaultdict(int)
     instances = 0
-    for row in _rows(records, "gaps"):
-        entries = row.metrics.get("rows") or []
-        if entries:
+    for row in read_rows(records, "gaps"):
+        if row.record.rows:
             instances += 1
-            best_by[str(entries[0].get("best_known_by"))] += 1
+            best_by[str(row.record.rows[0].best_known_by)] += 1
     best = ", ".join(f"{method_label(p)} {c}" for p, c in sorted(best_by.items(), key=lambda item: -item[1]))
     return f"Median J_s / bound: {', '.join(medians)}; best known plan of the {instances} instances found by: {best}."
 
@@ -1276,8 +1161,8 @@ FIGURES: tuple[FigureSpec, ...] = (
                "trained in the trial. The pre-trained start is trained in the trial under both."),
     FigureSpec("fig11", "Fig. 11", "J_s versus the number of destroyed UAVs", ("fig11",), "fig11", figure_11, measure_11,
                "Left: J_s in time steps in the published script's convention (steps to connect - 1); a run that did not heal "
-               "within the horizon counts as T = 450, as the paper's script does (symmetric log scale). Right: J_s in metres "
-               "(largest displacement when the network reconnects); runs that did not heal have no value and are left out of "
+               f"within the horizon counts as T = {DEFAULT_HORIZON_STEPS}, as the paper's script does (symmetric log scale). "
+               "Right: J_s in metres (largest displacement when the network reconnects); runs that did not heal have no value and are left out of "
                "that mean. Bands: min-max over the runs. GCO and MST-SOCP (dashed) are our reference lines, not in the paper. "
                "CR-MGC runs under four settings: the toolkit's default (random start), with the shipped meta "
                "initialisation (meta), the paper's settings (preset paper, M = 50, shipped meta initialisation) and the "

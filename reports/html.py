@@ -1,7 +1,8 @@
 """One self-contained HTML report of a campaign result store (issue 7).
 
-:func:`build_report` reads the result store -- and nothing else: it never runs an experiment --
-and writes ``index.html``: a summary of what was run, the claims ledger, every paper figure
+:func:`build_report` reads the result store -- and nothing else: it never runs an experiment,
+and takes the trials of a profile, their planned counts and the scenarios' destruction events
+from the store -- and writes ``index.html``: a summary of what was run, the claims ledger, every paper figure
 redrawn beside what the paper reports and what the records show, the optimality-gap tables,
 the timings, every failed trial with its error text, and the provenance of each figure. Figures
 are inlined as base64 PNG and the stylesheet sits in the page, so the file opens offline and
@@ -77,14 +78,6 @@ class ReportPaths(dict):
 def _check_profile(profile: str | None) -> None:
     if profile is not None and (not isinstance(profile, str) or not profile):
         raise InvalidParameterError(parameter_message("profile", "build_report", "a profile name or None", profile))
-
-
-def _in_profile(record: Mapping[str, Any], profile: str | None) -> bool:
-    """A record belongs to the profile if it names that profile, or names none at all."""
-    if profile is None:
-        return True
-    named = (record.get("parameters") or {}).get("profile")
-    return named is None or named == profile
 
 
 def _cell(value: Any) -> str:
@@ -165,25 +158,11 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _specs(profile: str | None) -> tuple[dict[str, Any], dict[str, set[str]] | None]:
-    """Experiment specs by name, and the planned trial keys per experiment for ``profile``
-    (None when the profile is not one of the specs' profiles)."""
-    from validation.experiments.specs import PROFILES, campaign_trials, experiment_specs
-
-    specs = {spec.name: spec for spec in experiment_specs("quick")}
-    planned = None
-    if profile in PROFILES:
-        planned = {}
-        for trial in campaign_trials(profile):
-            planned.setdefault(trial.experiment, set()).add(trial.key)
-    return specs, planned
-
-
 def _variant_table() -> dict[str, Any] | None:
-    """What each method label of the figures runs (:data:`validation.experiments.specs.METHOD_VARIANTS`)."""
+    """What each method label of the figures runs (:data:`validation.experiments.variants.METHOD_VARIANTS`)."""
     import json
 
-    from validation.experiments.specs import METHOD_VARIANTS
+    from validation.experiments import METHOD_VARIANTS
 
     def dump(options: Mapping[str, Any] | None, default: str) -> str:
         return json.dumps(dict(options), sort_keys=True) if options else default
@@ -249,8 +228,9 @@ def collect_report(
     store_path : str or os.PathLike
         An existing result store (SQLite) written by :func:`usnet_opt.campaign.run_campaign`.
     profile : str or None
-        Only records of this profile (their ``profile`` parameter; records naming no profile,
-        such as the claims ledger, are always used). None uses every record.
+        Only the trials of this profile's current plan (the store's tag of the runs,
+        :meth:`usnet_opt.campaign.ResultStore.records`), whose planned counts the summary
+        shows. None uses every record, without planned counts.
     title : str, optional
         Page title.
     only : sequence of str, optional
@@ -266,45 +246,49 @@ def collect_report(
     ------
     DataFileError
         If ``store_path`` does not exist or is not a result store.
+    InvalidParameterError
+        If ``only`` names an unknown experiment.
     """
     from usnet_opt.campaign import ResultStore
+    from validation.experiments import EXPERIMENTS, check_experiment_names
 
     _check_profile(profile)
+    chosen = check_experiment_names(only, "build_report")
     path = Path(store_path)
     if not path.is_file():
         raise DataFileError(f"The result store {str(path)!r} does not exist; run the campaign first.")
     with ResultStore(path) as store:
         everything = store.records(status=None)
+        planned = None if profile is None else {name: set(keys) for name, keys in store.plan(profile).items()}
+        earlier = {} if profile is None else {name: set(keys) for name, keys in store.plan(profile, current=False).items()}
     store_text = str(path.resolve())
-    if only is not None:
-        if isinstance(only, str) or not all(isinstance(name, str) for name in only):
-            raise InvalidParameterError(parameter_message("only", "build_report", "a list of experiment names", only))
-        everything = [r for r in everything if r["experiment"] in set(only)]
-    records = [r for r in everything if _in_profile(r, profile)]
+    if chosen is not None:
+        everything = [r for r in everything if r["experiment"] in chosen]
+        planned = None if planned is None else {name: keys for name, keys in planned.items() if name in chosen}
+    records = everything if profile is None else [r for r in everything if profile in r["tags"]]
     other_profiles = len(everything) - len(records)
     ok = [r for r in records if r.get("status") == "ok"]
     failed = [r for r in records if r.get("status") == "failed"]
-    specs, planned = _specs(profile)
-    if only is not None and planned is not None:
-        planned = {name: keys for name, keys in planned.items() if name in set(only)}
-    shown = [spec for spec in _figures.FIGURES if only is None or set(spec.experiments) & set(only)]
+    specs = {spec.name: spec for spec in EXPERIMENTS}
+    shown = [spec for spec in _figures.FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
     entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
     by_key = {entry["key"]: entry for entry in entries}
 
+    stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
     counts = []
     for name in experiments:
-        stored = {r["key"] for r in records if r["experiment"] == name}
         expected = None if planned is None else planned.get(name, set())
         counts.append(
             {
                 "experiment": name,
-                "figure": getattr(specs.get(name), "figure", "ledger" if name == "claims" else ""),
+                "figure": getattr(specs.get(name), "figure", ""),
                 "ok": sum(1 for r in ok if r["experiment"] == name),
                 "failed": sum(1 for r in failed if r["experiment"] == name),
                 "planned": "\u2013" if expected is None else len(expected),
-                "missing": "\u2013" if expected is None else len(expected - stored),
-                "unplanned": "\u2013" if expected is None else len(stored - expected),
+                "missing": "\u2013" if expected is None else len(expected - stored_keys),
+                # Stored trials an earlier run of the profile planned: older versions or sizes.
+                "unplanned": "\u2013" if expected is None else len((earlier.get(name, set()) - expected) & stored_keys),
             }
         )
     claims = _tables.claims_table(ok)
@@ -338,7 +322,7 @@ def collect_report(
             "ok": len(ok),
             "failed": len(failed),
             "other_profiles": other_profiles,
-            "only": None if only is None else ", ".join(only),
+            "only": None if chosen is None else ", ".join(chosen),
             "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
             "counts": counts,
             "provenance": overall,
@@ -397,8 +381,9 @@ def build_report(
     out_dir : str or os.PathLike
         Folder for ``index.html`` (and ``report.pdf``); created when missing.
     profile : str or None
-        The campaign profile (``"quick"`` or ``"paper"``) whose records are reported; records of
-        other profiles are left out and counted in the summary. None reports every record.
+        The campaign profile (``"quick"`` or ``"paper"``) whose trials are reported: those its
+        latest runs planned (see :func:`collect_report`); other stored trials are left out and
+        counted in the summary. None reports every record.
     title : str, optional
         Page title.
     only : sequence of str, optional
@@ -416,6 +401,8 @@ def build_report(
     ------
     DataFileError
         If the store does not exist or is not a result store.
+    InvalidParameterError
+        If ``only`` names an unknown experiment.
 
     Examples
     --------

@@ -10,7 +10,8 @@
 * :func:`provenance` -- what produced a set of records (profile, presets, seeds, versions).
 
 Like :mod:`reports.figures`, each function takes the store's records (the whole store may be
-passed; other experiments are ignored) and says how None values are counted.
+passed; other experiments are ignored), reads their metrics as the experiments' typed records
+(:func:`reports.records.read_rows`) and says how None values are counted.
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from reports.figures import _method_order, method_label
+from reports.records import js_steps, number, read_rows
 from usnet_opt.errors import InvalidParameterError, parameter_message
-
-from reports.figures import _destroyed, _js_steps, _label_of, _method_order, _number, _rows, method_label
 
 __all__ = [
     "VERDICTS",
@@ -44,10 +45,6 @@ __all__ = [
 VERDICTS = ("holds", "holds with correction", "fails", "not reproducible", "not checkable")
 
 
-def _method(row) -> str:
-    return _label_of(row)
-
-
 def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """J_s per method and destroyed count from the Fig. 11 records.
 
@@ -56,24 +53,25 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     pandas.DataFrame
         Columns ``method, destroyed, runs, healed, mean_J_s_steps, min_J_s_steps,
         max_J_s_steps, mean_J_s_m``. J_s in steps is the published script's convention, a run
-        that did not heal counting as the horizon T (450); ``mean_J_s_m`` is over healed runs
-        only (a run that did not heal has no displacement at connection).
+        that did not heal counting as its horizon T (by default
+        :data:`usnet_opt.params.DEFAULT_HORIZON_STEPS`); ``mean_J_s_m`` is over healed runs only
+        (a run that did not heal has no displacement at connection).
     """
-    table: dict[tuple[str, int | None], list] = {}
-    for row in _rows(records, "fig11"):
-        table.setdefault((_method(row), _destroyed(row)), []).append(row)
+    table: dict[tuple[str, int], list] = {}
+    for row in read_rows(records, "fig11"):
+        table.setdefault((row.record.label, row.record.destroyed), []).append(row.record)
     out = []
     for method in _method_order({m for m, _ in table}):
-        for destroyed in sorted(k for m, k in table if m == method and k is not None):
+        for destroyed in sorted(k for m, k in table if m == method):
             rows = table[(method, destroyed)]
-            steps = [_js_steps(row) for row in rows]
-            metres = [v for v in (_number(row.metrics.get("max_displacement_m")) for row in rows) if v is not None]
+            steps = [js_steps(row) for row in rows]
+            metres = [v for v in (number(row.max_displacement_m) for row in rows) if v is not None]
             out.append(
                 {
                     "method": method,
                     "destroyed": destroyed,
                     "runs": len(rows),
-                    "healed": sum(1 for row in rows if row.metrics.get("healed") is not False),
+                    "healed": sum(1 for row in rows if row.healed),
                     "mean_J_s_steps": float(np.mean(steps)),
                     "min_J_s_steps": float(np.min(steps)),
                     "max_J_s_steps": float(np.max(steps)),
@@ -121,15 +119,14 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         mean_steps_connected``; J_c is J_c^G for ``information == "global"``.
     """
     groups: dict[tuple[str, str], list] = {}
-    for row in _rows(records, "fig15_16"):
-        information = str(row.metrics.get("information", row.parameters.get("information", "global")))
-        groups.setdefault((information, _method(row)), []).append(row)
+    for row in read_rows(records, "fig15_16"):
+        groups.setdefault((row.record.information, row.record.label), []).append(row.record)
     out = []
     for information in ("global", "monitoring", *sorted({i for i, _ in groups} - {"global", "monitoring"})):
         for method in _method_order({m for i, m in groups if i == information}):
             rows = groups[(information, method)]
-            values = [v for v in (_number(row.metrics.get("J_c")) for row in rows) if v is not None]
-            connected = [v for v in (_number(row.metrics.get("steps_connected")) for row in rows) if v is not None]
+            values = [v for v in (number(row.J_c) for row in rows) if v is not None]
+            connected = [v for v in (number(row.steps_connected) for row in rows) if v is not None]
             out.append(
                 {
                     "method": method,
@@ -161,14 +158,15 @@ def online_times(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     out = []
     for experiment in ("fig11", "fig15_16"):
         groups: dict[str, list] = {}
-        for row in _rows(records, experiment):
-            groups.setdefault(_method(row), []).append(row)
+        for row in read_rows(records, experiment):
+            groups.setdefault(row.record.label, []).append(row.record)
         for method in _method_order(groups):
             rows = groups[method]
 
             def values(name: str) -> list[float]:
-                return [v for v in (_number(row.metrics.get(name)) for row in rows) if v is not None]
+                return [v for v in (number(getattr(row, name, None)) for row in rows) if v is not None]
 
+            # General-UED records have no plan times (CR-MGCM re-plans): those columns stay empty.
             online, plan, first = values("online_time_per_step_s"), values("plan_time_s"), values("first_decision_time_s")
             out.append(
                 {
@@ -189,14 +187,13 @@ def gap_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """The rows of every stored gap-study instance, flattened: one row per (instance, planner).
 
     Each row carries the instance's ``destroyed``, ``n_remaining`` and ``seed`` besides the
-    fields of :func:`validation.gaps.gap_rows`.
+    fields of :class:`validation.experiments.gap_study.GapRow`.
     """
     out = []
-    for row in _rows(records, "gaps"):
-        for entry in row.metrics.get("rows") or []:
-            if isinstance(entry, Mapping):
-                out.append({"destroyed": _destroyed(row), "n_remaining": row.metrics.get("n_remaining"), "seed": row.seed,
-                            **entry})
+    for row in read_rows(records, "gaps"):
+        for entry in row.record.rows:
+            out.append({"destroyed": row.record.destroyed, "n_remaining": row.record.n_remaining, "seed": row.seed,
+                        **entry.to_dict()})
     frame = pd.DataFrame(out)
     for column in ("J_s_m", "ratio_to_bound", "gap_to_best", "wall_time_s"):
         if column in frame:
@@ -254,10 +251,9 @@ def _short(value: Any, *, limit: int = 200) -> str:
 def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """The claims ledger: one row per claim record of experiment ``"claims"``.
 
-    A record's metrics hold ``id, source, statement, check, verdict, evidence`` (a dict or a
-    string) and optionally ``corrected_statement`` and ``size_note``; a record whose metrics
-    hold a list under ``"claims"`` contributes each entry. Unknown verdicts are kept as they
-    are (the report marks them).
+    A record is a :class:`validation.experiments.claims.Record`: ``id, source, statement,
+    check, verdict, evidence``, ``corrected_statement`` and ``size_note`` (None when the check
+    has none). Unknown verdicts are kept as they are (the report marks them).
 
     Returns
     -------
@@ -266,23 +262,19 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         sorted by id; ``evidence`` is flattened to text (one ``key: value`` line per entry,
         numbers to 4 significant digits, lists longer than 6 cut).
     """
-    claims = []
-    for row in _rows(records, "claims"):
-        entries = row.metrics.get("claims") if isinstance(row.metrics.get("claims"), list) else [row.metrics]
-        for entry in entries:
-            if isinstance(entry, Mapping):
-                claims.append(
-                    {
-                        "id": str(entry.get("id", "")),
-                        "source": entry.get("source") or "",
-                        "statement": entry.get("statement") or "",
-                        "check": entry.get("check") or "",
-                        "verdict": str(entry.get("verdict") or "not recorded"),
-                        "evidence": _evidence_text(entry.get("evidence")),
-                        "corrected_statement": entry.get("corrected_statement") or "",
-                        "size_note": entry.get("size_note") or "",
-                    }
-                )
+    claims = [
+        {
+            "id": claim.id,
+            "source": claim.source,
+            "statement": claim.statement,
+            "check": claim.check,
+            "verdict": claim.verdict,
+            "evidence": _evidence_text(claim.evidence),
+            "corrected_statement": claim.corrected_statement or "",
+            "size_note": claim.size_note or "",
+        }
+        for claim in (row.record for row in read_rows(records, "claims"))
+    ]
     columns = ["id", "source", "statement", "check", "verdict", "evidence", "corrected_statement", "size_note"]
     frame = pd.DataFrame(claims, columns=columns)
     if frame.empty:
@@ -370,7 +362,8 @@ def _preset_of(record: Mapping[str, Any]) -> str | None:
 def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None = None) -> dict[str, Any]:
     """What produced ``records``: a dict of display strings.
 
-    Keys: ``trials``, ``profiles`` (the ``profile`` parameter), ``presets`` (the stored preset
+    Keys: ``trials``, ``profiles`` (the tags of the runs whose current plan holds the trials,
+    :meth:`usnet_opt.campaign.ResultStore.records`), ``presets`` (the stored preset
     column, i.e. the ``preset`` parameter, else a GCN method's ``preset`` option, "fair" when it
     names none; "none recorded (package defaults)" where no trial names or implies a preset),
     ``seeds`` (trial seeds as ranges), ``swarm_seeds``, ``package_versions``, ``git_commits`` (12
@@ -387,7 +380,7 @@ def provenance(records: Iterable[Mapping[str, Any]], *, store_path: str | None =
     functions = sorted({str(r["function"]) for r in records if r.get("function")})
     return {
         "trials": str(len(records)),
-        "profiles": distinct((r.get("parameters") or {}).get("profile") for r in records),
+        "profiles": distinct(tag for r in records for tag in r.get("tags") or ()),
         "presets": distinct((_preset_of(r) for r in records),
                             none="none recorded (package defaults)" if records else "none recorded"),
         "seeds": format_seeds(r.get("seed") for r in records),

@@ -156,6 +156,24 @@ def _prepare(positions: np.ndarray, owner: str, time_limit: float | None) -> tup
     return positions, time_limit
 
 
+#: IPOPT's ``return_status`` onto the shared status. An iteration limit still leaves a plan
+#: that the re-check judges; a word not listed is an error only when no re-checked plan is left
+#: (:func:`_ipopt_status`).
+_IPOPT_STATUS_MAP: dict[str, Status] = {
+    "Maximum_WallTime_Exceeded": Status.TIME_LIMIT,
+    "Maximum_CpuTime_Exceeded": Status.TIME_LIMIT,
+    "Solve_Succeeded": Status.FEASIBLE,
+    "Solved_To_Acceptable_Level": Status.FEASIBLE,
+    "Maximum_Iterations_Exceeded": Status.FEASIBLE,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+}
+
+
+def _ipopt_status(word: str, *, has_plan: bool) -> Status:
+    """The shared status of IPOPT's ``return_status`` (``has_plan``: a re-checked plan exists)."""
+    return _IPOPT_STATUS_MAP.get(word, Status.FEASIBLE if has_plan else Status.ERROR)
+
+
 def solve_nlp(
     positions: np.ndarray,
     *,
@@ -283,14 +301,7 @@ def solve_nlp(
         candidates.append((float(np.linalg.norm(targets - positions, axis=1).max()), targets, "ipopt"))
     if is_connected(start, link_model):
         candidates.append((float(np.linalg.norm(start - positions, axis=1).max()), start, "start"))
-    if ipopt_status in ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded"):
-        status = Status.TIME_LIMIT
-    elif ipopt_status in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded"):
-        status = Status.FEASIBLE
-    elif ipopt_status in ("Infeasible_Problem_Detected",):
-        status = Status.INFEASIBLE
-    else:
-        status = Status.ERROR if not candidates else Status.FEASIBLE
+    status = _ipopt_status(ipopt_status, has_plan=bool(candidates))
     chosen = min(candidates, key=lambda item: item[0]) if candidates else (math.nan, targets, "ipopt")
     if chosen[2] == "start" and status in (Status.INFEASIBLE, Status.ERROR):
         # IPOPT failed, but the (re-checked) starting plan is a valid answer.
@@ -317,6 +328,26 @@ def solve_nlp(
             "note": "IPOPT's answer is a local optimum of the fixed-topology NLP",
         },
     )
+
+
+#: Bonmin's ``return_status`` (upper-cased) onto the shared status, with every word naming a
+#: limit read as ``time_limit`` (:func:`_bonmin_status`).
+_BONMIN_STATUS_MAP: dict[str, Status] = {"SUCCESS": Status.FEASIBLE, "SOLVE_SUCCEEDED": Status.FEASIBLE}
+
+
+def _bonmin_status(word: str, *, plan_from_bonmin: bool) -> Status:
+    """The shared status of Bonmin's ``return_status``.
+
+    Bonmin's own failure (it may wrongly report "INFEASIBLE" after numerical trouble in its
+    NLPs) still leaves the re-checked heuristic plan as a valid answer when that plan is the one
+    returned (``plan_from_bonmin`` False): ``feasible`` then.
+    """
+    word = word.upper()
+    if "LIMIT" in word or "TIME" in word:
+        return Status.TIME_LIMIT
+    if not plan_from_bonmin:
+        return Status.FEASIBLE
+    return _BONMIN_STATUS_MAP.get(word, Status.ERROR)
 
 
 def solve_minlp(
@@ -434,14 +465,7 @@ def solve_minlp(
     if np.all(np.isfinite(targets)) and is_connected(targets, link_model):
         candidates.append((float(np.linalg.norm(targets - positions, axis=1).max()), targets, "bonmin"))
     objective, plan, source = min(candidates, key=lambda item: item[0])
-    if "LIMIT" in bonmin_status.upper() or "TIME" in bonmin_status.upper():
-        status = Status.TIME_LIMIT
-    elif bonmin_status.upper() in ("SUCCESS", "SOLVE_SUCCEEDED") or source != "bonmin":
-        # Bonmin's own failure (it may wrongly report "INFEASIBLE" after numerical trouble in
-        # its NLPs) still leaves the re-checked heuristic plan as a valid answer.
-        status = Status.FEASIBLE
-    else:
-        status = Status.ERROR
+    status = _bonmin_status(bonmin_status, plan_from_bonmin=source == "bonmin")
     return finalize(
         positions,
         plan,

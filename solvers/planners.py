@@ -4,39 +4,36 @@
 (:class:`NLPPlanner`) adapt :mod:`solvers.tree_socp`, :mod:`solvers.misocp` and
 :mod:`solvers.nlp` to :class:`usnet_opt.methods.base.Planner`, so that
 ``usnet-opt plan --method misocp --time-limit 60 --json`` and the simulator can use them. Each
-plan's ``info`` carries ``status``, ``objective``, ``lower_bound``, ``gap``, ``solver`` (and the
-formulation's own facts); the plan itself is re-checked by ``Planner.plan``.
+plan carries the solver's typed account (``plan.solver``, a
+:class:`usnet_opt.methods.base.SolverOutcome`: status, objective, proven lower bound, gap,
+backend and the formulation's facts); the plan itself is re-checked by ``Planner.plan``. They
+are registered with the core through the ``usnet_opt.methods`` entry-point group
+(``pyproject.toml``).
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, SolverError, parameter_message
 from usnet_opt.links import LinkModel
-from usnet_opt.methods.base import Planner
+from usnet_opt.methods.base import Planner, Proposal
 
 from solvers.result import SolverResult
 
-__all__ = ["MSTSOCPPlanner", "MISOCPPlanner", "NLPPlanner", "plan_info"]
+if TYPE_CHECKING:
+    from solvers.misocp.options import MisocpOptions
+
+__all__ = ["MSTSOCPPlanner", "MISOCPPlanner", "NLPPlanner"]
 
 
-def plan_info(result: SolverResult) -> dict[str, Any]:
-    """The JSON-ready facts a planner reports (``status``, ``lower_bound``, ``gap``, ``solver``, ...)."""
-    info = result.to_dict()
-    # Targets and trees are large; the plan already holds the targets.
-    for key in ("edges", "edge_duals", "scip_tree", "bonmin_tree"):
-        info.pop(key, None)
-    return info
-
-
-def _targets_of(result: SolverResult, name: str) -> tuple[np.ndarray, dict[str, Any]]:
+def _proposal(result: SolverResult, name: str) -> Proposal:
     if result.positions is None:
         raise SolverError(f"The {name} planner produced no plan (status {result.status.value}): {result.log[-500:]}")
-    return result.positions, plan_info(result)
+    return Proposal(result.positions, {}, result.outcome())
 
 
 class MSTSOCPPlanner(Planner):
@@ -53,6 +50,9 @@ class MSTSOCPPlanner(Planner):
     """
 
     name: ClassVar[str] = "mst-socp"
+    label: ClassVar[str] = "MST-SOCP"
+    colour: ClassVar[str] = "#000000"
+    display_order: ClassVar[int] = 100
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
 
     def __init__(self, *, improve: bool = False, max_rounds: int = 10, time_limit: float = 60.0) -> None:
@@ -63,7 +63,7 @@ class MSTSOCPPlanner(Planner):
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "improve": self.improve, "max_rounds": self.max_rounds, "time_limit": self.time_limit}
 
-    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
+    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
         from solvers.tree_socp import improved_tree_socp, mst_socp
 
         if self.improve:
@@ -72,7 +72,7 @@ class MSTSOCPPlanner(Planner):
             )
         else:
             result = mst_socp(positions, link_model=link_model)
-        return _targets_of(result, self.name)
+        return _proposal(result, self.name)
 
 
 class MISOCPPlanner(Planner):
@@ -80,56 +80,48 @@ class MISOCPPlanner(Planner):
 
     Parameters
     ----------
-    time_limit : float
-        Seconds (> 0).
-    gap_limit : float
-        Relative gap at which SCIP stops.
-    prune, warm_start : bool
-    tree_search : float
-        Share of the time limit for the tree branch and bound first (0: SCIP only); see
-        :func:`solvers.misocp.solve_misocp`.
+    options : MisocpOptions, optional
+        Every setting of the solve (:class:`solvers.misocp.MisocpOptions`); its defaults when
+        omitted.
+    **option_fields
+        Fields of :class:`solvers.misocp.MisocpOptions` that replace those of ``options``:
+        ``time_limit`` (seconds, > 0), ``gap_limit``, ``prune``, ``warm_start``,
+        ``tree_search`` (share of the time for the tree branch and bound, 0: SCIP only), and
+        every other one (``connectivity``, ``cuts``, ``bisection``, ``workers``, ...), so that
+        ``usnet-opt plan --method misocp --option connectivity=cuts`` reaches the solver.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown option name or a bad value, naming the option.
+
+    Examples
+    --------
+    >>> planner = MISOCPPlanner(time_limit=20, tree_search=0)
+    >>> planner.describe()["time_limit"], planner.describe()["connectivity"]
+    (20.0, 'single-flow')
     """
 
     name: ClassVar[str] = "misocp"
+    label: ClassVar[str] = "MISOCP"
+    colour: ClassVar[str] = "#bcbd22"
+    display_order: ClassVar[int] = 110
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
 
-    def __init__(
-        self,
-        *,
-        time_limit: float = 60.0,
-        gap_limit: float = 1e-4,
-        prune: bool = True,
-        warm_start: bool = True,
-        tree_search: float = 0.5,
-    ) -> None:
-        self.time_limit = check_positive(time_limit, "time_limit", "MISOCPPlanner")
-        self.gap_limit = float(gap_limit)
-        self.prune = bool(prune)
-        self.warm_start = bool(warm_start)
-        self.tree_search = check_in_range(tree_search, "tree_search", "MISOCPPlanner", 0.0, 0.95)
+    def __init__(self, *, options: MisocpOptions | None = None, **option_fields: Any) -> None:
+        from solvers.misocp.solve import resolve_options
+
+        self.options = resolve_options(options, option_fields)
 
     def describe(self) -> dict[str, Any]:
-        return {
-            **super().describe(),
-            "time_limit": self.time_limit,
-            "gap_limit": self.gap_limit,
-            "prune": self.prune,
-            "tree_search": self.tree_search,
-        }
+        """Name, kind and the whole :meth:`MisocpOptions.to_dict`."""
+        return {**super().describe(), **self.options.to_dict()}
 
-    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
+    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
         from solvers.misocp import solve_misocp
 
-        result = solve_misocp(
-            positions,
-            link_model=link_model,
-            time_limit=self.time_limit,
-            gap_limit=self.gap_limit,
-            prune=self.prune,
-            warm_start=self.warm_start,
-            tree_search=self.tree_search,
-        )
-        return _targets_of(result, self.name)
+        result = solve_misocp(positions, link_model=link_model, options=self.options)
+        return _proposal(result, self.name)
 
 
 class NLPPlanner(Planner):
@@ -143,6 +135,9 @@ class NLPPlanner(Planner):
     """
 
     name: ClassVar[str] = "nlp"
+    label: ClassVar[str] = "NLP"
+    colour: ClassVar[str] = "#e377c2"
+    display_order: ClassVar[int] = 120
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
 
     def __init__(self, *, solver: str = "ipopt", time_limit: float = 60.0) -> None:
@@ -154,11 +149,11 @@ class NLPPlanner(Planner):
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "solver": self.solver, "time_limit": self.time_limit}
 
-    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
+    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
         from solvers.nlp import solve_minlp, solve_nlp
 
         if self.solver == "bonmin":
             result = solve_minlp(positions, link_model=link_model, time_limit=self.time_limit)
         else:
             result = solve_nlp(positions, link_model=link_model, time_limit=self.time_limit)
-        return _targets_of(result, self.name)
+        return _proposal(result, self.name)

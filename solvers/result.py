@@ -24,9 +24,14 @@ from typing import Any
 import numpy as np
 
 from usnet_opt.graph import is_connected
+from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import LinkModel
+from usnet_opt.methods.base import SolverOutcome
 
 __all__ = ["Status", "SolverResult", "relative_gap", "finalize", "OPTIMALITY_GAP"]
+
+#: Facts too large for a plan's summary (the plan holds the targets; trees are for the solvers).
+_LARGE_FACTS = frozenset({"edges", "edge_duals", "scip_tree", "bonmin_tree"})
 
 #: Relative gap under which a plan is called optimal (the issue's target gap).
 OPTIMALITY_GAP = 1e-4
@@ -70,13 +75,6 @@ def relative_gap(upper: float, lower: float) -> float:
     return abs(upper - lower) / min(abs(upper), abs(lower))
 
 
-def _json_number(value: float | None) -> float | None:
-    # JSON has no infinity; an unknown or infinite gap is written as null.
-    if value is None or not math.isfinite(float(value)):
-        return None
-    return float(value)
-
-
 @dataclass
 class SolverResult:
     """The answer of one formulation of P1.
@@ -88,8 +86,10 @@ class SolverResult:
         J_s = max_i ||x_i - p_i|| of ``positions``, recomputed from the positions (never the
         solver's own objective value); ``nan`` when there is no plan.
     lower_bound : float
-        The best proven lower bound on the optimal J_s (SCIP's dual bound for the MISOCP, the
-        certified bounds of :mod:`solvers.bounds` otherwise).
+        The best proven lower bound on the optimal J_s; ``info["lower_bound_name"]`` names
+        what proved it (for the MISOCP the highest of SCIP's dual bound, the tree search's bound
+        and the a-priori bound of :mod:`solvers.bounds`, which its ``info`` keeps apart as
+        ``a_priori_bound``; the a-priori bound for the other formulations).
     gap : float
         Relative gap (:func:`relative_gap`; SCIP's own figure for the MISOCP); ``inf`` when
         unknown.
@@ -124,24 +124,43 @@ class SolverResult:
     info: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self, *, include_positions: bool = False, include_log: bool = False) -> dict[str, Any]:
-        """JSON-ready summary (non-finite numbers become ``None``)."""
+        """JSON-ready summary (non-finite numbers become ``None``); the formulation's facts come
+        first, so none of them can overwrite the result's own fields."""
         out: dict[str, Any] = {
+            **self.info,
             "status": self.status.value,
-            "objective": _json_number(self.objective),
-            "lower_bound": _json_number(self.lower_bound),
-            "gap": _json_number(self.gap),
+            "objective": to_json_ready(self.objective),
+            "lower_bound": to_json_ready(self.lower_bound),
+            "gap": to_json_ready(self.gap),
             "wall_time_s": float(self.wall_time_s),
             "solver": self.solver,
             "formulation": self.formulation,
             "connected": bool(self.connected),
             "local_optimum": bool(self.local_optimum),
-            **self.info,
         }
         if include_positions and self.positions is not None:
             out["positions"] = np.asarray(self.positions).tolist()
         if include_log:
             out["log"] = self.log
         return out
+
+    def outcome(self) -> SolverOutcome:
+        """The typed account a plan carries (:class:`usnet_opt.methods.base.SolverOutcome`):
+        the same numbers, with the formulation's facts (less the tree and its duals, which are
+        large) as ``details``."""
+        details = {key: value for key, value in self.info.items() if key not in _LARGE_FACTS and key != "lower_bound_name"}
+        return SolverOutcome(
+            status=self.status.value,
+            objective_m=float(self.objective),
+            lower_bound_m=float(self.lower_bound),
+            lower_bound_name=self.info.get("lower_bound_name"),
+            gap=float(self.gap),
+            solver=self.solver,
+            formulation=self.formulation,
+            wall_time_s=float(self.wall_time_s),
+            local_optimum=bool(self.local_optimum),
+            details=to_json_ready(details),
+        )
 
 
 def finalize(
@@ -162,7 +181,7 @@ def finalize(
     """Re-check a plan with the core graph code and build its :class:`SolverResult`.
 
     A plan that is not connected under ``link_model`` is reported as ``infeasible``, whatever
-    ``status`` says. When ``gap`` is None it is computed with :func:`relative_gap`; a
+    ``status`` says (which ``info["status_before_recheck"]`` keeps). When ``gap`` is None it is computed with :func:`relative_gap`; a
     ``feasible`` plan whose gap is <= :data:`OPTIMALITY_GAP` is promoted to ``optimal`` (the
     bound certifies it), a time-limited one never is.
     """
@@ -188,7 +207,8 @@ def finalize(
     if gap is None:
         gap = relative_gap(objective, lower_bound)
     if not connected:
-        info["solver_status"] = status.value
+        # Not "solver_status": that key is the backend's own status word (tree SOCP).
+        info["status_before_recheck"] = status.value
         status = Status.INFEASIBLE
     elif status is Status.FEASIBLE and gap <= OPTIMALITY_GAP:
         status = Status.OPTIMAL

@@ -149,6 +149,13 @@ def _lower_bound(positions: np.ndarray, link_model: LinkModel, lower_bound: floa
     return best_lower_bound(positions, link_model=link_model)
 
 
+#: cvxpy's status word after a conic solve (Clarabel by default) onto the shared status; every
+#: other word is an error. A fixed tree's optimum is only a feasible plan of P1 (:func:`finalize`
+#: promotes it when the bound closes the gap), and "optimal_inaccurate" keeps its plan because
+#: the plan is re-checked anyway.
+_STATUS_MAP: dict[str, Status] = {"optimal": Status.FEASIBLE, "optimal_inaccurate": Status.FEASIBLE}
+
+
 def _solve(problem: Any, solver: str) -> None:
     import cvxpy as cp
 
@@ -204,13 +211,14 @@ def solve_tree_socp(
     problem, data = build_tree_socp(positions, edges, link_range=link_model.range)
     _solve(problem, solver)
     targets = recover_tree_socp(problem, data)
-    ok = problem.status in ("optimal", "optimal_inaccurate")
+    status = _STATUS_MAP.get(problem.status, Status.ERROR)
+    ok = status is not Status.ERROR
     duals = _edge_duals(data) if ok else None
     return finalize(
         positions,
         targets if ok else None,
         link_model=link_model,
-        status=Status.FEASIBLE if ok else Status.ERROR,
+        status=status,
         lower_bound=bound,
         wall_time_s=time.perf_counter() - start,
         solver=solver,

@@ -35,7 +35,7 @@ def as_positions(
         bad = int(np.argwhere(~np.isfinite(array))[0][0])
         raise InvalidPositionsError(
             f"The '{name}' parameter of {owner} must hold finite coordinates. "
-            f"Got a NaN or infinite value in row {bad} instead."
+            f"Got a NaN or infinite value in row {bad} (counted from 0) instead."
         )
     if array.shape[0] < min_count:
         raise TooFewUAVsError(

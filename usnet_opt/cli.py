@@ -29,6 +29,11 @@ def build_parser() -> argparse.ArgumentParser:
             "Resilient UAV swarm networks: reproduce, verify and report the CR-MGC paper "
             "(GCN-based connectivity restoration after destructions)."
         ),
+        epilog=(
+            "example:\n  usnet-opt swarm --n 200 --seed 0 --out swarm.csv\n  usnet-opt COMMAND --help\n\n"
+            "exit status: 0 success, 1 as the command's --help says, 2 bad input, 130 interrupted"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"usnet-opt {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -41,16 +46,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    0 on success; 1 where a command says so (``plan``: the plan is not connected; ``verify``: a
+    check crashed); 2 for bad input (argparse's usage errors, every :class:`UsnetError`, an
+    unwritable output path found before any work starts, running out of memory), printed as
+    one line without a traceback; 130 when interrupted.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from usnet_opt.commands._common import check_outputs, reworded_for_args
+
     try:
+        check_outputs(args)  # before any work: an unwritable output fails at once
         return int(args.func(args) or 0)
     except UsnetError as exc:
-        print(f"usnet-opt {args.command}: error: {exc}", file=sys.stderr)
+        print(f"usnet-opt {args.command}: error: {reworded_for_args(exc, args)}", file=sys.stderr)
+        return 2
+    except MemoryError as exc:
+        detail = f" ({exc})" if str(exc) else ""
+        print(
+            f"usnet-opt {args.command}: error: out of memory{detail}; try a smaller input (fewer UAVs).",
+            file=sys.stderr,
+        )
         return 2
     except KeyboardInterrupt:
         print(f"usnet-opt {args.command}: interrupted", file=sys.stderr)

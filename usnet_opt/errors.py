@@ -7,6 +7,9 @@ style ``OSError`` for unreadable files, ``RuntimeError`` for failures of a compu
 
 Messages follow one template, e.g.
 "The 'eta' parameter of virtual_graph must be in [0, 1]. Got 1.5 instead."
+(:func:`parameter_message`); the command line speaks of its options the same way,
+"The '--n' option of usnet-opt swarm must be an integer >= 1. Got 0 instead."
+(:func:`option_message`).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ __all__ = [
     "SolverError",
     "SolverUnavailableError",
     "parameter_message",
+    "option_message",
 ]
 
 
@@ -69,12 +73,30 @@ class SolverUnavailableError(SolverError, ImportError):
     """A solver backend is not installed."""
 
 
-def parameter_message(parameter: str, owner: str, expected: str, got: object) -> str:
-    """Format the toolkit's standard message for a bad parameter value.
+def _message(subject: str, expected: str, got: object, because: str | None) -> str:
+    reason = f": {because}." if because else "."
+    return f"The {subject} must be {expected}. Got {got!r} instead{reason}"
+
+
+def parameter_message(parameter: str, owner: str, expected: str, got: object, *, because: str | None = None) -> str:
+    """Format the toolkit's standard message for a bad parameter value (``because``: why, appended).
 
     Examples
     --------
     >>> parameter_message("eta", "virtual_graph", "in [0, 1]", 1.5)
     "The 'eta' parameter of virtual_graph must be in [0, 1]. Got 1.5 instead."
+    >>> parameter_message("n", "f", "small", 9, because="9 is too many")
+    "The 'n' parameter of f must be small. Got 9 instead: 9 is too many."
     """
-    return f"The '{parameter}' parameter of {owner} must be {expected}. Got {got!r} instead."
+    return _message(f"'{parameter}' parameter of {owner}", expected, got, because)
+
+
+def option_message(option: str, command: str, expected: str, got: object, *, because: str | None = None) -> str:
+    """Format the standard message for a bad value of a command-line option.
+
+    Examples
+    --------
+    >>> option_message("--n", "swarm", "an integer >= 1", 0)
+    "The '--n' option of usnet-opt swarm must be an integer >= 1. Got 0 instead."
+    """
+    return _message(f"'{option}' option of usnet-opt {command}", expected, got, because)

@@ -30,10 +30,14 @@ __all__ = [
     "PRESETS",
     "get_preset",
     "PAPER_LINK_RANGE_M",
+    "DEFAULT_HORIZON_STEPS",
 ]
 
 #: The paper's simplification of the CLEC: two UAVs are linked iff their distance is <= 120 m.
 PAPER_LINK_RANGE_M = 120.0
+
+#: The simulations' horizon T of Sec. V (450 time steps): the one place this number is written.
+DEFAULT_HORIZON_STEPS = 450
 
 
 @dataclass(frozen=True)
@@ -115,10 +119,13 @@ class SwarmParameters:
 
 @dataclass(frozen=True)
 class MotionParameters:
-    """Motion and horizon of the simulations: v_0 = 1 m/step, T = 450, arrival within 0.55 m."""
+    """Motion and horizon of the simulations: v_0 = 1 m/step, T = 450, arrival within 0.55 m.
+
+    The horizon's default is :data:`DEFAULT_HORIZON_STEPS`.
+    """
 
     speed_m_per_step: float = 1.0
-    horizon_steps: int = 450
+    horizon_steps: int = DEFAULT_HORIZON_STEPS
     arrival_tolerance_m: float = 0.55
 
     def __post_init__(self) -> None:

@@ -29,7 +29,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["VERDICTS", "Claim", "ClaimOutcome", "CLAIMS", "claim_ids", "run_claim", "run_ledger", "claim_trial"]
+from usnet_opt.json_ready import to_json_ready
+from usnet_opt.params import DEFAULT_HORIZON_STEPS
+
+__all__ = ["VERDICTS", "Claim", "ClaimOutcome", "CLAIMS", "claim_ids", "run_claim", "run_ledger"]
 
 VERDICTS = ("holds", "holds with correction", "fails", "not reproducible", "not checkable")
 
@@ -81,20 +84,6 @@ def _claim(id: str, source: str, statement: str, check: str):
         return function
 
     return register
-
-
-def _json(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _json(value.tolist())
-    if isinstance(value, np.generic):
-        return _json(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    return value
 
 
 #: Results shared by several checks of one ledger run (campaigns, sweeps, meta parameters), by seed.
@@ -256,7 +245,7 @@ def _eigen_count(seed: int) -> ClaimOutcome:
 
 
 def _adversarial_graphs() -> dict[str, np.ndarray]:
-    from validation.strategies import complete_bipartite_adjacency, cycle_adjacency, path_adjacency, star_adjacency, two_node_adjacency
+    from validation.instances import complete_bipartite_adjacency, cycle_adjacency, path_adjacency, star_adjacency, two_node_adjacency
 
     return {
         "two nodes": two_node_adjacency(),
@@ -1055,7 +1044,7 @@ def _one_network(seed: int) -> ClaimOutcome:
 
 
 def _one_off_campaign(seed: int, counts: list[int], reps: int, methods: dict[str, dict]) -> list[dict[str, Any]]:
-    from validation.experiments.trials import one_off_trial
+    from validation.experiments.one_off import one_off_trial
 
     rows = []
     for method, options in methods.items():
@@ -1073,14 +1062,14 @@ _CAMPAIGN_SIZE = (
     f"Destroyed {', '.join(map(str, _SMALL_COUNTS))} x {_SMALL_REPS} seeds on the seed-0 swarm (the paper: 10..190 x "
     "100); CR-MGC under each setting (reference-code: width 500, up to 1000 on-line episodes with the code's early "
     "stop, a few seconds per plan at 190 remaining UAVs here), GCN-2017 with 50 on-line steps (the comparison code: "
-    "1000); not-healed runs count as 450 steps."
+    f"1000); not-healed runs count as {DEFAULT_HORIZON_STEPS} steps."
 )
 
 
 def _mean_js(rows: list[dict[str, Any]]) -> dict[str, dict[int, float]]:
     table: dict[str, dict[int, list[float]]] = {}
     for row in rows:
-        steps = row["steps_to_connect"] if row["steps_to_connect"] is not None else 450
+        steps = row["steps_to_connect"] if row["steps_to_connect"] is not None else DEFAULT_HORIZON_STEPS
         table.setdefault(row["method"], {}).setdefault(row["destroyed"], []).append(steps)
     return {m: {k: float(np.mean(v)) for k, v in by_k.items()} for m, by_k in table.items()}
 
@@ -1277,7 +1266,7 @@ def _fig10(seed: int) -> ClaimOutcome:
 )
 def _fig9(seed: int) -> ClaimOutcome:
     from usnet_opt.gcn.presets import gcn_settings
-    from validation.experiments.trials import meta_training_trial
+    from validation.experiments.meta_learning import meta_training_trial
 
     n, episodes = 100, 40
     blocks, by_setting = {}, {}
@@ -1314,7 +1303,7 @@ def _fig9(seed: int) -> ClaimOutcome:
     "mechanism).",
 )
 def _jc_ratio(seed: int) -> ClaimOutcome:
-    from validation.experiments.trials import general_ued_trial
+    from validation.experiments.general_ued import general_ued_trial
 
     base = {"n_uavs": 200, "swarm_seed": 0, "scenario": "general-01"}
     paper_ratio = 0.311 / 0.317
@@ -1429,7 +1418,7 @@ def _crmgc_minimises(seed: int) -> ClaimOutcome:
     "Count the VRG's clusters on a grid of c for seeded UEDs.",
 )
 def _fig6(seed: int) -> ClaimOutcome:
-    from validation.experiments.trials import virtual_clusters_trial
+    from validation.experiments.virtual_clusters import virtual_clusters_trial
 
     c_values = [0.0, 0.5, 0.9, 0.99, 1.0, 1.2]
     rows = [virtual_clusters_trial({"n_uavs": 200, "swarm_seed": 0, "destroyed": k, "c_values": c_values}, seed * 1000 + r) for k in (10, 50, 100, 150) for r in range(2)]
@@ -1467,7 +1456,7 @@ def run_claim(claim_id: str, *, seed: int = 0) -> dict[str, Any]:
         for verdict in [outcome.verdict, *(by_setting or {}).values()]:
             if verdict not in VERDICTS:
                 raise ValueError(f"check {claim.id} returned the unknown verdict {verdict!r}")
-        evidence = _json(outcome.evidence)
+        evidence = to_json_ready(outcome.evidence)
         if by_setting is not None:
             # Also inside the evidence, so that reports showing only the evidence show it too.
             evidence["verdict_by_setting"] = dict(by_setting)
@@ -1499,11 +1488,3 @@ def run_ledger(*, only: list[str] | None = None, seed: int = 0, progress: bool =
 
         iterator = tqdm(ids, desc="claims", unit="claim")
     return [run_claim(claim_id, seed=seed) for claim_id in iterator]
-
-
-def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
-    """Campaign trial function: one ledger entry (experiment "claims")."""
-    record = run_claim(parameters["id"], seed=seed)
-    if record["status"] != "ok":
-        raise RuntimeError(f"claim check {parameters['id']} crashed: {record.get('error')}\n{record.get('traceback', '')}")
-    return record

@@ -58,9 +58,8 @@ def gap_rows(
         that raised gets ``error`` and ``connected = False``.
     """
     from solvers.bounds import best_lower_bound
-    from usnet_opt.methods.base import Controller
     from usnet_opt.methods.registry import get_method
-    from usnet_opt.sim.simulator import controller_plan
+    from usnet_opt.sim.planning import plan_with
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model, seed=seed)
     rows: list[dict[str, Any]] = []
@@ -68,20 +67,15 @@ def gap_rows(
     for name, options in planners.items():
         row: dict[str, Any] = {"planner": name}
         try:
-            method = get_method(names.get(name, name), **dict(options))
-            if hasattr(method, "plan"):
-                plan = method.plan(positions, link_model=link_model, seed=seed)
-            elif isinstance(method, Controller):
-                plan = controller_plan(method, positions, link_model=link_model, seed=seed)
-            else:  # pragma: no cover
-                raise TypeError(f"{name} can neither plan nor control")
+            plan = plan_with(get_method(names.get(name, name), **dict(options)), positions, link_model=link_model, seed=seed)
+            solver = plan.solver
             row.update(
                 J_s_m=float(plan.max_displacement),
                 connected=bool(plan.connected),
                 wall_time_s=float(plan.wall_time_s),
-                status=plan.info.get("status"),
-                solver_lower_bound=_finite(plan.info.get("lower_bound")),
-                solver_bound_source=plan.info.get("lower_bound_name"),
+                status=solver.status if solver is not None else None,
+                solver_lower_bound=_finite(solver.lower_bound_m) if solver is not None and solver.certifies else None,
+                solver_bound_source=solver.lower_bound_name if solver is not None else None,
                 fallback_used=plan.info.get("fallback_used"),
             )
         except Exception as exc:  # a failing planner is a result of the study, not a crash
@@ -91,7 +85,7 @@ def gap_rows(
         proven = row.get("solver_lower_bound")
         # Only a solver's proven bound is certified; a heuristic's "lower bound" field is the same
         # certified bound from solvers.bounds, so taking the max never overstates.
-        if proven is not None and proven > bound and row["status"] in ("optimal", "feasible", "time_limit"):
+        if proven is not None and proven > bound:
             # Which part of the solver proved it (SCIP's dual bound, the tree search, ...).
             bound, bound_name = proven, f"{row['planner']} (proven bound: {row.get('solver_bound_source') or 'solver'})"
     connected = [row for row in rows if row["connected"] and row["J_s_m"] is not None]

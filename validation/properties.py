@@ -66,6 +66,7 @@ from usnet_opt.graph import (
     number_of_clusters,
     virtual_graph,
 )
+from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold, LinkModel
 
 __all__ = [
@@ -125,12 +126,12 @@ class PropertyVerdict:
             object.__setattr__(self, "counterexample", MappingProxyType(dict(self.counterexample)))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (arrays become lists)."""
+        """JSON-ready form (arrays become lists, non-finite numbers None)."""
         return {
             "name": self.name,
             "holds": self.holds,
-            "details": _jsonable(dict(self.details)),
-            "counterexample": None if self.counterexample is None else _jsonable(dict(self.counterexample)),
+            "details": to_json_ready(dict(self.details)),
+            "counterexample": None if self.counterexample is None else to_json_ready(dict(self.counterexample)),
         }
 
     def explain(self) -> str:
@@ -143,18 +144,6 @@ def _short(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     return repr(value)
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    if isinstance(value, Mapping):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(item) for item in value]
-    return value
 
 
 # --------------------------------------------------------------------------------------------

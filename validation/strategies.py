@@ -1,7 +1,7 @@
 """Hypothesis strategies for swarms, virtual graphs, graph signals and adversarial small graphs.
 
 Import this module only where hypothesis is installed (the ``test`` extra); nothing else in
-``validation`` imports it.
+``validation`` imports it (the claims ledger takes its graphs from :mod:`validation.instances`).
 
 * :func:`swarm_positions` -- (n, 3) positions uniform-ish in a box (the paper's 1000 x 1000 x
   100 m box, or small boxes where links and coincidences are common), with shrinkable floats;
@@ -14,27 +14,31 @@ Import this module only where hypothesis is installed (the ``test`` extra); noth
 * :func:`graph_signals`, :func:`graphs_with_signals`, :func:`virtual_graphs_with_positions`,
   :func:`epsilons`.
 
-The plain builders (:func:`path_adjacency`, ...) are usable without hypothesis.
+The plain builders (:func:`path_adjacency`, ...) and the boxes live in
+:mod:`validation.instances`, which needs no hypothesis; they are re-exported here.
 """
 
 from __future__ import annotations
 
-import networkx as nx
 import numpy as np
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from usnet_opt.graph import VirtualGraph, laplacian, virtual_graph
+from validation import instances as _instances
+from validation.instances import (
+    PAPER_BOX,
+    SMALL_BOXES,
+    complete_adjacency,
+    complete_bipartite_adjacency,
+    cycle_adjacency,
+    path_adjacency,
+    star_adjacency,
+    two_node_adjacency,
+)
 
 __all__ = [
-    "PAPER_BOX",
-    "SMALL_BOXES",
-    "path_adjacency",
-    "star_adjacency",
-    "cycle_adjacency",
-    "complete_adjacency",
-    "complete_bipartite_adjacency",
-    "two_node_adjacency",
+    *_instances.__all__,  # re-exported, so that older imports keep working
     "boxes",
     "swarm_positions",
     "clustered_positions",
@@ -48,45 +52,6 @@ __all__ = [
     "virtual_graphs_with_positions",
     "epsilons",
 ]
-
-#: The paper's initial box (Sec. V), metres.
-PAPER_BOX = (1000.0, 1000.0, 100.0)
-#: Small boxes where the 120 m links, ties and coincident UAVs are common.
-SMALL_BOXES = ((300.0, 300.0, 30.0), (120.0, 120.0, 12.0), (1.0, 1.0, 1.0))
-
-
-def _adjacency(graph: nx.Graph) -> np.ndarray:
-    return nx.to_numpy_array(graph, nodelist=sorted(graph.nodes), dtype=bool)
-
-
-def path_adjacency(n: int) -> np.ndarray:
-    """P_n (lambda_2 = 2 (1 - cos(pi/n)), the smallest of all connected graphs on n nodes)."""
-    return _adjacency(nx.path_graph(n))
-
-
-def star_adjacency(n: int) -> np.ndarray:
-    """K_{1, n-1} (bipartite, not regular for n > 2)."""
-    return _adjacency(nx.star_graph(n - 1))
-
-
-def cycle_adjacency(n: int) -> np.ndarray:
-    """C_n (n >= 3; bipartite and 2-regular when n is even)."""
-    return _adjacency(nx.cycle_graph(n))
-
-
-def complete_adjacency(n: int) -> np.ndarray:
-    """K_n."""
-    return _adjacency(nx.complete_graph(n))
-
-
-def complete_bipartite_adjacency(m: int, k: int) -> np.ndarray:
-    """K_{m,k} (regular iff m = k)."""
-    return _adjacency(nx.complete_bipartite_graph(m, k))
-
-
-def two_node_adjacency() -> np.ndarray:
-    """K_2: with epsilon = 1 the GCO swaps the two nodes forever."""
-    return _adjacency(nx.path_graph(2))
 
 
 def boxes() -> st.SearchStrategy[tuple[float, float, float]]:

@@ -1,12 +1,14 @@
 """The HTML report (reports/html.py), its figures (reports/figures.py) and tables
-(reports/tables.py), rendered from a small real result store (see conftest.py)."""
+(reports/tables.py), rendered from a small result store of the real trial functions (see
+conftest.py). Expected values are computed from the stored records, never written by hand."""
 
 from __future__ import annotations
 
 import base64
-import json
 import re
+from dataclasses import replace
 from html.parser import HTMLParser
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +19,10 @@ from reports import figures, tables
 from reports.html import SECTION_TITLES, build_report, collect_report
 from usnet_opt.campaign import ResultStore, Trial
 from usnet_opt.errors import DataFileError, InvalidParameterError
+from validation.experiments import EXPERIMENTS, RecordSchemaError, experiment_names, experiment_spec
+from validation.experiments import general_ued, gco_sweep, one_off
 
-from tests.reports.conftest import FAILED_ERROR, _outcome
+from tests.reports.conftest import FAILING_OPTIONS, PROFILE, outcome, stored
 
 _VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source", "track", "wbr"}
 
@@ -92,6 +96,17 @@ def _section(text: str, anchor: str) -> str:
     return match.group(1)
 
 
+def _typed(records: list[dict], experiment: str) -> list:
+    """The typed records of one experiment's ok trials."""
+    kind = experiment_spec(experiment).record
+    return [kind.from_dict(r["metrics"]) for r in records if r["experiment"] == experiment and r["status"] == "ok"]
+
+
+def _failed(records: list[dict]) -> dict:
+    (failed,) = [r for r in records if r["status"] == "failed"]
+    return failed
+
+
 def test_report_files_written(built_report):
     assert built_report.html.name == "index.html" and built_report.html.stat().st_size > 10_000
     assert built_report.pdf is not None and built_report.pdf.name == "report.pdf"
@@ -115,7 +130,8 @@ def test_every_section_title_present(page):
 
 
 def test_every_figure_inlined_as_png(page):
-    _, parser = page
+    text, parser = page
+    assert "could not be drawn" not in text  # no figure failed on the stored records
     for spec in figures.FIGURES:
         assert spec.key in parser.ids, spec.key
         src = parser.images.get(spec.key, "")
@@ -132,66 +148,100 @@ def test_no_external_urls(page):
     assert not any(tag in ("script", "link", "iframe", "object") for tag, _, _ in parser.attributes)
     for css in parser.styles:
         assert "@import" not in css and "url(" not in css and "@font-face" not in css
-    assert "http://" not in text and "https://" not in text  # nothing in the fixture brings one
+    assert "http://" not in text and "https://" not in text  # nothing in the records brings one
 
 
-def test_summary_counts_and_versions(page, fixture_records):
+def test_summary_counts_planned_and_versions(page, fixture_records):
     text, _ = page
     summary = _section(text, "summary")
     ok = sum(r["status"] == "ok" for r in fixture_records)
     assert f"<strong>{ok} ok</strong>" in summary and "<strong>1 failed</strong>" in summary
-    assert "usnet-opt 0.1.0" in summary and "0123456789ab" in summary and "results.sqlite" in summary
+    # the planned count is the one the run stored: every planned trial ran, none is missing
+    assert f"(the profile plans {len(fixture_records)} trials)" in summary
+    rows = re.findall(r"<tr><td>(\w+)</td><td>[^<]*</td><td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td>\s*"
+                      r"<td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td></tr>", summary)
+    assert {name for name, *_ in rows} == set(experiment_names())
+    for name, ok_count, failed, planned, missing, unplanned in rows:
+        mine = [r for r in fixture_records if r["experiment"] == name]
+        assert (int(ok_count) + int(failed), int(planned), int(missing), int(unplanned)) == (len(mine), len(mine), 0, 0)
+    record = fixture_records[0]
+    assert f"usnet-opt {record['package_version']}" in summary and "results.sqlite" in summary
+    assert (record["git_commit"] or "none recorded")[:12] in summary
 
 
-def test_claims_ledger_verdicts_coloured(page):
+def test_claims_ledger_verdicts_coloured(page, ok_records):
     text, _ = page
     claims = _section(text, "claims")
-    for verdict in tables.VERDICTS:
-        css = "v-" + "-".join(verdict.split())
-        assert f'<span class="verdict {css}">{verdict}</span>' in claims
-    assert "The standard Rician form gives 114.7 m." in claims  # corrected statement
-    assert "printed_range_m: 0.861" in claims  # dict evidence flattened
-    assert "quick profile: 2 runs per count" in claims  # size note
-    assert all(f"<td>C{i}</td>" in claims for i in range(1, 6))
+    ledger = _typed(ok_records, "claims")
+    assert len({claim.verdict for claim in ledger}) >= 3  # the fixture's claims differ in verdict
+    for claim in ledger:
+        css = "v-" + "-".join(claim.verdict.split())
+        assert f"<td>{claim.id}</td>" in claims
+        assert f'<span class="verdict {css}">{claim.verdict}</span>' in claims
+        if claim.corrected_statement:
+            assert str(escape(claim.corrected_statement)) in claims
+        if claim.size_note:
+            assert str(escape(claim.size_note)) in claims
+        key = sorted(claim.evidence)[0]
+        assert f"{key}: " in claims  # dict evidence flattened to key: value lines
+    for verdict in tables.VERDICTS:  # every verdict has its colour, stored or not
+        assert ".v-" + "-".join(verdict.split()) in text
 
 
-def test_failed_trial_listed_with_error(page):
+def test_failed_trial_listed_with_error(page, fixture_records):
     text, _ = page
-    failed = _section(text, "failed")
-    assert FAILED_ERROR in failed and "1 trial failed" in failed and "Traceback" in failed
+    failed = _failed(fixture_records)
+    assert failed["parameters"]["options"] == FAILING_OPTIONS
+    section = _section(text, "failed")
+    assert str(escape(failed["error"])) in section and "1 trial failed" in section and "Traceback" in section
     # and it is counted next to Fig. 11, never silently dropped
     fig11 = re.search(r'<div class="figure" id="fig11">(.*?)<div class="provenance">(.*?)</div>', text, re.S).group(2)
     assert "+1 failed" in fig11
 
 
-def test_paper_and_measured_notes(page, fixture_records):
-    from validation.experiments.specs import experiment_specs
+def _lowest_verdict(js: dict[str, dict[int, float]], label: str) -> str:
+    """What measure_11 says of ``label`` against the paper's other algorithms (test oracle)."""
+    others = {m: v for m, v in js.items() if figures.split_label(m)[0] != "crmgc" and m not in figures.REFERENCE_METHODS}
+    losses = [k for k in sorted(js[label]) if any(k in v and v[k] < js[label][k] for v in others.values())]
+    if not losses:
+        return f"{figures.method_label(label)}: lowest at every count"
+    shown = len(js[label])
+    return f"{figures.method_label(label)}: lowest at {shown - len(losses)} of {shown} counts (not at {', '.join(map(str, losses))}"
 
+
+def test_paper_and_measured_notes(page, ok_records):
     text, _ = page
-    specs = {spec.name: spec for spec in experiment_specs("quick")}
+    specs = {spec.name: spec for spec in EXPERIMENTS}
     for spec in figures.FIGURES:
         block = re.search(rf'<div class="figure" id="{spec.key}">(.*?)<div class="provenance">', text, re.S).group(1)
         assert "The paper reports" in block and "We measured" in block
         assert str(escape(specs[spec.spec_name].paper_says)) in block, spec.key
-    # the J_c ratio of Figs. 15-16, recomputed here from the records
-    general = [r["metrics"] for r in fixture_records if r["experiment"] == "fig15_16"]
+    # the J_c ratio of Figs. 15-16 under each setting, recomputed here from the records
+    general = _typed(ok_records, "fig15_16")
     for suffix, setting in (("", "toolkit default"), ("-paper", "paper settings"), ("-published", "authors&#39; code")):
-        glob = np.mean([m["J_c"] for m in general if m["label"] == "crmgcm-glob" + suffix])
-        mon = np.mean([m["J_c"] for m in general if m["label"] == "crmgcm" + suffix and m["information"] == "monitoring"])
-        assert f"= {mon:.3f} / {glob:.3f} = {100 * mon / glob:.1f}% ({setting})" in text
-    # per setting; the fixture's CR-MGC (paper settings) is slower than SIDR and HERO everywhere
-    assert "CR-MGC: lowest at every count" in text and "CR-MGC (meta): lowest at every count" in text
-    assert "CR-MGC (paper settings): lowest at 0 of 5 counts (not at 10, 50, 100, 150, 190)" in text
+        glob = np.mean([r.J_c for r in general if r.label == "crmgcm-glob" + suffix])
+        mon = np.mean([r.J_c for r in general if r.label == "crmgcm" + suffix and r.information == "monitoring"])
+        ratio = f"{100 * mon / glob:.1f}%" if glob > 0 else "undefined (J_c^G = 0)"
+        assert f"= {mon:.3f} / {glob:.3f} = {ratio} ({setting})" in text
+    # Fig. 11's verdict per CR-MGC setting, recomputed from the records
+    js: dict[str, dict[int, list[float]]] = {}
+    for record in _typed(ok_records, "fig11"):
+        js.setdefault(record.label, {}).setdefault(record.destroyed, []).append(float(record.J_s_script))
+    means = {label: {k: float(np.mean(v)) for k, v in by_k.items()} for label, by_k in js.items()}
+    for label in ("crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code"):
+        assert str(escape(_lowest_verdict(means, label))) in text, label
 
 
-def test_provenance_of_every_figure(page):
+def test_provenance_of_every_figure(page, fixture_records):
     text, _ = page
     provenance = _section(text, "provenance")
     for spec in figures.FIGURES:
         assert f'href="#{spec.key}"' in provenance
     block = re.search(r'<div class="figure" id="fig11">.*?<div class="provenance">(.*?)</div>', text, re.S).group(1)
-    assert "seeds: 0-1" in block and "profile: quick" in block and "git 0123456789ab" in block
+    assert "seeds: 0-1" in block and f"profile: {PROFILE}" in block
+    assert f"git {(fixture_records[0]['git_commit'] or 'none recorded')[:12]}" in block
     assert "one_off_trial" in block and "results.sqlite" in block
+    assert f"experiment version {experiment_spec('fig11').version}" in block
 
 
 def test_figures_none_without_records_and_figure_with():
@@ -200,40 +250,73 @@ def test_figures_none_without_records_and_figure_with():
         assert spec.measure([]) == "No records."
 
 
-def test_figure_functions_return_figures(fixture_records):
-    ok = [r for r in fixture_records if r["status"] == "ok"]
+def test_figure_functions_return_figures(ok_records):
     for spec in figures.FIGURES:
-        figure = spec.draw(ok)
+        figure = spec.draw(ok_records)
         assert isinstance(figure, Figure), spec.key
         assert figure.axes, spec.key
 
 
-def test_js_summary_counts_unhealed_as_horizon(fixture_records):
-    frame = tables.js_summary(fixture_records)
-    row = frame[(frame["method"] == "cen") & (frame["destroyed"] == 190)].iloc[0]
-    healed = [r["metrics"] for r in fixture_records if r["experiment"] == "fig11" and r["status"] == "ok"
-              and r["metrics"]["method"] == "cen" and r["metrics"]["destroyed"] == 190 and r["metrics"]["healed"]]
-    assert row["runs"] == 2 and row["healed"] == 1
-    assert row["mean_J_s_steps"] == pytest.approx((450 + healed[0]["J_s_script"]) / 2)
-    assert row["mean_J_s_m"] == pytest.approx(healed[0]["max_displacement_m"])  # healed runs only
+def test_a_renamed_metric_breaks_its_figure_loudly(ok_records, tmp_path):
+    (record,) = [r for r in ok_records if r["experiment"] == "fig11"][:1]
+    metrics = dict(record["metrics"])
+    metrics["J_s_m"] = metrics.pop("max_displacement_m")
+    renamed = {**record, "metrics": metrics}
+    with pytest.raises(RecordSchemaError, match=r"one_off.Record .*missing: \['max_displacement_m'\]; unknown: \['J_s_m'\]"):
+        figures.figure_11([renamed])
+    with pytest.raises(RecordSchemaError):
+        tables.js_summary([renamed])
+    # a report of such a store stops with the message, rather than rendering an empty figure
+    path = tmp_path / "renamed.sqlite"
+    trial = Trial("fig11", record["parameters"], seed=record["seed"], version=record["version"])
+    with ResultStore(path) as store:
+        store.begin_run([trial], tag=PROFILE)
+        store.write(trial, outcome(metrics))
+    with pytest.raises(RecordSchemaError, match="run the experiment again"):
+        collect_report(path, profile=PROFILE, only=["fig11"])
+
+
+def test_js_summary_counts_unhealed_as_horizon(ok_records, fixture_records):
+    healed = _typed(ok_records, "fig11")[0]
+    unhealed = replace(healed, healed=False, steps_to_connect=None, J_s_script=healed.horizon, max_displacement_m=None)
+    frame = tables.js_summary([stored("fig11", healed, seed=0), stored("fig11", unhealed, seed=1)])
+    row = frame.iloc[0]
+    assert (row["method"], row["destroyed"], row["runs"], row["healed"]) == (healed.label, healed.destroyed, 2, 1)
+    assert row["mean_J_s_steps"] == pytest.approx((healed.horizon + healed.J_s_script) / 2)
+    assert row["mean_J_s_m"] == pytest.approx(healed.max_displacement_m)  # healed runs only
     # the failed csds trial is not a run
-    assert frame[(frame["method"] == "csds") & (frame["destroyed"] == 150)].iloc[0]["runs"] == 1
+    frame = tables.js_summary(fixture_records)
+    assert frame[(frame["method"] == "csds") & (frame["destroyed"] == 190)].iloc[0]["runs"] == 2
 
 
-def test_gap_summary_uses_connected_plans(fixture_records):
-    summary = tables.gap_summary(fixture_records).set_index("planner")
-    assert summary.loc["gcn2017", "connected_share"] == 0
-    assert np.isnan(summary.loc["gcn2017", "median_ratio_to_bound"])
-    assert summary.loc["misocp", "median_ratio_to_bound"] == pytest.approx(140 / 120)
-    assert list(summary.index)[:4] == ["crmgc", "crmgc-reference-code", "gcn2017", "cen"]
+def test_gap_summary_uses_connected_plans(ok_records):
+    (instance,) = _typed(ok_records, "gaps")
+    summary = tables.gap_summary(ok_records).set_index("planner")
+    rows = {row.planner: row for row in instance.rows}
+    assert set(summary.index) == set(rows) and all(row.error is None for row in rows.values())
+    for planner, row in rows.items():
+        assert summary.loc[planner, "connected_share"] == float(row.connected)
+        if row.connected:  # the bound is certified: no connected plan beats it
+            assert summary.loc[planner, "median_ratio_to_bound"] >= 1 - 1e-9
+            assert row.gap_to_best >= -1e-12
+    assert rows[instance.rows[0].best_known_by].gap_to_best == 0
+    assert list(summary.index) == figures._method_order(rows)
+    # a plan that is not connected has no ratio, and counts against the connected share
+    broken = replace(instance, rows=tuple(replace(row, connected=False, ratio_to_bound=None, gap_to_best=None)
+                                          if row.planner == "gcn2017" else row for row in instance.rows))
+    summary = tables.gap_summary([stored("gaps", broken)]).set_index("planner")
+    assert summary.loc["gcn2017", "connected_share"] == 0 and np.isnan(summary.loc["gcn2017", "median_ratio_to_bound"])
 
 
-def test_tables_of_times_and_jc(fixture_records):
-    times = tables.online_times(fixture_records)
+def test_tables_of_times_and_jc(ok_records):
+    times = tables.online_times(ok_records)
     crmgc = times[(times["method"] == "crmgc") & (times["source"] == "fig11")].iloc[0]
-    assert crmgc["mean_online_time_per_step_s"] == pytest.approx(2e-3 * 1.05)
-    jc = tables.jc_summary(fixture_records)
-    assert set(jc["information"]) == {"global", "monitoring"} and (jc["scenarios"] == 3).all()
+    expected = [r.online_time_per_step_s for r in _typed(ok_records, "fig11") if r.label == "crmgc"]
+    assert crmgc["runs"] == len(expected) == 2
+    assert crmgc["mean_online_time_per_step_s"] == pytest.approx(np.mean(expected))
+    jc = tables.jc_summary(ok_records).set_index(["information", "method"])
+    assert set(jc.index.get_level_values(0)) == {"global", "monitoring"}
+    assert jc.loc[("monitoring", "cen"), "scenarios"] == 2 and jc.loc[("monitoring", "crmgcm"), "scenarios"] == 1
 
 
 def test_format_seeds():
@@ -258,45 +341,72 @@ def test_empty_store_renders_empty_sections(tmp_path):
     assert "No trial failed." in text and 'The store holds no records of the experiment "claims"' in text
 
 
-def test_other_profiles_are_left_out(tmp_path):
-    store = tmp_path / "mixed.sqlite"
-    metrics = {"c_values": [0.0, 1.0], "clusters": [4, 1], "d_min_m": 150.0, "n_remaining": 190}
-    with ResultStore(store) as writer:
-        for profile in ("quick", "paper"):
-            trial = Trial("fig6", {"n_uavs": 200, "swarm_seed": 0, "profile": profile, "destroyed": 10,
-                                   "c_values": [0.0, 1.0]}, seed=0)
-            writer.write(trial, _outcome(metrics))
-    context = collect_report(store, profile="paper")
-    assert context["summary"]["ok"] == 1 and context["summary"]["other_profiles"] == 1
-    assert json.dumps(collect_report(store, profile=None)["summary"]["ok"]) == "2"
+def test_profiles_are_tags_of_one_stored_trial(ok_records, tmp_path):
+    """A trial both profiles plan is stored once and reported under both; a trial of an earlier
+    plan is counted as not in the plan and not used."""
+    path = tmp_path / "profiles.sqlite"
+    fig6 = [r for r in ok_records if r["experiment"] == "fig6"][:3]
+    shared, quick_only, old = (Trial("fig6", r["parameters"], seed=r["seed"], version=r["version"]) for r in fig6)
+    with ResultStore(path) as store:
+        store.begin_run([shared, old], tag="paper")
+        store.begin_run([shared, quick_only], tag="quick")
+        store.begin_run([shared], tag="paper")  # the paper profile's plan changed: `old` is no longer in it
+        for trial, record in zip((shared, quick_only, old), fig6):
+            store.write(trial, outcome(record["metrics"]))
+        assert len(store) == 3
+    paper = collect_report(path, profile="paper", only=["fig6"])
+    quick = collect_report(path, profile="quick", only=["fig6"])
+    assert (paper["summary"]["ok"], paper["summary"]["other_profiles"], paper["summary"]["planned"]) == (1, 2, 1)
+    assert (quick["summary"]["ok"], quick["summary"]["other_profiles"], quick["summary"]["planned"]) == (2, 1, 2)
+    (counts,) = paper["summary"]["counts"]
+    assert (counts["planned"], counts["missing"], counts["unplanned"]) == (1, 0, 1)
+    assert collect_report(path, profile=None, only=["fig6"])["summary"]["ok"] == 3
+    # the figure of each profile reads only its records
+    (entry,) = [e for e in paper["figures"] if e["key"] == "fig6"]
+    assert entry["records"] == 1 and entry["provenance"]["profiles"] == "paper, quick"
 
 
-def test_only_renders_the_chosen_experiments(fixture_store, tmp_path):
+def test_only_renders_the_chosen_experiments(fixture_store, fixture_records, tmp_path):
     paths = build_report(fixture_store, tmp_path / "out", profile="quick", only=["fig11", "claims"])
     text = paths.html.read_text(encoding="utf-8")
     parser = _Page()
     parser.feed(text)
     shown = {spec.key for spec in figures.FIGURES if spec.key in parser.ids}
     assert shown == {"fig11", "fig17"}  # Fig. 17 reads the Fig. 11 records
-    assert "only fig11, claims" in text and "<td>C3</td>" in text
-    assert FAILED_ERROR in _section(text, "failed")
+    claim = _typed(fixture_records, "claims")[0]
+    assert "only fig11, claims" in text and f"<td>{claim.id}</td>" in text
+    assert str(escape(_failed(fixture_records)["error"])) in _section(text, "failed")
     with pytest.raises(InvalidParameterError):
         collect_report(fixture_store, profile="quick", only="fig11")
+    with pytest.raises(InvalidParameterError, match=r"experiment names from \['fig6', .*'claims'\]. Got \['nosuch'\]"):
+        collect_report(fixture_store, profile="quick", only=["fig11", "nosuch"])
 
 
-def test_figures_13_14_mark_the_destruction_events():
-    general = {"experiment": "fig15_16", "status": "ok", "parameters": {}, "seed": 0,
-               "metrics": {"method": "cen", "scenario": "general-01", "information": "monitoring",
-                           "clusters": [1] * 12 + [4] * 3 + [1] * 20}}
-    # general-01 as the paper's Fig. 13/14 text gives it, plus the shipped file's last event.
-    expected = [(10, 50), (90, 8), (100, 9), (131, 7), (230, 20), (310, 1)]
-    assert figures.scenario_events("general-01") == expected
-    assert figures.scenario_events("my-own-scenario") == []
-    figure = figures.figure_13_14([general])
-    for ax in figure.axes:
-        marked = sorted(int(line.get_xdata()[0]) for line in ax.lines if line.get_linestyle() == ":")
-        assert marked == [step for step, _ in expected]
-    assert "Destructions: 50 at step 10, 8 at step 90" in figures.measure_13_14([general])
+def _markers(figure: Figure) -> list[list[int]]:
+    return [sorted(int(line.get_xdata()[0]) for line in ax.lines if line.get_linestyle() == ":") for ax in figure.axes
+            if ax.lines]
+
+
+def test_figures_13_14_mark_the_destruction_events_of_the_records(ok_records):
+    general = [r for r in ok_records if r["experiment"] == "fig15_16" and r["metrics"]["scenario"] == "general-01"]
+    events = [tuple(event) for event in general[0]["metrics"]["events"]]
+    # general-01 as the paper's Fig. 13/14 text gives it, up to the tests' horizon of 150 steps
+    assert events == [(10, 50), (90, 8), (100, 9), (131, 7)]
+    assert all([tuple(e) for e in r["metrics"]["events"]] == events for r in general)
+    figure = figures.figure_13_14(general)
+    assert _markers(figure) == [[step for step, _ in events]] * 2
+    assert "Destructions: 50 at step 10, 8 at step 90, 9 at step 100, 7 at step 131." in figures.measure_13_14(general)
+    # the markers are the record's: other events, other markers
+    records = [stored("fig15_16", replace(general_ued.Record.from_dict(r["metrics"]), events=((5, 3),))) for r in general]
+    assert _markers(figures.figure_13_14(records)) == [[5]] * 2
+
+
+def test_reports_read_only_the_store():
+    """No module of the report runs a simulation or re-plans the campaign."""
+    sources = {path.name: path.read_text(encoding="utf-8") for path in Path(figures.__file__).parent.glob("*.py")}
+    for name, source in sources.items():
+        for forbidden in ("usnet_opt.sim", "campaign_trials", "build_trials", "scenario_by_name"):
+            assert forbidden not in source, (name, forbidden)
 
 
 def test_variant_labels_read_as_the_settings():
@@ -311,22 +421,21 @@ def test_variant_labels_read_as_the_settings():
     assert figures.method_label("something-published") == "something-published"
 
 
-def test_figures_tolerate_none_values():
+def test_figures_tolerate_none_values(ok_records):
     """None (not healed, not converged, a missing step) never breaks a figure."""
-    general = {"experiment": "fig15_16", "status": "ok", "parameters": {}, "seed": 0,
-               "metrics": {"method": "cen", "scenario": "general-01", "information": "global", "J_c": None,
-                           "clusters": [3, None, 1], "online_time_per_step_s": None}}
-    sweep = {"experiment": "fig8", "status": "ok", "parameters": {"destroyed": 10}, "seed": 0,
-             "metrics": {"epsilon_values": [1.0, 2.0], "k_star": [None, None], "L_max_m": [None, None],
-                         "reason": ["max_iterations", "diverged"]}}
-    one_off = {"experiment": "fig11", "status": "ok", "parameters": {"destroyed": 50}, "seed": 0,
-               "metrics": {"method": "crmgc", "healed": False, "steps_to_connect": None, "J_s_script": None,
-                           "max_displacement_m": None, "online_time_per_step_s": 0.01}}
-    assert isinstance(figures.figure_13_14([general]), Figure)
-    assert figures.figure_15_16([general]) is None  # no finite J_c to draw
-    assert isinstance(figures.figure_8([sweep]), Figure)
-    assert "2 of 2 runs did not converge" in figures.measure_8([sweep])
-    assert "divergence seen at epsilon = 2" in figures.measure_8([sweep])
-    assert isinstance(figures.figure_11([one_off]), Figure)
-    assert "mean_J_s_steps" in tables.js_summary([one_off])
-    assert tables.js_summary([one_off])["mean_J_s_steps"].iloc[0] == 450  # not healed counts as T
+    general = replace(_typed(ok_records, "fig15_16")[0], information="global", J_c=None, clusters=(3, None, 1),
+                      online_time_per_step_s=None)
+    sweep = replace(_typed(ok_records, "fig8")[0], grid=(1.0, 2.0), k_star=(None, None), L_max_m=(None, None),
+                    reason=("max_iterations", "diverged"))
+    one = replace(_typed(ok_records, "fig11")[0], healed=False, steps_to_connect=None, J_s_script=None,
+                  max_displacement_m=None)
+    assert isinstance(figures.figure_13_14([stored("fig15_16", general)]), Figure)
+    assert figures.figure_15_16([stored("fig15_16", general)]) is None  # no finite J_c to draw
+    assert isinstance(figures.figure_8([stored("fig8", sweep)]), Figure)
+    assert "2 of 2 runs did not converge" in figures.measure_8([stored("fig8", sweep)])
+    assert "divergence seen at epsilon = 2" in figures.measure_8([stored("fig8", sweep)])
+    assert isinstance(figures.figure_11([stored("fig11", one)]), Figure)
+    frame = tables.js_summary([stored("fig11", one)])
+    assert frame["mean_J_s_steps"].iloc[0] == one.horizon  # not healed counts as T
+    assert isinstance(gco_sweep.Record.from_dict(sweep.to_dict()), gco_sweep.Record)
+    assert one_off.Record.from_dict(one.to_dict()) == one

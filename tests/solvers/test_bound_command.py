@@ -43,7 +43,8 @@ def test_bound_bad_file(tmp_path, capsys):
 def test_plan_misocp_json(three_file, capsys):
     assert main(["plan", "--positions", three_file, "--method", "misocp", "--time-limit", "10", "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert payload["status"] == "optimal"
-    assert payload["lower_bound"] == pytest.approx(80.0)
-    assert payload["gap"] <= 1e-4
+    solver = payload["solver"]
+    assert solver["status"] == "optimal" and solver["formulation"] == "misocp"
+    assert solver["lower_bound_m"] == pytest.approx(80.0)
+    assert solver["gap"] <= 1e-4
     assert payload["max_displacement_m"] == pytest.approx(80.0, abs=1e-3)

@@ -174,7 +174,7 @@ def test_cut_handler_forces_a_spanning_tree_when_the_cheap_choice_is_disconnecte
         assert result.status is Status.OPTIMAL and is_connected(result.positions)
         # Exact on a line (solvers.bounds.line_optimum): (400 - 10 - 2 R) / 2 = 75.
         assert result.objective == pytest.approx(75.0, abs=ANSWER_TOLERANCE)
-        assert result.info["connectivity"] == connectivity
+        assert result.info["options"]["connectivity"] == connectivity
 
 
 @settings(max_examples=15)
@@ -201,7 +201,7 @@ def test_forest_propagator_changes_no_optimum():
     without = solve_misocp(positions, tree_search=0, time_limit=30, shortcut=False, propagate=False)
     assert with_propagator.status is Status.OPTIMAL and without.status is Status.OPTIMAL
     assert with_propagator.objective == pytest.approx(without.objective, rel=2e-4)
-    assert with_propagator.info["propagate"] and not without.info["propagate"]
+    assert with_propagator.info["options"]["propagate"] and not without.info["options"]["propagate"]
 
 
 
@@ -209,7 +209,7 @@ def test_side_by_side_solve_agrees_with_one_process():
     positions = benchmark_instance(10, seed=0)
     parallel = solve_misocp(positions, time_limit=30, workers=2)
     sequential = solve_misocp(positions, time_limit=30, workers=1)
-    assert parallel.info["workers"] == 2 and sequential.info["workers"] == 1
+    assert parallel.info["processes"] == 2 and sequential.info["processes"] == 1
     assert parallel.status is Status.OPTIMAL and sequential.status is Status.OPTIMAL
     assert parallel.objective == pytest.approx(sequential.objective, rel=2e-4)
 

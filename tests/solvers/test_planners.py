@@ -10,7 +10,6 @@ from usnet_opt.methods.registry import get_method
 
 from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
 
-REQUIRED = {"status", "lower_bound", "gap", "solver"}
 
 
 @pytest.mark.parametrize(
@@ -23,16 +22,20 @@ def test_registry_builds_planners_with_time_limit(name, cls):
     plan = planner.plan(positions)
     assert plan.connected
     assert plan.max_displacement == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
-    assert REQUIRED <= set(plan.info)
-    assert plan.info["status"] == "optimal"
-    json.dumps(plan.to_dict(), allow_nan=False)
+    solver = plan.solver
+    assert solver is not None and solver.status == "optimal" and plan.info == {}
+    assert solver.objective_m == pytest.approx(plan.max_displacement)
+    assert solver.lower_bound_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE) and solver.gap <= 1e-3
+    # The planner's wall time includes the solver's, and neither overwrites the other.
+    payload = json.loads(json.dumps(plan.to_dict(), allow_nan=False))
+    assert payload["wall_time_s"] >= payload["solver"]["wall_time_s"] > 0.0
 
 
 def test_improved_planner_and_describe():
     planner = MSTSOCPPlanner(improve=True, max_rounds=2)
     assert planner.describe()["improve"] is True
     plan = planner.plan(KNOWN_ANSWERS["uneven-collinear"][0])
-    assert plan.info["tree"] in ("improved", "mst") and plan.connected
+    assert plan.solver.details["tree"] in ("improved", "mst") and plan.connected
 
 
 def test_bonmin_planner_option():
@@ -41,13 +44,22 @@ def test_bonmin_planner_option():
     if not casadi.has_nlpsol("bonmin"):
         pytest.skip("this CasADi build has no Bonmin")
     plan = NLPPlanner(solver="bonmin", time_limit=20).plan(KNOWN_ANSWERS["two-points"][0])
-    assert plan.info["solver"] == "BONMIN"
+    assert plan.solver.solver == "BONMIN"
     assert plan.max_displacement == pytest.approx(40.0, abs=ANSWER_TOLERANCE)
 
 
 def test_planner_flies_as_controller():
+    from usnet_opt.sim.simulator import simulate
+
+    positions, optimum = KNOWN_ANSWERS["three-collinear"]
     controller = PlannerController(MSTSOCPPlanner())
-    assert controller.name == "mst-socp"
+    result = simulate(positions, controller, destroyed=[], seed=0, record_trajectory=True)
+    assert controller.name == "mst-socp" and len(controller.plans) == 1
+    # At v_0 = 1 m/step the ends need ceil(80) steps to reach their targets, which are tight at
+    # the link range: the swarm connects exactly when they land.
+    assert result.healed and result.steps_to_connect == int(np.ceil(optimum - ANSWER_TOLERANCE))
+    assert np.allclose(result.trajectory[result.steps_to_connect], controller.plans[0].targets, atol=1e-9)
+    assert result.max_displacement == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
 
 
 def test_bad_options():

@@ -34,7 +34,7 @@ def test_disconnected_plan_is_reported_infeasible_whatever_the_solver_said():
     result = _finalize(np.array([[0.0, 0, 0], [200.0, 0, 0]]), Status.OPTIMAL)
     assert result.status is Status.INFEASIBLE
     assert not result.connected
-    assert result.info["solver_status"] == "optimal"
+    assert result.info["status_before_recheck"] == "optimal"
 
 
 def test_feasible_plan_with_closed_gap_is_promoted_but_time_limit_is_not():

@@ -47,6 +47,14 @@ def test_parameter_message_template():
     assert errors.parameter_message("form", "f", "one of x", "y").endswith("Got 'y' instead.")
 
 
+def test_option_message_template():
+    assert (
+        errors.option_message("--n", "swarm", "an integer >= 1", 0)
+        == "The '--n' option of usnet-opt swarm must be an integer >= 1. Got 0 instead."
+    )
+    assert "option_message" in errors.__all__
+
+
 def test_as_positions_accepts_and_converts():
     out = as_positions([[1, 2, 3]], "owner")
     assert out.dtype == float and out.shape == (1, 3)
@@ -60,7 +68,7 @@ def test_as_positions_accepts_and_converts():
         (np.zeros((2, 3, 1)), errors.InvalidPositionsError, "shape"),
         ([[1, 2, None]], errors.InvalidPositionsError, "finite"),
         ({"a": 1}, errors.InvalidPositionsError, "numbers|shape"),
-        (np.array([[0, 0, 0], [0, np.nan, 0]]), errors.InvalidPositionsError, "row 1"),
+        (np.array([[0, 0, 0], [0, np.nan, 0]]), errors.InvalidPositionsError, r"row 1 \(counted from 0\)"),
     ],
 )
 def test_as_positions_rejects(value, error, pattern):

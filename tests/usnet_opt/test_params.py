@@ -102,3 +102,13 @@ def test_non_finite_dbm_message_does_not_demand_a_positive_value():
     with pytest.raises(InvalidParameterError) as info:
         ChannelParameters(transmit_power_dbm=float("nan"))
     assert "> 0" not in str(info.value)
+
+
+def test_one_horizon_constant_is_the_default_everywhere():
+    from usnet_opt.params import DEFAULT_HORIZON_STEPS
+    from usnet_opt.sim.ued import Scenario, load_scenarios
+
+    assert DEFAULT_HORIZON_STEPS == 450  # T of Sec. V
+    assert MotionParameters().horizon_steps == DEFAULT_HORIZON_STEPS
+    assert Scenario("s", events=()).horizon == DEFAULT_HORIZON_STEPS
+    assert {scenario.horizon for scenario in load_scenarios()} == {DEFAULT_HORIZON_STEPS}

@@ -10,7 +10,15 @@ from hypothesis import strategies as st
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, InvalidPositionsError
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DistanceThreshold
-from usnet_opt.swarm import generate_connected_swarm, load_positions, save_positions, uniform_positions
+from usnet_opt.swarm import (
+    available_memory_bytes,
+    generate_connected_swarm,
+    load_positions,
+    save_positions,
+    swarm_memory_estimate,
+    swarm_memory_shortfall,
+    uniform_positions,
+)
 from validation import strategies as vs
 
 
@@ -82,9 +90,12 @@ def test_csv_with_blank_lines_and_spaced_header(tmp_path):
         ("", "empty file"),
         ("x,y,z\n1,2\n", "Line 2 .* must have 3 values. Got 2"),
         ("x,y,z\n1,2,3,4\n", "Line 2 .* must have 3 values. Got 4"),
-        ("x,y,z\n1,nan,3\n", "finite"),
-        ("x,y,z\n1,inf,3\n", "finite"),
-        ("x,y,z\n1,two,3\n", "could not be read"),
+        ("x,y,z\n1,2,3\n1,nan,3\n", "Line 3 .* must hold finite numbers. Got 'nan'"),
+        ("x,y,z\n1,inf,3\n", "Line 2 .* finite"),
+        ("x,y,z\n1,two,3\n", "Line 2 .* must hold 3 numbers. Got 'two'"),
+        ("x,y,z\n\n1,2,3\n\n4,5\n", "Line 5 .* must have 3 values. Got 2"),
+        ("x,y,z\n", "must hold at least 1 UAV. Got 0 UAVs"),
+        ("x,y,z\n\n  \n", "must hold at least 1 UAV. Got 0 UAVs"),
         ("a,b,c\n1,2,3\n", "header 'x,y,z'"),
     ],
 )
@@ -102,16 +113,28 @@ def test_bad_npy_files_raise_data_file_error(tmp_path):
         load_positions(wrong_columns)
     with_nan = tmp_path / "nan.npy"
     np.save(with_nan, np.array([[0.0, np.nan, 0.0]]))
-    with pytest.raises(DataFileError, match="finite"):
+    with pytest.raises(DataFileError, match=r"finite coordinates. Got a NaN or infinite value in array row 0 \(counted"):
         load_positions(with_nan)
     pickled = tmp_path / "obj.npy"
     np.save(pickled, np.array([{"a": 1}], dtype=object), allow_pickle=True)
-    with pytest.raises(DataFileError, match="could not be read"):
+    with pytest.raises(DataFileError, match="not a valid .npy array file of numbers: it holds Python objects"):
         load_positions(pickled)
     garbage = tmp_path / "garbage.npy"
     garbage.write_bytes(b"not an npy file")
-    with pytest.raises(DataFileError):
+    with pytest.raises(DataFileError, match="not a valid .npy array file: it does not start with NumPy's .npy header"):
         load_positions(garbage)
+    truncated = tmp_path / "truncated.npy"
+    np.save(truncated, np.zeros((4, 3)))
+    truncated.write_bytes(truncated.read_bytes()[:-20])
+    with pytest.raises(DataFileError, match="not a valid .npy array file"):
+        load_positions(truncated)
+    empty = tmp_path / "empty.npy"
+    np.save(empty, np.zeros((0, 3)))
+    with pytest.raises(DataFileError, match="at least 1 UAV. Got 0 UAVs"):
+        load_positions(empty)
+    assert load_positions(empty, min_count=0).shape == (0, 3)
+    with pytest.raises(DataFileError, match="at least 3 UAVs. Got 0 UAVs"):
+        load_positions(empty, min_count=3)
 
 
 def test_missing_file_and_directory(tmp_path):
@@ -125,3 +148,38 @@ def test_missing_file_and_directory(tmp_path):
 def test_saving_bad_positions_raises():
     with pytest.raises(InvalidPositionsError, match="'positions' parameter of save_positions"):
         save_positions("unused.csv", np.array([[np.nan, 0, 0]]))
+
+
+def test_save_refuses_unknown_suffixes_and_keeps_upper_case_ones(tmp_path):
+    with pytest.raises(InvalidParameterError, match="'path' parameter of save_positions must be a file name ending in .csv or .npy"):
+        save_positions(tmp_path / "s.txt", np.zeros((1, 3)))
+    assert not (tmp_path / "s.txt").exists()
+    path = save_positions(tmp_path / "S.NPY", np.ones((2, 3)))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["S.NPY"]
+    assert load_positions(path).tolist() == [[1.0] * 3] * 2
+
+
+def test_memory_estimate_grows_with_the_linked_pairs():
+    small, dense_edge, sparse = (swarm_memory_estimate(n) for n in (200, 3000, 30_000))
+    assert small < dense_edge < sparse
+    # Measured peak of the sparse test at 30,000 UAVs in the paper's box: 1.3 GB.
+    assert 1.0e9 < sparse < 2.5e9
+    # A box the link range spans links every pair: n (n - 1) / 2 pairs.
+    assert swarm_memory_estimate(4000, box=(10.0, 10.0, 10.0)) > 100 * 4000 * 3999 / 2
+    assert swarm_memory_shortfall(200) is None
+    available = available_memory_bytes()
+    assert available is None or available > 0
+
+
+def test_a_swarm_that_cannot_fit_is_refused_before_allocating(monkeypatch):
+    import usnet_opt.swarm as swarm_module
+
+    monkeypatch.setattr(swarm_module, "available_memory_bytes", lambda: 10**9)
+
+    def no_draws(*args, **kwargs):
+        raise AssertionError("drew positions although the swarm cannot fit")
+
+    monkeypatch.setattr(swarm_module, "uniform_positions", no_draws)
+    with pytest.raises(InvalidParameterError, match=r"'n' parameter of generate_connected_swarm must be small enough .* "
+                       r"Got 100000 instead: generating 100000 UAVs .* needs about 18.\d GB, and 1.0 GB are available"):
+        generate_connected_swarm(100_000)

@@ -10,7 +10,7 @@ from usnet_opt.cli import main
 from usnet_opt.errors import InvalidParameterError
 from validation import claims
 from validation.claim_helpers import verdict_over_settings
-from validation.claims import CLAIMS, VERDICTS, ClaimOutcome, run_claim, run_ledger
+from validation.claims import CLAIMS, ClaimOutcome, run_claim, run_ledger
 
 REQUIRED = {
     "link-range-120m", "small-scale-negligible", "algorithm-1-minimal", "proposition-1-contraction",
@@ -54,10 +54,47 @@ def test_proposition_1_counterexample_is_the_two_node_swap():
 
 
 def test_fast_claims_run_with_known_verdicts():
-    for record in run_ledger(only=["small-scale-negligible", "algorithm-1-minimal", "fig6-vrg-connects-at-c1", "eigen-count-equals-clusters"]):
+    expected = {
+        "small-scale-negligible": "holds with correction",
+        "algorithm-1-minimal": "holds",
+        "fig6-vrg-connects-at-c1": "holds",
+        "eigen-count-equals-clusters": "holds with correction",
+    }
+    records = run_ledger(only=list(expected))
+    assert [record["id"] for record in records] == list(expected)
+    for record in records:
         assert record["status"] == "ok", record.get("traceback")
-        assert record["verdict"] in VERDICTS
-    assert run_claim("algorithm-1-minimal")["verdict"] == "holds"
+    assert {record["id"]: record["verdict"] for record in records} == expected
+
+
+#: Runs in a fresh interpreter where importing hypothesis fails, as without the ``test`` extra.
+_WITHOUT_HYPOTHESIS = r"""
+import importlib.abc, sys
+
+class _NoHypothesis(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "hypothesis" or name.startswith("hypothesis."):
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked by the test)")
+        return None
+
+sys.meta_path.insert(0, _NoHypothesis())
+from validation import claims
+records = claims.run_ledger(only=["proposition-1-contraction", "epsilon-range"])
+assert [r["status"] for r in records] == ["ok", "ok"], [r.get("traceback") for r in records]
+assert not [m for m in sys.modules if m.split(".")[0] == "hypothesis"]
+print("ok")
+"""
+
+
+def test_claims_import_and_run_without_hypothesis():
+    import subprocess
+    import sys
+
+    completed = subprocess.run(
+        [sys.executable, "-c", _WITHOUT_HYPOTHESIS], capture_output=True, text=True, timeout=300
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert completed.stdout.strip() == "ok"
 
 
 def test_unknown_claim_is_refused():

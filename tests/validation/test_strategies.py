@@ -144,3 +144,19 @@ def test_laplacians_are_laplacians_and_are_accepted_by_the_checks(lap):
     assert np.allclose(lap, lap.T) and np.allclose(lap.sum(axis=1), 0) and np.all(np.diag(lap) >= 1)
     graph = as_virtual_graph(lap)
     assert np.array_equal(np.asarray(graph.adjacency), lap < 0)
+
+
+def test_the_plain_builders_come_from_validation_instances():
+    import subprocess
+    import sys
+
+    from validation import instances
+
+    for name in instances.__all__:
+        assert getattr(vs, name) is getattr(instances, name), name
+        assert name in vs.__all__
+    assert instances.path_adjacency(4).sum() == 6 and instances.complete_bipartite_adjacency(2, 2).sum() == 8
+    # validation.instances needs no hypothesis: importing it imports none.
+    code = "import sys, validation.instances; print(any(m.startswith('hypothesis') for m in sys.modules))"
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0 and completed.stdout.strip() == "False", completed.stderr

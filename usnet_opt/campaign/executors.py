@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from usnet_opt.errors import InvalidParameterError, UsnetError, parameter_message
+from usnet_opt.json_ready import to_json_ready
 
 __all__ = [
     "ExecutorUnavailableError",
@@ -217,15 +218,6 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _json_default(value: Any) -> Any:
-    # NumPy scalars and arrays (and torch tensors) expose tolist()/item(); nothing else is guessed.
-    if hasattr(value, "tolist") and callable(value.tolist):
-        return value.tolist()
-    if hasattr(value, "item") and callable(value.item):
-        return value.item()
-    raise TypeError(f"Object of type {type(value).__name__} is not JSON serializable")
-
-
 def execute_trial(function: str, payload: Mapping[str, Any]) -> dict[str, Any]:
     """Evaluate one trial and return its outcome; never raises for a failing trial.
 
@@ -262,7 +254,7 @@ def execute_trial(function: str, payload: Mapping[str, Any]) -> dict[str, Any]:
             )
         # Metrics are serialised here, in the worker, so unserialisable metrics fail this trial
         # (with a traceback pointing at it) rather than the parent process.
-        outcome["metrics_json"] = json.dumps(dict(metrics), sort_keys=True, default=_json_default)
+        outcome["metrics_json"] = json.dumps(to_json_ready(dict(metrics)), sort_keys=True)
         outcome["status"] = "ok"
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - a failing trial is data, not a crash
         outcome["error"] = f"{type(exc).__name__}: {exc}"

@@ -1,6 +1,7 @@
 """The one entry point of campaigns: :func:`run_campaign`.
 
-It turns trials into stored records: deduplicate the trials by key, skip those the store already
+It turns trials into stored records: deduplicate the trials by key, record the run (and, for a
+tagged run such as a report's profile, its plan) in the store, skip the trials the store already
 holds (ok ones always, failed ones unless ``retry_failed``), evaluate the rest on the chosen
 executor, and write each outcome to the store, in the parent process and in its own
 transaction, the moment it completes. A run that is interrupted (Ctrl-C, ``kill -9``, a
@@ -50,6 +51,10 @@ class CampaignResult:
         The store's file.
     executor : str
         Description of the executor that ran the trials.
+    tag : str or None
+        The run's tag (e.g. the report's profile).
+    run_id : int
+        The run's id in the store (:meth:`ResultStore.runs`).
     """
 
     n_trials: int
@@ -62,6 +67,8 @@ class CampaignResult:
     failed_keys: tuple[str, ...]
     store_path: Path
     executor: str
+    tag: str | None = None
+    run_id: int | None = None
 
     @property
     def n_run(self) -> int:
@@ -81,6 +88,8 @@ class CampaignResult:
             "failed_keys": list(self.failed_keys),
             "store_path": str(self.store_path),
             "executor": self.executor,
+            "tag": self.tag,
+            "run_id": self.run_id,
         }
 
 
@@ -166,6 +175,7 @@ def run_campaign(
     workers: int | None = None,
     retry_failed: bool = False,
     progress: bool = True,
+    tag: str | None = None,
 ) -> CampaignResult:
     """Evaluate the trials not yet in the store and store each record as it finishes.
 
@@ -191,6 +201,12 @@ def run_campaign(
         Run trials again that the store holds as failed (default False: keep the failure).
     progress : bool, optional
         Show a tqdm progress bar on stderr (default True).
+    tag : str, optional
+        What the run is for, e.g. the report's profile: the distinct trials become the tag's
+        current plan of each of their experiments (:meth:`ResultStore.begin_run`), which is
+        what :meth:`ResultStore.records` with ``tag`` returns and how a report counts the
+        planned and missing trials. Trials are never keyed by their tag: a trial two tags plan
+        runs once.
 
     Returns
     -------
@@ -201,7 +217,7 @@ def run_campaign(
     ------
     InvalidParameterError
         For a bad trial, an unimportable trial function, an experiment missing from the
-        registry, or an unknown executor -- all before any trial runs.
+        registry, an unknown executor or a bad tag -- all before any trial runs.
     ExecutorUnavailableError
         If a Dask executor is requested and ``distributed`` is not installed.
     ExecutorError
@@ -247,6 +263,7 @@ def run_campaign(
     try:
         distinct, to_run, skipped = plan_campaign(trials, result_store, retry_failed=retry_failed)
         functions = {trial.key: resolve(trial) for trial in distinct}  # fails early for unknown experiments
+        run_id = result_store.begin_run(distinct, tag=tag, executor=repr(chosen))
         by_key = {trial.key: trial for trial in to_run}
         tasks = [
             (functions[trial.key], {"key": trial.key, "parameters": trial.parameters, "seed": trial.seed})
@@ -266,6 +283,7 @@ def run_campaign(
                         failed_keys.append(trial.key)
         finally:
             bar.close()
+        result_store.finish_run(run_id, n_ok=bar.ok, n_failed=bar.failed, n_skipped=skipped["ok"] + skipped["failed"])
         return CampaignResult(
             n_trials=len(distinct),
             n_skipped=skipped["ok"],
@@ -277,6 +295,8 @@ def run_campaign(
             failed_keys=tuple(failed_keys),
             store_path=result_store.path,
             executor=repr(chosen),
+            tag=tag,
+            run_id=run_id,
         )
     finally:
         if owned:

@@ -6,10 +6,23 @@ in WAL journal mode, so readers (a report, a test polling progress) never block 
 campaign, and a campaign killed at any moment leaves a consistent file that loses at most the
 trials that were still running.
 
-Each row keeps the trial (experiment, canonical JSON parameters, seed, version), its status
-(``"ok"`` with the metrics as JSON text, or ``"failed"`` with the error text and traceback),
-and its provenance: package version, git commit, preset name, trial function, wall time,
-host name, start and finish timestamps (UTC, ISO 8601), and the number of attempts.
+Tables (schema version 2):
+
+* ``trials``: one row per trial key: the trial (experiment, canonical JSON parameters, seed,
+  version), its status (``"ok"`` with the metrics as JSON text, or ``"failed"`` with the error
+  text and traceback), and its provenance: package version, git commit, preset name, trial
+  function, wall time, host name, start and finish timestamps (UTC, ISO 8601), and the number
+  of attempts. Nothing of how a trial was requested is in its key or its row.
+* ``runs``: one row per campaign run: its *tag* (the report's profile, or none), when it started
+  and finished, how many trials it planned per experiment, and how many it ran, skipped and saw
+  fail.
+* ``plans``: the trial keys a tagged run planned, per experiment. The *current plan* of a tag and
+  an experiment is that of the latest run with the tag that planned the experiment; a run whose
+  plan equals the current one adds no rows. So one trial planned by two profiles is stored once
+  and belongs to both, and a report reads the planned counts and its trials from the store alone.
+
+A store of schema version 1 (where the profile was a parameter of every trial, hence of its key)
+is refused with a message saying so: none of its trials could be reused.
 
 Metrics are stored as JSON text (never pickles). Non-finite floats in metrics (an infinite
 gap, a NaN objective) are kept with Python's ``NaN`` / ``Infinity`` JSON extension, which
@@ -22,6 +35,7 @@ import json
 import os
 import sqlite3
 from collections.abc import Iterable, Mapping
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,7 +49,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 __all__ = ["ResultStore", "SCHEMA_VERSION", "STATUSES", "open_store"]
 
 #: Version of the table layout below. A store with another version is refused, never guessed at.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 #: The statuses a stored trial can have.
 STATUSES = ("ok", "failed")
@@ -65,7 +79,27 @@ CREATE TABLE IF NOT EXISTS trials (
     attempts INTEGER NOT NULL DEFAULT 1
 );
 CREATE INDEX IF NOT EXISTS trials_experiment_status ON trials (experiment, status);
+CREATE TABLE IF NOT EXISTS runs (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    tag TEXT,
+    started_at TEXT NOT NULL,
+    finished_at TEXT,
+    planned TEXT NOT NULL,
+    n_ok INTEGER,
+    n_failed INTEGER,
+    n_skipped INTEGER,
+    executor TEXT
+);
+CREATE TABLE IF NOT EXISTS plans (
+    run_id INTEGER NOT NULL REFERENCES runs (id),
+    experiment TEXT NOT NULL,
+    key TEXT NOT NULL,
+    PRIMARY KEY (run_id, key)
+);
+CREATE INDEX IF NOT EXISTS plans_experiment ON plans (experiment, run_id);
 """
+
+_RUN_COLUMNS = ("id", "tag", "started_at", "finished_at", "planned", "n_ok", "n_failed", "n_skipped", "executor")
 
 _COLUMNS = (
     "key",
@@ -165,6 +199,13 @@ class ResultStore:
             )
         if "schema_version" in tables:
             versions = [row[0] for row in connection.execute("SELECT version FROM schema_version")]
+            if versions == [1]:
+                raise DataFileError(
+                    f"The result store {where!r} was written by an older usnet-opt (schema version 1, where the "
+                    f"profile was part of every trial's key, so none of its trials can be reused); this usnet-opt "
+                    f"reads schema version {SCHEMA_VERSION}. Start a new store (another --store path, or delete "
+                    f"this file), or use the usnet-opt version that wrote it."
+                )
             if versions != [SCHEMA_VERSION]:
                 found = versions[0] if len(versions) == 1 else versions
                 raise DataFileError(
@@ -302,6 +343,141 @@ class ResultStore:
             raise
         return removed
 
+    # -- runs and their plans ------------------------------------------------------------------
+    def begin_run(self, trials: Iterable[Trial], *, tag: str | None = None, executor: str | None = None) -> int:
+        """Record the start of a campaign run and, for a tagged run, its plan.
+
+        Parameters
+        ----------
+        trials : iterable of Trial
+            The distinct trials the run plans (its plan per experiment).
+        tag : str, optional
+            What the run is for, e.g. the report's profile. The run's trials become the tag's
+            current plan of each experiment they belong to; other experiments keep theirs.
+        executor : str, optional
+            Description of the executor, kept with the run.
+
+        Returns
+        -------
+        int
+            The run's id (for :meth:`finish_run`).
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``tag`` is not a non-empty string or None.
+        """
+        if tag is not None and (not isinstance(tag, str) or not tag):
+            raise InvalidParameterError(parameter_message("tag", "ResultStore.begin_run", "a non-empty string or None", tag))
+        planned: dict[str, dict[str, None]] = {}  # experiment -> ordered set of keys
+        for trial in trials:
+            planned.setdefault(trial.experiment, {})[trial.key] = None
+        counts = {experiment: len(keys) for experiment, keys in planned.items()}
+        connection = self.connection
+        connection.execute("BEGIN IMMEDIATE")
+        try:
+            cursor = connection.execute(
+                "INSERT INTO runs (tag, started_at, planned, executor) VALUES (?, ?, ?, ?)",
+                (tag, _now(), json.dumps(counts, sort_keys=True), executor),
+            )
+            run_id = int(cursor.lastrowid)
+            if tag is not None:
+                current = self._plans(tag, current=True)
+                for experiment, keys in planned.items():
+                    # An unchanged plan adds no rows: re-running a report does not grow the store.
+                    if set(keys) != set(current.get(experiment, ())):
+                        connection.executemany(
+                            "INSERT INTO plans (run_id, experiment, key) VALUES (?, ?, ?)",
+                            [(run_id, experiment, key) for key in keys],
+                        )
+            connection.execute("COMMIT")
+        except BaseException:
+            if connection.in_transaction:
+                connection.execute("ROLLBACK")
+            raise
+        return run_id
+
+    def finish_run(self, run_id: int, *, n_ok: int, n_failed: int, n_skipped: int) -> None:
+        """Record the end of a run begun with :meth:`begin_run` (an interrupted run has none).
+
+        Parameters
+        ----------
+        run_id : int
+        n_ok, n_failed : int
+            Trials the run evaluated that succeeded / failed.
+        n_skipped : int
+            Trials it did not run because the store held them.
+        """
+        connection = self.connection
+        connection.execute("BEGIN IMMEDIATE")
+        try:
+            connection.execute(
+                "UPDATE runs SET finished_at = ?, n_ok = ?, n_failed = ?, n_skipped = ? WHERE id = ?",
+                (_now(), int(n_ok), int(n_failed), int(n_skipped), int(run_id)),
+            )
+            connection.execute("COMMIT")
+        except BaseException:
+            if connection.in_transaction:
+                connection.execute("ROLLBACK")
+            raise
+
+    def runs(self, tag: str | None = None) -> list[dict[str, Any]]:
+        """The recorded runs (of one tag, or all), oldest first, ``planned`` decoded from JSON."""
+        query = f"SELECT {', '.join(_RUN_COLUMNS)} FROM runs"
+        rows = self.connection.execute(query + (" WHERE tag = ?" if tag is not None else "") + " ORDER BY id",
+                                       () if tag is None else (tag,))
+        out = []
+        for row in rows:
+            run = dict(zip(_RUN_COLUMNS, row))
+            run["planned"] = json.loads(run["planned"])
+            out.append(run)
+        return out
+
+    def tags(self) -> list[str]:
+        """The tags of the recorded runs, sorted."""
+        return [row[0] for row in self.connection.execute("SELECT DISTINCT tag FROM runs WHERE tag IS NOT NULL ORDER BY tag")]
+
+    def plan(self, tag: str, *, current: bool = True) -> dict[str, list[str]]:
+        """The trial keys planned under ``tag``, per experiment.
+
+        Parameters
+        ----------
+        tag : str
+        current : bool, optional
+            True (default): the current plan of each experiment (its latest tagged run's);
+            False: every key any run with the tag ever planned.
+
+        Returns
+        -------
+        dict
+            ``{experiment: [key, ...]}``; empty for a tag no run had.
+        """
+        return self._plans(tag, current=current)
+
+    def _plans(self, tag: str | None, *, current: bool) -> dict[str, list[str]]:
+        if current:
+            query = (
+                "SELECT p.experiment, p.key FROM plans p JOIN ("
+                "  SELECT p2.experiment AS experiment, MAX(p2.run_id) AS run_id FROM plans p2"
+                "  JOIN runs r ON r.id = p2.run_id WHERE r.tag = ? GROUP BY p2.experiment"
+                ") latest ON latest.experiment = p.experiment AND latest.run_id = p.run_id ORDER BY p.rowid"
+            )
+        else:
+            query = "SELECT p.experiment, p.key FROM plans p JOIN runs r ON r.id = p.run_id WHERE r.tag = ? ORDER BY p.rowid"
+        out: dict[str, dict[str, None]] = {}
+        for experiment, key in self.connection.execute(query, (tag,)):
+            out.setdefault(experiment, {})[key] = None
+        return {experiment: list(keys) for experiment, keys in out.items()}
+
+    def _tags_by_key(self) -> dict[str, list[str]]:
+        """Key -> the tags whose current plan holds it."""
+        out: dict[str, list[str]] = {}
+        for tag in self.tags():
+            for keys in self._plans(tag, current=True).values():
+                for key in keys:
+                    out.setdefault(key, []).append(tag)
+        return out
+
     # -- reading ------------------------------------------------------------------------------
     def statuses(self, keys: Iterable[str] | None = None) -> dict[str, str]:
         """Return ``{key: status}`` of stored trials.
@@ -326,7 +502,9 @@ class ResultStore:
     def __len__(self) -> int:
         return int(self.connection.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
 
-    def records(self, experiment: str | None = None, status: str | None = "ok") -> list[dict[str, Any]]:
+    def records(
+        self, experiment: str | None = None, status: str | None = "ok", *, tag: str | None = None
+    ) -> list[dict[str, Any]]:
         """Return stored trials as dicts, ordered by experiment, then key.
 
         Parameters
@@ -335,12 +513,15 @@ class ResultStore:
             Only this experiment (all experiments if None).
         status : {"ok", "failed", None}, optional
             Only trials with this status (default ``"ok"``); None for all.
+        tag : str, optional
+            Only trials of the tag's current plan (:meth:`plan`); all trials if None.
 
         Returns
         -------
         list of dict
             One dict per trial with the columns of the store; ``parameters`` and ``metrics`` are
-            decoded from JSON (``metrics`` is None for a failed trial).
+            decoded from JSON (``metrics`` is None for a failed trial), and ``tags`` lists the
+            tags whose current plan holds the trial.
         """
         _check_status(status, "ResultStore.records")
         clauses, arguments = [], []
@@ -352,13 +533,12 @@ class ResultStore:
             arguments.append(status)
         where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
         query = f"SELECT {', '.join(_COLUMNS)} FROM trials {where} ORDER BY experiment, key"
-        out = []
-        for row in self.connection.execute(query, arguments):
-            record = dict(zip(_COLUMNS, row))
-            record["parameters"] = json.loads(record["parameters"])
-            record["metrics"] = json.loads(record["metrics"]) if record["metrics"] is not None else None
-            out.append(record)
-        return out
+        tags = self._tags_by_key()
+        return [
+            _decoded(row, tags)
+            for row in self.connection.execute(query, arguments)
+            if tag is None or tag in tags.get(row[0], ())
+        ]
 
     def get(self, key: str) -> dict[str, Any] | None:
         """Return one stored record, as :meth:`records` does, or None.
@@ -370,12 +550,7 @@ class ResultStore:
         """
         query = f"SELECT {', '.join(_COLUMNS)} FROM trials WHERE key = ?"
         row = self.connection.execute(query, (key,)).fetchone()
-        if row is None:
-            return None
-        record = dict(zip(_COLUMNS, row))
-        record["parameters"] = json.loads(record["parameters"])
-        record["metrics"] = json.loads(record["metrics"]) if record["metrics"] is not None else None
-        return record
+        return None if row is None else _decoded(row, self._tags_by_key())
 
     def summary(self) -> dict[str, Any]:
         """Count stored trials: ``{"total", "ok", "failed", "by_experiment": {name: {...}}}``."""
@@ -401,7 +576,8 @@ class ResultStore:
         a column ``metric.<name>``: the value itself where it is a scalar (number, bool, string,
         None), its JSON text otherwise (lists, dicts), so the frame can be written to Parquet.
         A column whose scalars mix strings with numbers is stored as JSON text throughout.
-        The full ``parameters`` and ``metrics`` are also kept as JSON text columns.
+        The full ``parameters`` and ``metrics``, and the trial's ``tags``, are also kept as JSON
+        text columns.
 
         Parameters
         ----------
@@ -413,7 +589,7 @@ class ResultStore:
         import pandas as pd
 
         records = self.records(experiment=experiment, status=status)
-        base = [name for name in _COLUMNS if name not in ("parameters", "metrics")] + ["parameters", "metrics"]
+        base = [name for name in _COLUMNS if name not in ("parameters", "metrics")] + ["tags", "parameters", "metrics"]
         flat_names: dict[str, None] = {}  # ordered set of flattened column names
         for record in records:
             for prefix, values in (("param.", record["parameters"]), ("metric.", record["metrics"] or {})):
@@ -424,7 +600,7 @@ class ResultStore:
         for record in records:
             for name in base:
                 value = record[name]
-                if name in ("parameters", "metrics") and value is not None:
+                if name in ("tags", "parameters", "metrics") and value is not None:
                     value = json.dumps(value, sort_keys=True)
                 columns[name].append(value)
             for name in flat_names:
@@ -467,6 +643,19 @@ class ResultStore:
         path.parent.mkdir(parents=True, exist_ok=True)
         frame.to_parquet(path, engine="pyarrow", index=False)
         return path
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _decoded(row: tuple[Any, ...], tags: Mapping[str, list[str]]) -> dict[str, Any]:
+    """One ``trials`` row as a record dict: JSON columns decoded, the trial's tags added."""
+    record = dict(zip(_COLUMNS, row))
+    record["parameters"] = json.loads(record["parameters"])
+    record["metrics"] = json.loads(record["metrics"]) if record["metrics"] is not None else None
+    record["tags"] = sorted(tags.get(record["key"], ()))
+    return record
 
 
 def _flatten_column(values: list[Any]) -> list[Any]:

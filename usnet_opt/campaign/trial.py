@@ -5,65 +5,27 @@ JSON-ready parameters and an integer seed, evaluated by a *trial function*
 ``function(parameters, seed) -> dict`` into a record of metrics. Its key is the SHA-256 of the
 canonical JSON of exactly what changes the result -- the experiment name, the parameters, the
 seed and, when given, the version string of the experiment function -- and of nothing else
-(never store paths, executors, worker counts, logging or output options), so a campaign that is
-re-run with other run options finds and reuses every finished trial.
+(never store paths, executors, worker counts, logging or output options, nor the tag of the run
+that asked for it, such as a report's profile), so a campaign that is re-run with other run
+options, or for another profile that plans the same trial, finds and reuses every finished trial.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.json_ready import to_json_ready
 
 __all__ = ["Trial", "canonical_json", "trial_key", "KEY_SCHEME"]
 
 #: Identifies the key derivation; it is hashed into every key so that a future change of the
 #: derivation can never silently collide with keys of the current one.
 KEY_SCHEME = "usnet-opt-trial/1"
-
-
-def _to_json_ready(value: Any, where: str) -> Any:
-    """Return ``value`` as plain JSON types (dict with str keys, list, str, int, float, bool, None).
-
-    NumPy scalars and arrays are accepted (through ``.item()`` / ``.tolist()``) because
-    experiment specs often build parameters with NumPy; tuples become lists. Non-finite floats
-    are refused: they have no JSON spelling and would make keys ambiguous.
-    """
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, int):
-        return int(value)
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise InvalidParameterError(
-                f"The {where} must hold finite numbers (JSON has no NaN or infinity). Got {value!r} instead."
-            )
-        return float(value)
-    if isinstance(value, Mapping):
-        out: dict[str, Any] = {}
-        for name, item in value.items():
-            if not isinstance(name, str):
-                raise InvalidParameterError(
-                    f"The {where} must have string keys. Got the key {name!r} instead."
-                )
-            out[name] = _to_json_ready(item, where)
-        return out
-    if isinstance(value, (list, tuple)):
-        return [_to_json_ready(item, where) for item in value]
-    # NumPy scalars / arrays without importing NumPy here (keeps this module light).
-    if hasattr(value, "tolist") and callable(value.tolist):
-        return _to_json_ready(value.tolist(), where)
-    if hasattr(value, "item") and callable(value.item):
-        return _to_json_ready(value.item(), where)
-    raise InvalidParameterError(
-        f"The {where} must be JSON-ready (dict, list, str, int, float, bool or None). "
-        f"Got a value of type {type(value).__name__} instead."
-    )
 
 
 def canonical_json(value: Any, *, where: str = "value") -> str:
@@ -95,7 +57,7 @@ def canonical_json(value: Any, *, where: str = "value") -> str:
     '{"a":[1.5,null],"b":1}'
     """
     return json.dumps(
-        _to_json_ready(value, where),
+        to_json_ready(value, strict=True, where=where),
         sort_keys=True,
         separators=(",", ":"),
         ensure_ascii=False,

@@ -1,15 +1,85 @@
-"""Helpers shared by the subcommands (private)."""
+"""Helpers shared by the subcommands (private).
+
+* :func:`add_command` -- a subcommand's parser with an example and the exit statuses in its
+  ``--help``;
+* :class:`OutputPath` and :func:`check_output_path` -- output paths checked before any work
+  starts (:func:`check_outputs` runs the checks a parser declares);
+* :func:`reworded` -- an error of the Python API re-worded in the command's option names;
+* :func:`step_progress` -- a progress bar on stderr for long runs;
+* :func:`emit` -- one JSON object on stdout, or human-readable lines.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import sys
-from typing import Any
+import tempfile
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
 
-import numpy as np
+from usnet_opt.errors import InvalidParameterError, UsnetError, option_message
+from usnet_opt.json_ready import to_json_ready
 
-__all__ = ["add_link_model_argument", "emit", "json_default"]
+__all__ = [
+    "add_command",
+    "add_link_model_argument",
+    "OutputPath",
+    "check_output_path",
+    "check_outputs",
+    "check_int_option",
+    "parse_parameter_message",
+    "reworded",
+    "reworded_for_args",
+    "step_progress",
+    "elapsed_progress",
+    "emit",
+    "json_default",
+]
+
+#: Exit statuses every command shares; a command may add its own meaning of 1.
+EXIT_OK = (0, "success")
+EXIT_BAD_INPUT = (2, "bad input: an unknown option or value, an unreadable input or an unwritable output "
+                     "(one line on stderr, no traceback)")
+EXIT_INTERRUPTED = (130, "interrupted (Ctrl-C)")
+
+
+def add_command(
+    subparsers: argparse._SubParsersAction,
+    name: str,
+    *,
+    help: str,
+    description: str,
+    examples: Sequence[str],
+    exit_one: str | None = None,
+) -> argparse.ArgumentParser:
+    """Add the subcommand ``name`` whose ``--help`` ends with examples and the exit statuses.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``ArgumentParser.add_subparsers``.
+    name, help, description : str
+        The command, its one-line help in ``usnet-opt --help`` and its description (wrapped).
+    examples : sequence of str
+        Command lines shown under "examples:"; a line starting with ``#`` is a comment.
+    exit_one : str, optional
+        What exit status 1 means for this command (omitted: the command never exits 1).
+    """
+    statuses = [EXIT_OK] + ([(1, exit_one)] if exit_one else []) + [EXIT_BAD_INPUT, EXIT_INTERRUPTED]
+    epilog = "examples:\n" + "\n".join(f"  {line}" for line in examples)
+    epilog += "\n\nexit status:\n" + "\n".join(f"  {code:<5}{meaning}" for code, meaning in statuses)
+    return subparsers.add_parser(
+        name,
+        help=help,
+        description="\n\n".join(textwrap.fill(part, 100) for part in description.split("\n\n")),
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
 
 
 def add_link_model_argument(parser: argparse.ArgumentParser) -> None:
@@ -21,18 +91,254 @@ def add_link_model_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+# ------------------------------------------------------------------------------ output paths
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:  # e.g. a permission error on a parent
+        return False
+
+
+def _probe_folder(folder: Path) -> str | None:
+    """Why no file can be created in ``folder``, or None when one can."""
+    try:
+        handle, name = tempfile.mkstemp(dir=folder, prefix=".usnet-opt-write-test-")
+    except OSError as exc:
+        return f"no file can be created in {str(folder)!r} ({exc.strerror or exc})"
+    os.close(handle)
+    os.unlink(name)
+    return None
+
+
+def _unwritable(path: Path, kind: str) -> str | None:
+    if _exists(path):
+        if kind == "folder":
+            return _probe_folder(path) if path.is_dir() else f"{str(path)!r} is a file, not a folder"
+        if path.is_dir():
+            return f"{str(path)!r} is a folder"
+        try:
+            with path.open("ab"):
+                pass
+        except OSError as exc:
+            return f"it cannot be opened for writing ({exc.strerror or exc})"
+        return None
+    ancestor = path.parent
+    while not _exists(ancestor) and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"{str(ancestor)!r} is a file, not a folder"
+    return _probe_folder(ancestor)
+
+
+def check_output_path(
+    value: str | os.PathLike[str],
+    *,
+    option: str,
+    command: str,
+    kind: str = "file",
+    suffixes: Sequence[str] | None = None,
+) -> Path:
+    """Return ``value`` as a Path once it is known that the command can write it.
+
+    A file (``kind="file"``) must end in one of ``suffixes`` (when given) and be writable: an
+    existing file that opens for writing, or a new one whose nearest existing folder accepts
+    files (missing folders are created later). A folder (``kind="folder"``) must be an existing
+    folder that accepts files, or a new one that can be created. Nothing is left behind.
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming ``option`` of ``usnet-opt command``, with the reason.
+    """
+    path = Path(value)
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise InvalidParameterError(
+            option_message(option, command, f"a file name ending in {' or '.join(suffixes)}", str(value))
+        )
+    problem = _unwritable(path, kind)
+    if problem is not None:
+        expected = "a file that can be written" if kind == "file" else "a folder that can be written"
+        raise InvalidParameterError(option_message(option, command, expected, str(value), because=problem))
+    return path
+
+
+@dataclass(frozen=True)
+class OutputPath:
+    """An output option that :func:`check_outputs` checks before the command starts.
+
+    Attributes
+    ----------
+    option : str
+        The option, e.g. ``"--out"`` (its value is read from ``args.<dest>``).
+    kind : {"file", "folder"}
+    suffixes : tuple of str, optional
+        The accepted file name endings.
+    unless : str, optional
+        A flag (``dest``) that makes the output moot when set (e.g. ``list``).
+    """
+
+    option: str
+    kind: str = "file"
+    suffixes: tuple[str, ...] | None = None
+    unless: str | None = None
+
+    def check(self, args: argparse.Namespace, command: str) -> None:
+        """Raise InvalidParameterError when the option's value cannot be written."""
+        value = getattr(args, self.option.lstrip("-").replace("-", "_"), None)
+        if value and not (self.unless and getattr(args, self.unless, False)):
+            check_output_path(value, option=self.option, command=command, kind=self.kind, suffixes=self.suffixes)
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Run the :class:`OutputPath` checks a parser declared with ``set_defaults(outputs=...)``."""
+    for output in getattr(args, "outputs", ()):
+        output.check(args, args.command)
+
+
+def check_int_option(value: Any, option: str, command: str, *, minimum: int, maximum: int | None = None,
+                     why: str = "") -> int:
+    """Return ``value`` if it is an integer in [minimum, maximum], else raise InvalidParameterError."""
+    if value < minimum or (maximum is not None and value > maximum):
+        bounds = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum}]"
+        raise InvalidParameterError(option_message(option, command, bounds + why, value))
+    return int(value)
+
+
+# ------------------------------------------------------------------------------ messages
+
+_TEMPLATE = re.compile(
+    r"^The '(?P<name>[^']+)' parameter(?: of (?P<owner>.+?))? must be (?P<expected>.+?)\. "
+    r"Got (?P<got>.+) instead\.(?P<rest>.*)$",
+    re.S,
+)
+
+
+def parse_parameter_message(text: str) -> dict[str, str] | None:
+    """The parts of a :func:`usnet_opt.errors.parameter_message` text, or None for another text.
+
+    Examples
+    --------
+    >>> parse_parameter_message("The 'k' parameter of destroy_random must be an integer >= 0. Got -1 instead.")
+    {'name': 'k', 'owner': 'destroy_random', 'expected': 'an integer >= 0', 'got': '-1', 'rest': ''}
+    """
+    match = _TEMPLATE.match(text)
+    return match.groupdict() if match else None
+
+
+def reworded(exc: UsnetError, command: str, options: Mapping[str, tuple[str, Any]]) -> UsnetError:
+    """``exc`` re-worded for the command line, or ``exc`` itself.
+
+    When ``exc`` follows the parameter template and names a parameter in ``options`` (parameter
+    name -> (option, value given)), the new error of the same class says "The '--option' option
+    of usnet-opt COMMAND must be ..." with what the parameter expected.
+    """
+    parts = parse_parameter_message(str(exc))
+    if parts is None or parts["name"] not in options:
+        return exc
+    option, value = options[parts["name"]]
+    error = type(exc)(option_message(option, command, parts["expected"], value) + parts["rest"])
+    error.__cause__ = exc
+    return error
+
+
+def reworded_for_args(exc: UsnetError, args: argparse.Namespace) -> UsnetError:
+    """``exc`` re-worded in the options of ``args.command`` (:func:`reworded`).
+
+    The parameters mapped are ``link_model`` (``--link-model``, for every command that has it)
+    and those a parser declares with ``set_defaults(parameter_options={"name": "--option"})``.
+    """
+    names = dict(getattr(args, "parameter_options", {}) or {})
+    if hasattr(args, "link_model"):
+        names.setdefault("link_model", "--link-model")
+    options = {name: (option, getattr(args, option.lstrip("-").replace("-", "_"), None)) for name, option in names.items()}
+    return reworded(exc, args.command, options)
+
+
+# ------------------------------------------------------------------------------ output
+
+
+def step_progress(total: int, *, description: str, unit: str, enabled: bool) -> Any:
+    """A tqdm bar on stderr that appears only when the run lasts more than 2 s (or None).
+
+    On a terminal it refreshes often; when stderr is not a terminal (a log file, CI) it writes
+    a line at most every 30 s and at the end, like the campaign's bar.
+    """
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    from usnet_opt.campaign.progress import NON_TTY_INTERVAL_S
+
+    is_tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return tqdm(
+        total=total, desc=description, unit=unit, file=sys.stderr, delay=2.0, leave=not is_tty,
+        mininterval=0.1 if is_tty else NON_TTY_INTERVAL_S, dynamic_ncols=is_tty,
+    )
+
+
+class elapsed_progress:
+    """A tqdm bar on stderr that counts the seconds of one long call (shown after 2 s).
+
+    For work that reports no steps of its own (a solver within its time limit, a network's
+    training): a daemon thread advances the bar every half second until the ``with`` block ends.
+
+    Parameters
+    ----------
+    limit_s : float or None
+        The expected maximum (a time limit) as the bar's total; None shows a counter only.
+    description : str
+    enabled : bool
+    """
+
+    def __init__(self, limit_s: float | None, *, description: str, enabled: bool) -> None:
+        self.limit_s = limit_s
+        self.description = description
+        self.enabled = enabled
+        self._bar: Any = None
+        self._thread: Any = None
+        self._stop: Any = None
+
+    def __enter__(self) -> "elapsed_progress":
+        if not self.enabled:
+            return self
+        import threading
+        import time
+
+        total = None if self.limit_s is None else round(float(self.limit_s), 1)
+        self._bar = step_progress(total, description=self.description, unit="s", enabled=True)  # type: ignore[arg-type]
+        self._stop = threading.Event()
+        start = time.perf_counter()
+
+        def tick() -> None:
+            # update() (not refresh()) so that tqdm's 2 s delay and its log-file interval hold.
+            while not self._stop.wait(0.5):
+                elapsed = round(time.perf_counter() - start, 1)
+                target = min(elapsed, total) if total is not None else elapsed
+                self._bar.update(round(target - self._bar.n, 1))
+
+        self._thread = threading.Thread(target=tick, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc_info: Any) -> None:
+        if self._bar is None:
+            return
+        self._stop.set()
+        self._thread.join()
+        self._bar.close()
+
+
+#: ``json.dump(..., default=json_default)`` for callers that dump their own payloads; prefer
+#: ``json.dump(to_json_ready(payload), ...)``, which also turns NaN and infinity into null.
+json_default: Callable[[Any], Any] = to_json_ready
 
 
 def emit(payload: dict[str, Any], *, as_json: bool, lines: list[str]) -> None:
     """Print ``payload`` as one JSON object, or the human-readable ``lines``."""
     if as_json:
-        json.dump(payload, sys.stdout, default=json_default, allow_nan=False)
+        json.dump(to_json_ready(payload), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print("\n".join(lines))

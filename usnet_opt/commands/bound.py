@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import argparse
 
-from usnet_opt.commands._common import add_link_model_argument, emit
+from usnet_opt.commands._common import add_command, add_link_model_argument, emit
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
+    """Add the ``bound`` parser."""
+    parser = add_command(
+        subparsers,
         "bound",
         help="best certified lower bound on the optimal J_s of problem P1, and which bound gave it",
         description=(
@@ -21,6 +25,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "largest displacement J_s (problem P1): the MST-bottleneck cut bound, the projection bound, or 0 "
             "when the swarm is already connected."
         ),
+        examples=[
+            "usnet-opt simulate --positions swarm.csv --destroy 100 --breaking --method cen --out-remaining remaining.csv",
+            "usnet-opt bound --positions remaining.csv --json",
+        ],
     )
     parser.add_argument("--positions", required=True, help="remaining UAVs' positions (CSV x,y,z or .npy)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
@@ -30,6 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Compute and print the bounds; returns the exit status."""
     import time
 
     from solvers.bounds import lower_bounds

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 __all__ = ["register", "run"]
 
@@ -70,10 +69,22 @@ def _command_line(args) -> str:
 
 def register(subparsers) -> None:
     """Add the ``meta-train`` parser."""
-    parser = subparsers.add_parser(
+    from usnet_opt.commands._common import OutputPath, add_command
+
+    parser = add_command(
+        subparsers,
         "meta-train",
         help="meta-train the CR-MGC GCN for n = n-min..n-max (resumable)",
-        description="Off-line meta-learning of Algorithm 2 into a safetensors store with a JSON manifest.",
+        description=(
+            "Off-line meta-learning of Algorithm 2 into a safetensors store with a JSON manifest. Resumable per n: "
+            "run the same command again after a stop and finished n are skipped. A progress bar on stderr counts "
+            "the episodes (--no-progress hides it)."
+        ),
+        examples=[
+            "usnet-opt meta-train --n-min 2 --n-max 200 --episodes 400 --out meta/",
+            "usnet-opt meta-train --mode shared --n-min 2 --n-max 20 --episodes 50 --out meta-small/ --json",
+            "usnet-opt plan --positions remaining.csv --method crmgc --option meta_store=meta/   # use the store",
+        ],
     )
     parser.add_argument("--n-min", type=int, default=2, help="smallest number of remaining UAVs (default 2)")
     parser.add_argument("--n-max", type=int, default=200, help="largest number of remaining UAVs (default 200)")
@@ -100,16 +111,28 @@ def register(subparsers) -> None:
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.set_defaults(func=run)
+    parser.set_defaults(
+        func=run,
+        outputs=(OutputPath("--out", kind="folder"),),
+        parameter_options={
+            "n_min": "--n-min", "n_max": "--n-max", "episodes": "--episodes", "width": "--width", "layers": "--layers",
+            "mode": "--mode", "buckets": "--buckets", "meta_update": "--meta-update", "meta_learning_rate": "--meta-lr",
+            "meta_lr_schedule": "--meta-lr-schedule", "guard": "--guard",
+        },
+    )
 
 
 def run(args) -> int:
     """Run the meta-training; returns the exit status."""
     import time
 
+    from usnet_opt.commands._common import check_int_option
+
+    if args.threads is not None:
+        check_int_option(args.threads, "--threads", "meta-train", minimum=1)
+
     import torch
 
-    from usnet_opt.errors import UsnetError
     from usnet_opt.gcn.meta import meta_train_range
     from usnet_opt.gcn.presets import gcn_settings
     from usnet_opt.gcn.store import MetaStore
@@ -118,26 +141,23 @@ def run(args) -> int:
         torch.set_num_threads(args.threads)
     guard = None if args.guard == "none" else args.guard
     start = time.perf_counter()
-    try:
-        settings = gcn_settings(
-            args.preset, width=args.width, layers=args.layers, meta_update=args.meta_update,
-            meta_learning_rate=args.meta_lr, meta_lr_schedule=args.meta_lr_schedule,
+    # Errors (UsnetError) reach usnet_opt.cli.main, which words them in this command's options.
+    settings = gcn_settings(
+        args.preset, width=args.width, layers=args.layers, meta_update=args.meta_update,
+        meta_learning_rate=args.meta_lr, meta_lr_schedule=args.meta_lr_schedule,
+    )
+    summary = meta_train_range(
+        args.out, n_min=args.n_min, n_max=args.n_max, settings=settings, seed=args.seed,
+        episodes=args.episodes, mode=args.mode, buckets=args.buckets, guard=guard, progress=not args.no_progress,
+    )
+    if summary["trained"]:
+        # Provenance of the run that (last) added entries; a no-op resume leaves it as it was.
+        MetaStore.open(args.out).annotate(
+            command=_command_line(args),
+            wall_time_s=round(time.perf_counter() - start, 1),
+            torch_threads=torch.get_num_threads(),
+            torch_version=torch.__version__,
         )
-        summary = meta_train_range(
-            args.out, n_min=args.n_min, n_max=args.n_max, settings=settings, seed=args.seed,
-            episodes=args.episodes, mode=args.mode, buckets=args.buckets, guard=guard, progress=not args.no_progress,
-        )
-        if summary["trained"]:
-            # Provenance of the run that (last) added entries; a no-op resume leaves it as it was.
-            MetaStore.open(args.out).annotate(
-                command=_command_line(args),
-                wall_time_s=round(time.perf_counter() - start, 1),
-                torch_threads=torch.get_num_threads(),
-                torch_version=torch.__version__,
-            )
-    except UsnetError as exc:
-        print(f"usnet-opt meta-train: {exc}", file=sys.stderr)
-        return 2
     summary = {"out": str(args.out), "preset": args.preset, "width": settings.width, "layers": settings.layers,
                "guard": guard, "meta_update": settings.meta_update, **summary}
     if args.json:

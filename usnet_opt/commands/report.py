@@ -1,8 +1,9 @@
 """``usnet-opt report``: run (or reuse) the paper's experiments and write the HTML/PDF report.
 
-Data flow: validation's experiment specs and the claims ledger -> campaign trials -> executor ->
-SQLite store -> reports -> ``index.html`` and ``report.pdf``. A second run with the same store
-reuses every finished trial.
+Data flow: validation's experiments (the claims ledger among them) -> campaign trials, the run
+tagged with the profile -> executor -> SQLite store -> reports -> ``index.html`` and
+``report.pdf``. A second run with the same store reuses every finished trial, also one the other
+profile planned.
 """
 
 from __future__ import annotations
@@ -17,13 +18,24 @@ from usnet_opt.commands._common import json_default
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
+    """Add the ``report`` parser (its ``--out`` and ``--store`` are checked before any work starts)."""
+    from usnet_opt.commands._common import OutputPath, add_command
+
+    parser = add_command(
+        subparsers,
         "report",
         help="run the experiments (quick or paper profile) and write the HTML and PDF report",
         description=(
             "Run every experiment of the profile that the store does not hold yet (Figs. 6-17, the optimality-gap "
-            "study and the claims ledger), then render a self-contained index.html and report.pdf from the store."
+            "study and the claims ledger), then render a self-contained index.html and report.pdf from the store. "
+            "A progress bar on stderr counts the trials (--no-progress hides it)."
         ),
+        examples=[
+            "usnet-opt report --profile quick --out report",
+            "usnet-opt report --only fig11 --no-pdf --out report-fig11",
+            "usnet-opt report --render-only --out report            # re-render what the store holds",
+            "usnet-opt report --profile paper --executor dask-local --workers 8",
+        ],
     )
     parser.add_argument("--profile", choices=("quick", "paper"), default="quick", help="experiment sizes (default: %(default)s)")
     parser.add_argument("--out", default="report", help="output folder (default: %(default)s)")
@@ -40,36 +52,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--render-only", action="store_true", help="do not run anything: render what the store holds")
     parser.add_argument("--json", action="store_true", help="print a JSON summary")
-    parser.set_defaults(func=run)
-
-
-def campaign_for(profile: str, only: list[str] | None):
-    """All trials of the report (experiments and claims) and the trial-function registry."""
-    from usnet_opt.campaign import Trial
-    from validation.claims import claim_ids
-    from validation.experiments import campaign_trials, trial_registry
-
-    experiments = None if only is None else [name for name in only if name != "claims"]
-    trials = campaign_trials(profile, only=experiments) if experiments is None or experiments else []
-    if only is None or "claims" in only:
-        trials += [Trial("claims", {"id": claim_id, "profile": profile}, seed=0, version="2") for claim_id in claim_ids()]
-    registry = {**trial_registry(), "claims": "validation.claims:claim_trial"}
-    return trials, registry
+    parser.set_defaults(func=run, outputs=(OutputPath("--out", kind="folder"), OutputPath("--store")))
 
 
 def run(args: argparse.Namespace) -> int:
     from usnet_opt.campaign import run_campaign
+    from validation.experiments import campaign_trials, check_experiment_names, trial_registry
 
+    # An unknown --only name is an error before anything runs (it would plan nothing).
+    check_experiment_names(args.only, "usnet-opt report", parameter="--only")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else out / "results.sqlite"
     start = time.perf_counter()
     summary: dict[str, object] = {"profile": args.profile, "store": str(store), "out": str(out)}
     if not args.render_only:
-        trials, registry = campaign_for(args.profile, args.only)
+        # The profile tags the run: trials both profiles plan are stored once and read by both.
         result = run_campaign(
-            trials, registry, store, executor=args.executor, workers=args.workers,
-            retry_failed=args.retry_failed, progress=not args.no_progress,
+            campaign_trials(args.profile, only=args.only), trial_registry(), store, executor=args.executor,
+            workers=args.workers, retry_failed=args.retry_failed, progress=not args.no_progress, tag=args.profile,
         )
         summary["campaign"] = result.to_dict()
     campaign_time = time.perf_counter() - start

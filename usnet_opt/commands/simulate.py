@@ -1,4 +1,8 @@
-"""``usnet-opt simulate``: fly a method through a one-off or general UED."""
+"""``usnet-opt simulate``: fly a method through a one-off or general UED.
+
+``--out-remaining FILE`` writes the positions of the UAVs that survive a one-off destruction
+(before anyone moves), the input of ``usnet-opt plan`` and ``usnet-opt bound``.
+"""
 
 from __future__ import annotations
 
@@ -8,19 +12,44 @@ from pathlib import Path
 
 import numpy as np
 
-from usnet_opt.commands._common import add_link_model_argument, emit
+from usnet_opt.commands._common import (
+    OutputPath,
+    add_command,
+    add_link_model_argument,
+    check_int_option,
+    emit,
+    reworded,
+    step_progress,
+)
 from usnet_opt.commands._methods import add_method_arguments, method_from_args
-from usnet_opt.errors import DataFileError, InvalidParameterError
+from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, option_message
+from usnet_opt.params import DEFAULT_HORIZON_STEPS
+from usnet_opt.swarm import POSITIONS_SUFFIXES
+
+__all__ = ["register", "run"]
+
+#: UAVs a destruction must leave for a restoration to mean anything.
+_MIN_REMAINING = 2
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
+    """Add the ``simulate`` parser."""
+    parser = add_command(
+        subparsers,
         "simulate",
         help="simulate the self-healing after a one-off UED (J_s) or a general UED scenario (J_c)",
         description=(
             "One-off UED: --destroy K (random, seeded; with --breaking only draws that disconnect the swarm) or "
-            "--destroy-indices FILE. General UED: --scenario NAME (general-01..general-10) or --scenario-file FILE."
+            "--destroy-indices FILE; --out-remaining FILE writes the surviving UAVs' positions for "
+            "'usnet-opt plan'. General UED: --scenario NAME (general-01..general-10) or --scenario-file FILE.\n\n"
+            "A progress bar on stderr shows the steps of runs longer than 2 s (--no-progress hides it; "
+            "--json output on stdout stays one JSON object)."
         ),
+        examples=[
+            "usnet-opt simulate --positions swarm.csv --destroy 100 --breaking --method crmgc --seed 1 \\",
+            "    --out-remaining remaining.csv",
+            "usnet-opt simulate --positions swarm.csv --scenario general-01 --method crmgcm --information monitoring",
+        ],
     )
     parser.add_argument("--positions", required=True, help="initial swarm (CSV x,y,z or .npy)")
     ued = parser.add_mutually_exclusive_group(required=True)
@@ -32,79 +61,175 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--breaking", action="store_true", help="with --destroy: only destructions that break connectivity")
     add_method_arguments(parser)
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    parser.add_argument("--horizon", type=int, default=None, help="time steps T (default 450 or the scenario's)")
+    parser.add_argument("--horizon", type=int, default=None, help=f"time steps T (default: {DEFAULT_HORIZON_STEPS}, or the scenario's)")
     parser.add_argument(
         "--information", choices=("global", "monitoring"), default="global",
         help="what the UAVs know: true positions, or the monitoring mechanism's databases (default: %(default)s)",
     )
+    parser.add_argument(
+        "--out-remaining", metavar="FILE", default=None,
+        help="with --destroy or --destroy-indices: write the surviving UAVs' positions here (.csv or .npy)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_link_model_argument(parser)
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, outputs=(OutputPath("--out-remaining", suffixes=POSITIONS_SUFFIXES),))
 
 
-def _read_indices(path: str) -> list[int]:
-    file = Path(path)
+def _read_indices(path: str, n: int) -> list[int]:
+    """The indices of ``--destroy-indices``: integers in [0, n - 1], each at most once."""
+    shown = f"The indices file {path!r} (--destroy-indices)"
     try:
-        text = file.read_text()
-    except OSError as exc:
-        raise DataFileError(f"The indices file {path!r} could not be read: {exc}") from exc
+        text = Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataFileError(f"{shown} could not be read: {exc}") from exc
     try:
         if text.lstrip().startswith("["):
             values = json.loads(text)
+            if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+                raise ValueError(f"not all entries are integers: {values!r}")
         else:
             values = [int(token) for token in text.replace(",", " ").split()]
-        return [int(v) for v in values]
     except (ValueError, TypeError) as exc:
-        raise DataFileError(f"The indices file {path!r} must hold integers: {exc}") from exc
+        raise DataFileError(f"{shown} must hold integers (a JSON list or one per line): {exc}") from exc
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise DataFileError(f"{shown} must list each UAV once. Got {repeated} more than once instead.")
+    outside = [v for v in values if not 0 <= v < n]
+    if outside:
+        raise DataFileError(
+            f"{shown} must hold indices in [0, {n - 1}] (the swarm of --positions has {n} UAVs). "
+            f"Got {outside} instead."
+        )
+    if n - len(values) < 1:
+        raise DataFileError(f"{shown} must leave at least 1 of the {n} UAVs. Got all {n} instead.")
+    return values
 
 
-def run(args: argparse.Namespace) -> int:
-    from usnet_opt.links import link_model_from_name
-    from usnet_opt.sim.simulator import simulate
-    from usnet_opt.sim.ued import destroy_breaking, destroy_random, load_scenario_file, scenario_by_name
-    from usnet_opt.swarm import load_positions
+def _one_off(args: argparse.Namespace, positions: np.ndarray, link_model) -> np.ndarray:
+    """The UAVs destroyed at t = 0 by ``--destroy`` (``--breaking``) or ``--destroy-indices``."""
+    from usnet_opt.sim.ued import destroy_breaking, destroy_random
 
-    positions = load_positions(args.positions)
-    link_model = link_model_from_name(args.link_model)
-    method = method_from_args(args)
-    destroyed = scenario = None
-    if args.destroy is not None:
-        if args.breaking:
-            destroyed = destroy_breaking(positions, args.destroy, link_model=link_model, seed=args.seed)
-        else:
-            destroyed = destroy_random(positions.shape[0], args.destroy, seed=args.seed)
-    elif args.destroy_indices:
-        destroyed = np.asarray(_read_indices(args.destroy_indices), dtype=int)
-    elif args.scenario:
-        scenario = scenario_by_name(args.scenario)
+    n = positions.shape[0]
+    if args.destroy_indices:
+        return np.asarray(_read_indices(args.destroy_indices, n), dtype=int)
+    if not args.breaking:
+        k = check_int_option(args.destroy, "--destroy", "simulate", minimum=0, maximum=n - 1,
+                             why=f" (the swarm of --positions has {n} UAVs; at least 1 must remain)")
+        return destroy_random(n, k, seed=args.seed)
+    k = check_int_option(args.destroy, "--destroy", "simulate", minimum=0, maximum=n - _MIN_REMAINING,
+                         why=f" (with --breaking at least {_MIN_REMAINING} of the {n} UAVs of --positions must remain)")
+    try:
+        return destroy_breaking(positions, k, link_model=link_model, seed=args.seed)
+    except DestructionNotFoundError as exc:
+        raise DestructionNotFoundError(
+            f"No destruction of {k} of the {n} UAVs that disconnects the swarm was found in the seeded draws of "
+            f"--destroy {k} --breaking --seed {args.seed}; try another --destroy or --seed, or drop --breaking."
+        ) from exc
+
+
+def _scenario(args: argparse.Namespace, n: int):
+    """The general UED of ``--scenario`` / ``--scenario-file``, refused if the swarm is too small."""
+    from usnet_opt.sim.ued import load_scenario_file, scenario_by_name
+
+    if args.scenario:
+        option, given = "--scenario", args.scenario
+        try:
+            scenario = scenario_by_name(args.scenario)
+        except InvalidParameterError as exc:
+            raise reworded(exc, "simulate", {"scenario": ("--scenario", args.scenario)}) from exc
     else:
+        option, given = "--scenario-file", args.scenario_file
         scenarios = load_scenario_file(args.scenario_file)
+        if not scenarios:
+            raise DataFileError(f"The scenario file {args.scenario_file!r} (--scenario-file) holds no scenario.")
         if args.scenario_name:
             matches = [s for s in scenarios if s.name == args.scenario_name]
             if not matches:
                 raise InvalidParameterError(
-                    f"The 'scenario-name' option must be one of {[s.name for s in scenarios]}. Got {args.scenario_name!r} instead."
+                    option_message("--scenario-name", "simulate", f"one of {[s.name for s in scenarios]}", args.scenario_name)
                 )
             scenario = matches[0]
         else:
             scenario = scenarios[0]
-    result = simulate(
-        positions,
-        method,
-        destroyed=destroyed,
-        scenario=scenario,
-        horizon=args.horizon,
-        link_model=link_model,
-        seed=args.seed,
-        information=args.information,
-    )
+    indexed = sorted({i for event in scenario.events if event.indices is not None for i in event.indices})
+    if indexed and (indexed[0] < 0 or indexed[-1] >= n):
+        outside = indexed[-1] if indexed[-1] >= n else indexed[0]
+        raise InvalidParameterError(option_message(
+            option, "simulate", f"a scenario whose indices lie in [0, {n - 1}]", given,
+            because=f"{scenario.name} destroys UAV {outside}, and the swarm of --positions has {n} UAVs",
+        ))
+    destroyed = scenario.total_destroyed + len(indexed)
+    if n - destroyed < _MIN_REMAINING:
+        raise InvalidParameterError(option_message(
+            option, "simulate", f"a scenario that leaves at least {_MIN_REMAINING} UAVs to reconnect", given,
+            because=f"{scenario.name} destroys {destroyed} UAVs in {len(scenario.events)} events, and the swarm of "
+            f"--positions has {n}; use a swarm of at least {destroyed + _MIN_REMAINING} UAVs",
+        ))
+    return scenario
+
+
+def _check_flags(args: argparse.Namespace) -> None:
+    one_off = args.destroy is not None or bool(args.destroy_indices)
+    if args.breaking and args.destroy is None:
+        raise InvalidParameterError("The '--breaking' option of usnet-opt simulate needs --destroy K (it chooses the K UAVs).")
+    if args.scenario_name and not args.scenario_file:
+        raise InvalidParameterError("The '--scenario-name' option of usnet-opt simulate needs --scenario-file FILE.")
+    if args.out_remaining and not one_off:
+        raise InvalidParameterError(
+            "The '--out-remaining' option of usnet-opt simulate needs a one-off UED (--destroy K or "
+            "--destroy-indices FILE): a general UED has no single set of remaining UAVs."
+        )
+    if args.horizon is not None:
+        check_int_option(args.horizon, "--horizon", "simulate", minimum=1)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the simulation; returns the exit status (0 whether or not the swarm healed)."""
+    from usnet_opt.links import link_model_from_name
+    from usnet_opt.sim.simulator import simulate
+    from usnet_opt.swarm import load_positions, save_positions
+
+    _check_flags(args)
+    positions = load_positions(args.positions)
+    n = positions.shape[0]
+    link_model = link_model_from_name(args.link_model)
+    method = method_from_args(args)
+    destroyed = scenario = None
+    if args.destroy is not None or args.destroy_indices:
+        destroyed = _one_off(args, positions, link_model)
+        if args.out_remaining:
+            keep = np.ones(n, dtype=bool)
+            keep[destroyed] = False
+            save_positions(args.out_remaining, positions[keep])
+    else:
+        scenario = _scenario(args, n)
+    horizon = args.horizon or (scenario.horizon if scenario is not None else DEFAULT_HORIZON_STEPS)
+    bar = step_progress(horizon, description=f"simulate {args.method}", unit="step", enabled=not args.no_progress)
+    try:
+        result = simulate(
+            positions,
+            method,
+            destroyed=destroyed,
+            scenario=scenario,
+            horizon=horizon,
+            link_model=link_model,
+            seed=args.seed,
+            information=args.information,
+            progress=bar.update if bar is not None else None,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
     payload = result.to_dict()
     payload["scenario"] = scenario.name if scenario is not None else None
     payload["link_model"] = link_model.describe()
+    if args.out_remaining:
+        payload["out_remaining"] = str(args.out_remaining)
     if scenario is None:
         lines = [
             f"method:              {result.method}",
-            f"destroyed:           {len(result.events[0][1]) if result.events else 0} of {positions.shape[0]}",
+            f"destroyed:           {len(result.events[0][1]) if result.events else 0} of {n}",
             f"healed:              {'yes' if result.healed else 'NO'}",
             f"J_s (steps):         {result.steps_to_connect if result.healed else 'not healed'}",
             f"J_s (max displ.):    {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'}",
@@ -112,6 +237,8 @@ def run(args: argparse.Namespace) -> int:
             f"clusters at end:     {int(result.clusters_per_step[-1])}",
             f"wall time:           {result.wall_time_s:.3f} s",
         ]
+        if args.out_remaining:
+            lines.append(f"remaining UAVs ({n - len(destroyed)}) written to {args.out_remaining}")
     else:
         lines = [
             f"method:                  {result.method} ({result.information} information)",

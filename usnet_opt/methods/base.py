@@ -8,25 +8,38 @@ Two kinds share it, so the simulator and campaigns treat them alike:
   each UAV knows (HERO, SIDR, CSDS, CR-MGCM, CR-MGCM_glob).
 
 A planner becomes a controller by flying each UAV straight to its target at speed v_0
-(:class:`PlannerController`). Every plan is re-checked for connectivity by the core graph code
+(:class:`PlannerController`); a controller becomes a planner by being flown until the swarm
+connects (:func:`usnet_opt.sim.planning.plan_with`, which answers "plan with this method" for
+either kind). Every plan is re-checked for connectivity by the core graph code
 (:func:`checked_plan`): a plan that fails the check is never reported as healed.
+
+A :class:`Plan` keeps three things apart: the core's own facts (targets, re-checked connectivity,
+J_s, the planner's wall time), the method's facts (``info``) and, for the optimisation
+formulations, the solver's typed account (:class:`SolverOutcome`), so that no layer can overwrite
+another's numbers.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, Mapping, NamedTuple
 
 import numpy as np
 
 from usnet_opt._validation import as_positions
 from usnet_opt.graph import is_connected
+from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 __all__ = [
     "Plan",
+    "Proposal",
+    "SolverOutcome",
+    "MethodStyle",
+    "PLAN_FIELDS",
     "Observation",
     "RestorationMethod",
     "Planner",
@@ -39,9 +52,96 @@ __all__ = [
 InformationModel = Literal["global", "monitoring"]
 
 
+def _float_or_nan(value: Any, default: float) -> float:
+    return default if value is None else float(value)
+
+
+@dataclass(frozen=True)
+class SolverOutcome:
+    """A solver's own account of a plan of problem P1 (the optimisation formulations only).
+
+    The core cannot import ``solvers`` (see the architecture note), so the solvers hand their
+    result to a plan in this typed form (``solvers.result.SolverResult.outcome``).
+
+    Attributes
+    ----------
+    status : str
+        One of ``optimal``, ``feasible``, ``time_limit``, ``infeasible``, ``error``.
+    objective_m : float
+        J_s of the solver's plan in metres (recomputed from the plan, ``nan`` without one).
+    lower_bound_m : float
+        The best lower bound on the optimal J_s that the solver proved (metres).
+    lower_bound_name : str or None
+        Which argument proved ``lower_bound_m`` (e.g. ``"scip-dual-bound"``).
+    gap : float
+        Relative gap between ``objective_m`` and ``lower_bound_m`` (``inf`` when unknown).
+    solver : str
+        The backend (``"CLARABEL"``, ``"SCIP"``, ``"IPOPT"``, ...).
+    formulation : str
+        ``"tree-socp"``, ``"misocp"``, ``"nlp"`` or ``"minlp"``.
+    wall_time_s : float
+        The solver's own time (the plan's ``wall_time_s`` is the planner's, which includes it).
+    local_optimum : bool
+        True when the plan is only a local optimum (IPOPT).
+    details : mapping
+        Formulation-specific, JSON-ready facts (rounds, SCIP's status, tree kind, ...).
+    """
+
+    status: str
+    objective_m: float
+    lower_bound_m: float
+    gap: float
+    solver: str
+    formulation: str
+    wall_time_s: float
+    lower_bound_name: str | None = None
+    local_optimum: bool = False
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (non-finite numbers become ``None``)."""
+        return {
+            "status": self.status,
+            "objective_m": to_json_ready(self.objective_m),
+            "lower_bound_m": to_json_ready(self.lower_bound_m),
+            "lower_bound_name": self.lower_bound_name,
+            "gap": to_json_ready(self.gap),
+            "solver": self.solver,
+            "formulation": self.formulation,
+            "wall_time_s": float(self.wall_time_s),
+            "local_optimum": bool(self.local_optimum),
+            "details": to_json_ready(dict(self.details)),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "SolverOutcome":
+        """Inverse of :meth:`to_dict` (``None`` numbers read back as ``nan``/``inf``)."""
+        return cls(
+            status=str(data["status"]),
+            objective_m=_float_or_nan(data.get("objective_m"), math.nan),
+            lower_bound_m=_float_or_nan(data.get("lower_bound_m"), math.nan),
+            lower_bound_name=data.get("lower_bound_name"),
+            gap=_float_or_nan(data.get("gap"), math.inf),
+            solver=str(data["solver"]),
+            formulation=str(data["formulation"]),
+            wall_time_s=float(data["wall_time_s"]),
+            local_optimum=bool(data.get("local_optimum", False)),
+            details=dict(data.get("details") or {}),
+        )
+
+    @property
+    def certifies(self) -> bool:
+        """Whether ``lower_bound_m`` is a proof (the solve ended without an error)."""
+        return self.status in ("optimal", "feasible", "time_limit") and math.isfinite(self.lower_bound_m)
+
+
+#: The keys :meth:`Plan.to_dict` writes itself; a method's ``info`` may not use them.
+PLAN_FIELDS = frozenset({"method", "max_displacement_m", "connected", "wall_time_s", "solver", "info", "targets"})
+
+
 @dataclass
 class Plan:
-    """A planner's answer to a one-off destruction.
+    """A planner's answer to a one-off destruction (problem P1).
 
     Attributes
     ----------
@@ -53,10 +153,23 @@ class Plan:
     max_displacement : float
         J_s of problem P1 in metres: max_i ||target_i - p_i||.
     wall_time_s : float
+        The planner's wall time, solver included.
     method : str
     info : dict
-        Method-specific facts (k*, whether a fallback was used, solver status, bounds, ...),
-        JSON-ready.
+        Method-specific facts (k*, whether a fallback was used, ...), JSON-ready.
+    solver : SolverOutcome or None
+        The solver's typed account, for the optimisation formulations.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from usnet_opt.links import DEFAULT_LINK_MODEL
+    >>> plan = checked_plan(np.zeros((2, 3)), np.array([[0, 0, 0], [50, 0, 0.0]]), method="demo",
+    ...                     link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0)
+    >>> plan.connected, plan.max_displacement
+    (True, 50.0)
+    >>> Plan.from_dict(plan.to_dict(include_targets=True)).max_displacement
+    50.0
     """
 
     targets: np.ndarray
@@ -65,19 +178,47 @@ class Plan:
     wall_time_s: float
     method: str
     info: dict[str, Any] = field(default_factory=dict)
+    solver: SolverOutcome | None = None
 
     def to_dict(self, *, include_targets: bool = False) -> dict[str, Any]:
-        """JSON-ready summary (targets as a list of [x, y, z] when asked)."""
+        """JSON-ready summary: the core's facts, the method's ``info`` (never overwriting the
+        core's) and ``solver`` (the solver's account, or ``None``); targets when asked."""
         out: dict[str, Any] = {
             "method": self.method,
             "max_displacement_m": float(self.max_displacement),
             "connected": bool(self.connected),
             "wall_time_s": float(self.wall_time_s),
-            **self.info,
+            "info": to_json_ready(dict(self.info)),
+            "solver": self.solver.to_dict() if self.solver is not None else None,
         }
         if include_targets:
             out["targets"] = np.asarray(self.targets).tolist()
         return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Plan":
+        """Inverse of ``to_dict(include_targets=True)``."""
+        if "targets" not in data:
+            raise ValueError("Plan.from_dict needs the targets: write the plan with to_dict(include_targets=True).")
+        solver = data.get("solver")
+        return cls(
+            targets=np.asarray(data["targets"], dtype=float).reshape(-1, 3),
+            connected=bool(data["connected"]),
+            max_displacement=float(data["max_displacement_m"]),
+            wall_time_s=float(data["wall_time_s"]),
+            method=str(data["method"]),
+            info=dict(data.get("info") or {}),
+            solver=SolverOutcome.from_dict(solver) if solver is not None else None,
+        )
+
+
+class Proposal(NamedTuple):
+    """What a planner's ``_targets`` returns: target positions, the method's facts and, for a
+    solver, its typed account. A plain ``(targets, info)`` pair is accepted too."""
+
+    targets: np.ndarray
+    info: dict[str, Any] = {}
+    solver: SolverOutcome | None = None
 
 
 def checked_plan(
@@ -88,14 +229,39 @@ def checked_plan(
     link_model: LinkModel,
     wall_time_s: float,
     info: dict[str, Any] | None = None,
+    solver: SolverOutcome | None = None,
 ) -> Plan:
-    """Build a :class:`Plan`, re-checking connectivity of ``targets`` with the core graph code."""
+    """Build a :class:`Plan`, re-checking connectivity of ``targets`` with the core graph code.
+
+    Parameters
+    ----------
+    positions, targets : array (n, 3)
+        The remaining UAVs and their planned positions.
+    method : str
+    link_model : LinkModel
+        The model under which connectivity is re-checked.
+    wall_time_s : float
+    info : dict, optional
+        The method's facts (:attr:`Plan.info`); keys of :data:`PLAN_FIELDS` are refused.
+    solver : SolverOutcome, optional
+
+    Raises
+    ------
+    ValueError
+        When the targets' shape differs from the positions' or ``info`` uses a reserved key.
+    """
     positions = as_positions(positions, method)
     targets = as_positions(targets, method, name="targets")
     if targets.shape != positions.shape:
         raise ValueError(
             f"The 'targets' of {method} must have the shape of the positions {positions.shape}. "
             f"Got {targets.shape} instead."
+        )
+    details = dict(info or {})
+    clash = sorted(PLAN_FIELDS & set(details))
+    if clash:
+        raise ValueError(
+            f"The info of a {method} plan may not use the plan's own keys {clash}: the core computes them."
         )
     displacement = float(np.linalg.norm(targets - positions, axis=1).max()) if len(positions) else 0.0
     return Plan(
@@ -104,7 +270,8 @@ def checked_plan(
         max_displacement=displacement,
         wall_time_s=wall_time_s,
         method=method,
-        info=dict(info or {}),
+        info=details,
+        solver=solver,
     )
 
 
@@ -157,13 +324,34 @@ def unit_directions(vectors: np.ndarray, *, minimum_length: float = 1e-12) -> np
     return np.where(lengths > minimum_length, vectors / safe, 0.0)
 
 
+@dataclass(frozen=True)
+class MethodStyle:
+    """How the reports show a method: its display name, its colour and its place in legends."""
+
+    label: str
+    colour: str
+    order: int
+
+
 class RestorationMethod(ABC):
-    """Common base: a name, a kind and the information the method's UAVs use."""
+    """Common base: a name, a kind, the information the method's UAVs use and how reports show
+    it (``label``, ``colour``, ``display_order``; see :meth:`style`)."""
 
     name: ClassVar[str] = "method"
     kind: ClassVar[Literal["planner", "controller"]] = "planner"
     #: One sentence on what a UAV knows when it decides (documented per method).
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
+    #: The display name in reports (the paper's spelling); the registered name when empty.
+    label: ClassVar[str] = ""
+    #: A matplotlib colour for the method's curves.
+    colour: ClassVar[str] = "#444444"
+    #: Place in legends and tables (smaller first); methods of other packages default last.
+    display_order: ClassVar[int] = 1000
+
+    @classmethod
+    def style(cls) -> MethodStyle:
+        """The method's :class:`MethodStyle` (label, colour, order) for reports."""
+        return MethodStyle(label=cls.label or cls.name, colour=cls.colour, order=cls.display_order)
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready description for provenance (name, kind, options)."""
@@ -185,21 +373,22 @@ class Planner(RestorationMethod):
         """Plan targets for ``positions`` (n, 3); the result is re-checked for connectivity."""
         positions = as_positions(positions, f"{self.name}.plan")
         start = time.perf_counter()
-        targets, info = self._targets(positions, link_model=link_model, seed=seed)
+        proposal = Proposal(*self._targets(positions, link_model=link_model, seed=seed))
         return checked_plan(
             positions,
-            targets,
+            proposal.targets,
             method=self.name,
             link_model=link_model,
             wall_time_s=time.perf_counter() - start,
-            info=info,
+            info=proposal.info,
+            solver=proposal.solver,
         )
 
     @abstractmethod
     def _targets(
         self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Return (targets, info) for validated positions."""
+    ) -> Proposal | tuple[np.ndarray, dict[str, Any]]:
+        """Return a :class:`Proposal` (or a ``(targets, info)`` pair) for validated positions."""
 
 
 class Controller(RestorationMethod):

@@ -4,14 +4,15 @@ footnote) and all stop as soon as the swarm is connected.
 Information used: with global information, the true positions of the remaining UAVs; with the
 monitoring mechanism, UAV i's own database (its individual positions of the UAVs in its IISR).
 The zero-length direction at the centroid is guarded (the published code returns NaN there).
+CEN is a controller; as a planner (where the UAVs are once connected) it is flown by
+:func:`usnet_opt.sim.planning.plan_with`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
-from usnet_opt.methods.base import Controller, Observation, Plan, unit_directions
+from usnet_opt.methods.base import Controller, Observation, unit_directions
 
 __all__ = ["CEN", "believed_centroids"]
 
@@ -37,6 +38,9 @@ class CEN(Controller):
     """Fly to the (believed) centroid at v_0; stop on connection (oracle on true positions)."""
 
     name = "cen"
+    label = "CEN"
+    colour = "#7f7f7f"
+    display_order = 80
     information_used = (
         "global: true positions of the remaining UAVs; monitoring: the UAV's own database "
         "(individual positions over its IISR)"
@@ -54,8 +58,3 @@ class CEN(Controller):
         velocity[observation.alive] = step[observation.alive]
         return velocity
 
-    def plan(self, positions: np.ndarray, *, link_model: LinkModel = DEFAULT_LINK_MODEL, seed: int | None = 0) -> Plan:
-        """CEN as a planner: where the UAVs are when CEN has connected them (or at the horizon)."""
-        from usnet_opt.sim.simulator import controller_plan
-
-        return controller_plan(self, positions, link_model=link_model, seed=seed)

@@ -103,6 +103,9 @@ class CRMGC(Planner):
     """
 
     name: ClassVar[str] = "crmgc"
+    label = "CR-MGC"
+    colour = "#d62728"
+    display_order = 10
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
     propagation: ClassVar[str] = "gco"
 

@@ -119,6 +119,9 @@ class CRMGCM(Controller):
     """
 
     name = "crmgcm"
+    label = "CR-MGCM"
+    colour = "#d62728"
+    display_order = 30
     information_used = (
         "its own database: the UAVs in its IISR at its individual positions of them (the true "
         "positions of the remaining UAVs when run with global information)"
@@ -398,5 +401,8 @@ class CRMGCMGlobal(CRMGCM):
     """
 
     name = "crmgcm-glob"
+    label = "CR-MGCM_glob"
+    colour = "#9467bd"
+    display_order = 20
     information_used = "the true positions of the remaining UAVs (global information D_G,t) at every step"
     uses_global_information = True

@@ -66,6 +66,9 @@ class CSDS(Controller):
     """
 
     name = "csds"
+    label = "CSDS"
+    colour = "#8c564b"
+    display_order = 70
     information_used = (
         "global positions for the critical-UAV test and the backup choice; the CEN term from "
         "global positions or the UAV's own database (published: only the CEN term acts)"

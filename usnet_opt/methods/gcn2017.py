@@ -46,6 +46,9 @@ class GCN2017(CRMGC):
     """
 
     name: ClassVar[str] = "gcn2017"
+    label = "GCN-2017"
+    colour = "#1f77b4"
+    display_order = 40
     propagation: ClassVar[str] = "kipf-welling"
 
     def __init__(self, *, preset: str = "fair", persistent: bool = False, fallback: str | None = None, **options: Any):

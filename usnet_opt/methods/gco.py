@@ -32,6 +32,9 @@ class GCOPlanner(Planner):
     """
 
     name = "gco"
+    label = "GCO"
+    colour = "#17becf"
+    display_order = 90
 
     def __init__(
         self,

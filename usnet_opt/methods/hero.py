@@ -80,6 +80,9 @@ class HERO(Controller):
     """
 
     name = "hero"
+    label = "HERO"
+    colour = "#2ca02c"
+    display_order = 50
     information_used = (
         "published: the initial layout (neighbour graph, positions) and which initial neighbours "
         "the UAV believes destroyed (true I_t, or its IISR under monitoring); fixed: its current "

@@ -50,6 +50,9 @@ class SIDR(Controller):
     """
 
     name = "sidr"
+    label = "SIDR"
+    colour = "#ff7f0e"
+    display_order = 60
     information_used = (
         "positions of the UAVs of its own cluster (shared by broadcasting, exact also under "
         "monitoring) and a fixed rally point"

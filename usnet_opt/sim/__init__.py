@@ -1,6 +1,7 @@
 """UED models, the monitoring mechanism, the time-stepped simulator and its metrics."""
 
-from usnet_opt.sim.simulator import SimulationResult, controller_plan, simulate
+from usnet_opt.sim.planning import ControllerPlanner, as_planner, plan_with
+from usnet_opt.sim.simulator import SimulationResult, simulate
 from usnet_opt.sim.ued import (
     DestructionEvent,
     Scenario,
@@ -15,7 +16,9 @@ from usnet_opt.sim.ued import (
 __all__ = [
     "SimulationResult",
     "simulate",
-    "controller_plan",
+    "ControllerPlanner",
+    "as_planner",
+    "plan_with",
     "DestructionEvent",
     "Scenario",
     "destroy_breaking",

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Literal, Sequence
+from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 
@@ -20,11 +20,11 @@ from usnet_opt._validation import as_positions, check_int
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import number_of_clusters
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
-from usnet_opt.methods.base import Controller, Observation, Plan, Planner, PlannerController, checked_plan
+from usnet_opt.methods.base import Controller, Observation, Planner, PlannerController
 from usnet_opt.params import MotionParameters
 from usnet_opt.sim.ued import DestructionEvent, Scenario
 
-__all__ = ["SimulationResult", "simulate", "controller_plan", "as_controller"]
+__all__ = ["SimulationResult", "simulate", "as_controller"]
 
 
 @dataclass
@@ -193,6 +193,7 @@ def simulate(
     monitoring_options: dict[str, Any] | None = None,
     record_trajectory: bool = False,
     method_options: dict[str, Any] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> SimulationResult:
     """Run one self-healing process.
 
@@ -207,7 +208,8 @@ def simulate(
     scenario : Scenario, optional
         A general UED (events at their steps); its horizon is used unless ``horizon`` is given.
     horizon : int, optional
-        T (default 450, or the scenario's).
+        T (default ``motion.horizon_steps``, i.e. :data:`usnet_opt.params.DEFAULT_HORIZON_STEPS`;
+        or the scenario's).
     motion : MotionParameters
         v_0 and the arrival tolerance.
     link_model : LinkModel
@@ -219,6 +221,9 @@ def simulate(
         Keyword options of :class:`usnet_opt.sim.monitoring.MonitoringState`.
     record_trajectory : bool
     method_options : dict, optional
+    progress : callable, optional
+        Called with 1 after each simulated step (e.g. a tqdm bar's ``update``); the run has
+        ``horizon`` steps.
 
     Returns
     -------
@@ -345,6 +350,8 @@ def simulate(
         if steps_to_connect is None and current_clusters == 1 and one_off:
             steps_to_connect = step
             max_displacement = float(np.linalg.norm(positions[alive] - origin[alive], axis=1).max())
+        if progress is not None:
+            progress(1)
 
     connected_ratio = float(np.count_nonzero(clusters[1:] == 1)) / horizon
     method_info = {}
@@ -372,27 +379,3 @@ def simulate(
         decision_time_s=np.asarray(decision_times),
     )
 
-
-def controller_plan(
-    controller: Controller,
-    positions: np.ndarray,
-    *,
-    link_model: LinkModel = DEFAULT_LINK_MODEL,
-    seed: int | None = 0,
-    motion: MotionParameters = MotionParameters(),
-) -> Plan:
-    """Turn a controller into a planner: fly the given (remaining) UAVs until they connect or the
-    horizon ends, and return where they are then as the plan (re-checked for connectivity)."""
-    positions = as_positions(positions, f"{controller.name}.plan")
-    start = time.perf_counter()
-    result = simulate(positions, controller, motion=motion, link_model=link_model, seed=seed, record_trajectory=True)
-    step = result.steps_to_connect if result.steps_to_connect is not None else result.horizon
-    targets = result.trajectory[step]
-    return checked_plan(
-        positions,
-        targets,
-        method=controller.name,
-        link_model=link_model,
-        wall_time_s=time.perf_counter() - start,
-        info={"steps_to_connect": result.steps_to_connect, "healed": result.healed},
-    )

@@ -26,6 +26,7 @@ from usnet_opt.errors import (
 )
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+from usnet_opt.params import DEFAULT_HORIZON_STEPS
 
 __all__ = [
     "destroy_random",
@@ -141,7 +142,7 @@ class Scenario:
 
     name: str
     events: tuple[DestructionEvent, ...]
-    horizon: int = 450
+    horizon: int = DEFAULT_HORIZON_STEPS
     description: str = ""
 
     def events_at(self, step: int) -> list[DestructionEvent]:
@@ -161,7 +162,7 @@ class Scenario:
 
 def _parse_scenarios(data: object, source: str) -> list[Scenario]:
     try:
-        horizon = int(data.get("horizon_steps", 450))  # type: ignore[union-attr]
+        horizon = int(data.get("horizon_steps", DEFAULT_HORIZON_STEPS))  # type: ignore[union-attr]
         scenarios = []
         for entry in data["scenarios"]:  # type: ignore[index]
             events = []

@@ -1,23 +1,50 @@
-"""Declarative specs of the paper's experiments and their trial functions."""
+"""The paper's experiments (Sec. V), the optimality-gap study and the claims ledger, as campaigns.
 
-from validation.experiments.specs import (
-    COMPARED_METHODS,
-    METHOD_VARIANTS,
-    PROFILES,
-    ExperimentSpec,
-    MethodVariant,
+One experiment, one module: each holds its trial builder ``build_trials(profile)``, its trial
+function and the frozen ``Record`` its trials store (:mod:`validation.experiments.base`).
+
+* :mod:`~validation.experiments.virtual_clusters` -- Fig. 6;
+* :mod:`~validation.experiments.gco_sweep` -- Figs. 7 and 8;
+* :mod:`~validation.experiments.meta_learning` -- Fig. 9;
+* :mod:`~validation.experiments.online_curves` -- Fig. 10;
+* :mod:`~validation.experiments.one_off` -- Figs. 11 and 17;
+* :mod:`~validation.experiments.single_destruction` -- Fig. 12;
+* :mod:`~validation.experiments.general_ued` -- Figs. 13-16;
+* :mod:`~validation.experiments.gap_study` -- the optimality gaps (ours);
+* :mod:`~validation.experiments.claims` -- the claims ledger.
+
+Shared by them: :mod:`~validation.experiments.profiles` (the quick and paper sizes, the initial
+swarm and the one-off destruction) and :mod:`~validation.experiments.variants` (the methods
+compared and the settings of CR-MGC and CR-MGCM). :mod:`~validation.experiments.catalogue` lists
+every experiment and builds a profile's campaign.
+"""
+
+from validation.experiments.base import ExperimentRecord, ExperimentSpec, RecordSchemaError
+from validation.experiments.catalogue import (
+    EXPERIMENTS,
     campaign_trials,
-    experiment_specs,
+    check_experiment_names,
+    experiment_names,
+    experiment_spec,
+    record_type,
     trial_registry,
 )
+from validation.experiments.profiles import PROFILES
+from validation.experiments.variants import COMPARED_METHODS, METHOD_VARIANTS, MethodVariant
 
 __all__ = [
     "COMPARED_METHODS",
+    "EXPERIMENTS",
     "METHOD_VARIANTS",
     "PROFILES",
+    "ExperimentRecord",
     "ExperimentSpec",
     "MethodVariant",
+    "RecordSchemaError",
     "campaign_trials",
-    "experiment_specs",
+    "check_experiment_names",
+    "experiment_names",
+    "experiment_spec",
+    "record_type",
     "trial_registry",
 ]

@@ -357,3 +357,21 @@ def test_ctrl_c_cancels_pending_trials_and_stops_workers(tmp_path):
         kill_group(process.pid)
     assert integrity(path) == "ok"
     assert [r["parameters"]["x"] for r in sorted(stored(path, status=None), key=lambda r: r["seed"])] == [0, 1]
+
+
+def test_a_tagged_run_plans_its_trials_and_reuses_another_tags(tmp_path):
+    path = tmp_path / "r.sqlite"
+    trials = [Trial("square", {"x": x}, seed=0) for x in range(3)]
+    first = run_campaign(trials, SQUARE, path, workers=1, progress=False, tag="quick")
+    assert (first.tag, first.n_ok) == ("quick", 3) and first.to_dict()["tag"] == "quick"
+    # the other profile plans two of them and one more: only the new one runs
+    second = run_campaign([*trials[1:], Trial("square", {"x": 7}, seed=0)], SQUARE, path, workers=1, progress=False, tag="paper")
+    assert (second.n_skipped, second.n_ok, second.run_id) == (2, 1, first.run_id + 1)
+    with ResultStore(path) as store:
+        assert len(store) == 4
+        assert {r["parameters"]["x"]: r["tags"] for r in store.records(tag="paper")} == {
+            1: ["paper", "quick"], 2: ["paper", "quick"], 7: ["paper"]}
+        runs = store.runs()
+        assert [(run["tag"], run["planned"], run["n_ok"], run["n_skipped"]) for run in runs] == [
+            ("quick", {"square": 3}, 3, 0), ("paper", {"square": 3}, 1, 2)]
+        assert all(run["finished_at"] for run in runs)

@@ -6,11 +6,15 @@ import json
 import math
 import socket
 import sqlite3
+import subprocess
+from datetime import datetime
 from importlib import metadata
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
+import usnet_opt
 from usnet_opt.campaign.executors import execute_trial
 from usnet_opt.campaign.store import SCHEMA_VERSION, ResultStore
 from usnet_opt.campaign.trial import Trial
@@ -53,7 +57,18 @@ def test_unknown_schema_version_is_refused(tmp_path):
     connection.execute("UPDATE schema_version SET version = 99")
     connection.commit()
     connection.close()
-    with pytest.raises(DataFileError, match="schema version 99.*reads schema version 1"):
+    with pytest.raises(DataFileError, match=f"schema version 99.*reads schema version {SCHEMA_VERSION}"):
+        ResultStore(path)
+
+
+def test_schema_1_store_is_refused_with_the_reason(tmp_path):
+    path = tmp_path / "old.sqlite"
+    connection = sqlite3.connect(path)
+    connection.execute("CREATE TABLE schema_version (version INTEGER NOT NULL)")
+    connection.execute("INSERT INTO schema_version VALUES (1)")
+    connection.commit()
+    connection.close()
+    with pytest.raises(DataFileError, match="schema version 1, where the profile was part of every trial's key.*Start a new store"):
         ResultStore(path)
 
 
@@ -122,17 +137,29 @@ def test_write_validates_outcome(store):
     assert len(store) == 0
 
 
+def _head_commit() -> str | None:
+    """The checkout's commit as git itself gives it (None outside a git checkout)."""
+    try:
+        completed = subprocess.run(["git", "-C", str(Path(usnet_opt.__file__).parent), "rev-parse", "HEAD"],
+                                   capture_output=True, text=True, timeout=10)
+    except OSError:
+        return None
+    return completed.stdout.strip() if completed.returncode == 0 else None
+
+
 def test_provenance_of_an_executed_trial(store):
     trial = Trial("e", {"x": 4, "preset": "paper"}, seed=3)
-    store.write(trial, execute_trial(SQUARE, {"key": trial.key, "parameters": trial.parameters, "seed": 3}),
-                function=SQUARE)
+    outcome = execute_trial(SQUARE, {"key": trial.key, "parameters": trial.parameters, "seed": 3})
+    store.write(trial, outcome, function=SQUARE)
     record = store.get(trial.key)
     assert record["metrics"]["square"] == 16 and record["metrics"]["seed"] == 3
     assert record["preset"] == "paper"
     assert record["package_version"] == metadata.version("usnet-opt")
-    assert record["git_commit"] is None or (len(record["git_commit"]) == 40 and int(record["git_commit"], 16) >= 0)
+    assert record["git_commit"] == _head_commit()
     assert record["hostname"] == socket.gethostname()
-    assert record["wall_time_s"] >= 0
+    # the worker's own measurements, stored as measured: a positive time within its timestamps
+    started, finished = (datetime.fromisoformat(record[name]) for name in ("started_at", "finished_at"))
+    assert record["wall_time_s"] == outcome["wall_time_s"] and 0 < record["wall_time_s"] <= (finished - started).total_seconds() + 1e-3
     assert record["started_at"] <= record["finished_at"] and record["finished_at"].endswith("+00:00")
     assert record["parameters"] == {"x": 4, "preset": "paper"}
 
@@ -205,3 +232,43 @@ def test_closed_store_raises(tmp_path):
     store.close()
     with pytest.raises(DataFileError, match="is closed"):
         store.summary()
+
+
+def test_tagged_runs_plan_their_trials(store):
+    a, b, c = (Trial("e", {"x": x}, seed=0) for x in range(3))
+    d = Trial("f", {"x": 9}, seed=0)
+    first = store.begin_run([a, b, d], tag="quick", executor="InProcessExecutor()")
+    second = store.begin_run([b, c], tag="paper")
+    assert second > first
+    assert store.plan("quick") == {"e": [a.key, b.key], "f": [d.key]} and store.plan("paper") == {"e": [b.key, c.key]}
+    assert store.plan("nosuch") == {} and store.tags() == ["paper", "quick"]
+    for trial in (a, b, c, d):
+        store.write(trial, ok_outcome(trial, {"v": trial.parameters["x"]}))
+    # one stored trial, tagged by both profiles that plan it
+    assert len(store) == 4
+    assert {r["key"] for r in store.records(tag="quick")} == {a.key, b.key, d.key}
+    assert {r["key"]: r["tags"] for r in store.records(tag="paper")} == {b.key: ["paper", "quick"], c.key: ["paper"]}
+    assert store.get(d.key)["tags"] == ["quick"] and len(store.records()) == 4
+    # a new plan of one experiment replaces that experiment's only; an unchanged plan adds no rows
+    store.begin_run([a], tag="quick")
+    assert store.plan("quick") == {"e": [a.key], "f": [d.key]}
+    assert store.plan("quick", current=False) == {"e": [a.key, b.key], "f": [d.key]}
+    rows = store.connection.execute("SELECT COUNT(*) FROM plans").fetchone()[0]
+    store.begin_run([a], tag="quick")
+    assert store.connection.execute("SELECT COUNT(*) FROM plans").fetchone()[0] == rows
+    assert {r["key"] for r in store.records(tag="quick")} == {a.key, d.key}
+    # an untagged run is recorded, and plans nothing
+    untagged = store.begin_run([c])
+    store.finish_run(untagged, n_ok=0, n_failed=0, n_skipped=1)
+    assert store.connection.execute("SELECT COUNT(*) FROM plans").fetchone()[0] == rows
+    runs = store.runs()
+    assert [run["tag"] for run in runs] == ["quick", "paper", "quick", "quick", None]
+    assert runs[0]["planned"] == {"e": 2, "f": 1} and runs[0]["executor"] == "InProcessExecutor()"
+    assert runs[0]["finished_at"] is None  # never finished: an interrupted run
+    assert (runs[-1]["n_ok"], runs[-1]["n_failed"], runs[-1]["n_skipped"]) == (0, 0, 1)
+    assert runs[-1]["started_at"] <= runs[-1]["finished_at"] and [r["id"] for r in store.runs("paper")] == [second]
+    # b left the quick plan: its tags follow the current plans
+    tags = store.to_pandas().set_index("key")["tags"].map(json.loads)
+    assert (tags[a.key], tags[b.key], tags[c.key], tags[d.key]) == (["quick"], ["paper"], ["paper"], ["quick"])
+    with pytest.raises(InvalidParameterError, match="'tag' parameter of ResultStore.begin_run"):
+        store.begin_run([a], tag="")

@@ -34,3 +34,46 @@ def test_monitoring_plans_once_per_distinct_view():
     for plan in controller.plans:
         # a view holds every survivor of its group plus UAVs it still believes remain
         assert plan.targets.shape[0] >= 2
+
+
+def test_plan_keeps_core_facts_apart_from_method_and_solver_facts():
+    import json
+    import math
+
+    import pytest
+
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods.base import Plan, SolverOutcome, checked_plan
+
+    positions = np.array([[0.0, 0, 0], [300, 0, 0]])
+    targets = np.array([[90.0, 0, 0], [210, 0, 0]])
+    outcome = SolverOutcome(
+        status="time_limit", objective_m=90.0, lower_bound_m=80.0, gap=0.125, solver="SCIP",
+        formulation="misocp", wall_time_s=99.0, lower_bound_name="scip-dual-bound", details={"rounds": 2},
+    )
+    plan = checked_plan(positions, targets, method="m", link_model=DEFAULT_LINK_MODEL, wall_time_s=1.5,
+                        info={"k_star": 3}, solver=outcome)
+    payload = json.loads(json.dumps(plan.to_dict(include_targets=True)))
+    # The solver's own time never replaces the planner's.
+    assert payload["wall_time_s"] == 1.5 and payload["solver"]["wall_time_s"] == 99.0
+    assert payload["info"] == {"k_star": 3} and payload["solver"]["lower_bound_m"] == 80.0
+    again = Plan.from_dict(payload)
+    assert again.solver == outcome and again.info == {"k_star": 3}
+    assert np.array_equal(again.targets, targets) and again.connected and again.max_displacement == 90.0
+    # An infinite gap travels as null and comes back infinite.
+    unknown = SolverOutcome.from_dict({**outcome.to_dict(), "gap": None})
+    assert math.isinf(unknown.gap)
+    with pytest.raises(ValueError, match="wall_time_s"):
+        checked_plan(positions, targets, method="m", link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0,
+                     info={"wall_time_s": 7.0})
+    with pytest.raises(ValueError, match="include_targets"):
+        Plan.from_dict(plan.to_dict())
+
+
+def test_solver_outcome_certifies_only_finished_solves():
+    from usnet_opt.methods.base import SolverOutcome
+
+    base = dict(objective_m=1.0, lower_bound_m=1.0, gap=0.0, solver="S", formulation="f", wall_time_s=0.0)
+    assert SolverOutcome(status="optimal", **base).certifies
+    assert not SolverOutcome(status="error", **base).certifies
+    assert not SolverOutcome(status="feasible", **{**base, "lower_bound_m": float("nan")}).certifies

@@ -117,7 +117,8 @@ def test_plan_command_with_crmgc(tmp_path, remaining, capsys):
     code = main(argv)
     payload = json.loads(capsys.readouterr().out)
     assert code == (0 if payload["connected"] else 1)
-    assert {"max_displacement_m", "connected", "fallback_used", "wall_time_s", "gcn_connected"} <= set(payload)
+    assert {"max_displacement_m", "connected", "wall_time_s", "info", "solver"} <= set(payload)
+    assert {"fallback_used", "gcn_connected"} <= set(payload["info"]) and payload["solver"] is None
     assert load_positions(out).shape == remaining.shape
 
 
@@ -204,7 +205,7 @@ def test_plan_command_with_the_shipped_store(tmp_path, remaining, capsys):
                  "--option", "episodes=2", "--json"])
     payload = json.loads(capsys.readouterr().out)
     assert code == (0 if payload["connected"] else 1)
-    assert payload["initialisation"] == "meta" and payload["meta_store"] == "shipped"
+    assert payload["info"]["initialisation"] == "meta" and payload["info"]["meta_store"] == "shipped"
 
 
 def _largest_distance_to_centroid(targets: np.ndarray) -> float:

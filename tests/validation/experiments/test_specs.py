@@ -1,21 +1,58 @@
-"""Tests of the experiment specs (counts, labels and options of every profile) and the cheap trial functions."""
+"""Tests of the experiments' catalogue and trial builders (counts, labels and options of every
+profile, shared trials, versions) and of the cheap trial functions."""
 
 from __future__ import annotations
 
+import importlib
 from collections import Counter
 
 import pytest
 
 from usnet_opt.errors import InvalidParameterError
-from validation.experiments import campaign_trials, experiment_specs, trial_registry
-from validation.experiments.specs import CRMGC_LABELS, METHOD_VARIANTS
-from validation.experiments.trials import gco_epsilon_trial, gco_eta_trial, one_off_trial, virtual_clusters_trial
+from validation.claims import claim_ids
+from validation.experiments import (
+    EXPERIMENTS,
+    METHOD_VARIANTS,
+    campaign_trials,
+    check_experiment_names,
+    experiment_names,
+    record_type,
+    trial_registry,
+)
+from validation.experiments.gco_sweep import gco_epsilon_trial, gco_eta_trial
+from validation.experiments.one_off import one_off_trial
+from validation.experiments.variants import CRMGC_LABELS
+from validation.experiments.virtual_clusters import virtual_clusters_trial
+
+NAMES = ["fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps", "claims"]
 
 
 def test_every_paper_figure_has_an_experiment():
-    names = {spec.name for spec in experiment_specs("quick")}
-    assert {"fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps"} <= names
-    assert set(trial_registry()) == names
+    assert experiment_names() == NAMES
+    assert set(trial_registry()) == set(NAMES)
+    for spec in EXPERIMENTS:
+        module, name = spec.function.split(":")
+        assert callable(getattr(importlib.import_module(module), name)), spec.function
+        # each experiment's trials come from its own module, which also holds its record type
+        assert spec.record.__module__ == module and record_type(spec.name) is spec.record
+
+
+def test_unknown_experiment_names_are_refused_with_the_known_ones():
+    assert check_experiment_names(None) is None and check_experiment_names(("fig6",)) == ["fig6"]
+    with pytest.raises(InvalidParameterError, match=r"experiment names from \['fig6', 'fig7', .*'claims'\]. Got \['nosuch'\]"):
+        campaign_trials("quick", only=["fig11", "nosuch"])
+    with pytest.raises(InvalidParameterError, match="a list of experiment names"):
+        campaign_trials("quick", only="fig11")
+
+
+def test_no_trial_is_keyed_by_its_profile():
+    quick, paper = campaign_trials("quick"), campaign_trials("paper")
+    assert not any("profile" in trial.parameters for trial in quick + paper)
+    paper_keys = {trial.key for trial in paper}
+    shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
+    # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
+    # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), every claim
+    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 100, "fig15_16": 42, "claims": len(claim_ids())}
 
 
 def test_profiles_differ_in_size_and_keys_are_distinct():
@@ -35,9 +72,14 @@ def test_unknown_profile():
 
 
 def test_hyper_parameter_trials_shapes():
+    from usnet_opt.graph import number_of_clusters
+    from validation.experiments.profiles import one_off_instance
+
     base = {"n_uavs": 200, "swarm_seed": 0, "destroyed": 100}
     fig6 = virtual_clusters_trial({**base, "c_values": [0.0, 1.0]}, 0)
-    assert fig6["clusters"][1] == 1 and fig6["clusters"][0] >= 1
+    # c = 0 is the link graph itself (d_v = 120 m): exactly the clusters the UED left
+    _, _, remaining = one_off_instance(base, 0)
+    assert fig6["clusters"] == [number_of_clusters(remaining), 1] and fig6["clusters"][0] > 1
     fig7 = gco_eta_trial({**base, "eta_values": [0.3, 1.0], "epsilon": 1.0}, 0)
     assert len(fig7["k_star"]) == 2 and all(k is not None for k in fig7["k_star"])
     assert fig7["eta_reading"] == "swapped" and fig7["k_star"][0] >= fig7["k_star"][1]
@@ -62,16 +104,23 @@ _ONE_OFF = {"crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code", "gcn20
 
 def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 110, "fig12": 1, "fig15_16": 48, "gaps": 6}
+    claims = len(claim_ids())
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 110, "fig12": 1, "fig15_16": 48, "gaps": 6,
+                      "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
-    assert paper["fig11"] == 11 * 19 * 100 and paper["fig15_16"] == 10 * 2 * 8 and paper["fig9"] == 12 and paper["fig10"] == 20
+    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 11 * 19 * 100, "fig12": 1,
+                     "fig15_16": 10 * 2 * 8, "gaps": 50, "claims": claims}
+    assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
 
 
-def test_changed_specs_are_versioned():
-    versions = {spec.name: spec.version for spec in experiment_specs("quick")}
-    assert {name: versions[name] for name in ("fig9", "fig10", "fig11", "fig12", "fig15_16")} == dict.fromkeys(
-        ("fig9", "fig10", "fig11", "fig12", "fig15_16"), "3")
-    assert versions["gaps"] == "4"
+def test_changed_records_are_versioned():
+    versions = {spec.name: spec.version for spec in EXPERIMENTS}
+    # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
+    # start is None; fig11: horizon, meta store; fig15_16: events, horizon; gaps: typed rows)
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "4", "fig12": "3",
+                        "fig15_16": "4", "gaps": "5", "claims": "2"}
+    for trial in campaign_trials("quick"):
+        assert trial.version == versions[trial.experiment]
 
 
 def test_variant_labels_and_options():

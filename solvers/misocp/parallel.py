@@ -1,0 +1,137 @@
+"""SCIP's rounds in a spawned process, side by side with the tree search of the parent.
+
+With two cores (``workers=2``) :func:`solvers.misocp.solve_misocp` runs the branch and bound
+over spanning trees of :mod:`solvers.tree_search` in its own process and SCIP's rounds
+(:func:`solvers.misocp.rounds.scip_rounds`) in a :class:`ScipMember`, for the whole time limit;
+each is stronger on other instances (the search on steady progress, SCIP on plateaus of equal
+bounds), and each stops the other when it proves the optimum.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from typing import Any
+
+from solvers.misocp.rounds import Incumbent, RoundSetting, scip_rounds
+
+__all__ = ["parallel_workers", "ScipMember", "with_oracle"]
+
+
+def parallel_workers(workers: int | None) -> int:
+    """1 or 2 processes for :func:`solvers.misocp.solve_misocp` (``None``: 2 where two cores are free).
+
+    Examples
+    --------
+    >>> parallel_workers(1)
+    1
+    """
+    if workers is not None:
+        return workers
+    import multiprocessing
+
+    # A daemonic process may not start children; a campaign's pool worker (which sets
+    # USNET_OPT_SOLVER_PROCESSES=1) has siblings that already use the other cores.
+    if multiprocessing.current_process().daemon or os.environ.get("USNET_OPT_SOLVER_PROCESSES") == "1":
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def with_oracle(setting: RoundSetting) -> RoundSetting:
+    """The setting with a fresh forest oracle when the options ask for the propagator."""
+    if not setting.options.propagate:
+        return setting
+    from solvers.tree_search import ForestOracle
+
+    return dataclasses.replace(setting, oracle=ForestOracle(setting.positions, float(setting.link_model.range)))
+
+
+def _scip_member_main(channel: Any, solved: Any, payload: dict[str, Any]) -> None:
+    """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`)."""
+    try:
+        # The oracle is built here: its cache lives in this process.
+        setting = with_oracle(payload["setting"])
+        deadline = time.perf_counter() + (payload["wall_deadline"] - time.time())
+        outcome = scip_rounds(setting, incumbent=payload["incumbent"], lower=payload["lower"], deadline=deadline)
+        channel.put({"ok": True, **outcome})
+        if outcome["closed"]:
+            solved.set()
+    except BaseException as exc:  # reported to the parent, which keeps the tree search's answer
+        channel.put({"ok": False, "error": f"{type(exc).__name__}: {exc}"})
+
+
+class ScipMember:
+    """SCIP's rounds in a spawned process; the parent polls :meth:`done` and calls :meth:`collect`."""
+
+    def __init__(self, process: Any, channel: Any, event: Any) -> None:
+        self.process, self.channel, self.event = process, channel, event
+        self.failure = ""
+
+    @classmethod
+    def start(cls, setting: RoundSetting, *, incumbent: Incumbent, lower: float, seconds: float) -> ScipMember:
+        """Spawn the process: its rounds start from ``incumbent`` and ``lower`` and get ``seconds``."""
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")
+        channel, event = context.Queue(), context.Event()
+        payload = {
+            "setting": dataclasses.replace(setting, oracle=None),
+            "incumbent": incumbent,
+            "lower": lower,
+            # Wall-clock time: perf_counter's origin differs between processes.
+            "wall_deadline": time.time() + seconds,
+        }
+        process = context.Process(target=_scip_member_main, args=(channel, event, payload), daemon=True)
+        process.start()
+        return cls(process, channel, event)
+
+    def done(self) -> bool:
+        """What the tree search polls: stop when SCIP has proven the optimum or has died."""
+        return self.event.is_set() or not self.process.is_alive()
+
+    def stop(self) -> None:
+        """End the process (terminate, then kill)."""
+        if self.process.is_alive():
+            self.process.terminate()
+        self.process.join(5.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(1.0)
+
+    def collect(self, deadline: float) -> dict[str, Any] | None:
+        """The process's outcome, waiting until ``deadline`` (plus a grace for SCIP's last step).
+
+        None when it failed; :attr:`failure` then says why.
+        """
+        message = self._wait(deadline)
+        self.stop()
+        if not message.get("ok"):
+            self.failure = message.get("error", "unknown failure")
+            return None
+        return message
+
+    def _wait(self, deadline: float) -> dict[str, Any]:
+        import queue
+
+        while True:
+            try:
+                return self.channel.get(timeout=0.2)
+            except queue.Empty:
+                pass
+            if not self.process.is_alive():
+                try:  # it may have answered just before ending
+                    return self.channel.get(timeout=0.5)
+                except queue.Empty:
+                    return {
+                        "ok": False,
+                        "error": f"SCIP's process ended without an answer (exit code {self.process.exitcode}); "
+                        "a script that calls solve_misocp needs an `if __name__ == \"__main__\":` guard "
+                        "for its spawned process, or workers=1",
+                    }
+            if time.perf_counter() > deadline + 5.0:
+                return {"ok": False, "error": "SCIP's process gave no answer before the time limit"}

@@ -1,0 +1,284 @@
+"""SCIP's rounds on the MISOCP of problem P1: one round, and the bound-raising sequence.
+
+One round (:func:`scip_round`) builds the model restricted to t_min <= t <= t_max
+(:func:`solvers.misocp.formulation.build_misocp`), loads it into SCIP with its plugins and,
+for a full round, the best plan known as a starting solution, and reads back SCIP's status,
+bounds and plans (the raw SCIP plan, and the same tree re-solved by the tree SOCP, "polished").
+
+Bound raising (``bisection=True``, the default). The big-M relaxation is weak (on 20-UAV
+instances SCIP's dual bound hardly moves above the a-priori bound), but a model restricted to
+t <= tau is much tighter: pairs farther apart than R + 2 tau are pruned and M is built on tau.
+So :func:`scip_rounds`, after a short round (10% of the time) on the full model, runs rounds on
+tau = LB + s (U - LB), s = 1/2 (halved, down to 1/8, after a round that times out without an
+answer), until 75% of the time: SCIP proving the restricted model infeasible certifies LB = tau
+(every plan with t <= tau would be a solution of it); a solution lowers U; a round's dual bound
+D certifies min(D, tau) (plans with t <= tau have t >= D, the others t > tau). Then the full
+model (t <= U, warm start) gets the remaining time. Each round's SCIP status, bounds, gap and
+node count are kept in its summary (``info["scip_rounds"]`` of the result).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from usnet_opt.graph import is_connected
+from usnet_opt.links import LinkModel
+
+from solvers.misocp.formulation import build_misocp, recover_misocp, warm_start_vector
+from solvers.misocp.options import MisocpOptions
+from solvers.misocp.plugins import attach_cut_handler, attach_forest_propagator
+from solvers.misocp.scip_bridge import ConicModel, add_warm_start, compile_for_scip, optimize, read_bounds
+from solvers.result import relative_gap
+from solvers.tree_socp import solve_tree_socp
+
+__all__ = ["Incumbent", "RoundSetting", "scip_round", "scip_rounds"]
+
+#: A plan found by a round: (J_s, targets, where it came from).
+Plan = tuple[float, np.ndarray, str]
+
+
+@dataclass
+class Incumbent:
+    """The best connected plan known: its J_s, targets, spanning tree (None: take its MST) and source."""
+
+    objective: float
+    targets: np.ndarray
+    tree: np.ndarray | None
+    source: str
+
+    def offer(self, objective: float, targets: np.ndarray, source: str, tree: np.ndarray | None = None) -> bool:
+        """Keep the plan if it is better; True when it was kept."""
+        if objective < self.objective:
+            self.objective, self.targets, self.tree, self.source = objective, targets, tree, source
+            return True
+        return False
+
+    def spanning_tree(self) -> np.ndarray:
+        """Spanning tree of links of the plan: its own ``tree`` when known, else its MST."""
+        if self.tree is not None:
+            return np.asarray(self.tree, dtype=int)
+        from usnet_opt.graph import minimum_spanning_tree_edges
+
+        return minimum_spanning_tree_edges(self.targets)[0]
+
+
+@dataclass(frozen=True)
+class RoundSetting:
+    """What every round of one solve shares.
+
+    Attributes
+    ----------
+    positions : ndarray (n, 3)
+    link_model : LinkModel
+        Its ``range`` is R.
+    options : MisocpOptions
+    a_priori_bound : float
+        The bound of :mod:`solvers.bounds` (the polished plans' tree SOCPs are given it).
+    oracle : solvers.tree_search.ForestOracle or None
+        For the forest propagator; one for all rounds, so that its cache carries over.
+    """
+
+    positions: np.ndarray
+    link_model: LinkModel
+    options: MisocpOptions
+    a_priori_bound: float
+    oracle: Any = None
+
+
+def scip_round(
+    setting: RoundSetting, *, upper: float, lower: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float
+) -> dict[str, Any]:
+    """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back.
+
+    Parameters
+    ----------
+    setting : RoundSetting
+    upper, lower : float
+        The round's bounds on t (``upper`` is also the forest propagator's threshold).
+    warm : (targets, tree) or None
+        A starting solution for SCIP.
+    seconds : float
+        SCIP's time limit.
+
+    Returns
+    -------
+    dict
+        ``status`` (SCIP's), ``dual`` and ``gap`` (``inf`` when SCIP has none), ``plans`` (a list
+        of (J_s, targets, origin) that pass the connectivity re-check), ``log`` and ``summary``
+        (JSON-ready: ``t_max``, ``t_min``, ``scip_status``, ``dual_bound``, ``primal_bound``,
+        ``gap``, ``nodes``, ``time_s``, ``candidate_pairs``, ``warm_start_accepted``).
+    """
+    options = setting.options
+    problem, data = build_misocp(
+        setting.positions,
+        link_range=float(setting.link_model.range),
+        upper_bound=upper,
+        lower_bound=lower,
+        prune=options.prune,
+        connectivity=options.connectivity,
+        two_hop="two-hop" in options.cuts,
+        coupled_cones="coupled-cones" in options.cuts,
+    )
+    data["positions"] = setting.positions
+    conic = compile_for_scip(problem)
+    _attach_plugins(conic, data, setting, upper)
+    warm_accepted = None
+    if warm is not None:
+        vector = warm_start_vector(data, conic.problem_data, warm[0], warm[1])
+        if vector is not None:
+            warm_accepted = add_warm_start(conic, vector)
+    log = optimize(
+        conic.model, seconds=seconds, gap_limit=options.gap_limit, scip_params=options.scip_parameters, verbose=options.verbose
+    )
+    status, dual_bound, scip_gap = read_bounds(conic.model)
+    model = conic.model
+    summary = {
+        "t_max": float(upper),
+        "t_min": float(lower),
+        "scip_status": status,
+        "dual_bound": dual_bound if math.isfinite(dual_bound) else None,
+        "primal_bound": float(model.getPrimalbound()) if model.getNSols() > 0 else None,
+        "gap": scip_gap if math.isfinite(scip_gap) else None,
+        "nodes": int(model.getNNodes()),
+        "time_s": float(model.getSolvingTime()),
+        "candidate_pairs": int(len(data["pairs"])),
+        "warm_start_accepted": warm_accepted,
+    }
+    plans = _plans_of(conic, problem, data, setting)
+    return {"status": status, "dual": dual_bound, "gap": scip_gap, "plans": plans, "log": log, "summary": summary}
+
+
+def _attach_plugins(conic: ConicModel, data: dict[str, Any], setting: RoundSetting, threshold: float) -> None:
+    y_vars = conic.columns_of(data["y"], len(data["pairs"]))
+    if setting.options.connectivity == "cuts":
+        attach_cut_handler(conic.model, y_vars, data["pairs"], setting.positions.shape[0])
+    if setting.oracle is not None:
+        attach_forest_propagator(conic.model, y_vars, data["pairs"], setting.oracle, threshold)
+
+
+def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: RoundSetting) -> list[Plan]:
+    """SCIP's best plan and its tree re-solved by the tree SOCP, those that are connected."""
+    model = conic.model
+    if model.getNSols() == 0:
+        return []
+    best = model.getBestSol()
+    raw, tree = recover_misocp(
+        problem,
+        data,
+        np.array([model.getSolVal(best, v) for v in conic.variables]),
+        objective=float(model.getSolObjVal(best)),
+        chain=conic.chain,
+        inverse_data=conic.inverse_data,
+    )
+    positions, link_model = setting.positions, setting.link_model
+    plans: list[Plan] = []
+    if is_connected(raw, link_model):
+        plans.append((float(np.linalg.norm(raw - positions, axis=1).max()), raw, "scip"))
+    try:
+        polished = solve_tree_socp(positions, tree, link_model=link_model, lower_bound=setting.a_priori_bound)
+    except Exception:  # a broken incumbent tree must not lose the raw plan
+        return plans
+    if polished.connected:
+        plans.append((polished.objective, polished.positions, "scip polished by tree-socp"))
+    return plans
+
+
+class _Rounds:
+    """The state of :func:`scip_rounds`: the incumbent, the proven bound and what each round said."""
+
+    def __init__(self, setting: RoundSetting, incumbent: Incumbent, lower: float) -> None:
+        self.setting = setting
+        self.best = Incumbent(incumbent.objective, incumbent.targets, incumbent.tree, incumbent.source)
+        self.lower = lower
+        self.rounds: list[dict[str, Any]] = []
+        self.logs: list[str] = []
+        self.plans: list[Plan] = []
+        self.scip_gap = math.nan
+
+    def is_open(self) -> bool:
+        return relative_gap(self.best.objective, self.lower) > self.setting.options.gap_limit
+
+    def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float) -> dict[str, Any]:
+        outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds)
+        self.rounds.append(outcome["summary"])
+        self.logs.append(outcome["log"])
+        for objective, targets, origin in outcome["plans"]:
+            self.plans.append((objective, targets, origin))
+            self.best.offer(objective, targets, origin)
+        return outcome
+
+    def full_round(self, seconds: float) -> None:
+        upper = self.best.objective
+        warm = (self.best.targets, self.best.spanning_tree()) if self.setting.options.warm_start else None
+        outcome = self._run(upper=upper, warm=warm, seconds=seconds)
+        # min(., upper): a (numerically) "infeasible" full model must not certify +inf.
+        self.lower = max(self.lower, min(outcome["dual"], upper))
+        self.scip_gap = outcome["gap"]
+
+    def restricted_round(self, tau: float, seconds: float) -> bool:
+        """A round on t <= tau; True when it ended without an answer (the step should shrink)."""
+        outcome = self._run(upper=tau, warm=None, seconds=seconds)
+        self.scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
+        if outcome["status"] == "infeasible":
+            self.lower = max(self.lower, tau)
+            return False
+        # Every plan with t <= tau has t >= the round's dual bound; the others t > tau.
+        self.lower = max(self.lower, min(outcome["dual"], tau))
+        return not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit")
+
+    def raise_bound(self, scip_start: float, scip_budget: float) -> None:
+        # Rounds until 75% of the budget, each with a third of what is left of that (at least
+        # 10% of the budget); a round that times out without an answer halves the step towards
+        # LB, down to 1/8.
+        bisection_deadline = scip_start + 0.75 * scip_budget
+        step = 0.5
+        while self.is_open():
+            remaining = bisection_deadline - time.perf_counter()
+            if remaining < 0.3:
+                break
+            tau = self.lower + step * (self.best.objective - self.lower)
+            if self.restricted_round(tau, min(remaining, max(remaining / 3.0, 0.1 * scip_budget))):
+                step = max(0.5 * step, 0.125)
+
+    def outcome(self) -> dict[str, Any]:
+        return {"plans": self.plans, "lower": self.lower, "rounds": self.rounds, "logs": self.logs,
+                "scip_gap": self.scip_gap, "closed": not self.is_open()}
+
+
+def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, deadline: float) -> dict[str, Any]:
+    """SCIP's rounds of one solve (module doc, "Bound raising") until ``deadline``.
+
+    Parameters
+    ----------
+    setting : RoundSetting
+    incumbent : Incumbent
+        The best plan known (U); it is not changed.
+    lower : float
+        The proven lower bound so far (LB).
+    deadline : float
+        ``time.perf_counter()`` value at which the rounds must end.
+
+    Returns
+    -------
+    dict
+        ``plans`` found (J_s, targets, origin), the proven lower bound ``lower``, each round's
+        ``rounds`` summary and ``logs``, ``scip_gap`` (SCIP's gap of the last round when it was
+        a full one, else nan) and ``closed`` (the gap is closed to ``gap_limit``).
+    """
+    state = _Rounds(setting, incumbent, lower)
+    bisection = setting.options.bisection
+    # A short round on the full model first: small instances are solved outright.
+    scip_start = time.perf_counter()
+    scip_budget = max(deadline - scip_start, 1e-2)
+    state.full_round(max((0.1 if bisection else 1.0) * scip_budget, 1e-2))
+    if bisection:
+        state.raise_bound(scip_start, scip_budget)
+        remaining = deadline - time.perf_counter()
+        if state.is_open() and remaining > 0.3:
+            state.full_round(remaining)
+    return state.outcome()

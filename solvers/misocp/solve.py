@@ -1,0 +1,296 @@
+"""The orchestrator of the exact MISOCP of problem P1: bounds, heuristic, tree search, SCIP.
+
+:func:`solve_misocp` runs, within one time limit:
+
+1. the a-priori lower bound of :mod:`solvers.bounds` (LB) and the improved tree-SOCP plan of
+   :mod:`solvers.tree_socp` (U), which prunes pairs, tightens big-M and is SCIP's first start;
+   when LB already proves U optimal, nothing else runs (``shortcut``);
+2. the branch and bound over spanning trees of :mod:`solvers.tree_search` (``tree_search > 0``),
+   which bounds each node with the tree SOCP of its forced links, much tighter than the big-M
+   relaxation; on most instances it closes the gap by itself in a second or two;
+3. SCIP's rounds of :mod:`solvers.misocp.rounds`, side by side with the tree search in a spawned
+   process (:mod:`solvers.misocp.parallel`, two workers) or after it in the time it leaves.
+
+The best plan that passes the exact connectivity re-check is returned with the highest proven
+lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
+``"tree-search"`` or the name of the a-priori bound), and ``info["a_priori_bound"]`` (with
+``info["a_priori_bound_name"]``) keeps the bound of step 1 for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from usnet_opt._validation import as_positions
+from usnet_opt.errors import InvalidParameterError, SolverError, parameter_message
+from usnet_opt.graph import is_connected
+from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+
+from solvers.misocp.options import MisocpOptions
+from solvers.misocp.parallel import ScipMember, parallel_workers, with_oracle
+from solvers.misocp.rounds import Incumbent, RoundSetting, scip_rounds
+from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_status
+from solvers.result import SolverResult, Status, finalize, relative_gap
+from solvers.tree_socp import connected_result, improved_tree_socp
+
+__all__ = ["solve_misocp", "resolve_options"]
+
+
+def resolve_options(options: MisocpOptions | None, overrides: dict[str, Any]) -> MisocpOptions:
+    """``options`` (default :class:`MisocpOptions`) with the keyword ``overrides`` applied and checked.
+
+    Examples
+    --------
+    >>> resolve_options(None, {"time_limit": 5}).time_limit
+    5.0
+    """
+    if options is None:
+        return MisocpOptions.from_dict(overrides)
+    if not isinstance(options, MisocpOptions):
+        raise InvalidParameterError(parameter_message("options", "solve_misocp", "a MisocpOptions or None", options))
+    return options.with_changes(**overrides) if overrides else options
+
+
+def solve_misocp(
+    positions: np.ndarray,
+    *,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    options: MisocpOptions | None = None,
+    **overrides: Any,
+) -> SolverResult:
+    """Solve P1 (eq. optimization_single) exactly, up to ``gap_limit``, with the MISOCP.
+
+    Parameters
+    ----------
+    positions : array (n, 3), n >= 2
+        The remaining UAVs' positions p_i.
+    link_model : LinkModel
+        Its ``range`` is R.
+    options : MisocpOptions, optional
+        Every setting of the solve (time and gap limits, formulation, rounds, tree search,
+        workers, SCIP parameters); the defaults of :class:`MisocpOptions` when omitted.
+    **overrides
+        Fields of :class:`MisocpOptions` that replace those of ``options``, e.g.
+        ``solve_misocp(p, time_limit=10, tree_search=0)``.
+
+    Returns
+    -------
+    SolverResult
+        The best plan found (SCIP's incumbent, polished, the tree search's, or the heuristic
+        plan), the best proven lower bound (``lower_bound``, proven by the part that
+        ``info["lower_bound_name"]`` names) and the gap: the gap of the plan to that bound, or
+        SCIP's own gap of its last full round when that is larger and SCIP ran alone.
+        ``optimal`` only when the gap is closed to ``gap_limit``; ``time_limit`` when the time
+        ran out, never ``optimal``. ``info`` also holds ``options`` (the whole
+        :meth:`MisocpOptions.to_dict`), ``a_priori_bound`` and ``a_priori_bound_name`` (the bound
+        of :mod:`solvers.bounds`), ``heuristic_objective``, ``processes`` (1 or 2 used),
+        ``tree_search`` (the search's own figures), ``plan_source``, SCIP's ``scip_status``,
+        ``scip_dual_bound``, ``scip_gap``, ``scip_nodes``, ``scip_time_s`` of the last round and
+        ``scip_rounds`` (each round's summary, :func:`solvers.misocp.rounds.scip_round`).
+
+    Raises
+    ------
+    TooFewUAVsError, InvalidPositionsError, InvalidParameterError, SolverUnavailableError
+
+    See Also
+    --------
+    MisocpOptions, solvers.misocp.build_misocp, solvers.tree_search.tree_branch_and_bound
+
+    Examples
+    --------
+    >>> result = solve_misocp(np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0.0]]), time_limit=10)
+    >>> result.status.value, round(result.objective, 3)
+    ('optimal', 80.0)
+    """
+    start = time.perf_counter()
+    positions = as_positions(positions, "solve_misocp", min_count=2)
+    options = resolve_options(options, overrides)
+    check_solver()
+    check_scip_params(options.scip_parameters)
+    if is_connected(positions, link_model):
+        return connected_result(positions, link_model=link_model, formulation="misocp", start=start)
+    return _Solve(positions, link_model, options, start).run()
+
+
+class _Solve:
+    """One call of :func:`solve_misocp` past its checks: the incumbent, the bound, the facts."""
+
+    def __init__(self, positions: np.ndarray, link_model: LinkModel, options: MisocpOptions, start: float) -> None:
+        from solvers.bounds import best_lower_bound
+
+        self.positions, self.link_model, self.options, self.start = positions, link_model, options, start
+        self.deadline = start + options.time_limit
+        self.a_priori_bound, self.a_priori_name = best_lower_bound(positions, link_model=link_model)
+        # Every tree edge is a swap candidate here: a good U prunes pairs and tightens big-M.
+        heuristic = improved_tree_socp(
+            positions,
+            link_model=link_model,
+            lower_bound=self.a_priori_bound,
+            swaps=positions.shape[0] - 1,
+            per_cut=3,
+            max_rounds=50,
+            first_improvement=False,
+            time_limit=max(0.25 * options.time_limit, 1e-3),
+        )
+        if heuristic.positions is None or not heuristic.connected:
+            raise SolverError("The tree-SOCP heuristic gave no connected plan to start the MISOCP from.")
+        edges = np.asarray(heuristic.info["edges"], dtype=int)
+        self.best = Incumbent(heuristic.objective, heuristic.positions, edges, "tree-socp heuristic")
+        self.lower = self.a_priori_bound if options.use_bounds else 0.0
+        self.info: dict[str, Any] = {
+            "a_priori_bound": self.a_priori_bound,
+            "a_priori_bound_name": self.a_priori_name,
+            "heuristic_objective": heuristic.objective,
+            "options": options.to_dict(),
+        }
+
+    def run(self) -> SolverResult:
+        if self.options.shortcut and relative_gap(self.best.objective, self.a_priori_bound) <= self.options.gap_limit:
+            return self._without_scip(
+                self.a_priori_bound,
+                "the tree-SOCP plan meets the a-priori lower bound; SCIP was not needed",
+                lower_bound_name=self.a_priori_name,
+            )
+        setting = RoundSetting(self.positions, self.link_model, self.options, self.a_priori_bound)
+        parallel = self.options.tree_search > 0 and parallel_workers(self.options.workers) == 2
+        self.info["processes"] = 2 if parallel else 1
+        member = None
+        if parallel:
+            member = ScipMember.start(setting, incumbent=self.best, lower=self.lower, seconds=self.deadline - time.perf_counter())
+        if self.options.tree_search > 0:
+            proven = self._tree_search(member)
+            if proven is not None:
+                return proven
+        tree_bound = self.lower
+        outcome, alone = self._scip(setting, member)
+        return self._finish(outcome, alone=alone, tree_bound=tree_bound)
+
+    def _without_scip(self, proven: float, log: str, **details: Any) -> SolverResult:
+        # Clarabel's plans and certified bounds closed the gap: SCIP's answer is not needed.
+        return finalize(
+            self.positions,
+            self.best.targets,
+            link_model=self.link_model,
+            status=Status.OPTIMAL,
+            lower_bound=proven,
+            wall_time_s=time.perf_counter() - self.start,
+            solver="CLARABEL",
+            formulation="misocp",
+            log=log,
+            info={**self.info, **details, "scip_status": None},
+        )
+
+    def _tree_search(self, member: ScipMember | None) -> SolverResult | None:
+        """Run the tree search; its proven answer when it closes the gap, else None."""
+        from solvers.tree_search import tree_branch_and_bound
+
+        remaining = self.deadline - time.perf_counter()
+        searched = tree_branch_and_bound(
+            self.positions,
+            link_range=float(self.link_model.range),
+            upper_objective=self.best.objective,
+            upper_positions=self.best.targets,
+            upper_tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+            lower_bound=self.lower,
+            gap_limit=self.options.gap_limit,
+            time_limit=max((remaining - 0.3) if member is not None else self.options.tree_search * remaining, 1e-3),
+            # Alone, a search that has stopped improving is on a plateau of equal bounds, where
+            # SCIP's rounds (with the forest propagator) do better: they get the time instead.
+            stall_time=None if member is not None else max(0.1 * self.options.time_limit, 1e-3),
+            should_stop=member.done if member is not None else None,
+        )
+        self.info["tree_search"] = {
+            "objective": searched.objective,
+            "lower_bound": searched.lower_bound,
+            "complete": searched.complete,
+            "stopped_by": searched.stopped_by,
+            "nodes": searched.nodes,
+            "oracle_solves": searched.oracle_solves,
+            "wall_time_s": searched.wall_time_s,
+        }
+        if searched.objective < self.best.objective and is_connected(searched.positions, self.link_model):
+            self.best.offer(searched.objective, searched.positions, "tree search", np.asarray(searched.tree, dtype=int))
+        self.lower = max(self.lower, searched.lower_bound)
+        if relative_gap(self.best.objective, self.lower) > self.options.gap_limit:
+            return None
+        if member is not None:
+            member.stop()
+        return self._without_scip(
+            self.lower,
+            f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
+            plan_source=self.best.source,
+            lower_bound_name="tree-search",
+        )
+
+    def _scip(self, setting: RoundSetting, member: ScipMember | None) -> tuple[dict[str, Any], bool]:
+        """SCIP's outcome (from its process, or run here), and whether SCIP ran alone."""
+        if member is not None:
+            outcome = member.collect(self.deadline)
+            if outcome is not None:
+                return outcome, False
+            self.info["scip_process_error"] = member.failure
+            if self.deadline - time.perf_counter() <= 1.0:
+                return {"plans": [], "lower": self.lower, "rounds": [], "logs": [member.failure], "scip_gap": math.nan}, False
+            # SCIP's process died early: its rounds run here, in the time left.
+        # One oracle for all rounds: its cache of forest bounds carries over.
+        outcome = scip_rounds(with_oracle(setting), incumbent=self.best, lower=self.lower, deadline=self.deadline)
+        return outcome, True
+
+    def _finish(self, outcome: dict[str, Any], *, alone: bool, tree_bound: float) -> SolverResult:
+        for objective, targets, origin in outcome["plans"]:
+            if objective < self.best.objective and is_connected(targets, self.link_model):
+                self.best.offer(objective, targets, origin)
+        lower = max(self.lower, min(outcome["lower"], self.best.objective))
+        gap = relative_gap(self.best.objective, lower)
+        stopped_by_time = gap > self.options.gap_limit and time.perf_counter() >= self.deadline - 0.35
+        if alone and math.isfinite(outcome["scip_gap"]):
+            # Alone, SCIP's own gap of its last round is reported when larger (it always is
+            # consistent with the bound); side by side, the other process's plan may be better.
+            gap = max(gap, outcome["scip_gap"])
+        rounds = outcome["rounds"]
+        status = solve_status(gap, self.options.gap_limit, stopped_by_time=stopped_by_time,
+                              round_statuses=[r["scip_status"] for r in rounds])
+        self.info.update(_scip_facts(rounds, self.positions.shape[0]))
+        self.info["plan_source"] = self.best.source
+        self.info["lower_bound_name"] = self._bound_name(lower, tree_bound)
+        return finalize(
+            self.positions,
+            self.best.targets,
+            link_model=self.link_model,
+            status=status,
+            lower_bound=lower,
+            gap=gap,
+            wall_time_s=time.perf_counter() - self.start,
+            solver="SCIP",
+            formulation="misocp",
+            log="\n".join(outcome["logs"]),
+            info=self.info,
+        )
+
+    def _bound_name(self, lower: float, tree_bound: float) -> str:
+        """Which part proved the final lower bound: SCIP's rounds, the tree search or the a-priori bound."""
+        if lower > tree_bound:
+            return "scip-dual-bound"
+        if tree_bound > self.a_priori_bound:
+            return "tree-search"
+        return self.a_priori_name
+
+
+def _scip_facts(rounds: list[dict[str, Any]], n: int) -> dict[str, Any]:
+    """The JSON-ready facts of SCIP's rounds for ``info`` (the last round's status and bounds)."""
+    last = rounds[-1] if rounds else {}
+    return {
+        "scip_status": last.get("scip_status"),
+        "scip_dual_bound": last.get("dual_bound"),
+        "scip_gap": last.get("gap"),
+        "scip_nodes": int(sum(r["nodes"] for r in rounds)),
+        "scip_time_s": float(sum(r["time_s"] for r in rounds)),
+        "scip_rounds": rounds,
+        "candidate_pairs": last.get("candidate_pairs"),
+        "all_pairs": n * (n - 1) // 2,
+        "warm_start_accepted": last.get("warm_start_accepted"),
+    }

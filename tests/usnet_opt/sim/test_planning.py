@@ -1,0 +1,49 @@
+"""Tests of usnet_opt.sim.planning: one helper plans with a planner or a controller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from usnet_opt.methods.base import Controller, Planner
+from usnet_opt.methods.cen import CEN
+from usnet_opt.methods.gco import GCOPlanner
+from usnet_opt.params import MotionParameters
+from usnet_opt.sim.planning import ControllerPlanner, as_planner, plan_with
+
+TWO_APART = np.array([[0.0, 0, 0], [300, 0, 0]])
+
+
+def test_a_controller_is_flown_until_connected():
+    plan = plan_with(CEN(), TWO_APART)
+    # Both fly 1 m per step towards the centroid: 300 - 2 t <= 120 from t = 90 on.
+    assert plan.connected and plan.info == {"steps_to_connect": 90, "healed": True}
+    assert plan.max_displacement == pytest.approx(90.0)
+    assert plan.method == "cen" and plan.solver is None
+
+
+def test_a_short_horizon_is_reported_as_not_healed():
+    plan = plan_with(CEN(), TWO_APART, motion=MotionParameters(horizon_steps=10))
+    assert not plan.connected and plan.info == {"steps_to_connect": None, "healed": False}
+    assert plan.max_displacement == pytest.approx(10.0)
+
+
+def test_a_planner_plans_itself():
+    planner = GCOPlanner()
+    assert as_planner(planner) is planner
+    direct, through = planner.plan(TWO_APART, seed=2), plan_with(planner, TWO_APART, seed=2)
+    assert np.array_equal(direct.targets, through.targets) and direct.info == through.info
+
+
+def test_the_adapter_is_a_planner_and_refuses_other_things():
+    adapter = as_planner(CEN())
+    assert isinstance(adapter, Planner) and isinstance(adapter, ControllerPlanner)
+    assert adapter.describe()["flown_as"] == "planner"
+    with pytest.raises(TypeError, match="Planner or a Controller"):
+        plan_with(object(), TWO_APART)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="Controller"):
+        ControllerPlanner(GCOPlanner())  # type: ignore[arg-type]
+
+
+def test_cen_itself_does_not_reach_up_into_the_simulator():
+    assert not hasattr(CEN, "plan") and issubclass(CEN, Controller)

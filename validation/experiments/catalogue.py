@@ -1,0 +1,143 @@
+"""Every experiment of the report, and the campaign of a profile.
+
+The experiments, in the report's order, with their trial counts in the quick and the paper
+profile:
+
+* ``fig6`` (:mod:`~validation.experiments.virtual_clusters`): 12 and 400;
+* ``fig7``, ``fig8`` (:mod:`~validation.experiments.gco_sweep`): 12 and 400 each;
+* ``fig9`` (:mod:`~validation.experiments.meta_learning`): 4 and 12;
+* ``fig10`` (:mod:`~validation.experiments.online_curves`): 4 and 20;
+* ``fig11`` (:mod:`~validation.experiments.one_off`): 110 and 20,900;
+* ``fig12`` (:mod:`~validation.experiments.single_destruction`): 1 and 1;
+* ``fig15_16`` (:mod:`~validation.experiments.general_ued`): 48 and 160;
+* ``gaps`` (:mod:`~validation.experiments.gap_study`): 6 and 50;
+* ``claims`` (:mod:`~validation.experiments.claims`): one per claim in both.
+
+A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, every claim)
+has one key: the store runs it once and tags it with each profile that plans it. The quick
+profile runs in about 4 minutes on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from types import ModuleType
+
+from usnet_opt.campaign import Trial
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from validation.experiments import (
+    claims,
+    gap_study,
+    gco_sweep,
+    general_ued,
+    meta_learning,
+    one_off,
+    online_curves,
+    single_destruction,
+    virtual_clusters,
+)
+from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.profiles import check_profile
+
+__all__ = [
+    "EXPERIMENTS",
+    "experiment_names",
+    "experiment_spec",
+    "record_type",
+    "check_experiment_names",
+    "campaign_trials",
+    "trial_registry",
+]
+
+_MODULES: tuple[ModuleType, ...] = (
+    virtual_clusters, gco_sweep, meta_learning, online_curves, one_off, single_destruction, general_ued, gap_study, claims,
+)
+
+#: Every experiment's spec, in the report's order.
+EXPERIMENTS: tuple[ExperimentSpec, ...] = tuple(spec for module in _MODULES for spec in module.SPECS)
+_BY_NAME = {spec.name: spec for spec in EXPERIMENTS}
+
+
+def experiment_names() -> list[str]:
+    """The experiments' names, in the report's order (the values ``usnet-opt report --only`` takes)."""
+    return list(_BY_NAME)
+
+
+def check_experiment_names(
+    names: Iterable[str] | None, owner: str = "campaign_trials", *, parameter: str = "only"
+) -> list[str] | None:
+    """``names`` as a list if each is an experiment's name (None stays None).
+
+    ``owner`` and ``parameter`` name the caller in the message (the CLI passes
+    ``"usnet-opt report"`` and ``"--only"``).
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``names`` is a string rather than a list, or names an unknown experiment; the
+        message lists the known ones.
+
+    Examples
+    --------
+    >>> check_experiment_names(["fig11", "claims"])
+    ['fig11', 'claims']
+    >>> check_experiment_names(["nosuch"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    usnet_opt.errors.InvalidParameterError: The 'only' parameter of campaign_trials must be experiment names from ['fig6', ...
+    """
+    if names is None:
+        return None
+    if isinstance(names, str):
+        raise InvalidParameterError(parameter_message(parameter, owner, "a list of experiment names", names))
+    chosen = list(names)
+    unknown = [name for name in chosen if name not in _BY_NAME]
+    if unknown:
+        raise InvalidParameterError(
+            parameter_message(parameter, owner, f"experiment names from {experiment_names()}", unknown)
+        )
+    return chosen
+
+
+def experiment_spec(name: str) -> ExperimentSpec:
+    """The spec of one experiment (checked)."""
+    check_experiment_names([name], "experiment_spec")
+    return _BY_NAME[name]
+
+
+def record_type(name: str) -> type[ExperimentRecord]:
+    """The record type of one experiment's trials, e.g. ``one_off.Record`` for ``"fig11"``."""
+    return experiment_spec(name).record
+
+
+def campaign_trials(profile: str = "quick", *, only: Sequence[str] | None = None) -> list[Trial]:
+    """Every trial of a profile (optionally of some experiments only), claims included.
+
+    Parameters
+    ----------
+    profile : {"quick", "paper"}
+    only : sequence of str, optional
+        Experiment names (:func:`experiment_names`).
+
+    Returns
+    -------
+    list of Trial
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown profile or experiment name.
+    """
+    check_profile(profile, "campaign_trials")
+    chosen = check_experiment_names(only)
+    trials = []
+    for module in _MODULES:
+        names = {spec.name for spec in module.SPECS}
+        if chosen is None or names & set(chosen):
+            trials.extend(trial for trial in module.build_trials(profile) if chosen is None or trial.experiment in chosen)
+    return trials
+
+
+def trial_registry() -> dict[str, str]:
+    """Experiment name -> trial function path, for :func:`usnet_opt.campaign.run_campaign`."""
+    return {spec.name: spec.function for spec in EXPERIMENTS}

@@ -1,0 +1,94 @@
+"""The claims ledger as campaign trials: one trial per claim of :mod:`validation.claims`.
+
+A claim's check is the same in every profile (its size is the check's own, stated in its
+``size_note``), so both profiles plan the same trials and the store runs each once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from usnet_opt.campaign import Trial
+from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.profiles import check_profile
+
+__all__ = ["Record", "SPECS", "build_trials", "claim_trial"]
+
+
+@dataclass(frozen=True)
+class Record(ExperimentRecord):
+    """One ledger entry (what :func:`validation.claims.run_claim` returns for a check that ran).
+
+    Attributes
+    ----------
+    id, source, statement, check : str
+        The claim, where the paper makes it, and how it is checked.
+    status : str
+        "ok" (a crashed check fails its trial instead).
+    verdict : str
+        One of :data:`validation.claims.VERDICTS`.
+    evidence : dict
+        The numbers the verdict rests on.
+    corrected_statement, size_note : str or None
+    verdict_by_setting : dict or None
+        The verdict under each CR-MGC setting, for claims that depend on them.
+    time_s : float
+    """
+
+    schema_name = "claims.Record"
+
+    id: str
+    source: str
+    statement: str
+    check: str
+    status: str
+    verdict: str
+    evidence: dict[str, Any]
+    corrected_statement: str | None
+    size_note: str | None
+    verdict_by_setting: dict[str, str] | None
+    time_s: float
+
+
+SPECS = (
+    ExperimentSpec("claims", "ledger", "The claims ledger",
+                   "Each checkable statement of the paper, with the section, equation or figure it comes from.",
+                   "validation.experiments.claims:claim_trial", Record, version="2"),
+)
+
+
+def build_trials(profile: str) -> list[Trial]:
+    """One trial per claim of the ledger (the same for every profile)."""
+    from validation.claims import claim_ids
+
+    check_profile(profile)
+    return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids()]
+
+
+def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One ledger entry (experiment ``"claims"``).
+
+    Parameters
+    ----------
+    parameters : dict
+        ``id``: the claim's identifier.
+    seed : int
+        Seeds the check.
+
+    Returns
+    -------
+    dict
+        A :class:`Record` as a dict.
+
+    Raises
+    ------
+    RuntimeError
+        If the check crashed (the campaign stores the trial as failed, with the traceback).
+    """
+    from validation.claims import run_claim
+
+    record = run_claim(parameters["id"], seed=seed)
+    if record["status"] != "ok":
+        raise RuntimeError(f"claim check {parameters['id']} crashed: {record.get('error')}\n{record.get('traceback', '')}")
+    return Record.from_dict(record).to_dict()

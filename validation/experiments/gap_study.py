@@ -1,0 +1,162 @@
+"""The optimality-gap study (ours): every planner against certified bounds and the best known plan.
+
+The paper claims CR-MGC minimises J_s (problem P1) but reports no optimality gap. Each trial
+plans one seeded one-off UED with CEN, GCO, CR-MGC under its four settings, GCN-2017, MST-SOCP
+and the MISOCP, and rates each plan against the best certified lower bound
+(:func:`validation.gaps.gap_rows`): quick 3 counts x 2 seeds (10-20 RUAVs), paper 5 x 10.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from usnet_opt.campaign import Trial
+from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
+from validation.experiments.variants import CRMGC_LABELS, options_by_label
+
+__all__ = ["GapRow", "Record", "SPECS", "build_trials", "optimality_gap_trial"]
+
+
+@dataclass(frozen=True)
+class GapRow(ExperimentRecord):
+    """One planner on one instance.
+
+    Attributes
+    ----------
+    planner : str
+        The planner's label.
+    J_s_m : float or None
+        The plan's largest displacement [m] (None when the planner raised).
+    connected : bool
+    wall_time_s : float or None
+    status : str or None
+        A solver's status ("optimal", "time_limit", ...; "error" when the planner raised).
+    solver_lower_bound : float or None
+        A solver's own proven bound.
+    lower_bound : float
+        The best certified lower bound on the instance's optimal J_s.
+    lower_bound_name : str
+        Which bound (or which part of which solver) gave it.
+    best_known_m : float or None
+        The best connected plan's J_s over the planners.
+    best_known_by : str or None
+    ratio_to_bound : float or None
+        J_s / lower bound, for connected plans.
+    gap_to_best : float or None
+        (J_s - best known) / best known, for connected plans.
+    fallback_used : bool or None
+        Whether a GCN planner fell back to its repair.
+    error : str or None
+        The error of a planner that raised.
+    """
+
+    schema_name = "gap_study.GapRow"
+
+    planner: str
+    J_s_m: float | None
+    connected: bool
+    wall_time_s: float | None
+    status: str | None
+    solver_lower_bound: float | None
+    lower_bound: float
+    lower_bound_name: str
+    best_known_m: float | None
+    best_known_by: str | None
+    ratio_to_bound: float | None
+    gap_to_best: float | None
+    fallback_used: bool | None
+    error: str | None
+
+
+@dataclass(frozen=True)
+class Record(ExperimentRecord):
+    """One instance of the gap study.
+
+    Attributes
+    ----------
+    destroyed, n_remaining : int
+    rows : tuple of GapRow
+        One row per planner, in the order planned.
+    time_s : float
+    """
+
+    schema_name = "gap_study.Record"
+
+    destroyed: int
+    n_remaining: int
+    rows: tuple[GapRow, ...]
+    time_s: float
+
+
+SPECS = (
+    ExperimentSpec("gaps", "(ours)", "Optimality gaps against certified bounds and the best known plan",
+                   "The paper claims CR-MGC minimises J_s (problem P1); it reports no optimality gap.",
+                   # Version 3: the MISOCP planner runs the tree search too, and rows name the
+                   # part of the solver that proved the bound. Version 4: CR-MGC under every
+                   # setting of Fig. 11. Version 5: rows of one schema (GapRow).
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="5"),
+)
+
+
+def build_trials(profile: str) -> list[Trial]:
+    """Every destroyed count x repetition of the profile's gap study."""
+    chosen = sizes(profile)
+    planners, names = options_by_label(profile, ("cen", "gco", *CRMGC_LABELS, "gcn2017", "mst-socp"))
+    planners["misocp"] = {"time_limit": chosen.misocp_time_limit}
+    return [
+        SPECS[0].trial({**swarm_parameters(), "destroyed": k, "planners": planners, "method_names": names}, rep)
+        for k in chosen.gap_counts
+        for rep in range(chosen.gap_reps)
+    ]
+
+
+def optimality_gap_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Every planner on one instance against the certified bound and the best known plan.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``n_uavs``, ``swarm_seed``, ``destroyed``, ``planners`` (options by label) and
+        optionally ``method_names`` (the registered method of each label that is not one).
+    seed : int
+        Draws the destruction and seeds the planners.
+
+    Returns
+    -------
+    dict
+        A :class:`Record` as a dict; each row's ``planner`` is the label.
+    """
+    from validation.gaps import gap_rows
+
+    _, _, remaining = one_off_instance(parameters, seed)
+    start = time.perf_counter()
+    rows = gap_rows(remaining, parameters["planners"], seed=seed, method_names=parameters.get("method_names"))
+    return Record(
+        destroyed=int(parameters["destroyed"]),
+        n_remaining=int(remaining.shape[0]),
+        rows=tuple(_row(row) for row in rows),
+        time_s=time.perf_counter() - start,
+    ).to_dict()
+
+
+def _row(row: dict[str, Any]) -> GapRow:
+    # Indexing (not .get) for what every row has, so a renamed field of gap_rows fails here.
+    return GapRow(
+        planner=str(row["planner"]),
+        J_s_m=row["J_s_m"],
+        connected=bool(row["connected"]),
+        wall_time_s=row["wall_time_s"],
+        status=row["status"],
+        solver_lower_bound=row["solver_lower_bound"],
+        lower_bound=float(row["lower_bound"]),
+        lower_bound_name=str(row["lower_bound_name"]),
+        best_known_m=row["best_known_m"],
+        best_known_by=row["best_known_by"],
+        ratio_to_bound=row["ratio_to_bound"],
+        gap_to_best=row["gap_to_best"],
+        fallback_used=row.get("fallback_used"),
+        error=row.get("error"),
+    )

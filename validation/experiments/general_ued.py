@@ -1,0 +1,162 @@
+"""Figs. 13-16: the compared methods under general UEDs, with global information or monitoring.
+
+Each trial runs one method (CR-MGCM / CR-MGCM_glob under three settings, the paper's other
+algorithms) through one shipped general-UED scenario, with global information or the monitoring
+mechanism: quick 3 scenarios x 2 x 8, paper 10 x 2 x 8 (in the quick profile the paper-settings
+labels take about 34 s, the published labels, planning with the ``reference-code`` preset,
+about 105 s). The records hold the cluster trace
+(Figs. 13-14), J_c (Figs. 15-16), the on-line time (Fig. 17) and the destruction events as
+applied, so a figure marks them from the record alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from usnet_opt.campaign import Trial
+from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.profiles import initial_swarm, sizes, swarm_parameters
+from validation.experiments.variants import CRMGCM_SETTINGS, GENERAL_METHODS, METHOD_VARIANTS, MethodVariant, method_options
+
+__all__ = ["Record", "SPECS", "build_trials", "general_ued_trial"]
+
+
+@dataclass(frozen=True)
+class Record(ExperimentRecord):
+    """One method through one general UED.
+
+    Attributes
+    ----------
+    method : str
+        The registered method.
+    label : str
+        The trial label.
+    variant : str
+        CR-MGCM's variant ("paper", "published"; "paper" for other methods).
+    preset : str or None
+        CR-MGCM's planner preset; None for methods without one.
+    scenario : str
+    information : {"global", "monitoring"}
+    horizon : int
+        T of the run.
+    events : tuple of (step, destroyed)
+        The destructions as applied: each step with the number of UAVs it destroyed.
+    J_c : float
+        Connected time-step ratio (J_c^G with global information).
+    steps_connected, longest_disconnected_stretch : int
+    clusters : tuple of int
+        Clusters per time step, t = 0..T.
+    online_time_per_step_s, wall_time_s : float
+    method_info : dict
+        Method-specific facts of the run (replans, planner runs, ...), without the plans.
+    """
+
+    schema_name = "general_ued.Record"
+
+    method: str
+    label: str
+    variant: str
+    preset: str | None
+    scenario: str
+    information: str
+    horizon: int
+    events: tuple[tuple[int, int], ...]
+    J_c: float
+    steps_connected: int
+    longest_disconnected_stretch: int
+    clusters: tuple[int, ...]
+    online_time_per_step_s: float
+    wall_time_s: float
+    method_info: dict[str, Any]
+
+
+SPECS = (
+    ExperimentSpec("fig15_16", "Figs. 13-16", "General UEDs: clusters versus time and J_c",
+                   "CR-MGCM_glob and CR-MGCM reconnect fastest; their average J_c^G and J_c are the largest and "
+                   "J_c / J_c^G = 0.311 / 0.317 = 98.11%.",
+                   # Version 3: CR-MGCM under the paper's settings; the published variant plans
+                   # with the authors' code's GCN settings. Version 4: the record holds the
+                   # destruction events as applied and the horizon.
+                   "validation.experiments.general_ued:general_ued_trial", Record, version="4"),
+)
+
+
+def build_trials(profile: str) -> list[Trial]:
+    """Every scenario of the profile x information x method (CR-MGCM under each setting)."""
+    trials = []
+    for scenario in sizes(profile).scenarios:
+        for information in ("global", "monitoring"):
+            for method in GENERAL_METHODS:
+                name = "crmgcm-glob" if (method == "crmgcm" and information == "global") else method
+                if method == "crmgcm":
+                    variants = [METHOD_VARIANTS[name if s == "default" else f"{name}-{s}"] for s in CRMGCM_SETTINGS]
+                else:
+                    variants = [MethodVariant(name, name)]
+                for variant in variants:
+                    parameters = {
+                        **swarm_parameters(),
+                        "method": name,
+                        "label": variant.label,
+                        "options": {**method_options(profile, name), **variant.options},
+                        "scenario": scenario,
+                        "information": information,
+                    }
+                    if variant.monitoring_options and information == "monitoring":
+                        parameters["monitoring_options"] = dict(variant.monitoring_options)
+                    trials.append(SPECS[0].trial(parameters, 0))
+    return trials
+
+
+def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Figs. 13-16: one method under one general-UED scenario; J_c and the cluster trace.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``n_uavs``, ``swarm_seed``, ``method``, ``scenario`` (a shipped scenario's name), and
+        optionally ``label``, ``options``, ``information`` ("global"), ``monitoring_options``
+        and ``horizon`` (the scenario's).
+    seed : int
+        Seeds the events' random choices and the method.
+
+    Returns
+    -------
+    dict
+        A :class:`Record` as a dict.
+    """
+    from usnet_opt.methods.registry import get_method
+    from usnet_opt.sim.simulator import simulate
+    from usnet_opt.sim.ued import scenario_by_name
+
+    options = dict(parameters.get("options", {}))
+    scenario = scenario_by_name(parameters["scenario"])
+    horizon = parameters.get("horizon")
+    result = simulate(
+        initial_swarm(parameters),
+        get_method(parameters["method"], **options),
+        scenario=scenario,
+        seed=seed,
+        horizon=None if horizon is None else int(horizon),
+        information=parameters.get("information", "global"),
+        monitoring_options=parameters.get("monitoring_options"),
+    )
+    method = str(parameters["method"])
+    return Record(
+        method=method,
+        label=str(parameters.get("label", method)),
+        variant=str(options.get("variant", "paper")),
+        # CR-MGCM's planner preset (the method's own default when it names none).
+        preset=str(options.get("preset", "fair")) if method.startswith("crmgcm") else None,
+        scenario=scenario.name,
+        information=str(result.information),
+        horizon=int(result.horizon),
+        events=tuple((int(step), len(indices)) for step, indices in result.events),
+        J_c=float(result.J_c),
+        steps_connected=int(result.steps_connected),
+        longest_disconnected_stretch=int(result.longest_disconnected_stretch),
+        clusters=tuple(int(c) for c in result.clusters_per_step),
+        online_time_per_step_s=float(result.online_time_per_step_s),
+        wall_time_s=float(result.wall_time_s),
+        method_info={k: v for k, v in result.method_info.items() if k != "plans"},
+    ).to_dict()

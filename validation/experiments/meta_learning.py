@@ -1,0 +1,104 @@
+"""Fig. 9: the meta-learning loss of the mGCNs, under the paper's and the authors' code's settings.
+
+Per n of the profile's ``meta_ns`` one mGCN is meta-trained under the paper's update (preset
+``paper``, the plain gradient step of eqs. (support_set_update) and (query_set_update)) and under
+the code's (preset ``reference-code``, its Adam-delta update): quick 2 x 2 (30 episodes each),
+paper 2 x 6 (400 and 500 episodes, the paper's and the code's U0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from usnet_opt.campaign import Trial
+from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.profiles import sizes
+from validation.experiments.variants import GCN_SETTING_LABELS, crmgc_label, gcn_setting
+
+__all__ = ["Record", "SPECS", "build_trials", "meta_training_trial"]
+
+
+@dataclass(frozen=True)
+class Record(ExperimentRecord):
+    """One meta-trained mGCN.
+
+    Attributes
+    ----------
+    label : str
+        The CR-MGC label whose setting ran (``crmgc-paper``, ``crmgc-reference-code``).
+    preset : str
+        The GCN preset.
+    meta_update : str
+        The meta update rule ("gradient", "adam-delta").
+    n : int
+        The mGCN's number of UAVs.
+    support_loss, query_loss : tuple of float
+        The loss per meta episode on the support and the query sets.
+    time_s : float
+    """
+
+    schema_name = "meta_learning.Record"
+
+    label: str
+    preset: str
+    meta_update: str
+    n: int
+    support_loss: tuple[float, ...]
+    query_loss: tuple[float, ...]
+    time_s: float
+
+
+SPECS = (
+    ExperimentSpec("fig9", "Fig. 9", "Meta-learning loss of the mGCNs",
+                   "The average meta-learning loss starts near 1000 and drops steadily to about 500.",
+                   # Version 3: under the paper's and the authors' code's settings, each labelled.
+                   "validation.experiments.meta_learning:meta_training_trial", Record, version="3"),
+)
+
+
+def build_trials(profile: str) -> list[Trial]:
+    """One trial per GCN setting (the paper's, the authors' code's) and n of the profile."""
+    chosen = sizes(profile)
+    trials = []
+    for label in GCN_SETTING_LABELS:
+        preset, _ = gcn_setting(label)
+        # Named although each preset implies it, so that a record says which update ran.
+        update = "gradient" if preset == "paper" else "adam-delta"
+        for n in chosen.meta_ns:
+            parameters = {"label": label, "preset": preset, "gcn": {"meta_update": update}, "n": n,
+                          "episodes": chosen.meta_episodes[preset]}
+            trials.append(SPECS[0].trial(parameters, 0))
+    return trials
+
+
+def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Fig. 9: support and query loss per meta episode for the n-th mGCN.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``n``, ``episodes``, and optionally ``preset`` ("fair"), ``gcn`` (options of the GCN
+        settings on top of the preset's) and ``label`` (the preset's CR-MGC label).
+    seed : int
+        Seeds the meta-training.
+
+    Returns
+    -------
+    dict
+        A :class:`Record` as a dict.
+    """
+    from usnet_opt.gcn.meta import meta_train
+    from usnet_opt.gcn.presets import gcn_settings
+
+    settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
+    result = meta_train(int(parameters["n"]), settings=settings, seed=seed, episodes=int(parameters["episodes"]))
+    return Record(
+        label=str(parameters.get("label", crmgc_label(settings.name))),
+        preset=settings.name,
+        meta_update=settings.meta_update,
+        n=int(parameters["n"]),
+        support_loss=tuple(float(v) for v in result.support_losses),
+        query_loss=tuple(float(v) for v in result.query_losses),
+        time_s=float(result.time_s),
+    ).to_dict()

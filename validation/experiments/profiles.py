@@ -1,0 +1,148 @@
+"""The campaign profiles' sizes and the instances every experiment starts from.
+
+Two profiles:
+
+* ``quick``: small sizes and a few seeds, finishing in minutes on a 2-core machine;
+* ``paper``: the paper's sizes (200 UAVs, 100 repetitions per destruction count, all ten
+  general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps).
+
+Profiles differ only in sizes, and a profile is not a parameter of any trial: a trial both
+profiles plan (the same destroyed count, seed and options) has one key and runs once; the store
+tags each run with its profile (:meth:`usnet_opt.campaign.ResultStore.begin_run`).
+
+The initial USNET of every trial is a seeded connected swarm (``n_uavs``, ``swarm_seed``);
+the trial seed draws the destruction and seeds the method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from usnet_opt.errors import InvalidParameterError, parameter_message
+
+__all__ = ["PROFILES", "Sizes", "check_profile", "sizes", "swarm_parameters", "initial_swarm", "one_off_instance"]
+
+PROFILES = ("quick", "paper")
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """The sizes of one profile.
+
+    Attributes
+    ----------
+    hyper_counts, hyper_reps : tuple of int, int
+        Destroyed counts and repetitions of the hyper-parameter figures (Figs. 6-8).
+    oneoff_counts, oneoff_reps : tuple of int, int
+        Destroyed counts and repetitions of the one-off comparisons (Figs. 11, 17).
+    scenarios : tuple of str
+        The general-UED scenarios (Figs. 13-16).
+    gcn2017 : dict
+        Options of GCN-2017 (its number of on-line steps).
+    meta_ns : tuple of int
+        The n of the mGCNs meta-trained for Fig. 9.
+    meta_episodes : dict
+        Meta-training episodes per GCN preset (Figs. 9, 10).
+    online_reps : int
+        Instances of Fig. 10.
+    gap_counts, gap_reps : tuple of int, int
+        Destroyed counts and repetitions of the gap study.
+    misocp_time_limit : float
+        The MISOCP's time limit [s] in the gap study.
+    """
+
+    hyper_counts: tuple[int, ...]
+    hyper_reps: int
+    oneoff_counts: tuple[int, ...]
+    oneoff_reps: int
+    scenarios: tuple[str, ...]
+    gcn2017: dict[str, Any]
+    meta_ns: tuple[int, ...]
+    meta_episodes: dict[str, int]
+    online_reps: int
+    gap_counts: tuple[int, ...]
+    gap_reps: int
+    misocp_time_limit: float
+
+
+_SIZES = {
+    "quick": Sizes(
+        hyper_counts=(10, 50, 100, 150),
+        hyper_reps=3,
+        oneoff_counts=(10, 50, 100, 150, 190),
+        oneoff_reps=2,
+        scenarios=("general-01", "general-02", "general-03"),
+        gcn2017={"episodes": 100},
+        meta_ns=(20, 100),
+        meta_episodes={"paper": 30, "reference-code": 30},
+        online_reps=2,
+        gap_counts=(180, 185, 190),
+        gap_reps=2,
+        misocp_time_limit=20.0,
+    ),
+    "paper": Sizes(
+        hyper_counts=(10, 50, 100, 150),
+        hyper_reps=100,
+        oneoff_counts=tuple(range(10, 200, 10)),
+        oneoff_reps=100,
+        scenarios=tuple(f"general-{i:02d}" for i in range(1, 11)),
+        gcn2017={},
+        meta_ns=(2, 20, 50, 100, 150, 200),
+        # U0 of Table II; the authors' code meta-trains 500 episodes per n.
+        meta_episodes={"paper": 400, "reference-code": 500},
+        online_reps=10,
+        gap_counts=(150, 170, 180, 185, 190),
+        gap_reps=10,
+        misocp_time_limit=60.0,
+    ),
+}
+
+
+def check_profile(profile: str, owner: str = "build_trials") -> str:
+    """``profile`` if it is one of :data:`PROFILES`.
+
+    Raises
+    ------
+    InvalidParameterError
+        For any other value.
+    """
+    if profile not in PROFILES:
+        raise InvalidParameterError(parameter_message("profile", owner, f"one of {PROFILES}", profile))
+    return profile
+
+
+def sizes(profile: str) -> Sizes:
+    """The :class:`Sizes` of a profile (checked).
+
+    Examples
+    --------
+    >>> sizes("quick").oneoff_counts
+    (10, 50, 100, 150, 190)
+    """
+    return _SIZES[check_profile(profile, "sizes")]
+
+
+def swarm_parameters() -> dict[str, Any]:
+    """The parameters of the initial USNET every experiment starts from (200 UAVs, swarm seed 0)."""
+    return {"n_uavs": 200, "swarm_seed": 0}
+
+
+def initial_swarm(parameters: dict[str, Any]) -> np.ndarray:
+    """The seeded connected swarm of a trial's ``n_uavs`` and ``swarm_seed``."""
+    from usnet_opt.swarm import generate_connected_swarm
+
+    return generate_connected_swarm(int(parameters.get("n_uavs", 200)), seed=int(parameters.get("swarm_seed", 0)))
+
+
+def one_off_instance(parameters: dict[str, Any], seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(swarm, destroyed indices, remaining positions) of a seeded one-off UED of
+    ``parameters["destroyed"]`` UAVs that breaks the swarm's connectivity."""
+    from usnet_opt.sim.ued import destroy_breaking
+
+    swarm = initial_swarm(parameters)
+    destroyed = destroy_breaking(swarm, int(parameters["destroyed"]), seed=seed)
+    keep = np.setdiff1d(np.arange(swarm.shape[0]), destroyed)
+    return swarm, destroyed, swarm[keep]

@@ -1,0 +1,174 @@
+"""The methods the experiments compare, and the settings CR-MGC and CR-MGCM run under.
+
+CR-MGC and CR-MGCM run under several settings (:data:`METHOD_VARIANTS`), each under its own trial
+*label*: the registered method's name, then a setting suffix. Every record carries its label
+beside the registered ``method``; trials of several methods (Fig. 12, the gap study) key them by
+label and name the registered method of each label that is not one in ``method_names``.
+
+=========================  ========================================================================
+label                      what runs
+=========================  ========================================================================
+``crmgc``                  the toolkit's default (GCN preset ``fair``), random initialisation
+``crmgc-meta``             ``fair`` from the shipped meta initialisation (``meta_store="shipped"``)
+``crmgc-paper``            the paper's settings: preset ``paper`` (M = 50) + the shipped meta init.
+``crmgc-reference-code``   the authors' code's settings: preset ``reference-code``, random init.
+``crmgcm``, ``-glob``      Algorithm 3 as printed, planner ``fair``
+``crmgcm-paper``, ...      Algorithm 3, planner as ``crmgc-paper``
+``crmgcm-published``, ...  the authors' comparison code in full: ``variant="published"``, planner
+                           preset ``reference-code``, ghost relays in the monitoring mechanism
+=========================  ========================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from validation.experiments.profiles import sizes
+
+__all__ = [
+    "MethodVariant",
+    "METHOD_VARIANTS",
+    "COMPARED_METHODS",
+    "GENERAL_METHODS",
+    "CRMGC_LABELS",
+    "CRMGCM_SETTINGS",
+    "GCN_SETTING_LABELS",
+    "ONE_OFF_LABELS",
+    "SHIPPED_META_STORE",
+    "labelled",
+    "method_options",
+    "options_by_label",
+    "crmgc_label",
+    "gcn_setting",
+]
+
+#: The six algorithms of the paper's comparisons, for one-off UEDs (Fig. 11) ...
+COMPARED_METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen")
+#: ... and for general UEDs (Figs. 13-16), where CR-MGC runs as CR-MGCM (monitoring) and
+#: CR-MGCM_glob (global information).
+GENERAL_METHODS = ("crmgcm", "gcn2017", "hero", "sidr", "csds", "cen")
+
+#: ``meta_store`` value of CR-MGC that loads the meta initialisation shipped with the package
+#: (``usnet_opt.gcn.store.SHIPPED``, spelled out so that building trials does not import torch).
+SHIPPED_META_STORE = "shipped"
+
+
+@dataclass(frozen=True)
+class MethodVariant:
+    """One setting of a registered method, run under its own trial label.
+
+    Attributes
+    ----------
+    label : str
+        The trial label: ``method`` itself for the toolkit's default, else ``method-SETTING``
+        (``reports.figures.VARIANT_LABELS`` names each setting).
+    method : str
+        The registered method (``usnet_opt.methods.registry``).
+    options : dict
+        Constructor options on top of the profile's sizes.
+    monitoring_options : dict, optional
+        Options of the monitoring mechanism (used only with ``information="monitoring"``).
+    setting : {"default", "meta", "paper", "reference-code", "published"}
+        The label's setting suffix ("default" for the bare method name).
+    """
+
+    label: str
+    method: str
+    options: dict[str, Any] = field(default_factory=dict)
+    monitoring_options: dict[str, Any] | None = None
+    setting: str = "default"
+
+
+def _variant(method: str, setting: str, options: dict[str, Any], monitoring: dict[str, Any] | None = None) -> MethodVariant:
+    label = method if setting == "default" else f"{method}-{setting}"
+    return MethodVariant(label, method, options, monitoring, setting)
+
+
+_PAPER = {"preset": "paper", "meta_store": SHIPPED_META_STORE}
+# The authors' comparison code in full: its CR-MGCM behaviour, its GCN settings and its
+# monitoring mechanism, in which destroyed UAVs still relay broadcasts.
+_PUBLISHED = {"variant": "published", "preset": "reference-code"}
+
+#: Every variant by label. A planner's label doubles as the key of its trials' records.
+METHOD_VARIANTS: dict[str, MethodVariant] = {
+    variant.label: variant
+    for variant in (
+        _variant("crmgc", "default", {}),
+        _variant("crmgc", "meta", {"meta_store": SHIPPED_META_STORE}),
+        _variant("crmgc", "paper", dict(_PAPER)),
+        _variant("crmgc", "reference-code", {"preset": "reference-code"}),
+        *(
+            variant
+            for method in ("crmgcm", "crmgcm-glob")
+            for variant in (
+                _variant(method, "default", {}),
+                _variant(method, "paper", dict(_PAPER)),
+                _variant(method, "published", dict(_PUBLISHED), {"ghost_relays": True}),
+            )
+        ),
+    )
+}
+#: The CR-MGC labels of the one-off comparisons (Figs. 11, 12, 17 and the gap study).
+CRMGC_LABELS = ("crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code")
+#: The settings under which CR-MGCM and CR-MGCM_glob run in Figs. 13-16.
+CRMGCM_SETTINGS = ("default", "paper", "published")
+#: The two GCN settings of Figs. 9 and 10: the paper's and the authors' code's.
+GCN_SETTING_LABELS = ("crmgc-paper", "crmgc-reference-code")
+#: The labels of the one-off comparisons: the paper's six with CR-MGC under every setting.
+ONE_OFF_LABELS = (*CRMGC_LABELS, *COMPARED_METHODS[1:])
+
+
+def method_options(profile: str, method: str) -> dict[str, Any]:
+    """The profile's options of a registered method (GCN-2017's on-line steps; {} for the others)."""
+    return dict(sizes(profile).gcn2017) if method == "gcn2017" else {}
+
+
+def labelled(profile: str, label: str) -> tuple[str, dict[str, Any]]:
+    """(registered method, options) of a label: a variant of :data:`METHOD_VARIANTS` or a bare method.
+
+    Examples
+    --------
+    >>> labelled("quick", "crmgc-paper")
+    ('crmgc', {'preset': 'paper', 'meta_store': 'shipped'})
+    >>> labelled("quick", "gcn2017")
+    ('gcn2017', {'episodes': 100})
+    """
+    variant = METHOD_VARIANTS.get(label)
+    if variant is None:
+        return label, method_options(profile, label)
+    return variant.method, {**method_options(profile, variant.method), **variant.options}
+
+
+def options_by_label(profile: str, labels: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, str]]:
+    """Options by label, and the registered method of each label that is not a method's name
+    (the ``methods`` / ``planners`` and ``method_names`` parameters of Fig. 12 and the gap study)."""
+    options, names = {}, {}
+    for label in labels:
+        method, options[label] = labelled(profile, label)
+        if method != label:
+            names[label] = method
+    return options, names
+
+
+def crmgc_label(preset: str) -> str:
+    """The CR-MGC label of a GCN preset: ``crmgc`` for the default ``fair``, else ``crmgc-PRESET``.
+
+    Examples
+    --------
+    >>> crmgc_label("fair"), crmgc_label("reference-code")
+    ('crmgc', 'crmgc-reference-code')
+    """
+    return "crmgc" if preset == "fair" else f"crmgc-{preset}"
+
+
+def gcn_setting(label: str) -> tuple[str, dict[str, Any]]:
+    """(GCN preset, other options) of a CR-MGC label: the settings of Figs. 9 and 10.
+
+    Examples
+    --------
+    >>> gcn_setting("crmgc-paper")
+    ('paper', {'meta_store': 'shipped'})
+    """
+    options = dict(METHOD_VARIANTS[label].options)
+    return options.pop("preset", "fair"), options
