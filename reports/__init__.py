@@ -1,5 +1,6 @@
 """reports: the campaign report, rendered from the result store only (issue 7).
 
+* :mod:`reports.records` -- the store's records read as each experiment's typed ``Record``;
 * :mod:`reports.figures` -- the paper's figures (matplotlib, Agg canvas), one function per
   figure taking store records and returning a Figure (None without records), and a one-line
   measured summary per figure;
@@ -9,7 +10,8 @@
   inlined, no external URL);
 * :mod:`reports.pdf` -- :func:`build_pdf`: ``report.pdf`` from the same HTML with WeasyPrint.
 
-Nothing here runs an experiment. Heavy modules (matplotlib, WeasyPrint) load on first use.
+Methods are shown under their own ``label``, ``colour`` and ``display_order``
+(:func:`usnet_opt.methods.registry.method_style`). Nothing here runs an experiment. Heavy modules (matplotlib, WeasyPrint) load on first use.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ counted.
 Methods are keyed by their trial *label* (the records' ``label``): CR-MGC and CR-MGCM also run
 under the paper's settings and the authors' code's (``crmgc-paper``, ``crmgc-reference-code``,
 ``crmgcm-published``, ...). :func:`method_label` names
-them ("CR-MGC (paper settings)"); :data:`VARIANT_LABELS`, next to :data:`METHOD_LABELS`, is the
+them ("CR-MGC (paper settings)"); :data:`VARIANT_LABELS`, next to each method's own ``label``, is the
 one mapping of settings to names, and each variant has its own colour and line style. Figures
 9-10 draw one panel per setting; the measures of Figs. 11 and 15-16 state their verdicts per
 setting.
@@ -27,6 +27,8 @@ display.
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import io
 import math
@@ -46,7 +48,7 @@ from usnet_opt.params import DEFAULT_HORIZON_STEPS
 __all__ = [
     "FigureSpec",
     "FIGURES",
-    "METHOD_LABELS",
+    "VARIANT_COLOURS",
     "VARIANT_LABELS",
     "DEFAULT_SETTING_LABEL",
     "method_label",
@@ -77,21 +79,24 @@ __all__ = [
     "measure_gaps",
 ]
 
-#: Display names of the registered methods (the paper's spelling).
-METHOD_LABELS = {
-    "crmgc": "CR-MGC",
-    "crmgcm": "CR-MGCM",
-    "crmgcm-glob": "CR-MGCM_glob",
-    "gcn2017": "GCN-2017",
-    "hero": "HERO",
-    "sidr": "SIDR",
-    "csds": "CSDS",
-    "cen": "CEN",
-    "gco": "GCO",
-    "mst-socp": "MST-SOCP",
-    "misocp": "MISOCP",
-    "nlp": "NLP",
-}
+@lru_cache(maxsize=None)
+def _style(name: str) -> Any:
+    """The registered method's own label, colour and order (``RestorationMethod.style``), or
+    None for a name no method has (a label of an older store, a plugin since uninstalled)."""
+    from usnet_opt.errors import NoSuchMethodError
+    from usnet_opt.methods.registry import method_style
+
+    try:
+        return method_style(name)
+    except NoSuchMethodError:
+        return None
+
+
+def _is_method(name: str) -> bool:
+    from usnet_opt.methods.registry import available_methods
+
+    return name in available_methods()
+
 
 #: What the setting suffix of a trial label adds to its method's display name: a label is the
 #: registered method's name (the toolkit's default), or ``NAME-SETTING`` for one of these settings
@@ -108,23 +113,11 @@ DEFAULT_SETTING_LABEL = "toolkit default"
 #: Methods drawn as dashed reference lines in Fig. 11 (ours, not compared in the paper).
 REFERENCE_METHODS = ("gco", "mst-socp")
 
-_ORDER = ("crmgc", "crmgcm-glob", "crmgcm", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp", "misocp", "nlp")
 _SETTING_ORDER = (None, "meta", "paper", "reference-code", "published")
-_COLORS = {
-    "crmgc": "#d62728",
-    "crmgcm": "#d62728",
-    "crmgcm-glob": "#9467bd",
-    "gcn2017": "#1f77b4",
-    "hero": "#2ca02c",
-    "sidr": "#ff7f0e",
-    "csds": "#8c564b",
-    "cen": "#7f7f7f",
-    "gco": "#17becf",
-    "mst-socp": "#000000",
-    "misocp": "#bcbd22",
-    "nlp": "#e377c2",
-    # The variants of one method in shades of its colour (magenta for the meta start), so a
-    # legend groups them; their line styles tell them apart in print.
+#: Each method's own colour is its ``colour`` (the method class says it); the variants of one
+#: method get shades of it here (magenta for the meta start), so a legend groups them; their line
+#: styles tell them apart in print.
+VARIANT_COLOURS = {
     "crmgc-meta": "#e7298a",
     "crmgc-paper": "#7b0d1e",
     "crmgc-reference-code": "#f08080",
@@ -156,7 +149,7 @@ def split_label(name: str) -> tuple[str, str | None]:
     """
     for setting in sorted(VARIANT_LABELS, key=len, reverse=True):
         base = name[: -len(setting) - 1]
-        if name.endswith("-" + setting) and base in METHOD_LABELS:
+        if name.endswith("-" + setting) and _is_method(base):
             return base, setting
     return name, None
 
@@ -173,9 +166,9 @@ def method_label(name: str) -> str:
     "CR-MGCM (authors' code)" (see :data:`VARIANT_LABELS`).
     """
     base, setting = split_label(name)
-    if setting is not None:
-        return f"{METHOD_LABELS[base]} ({VARIANT_LABELS[setting]})"
-    return METHOD_LABELS.get(name, name)
+    style = _style(base)
+    label = style.label if style is not None else base
+    return f"{label} ({VARIANT_LABELS[setting]})" if setting is not None else label
 
 
 def _plot_label(name: str) -> str:
@@ -187,11 +180,11 @@ def _plot_label(name: str) -> str:
 
 
 def _color(name: str, index: int = 0) -> str:
-    if name in _COLORS:
-        return _COLORS[name]
-    base, _ = split_label(name)
-    if base in _COLORS:
-        return _COLORS[base]
+    if name in VARIANT_COLOURS:
+        return VARIANT_COLOURS[name]
+    style = _style(split_label(name)[0])
+    if style is not None:
+        return style.colour
     palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f")
     return palette[index % len(palette)]
 
@@ -210,11 +203,13 @@ _TICKS = {"rotation": 35, "ha": "right", "rotation_mode": "anchor", "fontsize": 
 
 
 def _method_order(names: Iterable[str]) -> list[str]:
-    """Known methods in the paper's order, each followed by its variants; unknown names last."""
+    """Methods in their ``display_order`` (the paper's order for its own), each followed by its
+    variants; names of no registered method last."""
     def key(name: str) -> tuple:
         base, setting = split_label(name)
         rank = _SETTING_ORDER.index(setting) if setting in _SETTING_ORDER else len(_SETTING_ORDER)
-        return (_ORDER.index(base), rank) if base in _ORDER else (len(_ORDER), 0, name)
+        style = _style(base)
+        return (0, style.order, rank, name) if style is not None else (1, 0, 0, name)
 
     return sorted(set(names), key=key)
 

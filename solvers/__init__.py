@@ -2,10 +2,13 @@
 
 * :mod:`solvers.bounds` -- certified lower bounds, each with its proof;
 * :mod:`solvers.tree_socp` -- the fixed-topology SOCP (Clarabel via cvxpy) and its heuristic;
-* :mod:`solvers.misocp` -- the exact MISOCP (cvxpy model, SCIP) with pruning, warm start, gap;
+* :mod:`solvers.tree_search` -- branch and bound over spanning trees (tree SOCPs as bounds);
+* :mod:`solvers.misocp` -- the exact MISOCP as a package: options, formulation (build/recover),
+  the SCIP bridge and its plugins, the bound-raising rounds, the parallel SCIP member;
 * :mod:`solvers.nlp` -- CasADi/IPOPT with the exact CLEC, and Bonmin on the MINLP;
 * :mod:`solvers.result` -- the shared result type and status enum;
-* :mod:`solvers.planners` -- the registry adapters ``mst-socp``, ``misocp``, ``nlp``.
+* :mod:`solvers.planners` -- the planners ``mst-socp``, ``misocp``, ``nlp``, registered with the
+  core through the ``usnet_opt.methods`` entry-point group.
 
 Submodules import their solvers lazily; importing this package is cheap.
 """

@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from reports import figures, tables
+from usnet_opt.methods.registry import method_style, register_method, unregister_method
 from validation.experiments import METHOD_VARIANTS, experiment_spec
 
 from tests.reports.conftest import FIG12_LABELS, GENERAL, stored
@@ -125,8 +126,8 @@ def test_every_spec_label_reads_as_its_setting():
     for label, variant in METHOD_VARIANTS.items():
         base, setting = figures.split_label(label)
         assert base == variant.method and (setting or "default") == variant.setting
-        assert figures.method_label(label).startswith(figures.METHOD_LABELS[variant.method])
-        assert label in figures._COLORS or setting is None  # each variant has its own colour
+        assert figures.method_label(label).startswith(method_style(variant.method).label)
+        assert label in figures.VARIANT_COLOURS or setting is None  # each variant has its own colour
 
 
 def test_a_meta_label_that_started_at_random_is_said(ok_records):
@@ -143,3 +144,24 @@ def test_a_meta_label_that_started_at_random_is_said(ok_records):
     assert "Runs with a meta store that found no meta parameters for their n and started at random: CR-MGC (meta) 1 of 2." in text
     assert "CR-MGC (meta) against CR-MGC on the same 2 cases: mean J_s 55 versus 65 steps (lower by 15%); faster in 1, slower in 0, " \
            "equal in 1 cases" in text
+
+
+def test_a_method_says_how_reports_show_it():
+    from usnet_opt.methods.cen import CEN
+
+    class Beacon(CEN):
+        name = "test-beacon"
+        label = "Beacon-2026"
+        colour = "#123456"
+        display_order = 15  # between CR-MGC (10) and CR-MGCM_glob (20)
+
+    register_method("test-beacon", Beacon)
+    try:
+        figures._style.cache_clear()
+        assert figures.method_label("test-beacon") == "Beacon-2026"
+        assert figures._color("test-beacon") == "#123456"
+        assert figures._method_order(["hero", "test-beacon", "crmgcm-glob", "crmgc", "nosuch"]) == [
+            "crmgc", "test-beacon", "crmgcm-glob", "hero", "nosuch"]
+    finally:
+        unregister_method("test-beacon")
+        figures._style.cache_clear()

@@ -3,7 +3,10 @@
 A *trial* is ``(experiment, parameters, seed)``; a *trial function*
 ``f(parameters: dict, seed: int) -> dict`` (addressed as ``"module:function"``) turns it into a
 record of metrics. :func:`run_campaign` evaluates the trials a :class:`ResultStore` does not
-hold yet, on local processes (default) or Dask, and stores each record as it completes.
+hold yet, on local processes (default) or Dask, and stores each record as it completes. A trial's
+key is what changes its answer (experiment, parameters, seed, version), never the profile that
+asked for it: each run is tagged (the report's ``--profile``) and stores the trials it planned,
+so two profiles share the trials they have in common.
 
 Examples
 --------

@@ -1,4 +1,5 @@
-"""UED models, the monitoring mechanism, the time-stepped simulator and its metrics."""
+"""UED models, the monitoring mechanism, the time-stepped simulator and its metrics, and
+:func:`~usnet_opt.sim.planning.plan_with`, which plans with any method (a controller is flown)."""
 
 from usnet_opt.sim.planning import ControllerPlanner, as_planner, plan_with
 from usnet_opt.sim.simulator import SimulationResult, simulate

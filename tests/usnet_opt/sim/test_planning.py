@@ -31,7 +31,8 @@ def test_a_short_horizon_is_reported_as_not_healed():
 def test_a_planner_plans_itself():
     planner = GCOPlanner()
     assert as_planner(planner) is planner
-    direct, through = planner.plan(TWO_APART, seed=2), plan_with(planner, TWO_APART, seed=2)
+    broken_line = np.array([[0.0, 0, 0], [100, 0, 0], [200, 0, 0], [420, 0, 0], [520, 0, 0]])
+    direct, through = planner.plan(broken_line, seed=2), plan_with(planner, broken_line, seed=2)
     assert np.array_equal(direct.targets, through.targets) and direct.info == through.info
 
 
