@@ -14,7 +14,7 @@ def test_unknown_only_name_is_an_error_listing_the_known_ones(tmp_path, capsys):
     status = main(["report", "--only", "fig11", "--only", "nosuch", "--out", str(out), "--no-progress"])
     message = capsys.readouterr().err
     assert status == 2
-    assert "usnet-opt report: error: The '--only' parameter of usnet-opt report must be experiment names from" in message
+    assert "usnet-opt report: error: The '--only' option of usnet-opt report must be experiment names from" in message
     assert str(experiment_names()) in message and "Got ['nosuch'] instead." in message
     assert not (out / "results.sqlite").exists()  # nothing ran
 

@@ -11,6 +11,9 @@ from usnet_opt.errors import InvalidParameterError
 from validation import claims
 from validation.claim_helpers import verdict_over_settings
 from validation.claims import CLAIMS, ClaimOutcome, run_claim, run_ledger
+from validation.claims import gcn as claims_gcn
+from validation.claims.settings import crmgc_options
+from validation.claims.shared import destroyed_instances
 
 REQUIRED = {
     "link-range-120m", "small-scale-negligible", "algorithm-1-minimal", "proposition-1-contraction",
@@ -175,13 +178,13 @@ def _small_case():
     # The fair network itself (a narrow 2-layer one saturates its tanh on raw metre inputs and has
     # no gradient at all, which would prove nothing).
     settings = gcn_settings("fair")
-    _, trial_seed, remaining = claims._destroyed_instances([190], 1, 0)[0]
+    _, trial_seed, remaining = destroyed_instances([190], 1, 0)[0]
     return settings, build_model(settings, seed=trial_seed), remaining, trial_seed
 
 
 def test_cluster_term_facts_are_exactly_zero_gradient_next_to_a_nonzero_displacement_gradient():
     settings, model, remaining, trial_seed = _small_case()
-    facts = claims._cluster_term_facts(model, remaining, settings, trial_seed, trials=5, scale=1e-3)
+    facts = claims_gcn._cluster_term_facts(model, remaining, settings, trial_seed, trials=5, scale=1e-3)
     assert facts["largest_abs_cluster_term_gradient"] == 0.0
     assert facts["tensors_with_nonzero_cluster_term_gradient"] == 0
     assert facts["parameter_tensors"] == 16
@@ -202,7 +205,7 @@ def test_cluster_term_check_detects_a_differentiable_cluster_term(monkeypatch):
 
     monkeypatch.setattr(loss, "restoration_loss", differentiable)
     settings, model, remaining, trial_seed = _small_case()
-    facts = claims._cluster_term_facts(model, remaining, settings, trial_seed, trials=2, scale=1e-3)
+    facts = claims_gcn._cluster_term_facts(model, remaining, settings, trial_seed, trials=2, scale=1e-3)
     assert facts["largest_abs_cluster_term_gradient"] > 0
     assert facts["tensors_with_nonzero_cluster_term_gradient"] == facts["parameter_tensors"]
 
@@ -232,9 +235,9 @@ def _parameters(width: int, layers: int = 8) -> int:
 
 
 def test_one_network_for_every_n_small(monkeypatch):
-    monkeypatch.setattr(claims, "_SHARING_COUNTS", [150, 190])
-    monkeypatch.setattr(claims, "_SHARING_REPS", 1)
-    monkeypatch.setattr(claims, "_SHARING_META_EPISODES", 3)
+    monkeypatch.setattr(claims_gcn, "_SHARING_COUNTS", [150, 190])
+    monkeypatch.setattr(claims_gcn, "_SHARING_REPS", 1)
+    monkeypatch.setattr(claims_gcn, "_SHARING_META_EPISODES", 3)
     record = run_claim("one-network-for-every-n")
     assert record["status"] == "ok", record.get("traceback")
     evidence = record["evidence"]
@@ -309,14 +312,14 @@ def test_fig9_is_judged_under_the_paper_and_the_reference_code():
 
 
 def test_paper_setting_uses_meta_parameters_and_says_which():
-    options, facts = claims._crmgc_options("paper")
+    options, facts = crmgc_options("paper")
     assert options["preset"] == "paper" and "meta_store" in options
     assert "shipped" in facts["meta_parameters"] or "trained inside the check" in facts["meta_parameters"]
     from usnet_opt.methods.crmgc import CRMGC
 
     state, how = CRMGC(**options).initial_state(57)
     assert how == "meta" and state is not None
-    ref_options, ref_facts = claims._crmgc_options("reference-code")
+    ref_options, ref_facts = crmgc_options("reference-code")
     assert ref_options == {"preset": "reference-code"} and ref_facts["width"] == 500
 
 

@@ -33,6 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         examples=[
             "usnet-opt report --profile quick --out report",
             "usnet-opt report --only fig11 --no-pdf --out report-fig11",
+            "usnet-opt report --method hero --method crmgc-paper --no-pdf --out report-hero   # compare these only",
             "usnet-opt report --render-only --out report            # re-render what the store holds",
             "usnet-opt report --profile paper --executor dask-local --workers 8",
         ],
@@ -47,6 +48,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the CPUs available)")
     parser.add_argument("--only", action="append", default=None, metavar="EXPERIMENT",
                         help="run and render only these experiments (repeatable; e.g. fig11, claims)")
+    parser.add_argument("--method", action="append", default=None, metavar="METHOD",
+                        help="compare only these methods (repeatable): any registered method, an installed package's "
+                        "too, or a setting label such as crmgc-paper; runs the comparisons (fig11, fig12, fig15_16, gaps) "
+                        "unless --only says otherwise, as a run of its own tag PROFILE[methods: ...]")
     parser.add_argument("--retry-failed", action="store_true", help="run trials again that the store holds as failed")
     parser.add_argument("--no-pdf", action="store_true", help="write only the HTML report")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -58,25 +63,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from usnet_opt.campaign import run_campaign
     from validation.experiments import campaign_trials, check_experiment_names, trial_registry
+    from validation.experiments.variants import check_method_labels
 
-    # An unknown --only name is an error before anything runs (it would plan nothing).
+    # An unknown --only or --method name is an error before anything runs (it would plan nothing).
     check_experiment_names(args.only, "usnet-opt report", parameter="--only")
+    methods = check_method_labels(args.method, "usnet-opt report", parameter="--method")
+    # A restricted comparison is a run of its own tag, so it never replaces the profile's plan.
+    tag = args.profile if methods is None else f"{args.profile} [methods: {', '.join(methods)}]"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else out / "results.sqlite"
     start = time.perf_counter()
-    summary: dict[str, object] = {"profile": args.profile, "store": str(store), "out": str(out)}
+    summary: dict[str, object] = {"profile": args.profile, "tag": tag, "store": str(store), "out": str(out)}
     if not args.render_only:
         # The profile tags the run: trials both profiles plan are stored once and read by both.
         result = run_campaign(
-            campaign_trials(args.profile, only=args.only), trial_registry(), store, executor=args.executor,
-            workers=args.workers, retry_failed=args.retry_failed, progress=not args.no_progress, tag=args.profile,
+            campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store,
+            executor=args.executor, workers=args.workers, retry_failed=args.retry_failed, progress=not args.no_progress,
+            tag=tag,
         )
         summary["campaign"] = result.to_dict()
     campaign_time = time.perf_counter() - start
     from reports.html import build_report
 
-    paths = build_report(store, out, profile=args.profile, only=args.only)
+    paths = build_report(store, out, profile=tag, only=args.only)
     html_path = Path(paths["html"]) if isinstance(paths, dict) else Path(paths)
     summary["html"] = str(html_path)
     if not args.no_pdf:

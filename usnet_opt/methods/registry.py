@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import importlib
 from functools import lru_cache
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import entry_points
 from typing import Any, Callable, Union
 
 from usnet_opt.errors import NoSuchMethodError
@@ -44,7 +44,7 @@ __all__ = [
 ENTRY_POINT_GROUP = "usnet_opt.methods"
 
 Factory = Callable[..., RestorationMethod]
-_Entry = Union[str, Factory, EntryPoint]
+_Entry = Union[str, Factory]
 
 _CORE: dict[str, str] = {
     "cen": "usnet_opt.methods.cen:CEN",
@@ -62,11 +62,13 @@ _RUNTIME: dict[str, Factory | str] = {}
 
 
 @lru_cache(maxsize=1)
-def _installed() -> dict[str, EntryPoint]:
-    # Read once per process: the installed distributions do not change while it runs.
-    found: dict[str, EntryPoint] = {}
+def _installed() -> dict[str, str]:
+    # Read once per process: the installed distributions do not change while it runs. Only the
+    # "module:attribute" text is kept: the importlib_metadata backport (which dask installs) adds
+    # a finder whose entry points are of its own class, so the objects themselves differ.
+    found: dict[str, str] = {}
     for entry in entry_points(group=ENTRY_POINT_GROUP):
-        found.setdefault(entry.name, entry)
+        found.setdefault(entry.name, entry.value)
     return found
 
 
@@ -114,12 +116,13 @@ def unregister_method(name: str) -> None:
 
 def _resolve(name: str, entry: _Entry) -> Factory:
     try:
-        if isinstance(entry, EntryPoint):
-            return entry.load()
         if isinstance(entry, str):
-            module_name, attribute = entry.split(":")
-            return getattr(importlib.import_module(module_name), attribute)
-    except (ImportError, AttributeError) as exc:
+            module_name, _, attributes = entry.partition(":")
+            found: Any = importlib.import_module(module_name.strip())
+            for attribute in attributes.strip().split("."):
+                found = getattr(found, attribute)
+            return found
+    except (ImportError, AttributeError, ValueError) as exc:
         raise NoSuchMethodError(f"The method {name!r} is registered but cannot be loaded: {exc}") from exc
     return entry
 

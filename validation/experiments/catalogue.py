@@ -24,7 +24,7 @@ from collections.abc import Iterable, Sequence
 from types import ModuleType
 
 from usnet_opt.campaign import Trial
-from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.errors import InvalidParameterError, option_message, parameter_message
 from validation.experiments import (
     claims,
     gap_study,
@@ -38,6 +38,7 @@ from validation.experiments import (
 )
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import check_profile
+from validation.experiments.variants import COMPARISON_EXPERIMENTS, check_method_labels
 
 __all__ = [
     "EXPERIMENTS",
@@ -86,16 +87,20 @@ def check_experiment_names(
     ...
     usnet_opt.errors.InvalidParameterError: The 'only' parameter of campaign_trials must be experiment names from ['fig6', ...
     """
+    def message(expected: str, got: object) -> str:
+        # A command-line option is named as the CLI's messages name options.
+        if parameter.startswith("--"):
+            return option_message(parameter, owner.removeprefix("usnet-opt "), expected, got)
+        return parameter_message(parameter, owner, expected, got)
+
     if names is None:
         return None
     if isinstance(names, str):
-        raise InvalidParameterError(parameter_message(parameter, owner, "a list of experiment names", names))
+        raise InvalidParameterError(message("a list of experiment names", names))
     chosen = list(names)
     unknown = [name for name in chosen if name not in _BY_NAME]
     if unknown:
-        raise InvalidParameterError(
-            parameter_message(parameter, owner, f"experiment names from {experiment_names()}", unknown)
-        )
+        raise InvalidParameterError(message(f"experiment names from {experiment_names()}", unknown))
     return chosen
 
 
@@ -110,7 +115,9 @@ def record_type(name: str) -> type[ExperimentRecord]:
     return experiment_spec(name).record
 
 
-def campaign_trials(profile: str = "quick", *, only: Sequence[str] | None = None) -> list[Trial]:
+def campaign_trials(
+    profile: str = "quick", *, only: Sequence[str] | None = None, methods: Sequence[str] | None = None
+) -> list[Trial]:
     """Every trial of a profile (optionally of some experiments only), claims included.
 
     Parameters
@@ -118,6 +125,11 @@ def campaign_trials(profile: str = "quick", *, only: Sequence[str] | None = None
     profile : {"quick", "paper"}
     only : sequence of str, optional
         Experiment names (:func:`experiment_names`).
+    methods : sequence of str, optional
+        Compare these methods only: registered names (an installed package's too) or variant
+        labels. The comparisons (:data:`~validation.experiments.variants.COMPARISON_EXPERIMENTS`)
+        run them alone (the gap study beside the MISOCP that certifies it), and the other
+        experiments, which compare no methods, are left out unless ``only`` names them.
 
     Returns
     -------
@@ -130,11 +142,15 @@ def campaign_trials(profile: str = "quick", *, only: Sequence[str] | None = None
     """
     check_profile(profile, "campaign_trials")
     chosen = check_experiment_names(only)
+    labels = check_method_labels(methods)
+    if labels is not None and chosen is None:
+        chosen = list(COMPARISON_EXPERIMENTS)
     trials = []
     for module in _MODULES:
         names = {spec.name for spec in module.SPECS}
         if chosen is None or names & set(chosen):
-            trials.extend(trial for trial in module.build_trials(profile) if chosen is None or trial.experiment in chosen)
+            built = module.build_trials(profile, labels) if names & set(COMPARISON_EXPERIMENTS) and labels else module.build_trials(profile)
+            trials.extend(trial for trial in built if chosen is None or trial.experiment in chosen)
     return trials
 
 

@@ -101,11 +101,12 @@ SPECS = (
 )
 
 
-def build_trials(profile: str) -> list[Trial]:
-    """Every destroyed count x repetition of the profile's gap study."""
+def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
+    """Every destroyed count x repetition of the profile's gap study; with ``methods``, those
+    labels only, beside the MISOCP, whose proven bound certifies every gap."""
     chosen = sizes(profile)
-    planners, names = options_by_label(profile, ("cen", "gco", *CRMGC_LABELS, "gcn2017", "mst-socp"))
-    planners["misocp"] = {"time_limit": chosen.misocp_time_limit}
+    planners, names = options_by_label(profile, methods or ("cen", "gco", *CRMGC_LABELS, "gcn2017", "mst-socp"))
+    planners["misocp"] = {**planners.get("misocp", {}), "time_limit": chosen.misocp_time_limit}
     return [
         SPECS[0].trial({**swarm_parameters(), "destroyed": k, "planners": planners, "method_names": names}, rep)
         for k in chosen.gap_counts

@@ -17,7 +17,14 @@ from typing import Any
 from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import initial_swarm, sizes, swarm_parameters
-from validation.experiments.variants import CRMGCM_SETTINGS, GENERAL_METHODS, METHOD_VARIANTS, MethodVariant, method_options
+from validation.experiments.variants import (
+    CRMGCM_SETTINGS,
+    GENERAL_METHODS,
+    METHOD_VARIANTS,
+    MethodVariant,
+    labelled,
+    method_options,
+)
 
 __all__ = ["Record", "SPECS", "build_trials", "general_ued_trial"]
 
@@ -82,8 +89,12 @@ SPECS = (
 )
 
 
-def build_trials(profile: str) -> list[Trial]:
-    """Every scenario of the profile x information x method (CR-MGCM under each setting)."""
+def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
+    """Every scenario of the profile x information x method (CR-MGCM under each setting); with
+    ``methods``, those labels only (CR-MGCM's under monitoring, CR-MGCM_glob's under global
+    information, every other method under both)."""
+    if methods is not None:
+        return _labelled_trials(profile, methods)
     trials = []
     for scenario in sizes(profile).scenarios:
         for information in ("global", "monitoring"):
@@ -105,6 +116,23 @@ def build_trials(profile: str) -> list[Trial]:
                     if variant.monitoring_options and information == "monitoring":
                         parameters["monitoring_options"] = dict(variant.monitoring_options)
                     trials.append(SPECS[0].trial(parameters, 0))
+    return trials
+
+
+def _labelled_trials(profile: str, labels: tuple[str, ...]) -> list[Trial]:
+    trials = []
+    for scenario in sizes(profile).scenarios:
+        for information in ("global", "monitoring"):
+            for label in labels:
+                method, options = labelled(profile, label)
+                if (method == "crmgcm" and information == "global") or (method == "crmgcm-glob" and information == "monitoring"):
+                    continue  # each is defined for its own information model
+                parameters = {**swarm_parameters(), "method": method, "label": label, "options": options,
+                              "scenario": scenario, "information": information}
+                variant = METHOD_VARIANTS.get(label)
+                if variant is not None and variant.monitoring_options and information == "monitoring":
+                    parameters["monitoring_options"] = dict(variant.monitoring_options)
+                trials.append(SPECS[0].trial(parameters, 0))
     return trials
 
 

@@ -91,11 +91,13 @@ SPECS = (
 )
 
 
-def build_trials(profile: str) -> list[Trial]:
-    """Every one-off label, GCO and MST-SOCP at every destroyed count x repetition of the profile."""
+def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
+    """Every one-off label, GCO and MST-SOCP (or only ``methods``, labels of
+    :func:`~validation.experiments.variants.check_method_labels`) at every destroyed count x
+    repetition of the profile."""
     chosen = sizes(profile)
     trials = []
-    for label in (*ONE_OFF_LABELS, "gco", "mst-socp"):
+    for label in methods or (*ONE_OFF_LABELS, "gco", "mst-socp"):
         method, options = labelled(profile, label)
         for k in chosen.oneoff_counts:
             for rep in range(chosen.oneoff_reps):

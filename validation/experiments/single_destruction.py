@@ -93,10 +93,13 @@ SPECS = (
 )
 
 
-def build_trials(profile: str) -> list[Trial]:
-    """The one trial: 100 destroyed, every one-off label and GCO, CR-MGC's flights drawn."""
-    methods, names = options_by_label(profile, (*ONE_OFF_LABELS, "gco"))
-    parameters = {**swarm_parameters(), "destroyed": 100, "methods": methods, "method_names": names, "trajectory_method": "crmgc"}
+def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
+    """The one trial: 100 destroyed, every one-off label and GCO (or only ``methods``), the
+    flights of CR-MGC (or of the first of ``methods``) drawn."""
+    labels = methods or (*ONE_OFF_LABELS, "gco")
+    options, names = options_by_label(profile, labels)
+    flown = "crmgc" if "crmgc" in labels else labels[0]
+    parameters = {**swarm_parameters(), "destroyed": 100, "methods": options, "method_names": names, "trajectory_method": flown}
     return [SPECS[0].trial(parameters, 0)]
 
 

@@ -41,7 +41,12 @@ __all__ = [
     "options_by_label",
     "crmgc_label",
     "gcn_setting",
+    "check_method_labels",
+    "COMPARISON_EXPERIMENTS",
 ]
+
+#: The experiments that compare methods, which ``campaign_trials(methods=...)`` restricts.
+COMPARISON_EXPERIMENTS = ("fig11", "fig12", "fig15_16", "gaps")
 
 #: The six algorithms of the paper's comparisons, for one-off UEDs (Fig. 11) ...
 COMPARED_METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen")
@@ -172,3 +177,39 @@ def gcn_setting(label: str) -> tuple[str, dict[str, Any]]:
     """
     options = dict(METHOD_VARIANTS[label].options)
     return options.pop("preset", "fair"), options
+
+
+def check_method_labels(labels: Any, owner: str = "campaign_trials", *, parameter: str = "methods") -> tuple[str, ...] | None:
+    """``labels`` as a tuple if each is a registered method (the core's, the solvers' or an
+    installed package's, see :mod:`usnet_opt.methods.registry`) or a label of
+    :data:`METHOD_VARIANTS`; None stays None.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a string instead of a list, an empty list or an unknown name; the message lists
+        the known ones (and names the CLI option when ``parameter`` is one, e.g. ``--method``).
+
+    Examples
+    --------
+    >>> check_method_labels(["cen", "crmgc-paper"])
+    ('cen', 'crmgc-paper')
+    """
+    from usnet_opt.errors import InvalidParameterError, option_message, parameter_message
+    from usnet_opt.methods.registry import available_methods
+
+    def message(expected: str, got: object) -> str:
+        if parameter.startswith("--"):
+            return option_message(parameter, owner.removeprefix("usnet-opt "), expected, got)
+        return parameter_message(parameter, owner, expected, got)
+
+    if labels is None:
+        return None
+    known = sorted({*available_methods(), *METHOD_VARIANTS})
+    if isinstance(labels, str) or not list(labels):
+        raise InvalidParameterError(message(f"a non-empty list of method names or labels from {known}", labels))
+    chosen = tuple(dict.fromkeys(labels))
+    unknown = [label for label in chosen if label not in known]
+    if unknown:
+        raise InvalidParameterError(message(f"method names or labels from {known}", unknown))
+    return chosen

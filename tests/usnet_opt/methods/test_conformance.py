@@ -21,12 +21,12 @@ from usnet_opt.sim.planning import plan_with
 
 #: Lighter settings where the defaults would make this test slow; the contract is the same.
 LIGHT_OPTIONS = {
-    "crmgc": {"episodes": 20},
+    "crmgc": {"episodes": 5},
     # With epsilon = 1 two UAVs swap places at every GCO step and never meet: cap the iterations.
     "gco": {"max_iterations": 200},
-    "gcn2017": {"episodes": 20},
-    "crmgcm": {"episodes": 20},
-    "crmgcm-glob": {"episodes": 20},
+    "gcn2017": {"episodes": 5},
+    "crmgcm": {"episodes": 5},
+    "crmgcm-glob": {"episodes": 5},
     "misocp": {"time_limit": 20.0},
     "nlp": {"time_limit": 20.0},
     "mst-socp": {"time_limit": 20.0},

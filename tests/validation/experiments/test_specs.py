@@ -197,3 +197,31 @@ def test_figs_9_10_under_both_settings():
     # the authors' code: meta-trained in the trial, its own M and early stop
     assert "meta_store" not in fig10["crmgc-reference-code"] and "online_episodes" not in fig10["crmgc-reference-code"]
     assert fig10["crmgc-reference-code"]["preset"] == "reference-code"
+
+
+def test_a_method_restricted_campaign_runs_the_comparisons_for_those_methods_only():
+    from collections import Counter
+
+    from validation.experiments import campaign_trials
+
+    trials = campaign_trials("quick", methods=["hero", "crmgc-paper"])
+    counts = Counter(trial.experiment for trial in trials)
+    # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 3 scenarios x 2 information
+    # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP.
+    assert counts == {"fig11": 20, "fig15_16": 12, "gaps": 6, "fig12": 1}
+    assert {t.parameters["label"] for t in trials if t.experiment == "fig11"} == {"hero", "crmgc-paper"}
+    (fig12,) = [t for t in trials if t.experiment == "fig12"]
+    assert set(fig12.parameters["methods"]) == {"hero", "crmgc-paper"} and fig12.parameters["trajectory_method"] == "hero"
+    assert all(set(t.parameters["planners"]) == {"hero", "crmgc-paper", "misocp"} for t in trials if t.experiment == "gaps")
+    # --only still decides which experiments run.
+    assert Counter(t.experiment for t in campaign_trials("quick", methods=["cen"], only=["fig6", "fig11"])) == {
+        "fig6": 12, "fig11": 10}
+
+
+def test_unknown_or_malformed_method_lists_are_refused():
+    from validation.experiments import campaign_trials
+
+    with pytest.raises(InvalidParameterError, match="'methods' parameter of campaign_trials.*Got \\['nosuch'\\]"):
+        campaign_trials("quick", methods=["cen", "nosuch"])
+    with pytest.raises(InvalidParameterError, match="non-empty list"):
+        campaign_trials("quick", methods="cen")
