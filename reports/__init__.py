@@ -8,7 +8,11 @@
   failed trials, provenance);
 * :mod:`reports.html` -- :func:`build_report`: one self-contained ``index.html`` (figures
   inlined, no external URL);
-* :mod:`reports.pdf` -- :func:`build_pdf`: ``report.pdf`` from the same HTML with WeasyPrint.
+* :mod:`reports.pdf` -- :func:`build_pdf`: ``report.pdf`` from the same HTML with WeasyPrint;
+* :mod:`reports.instances`, :mod:`reports.manifest` -- the per-instance tables (CSV, Parquet) and
+  ``manifest.json`` written beside ``index.html`` (issue 19);
+* :mod:`reports.compare` -- two stores compared per experiment and metric
+  (``usnet-opt report --compare``).
 
 Methods are shown under their own ``label``, ``colour`` and ``display_order``
 (:func:`usnet_opt.methods.registry.method_style`). Nothing here runs an experiment. Heavy modules (matplotlib, WeasyPrint) load on first use.

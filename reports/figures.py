@@ -43,7 +43,10 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter, SymmetricalLogLocator
 
 from reports.records import Row, finite_mean, js_steps, number, read_rows
+from reports.statistics import CensoredSummary, bootstrap_interval, censored_summary
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
+from validation.claims.meta_learning import loss_trend
+from validation.claims.monitoring import JC_RATIO_TOLERANCE, PAPER_JC_RATIO, close_to_paper_ratio, jc_ratio
 
 __all__ = [
     "FigureSpec",
@@ -77,6 +80,9 @@ __all__ = [
     "measure_15_16",
     "measure_17",
     "measure_gaps",
+    "js_censored",
+    "reconnection_episodes",
+    "reconnection_censored",
 ]
 
 @lru_cache(maxsize=None)
@@ -457,6 +463,12 @@ def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             mean = _stack_mean(curves.values())
             if mean.size and len(curves) > 1:
                 ax.plot(np.arange(1, mean.size + 1), mean, color="black", linewidth=2, label="mean over n")
+            if mean.size and name == "query_loss":
+                # The trend the text and the ledger state: the mean of the first and the last tenth.
+                trend = loss_trend(mean)
+                for start, level in ((1, trend.first), (mean.size - trend.window + 1, trend.last)):
+                    ax.hlines(level, start, start + trend.window - 1 + 0.01, color="#d62728", linewidth=2.5, zorder=4)
+                ax.plot([], [], color="#d62728", linewidth=2.5, label=f"tenth means {_fmt(trend.first)} -> {_fmt(trend.last)}")
             ax.set_title(f"{setting_label(setting)}" + (f" ({update} update)" if update else "") + f": {title}", fontsize=9)
             ax.set_xlabel("meta episode")
             ax.set_ylabel("loss")
@@ -466,27 +478,34 @@ def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 
 def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
-    """One line per setting: first and last mean query (and support) loss over the mGCNs."""
+    """One line per setting: the query-loss trend of each stored mGCN and of their mean, as the
+    mean of the first and of the last tenth of the episodes
+    (:func:`validation.claims.meta_learning.loss_trend`, the computation of the ledger's
+    fig9-meta-loss, which meta-trains its own mGCN at n = 100)."""
     groups = _by_setting(read_rows(records, "fig9"))
     if not groups:
         return "No records."
+
+    def said(trend: Any) -> str:
+        return f"{_fmt(trend.first)} -> {_fmt(trend.last)} ({'drops' if trend.decreasing else 'does not drop'})"
+
     parts = []
     for setting, rows in groups.items():
-        query = _stack_mean(_curves(rows, "query_loss").values())
+        curves = _curves(rows, "query_loss")
+        query = _stack_mean(curves.values())
         support = _stack_mean(_curves(rows, "support_loss").values())
-        ns = sorted(int(n) for n in _curves(rows, "query_loss") if n is not None)
         update = _update_of(rows)
         head = setting_label(setting) + (f" ({update} update)" if update else "")
         if not query.size:
             parts.append(f"{head}: records hold no loss values")
             continue
-        change = "drops" if query[-1] < query[0] else "does not drop"
+        trend = loss_trend(query)
+        each = ", ".join(f"n = {n} {said(loss_trend(curves[n]))}" for n in _sorted_keys(curves) if curves[n].size)
         parts.append(
-            f"{head}: mean query loss over n = {', '.join(map(str, ns))} {change}: {_fmt(query[0])} at episode 1, "
-            f"{_fmt(query[-1])} at episode {query.size}"
-            + (f"; support loss {_fmt(support[0])} -> {_fmt(support[-1])}" if support.size else "")
+            f"{head}: query loss, mean of the first and the last {trend.window} of {trend.episodes} episodes: {each}; "
+            f"mean over n {said(trend)}" + (f"; support loss {said(loss_trend(support))}" if support.size else "")
         )
-    return ". ".join(parts) + "."
+    return ". ".join(parts) + " (the paper: about 1000 -> 500; the claims ledger's fig9-meta-loss states the same tenths for its own mGCN)."
 
 
 _INITS = (("meta", "meta parameters"), ("pretrained", "pre-trained parameters"), ("random", "random parameters"))
@@ -590,46 +609,114 @@ def _fig11_table(rows: Sequence[Row]) -> dict[str, dict[int, list[Row]]]:
     return table
 
 
-def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
-    """Fig. 11: mean J_s versus the number of destroyed UAVs per method with a min-max band.
+def _time_to_heal(record: Any) -> float | None:
+    """J_s in steps of a healed one-off run (the published script's convention, steps to
+    connect - 1); None for a run that did not heal (censored at its horizon)."""
+    if not record.healed:
+        return None
+    value = number(record.J_s_script)
+    if value is None and number(record.steps_to_connect) is not None:
+        value = float(record.steps_to_connect) - 1.0
+    return value
 
-    Left, J_s in time steps in the published script's convention (a run that did not heal within
-    the horizon counts as its T); right, J_s in metres (the largest displacement at the moment
-    of connection; runs that did not heal have none and are left out of that mean). GCO and
-    MST-SOCP are ours, drawn dashed as reference lines.
+
+def js_censored(records: Iterable[Any]) -> CensoredSummary:
+    """The censored summary of J_s [steps] over one-off records (:class:`one_off.Record`).
+
+    A run that did not heal within its horizon T is censored at T, not given T as its value
+    (:func:`reports.statistics.censored_summary`); with several horizons the summary is
+    restricted to the smallest. Seeded: the same records give the same intervals.
+
+    Parameters
+    ----------
+    records : iterable of validation.experiments.one_off.Record
+
+    Returns
+    -------
+    reports.statistics.CensoredSummary
     """
-    table = _fig11_table(read_rows(records, "fig11"))
+    records = list(records)
+    times = [_time_to_heal(record) for record in records]
+    horizon = min(float(record.horizon) for record in records)
+    return censored_summary(times, [t is not None for t in times], horizon, seed=0)
+
+
+def _js_summaries(rows: Sequence[Row]) -> dict[str, dict[int, CensoredSummary]]:
+    return {method: {k: js_censored(row.record for row in by_k[k]) for k in by_k}
+            for method, by_k in _fig11_table(rows).items()}
+
+
+def _dodge(counts: Sequence[int], index: int, total: int) -> np.ndarray:
+    """x positions of method ``index`` of ``total``, shifted apart so intervals do not overlap."""
+    span = (max(counts) - min(counts)) if len(counts) > 1 else 0
+    step = 0.006 * max(span, 60)
+    return np.asarray(counts, dtype=float) + (index - (total - 1) / 2) * step
+
+
+def _interval_errors(centres: Sequence[float], intervals: Sequence[tuple[float, float]]) -> np.ndarray:
+    """Error-bar lengths below and above from (low, high); 0 where the interval is undefined."""
+    low = [c - lo if math.isfinite(lo) else 0.0 for c, (lo, _) in zip(centres, intervals)]
+    high = [hi - c if math.isfinite(hi) else 0.0 for c, (_, hi) in zip(centres, intervals)]
+    return np.maximum(np.asarray([low, high], dtype=float), 0.0)
+
+
+def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
+    """Fig. 11: J_s versus the number of destroyed UAVs per method, with 95% intervals.
+
+    Left, J_s in time steps: the restricted mean up to the horizon T (runs that did not heal are
+    censored at T) with its percentile-bootstrap 95% interval; "k/n" next to a point counts the
+    runs that did not heal. Right, J_s in metres (the largest displacement at the moment of
+    connection): the mean over healed runs with its bootstrap 95% interval. Methods are shifted
+    slightly apart on the x axis so their intervals do not cover each other. GCO and MST-SOCP
+    are ours, drawn dashed as reference lines.
+    """
+    rows = read_rows(records, "fig11")
+    table = _fig11_table(rows)
     if not table:
         return None
+    summaries = _js_summaries(rows)
     figure, axes = _new_figure(1, 2, width=9.6, height=4.3)
     ax_steps, ax_m = axes[0]
     plotted: list[float] = []
-    for index, method in enumerate(_method_order(table)):
+    methods = _method_order(table)
+    for index, method in enumerate(methods):
         counts = sorted(table[method])
+        x = _dodge(counts, index, len(methods))
         reference = method in REFERENCE_METHODS
         style = {**_line(method, index), "markersize": 3, "linewidth": 1.2 if reference else 1.6}
         label = _plot_label(method) + (" (reference)" if reference else "")
-        steps = [[js_steps(row.record) for row in table[method][k]] for k in counts]
-        plotted.extend(v for s in steps for v in s)
-        ax_steps.plot(counts, [np.mean(s) for s in steps], label=label, **style)
-        metres = [[number(row.record.max_displacement_m) for row in table[method][k]] for k in counts]
-        m_mean = [finite_mean(m) for m in metres]
-        ax_m.plot(counts, [np.nan if v is None else v for v in m_mean], label=label, **style)
-        if not reference:
-            ax_steps.fill_between(counts, [min(s) for s in steps], [max(s) for s in steps], color=style["color"], alpha=0.12)
-            lows = [min((v for v in m if v is not None), default=np.nan) for m in metres]
-            highs = [max((v for v in m if v is not None), default=np.nan) for m in metres]
-            ax_m.fill_between(counts, lows, highs, color=style["color"], alpha=0.12)
-    horizons = {row.record.horizon for by_k in table.values() for rows in by_k.values() for row in rows
-                if not row.record.healed}
-    for horizon in sorted(horizons):  # where not-healed runs sit in the steps panel
+        chosen = [summaries[method][k] for k in counts]
+        means = [s.restricted_mean for s in chosen]
+        intervals = [s.restricted_mean_interval for s in chosen]
+        plotted.extend([*means, *(v for i in intervals for v in i if math.isfinite(v))])
+        ax_steps.plot(x, means, label=label, **style)
+        ax_steps.errorbar(x, means, yerr=_interval_errors(means, intervals), fmt="none", ecolor=style["color"],
+                          elinewidth=0.9, capsize=2, alpha=0.8)
+        for xi, summary in zip(x, chosen):
+            if summary.failures:  # censored runs, stated where they sit
+                # Upright above the point: methods sit close together along x.
+                ax_steps.annotate(f"{summary.failures}/{summary.n}", (xi, summary.restricted_mean), xytext=(0, 4),
+                                  textcoords="offset points", fontsize=5.5, color=style["color"], rotation=90,
+                                  ha="center", va="bottom")
+        metres = [[v for v in (number(row.record.max_displacement_m) for row in table[method][k]) if v is not None]
+                  for k in counts]
+        m_mean = [float(np.mean(m)) if m else np.nan for m in metres]
+        m_ci = [bootstrap_interval(m, np.mean, seed=0) if m else (np.nan, np.nan) for m in metres]
+        ax_m.plot(x, m_mean, label=label, **style)
+        ax_m.errorbar(x, m_mean, yerr=_interval_errors(m_mean, m_ci), fmt="none", ecolor=style["color"],
+                      elinewidth=0.9, capsize=2, alpha=0.8)
+    horizons = {s.horizon for by_k in summaries.values() for s in by_k.values() if s.failures}
+    for horizon in sorted(horizons):  # the restriction: no mean can exceed T
         ax_steps.axhline(horizon, color="0.35", linestyle=":", linewidth=1)
-        ax_steps.annotate(f"T = {horizon} (not healed)", (0.01, horizon), xycoords=("axes fraction", "data"),
-                          fontsize=7, color="0.35", va="bottom")
+        ax_steps.annotate(f"T = {horizon:g} (restricted to T)", (0.01, horizon), xycoords=("axes fraction", "data"),
+                          xytext=(0, -3), textcoords="offset points", fontsize=7, color="0.35", va="top")
     if plotted:  # explicit limits: the horizon line must not stretch the log axis down to 0
-        ax_steps.set_ylim(max(0.8 * min(plotted), 0.0), 1.25 * max([*plotted, *horizons]))
-    ax_steps.set_ylabel(r"mean $J_s$ [time steps]")
-    ax_m.set_ylabel(r"mean $J_s$ [m] (largest displacement)")
+        ax_steps.set_ylim(max(0.8 * min(plotted), 0.0), 1.4 * max([*plotted, *horizons]))  # room for the k/n marks
+    every_count = sorted({k for by_k in table.values() for k in by_k})
+    for ax in (ax_steps, ax_m):  # ticks at the counts run, not at the shifted positions
+        ax.set_xticks(every_count)
+    ax_steps.set_ylabel(r"restricted mean $J_s$ up to T [time steps]")
+    ax_m.set_ylabel(r"mean $J_s$ [m] over healed runs")
     for ax in (ax_steps, ax_m):
         ax.set_xlabel("destroyed UAVs")
         ax.grid(alpha=0.3)
@@ -642,11 +729,8 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 
 
 def _js_means(rows: Sequence[Row]) -> dict[str, dict[int, float]]:
-    table = _fig11_table(rows)
-    return {
-        method: {k: float(np.mean([js_steps(row.record) for row in by_k[k]])) for k in by_k}
-        for method, by_k in table.items()
-    }
+    """Restricted mean J_s [steps] per method and destroyed count."""
+    return {method: {k: s.restricted_mean for k, s in by_k.items()} for method, by_k in _js_summaries(rows).items()}
 
 
 def _lowest_at(mine: Mapping[int, float], others: Mapping[str, Mapping[int, float]], counts: Sequence[int]) -> str:
@@ -708,9 +792,11 @@ def _random_starts(rows: Sequence[Row]) -> str | None:
 
 
 def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
-    """One line: mean J_s per method at the smallest and largest count; under each setting,
-    at how many counts CR-MGC is lowest; the shipped meta initialisation's effect."""
+    """One line: restricted mean J_s (up to T, with its 95% interval and the runs not healed)
+    per method at the smallest and largest count; under each setting, at how many counts CR-MGC
+    is lowest; the shipped meta initialisation's effect."""
     rows = read_rows(records, "fig11")
+    summaries = _js_summaries(rows)
     means = _js_means(rows)
     if not means:
         return "No records."
@@ -721,9 +807,14 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     low, high = counts[0], counts[-1]
 
     def at(k: int) -> str:
-        return ", ".join(f"{method_label(m)} {_fmt(compared[m][k])}" for m in _method_order(compared) if k in compared[m])
+        def one(summary: CensoredSummary) -> str:
+            lo, hi = summary.restricted_mean_interval
+            interval = f" [{_fmt(lo)}, {_fmt(hi)}]" if math.isfinite(lo) else ""
+            return f"{_fmt(summary.restricted_mean)}{interval} ({summary.failures}/{summary.n} not healed)"
+        return ", ".join(f"{method_label(m)} {one(summaries[m][k])}" for m in _method_order(compared) if k in compared[m])
 
-    text = f"Mean J_s [steps] at {low} destroyed: {at(low)}; at {high} destroyed: {at(high)}. "
+    text = (f"Restricted mean J_s up to T [steps] with its bootstrap 95% interval at {low} destroyed: {at(low)}"
+            + (f"; at {high} destroyed: {at(high)}" if high != low else "") + ". ")
     family = [m for m in _method_order(compared) if split_label(m)[0] == "crmgc"]
     others = {m: v for m, v in compared.items() if split_label(m)[0] != "crmgc"}
     if family and others:
@@ -737,7 +828,8 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     if random_starts:
         text += random_starts[0].upper() + random_starts[1:] + ". "
     not_healed = sum(1 for row in rows if not row.record.healed)
-    text += f"{not_healed} of {len(rows)} runs did not heal within the horizon (counted as T)."
+    text += (f"{not_healed} of {len(rows)} runs did not heal within the horizon (censored at T; the paper's capped "
+             "mean counts them as T, which with every run censored at T gives the same mean).")
     return text
 
 
@@ -779,7 +871,12 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax_c.scatter(targets[:, 0], targets[:, 1], s=8, color="#d62728", label="target")
         ax_c.legend(fontsize=7)
         largest = float(np.linalg.norm(targets - remaining, axis=1).max())
-        ax_c.set_title(f"(c) {method_label(method)} flights (largest {largest:.0f} m)", fontsize=9)
+        # The plan's largest flight and the displacement flown until the swarm reconnected (the
+        # text's J_s [m]) differ when the UAVs reconnect before reaching their targets.
+        trace = record.traces.get(method)
+        flown = None if trace is None else number(trace.max_displacement_m)
+        ax_c.set_title(f"(c) {method_label(method)} flights: largest planned {largest:.0f} m, flown "
+                       + (f"{flown:.0f} m until connected" if flown is not None else "n/a"), fontsize=9)
     else:
         ax_c.text(0.5, 0.5, f"no {method_label(method)} plan stored", ha="center", va="center", transform=ax_c.transAxes)
         ax_c.set_title(f"(c) {method_label(method)} flights", fontsize=9)
@@ -873,7 +970,7 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     if scenario is None:
         return None
     events = _events(rows, scenario)
-    figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
+    figure, axes = _new_figure(1, 2, width=9.6, height=4.4)
     for ax, information, title in zip(axes[0], ("global", "monitoring"), ("Fig. 13: global information", "Fig. 14: monitoring mechanism")):
         by_method = {row.record.label: row.record for row in rows
                      if row.record.scenario == scenario and row.record.information == information}
@@ -895,7 +992,8 @@ def figure_13_14(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax.set_ylabel("clusters")
         ax.grid(alpha=0.3)
         if by_method:
-            ax.legend(fontsize=7)
+            # Below the axes: inside, the legend covered the curves' late steps.
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
         else:
             ax.text(0.5, 0.5, "no records", ha="center", va="center", transform=ax.transAxes)
     return figure
@@ -919,6 +1017,55 @@ def measure_13_14(records: Iterable[Mapping[str, Any]]) -> str:
     events = ", ".join(f"{count} at step {step}" for step, count in _events(rows, scenario))
     schedule = f" Destructions: {events}." if events else ""
     return f"Steps with one cluster in {scenario} (most first) -- " + "; ".join(parts) + "." + schedule
+
+
+def reconnection_episodes(record: Any) -> list[tuple[int, bool, int]]:
+    """The times to reconnect of one general-UED run, one per destruction that disconnected it.
+
+    After a destruction at step s that leaves more than one cluster, the time to reconnect is
+    the first t > s with one cluster, minus s. The run is watched until the step before the
+    next destruction (or until T); a run still disconnected then is censored there -- not
+    given the window as its value.
+
+    Parameters
+    ----------
+    record : validation.experiments.general_ued.Record
+
+    Returns
+    -------
+    list of (time, reconnected, window)
+        ``time``: steps to reconnect, or the censoring time (the steps watched) when not
+        reconnected; ``window``: the steps watched.
+    """
+    clusters = _series(record.clusters)
+    last = len(clusters) - 1
+    steps = sorted(int(step) for step, _ in record.events)
+    out = []
+    for i, start in enumerate(steps):
+        if start > last or not clusters[start] > 1:  # NaN or one cluster: nothing to heal
+            continue
+        end = steps[i + 1] - 1 if i + 1 < len(steps) else last  # the next destruction hides a reconnection at its step
+        window = end - start
+        if window < 1:
+            continue
+        healed = np.nonzero(clusters[start + 1:end + 1] == 1)[0]
+        out.append((int(healed[0]) + 1, True, window) if len(healed) else (window, False, window))
+    return out
+
+
+def reconnection_censored(records: Iterable[Any]) -> CensoredSummary | None:
+    """The censored summary of the times to reconnect (:func:`reconnection_episodes`) of
+    general-UED records; None when no destruction disconnected them.
+
+    The restriction T is the longest window watched among the episodes; beyond a shorter
+    window the Kaplan-Meier curve uses the episodes still watched (and is held at its last
+    value beyond the last one). Seeded: the same records give the same intervals.
+    """
+    episodes = [episode for record in records for episode in reconnection_episodes(record)]
+    if not episodes:
+        return None
+    horizon = max(window for _, _, window in episodes)
+    return censored_summary([t for t, _, _ in episodes], [h for _, h, _ in episodes], horizon, seed=0)
 
 
 def _jc_values(rows: Sequence[Row]) -> dict[str, dict[str, list[float]]]:
@@ -979,9 +1126,28 @@ def measure_15_16(records: Iterable[Mapping[str, Any]]) -> str:
         glob = values.get("global", {}).get("crmgcm-glob" + suffix)
         mon = values.get("monitoring", {}).get("crmgcm" + suffix)
         if glob and mon:
-            g, m = float(np.mean(glob)), float(np.mean(mon))
-            ratio = f"{100 * m / g:.1f}%" if g > 0 else "undefined (J_c^G = 0)"
-            ratios.append(f"= {m:.3f} / {g:.3f} = {ratio} ({setting_label(setting)})")
+            # The ledger's jc-ratio-98 computes the same ratio of means (on its one scenario) and
+            # the same test against the paper's 98.11%.
+            g, m, value = float(np.mean(glob)), float(np.mean(mon)), jc_ratio(mon, glob)
+            ratio = "undefined (J_c^G = 0)" if value is None else (
+                f"{100 * value:.1f}%, {'within' if close_to_paper_ratio(value) else 'not within'} "
+                f"{100 * JC_RATIO_TOLERANCE:.0f} points of the paper's {100 * PAPER_JC_RATIO:.1f}%")
+            ratios.append(f"= {m:.3f} / {g:.3f} = {ratio} ({setting_label(setting)}, {len(mon)} scenarios)")
+    reconnect = []
+    rows = _general_rows(records)
+    for information in ("global", "monitoring"):
+        by_method: dict[str, list[Any]] = defaultdict(list)
+        for row in rows:
+            if row.record.information == information:
+                by_method[row.record.label].append(row.record)
+        for method in _method_order(by_method):
+            summary = reconnection_censored(by_method[method])
+            if summary is not None:
+                reconnect.append(f"{method_label(method)} ({information}) {summary.restricted_mean_text()} "
+                                 f"({summary.failures}/{summary.n} not reconnected)")
+    if reconnect:
+        parts.append("restricted mean time to reconnect after a disconnecting destruction [steps] with its bootstrap "
+                     "95% interval (censored at the next destruction or T): " + ", ".join(reconnect))
     if ratios:
         parts.append("J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) " + ", ".join(ratios))
     return "; ".join(parts) + "."
@@ -1025,7 +1191,9 @@ def figure_17(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     ax.set_xticks(range(len(methods)), [_plot_label(m) for m in methods], **_TICKS)
     ax.set_yscale("log")
     ax.set_ylabel("on-line time per step [s]")
-    ax.grid(alpha=0.3, axis="y", which="both")
+    # Major gridlines only, light and behind the bars: minor log gridlines stripe the bars.
+    ax.set_axisbelow(True)
+    ax.grid(alpha=0.25, axis="y", which="major", linewidth=0.6)
     return figure
 
 
@@ -1155,10 +1323,16 @@ FIGURES: tuple[FigureSpec, ...] = (
                "settings (up to 1000 episodes with its early stop, so curves end where the runs stopped), meta parameters "
                "trained in the trial. The pre-trained start is trained in the trial under both."),
     FigureSpec("fig11", "Fig. 11", "J_s versus the number of destroyed UAVs", ("fig11",), "fig11", figure_11, measure_11,
-               "Left: J_s in time steps in the published script's convention (steps to connect - 1); a run that did not heal "
-               f"within the horizon counts as T = {DEFAULT_HORIZON_STEPS}, as the paper's script does (symmetric log scale). "
-               "Right: J_s in metres (largest displacement when the network reconnects); runs that did not heal have no value and are left out of "
-               "that mean. Bands: min-max over the runs. GCO and MST-SOCP (dashed) are our reference lines, not in the paper. "
+               "Left: J_s in time steps in the published script's convention (steps to connect - 1), symmetric log scale. A "
+               f"run that did not heal within the horizon T = {DEFAULT_HORIZON_STEPS} is censored at T, not given T as its "
+               "value: each point is the restricted mean up to T (the area under the Kaplan-Meier curve of runs not yet "
+               "healed, i.e. the mean of min(J_s, T)) with its percentile-bootstrap 95% interval (2000 resamples, seed 0), "
+               "and \"k/n\" beside a point counts the runs not healed. With every run censored at T this restricted mean is "
+               f"numerically the paper's capped mean (not healed counted as T = {DEFAULT_HORIZON_STEPS}, the paper's "
+               "convention), which the J_s table keeps as a labelled column with the medians and failure intervals. "
+               "Right: J_s in metres (largest displacement when the network reconnects), mean over healed runs only with "
+               "its bootstrap 95% interval. Methods are shifted slightly apart on the x axis so intervals do not overlap. "
+               "GCO and MST-SOCP (dashed) are our reference lines, not in the paper. "
                "CR-MGC runs under four settings: the toolkit's default (random start), with the shipped meta "
                "initialisation (meta), the paper's settings (preset paper, M = 50, shipped meta initialisation) and the "
                "authors' code's settings (preset reference-code)."),
@@ -1174,7 +1348,10 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("fig15_16", "Figs. 15-16", "General UEDs: connected time step ratio", ("fig15_16",), "fig15_16", figure_15_16, measure_15_16,
                "Box plots over the stored scenarios (whiskers 1.5 IQR, diamond: mean, dots: scenarios) of J_c^G (global "
                "information) and J_c (monitoring mechanism); CR-MGCM and CR-MGCM_glob under the three settings of Figs. "
-               "13-14."),
+               "13-14. J_c is a share of steps, not a time averaged over runs; the times to reconnect after each "
+               "disconnecting destruction are summarised below the figure and in the J_c table with censoring (a run "
+               "still disconnected at the next destruction or at T is censored there): restricted mean with its bootstrap "
+               "95% interval, not reconnected k/n."),
     FigureSpec("fig17", "Fig. 17", "On-line execution time per step", ("fig11", "fig15_16"), "fig11", figure_17, measure_17,
                "Mean on-line time per time step (log scale; whiskers: min-max) from the one-off runs of Fig. 11; CR-MGCM and "
                "CR-MGCM_glob from the general-UED runs, each method under each of its settings. Hatched: our reference "

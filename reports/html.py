@@ -34,8 +34,10 @@ SECTION_TITLES: dict[str, str] = {
     "figures": "Paper figures",
     "results-tables": "Result tables",
     "gaps": "Optimality gaps",
+    "benchmark": "Solver-benchmark view",
     "timings": "Timings",
     "failed": "Failed trials",
+    "data": "Data",
     "provenance": "Provenance",
 }
 
@@ -273,18 +275,24 @@ def collect_report(
     shown = [spec for spec in _figures.FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
     entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
     by_key = {entry["key"]: entry for entry in entries}
+    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen)
 
     stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
     counts = []
     for name in experiments:
         expected = None if planned is None else planned.get(name, set())
+
+        def used(rows: Sequence[Mapping[str, Any]], expected: set[str] | None = expected, name: str = name) -> int:
+            # Counted within the latest plan, so that planned = ok + failed + missing on every row.
+            return sum(1 for r in rows if r["experiment"] == name and (expected is None or r["key"] in expected))
+
         counts.append(
             {
                 "experiment": name,
                 "figure": getattr(specs.get(name), "figure", ""),
-                "ok": sum(1 for r in ok if r["experiment"] == name),
-                "failed": sum(1 for r in failed if r["experiment"] == name),
+                "ok": used(ok),
+                "failed": used(failed),
                 "planned": "\u2013" if expected is None else len(expected),
                 "missing": "\u2013" if expected is None else len(expected - stored_keys),
                 # Stored trials an earlier run of the profile planned: older versions or sizes.
@@ -292,7 +300,7 @@ def collect_report(
             }
         )
     claims = _tables.claims_table(ok)
-    verdict_counts = {verdict: int((claims["verdict"] == verdict).sum()) for verdict in _tables.VERDICTS} if not claims.empty else {}
+    verdict_counts = _tables.verdict_counts(claims)
     failed_frame = _tables.failed_trials(failed)
     overall = _tables.provenance(records, store_path=store_text)
 
@@ -310,6 +318,10 @@ def collect_report(
         keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound", "lower_bound_name",
                             "ratio_to_bound", "gap_to_best", "wall_time_s", "status") if c in gap_rows]
         gap_rows = _label_methods(gap_rows[keep], "planner")
+        if "lower_bound_name" in gap_rows:
+            # "misocp (proven bound: tree-search)" -> "misocp (tree-search)": the one cell that
+            # wrapped onto three lines and stretched the 36-row table over four printed pages.
+            gap_rows["lower_bound_name"] = gap_rows["lower_bound_name"].str.replace(" (proven bound: ", " (", regex=False)
 
     return {
         "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
@@ -324,6 +336,7 @@ def collect_report(
             "other_profiles": other_profiles,
             "only": None if chosen is None else ", ".join(chosen),
             "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
+            "missing": None if planned is None else sum(row["missing"] for row in counts),
             "counts": counts,
             "provenance": overall,
             "versions": _versions(),
@@ -332,11 +345,13 @@ def collect_report(
         "claims": [dict(row) for row in claims.to_dict(orient="records")],
         "verdicts": list(_tables.VERDICTS),
         "verdict_counts": verdict_counts,
+        "findings": _tables.key_findings(claims),
         "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
         "gap_figure": by_key.get("gap-study"),
         "timing_figure": by_key.get("fig17"),
         "tables": {
             "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
+            "js_censored": _table(_tables.js_censored_table(ok)),
             "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
             "jc": _table(jc),
             "online": _table(online),
@@ -345,6 +360,34 @@ def collect_report(
         },
         "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
         "variants": _variant_table(),
+        "benchmark": benchmark,
+    }
+
+
+def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
+                       store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
+    """The "Solver-benchmark view" section: its figures and tables (issue 19)."""
+    from reports import benchmark_figures, benchmark_tables
+
+    shown = [spec for spec in benchmark_figures.BENCHMARK_FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
+    builders = {
+        "gaps": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "gaps")),
+        "one_off": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "fig11")),
+        "anytime": lambda: benchmark_tables.anytime_table(ok),
+    }
+    tables: dict[str, Any] = {}
+    errors: dict[str, str | None] = {}
+    for name, build in builders.items():
+        # A table that cannot be built shows its error, as a figure does (_figure_entry).
+        try:
+            tables[name], errors[name] = _table(build()), None
+        except Exception as exc:  # noqa: BLE001 - shown in the report
+            tables[name], errors[name] = None, f"{type(exc).__name__}: {exc}"
+    return {
+        "figures": [_figure_entry(spec, ok, failed, specs, store_path) for spec in shown],
+        "tables": tables,
+        "errors": errors,
+        "shift_s": benchmark_tables.SGM_SHIFT_S,
     }
 
 
@@ -379,7 +422,8 @@ def build_report(
     store_path : str or os.PathLike
         The result store (read only; no experiment is run).
     out_dir : str or os.PathLike
-        Folder for ``index.html`` (and ``report.pdf``); created when missing.
+        Folder for ``index.html`` (and ``report.pdf``), the per-instance tables ``instances/`` and
+        ``manifest.json`` (:func:`reports.manifest.write_report_data`); created when missing.
     profile : str or None
         The campaign profile (``"quick"`` or ``"paper"``) whose trials are reported: those its
         latest runs planned (see :func:`collect_report`); other stored trials are left out and
@@ -414,6 +458,10 @@ def build_report(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "index.html"
+    # The per-instance tables and manifest.json, written first: the page links them and prints the manifest's hash.
+    from reports.manifest import write_report_data
+
+    context["data"] = write_report_data(store_path, out, profile=profile, only=only)
     html_path.write_text(render_html(context), encoding="utf-8")
     pdf_path = None
     if pdf:

@@ -1,9 +1,12 @@
 """The PDF of the report, printed by WeasyPrint from the same self-contained HTML.
 
 The page's ``@media print`` stylesheet (in ``templates/report.html.j2``) sets A4 pages with
-page numbers (``counter(page)`` / ``counter(pages)`` in the ``@page`` margin boxes), starts each
-section on a new page, and turns the table of contents into page references
-(``target-counter(attr(href), page)``). WeasyPrint also writes the h1-h3 headings as PDF
+page numbers (``counter(page)`` / ``counter(pages)`` in the ``@page`` margin boxes), starts the
+long sections on a new page (the short ones follow on, so no page is left nearly empty), keeps
+each figure's title, image and caption together, and turns the table of contents into page
+references (``target-counter(attr(href), page)``). Print shows what the screen hides and the
+other way round: the ledger's raw evidence is behind a ``<details>`` element on screen and in
+an appendix in print (``.print-only``). WeasyPrint also writes the h1-h3 headings as PDF
 bookmarks. Only ``data:`` URLs are fetched while printing, so making the PDF needs no network
 and cannot pick up anything outside the page.
 """

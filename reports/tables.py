@@ -23,11 +23,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from reports.figures import _method_order, method_label
+from reports.evidence import raw_evidence, readable_evidence
+from reports.figures import _method_order, js_censored, method_label, reconnection_censored
 from reports.records import js_steps, number, read_rows
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
 __all__ = [
+    "js_censored_table",
     "VERDICTS",
     "js_summary",
     "js_summary_wide",
@@ -36,6 +38,9 @@ __all__ = [
     "gap_frame",
     "gap_summary",
     "claims_table",
+    "FINDING_PRIORITY",
+    "verdict_counts",
+    "key_findings",
     "failed_trials",
     "provenance",
     "format_seeds",
@@ -51,11 +56,18 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        Columns ``method, destroyed, runs, healed, mean_J_s_steps, min_J_s_steps,
-        max_J_s_steps, mean_J_s_m``. J_s in steps is the published script's convention, a run
-        that did not heal counting as its horizon T (by default
-        :data:`usnet_opt.params.DEFAULT_HORIZON_STEPS`); ``mean_J_s_m`` is over healed runs only
-        (a run that did not heal has no displacement at connection).
+        Columns ``method, destroyed, runs, healed, failures, failure_low, failure_high,
+        restricted_mean_J_s_steps, restricted_mean_low, restricted_mean_high,
+        median_J_s_steps, q1_J_s_steps, q3_J_s_steps, horizon, mean_J_s_steps, min_J_s_steps,
+        max_J_s_steps, mean_J_s_m``. J_s in steps is the published script's convention (steps to
+        connect - 1). A run that did not heal within the horizon T is censored at T
+        (:func:`reports.figures.js_censored`): ``failures`` k of ``runs`` with the Wilson 95%
+        interval ``failure_low, failure_high`` of k/n; the restricted mean up to T with its
+        bootstrap 95% interval; the Kaplan-Meier median and quartiles (None: "> T").
+        ``mean_J_s_steps`` is the paper's capped mean (a run that did not heal counted as T, by
+        default :data:`usnet_opt.params.DEFAULT_HORIZON_STEPS`), ``min/max`` likewise;
+        ``mean_J_s_m`` is over healed runs only (a run that did not heal has no displacement at
+        connection).
     """
     table: dict[tuple[str, int], list] = {}
     for row in read_rows(records, "fig11"):
@@ -66,20 +78,71 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
             rows = table[(method, destroyed)]
             steps = [js_steps(row) for row in rows]
             metres = [v for v in (number(row.max_displacement_m) for row in rows) if v is not None]
+            censored = js_censored(rows)
             out.append(
                 {
                     "method": method,
                     "destroyed": destroyed,
                     "runs": len(rows),
                     "healed": sum(1 for row in rows if row.healed),
+                    "failures": censored.failures,
+                    "failure_low": censored.failure_interval[0],
+                    "failure_high": censored.failure_interval[1],
+                    "restricted_mean_J_s_steps": censored.restricted_mean,
+                    "restricted_mean_low": censored.restricted_mean_interval[0],
+                    "restricted_mean_high": censored.restricted_mean_interval[1],
+                    "median_J_s_steps": censored.median,
+                    "q1_J_s_steps": censored.q1,
+                    "q3_J_s_steps": censored.q3,
+                    "horizon": censored.horizon,
                     "mean_J_s_steps": float(np.mean(steps)),
                     "min_J_s_steps": float(np.min(steps)),
                     "max_J_s_steps": float(np.max(steps)),
                     "mean_J_s_m": float(np.mean(metres)) if metres else None,
                 }
             )
-    return pd.DataFrame(out, columns=["method", "destroyed", "runs", "healed", "mean_J_s_steps", "min_J_s_steps",
-                                      "max_J_s_steps", "mean_J_s_m"])
+    return pd.DataFrame(out, columns=_JS_COLUMNS)
+
+
+_JS_COLUMNS = ["method", "destroyed", "runs", "healed", "failures", "failure_low", "failure_high",
+               "restricted_mean_J_s_steps", "restricted_mean_low", "restricted_mean_high", "median_J_s_steps",
+               "q1_J_s_steps", "q3_J_s_steps", "horizon", "mean_J_s_steps", "min_J_s_steps", "max_J_s_steps",
+               "mean_J_s_m"]
+
+#: Column names of the printed censored tables (:func:`js_censored_table`, :func:`jc_summary`).
+_FAILED = "not healed k/n [Wilson 95%]"
+_RESTRICTED = "restricted mean up to T [bootstrap 95%]"
+_MEDIAN = "median [IQR] (Kaplan-Meier)"
+_CAPPED = "capped mean (not healed = T, the paper's convention)"
+
+
+def _censored_cells(summary: Any) -> dict[str, str]:
+    return {_FAILED: summary.failures_text(), _RESTRICTED: summary.restricted_mean_text(),
+            _MEDIAN: summary.median_text(), _CAPPED: f"{summary.capped_mean:.1f}"}
+
+
+def js_censored_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
+    """The printed J_s [steps] table of Fig. 11: one row per destroyed count and method.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``destroyed, method, T``, then text cells: the runs not healed k/n with the Wilson 95%
+        interval of k/n, the restricted mean up to T with its bootstrap 95% interval, the
+        Kaplan-Meier median with its interquartile range ("> T" where the curve does not fall
+        that far within T) and the paper's capped mean (a run not healed counted as T). Methods
+        in the figures' order, with their display names.
+    """
+    groups: dict[tuple[int, str], list] = {}
+    for row in read_rows(records, "fig11"):
+        groups.setdefault((row.record.destroyed, row.record.label), []).append(row.record)
+    order = {m: i for i, m in enumerate(_method_order({m for _, m in groups}))}
+    out = []
+    for destroyed, method in sorted(groups, key=lambda key: (key[0], order[key[1]])):
+        summary = js_censored(groups[(destroyed, method)])
+        out.append({"destroyed": destroyed, "method": method_label(method), "T": f"{summary.horizon:g}",
+                    **_censored_cells(summary)})
+    return pd.DataFrame(out, columns=["destroyed", "method", "T", _FAILED, _RESTRICTED, _MEDIAN, _CAPPED])
 
 
 def js_summary_wide(records: Iterable[Mapping[str, Any]], *, unit: str = "steps") -> pd.DataFrame:
@@ -91,7 +154,8 @@ def js_summary_wide(records: Iterable[Mapping[str, Any]], *, unit: str = "steps"
     records : iterable of dict
         Store records.
     unit : {"steps", "m"}
-        ``"steps"``: cells ``"mean J_s [steps] (healed/runs)"`` (not healed counts as T);
+        ``"steps"``: cells ``"restricted mean J_s up to T [bootstrap 95%] (healed/runs)"``
+        (a run not healed censored at T);
         ``"m"``: cells ``"mean J_s [m]"`` over healed runs (an en dash when none healed).
     """
     if unit not in ("steps", "m"):
@@ -100,7 +164,9 @@ def js_summary_wide(records: Iterable[Mapping[str, Any]], *, unit: str = "steps"
     if frame.empty:
         return pd.DataFrame()
     if unit == "steps":
-        cells = [f"{mean:.1f} ({healed}/{runs})" for mean, healed, runs in zip(frame["mean_J_s_steps"], frame["healed"], frame["runs"])]
+        cells = [f"{mean:.1f} [{low:.1f}, {high:.1f}] ({healed}/{runs})" if low == low else f"{mean:.1f} ({healed}/{runs})"
+                 for mean, low, high, healed, runs in zip(frame["restricted_mean_J_s_steps"], frame["restricted_mean_low"],
+                                                          frame["restricted_mean_high"], frame["healed"], frame["runs"])]
     else:
         cells = ["\u2013" if mean is None or mean != mean else f"{mean:.1f}" for mean in frame["mean_J_s_m"]]
     wide = frame.assign(cell=cells).pivot(index="destroyed", columns="method", values="cell")
@@ -116,7 +182,13 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     -------
     pandas.DataFrame
         ``method, information, scenarios, mean_J_c, median_J_c, min_J_c, max_J_c,
-        mean_steps_connected``; J_c is J_c^G for ``information == "global"``.
+        mean_steps_connected``; J_c is J_c^G for ``information == "global"``. Then the times to
+        reconnect after each destruction that disconnected the swarm
+        (:func:`reports.figures.reconnection_episodes`, censored at the next destruction or at
+        T, restricted to the longest window T'): ``disconnections`` and text cells of the
+        episodes not reconnected k/n [Wilson 95%], the restricted mean up to T' [bootstrap 95%],
+        the Kaplan-Meier median [IQR] and the capped mean (not reconnected counted as T', the
+        paper's convention for J_s); an en dash where no destruction disconnected it.
     """
     groups: dict[tuple[str, str], list] = {}
     for row in read_rows(records, "fig15_16"):
@@ -137,10 +209,22 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
                     "min_J_c": float(np.min(values)) if values else None,
                     "max_J_c": float(np.max(values)) if values else None,
                     "mean_steps_connected": float(np.mean(connected)) if connected else None,
+                    **_reconnect_cells(reconnection_censored(rows)),
                 }
             )
     return pd.DataFrame(out, columns=["method", "information", "scenarios", "mean_J_c", "median_J_c", "min_J_c",
-                                      "max_J_c", "mean_steps_connected"])
+                                      "max_J_c", "mean_steps_connected", *_RECONNECT])
+
+
+#: The time-to-reconnect columns of :func:`jc_summary`, in the order of :func:`_censored_cells`.
+_RECONNECT = ("disconnections", "not reconnected k/n [Wilson 95%]", "restricted mean time to reconnect [bootstrap 95%]",
+              "median time to reconnect [IQR]", "capped mean time to reconnect (not reconnected = T', the paper's convention)")
+
+
+def _reconnect_cells(summary: Any) -> dict[str, Any]:
+    if summary is None:
+        return {_RECONNECT[0]: 0, **{column: "\u2013" for column in _RECONNECT[1:]}}
+    return {_RECONNECT[0]: summary.n, **dict(zip(_RECONNECT[1:], _censored_cells(summary).values()))}
 
 
 def online_times(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
@@ -217,37 +301,6 @@ def gap_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     return summary.sort_values("planner", key=lambda s: s.map(order)).reset_index(drop=True)
 
 
-def _value_text(value: Any, *, depth: int = 0) -> str:
-    """Readable text of one evidence value: 4 significant digits, long lists cut."""
-    if isinstance(value, bool) or value is None:
-        return str(value)
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, Mapping):
-        if depth >= 2:
-            return _short(value)
-        return "{" + ", ".join(f"{key}: {_value_text(item, depth=depth + 1)}" for key, item in value.items()) + "}"
-    if isinstance(value, (list, tuple)):
-        items = [_value_text(item, depth=depth + 1) for item in value[:6]]
-        more = f", ... ({len(value)} items)" if len(value) > 6 else ""
-        return "[" + ", ".join(items) + more + "]"
-    return str(value)
-
-
-def _evidence_text(evidence: Any) -> str:
-    """Evidence as text: one ``key: value`` line per entry of a dict, a string as it is."""
-    if evidence is None:
-        return ""
-    if isinstance(evidence, Mapping):
-        return "\n".join(f"{key}: {_short(_value_text(value), limit=400)}" for key, value in evidence.items())
-    return _short(evidence if isinstance(evidence, str) else _value_text(evidence), limit=800)
-
-
-def _short(value: Any, *, limit: int = 200) -> str:
-    text = value if isinstance(value, str) else json.dumps(value, sort_keys=True, default=str)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """The claims ledger: one row per claim record of experiment ``"claims"``.
 
@@ -258,9 +311,11 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        ``id, source, statement, check, verdict, evidence, corrected_statement, size_note``,
-        sorted by id; ``evidence`` is flattened to text (one ``key: value`` line per entry,
-        numbers to 4 significant digits, lists longer than 6 cut).
+        ``id, source, statement, check, verdict, evidence, evidence_json, corrected_statement,
+        size_note``, sorted by id; ``evidence`` is the readable form
+        (:func:`reports.evidence.readable_evidence`: bullets and small tables with units) and
+        ``evidence_json`` the raw evidence as indented JSON; ``finding`` is what the check
+        found in one sentence (:func:`key_findings`).
     """
     claims = [
         {
@@ -269,17 +324,104 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
             "statement": claim.statement,
             "check": claim.check,
             "verdict": claim.verdict,
-            "evidence": _evidence_text(claim.evidence),
+            "evidence": readable_evidence(claim.evidence),
+            "evidence_json": raw_evidence(claim.evidence),
+            "finding": _finding(claim),
             "corrected_statement": claim.corrected_statement or "",
             "size_note": claim.size_note or "",
         }
         for claim in (row.record for row in read_rows(records, "claims"))
     ]
-    columns = ["id", "source", "statement", "check", "verdict", "evidence", "corrected_statement", "size_note"]
+    columns = ["id", "source", "statement", "check", "verdict", "evidence", "evidence_json", "corrected_statement",
+               "size_note", "finding"]
     frame = pd.DataFrame(claims, columns=columns)
     if frame.empty:
         return frame
     return frame.sort_values("id", key=lambda s: s.map(_natural_key)).reset_index(drop=True)
+
+
+#: Claims on the paper's headline results, most important first: the method's objective
+#: (J_s against the optimum), its comparison with the baselines (Fig. 11), its cost (Fig. 17),
+#: the monitoring mechanism (J_c ratio, centre bound), then the theory and the meta-learning.
+#: :func:`key_findings` breaks ties between claims of one verdict by this order.
+FINDING_PRIORITY = (
+    "crmgc-minimises-js",
+    "fig11-crmgc-fastest",
+    "fig17-online-time",
+    "jc-ratio-98",
+    "centre-bound",
+    "proposition-1-contraction",
+    "fig9-meta-loss",
+    "fig10-meta-initialisation",
+)
+#: Verdicts in the order a reader needs to hear of them first (:func:`key_findings`).
+_SEVERITY = ("fails", "not reproducible", "holds with correction", "not checkable", "holds")
+
+
+def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
+    """How many claims of :func:`claims_table` have each verdict: every one of :data:`VERDICTS`
+    (0 when none), then any other verdict found, in the order first seen."""
+    if claims.empty:
+        return {}
+    found = list(dict.fromkeys(claims["verdict"]))
+    return {verdict: int((claims["verdict"] == verdict).sum()) for verdict in [*VERDICTS, *(v for v in found if v not in VERDICTS)]}
+
+
+def key_findings(claims: pd.DataFrame, count: int = 3) -> list[dict[str, str]]:
+    """The ``count`` findings of the ledger a reader should see first.
+
+    Chosen deterministically: by verdict, failures first (fails, not reproducible, holds with
+    correction, not checkable, holds), then by :data:`FINDING_PRIORITY` (the paper's headline
+    results first), then by id. A stated discrepancy is not comparable across claims (steps,
+    metres, ratios), so the order is fixed rather than computed from the evidence.
+
+    Returns
+    -------
+    list of dict
+        ``{"id", "verdict", "statement", "text"}``: the claim's first sentence and what the
+        check found (the ``finding`` column of :func:`claims_table`).
+    """
+    if claims.empty:
+        return []
+    priority = {claim: i for i, claim in enumerate(FINDING_PRIORITY)}
+
+    def order(row: Mapping[str, Any]) -> tuple:
+        verdict = row["verdict"]
+        severity = _SEVERITY.index(verdict) if verdict in _SEVERITY else len(_SEVERITY)
+        return severity, priority.get(row["id"], len(priority)), _natural_key(row["id"])
+
+    rows = sorted(claims.to_dict(orient="records"), key=order)[:count]
+    return [{"id": row["id"], "verdict": row["verdict"], "statement": _first_sentence(row["statement"]),
+             "text": row["finding"]} for row in rows]
+
+
+def _finding(claim: Any) -> str:
+    """What a check found, in one sentence: the corrected statement's first sentence after the
+    per-setting verdict sentence that opens it (:func:`validation.claims.settings.settings_outcome`
+    writes "It holds under ... (setting: verdict; ...)." first; the verdict badge says as much)."""
+    import re
+
+    text = claim.corrected_statement or ""
+    opening = re.match(r"It holds [^()]*\(.*?\)\.\s+(?=[A-Z])", text, flags=re.S)
+    if opening:
+        text = text[opening.end():]
+    return _first_sentence(text) if text else "It holds as stated."
+
+
+#: Abbreviations whose period does not end a sentence ("Sec. V-B", "Fig. 9").
+_ABBREVIATIONS = ("Sec", "Secs", "Fig", "Figs", "Eq", "Eqs", "Alg", "Table", "cf", "vs", "al")
+
+
+def _first_sentence(text: str, *, limit: int = 320) -> str:
+    import re
+
+    sentence = text
+    # A sentence ends at ". " before a capital letter, except after an abbreviation.
+    for match in re.finditer(r"(?<=[a-z0-9)%])\.\s+(?=[A-Z])", text):
+        if not re.search(rf"\b(?:{'|'.join(_ABBREVIATIONS)})$", text[: match.start()]):
+            sentence = text[: match.start() + 1]
+            break
+    return sentence if len(sentence) <= limit else sentence[: limit - 3].rstrip() + "..."
 
 
 def _natural_key(text: str) -> tuple:

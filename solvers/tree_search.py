@@ -197,6 +197,14 @@ class TreeSearchOutcome:
     oracle_solves: int
     wall_time_s: float
     improvements: list[tuple[float, float]] = field(default_factory=list)
+    #: (seconds since the search started, incumbent J_s, proven bound) whenever the incumbent
+    #: fell or the bound rose by more than :data:`_TRACE_STEP` of itself, and at the end.
+    trace: list[tuple[float, float, float]] = field(default_factory=list)
+
+
+#: Relative rise of the proven bound that makes a new trace event (finer steps only lengthen
+#: the trace: a gap-over-time curve cannot show them).
+_TRACE_STEP = 1e-3
 
 
 def forest_components(n: int, forced: tuple[tuple[int, int], ...]) -> tuple[np.ndarray, dict[int, list[tuple[int, int]]]]:
@@ -378,6 +386,7 @@ def tree_branch_and_bound(
     TreeSearchOutcome
         ``complete`` is True when the search closed the gap (``lower_bound`` then certifies the
         incumbent within ``gap_limit``); otherwise ``lower_bound`` is still a valid bound.
+        ``trace`` follows the incumbent and the bound over the search (its anytime record).
     """
     start = time.perf_counter()
     owner = "tree_branch_and_bound"
@@ -407,6 +416,7 @@ def tree_branch_and_bound(
     best_positions = np.asarray(upper_positions, dtype=float)
     best_tree = list(upper_tree or [])
     improvements: list[tuple[float, float]] = []
+    trace: list[tuple[float, float, float]] = [(0.0, best, float(lower_bound))]
     counter = itertools.count()
     heap: list[_Node] = [_Node(float(lower_bound), 0, next(counter), (), frozenset())]
     global_lower = float(lower_bound)
@@ -447,6 +457,8 @@ def tree_branch_and_bound(
         if relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
             last_best, last_lower, last_progress = best, proven, time.perf_counter()
         global_lower = proven
+        if best < trace[-1][1] or proven > trace[-1][2] * (1.0 + _TRACE_STEP):
+            trace.append((time.perf_counter() - start, best, proven))
         if relative_gap(best, global_lower) <= gap_limit:
             stopped_by = "gap"
             break
@@ -546,6 +558,8 @@ def tree_branch_and_bound(
             excluded.add(pair)
     open_floor = heap[0].bound if heap else math.inf
     global_lower = max(global_lower, min(open_floor, dropped_floor, best))
+    wall_time_s = time.perf_counter() - start
+    trace.append((wall_time_s, best, min(global_lower, best)))
     return TreeSearchOutcome(
         objective=best,
         positions=best_positions,
@@ -555,6 +569,7 @@ def tree_branch_and_bound(
         stopped_by=stopped_by,
         nodes=nodes,
         oracle_solves=oracle.solves,
-        wall_time_s=time.perf_counter() - start,
+        wall_time_s=wall_time_s,
         improvements=improvements,
+        trace=trace,
     )

@@ -54,8 +54,10 @@ def gap_rows(
     -------
     list of dict
         ``planner, J_s_m, connected, wall_time_s, status, solver_lower_bound, lower_bound,
-        lower_bound_name, best_known_m, best_known_by, ratio_to_bound, gap_to_best``; a planner
-        that raised gets ``error`` and ``connected = False``.
+        lower_bound_name, best_known_m, best_known_by, ratio_to_bound, gap_to_best, time_limit_s``
+        (the planner's ``time_limit`` option, or None) and ``trace`` (the solver's anytime
+        record, ``details["trace"]``, or None); a planner that raised gets ``error`` and
+        ``connected = False``.
     """
     from solvers.bounds import best_lower_bound
     from usnet_opt.methods.registry import get_method
@@ -65,7 +67,7 @@ def gap_rows(
     rows: list[dict[str, Any]] = []
     names = dict(method_names or {})
     for name, options in planners.items():
-        row: dict[str, Any] = {"planner": name}
+        row: dict[str, Any] = {"planner": name, "time_limit_s": _finite(dict(options).get("time_limit"))}
         try:
             plan = plan_with(get_method(names.get(name, name), **dict(options)), positions, link_model=link_model, seed=seed)
             solver = plan.solver
@@ -77,6 +79,8 @@ def gap_rows(
                 solver_lower_bound=_finite(solver.lower_bound_m) if solver is not None and solver.certifies else None,
                 solver_bound_source=solver.lower_bound_name if solver is not None else None,
                 fallback_used=plan.info.get("fallback_used"),
+                # An anytime solver's record of its incumbent and bound (the MISOCP's).
+                trace=solver.details.get("trace") if solver is not None else None,
             )
         except Exception as exc:  # a failing planner is a result of the study, not a crash
             row.update(J_s_m=None, connected=False, wall_time_s=None, status="error", solver_lower_bound=None, error=f"{type(exc).__name__}: {exc}")

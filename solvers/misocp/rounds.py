@@ -199,6 +199,12 @@ class _Rounds:
         self.logs: list[str] = []
         self.plans: list[Plan] = []
         self.scip_gap = math.nan
+        # The anytime record: (wall-clock time, best connected J_s, proven bound) after each
+        # round. Wall-clock, because the rounds may run in another process, whose
+        # perf_counter has another origin; only plans that pass the exact re-check count, as
+        # the orchestrator keeps no other.
+        self.connected_best = incumbent.objective
+        self.events: list[tuple[float, float, float]] = []
 
     def is_open(self) -> bool:
         return relative_gap(self.best.objective, self.lower) > self.setting.options.gap_limit
@@ -210,7 +216,12 @@ class _Rounds:
         for objective, targets, origin in outcome["plans"]:
             self.plans.append((objective, targets, origin))
             self.best.offer(objective, targets, origin)
+            if objective < self.connected_best and is_connected(targets, self.setting.link_model):
+                self.connected_best = objective
         return outcome
+
+    def _note(self) -> None:
+        self.events.append((time.time(), self.connected_best, self.lower))
 
     def full_round(self, seconds: float) -> None:
         upper = self.best.objective
@@ -219,6 +230,7 @@ class _Rounds:
         # min(., upper): a (numerically) "infeasible" full model must not certify +inf.
         self.lower = max(self.lower, min(outcome["dual"], upper))
         self.scip_gap = outcome["gap"]
+        self._note()
 
     def restricted_round(self, tau: float, seconds: float) -> bool:
         """A round on t <= tau; True when it ended without an answer (the step should shrink)."""
@@ -226,9 +238,11 @@ class _Rounds:
         self.scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
         if outcome["status"] == "infeasible":
             self.lower = max(self.lower, tau)
+            self._note()
             return False
         # Every plan with t <= tau has t >= the round's dual bound; the others t > tau.
         self.lower = max(self.lower, min(outcome["dual"], tau))
+        self._note()
         return not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit")
 
     def raise_bound(self, scip_start: float, scip_budget: float) -> None:
@@ -247,7 +261,7 @@ class _Rounds:
 
     def outcome(self) -> dict[str, Any]:
         return {"plans": self.plans, "lower": self.lower, "rounds": self.rounds, "logs": self.logs,
-                "scip_gap": self.scip_gap, "closed": not self.is_open()}
+                "scip_gap": self.scip_gap, "closed": not self.is_open(), "events": self.events}
 
 
 def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, deadline: float) -> dict[str, Any]:
@@ -268,7 +282,8 @@ def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, de
     dict
         ``plans`` found (J_s, targets, origin), the proven lower bound ``lower``, each round's
         ``rounds`` summary and ``logs``, ``scip_gap`` (SCIP's gap of the last round when it was
-        a full one, else nan) and ``closed`` (the gap is closed to ``gap_limit``).
+        a full one, else nan), ``closed`` (the gap is closed to ``gap_limit``) and ``events``
+        ((``time.time()``, best connected J_s, proven bound) after each round).
     """
     state = _Rounds(setting, incumbent, lower)
     bisection = setting.options.bisection

@@ -15,6 +15,13 @@ The best plan that passes the exact connectivity re-check is returned with the h
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
 ``"tree-search"`` or the name of the a-priori bound), and ``info["a_priori_bound"]`` (with
 ``info["a_priori_bound_name"]``) keeps the bound of step 1 for comparison.
+
+Anytime record. ``info["trace"]`` lists ``[elapsed_s, incumbent_m, bound_m]`` events: seconds
+since the call started, the best connected plan's J_s and the best proven lower bound at that
+moment, merged over the parts (the heuristic, the tree search's improvements, the end of each
+of SCIP's rounds, the end of the solve). Incumbents never rise and bounds never fall along it;
+at most :data:`TRACE_LIMIT` events are kept, first and last always, so a thinned trace holds a
+value a little longer than it held, which overstates the gap and never understates it.
 """
 
 from __future__ import annotations
@@ -37,7 +44,11 @@ from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_st
 from solvers.result import SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp
 
-__all__ = ["solve_misocp", "resolve_options"]
+__all__ = ["solve_misocp", "resolve_options", "TRACE_LIMIT"]
+
+#: The most events of ``info["trace"]`` (enough for a gap-over-time curve; a store keeps one
+#: trace per solve, so it stays short).
+TRACE_LIMIT = 64
 
 
 def resolve_options(options: MisocpOptions | None, overrides: dict[str, Any]) -> MisocpOptions:
@@ -90,7 +101,8 @@ def solve_misocp(
         of :mod:`solvers.bounds`), ``heuristic_objective``, ``processes`` (1 or 2 used),
         ``tree_search`` (the search's own figures), ``plan_source``, SCIP's ``scip_status``,
         ``scip_dual_bound``, ``scip_gap``, ``scip_nodes``, ``scip_time_s`` of the last round and
-        ``scip_rounds`` (each round's summary, :func:`solvers.misocp.rounds.scip_round`).
+        ``scip_rounds`` (each round's summary, :func:`solvers.misocp.rounds.scip_round`) and
+        ``trace``, the anytime record of the solve (module doc).
 
     Raises
     ------
@@ -124,6 +136,8 @@ class _Solve:
 
         self.positions, self.link_model, self.options, self.start = positions, link_model, options, start
         self.deadline = start + options.time_limit
+        # The wall-clock time of ``start``: SCIP's process stamps its events with time.time().
+        self.wall_start = time.time() - (time.perf_counter() - start)
         self.a_priori_bound, self.a_priori_name = best_lower_bound(positions, link_model=link_model)
         # Every tree edge is a swap candidate here: a good U prunes pairs and tightens big-M.
         heuristic = improved_tree_socp(
@@ -141,12 +155,36 @@ class _Solve:
         edges = np.asarray(heuristic.info["edges"], dtype=int)
         self.best = Incumbent(heuristic.objective, heuristic.positions, edges, "tree-socp heuristic")
         self.lower = self.a_priori_bound if options.use_bounds else 0.0
+        self.events: list[tuple[float, float, float]] = [(self._elapsed(), self.best.objective, self.lower)]
         self.info: dict[str, Any] = {
             "a_priori_bound": self.a_priori_bound,
             "a_priori_bound_name": self.a_priori_name,
             "heuristic_objective": heuristic.objective,
             "options": options.to_dict(),
         }
+
+    def _elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def _trace(self, objective: float, lower: float) -> list[list[float]]:
+        """``info["trace"]``: the events so far and the final (objective, lower), merged."""
+        events = sorted([*self.events, (self._elapsed(), objective, lower)], key=lambda event: event[0])
+        merged: list[list[float]] = []
+        upper, bound = math.inf, 0.0
+        for elapsed, incumbent, proven in events:
+            # Each part knows only its own plans and bounds; what holds at a moment is the best
+            # of all parts so far (a bound is capped by the plan, as in _finish).
+            upper, bound = min(upper, float(incumbent)), max(bound, float(proven))
+            point = [max(float(elapsed), 0.0), upper, min(bound, upper)]
+            if merged and merged[-1][1:] == point[1:]:
+                continue
+            merged.append(point)
+        if merged[-1][0] < events[-1][0]:
+            merged.append([float(events[-1][0]), upper, min(bound, upper)])
+        if len(merged) > TRACE_LIMIT:
+            keep = np.unique(np.linspace(0, len(merged) - 1, TRACE_LIMIT).round().astype(int))
+            merged = [merged[k] for k in keep]
+        return merged
 
     def run(self) -> SolverResult:
         if self.options.shortcut and relative_gap(self.best.objective, self.a_priori_bound) <= self.options.gap_limit:
@@ -171,6 +209,7 @@ class _Solve:
 
     def _without_scip(self, proven: float, log: str, **details: Any) -> SolverResult:
         # Clarabel's plans and certified bounds closed the gap: SCIP's answer is not needed.
+        self.info["trace"] = self._trace(self.best.objective, proven)
         return finalize(
             self.positions,
             self.best.targets,
@@ -189,6 +228,7 @@ class _Solve:
         from solvers.tree_search import tree_branch_and_bound
 
         remaining = self.deadline - time.perf_counter()
+        offset = self._elapsed()
         searched = tree_branch_and_bound(
             self.positions,
             link_range=float(self.link_model.range),
@@ -203,6 +243,7 @@ class _Solve:
             stall_time=None if member is not None else max(0.1 * self.options.time_limit, 1e-3),
             should_stop=member.done if member is not None else None,
         )
+        self.events += [(offset + elapsed, upper, bound) for elapsed, upper, bound in searched.trace]
         self.info["tree_search"] = {
             "objective": searched.objective,
             "lower_bound": searched.lower_bound,
@@ -244,6 +285,7 @@ class _Solve:
         for objective, targets, origin in outcome["plans"]:
             if objective < self.best.objective and is_connected(targets, self.link_model):
                 self.best.offer(objective, targets, origin)
+        self.events += [(stamp - self.wall_start, upper, bound) for stamp, upper, bound in outcome.get("events", ())]
         lower = max(self.lower, min(outcome["lower"], self.best.objective))
         gap = relative_gap(self.best.objective, lower)
         stopped_by_time = gap > self.options.gap_limit and time.perf_counter() >= self.deadline - 0.35
@@ -257,6 +299,7 @@ class _Solve:
         self.info.update(_scip_facts(rounds, self.positions.shape[0]))
         self.info["plan_source"] = self.best.source
         self.info["lower_bound_name"] = self._bound_name(lower, tree_bound)
+        self.info["trace"] = self._trace(self.best.objective, lower)
         return finalize(
             self.positions,
             self.best.targets,

@@ -16,6 +16,7 @@ from markupsafe import escape
 from matplotlib.figure import Figure
 
 from reports import figures, tables
+from reports.evidence import raw_evidence, readable_evidence
 from reports.html import SECTION_TITLES, build_report, collect_report
 from usnet_opt.campaign import ResultStore, Trial
 from usnet_opt.errors import DataFileError, InvalidParameterError
@@ -143,7 +144,9 @@ def test_no_external_urls(page):
     text, parser = page
     for tag, name, value in parser.attributes:
         if name in ("src", "href", "srcset", "action", "data", "poster"):
-            assert value.startswith(("#", "data:")), (tag, name, value[:80])
+            # Besides anchors and inlined images, only links to the report's own data files (issue 19).
+            local = tag == "a" and name == "href" and (value == "manifest.json" or value.startswith("instances/"))
+            assert value.startswith(("#", "data:")) or local, (tag, name, value[:80])
             assert "http://" not in value and "https://" not in value
     assert not any(tag in ("script", "link", "iframe", "object") for tag, _, _ in parser.attributes)
     for css in parser.styles:
@@ -157,11 +160,12 @@ def test_summary_counts_planned_and_versions(page, fixture_records):
     ok = sum(r["status"] == "ok" for r in fixture_records)
     assert f"<strong>{ok} ok</strong>" in summary and "<strong>1 failed</strong>" in summary
     # the planned count is the one the run stored: every planned trial ran, none is missing
-    assert f"(the profile plans {len(fixture_records)} trials)" in summary
+    assert f"{len(fixture_records)} trials stored for this profile" in summary
+    assert f"The latest run planned {len(fixture_records)}; 0 of them are missing from the store." in summary
     rows = re.findall(r"<tr><td>(\w+)</td><td>[^<]*</td><td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td>\s*"
                       r"<td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td><td class=\"num\">(\d+)</td></tr>", summary)
     assert {name for name, *_ in rows} == set(experiment_names())
-    for name, ok_count, failed, planned, missing, unplanned in rows:
+    for name, planned, ok_count, failed, missing, unplanned in rows:
         mine = [r for r in fixture_records if r["experiment"] == name]
         assert (int(ok_count) + int(failed), int(planned), int(missing), int(unplanned)) == (len(mine), len(mine), 0, 0)
     record = fixture_records[0]
@@ -182,10 +186,63 @@ def test_claims_ledger_verdicts_coloured(page, ok_records):
             assert str(escape(claim.corrected_statement)) in claims
         if claim.size_note:
             assert str(escape(claim.size_note)) in claims
-        key = sorted(claim.evidence)[0]
-        assert f"{key}: " in claims  # dict evidence flattened to key: value lines
+        # the readable evidence in the row, the raw JSON behind a details element
+        first = readable_evidence(claim.evidence)[0]
+        assert str(escape(first["items"][0] if first["kind"] == "bullets" else first["title"])) in claims
+        assert f'<details class="raw-evidence"><summary>raw JSON</summary><pre>{escape(raw_evidence(claim.evidence))}</pre>' in claims
     for verdict in tables.VERDICTS:  # every verdict has its colour, stored or not
         assert ".v-" + "-".join(verdict.split()) in text
+
+
+def test_raw_evidence_in_the_print_appendix(page, ok_records):
+    text, parser = page
+    appendix = re.search(r'<section id="appendix-evidence" class="appendix print-only">(.*?)</section>', text, re.S).group(1)
+    for claim in _typed(ok_records, "claims"):
+        assert f"raw-{claim.id}" in parser.ids
+        assert str(escape(raw_evidence(claim.evidence))) in appendix
+    css = "".join(parser.styles)
+    # on screen the appendix is hidden and the details element shown; in print the reverse
+    assert ".print-only { display: none; }" in css and "details.raw-evidence { display: none; }" in css
+
+
+def test_summary_opens_with_verdict_counts_and_findings(page, ok_records):
+    text, _ = page
+    summary = _section(text, "summary")
+    ledger = _typed(ok_records, "claims")
+    counts = {verdict: sum(claim.verdict == verdict for claim in ledger) for verdict in tables.VERDICTS}
+    opening = summary.split("<h3>What was run</h3>")[0]  # before the metadata
+    assert f"Of the {len(ledger)} claims of the paper checked" in opening
+    for verdict, count in counts.items():
+        assert f'<span class="verdict v-{"-".join(verdict.split())}">{verdict}: {count}</span>' in opening
+    findings = re.findall(r'<li><a href="#claim-([\w.-]+)">', opening)
+    assert len(findings) == min(3, len(ledger))
+    # failures first: no finding has a milder verdict than a claim left out
+    severity = ("fails", "not reproducible", "holds with correction", "not checkable", "holds")
+    chosen = {claim.id: severity.index(claim.verdict) for claim in ledger if claim.id in findings}
+    left = [severity.index(claim.verdict) for claim in ledger if claim.id not in findings]
+    assert not left or max(chosen.values()) <= min(left)
+    assert f'id="claim-{findings[0]}"' in text  # the finding links to its ledger row
+
+
+def test_fig9_claim_and_figure_state_one_trend(ok_records, monkeypatch):
+    """The ledger's fig9-meta-loss and Fig. 9's text compute the query-loss trend alike: fed the
+    fixture's stored curves, the claim reports the tenths Fig. 9 states for the same n."""
+    import validation.experiments.meta_learning as meta_learning
+    from validation.claims import run_claim
+    from validation.claims.meta_learning import loss_trend
+
+    stored = {record.preset: record for record in _typed(ok_records, "fig9") if record.n == max(r.n for r in _typed(ok_records, "fig9"))}
+    assert set(stored) == {"paper", "reference-code"}
+    monkeypatch.setattr(meta_learning, "meta_training_trial",
+                        lambda parameters, seed: {"query_loss": list(stored[parameters["preset"]].query_loss), "time_s": 0.0})
+    evidence = run_claim("fig9-meta-loss")["evidence"]["settings"]
+    text = figures.measure_9(ok_records)
+    for preset, record in stored.items():
+        trend = loss_trend(record.query_loss)
+        assert (evidence[preset]["first_tenth_mean"], evidence[preset]["last_tenth_mean"]) == (trend.first, trend.last)
+        assert evidence[preset]["decreasing"] == trend.decreasing
+        change = "drops" if trend.decreasing else "does not drop"
+        assert f"n = {record.n} {figures._fmt(trend.first)} -> {figures._fmt(trend.last)} ({change})" in text
 
 
 def test_failed_trial_listed_with_error(page, fixture_records):
@@ -221,8 +278,10 @@ def test_paper_and_measured_notes(page, ok_records):
     for suffix, setting in (("", "toolkit default"), ("-paper", "paper settings"), ("-published", "authors&#39; code")):
         glob = np.mean([r.J_c for r in general if r.label == "crmgcm-glob" + suffix])
         mon = np.mean([r.J_c for r in general if r.label == "crmgcm" + suffix and r.information == "monitoring"])
-        ratio = f"{100 * mon / glob:.1f}%" if glob > 0 else "undefined (J_c^G = 0)"
-        assert f"= {mon:.3f} / {glob:.3f} = {ratio} ({setting})" in text
+        scenarios = sum(r.label == "crmgcm" + suffix and r.information == "monitoring" for r in general)
+        within = "within" if abs(mon / glob - 0.311 / 0.317) <= 0.05 else "not within"
+        ratio = f"{100 * mon / glob:.1f}%, {within} 5 points of the paper&#39;s 98.1%" if glob > 0 else "undefined (J_c^G = 0)"
+        assert f"= {mon:.3f} / {glob:.3f} = {ratio} ({setting}, {scenarios} scenarios)" in text
     # Fig. 11's verdict per CR-MGC setting, recomputed from the records
     js: dict[str, dict[int, list[float]]] = {}
     for record in _typed(ok_records, "fig11"):
@@ -277,7 +336,7 @@ def test_a_renamed_metric_breaks_its_figure_loudly(ok_records, tmp_path):
 
 
 def test_js_summary_counts_unhealed_as_horizon(ok_records, fixture_records):
-    healed = _typed(ok_records, "fig11")[0]
+    healed = next(r for r in _typed(ok_records, "fig11") if r.healed)  # the store's order is not the test's
     unhealed = replace(healed, healed=False, steps_to_connect=None, J_s_script=healed.horizon, max_displacement_m=None)
     frame = tables.js_summary([stored("fig11", healed, seed=0), stored("fig11", unhealed, seed=1)])
     row = frame.iloc[0]
@@ -337,7 +396,10 @@ def test_empty_store_renders_empty_sections(tmp_path):
     paths = build_report(store, tmp_path / "out", profile="quick", pdf=False)
     text = paths.html.read_text(encoding="utf-8")
     assert paths.pdf is None
-    assert text.count("No records of") == len(figures.FIGURES)
+    # Every paper figure and every figure of the solver-benchmark view says it has no records.
+    from reports.benchmark_figures import BENCHMARK_FIGURES
+
+    assert text.count("No records of") == len(figures.FIGURES) + len(BENCHMARK_FIGURES)
     assert "No trial failed." in text and 'The store holds no records of the experiment "claims"' in text
 
 

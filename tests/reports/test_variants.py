@@ -76,7 +76,7 @@ def test_general_figures_per_setting(ok_records):
     assert {"CR-MGCM (authors' code)", "CR-MGCM$_{glob}$ (authors' code)"} <= set(_ticks(figures.figure_15_16(ok_records)))
     text = figures.measure_15_16(ok_records)
     assert "J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) = " in text
-    assert "(toolkit default), = " in text and text.endswith("(authors' code).")
+    assert "(toolkit default, 1 scenarios), = " in text and text.endswith("(authors' code, 1 scenarios).")
 
 
 def test_figure_17_bars_per_setting(ok_records):
@@ -90,8 +90,10 @@ def test_figures_9_10_per_setting(ok_records):
     assert "paper settings (gradient update): query set" in titles
     assert "authors' code settings (adam-delta update): query set" in titles
     text = figures.measure_9(ok_records)
-    assert text.startswith("paper settings (gradient update): mean query loss over n = 10, 12")
-    assert "authors' code settings (adam-delta update): mean query loss" in text
+    assert text.startswith("paper settings (gradient update): query loss, mean of the first and the last 1 of 3 episodes: "
+                           "n = 10 ")
+    assert "; n = 12 " not in text and ", n = 12 " in text  # every stored n, then their mean
+    assert "authors' code settings (adam-delta update): query loss, mean of the first and the last" in text
     titles = [ax.get_title() for ax in figures.figure_10(ok_records).axes]
     assert titles == ["paper settings (meta: store shipped)",
                       "authors' code settings (meta: meta-trained in the trial (2 episodes))"]

@@ -36,6 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "usnet-opt report --method hero --method crmgc-paper --no-pdf --out report-hero   # compare these only",
             "usnet-opt report --render-only --out report            # re-render what the store holds",
             "usnet-opt report --profile paper --executor dask-local --workers 8",
+            "usnet-opt report --compare before/results.sqlite after/results.sqlite --out compare   # regression or noise?",
         ],
     )
     parser.add_argument("--profile", choices=("quick", "paper"), default="quick", help="experiment sizes (default: %(default)s)")
@@ -56,11 +57,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-pdf", action="store_true", help="write only the HTML report")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--render-only", action="store_true", help="do not run anything: render what the store holds")
+    parser.add_argument("--compare", nargs=2, default=None, metavar=("STORE_A", "STORE_B"),
+                        help="run nothing: compare store B with the baseline store A per experiment and metric (Wilcoxon "
+                        "or Mann-Whitney, Holm-corrected, factor 1.1) and write OUT/compare.html and OUT/compare.csv")
     parser.add_argument("--json", action="store_true", help="print a JSON summary")
     parser.set_defaults(func=run, outputs=(OutputPath("--out", kind="folder"), OutputPath("--store")))
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.compare:
+        return _compare(args)
     from usnet_opt.campaign import run_campaign
     from validation.experiments import campaign_trials, check_experiment_names, trial_registry
     from validation.experiments.variants import check_method_labels
@@ -104,4 +110,21 @@ def run(args: argparse.Namespace) -> int:
             print(f"trials: {json.dumps(campaign, default=json_default)[:400]}")
         print(f"report: {summary['html']}" + (f" and {summary['pdf']}" if "pdf" in summary else ""))
         print(f"store:  {store}  (time {summary['total_time_s']:.1f} s)")
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    """``--compare STORE_A STORE_B``: the changes of B against A, as a table, compare.html and compare.csv."""
+    from reports.compare import compare_stores, write_comparison
+
+    store_a, store_b = args.compare
+    comparison = compare_stores(store_a, store_b, only=args.only)
+    paths = write_comparison(comparison, Path(args.out))
+    if args.json:
+        json.dump({**comparison.to_dict(), **{name: str(path) for name, path in paths.items()}}, sys.stdout,
+                  default=json_default)
+        sys.stdout.write("\n")
+    else:
+        print(comparison.text_table())
+        print(f"comparison: {paths['html']} and {paths['csv']}")
     return 0

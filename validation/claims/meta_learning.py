@@ -3,10 +3,13 @@ meta, pre-trained and random parameters (Fig. 10)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from usnet_opt.errors import InvalidParameterError, parameter_message
 from validation.claims.ledger import ClaimOutcome, register_claim
 from validation.claims.settings import (
     SETTING_LABELS,
@@ -19,7 +22,7 @@ from validation.claims.settings import (
 )
 from validation.claims.shared import destroyed_instances
 
-__all__: list[str] = []
+__all__ = ["LossTrend", "loss_trend"]
 
 #: Meta / pre-training episodes of Fig. 10's in-check parameters, and its on-line episodes M.
 _FIG10_TRAINING_EPISODES = 50
@@ -102,6 +105,70 @@ def _fig10(seed: int) -> ClaimOutcome:
     )
 
 
+@dataclass(frozen=True)
+class LossTrend:
+    """The trend of a loss curve: the mean of its first and of its last tenth of episodes.
+
+    Attributes
+    ----------
+    first, last : float
+        Mean loss over the first and over the last ``window`` episodes.
+    window : int
+        Episodes averaged at each end (a tenth of ``episodes``, at least one).
+    episodes : int
+        Length of the curve.
+    """
+
+    first: float
+    last: float
+    window: int
+    episodes: int
+
+    @property
+    def decreasing(self) -> bool:
+        """Whether the last tenth's mean is below the first's."""
+        return self.last < self.first
+
+    @property
+    def ratio(self) -> float:
+        """``last / first`` (the paper's Fig. 9: about 500 / 1000 = 0.5); NaN when ``first`` is 0."""
+        return self.last / self.first if self.first else float("nan")
+
+
+def loss_trend(losses: Sequence[float]) -> LossTrend:
+    """The trend of a meta-learning loss curve, as the ledger's fig9 claim and Fig. 9 state it.
+
+    Single episodes are noisy (the query set is redrawn every episode), so the first and the
+    last episode can say "rising" of a curve whose tenths fall; both the claim and the figure's
+    text compare the means of the first and the last tenth.
+
+    Parameters
+    ----------
+    losses : sequence of float
+        Loss per meta episode (NaN entries are ignored).
+
+    Returns
+    -------
+    LossTrend
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``losses`` is empty.
+
+    Examples
+    --------
+    >>> trend = loss_trend([1000.0] * 10 + [700.0] * 80 + [500.0] * 10)
+    >>> trend.first, trend.last, trend.window, trend.decreasing
+    (1000.0, 500.0, 10, True)
+    """
+    values = np.asarray(losses, dtype=float)
+    if values.size == 0:
+        raise InvalidParameterError(parameter_message("losses", "loss_trend", "a non-empty loss curve", list(losses)))
+    window = max(values.size // 10, 1)
+    return LossTrend(float(np.nanmean(values[:window])), float(np.nanmean(values[-window:])), window, int(values.size))
+
+
 @register_claim(
     "fig9-meta-loss",
     "Sec. V-C, Fig. 9",
@@ -117,13 +184,11 @@ def _fig9(seed: int) -> ClaimOutcome:
     blocks, by_setting = {}, {}
     for setting in ("paper", "reference-code"):
         record = meta_training_trial({"preset": SETTING_PRESETS[setting], "n": n, "episodes": episodes}, seed)
-        losses = np.asarray(record["query_loss"], dtype=float)
-        tenth = max(len(losses) // 10, 1)
-        first, last = float(losses[:tenth].mean()), float(losses[-tenth:].mean())
-        reproduced = last < first and last <= 0.6 * first
+        trend = loss_trend(record["query_loss"])
+        reproduced = trend.decreasing and trend.ratio <= 0.6
         by_setting[setting] = "holds" if reproduced else "not reproducible"
-        blocks[setting] = {"setting": setting_facts(setting), "episodes": len(losses), "first_tenth_mean": first,
-                           "last_tenth_mean": last, "decreasing": bool(last < first), "time_s": record["time_s"]}
+        blocks[setting] = {"setting": setting_facts(setting), "episodes": trend.episodes, "first_tenth_mean": trend.first,
+                           "last_tenth_mean": trend.last, "decreasing": trend.decreasing, "time_s": record["time_s"]}
     # The fair preset changes only the on-line M, so its meta-training is the paper's.
     fair_is_paper = same_but(gcn_settings("fair"), gcn_settings("paper"), "episodes")
     detail = "At this size the meta-learning loss falls only " + "; ".join(

@@ -3,12 +3,55 @@ and what monitoring costs CR-MGCM against global information (Sec. V-E, Figs. 15
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from validation.claims.ledger import ClaimOutcome, register_claim
 from validation.claims.settings import SETTING_LABELS, crmgc_options, settings_outcome
 
-__all__: list[str] = []
+__all__ = ["PAPER_JC_RATIO", "JC_RATIO_TOLERANCE", "jc_ratio", "close_to_paper_ratio"]
+
+#: The paper's J_c(CR-MGCM) / J_c^G(CR-MGCM_glob), Sec. V-E: 0.311 / 0.317.
+PAPER_JC_RATIO = 0.311 / 0.317
+#: How far a measured ratio may be from :data:`PAPER_JC_RATIO` and still reproduce it.
+JC_RATIO_TOLERANCE = 0.05
+
+
+def jc_ratio(monitored: Sequence[float], global_: Sequence[float]) -> float | None:
+    """J_c of CR-MGCM over J_c^G of CR-MGCM_glob: the ratio of their means over the same scenarios.
+
+    The ledger's jc-ratio-98 passes its one scenario; Figs. 15-16 pass every stored scenario.
+    The paper's 98.11% is a ratio of means (0.311 / 0.317), hence not a mean of ratios here.
+
+    Parameters
+    ----------
+    monitored : sequence of float
+        J_c of CR-MGCM (monitoring mechanism), one per scenario.
+    global_ : sequence of float
+        J_c^G of CR-MGCM_glob (global information), one per scenario.
+
+    Returns
+    -------
+    float or None
+        None when either is empty or the mean J_c^G is 0 (the ratio is undefined).
+
+    Examples
+    --------
+    >>> jc_ratio([0.311], [0.317]) == PAPER_JC_RATIO
+    True
+    >>> jc_ratio([0.1, 0.3], [0.0, 0.0]) is None
+    True
+    """
+    if not len(monitored) or not len(global_):
+        return None
+    denominator = float(np.mean(global_))
+    return float(np.mean(monitored)) / denominator if denominator > 0 else None
+
+
+def close_to_paper_ratio(ratio: float | None) -> bool:
+    """Whether a ratio of :func:`jc_ratio` is within :data:`JC_RATIO_TOLERANCE` of the paper's."""
+    return ratio is not None and abs(ratio - PAPER_JC_RATIO) <= JC_RATIO_TOLERANCE
 
 
 def _monitoring_run(seed: int):
@@ -101,7 +144,7 @@ def _jc_ratio(seed: int) -> ClaimOutcome:
     from validation.experiments.general_ued import general_ued_trial
 
     base = {"n_uavs": 200, "swarm_seed": 0, "scenario": "general-01"}
-    paper_ratio = 0.311 / 0.317
+    paper_ratio = PAPER_JC_RATIO
     # The authors' code is the published comparison; Algorithm 3 as printed with its width-500
     # network would add about 35 s here, so it runs under the paper's settings only.
     runs = {"paper": ("paper", "published"), "reference-code": ("published",)}
@@ -118,8 +161,8 @@ def _jc_ratio(seed: int) -> ClaimOutcome:
             global_ = general_ued_trial({**base, "method": "crmgcm-glob", "options": method_options, "information": "global"}, seed)
             values[variant] = {"J_c_crmgcm": monitored["J_c"], "J_c_G_crmgcm_glob": global_["J_c"],
                                "planner_runs_crmgcm": monitored["method_info"].get("planner_runs")}
-            ratios[variant] = monitored["J_c"] / global_["J_c"] if global_["J_c"] > 0 else None
-        close = {variant: ratio is not None and abs(ratio - paper_ratio) <= 0.05 for variant, ratio in ratios.items()}
+            ratios[variant] = jc_ratio([monitored["J_c"]], [global_["J_c"]])
+        close = {variant: close_to_paper_ratio(ratio) for variant, ratio in ratios.items()}
         by_setting[setting] = "holds" if close.get("paper") else ("holds with correction" if close.get("published") else "not reproducible")
         blocks[setting] = {"setting": facts, "values": values, "ratio": ratios, "ratio_within_0.05": close,
                            "mechanisms_not_run": [names[v] for v in ("paper", "published") if v not in variants]}

@@ -51,6 +51,12 @@ class GapRow(ExperimentRecord):
         Whether a GCN planner fell back to its repair.
     error : str or None
         The error of a planner that raised.
+    time_limit_s : float or None
+        The planner's time limit [s] (None: it has none), at which a benchmark scores a run
+        that timed out.
+    trace : tuple of (elapsed_s, incumbent_m, bound_m), or None
+        An anytime solver's record of its best plan's J_s and proven bound over time (the
+        MISOCP's ``info["trace"]``, see :mod:`solvers.misocp.solve`); None for other planners.
     """
 
     schema_name = "gap_study.GapRow"
@@ -69,6 +75,8 @@ class GapRow(ExperimentRecord):
     gap_to_best: float | None
     fallback_used: bool | None
     error: str | None
+    time_limit_s: float | None
+    trace: tuple[tuple[float, float, float], ...] | None
 
 
 @dataclass(frozen=True)
@@ -96,8 +104,9 @@ SPECS = (
                    "The paper claims CR-MGC minimises J_s (problem P1); it reports no optimality gap.",
                    # Version 3: the MISOCP planner runs the tree search too, and rows name the
                    # part of the solver that proved the bound. Version 4: CR-MGC under every
-                   # setting of Fig. 11. Version 5: rows of one schema (GapRow).
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="5"),
+                   # setting of Fig. 11. Version 5: rows of one schema (GapRow). Version 6: rows
+                   # carry the time limit and the MISOCP's anytime trace.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="6"),
 )
 
 
@@ -160,4 +169,6 @@ def _row(row: dict[str, Any]) -> GapRow:
         gap_to_best=row["gap_to_best"],
         fallback_used=row.get("fallback_used"),
         error=row.get("error"),
+        time_limit_s=row.get("time_limit_s"),
+        trace=None if row.get("trace") is None else tuple(tuple(float(v) for v in event) for event in row["trace"]),
     )

@@ -54,6 +54,11 @@ class Record(ExperimentRecord):
     first_decision_time_s, wall_time_s : float
     clusters_at_start : int
         Clusters right after the UED.
+    lower_bound_m : float
+        The best certified lower bound on the instance's optimal J_s [m]
+        (:func:`solvers.bounds.best_lower_bound`), so that a report can rate each J_s against it.
+    lower_bound_name : str
+        Which bound gave it.
     """
 
     schema_name = "one_off.Record"
@@ -78,6 +83,8 @@ class Record(ExperimentRecord):
     first_decision_time_s: float
     wall_time_s: float
     clusters_at_start: int
+    lower_bound_m: float
+    lower_bound_name: str
 
 
 SPECS = (
@@ -86,8 +93,9 @@ SPECS = (
                    "its on-line time is of the same magnitude as HERO, CEN and SIDR and far below CSDS and GCN-2017.",
                    # Version 3: labelled trials; CR-MGC also with the shipped meta initialisation,
                    # under the paper's settings and under the authors' code's. Version 4: the record
-                   # names its horizon and meta store.
-                   "validation.experiments.one_off:one_off_trial", Record, version="4"),
+                   # names its horizon and meta store. Version 5: the instance's certified lower
+                   # bound, for the performance profiles of the solver-benchmark view.
+                   "validation.experiments.one_off:one_off_trial", Record, version="5"),
 )
 
 
@@ -123,11 +131,14 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     dict
         A :class:`Record` as a dict.
     """
+    from solvers.bounds import best_lower_bound
     from usnet_opt.methods.registry import get_method
     from usnet_opt.sim.simulator import simulate
 
     options = dict(parameters.get("options", {}))
-    swarm, destroyed, _ = one_off_instance(parameters, seed)
+    swarm, destroyed, remaining = one_off_instance(parameters, seed)
+    # The bound of the gap study (same seed), so both experiments rate a plan alike.
+    bound, bound_name = best_lower_bound(remaining, seed=seed)
     result = simulate(swarm, get_method(parameters["method"], **options), destroyed=destroyed, seed=seed,
                       horizon=int(parameters.get("horizon", DEFAULT_HORIZON_STEPS)))
     first_plan = first_plan_facts(result.method_info)
@@ -152,6 +163,8 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         first_decision_time_s=float(result.decision_time_s[0]) if result.decision_time_s.size else 0.0,
         wall_time_s=float(result.wall_time_s),
         clusters_at_start=int(result.clusters_per_step[0]),
+        lower_bound_m=float(bound),
+        lower_bound_name=str(bound_name),
     ).to_dict()
 
 

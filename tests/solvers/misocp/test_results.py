@@ -43,3 +43,40 @@ def test_a_priori_bound_and_proven_bound_have_distinct_names():
     for summary in payload["scip_rounds"]:
         assert {"t_min", "t_max", "dual_bound", "primal_bound"} <= set(summary)
         assert summary["t_min"] <= summary["t_max"]
+
+
+def _check_trace(result):
+    from solvers.misocp import solve as solve_module
+
+    trace = result.info["trace"]
+    assert 2 <= len(trace) <= solve_module.TRACE_LIMIT
+    times = [event[0] for event in trace]
+    uppers = [event[1] for event in trace]
+    lowers = [event[2] for event in trace]
+    assert times == sorted(times) and times[0] >= 0.0 and times[-1] <= result.wall_time_s + 1e-6
+    assert all(a >= b for a, b in zip(uppers, uppers[1:])) and all(a <= b for a, b in zip(lowers, lowers[1:]))
+    assert all(lower <= upper for _, upper, lower in trace)
+    # It ends where the result does: the returned plan and the returned proven bound.
+    assert uppers[-1] == pytest.approx(result.objective) and lowers[-1] == pytest.approx(result.lower_bound)
+    assert lowers[0] == pytest.approx(result.info["a_priori_bound"])
+
+
+@pytest.mark.parametrize("options", [{"tree_search": 0, "shortcut": False, "workers": 1}, {"workers": 1}])
+def test_trace_follows_the_incumbent_and_the_bound(options):
+    # SCIP's rounds alone, and the tree search before them: both feed the anytime record.
+    result = solve_misocp(benchmark_instance(8, seed=3), time_limit=30, **options)
+    _check_trace(result)
+    assert result.to_dict()["trace"] == result.info["trace"]
+
+
+def test_trace_is_thinned_to_its_limit_keeping_its_ends():
+    from solvers.misocp.solve import TRACE_LIMIT, _Solve
+
+    solve = object.__new__(_Solve)
+    solve.start, solve.events = 0.0, [(0.1 * k, 100.0 - k, float(k)) for k in range(3 * TRACE_LIMIT)]
+    solve._elapsed = lambda: 1e3  # noqa: E731 - a fixed clock for the final event
+    trace = solve._trace(100.0 - 3 * TRACE_LIMIT, 3.0 * TRACE_LIMIT - 1)
+    assert len(trace) == TRACE_LIMIT
+    assert trace[0] == [0.0, 100.0, 0.0] and trace[-1][0] == 1e3
+    # A thinned trace never shows a smaller gap than the full one at the same moment.
+    assert all(lower <= upper for _, upper, lower in trace)

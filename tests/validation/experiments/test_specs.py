@@ -116,9 +116,9 @@ def test_quick_profile_counts():
 def test_changed_records_are_versioned():
     versions = {spec.name: spec.version for spec in EXPERIMENTS}
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
-    # start is None; fig11: horizon, meta store; fig15_16: events, horizon; gaps: typed rows)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "4", "fig12": "3",
-                        "fig15_16": "4", "gaps": "5", "claims": "2"}
+    # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace)
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
+                        "fig15_16": "4", "gaps": "6", "claims": "2"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 

@@ -127,7 +127,7 @@ class _Nested(ExperimentRecord):
 
 
 def test_record_round_trip_and_strictness():
-    row = gap_study.GapRow("cen", 1.0, True, 0.1, None, None, 0.5, "mst", 1.0, "cen", 2.0, 0.0, None, None)
+    row = gap_study.GapRow("cen", 1.0, True, 0.1, None, None, 0.5, "mst", 1.0, "cen", 2.0, 0.0, None, None, None, None)
     record = _Nested("x", (1.0, 2.5), ((1, 2),), None, {"a": row}, {"k": [1]})
     data = record.to_dict()
     assert data == {"name": "x", "values": [1.0, 2.5], "pairs": [[1, 2]], "optional": None, "by_key": {"a": row.to_dict()},

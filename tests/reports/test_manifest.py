@@ -1,0 +1,99 @@
+"""manifest.json next to index.html (issue 19): its fields, instance hashes that an independent
+recomputation reproduces, and its sha256 printed in the report."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+
+from reports.html import build_report
+from reports.manifest import INSTANCE_KINDS, MANIFEST_NAME, destroyed_sha256, positions_sha256
+from tests.reports.conftest import PROFILE
+from validation.experiments import experiment_names
+from validation.experiments.profiles import initial_swarm, one_off_instance
+
+
+@pytest.fixture(scope="module")
+def report(fixture_store, tmp_path_factory):
+    # Two experiments keep the page quick; the manifest lists their trials only.
+    out = tmp_path_factory.mktemp("manifest-report")
+    paths = build_report(fixture_store, out, profile=PROFILE, only=["fig11", "fig15_16"])
+    return out, paths, json.loads((out / MANIFEST_NAME).read_text(encoding="utf-8"))
+
+
+def test_fields(report, fixture_store, fixture_records):
+    _, _, manifest = report
+    assert manifest["profile"] == PROFILE and manifest["only"] == ["fig11", "fig15_16"]
+    assert manifest["store"]["path"] == str(fixture_store.resolve())
+    chosen = [r for r in fixture_records if r["experiment"] in ("fig11", "fig15_16")]
+    assert manifest["store"]["trials"] == len(chosen) and manifest["store"]["failed"] == 1
+    assert manifest["git_commit"]["trials"] == {str(r["git_commit"]): len(chosen) for r in chosen[:1]}
+    versions = manifest["package_versions"]["report"]
+    assert {"usnet-opt", "numpy", "scipy", "torch", "cvxpy", "pyscipopt", "clarabel", "casadi"} <= set(versions)
+    machine = manifest["machine"]["report"]
+    assert machine["cpu_count"] >= 1 and machine["memory_bytes"] > 0 and machine["system"]
+    assert {(i["key"], i["seed"], i["status"]) for i in manifest["instances"]} == {
+        (r["key"], r["seed"], r["status"]) for r in chosen
+    }
+
+
+def test_one_off_hashes_are_reproduced_from_the_stated_encoding(report, fixture_records):
+    _, _, manifest = report
+    by_key = {r["key"]: r for r in fixture_records}
+    entry = next(i for i in manifest["instances"] if i["experiment"] == "fig11" and i["status"] == "ok")
+    record = by_key[entry["key"]]
+    swarm, destroyed, remaining = one_off_instance(record["parameters"], record["seed"])
+    assert entry["destroyed_sha256"] == hashlib.sha256(np.sort(destroyed).astype("<i8").tobytes()).hexdigest()
+    assert entry["positions_sha256"] == hashlib.sha256(np.ascontiguousarray(remaining, dtype="<f8").tobytes()).hexdigest()
+    assert entry["swarm_sha256"] == positions_sha256(swarm)
+    assert entry["n_destroyed"] == len(destroyed) == record["metrics"]["destroyed"]
+    # Another seed is another instance.
+    other = one_off_instance(record["parameters"], record["seed"] + 1)[1]
+    assert destroyed_sha256(other) != entry["destroyed_sha256"]
+
+
+def test_general_ued_hashes_the_swarm_only(report, fixture_records):
+    _, _, manifest = report
+    entry = next(i for i in manifest["instances"] if i["experiment"] == "fig15_16")
+    parameters = next(r for r in fixture_records if r["key"] == entry["key"])["parameters"]
+    assert entry["positions_sha256"] == entry["swarm_sha256"] == positions_sha256(initial_swarm(parameters))
+    assert entry["destroyed_sha256"] is None and entry["kind"] == "general"
+
+
+def test_report_prints_the_manifests_hash_and_links_the_data(report):
+    out, paths, manifest = report
+    digest = hashlib.sha256((out / MANIFEST_NAME).read_bytes()).hexdigest()
+    text = paths.html.read_text(encoding="utf-8")
+    assert f'<code class="manifest-sha256">{digest}</code>' in text
+    assert 'href="instances/fig11.csv"' in text and 'href="instances/fig15_16.parquet"' in text
+    assert set(manifest["data_files"]) == {"instances/fig11.csv", "instances/fig11.parquet",
+                                           "instances/fig15_16.csv", "instances/fig15_16.parquet"}
+    for name, sha in manifest["data_files"].items():
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == sha
+
+
+def test_rendering_again_writes_the_same_manifest(report, fixture_store, tmp_path):
+    out, _, _ = report
+    from reports.manifest import write_report_data
+
+    again = write_report_data(fixture_store, tmp_path, profile=PROFILE, only=["fig11", "fig15_16"])
+    data = json.loads((tmp_path / MANIFEST_NAME).read_text(encoding="utf-8"))
+    data["store"], first = None, json.loads((out / MANIFEST_NAME).read_text(encoding="utf-8"))
+    first["store"] = None
+    assert data == first
+    assert again["manifest_sha256"] == hashlib.sha256((out / MANIFEST_NAME).read_bytes()).hexdigest()
+
+
+def test_every_experiment_has_an_instance_kind():
+    assert set(INSTANCE_KINDS) == set(experiment_names())
+    assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "none"}
+
+
+def test_encodings():
+    assert destroyed_sha256([5, 2, 9]) == hashlib.sha256(np.array([2, 5, 9], dtype="<i8").tobytes()).hexdigest()
+    positions = np.arange(6.0).reshape(2, 3)
+    assert positions_sha256(positions) == hashlib.sha256(positions.astype("<f8").tobytes()).hexdigest()
+    assert positions_sha256(positions) != positions_sha256(positions[::-1])
