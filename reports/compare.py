@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -114,6 +114,10 @@ class Comparison:
         The threshold on the ratio of medians.
     changes : tuple of MetricChange
         Flagged changes first, then by adjusted p-value.
+    older_versions : dict
+        Per experiment, how many trials of A and of B were left out because they were run by an
+        older (or newer) version of the experiment than the installed one: their records have
+        another schema, and they measured something else.
     """
 
     store_a: str
@@ -121,6 +125,7 @@ class Comparison:
     alpha: float
     factor: float
     changes: tuple[MetricChange, ...]
+    older_versions: dict[str, tuple[int, int]] = field(default_factory=dict)
 
     @property
     def flagged(self) -> tuple[MetricChange, ...]:
@@ -137,6 +142,7 @@ class Comparison:
             "store_a": self.store_a, "store_b": self.store_b, "alpha": self.alpha, "factor": self.factor,
             "correction": "holm", "flagged": len(self.flagged), "metrics": len(self.changes),
             "changes": [asdict(change) for change in self.changes],
+            "older_versions": {name: list(counts) for name, counts in self.older_versions.items()},
         }
 
     def text_table(self) -> str:
@@ -151,7 +157,9 @@ class Comparison:
         body = ["  ".join(cell.ljust(width) for cell, width in zip(row, widths)) + "  " + row[-1] for row in lines]
         summary = (f"{len(self.flagged)} of {len(self.changes)} metrics changed (Holm-adjusted p < {self.alpha:g} and a "
                    f"factor of at least {self.factor:g}); A = {self.store_a}, B = {self.store_b}")
-        return "\n".join(body + [summary])
+        skipped = [f"{name}: {a} of A, {b} of B" for name, (a, b) in self.older_versions.items()]
+        notes = [f"left out, run by another version of the experiment: {'; '.join(skipped)}"] if skipped else []
+        return "\n".join(body + [summary, *notes])
 
 
 def _number(value: float | None) -> str:
@@ -293,7 +301,7 @@ def compare_records(
         If a record does not have its experiment's fields.
     """
     from reports.instances import ITEM_FIELDS, instance_frame
-    from validation.experiments import check_experiment_names, experiment_names
+    from validation.experiments import check_experiment_names, experiment_names, experiment_spec
 
     if not 0 < float(alpha) < 1:
         raise InvalidParameterError(parameter_message("alpha", "compare_records", "in (0, 1)", alpha))
@@ -302,10 +310,18 @@ def compare_records(
     chosen = check_experiment_names(only, "compare_records")
     records_a, records_b = list(records_a), list(records_b)
     rows: list[dict[str, Any]] = []
+    older: dict[str, tuple[int, int]] = {}
     for experiment in experiment_names():
         if chosen is not None and experiment not in chosen:
             continue
-        frame_a, frame_b = instance_frame(records_a, experiment), instance_frame(records_b, experiment)
+        version = experiment_spec(experiment).version
+        mine_a = [r for r in records_a if r.get("experiment") == experiment]
+        mine_b = [r for r in records_b if r.get("experiment") == experiment]
+        current_a = [r for r in mine_a if str(r.get("version")) == version]
+        current_b = [r for r in mine_b if str(r.get("version")) == version]
+        if len(current_a) < len(mine_a) or len(current_b) < len(mine_b):
+            older[experiment] = (len(mine_a) - len(current_a), len(mine_b) - len(current_b))
+        frame_a, frame_b = instance_frame(current_a, experiment), instance_frame(current_b, experiment)
         if frame_a.empty or frame_b.empty:
             continue
         item = ITEM_FIELDS[experiment][1] if experiment in ITEM_FIELDS else None
@@ -328,7 +344,7 @@ def compare_records(
         changes.append(MetricChange(ratio=ratio, p_holm=p_holm, large=large, verdict=verdict, **row))
     changes.sort(key=lambda c: (not c.significant, 2.0 if c.p_holm is None else c.p_holm,
                                 -abs(math.log(c.ratio)) if c.ratio and c.ratio > 0 else 0.0, c.experiment, c.metric))
-    return Comparison(store_a, store_b, float(alpha), float(factor), tuple(changes))
+    return Comparison(store_a, store_b, float(alpha), float(factor), tuple(changes), older)
 
 
 def _read_store(path: str | os.PathLike[str], option: str) -> list[dict[str, Any]]:

@@ -111,3 +111,16 @@ def test_cli_refuses_a_missing_or_foreign_store(fixture_store, tmp_path, capsys)
     foreign.write_text("not a database")
     assert main(["report", "--compare", str(foreign), str(fixture_store), "--out", str(tmp_path / "o")]) == 2
     assert "is not a usnet-opt result store" in capsys.readouterr().err
+
+
+def test_trials_of_another_experiment_version_are_left_out_and_counted():
+    from reports.compare import compare_records
+    from validation.experiments import experiment_spec
+
+    version = experiment_spec("fig6").version
+    old = {"experiment": "fig6", "status": "ok", "version": "0", "key": "k-old", "seed": 0,
+           "parameters": {}, "metrics": {"a_field_of_an_older_schema": 1.0}}
+    comparison = compare_records([old], [], only=["fig6"])
+    assert comparison.changes == () and comparison.older_versions == {"fig6": (1, 0)}
+    assert "left out, run by another version of the experiment: fig6: 1 of A, 0 of B" in comparison.text_table()
+    assert version != "0"
