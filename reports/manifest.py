@@ -27,6 +27,9 @@ from typing import Any
 
 import numpy as np
 
+# The destroyed sets' encoding is the records' own (general-UED records store their hash).
+from validation.experiments.profiles import destroyed_sha256
+
 __all__ = [
     "INSTANCE_KINDS",
     "MANIFEST_NAME",
@@ -77,21 +80,6 @@ def positions_sha256(positions: np.ndarray) -> str:
     return hashlib.sha256(array.tobytes()).hexdigest()
 
 
-def destroyed_sha256(indices: Iterable[int] | np.ndarray) -> str:
-    """The sha256 (hex) of a destroyed index set.
-
-    Encoding: the indices sorted ascending as little-endian int64 (``'<i8'``), their raw bytes
-    (so the order the destruction drew them in does not matter).
-
-    Examples
-    --------
-    >>> destroyed_sha256([3, 1]) == destroyed_sha256(np.array([1, 3]))
-    True
-    """
-    array = np.sort(np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices, dtype="<i8"))
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
-
-
 def file_sha256(path: str | os.PathLike[str]) -> str:
     """The sha256 (hex) of a file's bytes."""
     digest = hashlib.sha256()
@@ -118,7 +106,9 @@ def _one_off(n_uavs: int, swarm_seed: int, destroyed: int, seed: int) -> tuple[s
     return positions_sha256(swarm), positions_sha256(remaining), destroyed_sha256(indices)
 
 
-def instance_hashes(experiment: str, parameters: Mapping[str, Any], seed: int) -> dict[str, Any]:
+def instance_hashes(
+    experiment: str, parameters: Mapping[str, Any], seed: int, metrics: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
     """The hashes of a trial's instance, recomputed with the experiment's own instance builder.
 
     Parameters
@@ -136,8 +126,9 @@ def instance_hashes(experiment: str, parameters: Mapping[str, Any], seed: int) -
         ``kind``; ``swarm_sha256``: the initial swarm (:func:`positions_sha256`);
         ``positions_sha256``: the positions the trial's method starts from (the remaining UAVs
         after a one-off UED; the whole swarm for a general UED); ``destroyed_sha256``: the
-        destroyed set (:func:`destroyed_sha256`; None for a general UED, whose destructions are
-        drawn during the run); ``n_destroyed``; and ``error`` when the instance could not be
+        destroyed set (:func:`destroyed_sha256`; for a general UED, whose destructions are drawn
+        during the run, the union of the UAVs its events destroyed, as the trial's record stores
+        it in ``metrics``); ``n_destroyed``; and ``error`` when the instance could not be
         rebuilt (every hash None then). Experiments without a swarm give None hashes.
 
     Examples
@@ -158,7 +149,9 @@ def instance_hashes(experiment: str, parameters: Mapping[str, Any], seed: int) -
             out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices, n_destroyed=destroyed)
         elif kind == "general":
             _, swarm = _swarm(n_uavs, swarm_seed)
-            out.update(swarm_sha256=swarm, positions_sha256=swarm)
+            recorded = dict(metrics or {})
+            out.update(swarm_sha256=swarm, positions_sha256=swarm, destroyed_sha256=recorded.get("destroyed_sha256"),
+                       n_destroyed=sum(count for _, count in recorded.get("events", ())) if "events" in recorded else None)
     except (UsnetError, KeyError, TypeError, ValueError) as exc:
         # A trial whose instance cannot be rebuilt (it failed for that reason) is listed, not dropped.
         out["error"] = f"{type(exc).__name__}: {exc}"
@@ -237,7 +230,7 @@ def build_manifest(
     ordered = sorted(records, key=lambda r: (order.get(r["experiment"], len(order)), r["experiment"], r["key"]))
     instances = [
         {"experiment": r["experiment"], "key": r["key"], "seed": r["seed"], "status": r.get("status"),
-         **instance_hashes(r["experiment"], r.get("parameters") or {}, r["seed"])}
+         **instance_hashes(r["experiment"], r.get("parameters") or {}, r["seed"], r.get("metrics"))}
         for r in ordered
     ]
     return {

@@ -55,12 +55,22 @@ def test_one_off_hashes_are_reproduced_from_the_stated_encoding(report, fixture_
     assert destroyed_sha256(other) != entry["destroyed_sha256"]
 
 
-def test_general_ued_hashes_the_swarm_only(report, fixture_records):
+def test_general_ued_hashes_the_swarm_and_the_uavs_its_events_destroyed(report, fixture_records):
+    from usnet_opt.sim import scenario_by_name, simulate
+
     _, _, manifest = report
-    entry = next(i for i in manifest["instances"] if i["experiment"] == "fig15_16")
-    parameters = next(r for r in fixture_records if r["key"] == entry["key"])["parameters"]
+    by_key = {r["key"]: r for r in fixture_records}
+    entry = next(i for i in manifest["instances"]
+                 if i["experiment"] == "fig15_16" and by_key[i["key"]]["parameters"]["label"] == "cen")
+    stored = by_key[entry["key"]]
+    parameters = stored["parameters"]
     assert entry["positions_sha256"] == entry["swarm_sha256"] == positions_sha256(initial_swarm(parameters))
-    assert entry["destroyed_sha256"] is None and entry["kind"] == "general"
+    assert entry["kind"] == "general" and entry["destroyed_sha256"] == stored["metrics"]["destroyed_sha256"]
+    # Independently: fly the same run and hash what its events destroyed.
+    result = simulate(initial_swarm(parameters), "cen", scenario=scenario_by_name(parameters["scenario"]),
+                      seed=stored["seed"], horizon=parameters["horizon"], information=parameters["information"])
+    destroyed = [i for _, indices in result.events for i in indices]
+    assert entry["destroyed_sha256"] == destroyed_sha256(destroyed) and entry["n_destroyed"] == len(destroyed)
 
 
 def test_report_prints_the_manifests_hash_and_links_the_data(report):

@@ -16,7 +16,7 @@ from typing import Any
 
 from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
-from validation.experiments.profiles import initial_swarm, sizes, swarm_parameters
+from validation.experiments.profiles import destroyed_sha256, initial_swarm, sizes, swarm_parameters
 from validation.experiments.variants import (
     CRMGCM_SETTINGS,
     GENERAL_METHODS,
@@ -49,6 +49,9 @@ class Record(ExperimentRecord):
         T of the run.
     events : tuple of (step, destroyed)
         The destructions as applied: each step with the number of UAVs it destroyed.
+    destroyed_sha256 : str
+        The sha256 of every UAV the events destroyed
+        (:func:`validation.experiments.profiles.destroyed_sha256`), for the report's manifest.
     J_c : float
         Connected time-step ratio (J_c^G with global information).
     steps_connected, longest_disconnected_stretch : int
@@ -69,6 +72,7 @@ class Record(ExperimentRecord):
     information: str
     horizon: int
     events: tuple[tuple[int, int], ...]
+    destroyed_sha256: str
     J_c: float
     steps_connected: int
     longest_disconnected_stretch: int
@@ -84,8 +88,9 @@ SPECS = (
                    "J_c / J_c^G = 0.311 / 0.317 = 98.11%.",
                    # Version 3: CR-MGCM under the paper's settings; the published variant plans
                    # with the authors' code's GCN settings. Version 4: the record holds the
-                   # destruction events as applied and the horizon.
-                   "validation.experiments.general_ued:general_ued_trial", Record, version="4"),
+                   # destruction events as applied and the horizon. Version 5: the sha256 of the
+                   # destroyed UAVs.
+                   "validation.experiments.general_ued:general_ued_trial", Record, version="5"),
 )
 
 
@@ -180,6 +185,7 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         information=str(result.information),
         horizon=int(result.horizon),
         events=tuple((int(step), len(indices)) for step, indices in result.events),
+        destroyed_sha256=destroyed_sha256([int(i) for _, indices in result.events for i in indices]),
         J_c=float(result.J_c),
         steps_connected=int(result.steps_connected),
         longest_disconnected_stretch=int(result.longest_disconnected_stretch),

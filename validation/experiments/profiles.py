@@ -16,6 +16,8 @@ the trial seed draws the destruction and seeds the method.
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,7 +25,16 @@ import numpy as np
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
-__all__ = ["PROFILES", "Sizes", "check_profile", "sizes", "swarm_parameters", "initial_swarm", "one_off_instance"]
+__all__ = [
+    "PROFILES",
+    "Sizes",
+    "check_profile",
+    "sizes",
+    "swarm_parameters",
+    "initial_swarm",
+    "one_off_instance",
+    "destroyed_sha256",
+]
 
 PROFILES = ("quick", "paper")
 
@@ -146,3 +157,18 @@ def one_off_instance(parameters: dict[str, Any], seed: int) -> tuple[np.ndarray,
     destroyed = destroy_breaking(swarm, int(parameters["destroyed"]), seed=seed)
     keep = np.setdiff1d(np.arange(swarm.shape[0]), destroyed)
     return swarm, destroyed, swarm[keep]
+
+
+def destroyed_sha256(indices: Iterable[int] | np.ndarray) -> str:
+    """The sha256 (hex) of a destroyed index set: the one encoding of the manifest and the records.
+
+    Encoding: the indices sorted ascending as little-endian int64 (``'<i8'``), their raw bytes
+    (so the order the destruction drew them in does not matter).
+
+    Examples
+    --------
+    >>> destroyed_sha256([3, 1]) == destroyed_sha256(np.array([1, 3]))
+    True
+    """
+    array = np.sort(np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices, dtype="<i8"))
+    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()

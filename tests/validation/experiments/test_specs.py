@@ -118,7 +118,7 @@ def test_changed_records_are_versioned():
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
     # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace)
     assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "4", "gaps": "6", "claims": "2"}
+                        "fig15_16": "5", "gaps": "6", "claims": "2"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
