@@ -168,9 +168,10 @@ def test_output_checks_leave_nothing_behind_and_accept_new_folders(tmp_path):
 
 
 def test_a_swarm_too_large_for_memory_is_refused_at_once(tmp_path, capsys):
-    err = _refused(["swarm", "--n", "100000000", "--out", str(tmp_path / "big.csv")], capsys,
+    # 10^10 UAVs at the paper's density need terabytes: refused on any machine, before any draw.
+    err = _refused(["swarm", "--n", "10000000000", "--out", str(tmp_path / "big.csv")], capsys,
                    "The '--n' option of usnet-opt swarm must be small enough for the available memory",
-                   "Got 100000000 instead", "needs about", "GB are available")
+                   "Got 10000000000 instead", "needs about", "GB are available")
     assert not (tmp_path / "big.csv").exists() and "generate_connected_swarm" not in err
 
 
@@ -184,7 +185,9 @@ def test_a_swarm_under_a_memory_limit_is_refused_in_a_second(tmp_path):
 
     start = time.perf_counter()
     completed = subprocess.run(
-        [sys.executable, "-m", "usnet_opt.cli", "swarm", "--n", "100000", "--out", str(tmp_path / "s.csv")],
+        # The paper's box, not the paper-density default: 100,000 UAVs in 1000 x 1000 x 100 m need 18 GB.
+        [sys.executable, "-m", "usnet_opt.cli", "swarm", "--n", "100000", "--box", "1000", "1000", "100",
+         "--out", str(tmp_path / "s.csv")],
         capture_output=True, text=True, timeout=120, preexec_fn=limit,
         env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"},
     )

@@ -8,12 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, InvalidPositionsError
-from usnet_opt.graph import is_connected
+from usnet_opt.graph import cluster_labels, is_connected
 from usnet_opt.links import DistanceThreshold
 from usnet_opt.swarm import (
     available_memory_bytes,
     generate_connected_swarm,
     load_positions,
+    paper_density_box,
     save_positions,
     swarm_memory_estimate,
     swarm_memory_shortfall,
@@ -183,3 +184,115 @@ def test_a_swarm_that_cannot_fit_is_refused_before_allocating(monkeypatch):
     with pytest.raises(InvalidParameterError, match=r"'n' parameter of generate_connected_swarm must be small enough .* "
                        r"Got 100000 instead: generating 100000 UAVs .* needs about 18.\d GB, and 1.0 GB are available"):
         generate_connected_swarm(100_000)
+
+
+# sha256 of generate_connected_swarm(200, seed=0).tobytes() (and of two more draws by rejection),
+# taken before the joined construction was added: the stored results, tests and shipped data
+# were all drawn from these arrays.
+_REJECTION_DIGESTS = {
+    (200, 0, (1000.0, 1000.0, 100.0)): "a3eae2311a45d1bedd30f4ddfe695964281bb7c8dd509807ab7b42504bf3549c",
+    (200, 7, (1000.0, 1000.0, 100.0)): "6326ff1ef3490b70903daf05ba6ed88f096dda74bc3ee08d69effc4a2cfb73a2",
+    (150, 2, (1000.0, 1000.0, 100.0)): "06270d5d28a5d0f6c46ea560e3f1ca5d23e00de2586360a5319f2ec3f3244c82",
+    (50, 3, (300.0, 300.0, 30.0)): "2255f4568f8df50fefe114260984b055fd824efec7082cea3a1b594b338c382c",
+}
+
+
+@pytest.mark.parametrize("n, seed, box", list(_REJECTION_DIGESTS))
+def test_swarms_up_to_200_uavs_are_unchanged_bit_for_bit(n, seed, box):
+    import hashlib
+
+    for method in ("auto", "rejection"):
+        swarm = generate_connected_swarm(n, box=box, seed=seed, method=method)
+        assert hashlib.sha256(swarm.tobytes()).hexdigest() == _REJECTION_DIGESTS[(n, seed, box)]
+
+
+def test_paper_density_box():
+    assert paper_density_box(200) == (1000.0, 1000.0, 100.0)
+    x, y, z = paper_density_box(10_000)
+    assert x == y == pytest.approx(1000.0 * 50**0.5) and z == 100.0
+    with pytest.raises(InvalidParameterError, match="'n' parameter of paper_density_box"):
+        paper_density_box(0)
+
+
+@pytest.mark.parametrize("n", [201, 2000, 10_000])
+def test_joined_swarms_at_the_paper_density_are_connected_seeded_and_in_the_box(n):
+    box = paper_density_box(n)
+    swarm = generate_connected_swarm(n, box=box, seed=3)
+    assert swarm.shape == (n, 3) and is_connected(swarm)
+    assert np.all(swarm >= 0) and np.all(swarm <= box)
+    assert np.array_equal(swarm, generate_connected_swarm(n, box=box, seed=3, method="joined"))
+    assert not np.array_equal(swarm, generate_connected_swarm(n, box=box, seed=4))
+
+
+def test_joined_keeps_the_largest_component_and_moves_only_the_others():
+    box = paper_density_box(1000)
+    draw = uniform_positions(1000, box, np.random.default_rng(5))
+    _, labels = cluster_labels(draw, representation="sparse")
+    giant = labels == np.argmax(np.bincount(labels))
+    assert 0 < np.count_nonzero(~giant)  # the draw alone is not connected
+    swarm = generate_connected_swarm(1000, box=box, seed=5, method="joined")
+    assert np.array_equal(swarm[giant], draw[giant])
+    assert not np.any(np.all(swarm[~giant] == draw[~giant], axis=1))
+
+
+def test_joined_connects_where_rejection_gives_up():
+    with pytest.raises(DestructionNotFoundError, match="method='joined'"):
+        generate_connected_swarm(50, seed=0, max_attempts=3)
+    swarm = generate_connected_swarm(50, seed=0, method="joined")
+    assert is_connected(swarm) and np.all(swarm <= [1000, 1000, 100])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(1, 60),
+    st.tuples(st.floats(1.0, 3000.0), st.floats(1.0, 3000.0), st.floats(1.0, 300.0)),
+    st.floats(10.0, 400.0),
+    st.integers(0, 2**31 - 1),
+)
+def test_joined_swarms_are_connected_in_any_box(n, box, radius, seed):
+    model = DistanceThreshold(radius)
+    swarm = generate_connected_swarm(n, box=box, link_model=model, seed=seed, method="joined")
+    assert swarm.shape == (n, 3) and is_connected(swarm, model)
+    assert np.all(swarm >= 0) and np.all(swarm <= box)
+    assert np.array_equal(swarm, generate_connected_swarm(n, box=box, link_model=model, seed=seed, method="joined"))
+
+
+def test_bad_method_is_refused():
+    with pytest.raises(InvalidParameterError, match="'method' parameter of generate_connected_swarm must be 'auto'"):
+        generate_connected_swarm(5, method="grown")
+
+
+def test_joined_memory_estimate_is_sparse_and_a_huge_box_is_not_free():
+    # Rejection at 2,000 UAVs tests connectivity with n x n matrices; joining never does.
+    assert swarm_memory_estimate(2000, method="joined") < swarm_memory_estimate(2000, method="rejection") / 5
+    assert swarm_memory_estimate(2000) == swarm_memory_estimate(2000, method="joined")
+    # At the paper's density about 3 pairs link per UAV: the estimate stays linear in n, and a box
+    # far larger than the range still counts its links (plain pair sampling would find none).
+    per_uav = [swarm_memory_estimate(n, box=paper_density_box(n)) / n for n in (10_000, 10**8)]
+    assert 300 < per_uav[0] < 1000 and per_uav[1] == pytest.approx(per_uav[0], rel=0.05)
+
+
+def test_cli_writes_a_connected_swarm_at_the_paper_density(tmp_path, capsys):
+    import json
+
+    from usnet_opt.cli import main
+
+    out = tmp_path / "large.npy"
+    assert main(["swarm", "--n", "2000", "--seed", "1", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["box_m"] == pytest.approx(list(paper_density_box(2000))) and summary["method"] == "auto"
+    swarm = load_positions(out)
+    assert swarm.shape == (2000, 3) and is_connected(swarm) and np.all(swarm <= paper_density_box(2000))
+
+
+def test_an_oversized_joined_request_is_refused_fast(monkeypatch):
+    import time
+
+    import usnet_opt.swarm as swarm_module
+
+    monkeypatch.setattr(swarm_module, "available_memory_bytes", lambda: 10**9)
+    monkeypatch.setattr(swarm_module, "uniform_positions", lambda *a, **k: pytest.fail("drew positions"))
+    start = time.perf_counter()
+    with pytest.raises(InvalidParameterError, match=r"Got 100000000 instead: generating 100000000 UAVs .* needs about"):
+        generate_connected_swarm(100_000_000, box=paper_density_box(100_000_000))
+    assert time.perf_counter() - start < 2
