@@ -27,6 +27,7 @@ __all__ = [
     "SolverUnavailableError",
     "parameter_message",
     "option_message",
+    "argument_message",
 ]
 
 
@@ -100,3 +101,20 @@ def option_message(option: str, command: str, expected: str, got: object, *, bec
     "The '--n' option of usnet-opt swarm must be an integer >= 1. Got 0 instead."
     """
     return _message(f"'{option}' option of usnet-opt {command}", expected, got, because)
+
+
+def argument_message(name: str, owner: str, expected: str, got: object, *, because: str | None = None) -> str:
+    """:func:`option_message` when ``name`` is a command-line option (``--only``, with ``owner``
+    the command, ``"usnet-opt report"``), :func:`parameter_message` otherwise: one check can
+    serve the Python API and the CLI, each in its own words.
+
+    Examples
+    --------
+    >>> argument_message("--only", "usnet-opt report", "experiment names", ["x"])
+    "The '--only' option of usnet-opt report must be experiment names. Got ['x'] instead."
+    >>> argument_message("only", "campaign_trials", "experiment names", ["x"])
+    "The 'only' parameter of campaign_trials must be experiment names. Got ['x'] instead."
+    """
+    if name.startswith("--"):
+        return option_message(name, owner.removeprefix("usnet-opt "), expected, got, because=because)
+    return parameter_message(name, owner, expected, got, because=because)

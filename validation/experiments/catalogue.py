@@ -24,7 +24,7 @@ from collections.abc import Iterable, Sequence
 from types import ModuleType
 
 from usnet_opt.campaign import Trial
-from usnet_opt.errors import InvalidParameterError, option_message, parameter_message
+from usnet_opt.errors import InvalidParameterError, argument_message
 from validation.experiments import (
     claims,
     gap_study,
@@ -87,20 +87,14 @@ def check_experiment_names(
     ...
     usnet_opt.errors.InvalidParameterError: The 'only' parameter of campaign_trials must be experiment names from ['fig6', ...
     """
-    def message(expected: str, got: object) -> str:
-        # A command-line option is named as the CLI's messages name options.
-        if parameter.startswith("--"):
-            return option_message(parameter, owner.removeprefix("usnet-opt "), expected, got)
-        return parameter_message(parameter, owner, expected, got)
-
     if names is None:
         return None
     if isinstance(names, str):
-        raise InvalidParameterError(message("a list of experiment names", names))
+        raise InvalidParameterError(argument_message(parameter, owner, "a list of experiment names", names))
     chosen = list(names)
     unknown = [name for name in chosen if name not in _BY_NAME]
     if unknown:
-        raise InvalidParameterError(message(f"experiment names from {experiment_names()}", unknown))
+        raise InvalidParameterError(argument_message(parameter, owner, f"experiment names from {experiment_names()}", unknown))
     return chosen
 
 

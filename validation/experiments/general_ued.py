@@ -17,14 +17,7 @@ from typing import Any
 from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import destroyed_sha256, initial_swarm, sizes, swarm_parameters
-from validation.experiments.variants import (
-    CRMGCM_SETTINGS,
-    GENERAL_METHODS,
-    METHOD_VARIANTS,
-    MethodVariant,
-    labelled,
-    method_options,
-)
+from validation.experiments.variants import CRMGCM_SETTINGS, GENERAL_METHODS, METHOD_VARIANTS, labelled
 
 __all__ = ["Record", "SPECS", "build_trials", "general_ued_trial"]
 
@@ -94,41 +87,26 @@ SPECS = (
 )
 
 
+#: The labels of the paper's comparison: every CR-MGCM setting, CR-MGCM_glob's, then the others.
+_DEFAULT_LABELS = tuple(
+    label
+    for method in GENERAL_METHODS
+    for label in (
+        [name if s == "default" else f"{name}-{s}" for name in ("crmgcm", "crmgcm-glob") for s in CRMGCM_SETTINGS]
+        if method == "crmgcm"
+        else [method]
+    )
+)
+
+
 def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
-    """Every scenario of the profile x information x method (CR-MGCM under each setting); with
-    ``methods``, those labels only (CR-MGCM's under monitoring, CR-MGCM_glob's under global
-    information, every other method under both)."""
-    if methods is not None:
-        return _labelled_trials(profile, methods)
+    """Every scenario of the profile x information x label: CR-MGCM under each setting with
+    monitoring, CR-MGCM_glob under each with global information, every other method of the
+    paper's comparison (or of ``methods``) under both."""
     trials = []
     for scenario in sizes(profile).scenarios:
         for information in ("global", "monitoring"):
-            for method in GENERAL_METHODS:
-                name = "crmgcm-glob" if (method == "crmgcm" and information == "global") else method
-                if method == "crmgcm":
-                    variants = [METHOD_VARIANTS[name if s == "default" else f"{name}-{s}"] for s in CRMGCM_SETTINGS]
-                else:
-                    variants = [MethodVariant(name, name)]
-                for variant in variants:
-                    parameters = {
-                        **swarm_parameters(),
-                        "method": name,
-                        "label": variant.label,
-                        "options": {**method_options(profile, name), **variant.options},
-                        "scenario": scenario,
-                        "information": information,
-                    }
-                    if variant.monitoring_options and information == "monitoring":
-                        parameters["monitoring_options"] = dict(variant.monitoring_options)
-                    trials.append(SPECS[0].trial(parameters, 0))
-    return trials
-
-
-def _labelled_trials(profile: str, labels: tuple[str, ...]) -> list[Trial]:
-    trials = []
-    for scenario in sizes(profile).scenarios:
-        for information in ("global", "monitoring"):
-            for label in labels:
+            for label in methods or _DEFAULT_LABELS:
                 method, options = labelled(profile, label)
                 if (method == "crmgcm" and information == "global") or (method == "crmgcm-glob" and information == "monitoring"):
                     continue  # each is defined for its own information model

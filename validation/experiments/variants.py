@@ -195,21 +195,18 @@ def check_method_labels(labels: Any, owner: str = "campaign_trials", *, paramete
     >>> check_method_labels(["cen", "crmgc-paper"])
     ('cen', 'crmgc-paper')
     """
-    from usnet_opt.errors import InvalidParameterError, option_message, parameter_message
+    from usnet_opt.errors import InvalidParameterError, argument_message
     from usnet_opt.methods.registry import available_methods
-
-    def message(expected: str, got: object) -> str:
-        if parameter.startswith("--"):
-            return option_message(parameter, owner.removeprefix("usnet-opt "), expected, got)
-        return parameter_message(parameter, owner, expected, got)
 
     if labels is None:
         return None
     known = sorted({*available_methods(), *METHOD_VARIANTS})
     if isinstance(labels, str) or not list(labels):
-        raise InvalidParameterError(message(f"a non-empty list of method names or labels from {known}", labels))
+        raise InvalidParameterError(
+            argument_message(parameter, owner, f"a non-empty list of method names or labels from {known}", labels)
+        )
     chosen = tuple(dict.fromkeys(labels))
     unknown = [label for label in chosen if label not in known]
     if unknown:
-        raise InvalidParameterError(message(f"method names or labels from {known}", unknown))
+        raise InvalidParameterError(argument_message(parameter, owner, f"method names or labels from {known}", unknown))
     return chosen
