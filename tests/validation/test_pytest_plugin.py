@@ -118,7 +118,7 @@ def test_a_planner_that_stays_put_fails_with_clear_messages(planners):
             "planners:returns_input returned an answer (ndarray of shape (3, 3)) for positions with a NaN coordinate "
             "instead of raising an exception: bad inputs must give errors, not silent answers",
             "the plan of planners:returns_input on the drawn swarm * (n=*) is not connected: *",
-            "FAILED validation/conformance_suite.py::test_plan_heals_the_swarm?three-groups-3d?",
+            "FAILED validation/conformance_suite.py::test_plan_heals_the_swarm?three-groups-3d?*",
         ]
     )
     # The connected instance is healed by staying put; nothing is reported about the others' checks.
