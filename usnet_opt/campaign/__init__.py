@@ -34,7 +34,7 @@ from usnet_opt.campaign.executors import (
     get_executor,
 )
 from usnet_opt.campaign.progress import CampaignProgress
-from usnet_opt.campaign.runner import CampaignResult, plan_campaign, run_campaign
+from usnet_opt.campaign.runner import CampaignInterrupted, CampaignResult, plan_campaign, run_campaign
 from usnet_opt.campaign.store import SCHEMA_VERSION, ResultStore
 from usnet_opt.campaign.trial import Trial, canonical_json, trial_key
 
@@ -47,6 +47,7 @@ __all__ = [
     "run_campaign",
     "plan_campaign",
     "CampaignResult",
+    "CampaignInterrupted",
     "CampaignProgress",
     "TrialExecutor",
     "InProcessExecutor",

@@ -3,18 +3,21 @@
 They live in the package (not under ``tests/``) because spawned and Dask worker processes
 import trial functions by their ``"module:function"`` address, e.g.
 ``"usnet_opt.campaign.examples:square"``. They have no scientific content; each shows one
-behaviour of the runner: a pure seeded computation, a slow trial, and a failing trial.
+behaviour of the runner: a pure seeded computation, a slow trial, a failing trial, a trial that
+kills its process, a CPU-bound trial (the speed-up benchmark's), and one that reports the threads
+its worker process may use.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import time
 from typing import Any
 
 import numpy as np
 
-__all__ = ["square", "sleepy", "fail_when", "bad_metrics", "exit_when"]
+__all__ = ["square", "sleepy", "fail_when", "bad_metrics", "exit_when", "cpu_burn", "thread_report"]
 
 
 def square(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
@@ -128,3 +131,74 @@ def exit_when(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         time.sleep(float(parameters.get("sleep_s", 0.0)))
         os._exit(3)
     return square(parameters, seed)
+
+
+def cpu_burn(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Spend CPU time in pure Python: ``parameters["iterations"]`` steps of a seeded integer recurrence.
+
+    The work holds the GIL and uses no BLAS or OpenMP, so its time on N workers measures the
+    executor's parallelism alone (no thread pools to oversubscribe, no memory bandwidth limit).
+    The result is a pure function of the inputs.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"iterations": int}``; an optional ``"x"`` is echoed back.
+    seed : int
+        Start of the recurrence.
+
+    Returns
+    -------
+    dict
+        ``{"x", "iterations", "value"}``.
+
+    Examples
+    --------
+    >>> cpu_burn({"iterations": 1000}, seed=1) == cpu_burn({"iterations": 1000}, seed=1)
+    True
+    >>> cpu_burn({"iterations": 10}, seed=1)["value"] != cpu_burn({"iterations": 10}, seed=2)["value"]
+    True
+    """
+    iterations = int(parameters["iterations"])
+    value = seed & 0xFFFFFFFF
+    for _ in range(iterations):
+        value = (value * 1103515245 + 12345) & 0x7FFFFFFF  # the C standard's LCG: integer work only
+    return {"x": parameters.get("x"), "iterations": iterations, "value": value}
+
+
+def thread_report(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Report the threads this trial's process may use: thread variables, torch's threads, the CPUs.
+
+    A campaign of N workers must not run N x (cores) threads; this trial shows what each worker
+    actually allows. With ``parameters["torch"]`` true (default) it imports torch, as the GCN
+    experiments do, and reports ``torch.get_num_threads()``.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"torch": bool}`` (optional).
+    seed : int
+        Echoed back.
+
+    Returns
+    -------
+    dict
+        ``{"pid", "seed", "env": {variable: value or None}, "torch_threads": int or None,
+        "solver_processes": value of USNET_OPT_SOLVER_PROCESSES or None, "sigint_ignored": bool}``
+        (whether the process ignores Ctrl-C, as the campaign's own workers do).
+    """
+    from usnet_opt.campaign.executors import _THREAD_VARIABLES
+
+    torch_threads = None
+    if parameters.get("torch", True):
+        import torch
+
+        torch_threads = int(torch.get_num_threads())
+    return {
+        "pid": os.getpid(),
+        "seed": seed,
+        "env": {variable: os.environ.get(variable) for variable in _THREAD_VARIABLES},
+        "torch_threads": torch_threads,
+        "solver_processes": os.environ.get("USNET_OPT_SOLVER_PROCESSES"),
+        "sigint_ignored": signal.getsignal(signal.SIGINT) is signal.SIG_IGN,
+    }

@@ -14,18 +14,46 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Iterable, Mapping
-from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from usnet_opt.campaign.executors import ExecutorError, TrialExecutor, function_path, get_executor
+from usnet_opt.campaign.interrupts import deferred_sigint, shielded_from_sigint
 from usnet_opt.campaign.progress import CampaignProgress
 from usnet_opt.campaign.store import ResultStore, open_store
 from usnet_opt.campaign.trial import Trial
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
-__all__ = ["run_campaign", "CampaignResult", "plan_campaign", "ExecutorError"]
+__all__ = ["run_campaign", "CampaignResult", "CampaignInterrupted", "plan_campaign", "ExecutorError"]
+
+
+class CampaignInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a campaign; the store holds every trial that finished before it.
+
+    A :class:`KeyboardInterrupt` (code that catches that keeps working) whose message says what
+    was stored and that running the same campaign again resumes it. Interrupted trials are not
+    stored at all, in particular not as failed: the next run runs them, without ``retry_failed``.
+
+    Parameters
+    ----------
+    n_stored : int
+        Trials this run evaluated and stored before the interruption.
+    n_not_stored : int
+        Trials of this run left unevaluated or interrupted mid-way (not stored).
+    store_path : pathlib.Path
+        The store.
+    """
+
+    def __init__(self, n_stored: int, n_not_stored: int, store_path: Path) -> None:
+        self.n_stored = n_stored
+        self.n_not_stored = n_not_stored
+        self.store_path = Path(store_path)
+        super().__init__(
+            f"stopped by Ctrl-C: {n_stored} trial(s) of this run were stored in {str(self.store_path)!r}; "
+            f"{n_not_stored} were not run or were interrupted and are not stored (none as failed). "
+            f"Run the same campaign again to resume."
+        )
 
 @dataclass(frozen=True)
 class CampaignResult:
@@ -224,9 +252,10 @@ def run_campaign(
         If no Dask scheduler answers, or a local worker process died (see Notes).
     DataFileError
         If the store is not a result store or has an unknown schema version.
-    KeyboardInterrupt
-        Re-raised after Ctrl-C, once pending trials are cancelled, workers stopped, and the
-        store left consistent (every finished trial stored).
+    CampaignInterrupted
+        After Ctrl-C (a :class:`KeyboardInterrupt`), once pending trials are cancelled, workers
+        stopped, and every finished trial stored; interrupted trials are not stored, so the next
+        run runs them.
 
     Notes
     -----
@@ -271,18 +300,28 @@ def run_campaign(
         ]
         failed_keys: list[str] = []
         bar = CampaignProgress(len(tasks), skipped=skipped["ok"] + skipped["failed"], enabled=progress)
+        outcomes = chosen.run(tasks)
+        interrupted = False
         try:
-            # closing(): on Ctrl-C or a store error the executor's generator is closed, which
-            # cancels pending trials and stops the workers before the exception propagates.
-            with closing(chosen.run(tasks)) as outcomes:
-                for outcome in outcomes:
+            for outcome in outcomes:
+                # A Ctrl-C that arrives while an outcome is written waits for the commit: a
+                # finished trial is never lost to it.
+                with deferred_sigint():
                     trial = by_key[outcome["key"]]
                     result_store.write(trial, outcome, function=functions[trial.key])
                     bar.update(outcome["status"])
                     if outcome["status"] != "ok":
                         failed_keys.append(trial.key)
+        except KeyboardInterrupt:
+            interrupted = True
         finally:
-            bar.close()
+            # Closing the executor's generator cancels pending trials and stops the workers; a
+            # second Ctrl-C must not break that halfway (every step has its own time limit).
+            with shielded_from_sigint():
+                outcomes.close()
+                bar.close()
+        if interrupted:
+            raise CampaignInterrupted(bar.done, len(tasks) - bar.done, result_store.path) from None
         result_store.finish_run(run_id, n_ok=bar.ok, n_failed=bar.failed, n_skipped=skipped["ok"] + skipped["failed"])
         return CampaignResult(
             n_trials=len(distinct),

@@ -36,6 +36,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "usnet-opt report --method hero --method crmgc-paper --no-pdf --out report-hero   # compare these only",
             "usnet-opt report --render-only --out report            # re-render what the store holds",
             "usnet-opt report --profile paper --executor dask-local --workers 8",
+            "usnet-opt report --profile paper --estimate --workers 2   # what it would cost, before running it",
+            "usnet-opt report --profile paper --executor dask://10.0.0.5:8786   # an existing Dask scheduler",
             "usnet-opt report --compare before/results.sqlite after/results.sqlite --out compare   # regression or noise?",
         ],
     )
@@ -44,9 +46,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--store", default=None, help="SQLite result store (default: OUT/results.sqlite)")
     parser.add_argument(
         "--executor", default="local",
-        help="'local' (process pool, default), 'in-process', 'dask-local' (a Dask LocalCluster) or 'dask://HOST:PORT'",
+        help="'local' (process pool, default), 'in-process', 'dask-local' (a Dask LocalCluster) or 'dask://HOST:PORT' "
+        "(a running Dask scheduler: see the README's 'Campaigns on a Dask cluster')",
     )
-    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the CPUs available)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="worker processes (default: the CPUs available); with --estimate, the worker count of "
+                        "the wall-time estimate")
+    parser.add_argument("--estimate", action="store_true",
+                        help="run nothing and store nothing: time a small stratified sample of each experiment's "
+                        "trials on local processes and print trials, median s per trial and CPU-hours per "
+                        "experiment, and the wall time at --workers")
+    parser.add_argument("--sample-per-experiment", type=int, default=None, metavar="K",
+                        help="with --estimate: trials timed per experiment (default: 2)")
+    parser.add_argument("--sample-time-limit", type=float, default=None, metavar="SECONDS",
+                        help="with --estimate: stop a sampled trial after this long and count it as a lower bound "
+                        "(default: 60)")
+    parser.add_argument("--sample-seed", type=int, default=0, help="with --estimate: the sample's seed (default: 0)")
     parser.add_argument("--only", action="append", default=None, metavar="EXPERIMENT",
                         help="run and render only these experiments (repeatable; e.g. fig11, claims)")
     parser.add_argument("--method", action="append", default=None, metavar="METHOD",
@@ -61,13 +76,64 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="run nothing: compare store B with the baseline store A per experiment and metric (Wilcoxon "
                         "or Mann-Whitney, Holm-corrected, factor 1.1) and write OUT/compare.html and OUT/compare.csv")
     parser.add_argument("--json", action="store_true", help="print a JSON summary")
-    parser.set_defaults(func=run, outputs=(OutputPath("--out", kind="folder"), OutputPath("--store")))
+    parser.set_defaults(func=run, outputs=(OutputPath("--out", kind="folder"), OutputPath("--store")),
+                        parameter_options={"executor": "--executor", "workers": "--workers"})
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse bad --workers, --executor and --estimate options before anything is planned or run."""
+    from usnet_opt.campaign import get_executor
+    from usnet_opt.campaign.executors import parse_dask_address
+    from usnet_opt.commands._common import check_int_option
+    from usnet_opt.errors import InvalidParameterError, option_message
+
+    if args.workers is not None:
+        check_int_option(args.workers, "--workers", "report", minimum=1)
+    if not args.estimate:
+        for option in ("sample_per_experiment", "sample_time_limit"):
+            if getattr(args, option) is not None:
+                raise InvalidParameterError(option_message(
+                    "--" + option.replace("_", "-"), "report", "given together with --estimate", getattr(args, option)))
+        # An unknown executor or a malformed dask:// address is refused here, before the campaign
+        # is planned; a scheduler that does not answer is reported when the campaign starts.
+        if "://" in args.executor:
+            parse_dask_address(args.executor, parameter="--executor", owner="usnet-opt report")
+        get_executor(args.executor, workers=args.workers)
+        return
+    if args.sample_per_experiment is not None:
+        check_int_option(args.sample_per_experiment, "--sample-per-experiment", "report", minimum=1)
+    if args.sample_time_limit is not None and not args.sample_time_limit > 0:
+        raise InvalidParameterError(option_message("--sample-time-limit", "report", "a number of seconds > 0",
+                                                   args.sample_time_limit))
+    check_int_option(args.sample_seed, "--sample-seed", "report", minimum=0)
+    if args.compare or args.render_only:
+        raise InvalidParameterError(option_message(
+            "--estimate", "report", "used without --compare and --render-only (it runs nothing either)", True))
+
+
+def _estimate(args: argparse.Namespace, trials: list, registry: dict, store: Path) -> int:
+    """``--estimate``: time a sample of the profile's trials and print what the campaign would cost."""
+    from usnet_opt.campaign.estimate import DEFAULT_SAMPLE_PER_EXPERIMENT, DEFAULT_SAMPLE_TIME_LIMIT_S, estimate
+    from usnet_opt.commands._common import emit
+
+    result = estimate(
+        trials, registry, workers=args.workers,
+        per_experiment=args.sample_per_experiment or DEFAULT_SAMPLE_PER_EXPERIMENT,
+        seed=args.sample_seed,
+        time_limit_s=args.sample_time_limit if args.sample_time_limit is not None else DEFAULT_SAMPLE_TIME_LIMIT_S,
+        store=store, progress=not args.no_progress,
+    )
+    title = f"estimate of profile {args.profile!r}" + (f" ({', '.join(args.only)})" if args.only else "")
+    emit({"profile": args.profile, "only": args.only, "store": str(store), **result.to_dict()}, as_json=args.json,
+         lines=[title, "", result.text_table()])
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
+    _check_options(args)
     if args.compare:
         return _compare(args)
-    from usnet_opt.campaign import run_campaign
+    from usnet_opt.campaign import CampaignInterrupted, run_campaign
     from validation.experiments import campaign_trials, check_experiment_names, trial_registry
     from validation.experiments.variants import check_method_labels
 
@@ -76,6 +142,9 @@ def run(args: argparse.Namespace) -> int:
     methods = check_method_labels(args.method, "usnet-opt report", parameter="--method")
     # A restricted comparison is a run of its own tag, so it never replaces the profile's plan.
     tag = args.profile if methods is None else f"{args.profile} [methods: {', '.join(methods)}]"
+    if args.estimate:
+        store = Path(args.store) if args.store else Path(args.out) / "results.sqlite"
+        return _estimate(args, campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else out / "results.sqlite"
@@ -83,11 +152,16 @@ def run(args: argparse.Namespace) -> int:
     summary: dict[str, object] = {"profile": args.profile, "tag": tag, "store": str(store), "out": str(out)}
     if not args.render_only:
         # The profile tags the run: trials both profiles plan are stored once and read by both.
-        result = run_campaign(
-            campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store,
-            executor=args.executor, workers=args.workers, retry_failed=args.retry_failed, progress=not args.no_progress,
-            tag=tag,
-        )
+        try:
+            result = run_campaign(
+                campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store,
+                executor=args.executor, workers=args.workers, retry_failed=args.retry_failed,
+                progress=not args.no_progress, tag=tag,
+            )
+        except CampaignInterrupted as stop:
+            # What was kept and how to resume; the CLI then says "interrupted" and exits 130.
+            print(f"usnet-opt report: {stop}", file=sys.stderr)
+            raise
         summary["campaign"] = result.to_dict()
     campaign_time = time.perf_counter() - start
     from reports.html import build_report

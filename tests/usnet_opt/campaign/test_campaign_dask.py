@@ -83,3 +83,26 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     executor = DaskExecutor("dask://127.0.0.1:9", connect_timeout_s=1.0)
     with pytest.raises(ExecutorError, match="No Dask scheduler answers at 'tcp://127.0.0.1:9'"):
         run_campaign(campaign(), FAIL, tmp_path / "r.sqlite", executor=executor, progress=False)
+
+
+def test_local_cluster_workers_ignore_ctrl_c_and_cap_threads(tmp_path):
+    """The dask-local workers load usnet_opt.campaign.dask_worker: Ctrl-C is the campaign's, threads are 1."""
+    pytest.importorskip("distributed")
+    trials = [Trial("threads", {"torch": False}, seed=s) for s in range(4)]
+    run_campaign(trials, "usnet_opt.campaign.examples:thread_report", tmp_path / "r.sqlite", executor="dask-local",
+                 workers=2, progress=False)
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        reports = [r["metrics"] for r in store.records()]
+    assert len(reports) == 4
+    assert all(m["sigint_ignored"] and m["solver_processes"] == "1" for m in reports)
+    assert all(m["env"]["OMP_NUM_THREADS"] == "1" and m["env"]["OPENBLAS_NUM_THREADS"] == "1" for m in reports)
+
+
+def test_bad_addresses_are_refused_before_anything_runs(tmp_path):
+    pytest.importorskip("distributed")
+    for address, because in [("dask://10.0.0.1", "no ':PORT'"), ("dask://h:0", "not an integer in [1, 65535]"),
+                             ("http://h:80", "scheme 'http'"), ("dask://a b:1/x", "not an integer")]:
+        with pytest.raises(InvalidParameterError, match="'executor' parameter of run_campaign") as caught:
+            run_campaign(campaign(), FAIL, tmp_path / "r.sqlite", executor=address, progress=False)
+        assert because in str(caught.value) and address in str(caught.value)
+    assert not (tmp_path / "r.sqlite").exists()

@@ -26,6 +26,7 @@ from usnet_opt.campaign import (
 )
 from usnet_opt.campaign import examples
 from usnet_opt.errors import InvalidParameterError
+from tests.usnet_opt.campaign.conftest import live_group_members, wait_group_gone
 
 SQUARE = "usnet_opt.campaign.examples:square"
 SLEEPY = "usnet_opt.campaign.examples:sleepy"
@@ -230,7 +231,9 @@ def test_crashing_worker_stops_campaign_without_blaming_trials(tmp_path):
 # -- interrupted campaigns in a subprocess --------------------------------------------------
 CAMPAIGN_SCRIPT = textwrap.dedent(
     """
-    import sys
+    import signal, sys
+    # Python's Ctrl-C handler even where the test runner was started with SIGINT ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from usnet_opt.campaign import Trial, run_campaign
     n, sleep_s = int(sys.argv[2]), [float(s) for s in sys.argv[3].split(",")]
     trials = [Trial("sleepy", {"x": x, "sleep_s": sleep_s[x % len(sleep_s)]}, seed=x) for x in range(n)]
@@ -265,30 +268,6 @@ def wait_for_rows(process, path, count, timeout=60.0):
         if time.monotonic() > deadline:
             raise AssertionError("campaign made no progress")
         time.sleep(0.02)
-
-
-def live_group_members(pgid):
-    """PIDs of non-zombie processes in process group ``pgid`` (Linux /proc)."""
-    members = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            members.append(int(entry.name))
-    return members
-
-
-def wait_group_gone(pgid, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if not live_group_members(pgid):
-            return True
-        time.sleep(0.1)
-    return False
 
 
 def kill_group(pgid):
@@ -351,7 +330,8 @@ def test_ctrl_c_cancels_pending_trials_and_stops_workers(tmp_path):
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=30)
         assert time.monotonic() - started < 20  # running trials were stopped, not awaited
-        assert process.returncode != 0 and "KeyboardInterrupt" in err
+        # Uncaught, the runner's CampaignInterrupted (a KeyboardInterrupt) says what was stored.
+        assert process.returncode != 0 and "CampaignInterrupted: stopped by Ctrl-C: 2 trial(s)" in err
         assert wait_group_gone(process.pid, timeout=5), live_group_members(process.pid)
     finally:
         kill_group(process.pid)
