@@ -118,6 +118,8 @@ DEFAULT_SETTING_LABEL = "toolkit default"
 
 #: Methods drawn as dashed reference lines in Fig. 11 (ours, not compared in the paper).
 REFERENCE_METHODS = ("gco", "mst-socp")
+#: The field's newer methods (issue 15): compared with CR-MGC apart from the paper's own five.
+FIELD_METHODS = ("mdsg-gc", "mdsg-apf", "demd")
 
 _SETTING_ORDER = (None, "meta", "paper", "reference-code", "published")
 #: Each method's own colour is its ``colour`` (the method class says it); the variants of one
@@ -816,11 +818,14 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     text = (f"Restricted mean J_s up to T [steps] with its bootstrap 95% interval at {low} destroyed: {at(low)}"
             + (f"; at {high} destroyed: {at(high)}" if high != low else "") + ". ")
     family = [m for m in _method_order(compared) if split_label(m)[0] == "crmgc"]
-    others = {m: v for m, v in compared.items() if split_label(m)[0] != "crmgc"}
-    if family and others:
-        # Each CR-MGC setting against the other algorithms, never against another CR-MGC setting.
-        verdicts = [f"{method_label(m)}: {_lowest_at(compared[m], others, counts)}" for m in family]
-        text += f"Against {', '.join(method_label(m) for m in _method_order(others))}: " + "; ".join(verdicts) + ". "
+    others = {m: v for m, v in compared.items() if split_label(m)[0] != "crmgc" and m not in FIELD_METHODS}
+    field = {m: v for m, v in compared.items() if m in FIELD_METHODS}
+    for rivals in (others, field):
+        if family and rivals:
+            # Each CR-MGC setting against the paper's other algorithms (the paper's claim), then
+            # against the field's newer methods; never against another CR-MGC setting.
+            verdicts = [f"{method_label(m)}: {_lowest_at(compared[m], rivals, counts)}" for m in family]
+            text += f"Against {', '.join(method_label(m) for m in _method_order(rivals))}: " + "; ".join(verdicts) + ". "
     effect = _meta_effect(rows)
     if effect:
         text += f"Shipped meta initialisation: {effect}. "

@@ -36,9 +36,11 @@ SECTION_TITLES: dict[str, str] = {
     "gaps": "Optimality gaps",
     "benchmark": "Solver-benchmark view",
     "timings": "Timings",
+    "scale": "Scale: 200 to 10,000 UAVs",
     "failed": "Failed trials",
     "data": "Data",
     "provenance": "Provenance",
+    "mdsg": "Against the MDSG logs",
 }
 
 _TEMPLATE = "report.html.j2"
@@ -276,6 +278,7 @@ def collect_report(
     entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
     by_key = {entry["key"]: entry for entry in entries}
     benchmark = _benchmark_context(ok, failed, specs, store_text, chosen)
+    scale = _scale_context(ok, failed, specs, store_text, chosen)
 
     stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
@@ -361,7 +364,30 @@ def collect_report(
         "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
         "variants": _variant_table(),
         "benchmark": benchmark,
+        "scale": scale,
+        "mdsg": _mdsg_context(ok),
     }
+
+
+def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The "Against the MDSG logs" section (issue 15): its figure, table and notes."""
+    from reports import mdsg_figures, mdsg_tables
+    from validation.experiments.mdsg_logs import inconsistent_log_rows, logs_provenance
+
+    context: dict[str, Any] = {"provenance": logs_provenance(), "table": None, "image": None, "notes": [], "error": None,
+                               "inconsistent": inconsistent_log_rows()}
+    try:
+        table = mdsg_tables.mdsg_comparison(ok)
+        if not table.empty:
+            shown = _label_methods(table.drop(columns=["log_method"]), "label")
+            context["table"] = _table(shown)
+            context["notes"] = mdsg_tables.comparison_note(table)
+            figure = mdsg_figures.mdsg_figure(table)
+            if figure is not None:
+                context["image"] = base64.b64encode(_figures.figure_png(figure)).decode("ascii")
+    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
+        context["error"] = f"{type(exc).__name__}: {exc}"
+    return context
 
 
 def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
@@ -389,6 +415,20 @@ def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping
         "errors": errors,
         "shift_s": benchmark_tables.SGM_SHIFT_S,
     }
+
+
+def _scale_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
+                   store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
+    """The "Scale" section: the one-off path's time against n and its table (issue 13)."""
+    from reports import scale_figures
+
+    if chosen is not None and "scale" not in chosen:
+        return {"figure": None, "table": None, "error": None}
+    try:
+        table, error = _table(scale_figures.scale_table(ok)), None
+    except Exception as exc:  # noqa: BLE001 - shown in the report
+        table, error = None, f"{type(exc).__name__}: {exc}"
+    return {"figure": _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path), "table": table, "error": error}
 
 
 def render_html(context: Mapping[str, Any]) -> str:

@@ -55,10 +55,13 @@ PACKAGES = ("usnet-opt", "numpy", "scipy", "pandas", "pyarrow", "networkx", "tor
 #: How each experiment builds its instance: ``"one-off"`` (the seeded swarm and the seeded
 #: breaking UED of :func:`validation.experiments.profiles.one_off_instance`), ``"general"``
 #: (the seeded swarm; a scenario's destructions are drawn during the run) or ``"none"`` (no
-#: swarm: meta-training, the claims ledger).
+#: swarm: meta-training, the claims ledger); ``"scale"`` and ``"mdsg"`` are rebuilt by their own
+#: experiments' builders (:func:`validation.experiments.scale.scale_instance`,
+#: :func:`validation.experiments.mdsg_logs.mdsg_instance`).
 INSTANCE_KINDS: dict[str, str] = {
     "fig6": "one-off", "fig7": "one-off", "fig8": "one-off", "fig9": "none", "fig10": "one-off",
-    "fig11": "one-off", "fig12": "one-off", "fig15_16": "general", "gaps": "one-off", "claims": "none",
+    "fig11": "one-off", "fig12": "one-off", "fig15_16": "general", "gaps": "one-off", "scale": "scale",
+    "mdsg": "mdsg", "claims": "none",
 }
 
 _POSITIONS_ENCODING = "sha256 of the C-order bytes of the (n, 3) positions as little-endian float64 ('<f8')"
@@ -106,6 +109,22 @@ def _one_off(n_uavs: int, swarm_seed: int, destroyed: int, seed: int) -> tuple[s
     return positions_sha256(swarm), positions_sha256(remaining), destroyed_sha256(indices)
 
 
+@functools.lru_cache(maxsize=64)
+def _scale(n_uavs: int, destroyed_fraction: float, seed: int) -> tuple[str, str, str]:
+    from validation.experiments.scale import scale_instance
+
+    swarm, indices, remaining = scale_instance(n_uavs, destroyed_fraction, seed)
+    return positions_sha256(swarm), destroyed_sha256(indices), positions_sha256(remaining)
+
+
+@functools.lru_cache(maxsize=4096)
+def _mdsg(destroyed: int, case: int) -> tuple[str, str, str]:
+    from validation.experiments.mdsg_logs import mdsg_instance
+
+    found, swarm, remaining = mdsg_instance(destroyed, case)
+    return positions_sha256(swarm), destroyed_sha256(found.destroyed), positions_sha256(remaining)
+
+
 def instance_hashes(
     experiment: str, parameters: Mapping[str, Any], seed: int, metrics: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
@@ -147,6 +166,14 @@ def instance_hashes(
             destroyed = int(parameters["destroyed"])
             swarm, remaining, indices = _one_off(n_uavs, swarm_seed, destroyed, int(seed))
             out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices, n_destroyed=destroyed)
+        elif kind == "scale":
+            swarm, indices, remaining = _scale(int(parameters["n_uavs"]), float(parameters["destroyed_fraction"]), int(seed))
+            out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
+                       n_destroyed=int(round(float(parameters["destroyed_fraction"]) * int(parameters["n_uavs"]))))
+        elif kind == "mdsg":
+            swarm, indices, remaining = _mdsg(int(parameters["destroyed"]), int(seed))
+            out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
+                       n_destroyed=int(parameters["destroyed"]))
         elif kind == "general":
             _, swarm = _swarm(n_uavs, swarm_seed)
             recorded = dict(metrics or {})

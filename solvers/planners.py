@@ -23,6 +23,7 @@ from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Planner, Proposal
 
 from solvers.result import SolverResult
+from solvers.tree_socp import DEFAULT_TIME_BUDGET_S
 
 if TYPE_CHECKING:
     from solvers.misocp.options import MisocpOptions
@@ -46,7 +47,8 @@ class MSTSOCPPlanner(Planner):
     max_rounds : int
         Rounds of the heuristic.
     time_limit : float
-        Seconds for the heuristic (> 0).
+        Seconds for the heuristic (> 0; :data:`solvers.tree_socp.DEFAULT_TIME_BUDGET_S` by
+        default). It then returns its best plan with the gap it reached.
     """
 
     name: ClassVar[str] = "mst-socp"
@@ -55,7 +57,7 @@ class MSTSOCPPlanner(Planner):
     display_order: ClassVar[int] = 100
     information_used: ClassVar[str] = "global positions of the remaining UAVs"
 
-    def __init__(self, *, improve: bool = False, max_rounds: int = 10, time_limit: float = 60.0) -> None:
+    def __init__(self, *, improve: bool = False, max_rounds: int = 10, time_limit: float = DEFAULT_TIME_BUDGET_S) -> None:
         self.improve = bool(improve)
         self.max_rounds = check_int(max_rounds, "max_rounds", "MSTSOCPPlanner", minimum=0)
         self.time_limit = check_positive(time_limit, "time_limit", "MSTSOCPPlanner")

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
 
 from usnet_opt._validation import as_positions, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, SolverError, SolverUnavailableError, TooFewUAVsError
@@ -44,7 +45,13 @@ __all__ = [
     "mst_socp",
     "improved_tree_socp",
     "connected_result",
+    "closest_crossing_pairs",
+    "DEFAULT_TIME_BUDGET_S",
 ]
+
+#: Seconds the improvement heuristic may spend by default; it then returns its best plan and the
+#: gap to the certified bound (a 199-UAV remnant took 29 s without a budget).
+DEFAULT_TIME_BUDGET_S = 10.0
 
 
 def shrunk_range(link_range: float) -> float:
@@ -277,6 +284,30 @@ def _tree_key(edges: np.ndarray) -> frozenset:
     return frozenset(map(tuple, np.sort(edges, axis=1).tolist()))
 
 
+def closest_crossing_pairs(positions: np.ndarray, left: np.ndarray, right: np.ndarray, count: int) -> list[tuple[int, int]]:
+    """The ``count`` closest pairs (i, j), i < j, with one end in ``left`` and one in ``right``.
+
+    A KD-tree on the smaller side answers the k = ``count`` nearest points of it for each point
+    of the other side: each of the ``count`` closest crossing pairs is among those (a pair
+    outside its end's k nearest has k closer pairs), so no |left| x |right| array is built.
+
+    Examples
+    --------
+    >>> points = np.array([[0, 0, 0], [1, 0, 0], [5, 0, 0], [7, 0, 0.0]])
+    >>> closest_crossing_pairs(points, np.array([0, 1]), np.array([2, 3]), 2)
+    [(1, 2), (0, 2)]
+    """
+    small, large = (left, right) if len(left) <= len(right) else (right, left)
+    k = min(count, len(small))
+    distances, nearest = cKDTree(positions[small]).query(positions[large], k=k)
+    distances = np.asarray(distances).reshape(len(large), k)
+    nearest = np.asarray(nearest).reshape(len(large), k)
+    flat = np.argsort(distances, axis=None, kind="stable")[:count]
+    rows, columns = np.unravel_index(flat, distances.shape)
+    ends = zip(large[rows].tolist(), small[nearest[rows, columns]].tolist())
+    return [(min(a, b), max(a, b)) for a, b in ends]
+
+
 def _swap_candidates(
     positions: np.ndarray, plan: SolverResult, *, swaps: int, per_cut: int
 ) -> list[np.ndarray]:
@@ -302,12 +333,10 @@ def _swap_candidates(
         left = np.flatnonzero(side == side[edges[index, 0]])
         right = np.flatnonzero(side != side[edges[index, 0]])
         chosen: set[tuple[int, int]] = set()
+        removed = tuple(sorted(edges[index].tolist()))
         for anchor in (plan.positions, positions):
-            gaps = np.linalg.norm(anchor[left][:, None, :] - anchor[right][None, :, :], axis=2)
-            for flat in np.argsort(gaps, axis=None)[: per_cut + 1]:
-                a, b = np.unravel_index(flat, gaps.shape)
-                pair = (int(min(left[a], right[b])), int(max(left[a], right[b])))
-                if pair != tuple(sorted(edges[index].tolist())):
+            for pair in closest_crossing_pairs(anchor, left, right, per_cut + 1):
+                if pair != removed:
                     chosen.add(pair)
         for pair in sorted(chosen):
             trees.append(np.vstack([rest, np.array(pair)[None, :]]))
@@ -322,7 +351,7 @@ def improved_tree_socp(
     swaps: int = 10,
     per_cut: int = 2,
     first_improvement: bool = False,
-    time_limit: float | None = None,
+    time_limit: float | None = DEFAULT_TIME_BUDGET_S,
     lower_bound: float | None = None,
     solver: str = "CLARABEL",
 ) -> SolverResult:
@@ -335,8 +364,10 @@ def improved_tree_socp(
     at the planned and at the current positions). Trees already solved are skipped; the first
     (or, without ``first_improvement``, the best) better candidate replaces x. The search stops after ``max_rounds`` rounds, after
     a round without improvement, when the certified lower bound is reached, or at
-    ``time_limit`` seconds (checked between solves). The result is never worse than
-    :func:`mst_socp`.
+    ``time_limit`` seconds (checked between solves, so one solve may overrun it). The result
+    is never worse than :func:`mst_socp`; its ``gap`` is the relative gap reached to the
+    certified bound, and ``info["stopped_by"]`` says why the search ended (``"optimal"``,
+    ``"no improvement"``, ``"max_rounds"`` or ``"time_limit"``).
 
     Parameters
     ----------
@@ -349,11 +380,17 @@ def improved_tree_socp(
     first_improvement : bool
         Move to the first better tree of a round (candidates in the order above) instead of
         evaluating the whole round and taking the best.
-    time_limit : float, optional
-        Seconds (> 0).
+    time_limit : float or None
+        Seconds (> 0; :data:`DEFAULT_TIME_BUDGET_S` by default, None for no limit).
     lower_bound : float, optional
         A certified lower bound (computed when omitted).
     solver : str
+
+    Examples
+    --------
+    >>> result = improved_tree_socp(np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0.0]]), time_limit=5)
+    >>> result.status.value, round(result.objective, 3), result.info["stopped_by"]
+    ('optimal', 80.0, 'optimal')
     """
     start = time.perf_counter()
     positions = _require_positions(positions, "improved_tree_socp")
@@ -372,6 +409,7 @@ def improved_tree_socp(
     seen = {_tree_key(np.asarray(best.info["edges"]))}
     rounds = solves = 0
     out_of_time = False
+    stopped_by = "max_rounds"
     for rounds in range(1, max_rounds + 1):
         if best.status is Status.OPTIMAL:
             break
@@ -395,13 +433,21 @@ def improved_tree_socp(
                     break
         improved = round_best is not best
         best = round_best
-        if not improved or out_of_time:
+        if out_of_time:
+            stopped_by = "time_limit"
             break
+        if not improved:
+            stopped_by = "no improvement"
+            break
+    if best.status is Status.OPTIMAL:
+        stopped_by = "optimal"
     best.wall_time_s = time.perf_counter() - start
     best.info.update(
         {
             "tree": "improved",
             "lower_bound_name": bound_name,
+            "stopped_by": stopped_by,
+            "time_limit_s": time_limit,
             "rounds": rounds,
             "extra_socp_solves": solves,
             "mst_objective": first_objective,

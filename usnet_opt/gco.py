@@ -7,6 +7,15 @@ model is connected (Sec. III-A, eq. q*), and L_max the largest displacement it i
 
 :func:`propagation_matrix` is the one implementation of I - H L_v; the GCN layers of
 ``usnet_opt.gcn`` take it from here.
+
+Scale. Above :data:`SPARSE_GCO_MIN_N` UAVs :func:`iterate_to_connected` builds the VRG in CSR form
+(``virtual_graph(..., representation="sparse")``, a KD-tree radius query) and iterates with a CSR
+I - H L_v, so no n x n array is made. What this saves is the dense arrays, not the edges: the
+VRG holds every pair within d_v, and at the paper's eta = 0.3 (swapped reading, paper density)
+that is about 40% of all pairs at every n (41% at n = 1000), so the CSR matrix takes about
+0.4 n^2 x 12 bytes (float64 value and int32 column index), about 60% of a dense float64 matrix,
+and one iteration costs 0.8 n^2 multiply-adds; only a small eta (d_v near d_min) makes the VRG
+sparse in edges.
 """
 
 from __future__ import annotations
@@ -23,12 +32,18 @@ from usnet_opt.graph import DEFAULT_ETA_READING, EtaReading, VirtualGraph, is_co
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 __all__ = [
+    "SPARSE_GCO_MIN_N",
     "step_size",
     "propagation_matrix",
     "gco_step",
     "GCOResult",
     "iterate_to_connected",
 ]
+
+
+#: Above this many UAVs the GCO's VRG and propagation matrix are CSR (no n x n array); up to it
+#: dense, as every stored result at the paper's sizes was computed.
+SPARSE_GCO_MIN_N = 500
 
 
 def step_size(graph: VirtualGraph, epsilon: float = 1.0) -> float:
@@ -56,7 +71,27 @@ def propagation_matrix(
 ) -> np.ndarray | sparse.csr_matrix:
     """I - H L_v with H = epsilon / ||A_v||_inf: the matrix of the GCO and of every GCN layer.
 
-    Dense for dense virtual graphs, CSR for sparse ones (or as requested).
+    Dense for dense virtual graphs, CSR for sparse ones (or as requested). The CSR form of a
+    sparse VRG is built without any n x n array; its size is that of the VRG's edge set (see the
+    module docstring: about 0.4 n^2 entries at eta = 0.3).
+
+    Parameters
+    ----------
+    graph : VirtualGraph
+    epsilon : float
+        H = epsilon / ||A_v||_inf (Proposition 1 needs 0 < epsilon <= 1 for a contraction).
+    representation : {"auto", "dense", "sparse"}
+        ``"auto"``: the form of ``graph.laplacian``.
+
+    Returns
+    -------
+    ndarray (n, n) or scipy.sparse.csr_matrix
+        Symmetric, rows summing to 1.
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown ``representation``, a non-positive ``epsilon`` or a VRG without edges.
 
     Examples
     --------
@@ -65,13 +100,13 @@ def propagation_matrix(
     >>> propagation_matrix(g, 0.5).tolist()
     [[0.5, 0.5], [0.5, 0.5]]
     """
-    h = step_size(graph, epsilon)
-    lap = graph.laplacian
-    want_sparse = representation == "sparse" or (representation == "auto" and sparse.issparse(lap))
     if representation not in ("auto", "dense", "sparse"):
         raise InvalidParameterError(
             parameter_message("representation", "propagation_matrix", "'auto', 'dense' or 'sparse'", representation)
         )
+    h = step_size(graph, epsilon)
+    lap = graph.laplacian
+    want_sparse = representation == "sparse" or (representation == "auto" and sparse.issparse(lap))
     if want_sparse:
         lap = sparse.csr_matrix(lap, dtype=float)
         return (sparse.identity(lap.shape[0], format="csr") - h * lap).tocsr()
@@ -146,7 +181,8 @@ def iterate_to_connected(
     record_trajectory : bool
         Keep every iterate.
     graph : VirtualGraph, optional
-        A VRG already built for ``positions`` (saves recomputing it).
+        A VRG already built for ``positions`` (saves recomputing it). Without it the VRG is
+        dense up to :data:`SPARSE_GCO_MIN_N` UAVs and CSR beyond.
 
     Returns
     -------
@@ -158,7 +194,11 @@ def iterate_to_connected(
         raise InvalidParameterError(
             parameter_message("graph", "iterate_to_connected", f"a virtual graph of {positions.shape[0]} UAVs", f"one of {graph.n}")
         )
-    vrg = graph if graph is not None else virtual_graph(positions, eta, eta_reading=eta_reading)
+    n = positions.shape[0]
+    # Large swarms: the CSR VRG from a KD-tree radius query, so no n x n array (module docstring).
+    vrg = graph if graph is not None else virtual_graph(
+        positions, eta, eta_reading=eta_reading, representation="sparse" if n > SPARSE_GCO_MIN_N else "auto"
+    )
     h = step_size(vrg, epsilon)
     propagation = propagation_matrix(vrg, epsilon)
     trajectory = [positions.copy()] if record_trajectory else None

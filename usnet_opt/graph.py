@@ -14,7 +14,9 @@ swapped reading, next to the paper's eta* = 0.3; in the printed one it is eta = 
 :data:`DEFAULT_ETA_READING` is the swapped one.
 
 Dense matrices are used up to ``DENSE_LIMIT`` UAVs; beyond it a KD-tree radius query builds a
-sparse graph so that 10,000 UAVs cost milliseconds, not gigabytes.
+sparse graph so that 10,000 UAVs cost milliseconds, not gigabytes. Cluster counts and minimum
+spanning trees never build an n x n array beyond a few hundred UAVs (``CONDENSED_LIMIT``,
+``ALL_PAIRS_LIMIT``).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from typing import Literal
 import numpy as np
 from scipy import sparse
 from scipy.sparse import csgraph
-from scipy.spatial import ConvexHull, QhullError, cKDTree
+from scipy.spatial import ConvexHull, Delaunay, QhullError, cKDTree
 from scipy.spatial.distance import pdist, squareform
 
 from usnet_opt._validation import as_positions, check_in_range, check_positive
@@ -36,6 +38,9 @@ from usnet_opt.params import DEFAULT_ETA_READING, ETA_READINGS, EtaReading, chec
 
 __all__ = [
     "DENSE_LIMIT",
+    "CONDENSED_LIMIT",
+    "ALL_PAIRS_LIMIT",
+    "RADIUS_PAIR_BUDGET",
     "ETA_READINGS",
     "DEFAULT_ETA_READING",
     "pairwise_distances",
@@ -58,6 +63,10 @@ __all__ = [
 
 #: Up to this many UAVs the adjacency is a dense boolean matrix; beyond it a sparse CSR matrix.
 DENSE_LIMIT = 3000
+
+#: Up to this many UAVs clusters are counted from condensed ``pdist`` distances; beyond it from
+#: KD-tree pairs, which need no n^2 / 2 array.
+CONDENSED_LIMIT = 500
 
 Representation = Literal["auto", "dense", "sparse"]
 
@@ -167,14 +176,37 @@ def cluster_labels(
         return 0, np.zeros(0, dtype=int)
     if n == 1:
         return 1, np.zeros(1, dtype=int)
-    if _use_sparse(n, representation):
-        matrix = sparse.csr_matrix(adjacency(positions, link_model, representation=representation))
+    # Components need no matrix of the caller's kind: above CONDENSED_LIMIT UAVs the KD-tree
+    # pairs are faster than the condensed distances (5.6 ms against 72 ms at n = 3000), unless
+    # the UAVs are bunched so that the pairs within range approach n^2 / 2: then the spanning
+    # tree answers with O(n) edges.
+    if _use_sparse(n, representation) or (representation == "auto" and n > CONDENSED_LIMIT):
+        tree = cKDTree(positions)
+        within_range = (int(tree.count_neighbors(tree, link_model.range * (1.0 + 1e-9) + 1e-12)) - n) // 2
+        if within_range > RADIUS_PAIR_BUDGET * n:
+            return _spanning_tree_clusters(positions, link_model)
+        matrix = sparse.csr_matrix(adjacency(positions, link_model, representation="sparse"))
     else:
         # The condensed pdist vector goes straight into CSR form: no dense n x n matrix to build
         # and convert (CR-MGC counts clusters at every training episode; this path takes a
         # quarter of the time of the dense one at n = 190).
         matrix = _upper_triangle_graph(n, link_model.linked(pdist(positions)))
     count, labels = csgraph.connected_components(matrix, directed=False)
+    return int(count), labels.astype(int)
+
+
+def _spanning_tree_clusters(positions: np.ndarray, link_model: LinkModel) -> tuple[int, np.ndarray]:
+    """Clusters from the linked edges of a Euclidean MST.
+
+    Every shorter distance than a linked one links too (the :class:`LinkModel` contract), so
+    Kruskal's algorithm shows that the MST's linked edges connect exactly the clusters of the
+    link graph.
+    """
+    n = positions.shape[0]
+    edges, lengths = minimum_spanning_tree_edges(positions)
+    edges = edges[link_model.linked(lengths)]
+    graph = sparse.coo_matrix((np.ones(len(edges), dtype=np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    count, labels = csgraph.connected_components(graph, directed=False)
     return int(count), labels.astype(int)
 
 
@@ -246,34 +278,136 @@ def _spanning_tree_of_pairs(n: int, pairs: np.ndarray, lengths: np.ndarray) -> s
     return csgraph.minimum_spanning_tree(graph)
 
 
-def minimum_spanning_tree_edges(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edges (pairs i < j, sorted by length) and lengths of a Euclidean minimum spanning tree.
+#: Up to this many UAVs the spanning tree is taken over all pairs (cheaper than any search).
+ALL_PAIRS_LIMIT = 32
 
-    Exact and fast: every EMST edge is at most the bottleneck b, so the MST of the radius-r
-    graph (KD-tree pairs within r) is an EMST as soon as that graph is connected, i.e. r >= b.
-    The radius starts from 1.3 times the largest nearest-neighbour distance (a lower bound on
-    b) and grows by half until the tree spans. Spanning trees come from ``scipy.sparse.csgraph``.
+#: The radius search gives up when its candidate graph would hold more than this many pairs
+#: per UAV (a far outlier makes the radius, and so the pair count, grow towards n^2 / 2).
+RADIUS_PAIR_BUDGET = 32
+
+
+def _spanning_tree_within(positions: np.ndarray, pairs: np.ndarray) -> np.ndarray | None:
+    """Edges (i < j) of a minimum spanning tree of the candidate ``pairs``, or None if they do not span."""
+    n = positions.shape[0]
+    if pairs.shape[0] < n - 1:
+        return None
+    spanning = _spanning_tree_of_pairs(n, pairs, _pair_distances(positions, pairs))
+    if spanning.nnz != n - 1:
+        return None
+    spanning = spanning.tocoo()
+    return np.column_stack([np.minimum(spanning.row, spanning.col), np.maximum(spanning.row, spanning.col)])
+
+
+def _radius_search_tree(positions: np.ndarray, *, pair_budget: int | None) -> np.ndarray | None:
+    """EMST from the KD-tree pairs within a growing radius r (exact once they connect).
+
+    Every EMST edge is at most the bottleneck b, so the MST of the radius-r graph is an EMST as
+    soon as that graph is connected, i.e. r >= b. The radius starts from 1.3 times the largest
+    nearest-neighbour distance (a lower bound on b) and grows by half until the tree spans.
+    Returns None when the next radius would exceed ``pair_budget`` pairs (counted by the
+    KD-tree without building them).
     """
-    positions = _require_two(positions, "minimum_spanning_tree_edges")
     n = positions.shape[0]
     tree = cKDTree(positions)
     nearest, _ = tree.query(positions, k=2)
     radius = 1.3 * float(nearest[:, 1].max()) + 1e-9
     diameter_bound = float(np.linalg.norm(np.ptp(positions, axis=0))) + 1e-9
     while True:
+        if pair_budget is not None and (int(tree.count_neighbors(tree, radius)) - n) // 2 > pair_budget:
+            return None
         if radius >= diameter_bound:
-            rows, cols = np.triu_indices(n, k=1)
-            pairs = np.column_stack([rows, cols])
+            pairs = np.column_stack(np.triu_indices(n, k=1))
         else:
             pairs = tree.query_pairs(radius, output_type="ndarray")
-        if pairs.shape[0] >= n - 1:
-            lengths = _pair_distances(positions, pairs)
-            spanning = _spanning_tree_of_pairs(n, pairs, lengths)
-            if spanning.nnz == n - 1:
-                break
+        edges = _spanning_tree_within(positions, pairs)
+        if edges is not None:
+            return edges
         radius *= 1.5
-    spanning = spanning.tocoo()
-    edges = np.column_stack([np.minimum(spanning.row, spanning.col), np.maximum(spanning.row, spanning.col)])
+
+
+def _delaunay_pairs(positions: np.ndarray) -> np.ndarray | None:
+    """Edges of a Delaunay triangulation of the distinct positions, in their affine hull.
+
+    A Euclidean MST is a subgraph of every Delaunay triangulation (each EMST edge has an empty
+    diametral ball), so these O(n) pairs hold one. Flat (z fixed) and collinear swarms are
+    triangulated in the plane or on the line they span, coincident UAVs are joined to their
+    first copy by a zero-length pair. None when Qhull cannot triangulate.
+    """
+    unique, first, inverse = np.unique(positions, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    centred = unique - unique.mean(axis=0)
+    _, singular, axes = np.linalg.svd(centred, full_matrices=False)
+    rank = int(np.count_nonzero(singular > 1e-9 * max(float(singular[0]), 1.0)))
+    duplicates = np.flatnonzero(first[inverse] != np.arange(positions.shape[0]))
+    copies = np.column_stack([first[inverse[duplicates]], duplicates])
+    if unique.shape[0] < 2:
+        return copies
+    if rank <= 1:
+        order = np.argsort(centred @ axes[0], kind="stable")
+        local = np.column_stack([order[:-1], order[1:]])
+    else:
+        try:
+            simplices = Delaunay(centred @ axes[:rank].T).simplices
+        except QhullError:
+            return None
+        corners = simplices.shape[1]
+        local = np.vstack([simplices[:, [a, b]] for a in range(corners) for b in range(a + 1, corners)])
+    pairs = np.vstack([first[local], copies])
+    return np.unique(np.sort(pairs, axis=1), axis=0)
+
+
+def _bottleneck_is_certified(positions: np.ndarray, edges: np.ndarray, lengths: np.ndarray) -> bool:
+    """True when no pair across the cut of the tree's longest edge is shorter than that edge.
+
+    Removing the longest edge (length L) splits the tree into two sides; if every pair across
+    them is at least L apart, every spanning tree has an edge of length >= L, so L is the exact
+    bottleneck d_min (the check is one KD-tree query, O(n log n)).
+    """
+    n = positions.shape[0]
+    longest = int(np.argmax(lengths))
+    rest = np.delete(edges, longest, axis=0)
+    graph = sparse.coo_matrix((np.ones(len(rest)), (rest[:, 0], rest[:, 1])), shape=(n, n))
+    _, side = csgraph.connected_components(graph, directed=False)
+    left = side == side[edges[longest, 0]]
+    small, large = (left, ~left) if left.sum() <= (~left).sum() else (~left, left)
+    _, nearest = cKDTree(positions[small]).query(positions[large], k=1)
+    pairs = np.column_stack([np.flatnonzero(large), np.flatnonzero(small)[nearest]])
+    return bool(_pair_distances(positions, pairs).min() >= lengths[longest] * (1.0 - 1e-12))
+
+
+def minimum_spanning_tree_edges(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges (pairs i < j, sorted by length) and lengths of a Euclidean minimum spanning tree.
+
+    Exact, fast and without dense n x n arrays beyond ``ALL_PAIRS_LIMIT`` UAVs. The tree is the
+    MST (``scipy.sparse.csgraph``) of a candidate edge set that provably holds an EMST:
+
+    1. the KD-tree pairs within a growing radius (exact once they connect; the fastest on
+       even swarms), while they stay within ``RADIUS_PAIR_BUDGET`` pairs per UAV;
+    2. otherwise (far outliers, clustered remnants), the edges of a Delaunay triangulation
+       (O(n) of them; an EMST is a subgraph of every Delaunay triangulation), with its
+       bottleneck checked by the cut of its longest edge;
+    3. if Qhull fails or the check does, the radius search without a budget.
+
+    Examples
+    --------
+    >>> edges, lengths = minimum_spanning_tree_edges(np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0.0]]))
+    >>> edges.tolist(), lengths.tolist()
+    ([[0, 1], [1, 2]], [3.0, 4.0])
+    """
+    positions = _require_two(positions, "minimum_spanning_tree_edges")
+    n = positions.shape[0]
+    if n <= ALL_PAIRS_LIMIT:
+        edges = _spanning_tree_within(positions, np.column_stack(np.triu_indices(n, k=1)))
+    else:
+        edges = _radius_search_tree(positions, pair_budget=RADIUS_PAIR_BUDGET * n)
+        if edges is None:
+            pairs = _delaunay_pairs(positions)
+            edges = None if pairs is None else _spanning_tree_within(positions, pairs)
+            if edges is not None and not _bottleneck_is_certified(positions, edges, _pair_distances(positions, edges)):
+                edges = None
+        if edges is None:
+            edges = _radius_search_tree(positions, pair_budget=None)
+    assert edges is not None  # the all-pairs and unbudgeted searches always span
     edge_lengths = _pair_distances(positions, edges)
     order = np.argsort(edge_lengths, kind="stable")
     return edges[order].astype(int), edge_lengths[order]
@@ -403,10 +537,10 @@ def virtual_graph(
     # connected when rounding puts the bottleneck pair a hair beyond d_v.
     edges, _ = minimum_spanning_tree_edges(positions)
     if sparse.issparse(matrix):
-        matrix = matrix.tolil()
-        matrix[edges[:, 0], edges[:, 1]] = 1
-        matrix[edges[:, 1], edges[:, 0]] = 1
-        matrix = matrix.tocsr()
+        # A sum of CSR matrices, not item assignment: the VRG may hold millions of pairs.
+        rows, cols = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
+        tree = sparse.csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=matrix.shape)
+        matrix = ((matrix + tree) > 0).astype(np.int8).tocsr()
     else:
         matrix[edges[:, 0], edges[:, 1]] = True
         matrix[edges[:, 1], edges[:, 0]] = True

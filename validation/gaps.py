@@ -35,6 +35,7 @@ def gap_rows(
     seed: int = 0,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     method_names: Mapping[str, str] | None = None,
+    destroyed_positions: np.ndarray | None = None,
 ) -> list[dict[str, Any]]:
     """One row per planner for one instance.
 
@@ -49,6 +50,10 @@ def gap_rows(
     method_names : mapping label -> name, optional
         The registered method of each key of ``planners`` that is a label rather than a name
         (e.g. ``{"crmgc-paper": "crmgc"}``), so one method can run under several settings.
+    destroyed_positions : array (m, 3), optional
+        The UAVs the one-off UED destroyed: a controller is flown with them destroyed at t = 0
+        (:func:`usnet_opt.sim.planning.plan_with`), as in the one-off sweep, so that methods
+        steering by the destroyed UAVs see them. Planners see only ``positions`` (problem P1).
 
     Returns
     -------
@@ -69,7 +74,8 @@ def gap_rows(
     for name, options in planners.items():
         row: dict[str, Any] = {"planner": name, "time_limit_s": _finite(dict(options).get("time_limit"))}
         try:
-            plan = plan_with(get_method(names.get(name, name), **dict(options)), positions, link_model=link_model, seed=seed)
+            plan = plan_with(get_method(names.get(name, name), **dict(options)), positions, link_model=link_model, seed=seed,
+                             destroyed_positions=destroyed_positions)
             solver = plan.solver
             row.update(
                 J_s_m=float(plan.max_displacement),

@@ -3,7 +3,7 @@
 The trials are the quick profile's own (:func:`validation.experiments.campaign_trials`), shrunk
 where a trial would take more than a moment: one-off UEDs of 190 of the 200 UAVs (10 RUAVs),
 GCNs of width 8 with 3 episodes (a label with the shipped meta initialisation keeps its width
-and only trains less), general UEDs cut at step 150 and a few cheap claims. Figs. 6-8 run
+and only trains less), general UEDs cut at step 150, the scale experiment at 60 and 200 UAVs and a few cheap claims. Figs. 6-8 run
 unchanged. They run through :func:`usnet_opt.campaign.run_campaign` in this process, tagged
 with the profile, as ``usnet-opt report`` runs them, and one trial fails for real (an option
 CSDS does not take). So the report's tests read exactly what the trial functions write: a
@@ -36,6 +36,8 @@ GENERAL_HORIZON = 150
 GAP_PLANNERS = ("cen", "gco", "crmgc", "crmgc-reference-code", "gcn2017", "mst-socp", "misocp")
 #: Claims whose checks take well under a second.
 CLAIMS = ("link-range-120m", "small-scale-negligible", "algorithm-1-minimal", "centre-bound", "fig6-vrg-connects-at-c1")
+#: The scale experiment's sizes here (its larger sizes are left out).
+SCALE_SIZES = {200: 60, 1000: 200}
 #: The trial that fails: CSDS does not take this option.
 FAILING_OPTIONS = {"no_such_option": 1}
 
@@ -74,6 +76,14 @@ def _shrunk(trial: Trial) -> Trial | None:
             return None
         p["planners"] = {label: {"time_limit": 5.0} if label == "misocp" else tiny(label, o)
                          for label, o in p["planners"].items() if label in GAP_PLANNERS}
+    elif trial.experiment == "scale":
+        if p["n_uavs"] not in SCALE_SIZES:
+            return None
+        p.update(n_uavs=SCALE_SIZES[p["n_uavs"]], heuristic_time_limit_s=0.5)
+    elif trial.experiment == "mdsg":
+        # One case of two labels: the comparison's table and figure, at a test's cost.
+        first_case = min(t.seed for t in campaign_trials(PROFILE, only=["mdsg"]))
+        return trial if p["label"] in ("cen", "mdsg-apf") and trial.seed == first_case else None
     elif trial.experiment == "claims":
         return trial if p["id"] in CLAIMS else None
     return Trial(trial.experiment, p, seed=trial.seed, version=trial.version)

@@ -45,7 +45,7 @@ def test_a_store_against_itself_is_noise(fixture_store):
     assert {c.verdict for c in comparison.changes} == {"~"}
     assert {"fig11", "gaps", "fig15_16"} <= {c.experiment for c in comparison.changes}
     fig11 = next(c for c in comparison.changes if (c.experiment, c.metric) == ("fig11", "J_s_script"))
-    assert fig11.test.startswith("Wilcoxon") and fig11.n_pairs == fig11.n_a == 22 and fig11.ratio == 1.0
+    assert fig11.test.startswith("Wilcoxon") and fig11.n_pairs == fig11.n_a == 24 and fig11.ratio == 1.0
 
 
 def test_a_shifted_metric_is_flagged_and_nothing_else(fixture_store, slower):
@@ -62,7 +62,7 @@ def test_trials_pair_by_parameters_when_keys_differ(fixture_store, tmp_path):
                     rekey=True)
     comparison = compare_stores(fixture_store, rekeyed, only=["fig11"])
     (flagged,) = comparison.flagged
-    assert (flagged.metric, flagged.verdict, flagged.n_pairs) == ("J_s_script", "worse", 22)
+    assert (flagged.metric, flagged.verdict, flagged.n_pairs) == ("J_s_script", "worse", 24)
 
 
 def test_a_small_shift_is_noise_however_significant(fixture_store, tmp_path):

@@ -396,10 +396,12 @@ def test_empty_store_renders_empty_sections(tmp_path):
     paths = build_report(store, tmp_path / "out", profile="quick", pdf=False)
     text = paths.html.read_text(encoding="utf-8")
     assert paths.pdf is None
-    # Every paper figure and every figure of the solver-benchmark view says it has no records.
+    # Every paper figure, every figure of the solver-benchmark view, the scale figure and the
+    # MDSG section say they have no records.
     from reports.benchmark_figures import BENCHMARK_FIGURES
 
-    assert text.count("No records of") == len(figures.FIGURES) + len(BENCHMARK_FIGURES)
+    assert text.count("No records of") == len(figures.FIGURES) + len(BENCHMARK_FIGURES) + 2
+    assert "No records of the mdsg experiment" in text and "No scale records." in text
     assert "No trial failed." in text and 'The store holds no records of the experiment "claims"' in text
 
 

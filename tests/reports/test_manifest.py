@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from reports.html import build_report
-from reports.manifest import INSTANCE_KINDS, MANIFEST_NAME, destroyed_sha256, positions_sha256
+from reports.manifest import INSTANCE_KINDS, MANIFEST_NAME, destroyed_sha256, instance_hashes, positions_sha256
 from tests.reports.conftest import PROFILE
 from validation.experiments import experiment_names
 from validation.experiments.profiles import initial_swarm, one_off_instance
@@ -99,7 +99,21 @@ def test_rendering_again_writes_the_same_manifest(report, fixture_store, tmp_pat
 
 def test_every_experiment_has_an_instance_kind():
     assert set(INSTANCE_KINDS) == set(experiment_names())
-    assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "none"}
+    assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "scale", "mdsg", "none"}
+
+
+def test_scale_and_mdsg_instances_hash_what_their_trials_flew():
+    from usnet_opt.sim.mdsg_instances import mdsg_cases
+    from validation.experiments.scale import scale_instance
+
+    swarm, lost, remaining = scale_instance(300, 0.9, 4)
+    hashes = instance_hashes("scale", {"n_uavs": 300, "destroyed_fraction": 0.9}, 4)
+    assert hashes == {"kind": "scale", "swarm_sha256": positions_sha256(swarm), "positions_sha256": positions_sha256(remaining),
+                      "destroyed_sha256": destroyed_sha256(lost), "n_destroyed": 270}
+    case = mdsg_cases(10)[0]
+    hashes = instance_hashes("mdsg", {"destroyed": 10}, case.case)
+    assert hashes["kind"] == "mdsg" and hashes["n_destroyed"] == 10
+    assert hashes["destroyed_sha256"] == case.destroyed_sha256 == destroyed_sha256(case.destroyed)
 
 
 def test_encodings():

@@ -15,7 +15,7 @@ from tests.reports.conftest import FIG12_LABELS, GENERAL, stored
 
 #: Every label of the one-off comparisons (Fig. 11 runs each).
 ONE_OFF = {"crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code", "gcn2017", "hero", "sidr", "csds", "cen", "gco",
-           "mst-socp"}
+           "mst-socp", "mdsg-apf"}
 
 
 def _typed(records: list[dict], experiment: str) -> list:
@@ -59,6 +59,7 @@ def test_figure_11_legend_and_line_styles(ok_records):
 def test_measure_11_per_setting(ok_records):
     text = figures.measure_11(ok_records)
     assert "Against GCN-2017, HERO, SIDR, CSDS, CEN: CR-MGC: lowest at" in text
+    assert "Against MDSG-APF: CR-MGC: lowest at" in text
     assert "; CR-MGC (authors' code settings): lowest at" in text
 
 

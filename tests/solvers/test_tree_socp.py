@@ -1,14 +1,26 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.distance import cdist
 
 from solvers.bounds import best_lower_bound
-from solvers.result import Status
-from solvers.tree_socp import check_edges, improved_tree_socp, mst_socp, shrunk_range, solve_tree_socp
+from solvers.result import Status, relative_gap
+from solvers.tree_socp import (
+    DEFAULT_TIME_BUDGET_S,
+    check_edges,
+    closest_crossing_pairs,
+    improved_tree_socp,
+    mst_socp,
+    shrunk_range,
+    solve_tree_socp,
+)
 from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, SolverUnavailableError, TooFewUAVsError
 from usnet_opt.graph import is_connected, pairwise_distances
 from usnet_opt.swarm import generate_connected_swarm
 
 from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
+from validation import strategies as vs
 
 
 def test_known_answers(known_answer):
@@ -49,6 +61,37 @@ def test_improvement_heuristic_never_worse_and_respects_bound():
     assert bound <= better.objective <= base.objective + 1e-9
     assert better.info["mst_objective"] == pytest.approx(base.objective)
     assert better.info["extra_socp_solves"] >= 1
+
+
+@settings(max_examples=60)
+@given(vs.swarm_positions(min_n=2, max_n=30), st.integers(1, 5), st.randoms(use_true_random=False))
+def test_closest_crossing_pairs_are_the_brute_force_closest(positions, count, random):
+    order = list(range(positions.shape[0]))
+    random.shuffle(order)
+    cut = random.randint(1, len(order) - 1)
+    left, right = np.array(sorted(order[:cut])), np.array(sorted(order[cut:]))
+    pairs = closest_crossing_pairs(positions, left, right, count)
+    gaps = cdist(positions[left], positions[right])
+    expected = np.sort(gaps, axis=None)[: min(count, gaps.size)]
+    found = np.sort([np.linalg.norm(positions[a] - positions[b]) for a, b in pairs])
+    assert len(pairs) == len(set(pairs)) == expected.size
+    assert all(a < b and ((a in left) != (b in left)) for a, b in pairs)
+    assert found == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_heuristic_keeps_to_its_time_budget_and_reports_the_gap():
+    swarm = generate_connected_swarm(200, seed=7)
+    keep = np.sort(np.random.default_rng(7).choice(200, 60, replace=False))
+    positions = swarm[keep]
+    unlimited = improved_tree_socp(positions, max_rounds=2, time_limit=None)
+    assert unlimited.info["stopped_by"] in {"optimal", "no improvement", "max_rounds"}
+    assert unlimited.info["time_limit_s"] is None
+    limited = improved_tree_socp(positions, max_rounds=50, time_limit=0.05)
+    assert limited.info["stopped_by"] == "time_limit"
+    assert limited.info["time_limit_s"] == 0.05
+    assert limited.connected and limited.gap == pytest.approx(relative_gap(limited.objective, limited.lower_bound))
+    assert limited.gap > 0.01  # this remnant's bound is not reached, and the result says so
+    assert DEFAULT_TIME_BUDGET_S == 10.0
 
 
 def test_bad_inputs():

@@ -145,6 +145,105 @@ def test_mst_on_a_large_swarm_uses_the_knn_path_and_agrees_with_dense():
     assert lengths.max() == pytest.approx(dense_tree.data.max(), rel=1e-12)
 
 
+def _dense_mst_weight_and_bottleneck(positions: np.ndarray) -> tuple[float, float]:
+    """Weight and longest edge of an MST over all pairs (networkx; coincident UAVs included)."""
+    n = positions.shape[0]
+    if n > 100:  # no coincident UAVs in the large cases; scipy is far faster there
+        from scipy.sparse.csgraph import minimum_spanning_tree
+        from scipy.spatial.distance import squareform
+
+        tree = minimum_spanning_tree(squareform(pdist(positions)))
+        return float(tree.sum()), float(tree.data.max())
+    complete = nx.Graph()
+    rows, cols = np.triu_indices(n, k=1)
+    complete.add_weighted_edges_from(zip(rows.tolist(), cols.tolist(), pdist(positions).tolist()))
+    lengths = [data["weight"] for _, _, data in nx.minimum_spanning_edges(complete, data=True)]
+    return float(np.sum(lengths)), float(np.max(lengths))
+
+
+FLAT_AND_LINES = st.one_of(
+    vs.swarm_positions(min_n=3, max_n=14).map(lambda p: np.column_stack([p[:, :2], np.full(len(p), 50.0)])),
+    vs.swarm_positions(min_n=3, max_n=14).map(lambda p: np.column_stack([p[:, 0], p[:, 0] * 0.5, np.zeros(len(p))])),
+)
+
+
+@settings(max_examples=150)
+@given(st.one_of(SWARMS, FLAT_AND_LINES, vs.swarm_positions(min_n=5, max_n=40)))
+def test_the_delaunay_path_gives_the_dense_minimum_spanning_tree(positions):
+    # Force the Delaunay candidate set (no all-pairs shortcut, no radius budget) and compare the
+    # tree with the dense MST of all pairs: same weight, same bottleneck.
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(g, "ALL_PAIRS_LIMIT", 1)
+        patch.setattr(g, "RADIUS_PAIR_BUDGET", 0)
+        edges, lengths = g.minimum_spanning_tree_edges(positions)
+    weight, bottleneck = _dense_mst_weight_and_bottleneck(positions)
+    assert edges.shape == (positions.shape[0] - 1, 2)
+    assert lengths.sum() == pytest.approx(weight, rel=1e-9, abs=1e-6)
+    assert lengths.max() == pytest.approx(bottleneck, rel=1e-12, abs=1e-9)
+    assert g.min_virtual_distance(positions) == pytest.approx(bottleneck, rel=1e-12, abs=1e-9)
+
+
+def test_delaunay_pairs_hold_an_emst_in_3d_in_the_plane_and_on_a_line():
+    rng = np.random.default_rng(3)
+    solid = rng.uniform(0, 1, (400, 3)) * [1000, 1000, 100]
+    flat = solid * [1, 1, 0] + [0, 0, 50]
+    line = np.outer(rng.uniform(0, 1000, 400), [1.0, 2.0, 0.5])
+    for positions in (solid, flat, line):
+        pairs = g._delaunay_pairs(positions)
+        assert pairs is not None and pairs.shape[0] < 8 * positions.shape[0]
+        edges = g._spanning_tree_within(positions, pairs)
+        assert edges is not None
+        weight, _ = _dense_mst_weight_and_bottleneck(positions)
+        assert g._pair_distances(positions, edges).sum() == pytest.approx(weight, rel=1e-12)
+    with_copies = np.vstack([solid, solid[:5]])
+    pairs = g._delaunay_pairs(with_copies)
+    assert {(index, 400 + index) for index in range(5)} <= set(map(tuple, pairs.tolist()))
+
+
+def test_a_far_outlier_takes_the_delaunay_path_and_no_quadratic_pair_set(monkeypatch):
+    rng = np.random.default_rng(4)
+    positions = np.vstack([rng.uniform(0, 1, (1500, 3)) * [2000, 2000, 100], [[1e6, 1e6, 50.0]]])
+    radius_searches = []
+    original = g._radius_search_tree
+    monkeypatch.setattr(g, "_radius_search_tree", lambda p, *, pair_budget: radius_searches.append(pair_budget) or original(p, pair_budget=pair_budget))
+    edges, lengths = g.minimum_spanning_tree_edges(positions)
+    # The budgeted search gave up (the outlier's radius holds ~n^2 / 2 pairs); no unbudgeted one ran.
+    assert radius_searches == [g.RADIUS_PAIR_BUDGET * positions.shape[0]]
+    weight, bottleneck = _dense_mst_weight_and_bottleneck(positions)
+    assert lengths.sum() == pytest.approx(weight, rel=1e-12)
+    assert lengths.max() == pytest.approx(bottleneck, rel=1e-12)
+
+
+def test_a_failed_bottleneck_check_falls_back_to_the_exact_radius_search(monkeypatch):
+    rng = np.random.default_rng(5)
+    positions = np.vstack([rng.uniform(0, 1, (300, 3)) * [1000, 1000, 100], [[5e4, 0, 0.0]]])
+    monkeypatch.setattr(g, "_bottleneck_is_certified", lambda *args: False)
+    budgets = []
+    original = g._radius_search_tree
+    monkeypatch.setattr(g, "_radius_search_tree", lambda p, *, pair_budget: budgets.append(pair_budget) or original(p, pair_budget=pair_budget))
+    _, lengths = g.minimum_spanning_tree_edges(positions)
+    assert budgets == [g.RADIUS_PAIR_BUDGET * 301, None]
+    assert lengths.max() == pytest.approx(_dense_mst_weight_and_bottleneck(positions)[1], rel=1e-12)
+
+
+def test_the_bottleneck_check_refuses_a_tree_with_a_shortcut_across_its_longest_edge():
+    positions = np.array([[0, 0, 0], [10, 0, 0], [20, 0, 0], [30, 0, 0.0]])
+    good = np.array([[0, 1], [1, 2], [2, 3]])
+    bad = np.array([[0, 1], [1, 2], [0, 3]])  # 0-3 (30 m) crosses a cut that 2-3 (10 m) also crosses
+    assert g._bottleneck_is_certified(positions, good, g._pair_distances(positions, good))
+    assert not g._bottleneck_is_certified(positions, bad, g._pair_distances(positions, bad))
+
+
+def test_cluster_counts_above_the_condensed_limit_agree_with_the_dense_count():
+    rng = np.random.default_rng(6)
+    positions = rng.uniform(0, 1, (g.CONDENSED_LIMIT + 200, 3)) * [2500, 2500, 100]
+    count, labels = g.cluster_labels(positions)
+    dense = sparse.csr_matrix(g.adjacency(positions, representation="dense"))
+    expected_count, expected_labels = sparse.csgraph.connected_components(dense, directed=False)
+    assert count == expected_count > 1
+    assert np.array_equal(labels, expected_labels)
+
+
 def test_min_virtual_distance_known_instance():
     positions = np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0], [30, 0, 0.0]])
     assert g.min_virtual_distance(positions) == 27.0
@@ -267,3 +366,19 @@ def test_d_min_connects_the_dense_graph_bit_for_bit():
     assert d_min == g.min_virtual_distance_literal(positions)
     assert g.is_connected(positions, DistanceThreshold(d_min))
     assert not g.is_connected(positions, DistanceThreshold(np.nextafter(d_min, 0.0)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(vs.swarm_positions(min_n=2, max_n=40), st.sampled_from([DistanceThreshold(), DistanceThreshold(300.0), CLECLink(form="rician")]))
+def test_clusters_from_the_spanning_tree_equal_the_link_graphs(positions, link_model):
+    count, labels = g._spanning_tree_clusters(positions, link_model)
+    expected = g.cluster_labels(positions, link_model, representation="dense")
+    assert count == expected[0] and np.array_equal(labels, expected[1])
+
+
+def test_bunched_uavs_above_the_condensed_limit_are_counted_without_their_pairs(monkeypatch):
+    rng = np.random.default_rng(8)
+    bunched = np.vstack([rng.normal(size=(700, 3)) * 30, rng.normal(size=(700, 3)) * 30 + [4000, 0, 0]])
+    monkeypatch.setattr(g, "adjacency", lambda *args, **kwargs: pytest.fail("the pairs within range were built"))
+    count, labels = g.cluster_labels(bunched)
+    assert count == 2 and set(labels[:700]) == {0} and set(labels[700:]) == {1}

@@ -97,6 +97,19 @@ def algebraic_surrogate(targets: torch.Tensor, link_range: float) -> torch.Tenso
 
 SURROGATES = {"mst": mst_surrogate, "algebraic": algebraic_surrogate}
 
+#: Up to this many UAVs C^Q is counted from condensed ``pdist`` distances, beyond it from KD-tree
+#: pairs. The GCN's outputs are often clumped (the ``box`` output gathers whole swarms within a
+#: few link ranges), where the KD-tree returns nearly all n^2 / 2 pairs as int64 index pairs:
+#: measured at n = 1000 on a clumped output, 89 ms against 12 ms for the condensed distances
+#: (on the spread input swarm the KD-tree takes 1 ms against 3 ms). Both give the same count:
+#: the graph code decides every pair on pdist-identical distances.
+CONDENSED_COUNT_LIMIT = 3000
+
+
+def _count_clusters(targets: np.ndarray, link_model: LinkModel) -> int:
+    representation = "dense" if targets.shape[0] <= CONDENSED_COUNT_LIMIT else "sparse"
+    return number_of_clusters(targets, link_model, representation=representation)
+
 
 def restoration_loss(
     targets: torch.Tensor,
@@ -136,7 +149,7 @@ def restoration_loss(
             parameter_message("surrogate", "restoration_loss", f"one of {[None, *SURROGATES]}", surrogate)
         )
     displacement = _safe_norm(targets - positions).max()
-    clusters = number_of_clusters(targets.detach().cpu().double().numpy(), link_model) if len(targets) else 0
+    clusters = _count_clusters(targets.detach().cpu().double().numpy(), link_model) if len(targets) else 0
     total = displacement + tau * (clusters - 1)
     value = 0.0
     if surrogate is not None:
@@ -150,5 +163,5 @@ def restoration_loss(
 
 def faithful_loss_value(targets: np.ndarray, positions: np.ndarray, *, link_model: LinkModel, tau: float) -> float:
     """NumPy value of tau (C - 1) + max displacement (no autograd)."""
-    clusters = number_of_clusters(targets, link_model)
+    clusters = _count_clusters(np.asarray(targets, dtype=float), link_model)
     return float(tau * (clusters - 1) + np.linalg.norm(targets - positions, axis=1).max())

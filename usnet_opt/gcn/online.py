@@ -28,7 +28,7 @@ import torch._dynamo  # noqa: F401,E402
 
 from usnet_opt._validation import as_positions
 from usnet_opt.errors import InvalidParameterError, parameter_message
-from usnet_opt.gcn.layers import gco_propagation, kipf_welling_propagation
+from usnet_opt.gcn.layers import gco_propagation, kipf_welling_propagation, use_sparse_propagation
 from usnet_opt.gcn.loss import restoration_loss
 from usnet_opt.gcn.model import GCN, build_model
 from usnet_opt.gcn.presets import GCNSettings, gcn_settings
@@ -114,23 +114,43 @@ def prepare_propagation(
     eta_reading: str = DEFAULT_ETA_READING,
     link_model: LinkModel = DEFAULT_LINK_MODEL,
     dtype: torch.dtype = torch.float32,
+    representation: str = "auto",
 ) -> tuple[torch.Tensor, VirtualGraph | None]:
-    """The propagation matrix of one instance: I - H L_v of the VRG, or Kipf-Welling's.
+    """The propagation matrix of one instance: I - H L_v of the VRG (eq. virtual_gcn_equ), or
+    Kipf-Welling's.
 
-    ``eta_reading`` is the reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
+    Parameters
+    ----------
+    positions : array (n, 3)
+    kind : {"gco", "kipf-welling"}
+    eta, epsilon : float
+        VRG weight of eq. (d_range) and step factor H = epsilon / ||A_v||_inf.
+    eta_reading : {"printed", "swapped"}
+        The reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
+    link_model : LinkModel
+        The link graph of the Kipf-Welling matrix.
+    dtype : torch.dtype
+    representation : {"auto", "dense", "sparse"}
+        ``"auto"``: dense up to :data:`usnet_opt.gcn.layers.SPARSE_PROPAGATION_MIN_N` UAVs, sparse
+        CSR beyond, where the VRG too is built in CSR form (no n x n array anywhere).
 
     Returns
     -------
     (tensor (n, n), VirtualGraph or None)
     """
+    if kind not in ("gco", "kipf-welling"):
+        raise InvalidParameterError(
+            parameter_message("kind", "prepare_propagation", "'gco' or 'kipf-welling'", kind)
+        )
+    n = int(np.asarray(positions).shape[0])
+    want_sparse = use_sparse_propagation(n, representation, owner="prepare_propagation")
+    form = "sparse" if want_sparse else "dense"
     if kind == "gco":
-        graph = virtual_graph(positions, eta, eta_reading=eta_reading)  # type: ignore[arg-type]
-        return gco_propagation(graph, epsilon, dtype=dtype), graph
-    if kind == "kipf-welling":
-        return kipf_welling_propagation(positions, link_model=link_model, dtype=dtype), None
-    raise InvalidParameterError(
-        parameter_message("kind", "prepare_propagation", "'gco' or 'kipf-welling'", kind)
-    )
+        graph = virtual_graph(
+            positions, eta, eta_reading=eta_reading, representation="sparse" if want_sparse else "auto"  # type: ignore[arg-type]
+        )
+        return gco_propagation(graph, epsilon, dtype=dtype, representation=form), graph
+    return kipf_welling_propagation(positions, link_model=link_model, dtype=dtype, representation=form), None
 
 
 def make_optimizer(parameters, settings: GCNSettings, learning_rate: float) -> torch.optim.Optimizer:

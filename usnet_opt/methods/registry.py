@@ -3,7 +3,8 @@
 Three sources, looked up in this order:
 
 1. methods registered at run time with :func:`register_method` (tests, notebooks);
-2. the core's own methods (CEN, GCO, CR-MGC, GCN-2017, HERO, SIDR, CSDS, CR-MGCM, CR-MGCM_glob);
+2. the core's own methods (CEN, GCO, CR-MGC, GCN-2017, HERO, SIDR, CSDS, CR-MGCM, CR-MGCM_glob,
+   and the MDSG repository's MDSG-GC, MDSG-APF and DEMD);
 3. the entry-point group ``usnet_opt.methods`` of every installed package: the ``solvers``
    package registers its planners there (``mst-socp``, ``misocp``, ``nlp``) and so can any
    third-party package, so that ``--method``, campaigns and reports find its methods.
@@ -56,6 +57,10 @@ _CORE: dict[str, str] = {
     "csds": "usnet_opt.methods.csds:CSDS",
     "crmgcm": "usnet_opt.methods.crmgcm:CRMGCM",
     "crmgcm-glob": "usnet_opt.methods.crmgcm:CRMGCMGlobal",
+    # The MDSG repository's methods (arXiv 2411.11342; issue 15).
+    "mdsg-gc": "usnet_opt.methods.mdsg_gc:MDSGGC",
+    "mdsg-apf": "usnet_opt.methods.mdsg_apf:MDSGAPF",
+    "demd": "usnet_opt.methods.demd:DEMD",
 }
 
 _RUNTIME: dict[str, Factory | str] = {}

@@ -238,14 +238,36 @@ class MonitoringState:
             UAV indices per group, groups ordered by their lowest index.
         """
         alive = np.asarray(alive, dtype=bool)
-        groups: dict[bytes, list[int]] = {}
-        for i in np.flatnonzero(alive):
-            row = self.iisr[i]
-            # The view's identity: its IISR and the positions over it (entries outside the IISR
-            # do not influence any decision).
-            key = row.tobytes() + self.known_positions[i, row].tobytes()
-            groups.setdefault(key, []).append(int(i))
-        return sorted((np.asarray(g, dtype=int) for g in groups.values()), key=lambda g: int(g[0]))
+        groups: dict[bytes, list[np.ndarray]] = {}
+        remaining = np.flatnonzero(alive)
+        # Candidates: the broadcast groups of the last update, whose members usually share one
+        # view (eqs. id_1 and id_4). Each candidate is checked bit for bit in one vectorised
+        # comparison; only a candidate whose members differ is split UAV by UAV. The partition
+        # is the same as keying every UAV separately, at a fraction of the Python work.
+        for candidate in _groups(self.heard_group[remaining], remaining):
+            if candidate.size > 1 and self._same_view(candidate):
+                groups.setdefault(self._view_key(int(candidate[0])), []).append(candidate)
+                continue
+            for i in candidate:
+                groups.setdefault(self._view_key(int(i)), []).append(np.array([i]))
+        merged = (np.sort(np.concatenate(parts)) for parts in groups.values())
+        return sorted(merged, key=lambda g: int(g[0]))
+
+    def _view_key(self, i: int) -> bytes:
+        # The view's identity: its IISR and the positions over it (entries outside the IISR do
+        # not influence any decision).
+        row = self.iisr[i]
+        return row.tobytes() + self.known_positions[i, row].tobytes()
+
+    def _same_view(self, members: np.ndarray) -> bool:
+        """Whether every UAV of ``members`` holds the view of the first, bit for bit."""
+        rows = self.iisr[members]
+        if not np.array_equal(rows, np.broadcast_to(rows[0], rows.shape)):
+            return False
+        columns = np.flatnonzero(rows[0])
+        # Compared as integers: bytes equality, as the keys (0.0 and -0.0 differ, NaN equals NaN).
+        known = self.known_positions[members[:, None], columns[None, :]].view(np.int64)
+        return bool(np.array_equal(known, np.broadcast_to(known[0], known.shape)))
 
     def snapshot(self) -> dict[str, Any]:
         """Copies of the databases and of the last broadcast groups (for tests and inspection)."""

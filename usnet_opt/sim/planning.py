@@ -21,6 +21,7 @@ from typing import Any, Callable, ClassVar
 
 import numpy as np
 
+from usnet_opt._validation import as_positions
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 from usnet_opt.methods.base import Controller, Plan, Planner, Proposal, RestorationMethod
 from usnet_opt.params import MotionParameters
@@ -39,6 +40,11 @@ class ControllerPlanner(Planner):
         v_0, the arrival tolerance and the horizon T of the flight.
     progress : callable, optional
         Called with 1 after each simulated step (a progress bar's ``update``).
+    destroyed_positions : array (m, 3), optional
+        Last positions of UAVs destroyed just before the plan (a one-off UED): the controller is
+        flown from the whole swarm with these destroyed at t = 0, so that a method that steers
+        by the destroyed UAVs (MDSG-APF, MDSG-GC, DEMD) sees them; the plan is still the
+        remaining UAVs' positions.
 
     Notes
     -----
@@ -54,21 +60,29 @@ class ControllerPlanner(Planner):
         *,
         motion: MotionParameters = MotionParameters(),
         progress: Callable[[int], None] | None = None,
+        destroyed_positions: np.ndarray | None = None,
     ) -> None:
         if not isinstance(controller, Controller):
             raise TypeError(f"ControllerPlanner flies a Controller. Got {type(controller).__name__} instead.")
         self.controller = controller
         self.motion = motion
         self.progress = progress
+        self.destroyed_positions = (
+            None if destroyed_positions is None
+            else as_positions(destroyed_positions, "ControllerPlanner", name="destroyed_positions", min_count=0)
+        )
         self.name = controller.name  # type: ignore[misc]
 
     def describe(self) -> dict[str, Any]:
         return {**self.controller.describe(), "flown_as": "planner", "horizon_steps": self.motion.horizon_steps}
 
     def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
+        n = positions.shape[0]
+        lost = self.destroyed_positions if self.destroyed_positions is not None else np.zeros((0, 3))
         result = simulate(
-            positions,
+            np.vstack([positions, lost]),
             self.controller,
+            destroyed=np.arange(n, n + lost.shape[0]) if lost.shape[0] else None,
             motion=self.motion,
             link_model=link_model,
             seed=seed,
@@ -76,7 +90,7 @@ class ControllerPlanner(Planner):
             progress=self.progress,
         )
         step = result.steps_to_connect if result.steps_to_connect is not None else result.horizon
-        return Proposal(result.trajectory[step], {"steps_to_connect": result.steps_to_connect, "healed": result.healed})
+        return Proposal(result.trajectory[step][:n], {"steps_to_connect": result.steps_to_connect, "healed": result.healed})
 
 
 def as_planner(
@@ -84,8 +98,10 @@ def as_planner(
     *,
     motion: MotionParameters = MotionParameters(),
     progress: Callable[[int], None] | None = None,
+    destroyed_positions: np.ndarray | None = None,
 ) -> Planner:
-    """``method`` itself when it plans, a :class:`ControllerPlanner` flying it when it controls.
+    """``method`` itself when it plans, a :class:`ControllerPlanner` flying it when it controls
+    (with ``destroyed_positions``, see :class:`ControllerPlanner`).
 
     Raises
     ------
@@ -95,7 +111,7 @@ def as_planner(
     if isinstance(method, Planner):
         return method
     if isinstance(method, Controller):
-        return ControllerPlanner(method, motion=motion, progress=progress)
+        return ControllerPlanner(method, motion=motion, progress=progress, destroyed_positions=destroyed_positions)
     raise TypeError(
         f"The 'method' parameter of plan_with must be a Planner or a Controller. Got {type(method).__name__} instead."
     )
@@ -109,6 +125,7 @@ def plan_with(
     seed: int | None = 0,
     motion: MotionParameters = MotionParameters(),
     progress: Callable[[int], None] | None = None,
+    destroyed_positions: np.ndarray | None = None,
 ) -> Plan:
     """Plan targets for the remaining UAVs ``positions`` (n, 3) with a planner or a controller.
 
@@ -122,10 +139,14 @@ def plan_with(
         For a controller: v_0, the arrival tolerance and the horizon of its flight.
     progress : callable, optional
         For a controller: called with 1 after each simulated step.
+    destroyed_positions : array (m, 3), optional
+        For a controller: the UAVs destroyed at t = 0, which it may steer by (a planner sees
+        only ``positions``, as problem P1 states).
 
     Returns
     -------
     Plan
         Re-checked for connectivity under ``link_model``.
     """
-    return as_planner(method, motion=motion, progress=progress).plan(positions, link_model=link_model, seed=seed)
+    planner = as_planner(method, motion=motion, progress=progress, destroyed_positions=destroyed_positions)
+    return planner.plan(positions, link_model=link_model, seed=seed)

@@ -7,13 +7,17 @@ profile:
 * ``fig7``, ``fig8`` (:mod:`~validation.experiments.gco_sweep`): 12 and 400 each;
 * ``fig9`` (:mod:`~validation.experiments.meta_learning`): 4 and 12;
 * ``fig10`` (:mod:`~validation.experiments.online_curves`): 4 and 20;
-* ``fig11`` (:mod:`~validation.experiments.one_off`): 110 and 20,900;
+* ``fig11`` (:mod:`~validation.experiments.one_off`): 120 and 26,600;
 * ``fig12`` (:mod:`~validation.experiments.single_destruction`): 1 and 1;
 * ``fig15_16`` (:mod:`~validation.experiments.general_ued`): 48 and 160;
 * ``gaps`` (:mod:`~validation.experiments.gap_study`): 6 and 50;
+* ``scale`` (:mod:`~validation.experiments.scale`): 6 and 30;
+* ``mdsg`` (:mod:`~validation.experiments.mdsg_logs`): 8 and 8,190 (the MDSG instances; quick runs
+  the four methods whose plans take a second or two on two cases);
 * ``claims`` (:mod:`~validation.experiments.claims`): one per claim in both.
 
-A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, every claim)
+A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, the scale sizes
+at seed 0, the MDSG slice, every claim)
 has one key: the store runs it once and tags it with each profile that plans it. The quick
 profile runs in about 4 minutes on a 2-core machine.
 """
@@ -30,9 +34,11 @@ from validation.experiments import (
     gap_study,
     gco_sweep,
     general_ued,
+    mdsg_logs,
     meta_learning,
     one_off,
     online_curves,
+    scale,
     single_destruction,
     virtual_clusters,
 )
@@ -51,7 +57,8 @@ __all__ = [
 ]
 
 _MODULES: tuple[ModuleType, ...] = (
-    virtual_clusters, gco_sweep, meta_learning, online_curves, one_off, single_destruction, general_ued, gap_study, claims,
+    virtual_clusters, gco_sweep, meta_learning, online_curves, one_off, single_destruction, general_ued, gap_study, scale,
+    mdsg_logs, claims,
 )
 
 #: Every experiment's spec, in the report's order.

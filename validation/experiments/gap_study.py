@@ -15,7 +15,7 @@ from typing import Any
 from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
-from validation.experiments.variants import CRMGC_LABELS, options_by_label
+from validation.experiments.variants import CRMGC_LABELS, FIELD_LABELS, options_by_label
 
 __all__ = ["GapRow", "Record", "SPECS", "build_trials", "optimality_gap_trial"]
 
@@ -105,8 +105,9 @@ SPECS = (
                    # Version 3: the MISOCP planner runs the tree search too, and rows name the
                    # part of the solver that proved the bound. Version 4: CR-MGC under every
                    # setting of Fig. 11. Version 5: rows of one schema (GapRow). Version 6: rows
-                   # carry the time limit and the MISOCP's anytime trace.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="6"),
+                   # carry the time limit and the MISOCP's anytime trace. Version 7: controllers fly
+                   # with the destruction known (the field's methods steer by the destroyed UAVs).
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="7"),
 )
 
 
@@ -114,7 +115,8 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[T
     """Every destroyed count x repetition of the profile's gap study; with ``methods``, those
     labels only, beside the MISOCP, whose proven bound certifies every gap."""
     chosen = sizes(profile)
-    planners, names = options_by_label(profile, methods or ("cen", "gco", *CRMGC_LABELS, "gcn2017", "mst-socp"))
+    default = ("cen", "gco", *CRMGC_LABELS, "gcn2017", "mst-socp", *FIELD_LABELS[profile])
+    planners, names = options_by_label(profile, methods or default)
     planners["misocp"] = {**planners.get("misocp", {}), "time_limit": chosen.misocp_time_limit}
     return [
         SPECS[0].trial({**swarm_parameters(), "destroyed": k, "planners": planners, "method_names": names}, rep)
@@ -141,9 +143,10 @@ def optimality_gap_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any
     """
     from validation.gaps import gap_rows
 
-    _, _, remaining = one_off_instance(parameters, seed)
+    swarm, destroyed, remaining = one_off_instance(parameters, seed)
     start = time.perf_counter()
-    rows = gap_rows(remaining, parameters["planners"], seed=seed, method_names=parameters.get("method_names"))
+    rows = gap_rows(remaining, parameters["planners"], seed=seed, method_names=parameters.get("method_names"),
+                    destroyed_positions=swarm[destroyed])
     return Record(
         destroyed=int(parameters["destroyed"]),
         n_remaining=int(remaining.shape[0]),

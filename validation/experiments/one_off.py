@@ -1,8 +1,9 @@
 """Figs. 11 and 17: every compared method after seeded one-off UEDs that break the CCN.
 
 Each trial flies one method (under one label: CR-MGC under its four settings, the paper's other
-five algorithms, and our reference planners GCO and MST-SOCP) after one destruction of
-``destroyed`` UAVs: quick 11 labels x 5 counts x 2 seeds, paper 11 x 19 x 100. The records give
+five algorithms, our reference planners GCO and MST-SOCP, and the field's newer methods of
+:data:`~validation.experiments.variants.FIELD_LABELS`) after one destruction of ``destroyed``
+UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100. The records give
 J_s in steps and metres (Fig. 11) and the on-line time per step (Fig. 17). Of the quick
 profile's time, the CR-MGC variants take about a minute (measured trial by trial on a busy
 2-core machine: ``crmgc-reference-code`` +40 s, ``crmgc-meta`` +14 s, ``crmgc-paper`` +6 s).
@@ -17,7 +18,7 @@ from usnet_opt.campaign import Trial
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
-from validation.experiments.variants import ONE_OFF_LABELS, labelled
+from validation.experiments.variants import FIELD_LABELS, ONE_OFF_LABELS, labelled
 
 __all__ = ["Record", "SPECS", "build_trials", "one_off_trial", "first_plan_facts"]
 
@@ -100,12 +101,12 @@ SPECS = (
 
 
 def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[Trial]:
-    """Every one-off label, GCO and MST-SOCP (or only ``methods``, labels of
+    """Every one-off label, GCO, MST-SOCP and the profile's field labels (or only ``methods``, labels of
     :func:`~validation.experiments.variants.check_method_labels`) at every destroyed count x
     repetition of the profile."""
     chosen = sizes(profile)
     trials = []
-    for label in methods or (*ONE_OFF_LABELS, "gco", "mst-socp"):
+    for label in methods or (*ONE_OFF_LABELS, "gco", "mst-socp", *FIELD_LABELS[profile]):
         method, options = labelled(profile, label)
         for k in chosen.oneoff_counts:
             for rep in range(chosen.oneoff_reps):

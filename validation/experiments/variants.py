@@ -35,6 +35,7 @@ __all__ = [
     "CRMGCM_SETTINGS",
     "GCN_SETTING_LABELS",
     "ONE_OFF_LABELS",
+    "FIELD_LABELS",
     "SHIPPED_META_STORE",
     "labelled",
     "method_options",
@@ -122,6 +123,10 @@ CRMGCM_SETTINGS = ("default", "paper", "published")
 GCN_SETTING_LABELS = ("crmgc-paper", "crmgc-reference-code")
 #: The labels of the one-off comparisons: the paper's six with CR-MGC under every setting.
 ONE_OFF_LABELS = (*CRMGC_LABELS, *COMPARED_METHODS[1:])
+#: The field's newer methods (issue 15) in the one-off sweep and the gap study of each profile:
+#: all three in the paper profile; in the quick one only MDSG-APF, whose flight takes a fraction
+#: of a second (a plan of MDSG-GC or DEMD trains a GCN for 5-30 s).
+FIELD_LABELS: dict[str, tuple[str, ...]] = {"quick": ("mdsg-apf",), "paper": ("mdsg-gc", "mdsg-apf", "demd")}
 
 
 def method_options(profile: str, method: str) -> dict[str, Any]:

@@ -38,7 +38,7 @@ def test_sparse_and_dense_propagation_give_the_same_layer(split60):
     x = torch.from_numpy(split60)
     out_dense = layer(x, to_torch_matrix(dense, dtype=torch.float64))
     out_sparse = layer(x, to_torch_matrix(sp, dtype=torch.float64))
-    assert to_torch_matrix(sp).is_sparse
+    assert to_torch_matrix(sp).layout == torch.sparse_csr
     torch.testing.assert_close(out_dense, out_sparse, atol=1e-9, rtol=0)
 
 
@@ -81,6 +81,76 @@ def test_kipf_welling_sparse_path_matches_dense(split60, monkeypatch):
     import usnet_opt.gcn.layers as layers
 
     dense = kipf_welling_propagation(split60, dtype=torch.float64)
-    monkeypatch.setattr(layers, "adjacency", lambda x, lm: sparse.csr_matrix(adjacency(x, lm)))
+    monkeypatch.setattr(layers, "adjacency", lambda x, lm, **_: sparse.csr_matrix(adjacency(x, lm)))
     sp = layers.kipf_welling_propagation(split60, dtype=torch.float64)
+    assert sp.layout == torch.sparse_csr
     torch.testing.assert_close(sp.to_dense(), dense)
+
+
+def _random_swarm(seed: int, n: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return rng.uniform(0.0, 1.0, size=(n, 3)) * np.array([600.0, 600.0, 100.0])
+
+
+def _forward_and_gradient(propagation: torch.Tensor, x: np.ndarray):
+    from usnet_opt.gcn.model import GCN
+
+    model = GCN(width=6, layers=3, seed=3, dtype=torch.float64)
+    inputs = torch.from_numpy(x).requires_grad_(True)
+    out = model(inputs, propagation)
+    (out * torch.linspace(-1.0, 1.0, out.numel(), dtype=torch.float64).reshape(out.shape)).sum().backward()
+    return out.detach(), inputs.grad.detach(), [p.grad.detach().clone() for p in model.parameters()]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("kind", ["gco", "kipf-welling"])
+def test_sparse_propagation_equals_dense_forward_and_gradients(seed, kind):
+    from usnet_opt.gcn.online import prepare_propagation
+
+    x = _random_swarm(seed, 40 + 7 * seed)
+    dense, _ = prepare_propagation(x, kind=kind, eta=0.3, dtype=torch.float64, representation="dense")
+    sp, _ = prepare_propagation(x, kind=kind, eta=0.3, dtype=torch.float64, representation="sparse")
+    assert dense.layout == torch.strided and sp.layout == torch.sparse_csr
+    torch.testing.assert_close(sp.to_dense(), dense, atol=1e-14, rtol=0)
+    out_d, grad_d, params_d = _forward_and_gradient(dense, x)
+    out_s, grad_s, params_s = _forward_and_gradient(sp, x)
+    torch.testing.assert_close(out_s, out_d, atol=1e-9, rtol=1e-9)
+    torch.testing.assert_close(grad_s, grad_d, atol=1e-9, rtol=1e-7)
+    for a, b in zip(params_s, params_d):
+        torch.testing.assert_close(a, b, atol=1e-9, rtol=1e-7)
+
+
+def test_a_non_symmetric_sparse_matrix_keeps_torch_s_own_gradient():
+    matrix = sparse.csr_matrix(np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.0, 1.0]]))
+    p = to_torch_matrix(matrix, dtype=torch.float64)
+    assert p.layout == torch.sparse_coo  # the symmetric CSR product would give P G, not P^T G
+    x = torch.arange(6, dtype=torch.float64).reshape(3, 2).requires_grad_(True)
+    from usnet_opt.gcn.layers import propagate
+
+    propagate(p, x).sum().backward()
+    expected = torch.from_numpy(matrix.toarray()).T @ torch.ones(3, 2, dtype=torch.float64)
+    torch.testing.assert_close(x.grad, expected)
+
+
+def test_representation_threshold_keeps_the_paper_sizes_dense():
+    from usnet_opt.gcn.layers import SPARSE_PROPAGATION_MIN_N, use_sparse_propagation
+    from usnet_opt.gcn.online import prepare_propagation
+
+    x = _random_swarm(5, 200)
+    for kind in ("gco", "kipf-welling"):
+        assert prepare_propagation(x, kind=kind)[0].layout == torch.strided
+    assert not use_sparse_propagation(SPARSE_PROPAGATION_MIN_N)
+    assert use_sparse_propagation(SPARSE_PROPAGATION_MIN_N + 1)
+    with pytest.raises(ValueError, match="'representation' parameter of gco_propagation"):
+        gco_propagation(virtual_graph(x, 0.3), representation="csr")
+
+
+def test_large_swarm_propagation_is_csr_without_dense_arrays():
+    from usnet_opt.gcn.online import prepare_propagation
+
+    x = _random_swarm(6, 800) * np.array([2.0, 2.0, 1.0])
+    for kind in ("gco", "kipf-welling"):
+        matrix, graph = prepare_propagation(x, kind=kind)
+        assert matrix.layout == torch.sparse_csr and matrix.shape == (800, 800)
+        if graph is not None:
+            assert sparse.issparse(graph.adjacency) and sparse.issparse(graph.laplacian)

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -17,6 +18,8 @@ from usnet_opt.methods.base import PlannerController
 from usnet_opt.methods.crmgc import CRMGC
 from usnet_opt.methods.registry import get_method
 from usnet_opt.sim.ued import destroy_breaking
+
+from tests.usnet_opt.methods.large_swarms import SquareTensorSpy, large_remaining, peak_numpy_bytes
 
 TINY = dict(width=16, layers=8, episodes=5)
 
@@ -246,3 +249,32 @@ def test_threads_policy():
         CRMGC(threads=0)
     with pytest.raises(InvalidParameterError, match="threads"):
         CRMGC(threads="many")
+
+
+# ---------------------------------------------------------------- large swarms: no n x n array
+def test_crmgc_on_1700_uavs_builds_no_dense_n_by_n_tensor():
+    # The paper's eta = 0.3: the VRG holds about 40% of all pairs, still stored as CSR values.
+    positions = large_remaining(3400, seed=11)
+    n = positions.shape[0]
+    spy = SquareTensorSpy(n)
+    planner = CRMGC(width=8, layers=2, episodes=2, fallback=None)
+    with spy.mode:
+        plan = planner.plan(positions, seed=0)
+    assert plan.info["episodes"] == 2
+    assert spy.seen == []
+    # The spy does see a dense propagation matrix when one is forced (the check can fail).
+    from usnet_opt.gcn.online import prepare_propagation
+
+    with spy.mode:
+        prepare_propagation(positions, representation="dense")
+    assert spy.seen
+
+
+def test_crmgc_on_3200_uavs_stays_far_below_n_squared_memory():
+    # A sparse VRG (eta = 0, d_v = d_min) so that the edges themselves are O(n): every array of
+    # the planner's NumPy/SciPy side must then be far below one n x n boolean matrix.
+    positions = large_remaining(6400, seed=12)
+    n = positions.shape[0]
+    planner = CRMGC(width=8, layers=2, episodes=2, fallback=None, eta=0.0, output="displacement")
+    peak = peak_numpy_bytes(lambda: planner.plan(positions, seed=0))
+    assert peak < n * n / 2, f"peak {peak / 1e6:.1f} MB against n^2 = {n * n / 1e6:.1f} MB"

@@ -12,6 +12,8 @@ from usnet_opt.methods.gcn2017 import GCN2017
 from usnet_opt.methods.registry import get_method
 from usnet_opt.sim.ued import destroy_breaking
 
+from tests.usnet_opt.methods.large_swarms import SquareTensorSpy, large_remaining, peak_numpy_bytes
+
 TINY = dict(width=16, layers=8, episodes=4)
 
 
@@ -65,3 +67,26 @@ def test_persistent_network_keeps_training(remaining):
     np.testing.assert_array_equal(fresh.plan(remaining).targets, first.targets)
     planner.reset()
     np.testing.assert_array_equal(planner.plan(remaining).targets, first.targets)
+
+
+# ---------------------------------------------------------------- large swarms: no n x n array
+def test_gcn2017_on_1700_uavs_builds_no_dense_n_by_n_tensor():
+    positions = large_remaining(3400, seed=13)
+    spy = SquareTensorSpy(positions.shape[0])
+    with spy.mode:
+        plan = GCN2017(width=8, layers=2, episodes=2).plan(positions, seed=0)
+    assert plan.info["episodes"] == 2
+    assert spy.seen == []
+    from usnet_opt.gcn.online import prepare_propagation
+
+    with spy.mode:
+        prepare_propagation(positions, kind="kipf-welling", representation="dense")
+    assert spy.seen
+
+
+def test_gcn2017_on_3200_uavs_stays_far_below_n_squared_memory():
+    positions = large_remaining(6400, seed=14)
+    n = positions.shape[0]
+    planner = GCN2017(width=8, layers=2, episodes=2, output="displacement")
+    peak = peak_numpy_bytes(lambda: planner.plan(positions, seed=0))
+    assert peak < n * n / 2, f"peak {peak / 1e6:.1f} MB against n^2 = {n * n / 1e6:.1f} MB"

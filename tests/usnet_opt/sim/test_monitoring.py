@@ -318,3 +318,27 @@ def test_bad_inputs_raise_clear_errors():
         state.update(line([0, 100, 200]), np.ones(3, dtype=bool), np.array([7]))
     with pytest.raises(InvalidParameterError, match="'i' parameter"):
         state.view_of(5)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_distinct_views_equal_keying_every_uav_separately(seed):
+    from usnet_opt.swarm import generate_connected_swarm
+
+    rng = np.random.default_rng(seed)
+    x = generate_connected_swarm(120, seed=seed)
+    state = MonitoringState(x)
+    alive = np.ones(120, dtype=bool)
+    for step in range(4):
+        hit = rng.choice(np.flatnonzero(alive), 15, replace=False)
+        alive[hit] = False
+        x = x + rng.normal(0.0, 5.0, x.shape) * alive[:, None]
+        state.update(x, alive, hit)
+        # Perturb one UAV's database so that a broadcast group holds two views.
+        member = np.flatnonzero(alive)[step]
+        state.known_positions[member, np.flatnonzero(state.iisr[member])[-1]] += 1.0
+        expected: dict[bytes, list[int]] = {}
+        for i in np.flatnonzero(alive):
+            row = state.iisr[i]
+            expected.setdefault(row.tobytes() + state.known_positions[i, row].tobytes(), []).append(int(i))
+        got = [g.tolist() for g in state.distinct_views(alive)]
+        assert got == sorted(expected.values(), key=lambda g: g[0])

@@ -48,3 +48,20 @@ def test_the_adapter_is_a_planner_and_refuses_other_things():
 
 def test_cen_itself_does_not_reach_up_into_the_simulator():
     assert not hasattr(CEN, "plan") and issubclass(CEN, Controller)
+
+
+def test_a_controller_flown_with_the_destruction_sees_the_destroyed_uavs():
+    from usnet_opt.errors import InvalidPositionsError
+    from usnet_opt.methods.mdsg_apf import MDSGAPF
+
+    remaining = np.array([[0.0, 0, 50], [300, 0, 50], [600, 0, 50]])
+    lost = np.array([[150.0, 0, 50], [450, 0, 50], [700, 400, 50]])
+    # CEN steers by the remaining UAVs only: the destroyed ones change nothing.
+    blind, knowing = plan_with(CEN(), remaining, seed=1), plan_with(CEN(), remaining, seed=1, destroyed_positions=lost)
+    assert np.array_equal(blind.targets, knowing.targets)
+    # MDSG-APF flies towards the destroyed UAVs' centroid, which it now knows.
+    blind, knowing = plan_with(MDSGAPF(), remaining, seed=1), plan_with(MDSGAPF(), remaining, seed=1, destroyed_positions=lost)
+    assert knowing.targets.shape == remaining.shape and knowing.connected and blind.connected
+    assert not np.allclose(blind.targets, knowing.targets)
+    with pytest.raises(InvalidPositionsError, match="destroyed_positions"):
+        ControllerPlanner(CEN(), destroyed_positions=np.zeros((2, 2)))

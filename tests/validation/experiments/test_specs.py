@@ -24,7 +24,7 @@ from validation.experiments.one_off import one_off_trial
 from validation.experiments.variants import CRMGC_LABELS
 from validation.experiments.virtual_clusters import virtual_clusters_trial
 
-NAMES = ["fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps", "claims"]
+NAMES = ["fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps", "scale", "mdsg", "claims"]
 
 
 def test_every_paper_figure_has_an_experiment():
@@ -51,8 +51,10 @@ def test_no_trial_is_keyed_by_its_profile():
     paper_keys = {trial.key for trial in paper}
     shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
     # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
-    # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), every claim
-    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 100, "fig15_16": 42, "claims": len(claim_ids())}
+    # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the scale sizes
+    # at seed 0, the MDSG slice, every claim
+    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
+                      "claims": len(claim_ids())}
 
 
 def test_profiles_differ_in_size_and_keys_are_distinct():
@@ -99,26 +101,29 @@ def test_one_off_trial_is_deterministic():
 
 
 # -- method variants -------------------------------------------------------------------------
-_ONE_OFF = {"crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp"}
+_ONE_OFF = {"crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code", "gcn2017", "hero", "sidr", "csds", "cen", "gco", "mst-socp",
+            "mdsg-apf"}
 
 
 def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 110, "fig12": 1, "fig15_16": 48, "gaps": 6,
-                      "claims": claims}
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
+                      "scale": 3 * 2, "mdsg": 4 * 2, "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
-    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 11 * 19 * 100, "fig12": 1,
-                     "fig15_16": 10 * 2 * 8, "gaps": 50, "claims": claims}
+    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 14 * 19 * 100, "fig12": 1,
+                     "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3, "mdsg": 9 * (17 + 43 + 17 * 50), "claims": claims}
     assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
 
 
 def test_changed_records_are_versioned():
     versions = {spec.name: spec.version for spec in EXPERIMENTS}
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
-    # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace)
+    # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace,
+    # controllers flown with the destruction known;
+    # mdsg: the logs' numbers of each case)
     assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "5", "gaps": "6", "claims": "2"}
+                        "fig15_16": "5", "gaps": "7", "scale": "1", "mdsg": "2", "claims": "2"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
@@ -161,7 +166,8 @@ def test_one_off_trials_per_label():
 
 def test_fig12_and_gaps_run_every_crmgc_setting():
     (fig12,) = campaign_trials("quick", only=["fig12"])
-    assert set(fig12.parameters["methods"]) == _ONE_OFF - {"mst-socp"}
+    # Fig. 12 is the paper's: its methods, not the field's newer ones.
+    assert set(fig12.parameters["methods"]) == _ONE_OFF - {"mst-socp", "mdsg-apf"}
     assert fig12.parameters["method_names"] == {label: "crmgc" for label in CRMGC_LABELS if label != "crmgc"}
     assert fig12.parameters["methods"]["crmgc-paper"] == {"preset": "paper", "meta_store": "shipped"}
     for trial in campaign_trials("quick", only=["gaps"]):

@@ -1,0 +1,222 @@
+"""DEMD: a diffusion GCN over a k-hop adjacency (the ``demd`` method).
+
+Source: the MDSG repository's re-implementation (lytxzt/Multi-hop-Differential-Topology-based-
+Algorithms-for-Resilient-Network-of-UAV-Swarm, commit 4e66ff9, ``Previous_Algorithm/DEMD.py``),
+the comparison method of arXiv 2411.11342.
+
+Two graphs. (1) The k-hop adjacency A_k of the remaining UAVs: i and j are linked when j is
+within k hops of i on the link graph of *all* UAVs at their positions at the destruction (the
+destroyed UAVs relay hops, as the code computes them); its propagation is
+P = I - (0.99 / ||A_k||_inf) L_k. (2) The plain link adjacency A_f of all UAVs (remaining first,
+then destroyed), without self-loops or normalisation, used by the first layer only: the first
+layer diffuses the positions of every UAV, destroyed ones included, into the remaining UAVs'
+rows, and the seven further layers propagate with P over the remaining UAVs. The 8-layer GCN
+(width 512, ReLU, dropout 0.1 after layers 1, 3 and 5, on in every pass) outputs the targets in
+metres directly (no tanh). Training minimises
+
+    1000 (C - 1) + max_i ||t_i - p_i|| + ||sum_i w_i t_i - b||
+
+(w_i the k-hop degree of i over the total, b the centre of the remaining UAVs' bounding box; C
+carries no gradient) with Adam at 1e-4; after step 50 it stops once the best loss is below 600
+and the current output has stayed disconnected for 5 steps. The targets are the best iterate.
+The logged runs (``demd_adaptive``) train once per k = 4..8 and fly the k with the smallest
+largest displacement, connected or not.
+
+Settings (constructor options)
+------------------------------
+=====================  ===================  =====================================================
+setting                default here         published
+=====================  ===================  =====================================================
+``hops``               (4,)                 4 (``demd``); 4..8 (``demd_adaptive``, the logs)
+``width``, ``layers``  512, 8               512, 8
+``dropout``            0.1                  0.1
+``learning_rate``      1e-4                 1e-4
+``episodes``           300                  up to 1000 (with the early stop above)
+``fallback``           ``"shrink"``         none
+=====================  ===================  =====================================================
+
+Why fewer episodes and one k by default: at 200 UAVs a step takes about 0.05 s on one core, so
+the code's budget (up to 1000 steps for each of five k) is several minutes per plan; one k and
+300 steps keep a plan to about 15 s. ``DEMD(hops=range(4, 9), episodes=1000)`` is the logged
+budget. With several k, the k chosen is the one with the smallest largest displacement among
+the connected iterates (the code takes the smallest displacement even when disconnected, which
+can fly a plan that never connects).
+
+Where the published code differs from its paper: the code is the MDSG authors'
+re-implementation of DEMD; it also computes a direction term (towards (500, 500)) that it
+leaves out of the loss, and its GradNorm re-weighting of the two terms is replaced here by their
+plain sum. ``fallback="shrink"`` (the toolkit's, not the code's): a plan whose targets are not
+connected is replaced by shrinking the remaining UAVs towards their centroid just enough to
+connect; ``fallback=None`` flies the network's output as the code does.
+
+Information used: global positions of the remaining UAVs and last positions of the destroyed
+ones (none when ``usnet-opt plan`` is handed the remaining UAVs only: hops are then counted on
+the remaining UAVs' own graph).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Sequence
+
+import numpy as np
+
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.graph import adjacency, number_of_clusters
+from usnet_opt.links import LinkModel
+from usnet_opt.methods._mdsg_common import TargetController, active_axes, build_deep_gcn, check_fallback, hop_counts
+from usnet_opt.methods.mdsg_gc import gco_propagation
+
+__all__ = ["DEMD", "khop_adjacency"]
+
+
+def khop_adjacency(remaining: np.ndarray, destroyed: np.ndarray, *, hops: int, link_model: LinkModel) -> np.ndarray:
+    """A_k (n, n): remaining UAVs within ``hops`` hops on the link graph of all UAVs.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from usnet_opt.links import DEFAULT_LINK_MODEL
+    >>> khop_adjacency(np.array([[0, 0, 0], [200, 0, 0.0]]), np.array([[100, 0, 0.0]]), hops=2,
+    ...                link_model=DEFAULT_LINK_MODEL).astype(int).tolist()
+    [[0, 1], [1, 0]]
+    """
+    n = len(remaining)
+    everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
+    reach = hop_counts(everything, link_model)[:n, :n]
+    a = ((reach >= 1) & (reach <= hops)).astype(float)
+    np.fill_diagonal(a, 0.0)
+    return a
+
+
+def _check(value: Any, name: str, ok: bool, expected: str) -> None:
+    if not ok:
+        raise InvalidParameterError(parameter_message(name, "DEMD", expected, value))
+
+
+def _is_int(value: Any, minimum: int) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= minimum
+
+
+def _is_number(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.floating)) and bool(np.isfinite(value))
+
+
+class DEMD(TargetController):
+    """DEMD: train a diffusion GCN on the k-hop adjacency, fly its best output.
+
+    Parameters
+    ----------
+    hops : sequence of int
+        The k tried (one training each).
+    width, layers : int
+    dropout : float
+    learning_rate : float
+    episodes : int
+        The most Adam steps per k.
+    penalty : float
+        Weight of (C - 1) in the loss.
+    fallback : {"shrink", None}
+    seed : int, optional
+        Fixes the initialisation and dropout; otherwise the run's seed is used.
+    threads : int, optional
+        torch intra-op threads while training (restored after); None leaves torch's setting.
+    """
+
+    name: ClassVar[str] = "demd"
+    label = "DEMD"
+    colour = "#393b79"
+    display_order = 72
+    information_used: ClassVar[str] = "global positions of the remaining UAVs and last positions of the destroyed UAVs"
+
+    def __init__(self, *, hops: Sequence[int] = (4,), width: int = 512, layers: int = 8, dropout: float = 0.1,
+                 learning_rate: float = 1e-4, episodes: int = 300, penalty: float = 1000.0,
+                 fallback: str | None = "shrink", seed: int | None = None, threads: int | None = 1) -> None:
+        chosen = tuple(hops) if not isinstance(hops, (str, bytes)) else ()
+        _check(hops, "hops", bool(chosen) and all(_is_int(k, 1) for k in chosen), "a non-empty sequence of ints >= 1")
+        _check(width, "width", _is_int(width, 1), "an int >= 1")
+        _check(layers, "layers", _is_int(layers, 2), "an int >= 2")
+        _check(dropout, "dropout", _is_number(dropout) and 0 <= dropout < 1, "a number in [0, 1)")
+        _check(learning_rate, "learning_rate", _is_number(learning_rate) and learning_rate > 0, "a number > 0")
+        _check(episodes, "episodes", _is_int(episodes, 1), "an int >= 1")
+        _check(penalty, "penalty", _is_number(penalty) and penalty >= 0, "a number >= 0")
+        _check(seed, "seed", seed is None or _is_int(seed, 0), "None or an int >= 0")
+        _check(threads, "threads", threads is None or _is_int(threads, 1), "None or an int >= 1")
+        self.hops = tuple(int(k) for k in chosen)
+        self.width, self.layers, self.dropout = int(width), int(layers), float(dropout)
+        self.learning_rate, self.episodes, self.penalty = float(learning_rate), int(episodes), float(penalty)
+        self.fallback = check_fallback(fallback, "DEMD")
+        self.seed = seed
+        self.threads = threads
+
+    def describe(self) -> dict[str, Any]:
+        return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
+                "layers": self.layers, "dropout": self.dropout, "learning_rate": self.learning_rate,
+                "episodes": self.episodes, "penalty": self.penalty, "fallback": self.fallback, "seed": self.seed}
+
+    def _train(self, remaining: np.ndarray, destroyed: np.ndarray, hops: int, axes: int, link_model: LinkModel,
+               seed: int):
+        import torch
+
+        n = len(remaining)
+        a = khop_adjacency(remaining, destroyed, hops=hops, link_model=link_model)
+        everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
+        a_fixed = np.asarray(adjacency(everything, link_model, representation="dense"), dtype=float)
+        degree = a.sum(axis=0)
+        weights = degree / degree.sum() if degree.sum() > 0 else np.full(n, 1.0 / n)
+        box_centre = 0.5 * (remaining[:, :axes].max(axis=0) + remaining[:, :axes].min(axis=0))
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            network = build_deep_gcn(axes, self.width, axes, layers=self.layers, dropout=self.dropout)
+            optimiser = torch.optim.Adam(network.parameters(), lr=self.learning_rate)
+            p = torch.as_tensor(gco_propagation(a, 0.99), dtype=torch.float32)
+            first = torch.as_tensor(a_fixed, dtype=torch.float32)
+            x = torch.as_tensor(everything[:, :axes], dtype=torch.float32)
+            start = torch.as_tensor(remaining[:, :axes], dtype=torch.float32)
+            w = torch.as_tensor(weights[:, None], dtype=torch.float32)
+            b = torch.as_tensor(box_centre, dtype=torch.float32)
+            best = (np.inf, remaining[:, :axes].copy(), -1, False)
+            stalled = 0
+            for step in range(self.episodes):
+                out = network(x, p, first=first, keep=n)
+                loss = (out - start).norm(dim=1).max() + ((out * w).sum(dim=0) - b).norm()
+                positions = remaining.copy()
+                positions[:, :axes] = out.detach().numpy()
+                clusters = number_of_clusters(positions, link_model)
+                value = self.penalty * (clusters - 1) + float(loss.detach())
+                if value < best[0]:
+                    best = (value, positions[:, :axes].copy(), step, clusters == 1)
+                # The code's early stop: past step 50, five steps in a row with a good best loss
+                # but a disconnected current output end the training.
+                stalled = stalled + 1 if (best[0] < 600 and clusters > 1 and step > 50) else 0
+                if stalled > 4:
+                    break
+                optimiser.zero_grad()
+                loss.backward()
+                optimiser.step()
+        return best, step + 1
+
+    def plan_targets(self, remaining: np.ndarray, destroyed: np.ndarray, *, link_model: LinkModel,
+                     seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
+        import torch
+
+        seed = self.seed if self.seed is not None else (0 if seed is None else int(seed))
+        axes = active_axes(np.vstack([remaining, destroyed]) if len(destroyed) else remaining)
+        previous = torch.get_num_threads()
+        if self.threads is not None:
+            torch.set_num_threads(self.threads)
+        chosen = None
+        try:
+            for k in self.hops:
+                (value, targets, step, connected), ran = self._train(remaining, destroyed, k, axes, link_model, seed)
+                displacement = float(np.linalg.norm(targets - remaining[:, :axes], axis=1).max())
+                key = (not connected, displacement)
+                if chosen is None or key < chosen[0]:
+                    chosen = (key, k, targets, step, ran, value)
+        finally:
+            torch.set_num_threads(previous)
+        assert chosen is not None
+        _, k, best, step, ran, value = chosen
+        targets = remaining.copy()
+        targets[:, :axes] = best
+        return targets, {"hops": k, "best_episode": step, "episodes_run": ran, "best_loss": float(value),
+                         "dimension": axes}
