@@ -73,7 +73,8 @@ def _measure_plan(label: str, n: int, seed: int) -> dict[str, Any]:
                                                  "k_star", "steps_to_connect") if k in info}}
 
 
-def _measure_monitoring(n: int, seed: int, scenario_name: str, scale: bool, horizon: int | None) -> dict[str, Any]:
+def _measure_monitoring(n: int, seed: int, scenario_name: str, scale: bool, horizon: int | None,
+                        method: str = "crmgcm") -> dict[str, Any]:
     import warnings
 
     from usnet_opt.methods.registry import get_method
@@ -89,7 +90,7 @@ def _measure_monitoring(n: int, seed: int, scenario_name: str, scale: bool, hori
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = simulate(swarm, get_method("crmgcm"), scenario=scenario, seed=seed, information="monitoring",
+        result = simulate(swarm, get_method(method), scenario=scenario, seed=seed, information="monitoring",
                           horizon=horizon)
     wall = time.perf_counter() - start
     info = result.method_info
@@ -106,7 +107,8 @@ def _child(spec: dict[str, Any]) -> None:
     if spec["kind"] == "plan":
         out = _measure_plan(spec["label"], spec["n"], spec["seed"])
     else:
-        out = _measure_monitoring(spec["n"], spec["seed"], spec["scenario"], spec["scale"], spec["horizon"])
+        out = _measure_monitoring(spec["n"], spec["seed"], spec["scenario"], spec["scale"], spec["horizon"],
+                                  spec.get("method", "crmgcm"))
     out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(json.dumps(out))
 
@@ -143,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--monitoring-repeats", type=int, default=1, help="repeats of the CR-MGCM run")
     parser.add_argument("--monitoring-horizon", type=int, default=None, help="steps of the CR-MGCM run (scenario's: 450)")
     parser.add_argument("--scenario", default="general-01", help="shipped general-UED scenario of the CR-MGCM run")
+    parser.add_argument("--monitoring-method", default="crmgcm",
+                        help="method flown on the monitoring databases (crmgcm; cen times the mechanism itself)")
     parser.add_argument("--no-scale-events", action="store_true", help="keep the scenario's 200-UAV destruction counts")
     parser.add_argument("--timeout", type=float, default=3600.0, help="seconds allowed per subprocess")
     parser.add_argument("--json", default=None, help="also write the results to this file")
@@ -174,15 +178,16 @@ def main(argv: list[str] | None = None) -> int:
                       f"{row['median_max_rss_mb']:11.0f}  {str(first['connected']):9s}  {first['details']}", flush=True)
     if args.monitoring_size > 0:
         spec = {"kind": "monitoring", "n": args.monitoring_size, "seed": args.seed, "scenario": args.scenario,
-                "scale": not args.no_scale_events, "horizon": args.monitoring_horizon}
+                "scale": not args.no_scale_events, "horizon": args.monitoring_horizon, "method": args.monitoring_method}
         runs = [_run(spec, args.timeout) for _ in range(args.monitoring_repeats)]
-        row = _summarise("crmgcm-monitoring", args.monitoring_size, runs)
+        label = f"{args.monitoring_method}-monitoring"
+        row = _summarise(label, args.monitoring_size, runs)
         rows.append(row)
         first = next((r for r in runs if "error" not in r), runs[0])
         if "error" in first:
-            print(f"{'crmgcm-monitoring':22s} {args.monitoring_size:6d} error: {first['error']}")
+            print(f"{label:22s} {args.monitoring_size:6d} error: {first['error']}")
         else:
-            print(f"{'crmgcm-monitoring':22s} {args.monitoring_size:6d} {'':>6s} {row['median_wall_s']:9.2f} "
+            print(f"{label:22s} {args.monitoring_size:6d} {'':>6s} {row['median_wall_s']:9.2f} "
                   f"{row['median_max_rss_mb']:11.0f}  J_c={first['J_c']:.3f} steps={first['horizon']} {first['details']}")
     if args.json:
         with open(args.json, "w") as handle:

@@ -374,8 +374,8 @@ def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     from reports import mdsg_figures, mdsg_tables
     from validation.experiments.mdsg_logs import inconsistent_log_rows, logs_provenance
 
-    context: dict[str, Any] = {"provenance": logs_provenance(), "table": None, "image": None, "notes": [], "error": None,
-                               "inconsistent": inconsistent_log_rows()}
+    context: dict[str, Any] = {"provenance": logs_provenance(), "table": None, "image": None, "width_pct": 100.0,
+                               "notes": [], "error": None, "inconsistent": inconsistent_log_rows()}
     try:
         table = mdsg_tables.mdsg_comparison(ok)
         if not table.empty:
@@ -385,6 +385,8 @@ def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             figure = mdsg_figures.mdsg_figure(table)
             if figure is not None:
                 context["image"] = base64.b64encode(_figures.figure_png(figure)).decode("ascii")
+                # Printed at its own size relative to the widest figure, as every other figure is.
+                context["width_pct"] = round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)
     except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
         context["error"] = f"{type(exc).__name__}: {exc}"
     return context

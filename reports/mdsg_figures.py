@@ -33,7 +33,7 @@ def mdsg_figure(table: pd.DataFrame) -> Figure | None:
     methods = sorted(table["log_method"].unique())
     columns = min(4, len(methods))
     rows = (len(methods) + columns - 1) // columns
-    figure = Figure(figsize=(2.4 * columns + 0.6, 2.2 * rows + 0.6), constrained_layout=True)
+    figure = Figure(figsize=(2.25 * columns + 0.6, 2.2 * rows + 0.6), constrained_layout=True)
     axes = figure.subplots(rows, columns, squeeze=False, sharex=True, sharey=True)
     for index, method in enumerate(methods):
         ax = axes[index // columns][index % columns]

@@ -68,7 +68,8 @@ def _slope(previous: Mapping[str, Any] | None, row: Mapping[str, Any], stage: st
 
 def scale_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """One row per destroyed share and size: median seconds per stage, the log-log slope of the
-    plan's time from the previous size, and the gaps (as fractions)."""
+    plan's time from the previous size, the gaps (as fractions) and why the heuristic stopped
+    (with "NOT ALL CONNECTED" when a plan of the row failed the re-check)."""
     rows = []
     for fraction, by_size in scale_medians(records).items():
         previous = None
@@ -84,8 +85,7 @@ def scale_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
                     "plan slope": plan_slope,
                     "plan gap": row["plan_gap"],
                     "heuristic gap": row["heuristic_gap"],
-                    "heuristic stopped by": row["stopped_by"],
-                    "all connected": row["all_connected"],
+                    "heuristic stopped by": row["stopped_by"] + ("" if row["all_connected"] else "; NOT ALL CONNECTED"),
                 }
             )
             previous = row

@@ -26,7 +26,7 @@ from usnet_opt.campaign import (
 )
 from usnet_opt.campaign import examples
 from usnet_opt.errors import InvalidParameterError
-from tests.usnet_opt.campaign.conftest import live_group_members, wait_group_gone
+from tests.usnet_opt.campaign.conftest import count_rows, live_group_members, wait_for_rows, wait_group_gone
 
 SQUARE = "usnet_opt.campaign.examples:square"
 SLEEPY = "usnet_opt.campaign.examples:sleepy"
@@ -247,27 +247,6 @@ def start_campaign(path, n, sleeps):
         [sys.executable, "-c", CAMPAIGN_SCRIPT, str(path), str(n), ",".join(map(str, sleeps))],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
     )
-
-
-def count_rows(path):
-    try:
-        connection = sqlite3.connect(path, timeout=5)
-        try:
-            return connection.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
-        finally:
-            connection.close()
-    except sqlite3.OperationalError:  # not created yet
-        return 0
-
-
-def wait_for_rows(process, path, count, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while count_rows(path) < count:
-        if process.poll() is not None:
-            raise AssertionError(f"campaign ended early: {process.communicate()}")
-        if time.monotonic() > deadline:
-            raise AssertionError("campaign made no progress")
-        time.sleep(0.02)
 
 
 def kill_group(pgid):
