@@ -118,12 +118,7 @@ def adjacency(
     positions = as_positions(positions, "adjacency")
     n = positions.shape[0]
     if _use_sparse(n, representation):
-        # The KD-tree's own distance arithmetic may differ from pdist's in the last bit: query a
-        # little beyond the range and decide every candidate on pdist-identical distances.
-        pairs = cKDTree(positions).query_pairs(link_model.range * (1.0 + 1e-9) + 1e-12, output_type="ndarray")
-        if pairs.size:
-            distances = _pair_distances(positions, pairs)
-            pairs = pairs[link_model.linked(distances)]
+        pairs = _linked_pairs(positions, link_model, cKDTree(positions))
         rows = np.concatenate([pairs[:, 0], pairs[:, 1]]) if pairs.size else np.zeros(0, dtype=int)
         cols = np.concatenate([pairs[:, 1], pairs[:, 0]]) if pairs.size else np.zeros(0, dtype=int)
         data = np.ones(rows.shape[0], dtype=np.int8)
@@ -131,6 +126,20 @@ def adjacency(
     linked = link_model.linked(pairwise_distances(positions)) if n else np.zeros((0, 0), dtype=bool)
     np.fill_diagonal(linked, False)
     return linked
+
+
+def _query_radius(link_model: LinkModel) -> float:
+    # The KD-tree's own distance arithmetic may differ from pdist's in the last bit: query a
+    # little beyond the range and decide every candidate on pdist-identical distances.
+    return link_model.range * (1.0 + 1e-9) + 1e-12
+
+
+def _linked_pairs(positions: np.ndarray, link_model: LinkModel, tree: cKDTree) -> np.ndarray:
+    """The linked pairs (i < j) of ``positions``, from a KD-tree built on them."""
+    pairs = tree.query_pairs(_query_radius(link_model), output_type="ndarray")
+    if pairs.size:
+        pairs = pairs[link_model.linked(_pair_distances(positions, pairs))]
+    return pairs.reshape(-1, 2)
 
 
 def _pair_distances(positions: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -182,10 +191,11 @@ def cluster_labels(
     # tree answers with O(n) edges.
     if _use_sparse(n, representation) or (representation == "auto" and n > CONDENSED_LIMIT):
         tree = cKDTree(positions)
-        within_range = (int(tree.count_neighbors(tree, link_model.range * (1.0 + 1e-9) + 1e-12)) - n) // 2
-        if within_range > RADIUS_PAIR_BUDGET * n:
+        if (int(tree.count_neighbors(tree, _query_radius(link_model))) - n) // 2 > RADIUS_PAIR_BUDGET * n:
             return _spanning_tree_clusters(positions, link_model)
-        matrix = sparse.csr_matrix(adjacency(positions, link_model, representation="sparse"))
+        pairs = _linked_pairs(positions, link_model, tree)
+        # One direction of each pair is enough for undirected components.
+        matrix = sparse.csr_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     else:
         # The condensed pdist vector goes straight into CSR form: no dense n x n matrix to build
         # and convert (CR-MGC counts clusters at every training episode; this path takes a

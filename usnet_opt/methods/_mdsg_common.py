@@ -53,6 +53,14 @@ def shrink_to_connect(positions: np.ndarray, link_model: LinkModel, *, iteration
     return centre + low * (positions - centre)
 
 
+def check_hops(value: Any, owner: str) -> tuple[int, ...]:
+    """``value`` as a tuple of hop counts k >= 1 (a non-empty sequence), else InvalidParameterError."""
+    chosen = tuple(value) if not isinstance(value, (str, bytes)) else ()
+    if not chosen or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in chosen):
+        raise InvalidParameterError(parameter_message("hops", owner, "a non-empty sequence of ints >= 1", value))
+    return tuple(int(k) for k in chosen)
+
+
 def check_fallback(value: Any, owner: str) -> str | None:
     """``value`` if it is ``"shrink"`` or None, else InvalidParameterError."""
     if value not in ("shrink", None):

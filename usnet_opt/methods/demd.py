@@ -60,10 +60,17 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import adjacency, number_of_clusters
 from usnet_opt.links import LinkModel
-from usnet_opt.methods._mdsg_common import TargetController, active_axes, build_deep_gcn, check_fallback, hop_counts
+from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt.methods._mdsg_common import (
+    TargetController,
+    active_axes,
+    build_deep_gcn,
+    check_fallback,
+    check_hops,
+    hop_counts,
+)
 from usnet_opt.methods.mdsg_gc import gco_propagation
 
 __all__ = ["DEMD", "khop_adjacency"]
@@ -86,19 +93,6 @@ def khop_adjacency(remaining: np.ndarray, destroyed: np.ndarray, *, hops: int, l
     a = ((reach >= 1) & (reach <= hops)).astype(float)
     np.fill_diagonal(a, 0.0)
     return a
-
-
-def _check(value: Any, name: str, ok: bool, expected: str) -> None:
-    if not ok:
-        raise InvalidParameterError(parameter_message(name, "DEMD", expected, value))
-
-
-def _is_int(value: Any, minimum: int) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= minimum
-
-
-def _is_number(value: Any) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float, np.floating)) and bool(np.isfinite(value))
 
 
 class DEMD(TargetController):
@@ -131,22 +125,17 @@ class DEMD(TargetController):
     def __init__(self, *, hops: Sequence[int] = (4,), width: int = 512, layers: int = 8, dropout: float = 0.1,
                  learning_rate: float = 1e-4, episodes: int = 300, penalty: float = 1000.0,
                  fallback: str | None = "shrink", seed: int | None = None, threads: int | None = 1) -> None:
-        chosen = tuple(hops) if not isinstance(hops, (str, bytes)) else ()
-        _check(hops, "hops", bool(chosen) and all(_is_int(k, 1) for k in chosen), "a non-empty sequence of ints >= 1")
-        _check(width, "width", _is_int(width, 1), "an int >= 1")
-        _check(layers, "layers", _is_int(layers, 2), "an int >= 2")
-        _check(dropout, "dropout", _is_number(dropout) and 0 <= dropout < 1, "a number in [0, 1)")
-        _check(learning_rate, "learning_rate", _is_number(learning_rate) and learning_rate > 0, "a number > 0")
-        _check(episodes, "episodes", _is_int(episodes, 1), "an int >= 1")
-        _check(penalty, "penalty", _is_number(penalty) and penalty >= 0, "a number >= 0")
-        _check(seed, "seed", seed is None or _is_int(seed, 0), "None or an int >= 0")
-        _check(threads, "threads", threads is None or _is_int(threads, 1), "None or an int >= 1")
-        self.hops = tuple(int(k) for k in chosen)
-        self.width, self.layers, self.dropout = int(width), int(layers), float(dropout)
-        self.learning_rate, self.episodes, self.penalty = float(learning_rate), int(episodes), float(penalty)
-        self.fallback = check_fallback(fallback, "DEMD")
-        self.seed = seed
-        self.threads = threads
+        owner = "DEMD"
+        self.hops = check_hops(hops, owner)
+        self.width = check_int(width, "width", owner, minimum=1)
+        self.layers = check_int(layers, "layers", owner, minimum=2)
+        self.dropout = check_in_range(dropout, "dropout", owner, 0.0, 1.0, high_open=True)
+        self.learning_rate = check_positive(learning_rate, "learning_rate", owner)
+        self.episodes = check_int(episodes, "episodes", owner, minimum=1)
+        self.penalty = check_positive(penalty, "penalty", owner, allow_zero=True)
+        self.fallback = check_fallback(fallback, owner)
+        self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
+        self.threads = None if threads is None else check_int(threads, "threads", owner, minimum=1)
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,

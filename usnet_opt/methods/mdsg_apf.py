@@ -49,10 +49,10 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import is_connected
 from usnet_opt.links import LinkModel
-from usnet_opt.methods._mdsg_common import hop_counts
+from usnet_opt._validation import check_in_range, check_int
+from usnet_opt.methods._mdsg_common import check_hops, hop_counts
 from usnet_opt.methods.base import Controller, Observation, Plan, checked_plan
 
 __all__ = ["MDSGAPF", "apf_velocities"]
@@ -109,16 +109,9 @@ class MDSGAPF(Controller):
 
     def __init__(self, *, alpha: float = 0.1, hops: Sequence[int] = tuple(range(1, 9)),
                  max_steps: int = 500) -> None:
-        if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not 0.0 <= float(alpha) <= 1.0:
-            raise InvalidParameterError(parameter_message("alpha", "MDSGAPF", "a number in [0, 1]", alpha))
-        chosen = tuple(hops) if not isinstance(hops, (str, bytes)) else ()
-        if not chosen or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in chosen):
-            raise InvalidParameterError(parameter_message("hops", "MDSGAPF", "a non-empty sequence of ints >= 1", hops))
-        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-            raise InvalidParameterError(parameter_message("max_steps", "MDSGAPF", "an int >= 1", max_steps))
-        self.alpha = float(alpha)
-        self.hops = tuple(int(k) for k in chosen)
-        self.max_steps = int(max_steps)
+        self.alpha = check_in_range(alpha, "alpha", "MDSGAPF", 0.0, 1.0)
+        self.hops = check_hops(hops, "MDSGAPF")
+        self.max_steps = check_int(max_steps, "max_steps", "MDSGAPF", minimum=1)
         self._velocity: np.ndarray | None = None
         self._plans: list[Plan] = []
 

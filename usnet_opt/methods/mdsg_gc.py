@@ -77,10 +77,17 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import number_of_clusters
 from usnet_opt.links import LinkModel
-from usnet_opt.methods._mdsg_common import TargetController, active_axes, build_deep_gcn, check_fallback, hop_counts
+from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt.methods._mdsg_common import (
+    TargetController,
+    active_axes,
+    build_deep_gcn,
+    check_fallback,
+    check_hops,
+    hop_counts,
+)
 
 __all__ = ["MDSGGC", "damage_differential_adjacency", "gco_propagation"]
 
@@ -129,21 +136,6 @@ def gco_propagation(a: np.ndarray, factor: float) -> np.ndarray:
     return np.eye(len(a)) - (factor / norm if norm > 0 else 0.0) * laplacian
 
 
-def _check_int(value: Any, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InvalidParameterError(parameter_message(name, "MDSGGC", f"an int >= {minimum}", value))
-    return int(value)
-
-
-def _check_positive(value: Any, name: str, *, allow_zero: bool = False, below_one: bool = False) -> float:
-    ok = isinstance(value, (int, float, np.floating)) and not isinstance(value, bool) and np.isfinite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0) and (value < 1 if below_one else True)
-    if not ok:
-        expected = "a number in [0, 1)" if below_one else ("a number >= 0" if allow_zero else "a number > 0")
-        raise InvalidParameterError(parameter_message(name, "MDSGGC", expected, value))
-    return float(value)
-
-
 class MDSGGC(TargetController):
     """MDSG-GC: train a GCN on the k-hop damage-differential graphs, fly its best output.
 
@@ -177,20 +169,18 @@ class MDSGGC(TargetController):
                  dropout: float = 0.1, learning_rate: float = 1e-4, episodes: int = 50, penalty: float = 5000.0,
                  normalise_inputs: bool = False, fallback: str | None = "shrink", seed: int | None = None,
                  threads: int | None = 1) -> None:
-        chosen = tuple(hops) if not isinstance(hops, (str, bytes)) else ()
-        if not chosen or any(isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 for k in chosen):
-            raise InvalidParameterError(parameter_message("hops", "MDSGGC", "a non-empty sequence of ints >= 1", hops))
-        self.hops = tuple(int(k) for k in chosen)
-        self.width = _check_int(width, "width", 1)
-        self.layers = _check_int(layers, "layers", 2)
-        self.dropout = _check_positive(dropout, "dropout", allow_zero=True, below_one=True)
-        self.learning_rate = _check_positive(learning_rate, "learning_rate")
-        self.episodes = _check_int(episodes, "episodes", 1)
-        self.penalty = _check_positive(penalty, "penalty", allow_zero=True)
+        owner = "MDSGGC"
+        self.hops = check_hops(hops, owner)
+        self.width = check_int(width, "width", owner, minimum=1)
+        self.layers = check_int(layers, "layers", owner, minimum=2)
+        self.dropout = check_in_range(dropout, "dropout", owner, 0.0, 1.0, high_open=True)
+        self.learning_rate = check_positive(learning_rate, "learning_rate", owner)
+        self.episodes = check_int(episodes, "episodes", owner, minimum=1)
+        self.penalty = check_positive(penalty, "penalty", owner, allow_zero=True)
         self.normalise_inputs = bool(normalise_inputs)
-        self.fallback = check_fallback(fallback, "MDSGGC")
-        self.seed = None if seed is None else _check_int(seed, "seed", 0)
-        self.threads = None if threads is None else _check_int(threads, "threads", 1)
+        self.fallback = check_fallback(fallback, owner)
+        self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
+        self.threads = None if threads is None else check_int(threads, "threads", owner, minimum=1)
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
