@@ -141,6 +141,12 @@ def benchmark_instances(records: Iterable[Mapping[str, Any]], experiment: str) -
     -------
     dict
         Keyed by (destroyed, seed); methods by trial label (the gap study's planner label).
+        For ``"fig11"``, only the instances on which every label has a record: a profile
+        compares methods on one instance set, and the paper profile runs the field's learned
+        methods on the first seeds of each count only
+        (:attr:`validation.experiments.profiles.Sizes.oneoff_reps_by_label`), so an instance a
+        method did not run is left out rather than scored as its failure. (A trial that raised
+        leaves its instance out too; the report lists it under the failed trials.)
     """
     out: dict[tuple, dict[str, BenchmarkEntry]] = {}
     for row in read_rows(records, experiment):
@@ -150,6 +156,9 @@ def benchmark_instances(records: Iterable[Mapping[str, Any]], experiment: str) -
             out.setdefault(key, {}).update({entry.planner: _gap_entry(entry) for entry in record.rows})
         else:
             out.setdefault(key, {})[record.label] = _one_off_entry(record)
+    if experiment == "fig11":
+        labels = {label for entries in out.values() for label in entries}
+        out = {key: entries for key, entries in out.items() if set(entries) == labels}
     return out
 
 
@@ -449,7 +458,8 @@ BENCHMARK_FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("profiles-one-off", "Benchmark (ours)", "Performance profiles of the one-off sweep", ("fig11",), "fig11",
                figure_profiles_one_off, measure_profiles_one_off,
                _PROFILE_CAPTION + " Instances: the one-off sweep's (destroyed count, seed), the same destruction for every "
-               "method; J_s is the largest displacement when the network reconnects (a run that did not heal within the "
+               "method, on the instances every method ran; J_s is the largest displacement when the network reconnects "
+               "(a run that did not heal within the "
                "horizon is a failure); the bound is solvers.bounds.best_lower_bound of the instance (no solver's proven "
                "bound, so weaker than the gap study's); time: the first plan's wall time, planners only."),
     FigureSpec("anytime-misocp", "Benchmark (ours)", "The MISOCP over time", ("gaps",), "gaps", figure_anytime, measure_anytime,

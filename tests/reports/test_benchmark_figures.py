@@ -159,3 +159,19 @@ def test_the_section_is_in_the_report(built_report):
                     "The MISOCP over time, per gap-study instance", "shift 1 s", "proven optimal (Wilson 95%)"):
         assert heading in section, heading
     assert "The table could not be built" not in section
+
+
+def test_one_off_profiles_compare_methods_on_the_instances_every_method_ran(ok_records):
+    """The paper profile runs the field's learned methods on fewer seeds: an instance a method did
+    not run is left out for every method, not scored as that method's failure."""
+    rows = read_rows(ok_records, "fig11")
+    full = bf.benchmark_instances(ok_records, "fig11")
+    dropped = next(row for row in rows if row.record.label == "cen")
+    fewer = [stored("fig11", row.record, seed=row.seed) for row in rows if row is not dropped]
+    instances = bf.benchmark_instances(fewer, "fig11")
+    assert set(instances) == set(full) - {(int(dropped.record.destroyed), dropped.seed)}
+    labels = {row.record.label for row in rows}
+    assert all(set(entries) == labels for entries in instances.values())
+    # cen's curve still ends at its share of the common instances (all of them healed or not, none missing).
+    ratios = bf.profile_ratios(instances, "best")
+    assert len(ratios["cen"]) == len(instances) and len(ratios["mst-socp"]) == len(instances)

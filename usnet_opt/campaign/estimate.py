@@ -6,13 +6,16 @@ on local worker processes, each under a time limit, and stores nothing; :func:`e
 turns the timings into CPU-hours per experiment and the wall time at a worker count.
 :func:`estimate` does the three in turn (``usnet-opt report --estimate``).
 
-The sample is systematic over each experiment's trials ordered by stratum: with ``k`` draws
-among ``n`` trials, one seeded offset ``u`` in [0, 1) picks the trials at positions
-``floor((i + u) n / k)``, so every draw stands for ``n / k`` consecutive trials of neighbouring
-strata and a stratum holding a fraction ``f`` of the trials gets about ``f k`` draws. The
-estimated CPU time of an experiment is ``n`` times the sample's mean (the unbiased estimate of a
-systematic sample); the median is shown beside it because trial times are skewed (a heuristic
-next to a solver), and a mean much larger than the median says the estimate rests on a few slow
+Trial times differ most between methods (a GCN trained per instance next to a potential field),
+so an experiment's trials are first split into *method groups* by their ``label`` (or
+``method``) parameter (:func:`cost_group`; one group when they carry none), and each group is
+sampled on its own. Within a group the sample is systematic over its trials ordered by stratum:
+with ``k`` draws among ``n`` trials, one seeded offset ``u`` in [0, 1) picks the trials at
+positions ``floor((i + u) n / k)``, so every draw stands for ``n / k`` consecutive trials of
+neighbouring strata. The estimated CPU time of an experiment is the sum over its groups of
+``n`` times the group's sample mean (a stratified estimate: a cheap method's many trials no
+longer dilute the few draws of an expensive one); the median is shown beside it because trial
+times are skewed, and a mean much larger than the median says the estimate rests on a few slow
 trials. A trial stopped by the time limit counts as the limit: the estimate is then a lower
 bound, and says so.
 
@@ -57,6 +60,7 @@ __all__ = [
     "SampleTiming",
     "ExperimentEstimate",
     "CampaignEstimate",
+    "cost_group",
     "sample_trials",
     "time_sample",
     "timed_trial",
@@ -64,13 +68,17 @@ __all__ = [
     "estimate",
 ]
 
-#: Trials timed per experiment by default: the paper profile's sample then takes about two
-#: minutes on two cores (its slowest trials, meta-learning and some claims, take 25-75 s).
+#: Trials timed per experiment and method group by default: the paper profile's sample (about
+#: 90 trials) then takes about five minutes on two cores (its slowest trials, meta-learning,
+#: a GCN trained per instance and some claims, take 10-75 s).
 DEFAULT_SAMPLE_PER_EXPERIMENT = 2
 
 #: Default time limit of one sampled trial (seconds): beyond it the trial is stopped and counted
 #: as the limit, so one very slow trial cannot make the estimate itself slow.
 DEFAULT_SAMPLE_TIME_LIMIT_S = 60.0
+
+#: Method groups listed under "heaviest method groups" in the text table.
+_HEAVIEST_SHOWN = 10
 
 #: The statuses of a sampled trial.
 SAMPLE_STATUSES = ("ok", "failed", "capped")
@@ -131,9 +139,12 @@ class ExperimentEstimate:
     median_s, mean_s, max_s : float
         Seconds per sampled trial (NaN when nothing was sampled).
     cpu_hours, cpu_hours_to_run : float
-        ``n_trials`` (``n_to_run``) times ``mean_s``, in hours.
+        The sum over the method groups of their trials (those to run) times their sample mean,
+        in hours.
     lower_bound : bool
         True when a sampled trial was capped: the true cost is higher.
+    groups : tuple of GroupEstimate
+        The method groups (:func:`cost_group`), in the experiment's order.
     """
 
     experiment: str
@@ -148,11 +159,43 @@ class ExperimentEstimate:
     cpu_hours: float
     cpu_hours_to_run: float
     lower_bound: bool
+    groups: tuple["GroupEstimate", ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (NaN becomes None)."""
-        return {name: (None if isinstance(value, float) and math.isnan(value) else value)
-                for name, value in self.__dict__.items()}
+        fields = {name: value for name, value in self.__dict__.items() if name != "groups"}
+        return {**_json_numbers(fields), "groups": [group.to_dict() for group in self.groups]}
+
+
+@dataclass(frozen=True)
+class GroupEstimate:
+    """The estimated cost of one method group of an experiment.
+
+    Attributes
+    ----------
+    group : str
+        The group's label (:func:`cost_group`; "" for an experiment whose trials carry none).
+    n_trials, n_to_run, n_sampled : int
+    mean_s : float
+        Seconds per sampled trial of the group (NaN when none was sampled).
+    cpu_hours : float
+        ``n_trials`` times ``mean_s`` (the experiment's mean stands in for a group with no sample).
+    """
+
+    group: str
+    n_trials: int
+    n_to_run: int
+    n_sampled: int
+    mean_s: float
+    cpu_hours: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (NaN becomes None)."""
+        return _json_numbers(self.__dict__)
+
+
+def _json_numbers(fields: Mapping[str, Any]) -> dict[str, Any]:
+    return {name: (None if isinstance(value, float) and math.isnan(value) else value) for name, value in fields.items()}
 
 
 @dataclass(frozen=True)
@@ -271,12 +314,23 @@ class CampaignEstimate:
         lines.append("-" * len(header))
         lines.append(f"{'total':<14}{self.n_trials:>8,}{self.n_to_run:>8,}{len(self.timings):>9}{'':>21}"
                      f"{_number(self.cpu_hours, mark, digits=2):>9}")
+        heaviest = sorted(((entry.experiment, group) for entry in self.experiments for group in entry.groups
+                           if group.group and not math.isnan(group.cpu_hours)), key=lambda item: -item[1].cpu_hours)
+        if heaviest:
+            lines.append("")
+            lines.append("heaviest method groups")
+            lines.append(f"{'experiment':<14}{'group':<24}{'trials':>8}{'sampled':>9}{'mean s':>10}{'CPU-h':>9}")
+            for experiment, group in heaviest[:_HEAVIEST_SHOWN]:
+                lines.append(f"{experiment:<14}{group.group:<24}{group.n_trials:>8,}{group.n_sampled:>9}"
+                             f"{_number(group.mean_s, ''):>10}{_number(group.cpu_hours, '', digits=2):>9}")
         lines.append("")
         lines.append(f"wall time at {self.workers} worker(s): {mark}{_duration(self.wall_hours)} for all {self.n_trials:,} "
                      f"trials, {mark}{_duration(self.wall_hours_to_run)} for the {self.n_to_run:,} the store lacks")
         lines.append(
-            f"(CPU-h = trials x mean s per sampled trial; wall = CPU-h / workers, at least the longest sampled trial. "
-            f"Sample: {len(self.timings)} trials, up to {self.per_experiment} per experiment spread over its strata, "
+            f"(CPU-h = the sum over method groups of trials x mean s per sampled trial; wall = CPU-h / workers, "
+            f"at least the longest sampled trial. "
+            f"Sample: {len(self.timings)} trials, up to {self.per_experiment} per experiment and method group "
+            f"spread over its strata, "
             f"seed {self.seed}, run on {self.sample_workers} local process(es) in {self.sample_wall_s:.0f} s, not stored"
             + (f"; each stopped after {self.time_limit_s:g} s" if self.time_limit_s is not None else "") + ".)"
         )
@@ -318,6 +372,32 @@ def _by_experiment(trials: Iterable[Trial]) -> dict[str, list[Trial]]:
     return {experiment: [t for group in groups.values() for t in group] for experiment, groups in strata.items()}
 
 
+def cost_group(trial: Trial) -> str:
+    """The method group of a trial for the estimate: its ``label`` parameter, else its ``method``
+    parameter, else "" (the experiment's trials form one group).
+
+    Examples
+    --------
+    >>> cost_group(Trial("fig11", {"method": "crmgc", "label": "crmgc-paper"}, seed=0))
+    'crmgc-paper'
+    >>> cost_group(Trial("fig6", {"destroyed": 10}, seed=0))
+    ''
+    """
+    for name in ("label", "method"):
+        value = trial.parameters.get(name)
+        if isinstance(value, str):
+            return value
+    return ""
+
+
+def _groups(ordered: Sequence[Trial]) -> dict[str, list[Trial]]:
+    """An experiment's trials by method group (first-seen order), each group in stratum order."""
+    groups: dict[str, list[Trial]] = {}
+    for trial in ordered:
+        groups.setdefault(cost_group(trial), []).append(trial)
+    return groups
+
+
 def _check_count(value: Any, name: str, owner: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise InvalidParameterError(argument_message(name, owner, f"an integer >= {minimum}", value))
@@ -326,21 +406,22 @@ def _check_count(value: Any, name: str, owner: str, minimum: int) -> int:
 
 def sample_trials(trials: Iterable[Trial], per_experiment: int = DEFAULT_SAMPLE_PER_EXPERIMENT, *,
                   seed: int = 0) -> list[Trial]:
-    """A seeded systematic sample of up to ``per_experiment`` trials per experiment, spread over its strata.
+    """A seeded systematic sample of up to ``per_experiment`` trials per experiment and method
+    group (:func:`cost_group`), spread over the group's strata.
 
     Parameters
     ----------
     trials : iterable of Trial
         The campaign (duplicates by key count once).
     per_experiment : int, optional
-        Trials per experiment (an experiment with fewer trials gives all of them).
+        Trials per experiment and method group (a group with fewer trials gives all of them).
     seed : int, optional
         The sample's seed: the same seed and trials give the same sample.
 
     Returns
     -------
     list of Trial
-        Experiments in the campaign's order; within one, in stratum order.
+        Experiments in the campaign's order; within one, by group, each in stratum order.
 
     Raises
     ------
@@ -351,11 +432,12 @@ def sample_trials(trials: Iterable[Trial], per_experiment: int = DEFAULT_SAMPLE_
     _check_count(seed, "seed", "sample_trials", 0)
     chosen: list[Trial] = []
     for experiment, ordered in _by_experiment(trials).items():
-        n = len(ordered)
-        k = min(per_experiment, n)
-        # A string seed is hashed with SHA-512 by random.seed: the same on every run and machine.
-        offset = random.Random(f"usnet-opt-estimate:{seed}:{experiment}").random()
-        chosen.extend(ordered[min(n - 1, int((i + offset) * n / k))] for i in range(k))
+        for group, members in _groups(ordered).items():
+            n = len(members)
+            k = min(per_experiment, n)
+            # A string seed is hashed with SHA-512 by random.seed: the same on every run and machine.
+            offset = random.Random(f"usnet-opt-estimate:{seed}:{experiment}" + (f":{group}" if group else "")).random()
+            chosen.extend(members[min(n - 1, int((i + offset) * n / k))] for i in range(k))
     return chosen
 
 
@@ -548,8 +630,18 @@ def estimate_campaign(
     for experiment, planned in _by_experiment(trials).items():
         measured = by_experiment.get(experiment, [])
         seconds = [timing.seconds for timing in measured]
-        n_to_run = sum(1 for trial in planned if trial.key not in done)
-        mean = statistics.fmean(seconds) if seconds else math.nan
+        overall = statistics.fmean(seconds) if seconds else math.nan
+        groups = []
+        for group, members in _groups(planned).items():
+            sampled = [timing.seconds for timing in measured if cost_group(timing.trial) == group]
+            mean = statistics.fmean(sampled) if sampled else math.nan
+            # A group the sample missed (timings taken elsewhere) is priced at the experiment's mean.
+            price = mean if sampled else overall
+            to_run = sum(1 for trial in members if trial.key not in done)
+            groups.append(GroupEstimate(group, len(members), to_run, len(sampled), mean, len(members) * price / 3600.0))
+        n_to_run = sum(group.n_to_run for group in groups)
+        cpu_hours = sum(group.cpu_hours for group in groups)
+        cpu_hours_to_run = sum(group.cpu_hours * group.n_to_run / group.n_trials for group in groups if group.n_to_run)
         entries.append(ExperimentEstimate(
             experiment=experiment,
             n_trials=len(planned),
@@ -558,11 +650,13 @@ def estimate_campaign(
             n_capped=sum(timing.status == "capped" for timing in measured),
             n_failed=sum(timing.status == "failed" for timing in measured),
             median_s=statistics.median(seconds) if seconds else math.nan,
-            mean_s=mean,
+            # The stratified mean: what one trial of the experiment costs on average.
+            mean_s=cpu_hours * 3600.0 / len(planned) if seconds else math.nan,
             max_s=max(seconds) if seconds else math.nan,
-            cpu_hours=len(planned) * mean / 3600.0,
-            cpu_hours_to_run=n_to_run * mean / 3600.0 if n_to_run else 0.0,
+            cpu_hours=cpu_hours,
+            cpu_hours_to_run=cpu_hours_to_run if n_to_run else 0.0,
             lower_bound=any(timing.status == "capped" for timing in measured),
+            groups=tuple(groups),
         ))
     return CampaignEstimate(tuple(entries), workers, timings, **sample_info)
 

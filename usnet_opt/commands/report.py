@@ -37,6 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "usnet-opt report --render-only --out report            # re-render what the store holds",
             "usnet-opt report --profile paper --executor dask-local --workers 8",
             "usnet-opt report --profile paper --estimate --workers 2   # what it would cost, before running it",
+            "usnet-opt report --profile paper --slice 0.25 --out report-paper   # every stratum, a quarter of its seeds",
             "usnet-opt report --profile paper --executor dask://10.0.0.5:8786   # an existing Dask scheduler",
             "usnet-opt report --compare before/results.sqlite after/results.sqlite --out compare   # regression or noise?",
         ],
@@ -57,11 +58,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "trials on local processes and print trials, median s per trial and CPU-hours per "
                         "experiment, and the wall time at --workers")
     parser.add_argument("--sample-per-experiment", type=int, default=None, metavar="K",
-                        help="with --estimate: trials timed per experiment (default: 2)")
+                        help="with --estimate: trials timed per experiment and method label (default: 2)")
     parser.add_argument("--sample-time-limit", type=float, default=None, metavar="SECONDS",
                         help="with --estimate: stop a sampled trial after this long and count it as a lower bound "
                         "(default: 60)")
     parser.add_argument("--sample-seed", type=int, default=0, help="with --estimate: the sample's seed (default: 0)")
+    parser.add_argument("--slice", type=float, default=None, metavar="FRACTION",
+                        help="a stratified slice of the profile: of every stratum (trials that differ only in their "
+                        "seed), the ceil(FRACTION x n) of lowest seed, so that every figure keeps its points with "
+                        "fewer repetitions; run, estimated (--estimate) or rendered (--render-only) under its own tag "
+                        "'PROFILE [slice FRACTION]'; a later run of the whole profile on the same store runs only the rest")
     parser.add_argument("--only", action="append", default=None, metavar="EXPERIMENT",
                         help="run and render only these experiments (repeatable; e.g. fig11, claims)")
     parser.add_argument("--method", action="append", default=None, metavar="METHOD",
@@ -89,6 +95,11 @@ def _check_options(args: argparse.Namespace) -> None:
 
     if args.workers is not None:
         check_int_option(args.workers, "--workers", "report", minimum=1)
+    if args.slice is not None:
+        if not 0 < args.slice <= 1:
+            raise InvalidParameterError(option_message("--slice", "report", "a number in (0, 1]", args.slice))
+        if args.compare:
+            raise InvalidParameterError(option_message("--slice", "report", "used without --compare", args.slice))
     if not args.estimate:
         for option in ("sample_per_experiment", "sample_time_limit"):
             if getattr(args, option) is not None:
@@ -123,8 +134,10 @@ def _estimate(args: argparse.Namespace, trials: list, registry: dict, store: Pat
         time_limit_s=args.sample_time_limit if args.sample_time_limit is not None else DEFAULT_SAMPLE_TIME_LIMIT_S,
         store=store, progress=not args.no_progress,
     )
-    title = f"estimate of profile {args.profile!r}" + (f" ({', '.join(args.only)})" if args.only else "")
-    emit({"profile": args.profile, "only": args.only, "store": str(store), **result.to_dict()}, as_json=args.json,
+    title = (f"estimate of profile {args.profile!r}" + (f", slice {args.slice:g}" if args.slice is not None else "")
+             + (f" ({', '.join(args.only)})" if args.only else ""))
+    emit({"profile": args.profile, "slice": args.slice, "only": args.only, "store": str(store), **result.to_dict()},
+         as_json=args.json,
          lines=[title, "", result.text_table()])
     return 0
 
@@ -140,11 +153,19 @@ def run(args: argparse.Namespace) -> int:
     # An unknown --only or --method name is an error before anything runs (it would plan nothing).
     check_experiment_names(args.only, "usnet-opt report", parameter="--only")
     methods = check_method_labels(args.method, "usnet-opt report", parameter="--method")
-    # A restricted comparison is a run of its own tag, so it never replaces the profile's plan.
-    tag = args.profile if methods is None else f"{args.profile} [methods: {', '.join(methods)}]"
+    from usnet_opt.campaign.slicing import slice_tag, stratified_slice
+
+    # A restricted comparison and a slice are runs of their own tags, so that neither replaces
+    # the profile's plan nor is reported as the whole profile.
+    tag = slice_tag(args.profile if methods is None else f"{args.profile} [methods: {', '.join(methods)}]", args.slice)
+
+    def planned() -> list:
+        trials = campaign_trials(args.profile, only=args.only, methods=methods)
+        return trials if args.slice is None else stratified_slice(trials, args.slice)
+
     if args.estimate:
         store = Path(args.store) if args.store else Path(args.out) / "results.sqlite"
-        return _estimate(args, campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store)
+        return _estimate(args, planned(), trial_registry(), store)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else out / "results.sqlite"
@@ -154,7 +175,7 @@ def run(args: argparse.Namespace) -> int:
         # The profile tags the run: trials both profiles plan are stored once and read by both.
         try:
             result = run_campaign(
-                campaign_trials(args.profile, only=args.only, methods=methods), trial_registry(), store,
+                planned(), trial_registry(), store,
                 executor=args.executor, workers=args.workers, retry_failed=args.retry_failed,
                 progress=not args.no_progress, tag=tag,
             )

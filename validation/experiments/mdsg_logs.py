@@ -14,8 +14,11 @@ Labels: ``crmgc-paper`` and ``crmgc-reference-code`` (CR-MGC under the paper's a
 authors' code's settings, :mod:`validation.experiments.variants`), ``hero``, ``sidr``, ``cen``,
 ``gcn2017`` (the paper profile's options) and the three MDSG methods ``mdsg-gc``, ``mdsg-apf``,
 ``demd``. The paper profile runs every case of every destroyed count (9 labels x 19 counts,
-17-50 cases each: 8,190 trials; the GCN methods take 5-60 s each on one core). The quick profile
-plans none: one trial of a GCN method alone takes longer than the 20 s such a slice may add.
+17-50 cases each), except MDSG-GC and DEMD, which train a GCN on each case (12 s and 3 s per
+trial on one core) and run the first 10 cases of each count
+(:attr:`~validation.experiments.profiles.Sizes.mdsg_cases_by_label`): 6,750 trials. The
+report compares every label with the logs' steps of the same cases. The quick profile plans
+none of the GCN methods: one trial of one alone takes longer than the 20 s such a slice may add.
 """
 
 from __future__ import annotations
@@ -165,11 +168,14 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None, *, counts
     counts : tuple of int, optional
         Destroyed counts (default: all 19 of the logs; a reduced run for a measurement).
     max_cases : int, optional
-        Cases per count (default: all of the logs').
+        Cases per count (default: all of the logs'; the profile's ``mdsg_cases_by_label`` may
+        take fewer for some labels).
     """
     from usnet_opt.sim.mdsg_instances import MDSG_SETTING, mdsg_cases
+    from validation.experiments.profiles import sizes
 
     check_profile(profile, "mdsg_logs.build_trials")
+    fewer = sizes(profile).mdsg_cases_by_label
     if profile == "quick":
         counts = counts or QUICK_COUNTS
         max_cases = max_cases or QUICK_CASES
@@ -178,7 +184,8 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None, *, counts
     for label in labels:
         method, options = labelled("paper", label)
         for count in counts or MDSG_SETTING.destroyed_counts:
-            for case in mdsg_cases(count)[:max_cases]:
+            cases = mdsg_cases(count)[:max_cases]
+            for case in cases[:fewer.get(label, len(cases))]:
                 parameters = {"method": method, "label": label, "options": options, "destroyed": count}
                 trials.append(SPECS[0].trial(parameters, case.case))
     return trials

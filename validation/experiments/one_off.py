@@ -3,7 +3,9 @@
 Each trial flies one method (under one label: CR-MGC under its four settings, the paper's other
 five algorithms, our reference planners GCO and MST-SOCP, and the field's newer methods of
 :data:`~validation.experiments.variants.FIELD_LABELS`) after one destruction of ``destroyed``
-UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100. The records give
+UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100, of which MDSG-GC and DEMD run the
+first 10 seeds only (:attr:`~validation.experiments.profiles.Sizes.oneoff_reps_by_label`: they
+train a GCN per instance; 23,180 trials). The records give
 J_s in steps and metres (Fig. 11) and the on-line time per step (Fig. 17). Of the quick
 profile's time, the CR-MGC variants take about a minute (measured trial by trial on a busy
 2-core machine: ``crmgc-reference-code`` +40 s, ``crmgc-meta`` +14 s, ``crmgc-paper`` +6 s).
@@ -109,7 +111,7 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[T
     for label in methods or (*ONE_OFF_LABELS, "gco", "mst-socp", *FIELD_LABELS[profile]):
         method, options = labelled(profile, label)
         for k in chosen.oneoff_counts:
-            for rep in range(chosen.oneoff_reps):
+            for rep in range(chosen.oneoff_reps_of(label)):
                 parameters = {**swarm_parameters(), "method": method, "label": label, "options": options, "destroyed": k}
                 trials.append(SPECS[0].trial(parameters, rep))
     return trials

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -63,6 +63,20 @@ class Sizes:
         Destroyed counts and repetitions of the gap study.
     misocp_time_limit : float
         The MISOCP's time limit [s] in the gap study.
+    oneoff_reps_by_label : dict of str to int
+        Fewer repetitions per destroyed count for these labels of the one-off sweep (Fig. 11):
+        their first seeds, which every other label runs too.
+    mdsg_cases_by_label : dict of str to int
+        Fewer cases per destroyed count for these labels of the MDSG experiment: the first
+        cases of the logs, which every other label runs too.
+
+    Notes
+    -----
+    The two reductions concern the field's learned methods only (MDSG-GC and DEMD train a GCN on
+    every instance: 12 s and 3 s per trial on one core, where the paper's methods take 0.1-0.8 s).
+    At the paper's 100 repetitions they alone would take 11.4 of the paper profile's 15 CPU-hours
+    (``usnet-opt report --profile paper --estimate``); at 10 repetitions and 10 cases per count
+    they take 1.5, and every method of the paper keeps the paper's sizes.
     """
 
     hyper_counts: tuple[int, ...]
@@ -77,6 +91,18 @@ class Sizes:
     gap_counts: tuple[int, ...]
     gap_reps: int
     misocp_time_limit: float
+    oneoff_reps_by_label: dict[str, int] = field(default_factory=dict)
+    mdsg_cases_by_label: dict[str, int] = field(default_factory=dict)
+
+    def oneoff_reps_of(self, label: str) -> int:
+        """Repetitions per destroyed count of one label of the one-off sweep.
+
+        Examples
+        --------
+        >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("mdsg-gc")
+        (100, 10)
+        """
+        return min(self.oneoff_reps, self.oneoff_reps_by_label.get(label, self.oneoff_reps))
 
 
 _SIZES = {
@@ -108,6 +134,8 @@ _SIZES = {
         gap_counts=(150, 170, 180, 185, 190),
         gap_reps=10,
         misocp_time_limit=60.0,
+        oneoff_reps_by_label={"mdsg-gc": 10, "demd": 10},
+        mdsg_cases_by_label={"mdsg-gc": 10, "demd": 10},
     ),
 }
 

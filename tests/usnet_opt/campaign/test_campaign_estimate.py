@@ -50,6 +50,28 @@ def test_the_sample_is_seeded_spread_over_strata_and_bounded():
             sample_trials(trials, per_experiment=bad)
 
 
+def test_each_method_group_is_sampled_and_priced_on_its_own():
+    # 90 cheap trials of one label and 10 of an expensive one: a plain systematic sample of 2
+    # would likely miss the expensive label; per group, it gets its own draws and its own price.
+    trials = ([Trial("sweep", {"label": "cheap", "x": x}, seed=s) for x in range(9) for s in range(10)]
+              + [Trial("sweep", {"label": "slow", "x": 0}, seed=s) for s in range(10)])
+    sample = sample_trials(trials, per_experiment=2, seed=0)
+    assert sorted(t.parameters["label"] for t in sample) == ["cheap", "cheap", "slow", "slow"]
+    timings = [SampleTiming(t, 20.0 if t.parameters["label"] == "slow" else 0.5, "ok") for t in sample]
+    result = estimate_campaign(trials, timings, workers=1, stored_ok=[trials[-1].key])
+    (entry,) = result.experiments
+    assert entry.cpu_hours == pytest.approx((90 * 0.5 + 10 * 20.0) / 3600)
+    assert entry.mean_s == pytest.approx((90 * 0.5 + 10 * 20.0) / 100)
+    assert entry.cpu_hours_to_run == pytest.approx((90 * 0.5 + 9 * 20.0) / 3600)
+    groups = {group.group: group for group in entry.groups}
+    assert (groups["slow"].n_trials, groups["slow"].n_to_run, groups["slow"].n_sampled) == (10, 9, 2)
+    # A group with no timing is priced at the experiment's mean rather than dropped.
+    partial = estimate_campaign(trials, timings[:2], workers=1)
+    assert partial.experiments[0].groups[1].n_sampled == 0 and partial.cpu_hours == pytest.approx(100 * 0.5 / 3600)
+    assert "heaviest method groups" in result.text_table() and "slow" in result.text_table()
+    assert json.loads(json.dumps(result.to_dict()))["experiments"][0]["groups"][1]["group"] == "slow"
+
+
 def test_timed_trial_caps_a_slow_trial_and_reports_a_failing_one():
     capped = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 5.0},
                           "time_limit_s": 0.2}, seed=0)

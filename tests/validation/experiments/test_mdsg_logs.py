@@ -11,7 +11,12 @@ def test_trials_cover_every_label_and_case_in_paper_and_a_cheap_slice_in_quick()
     quick = build_trials("quick")
     assert {t.parameters["label"] for t in quick} == set(QUICK_LABELS) and len(quick) == len(QUICK_LABELS) * QUICK_CASES
     trials = build_trials("paper", counts=(10,))
-    assert len(trials) == 9 * 17 and {t.parameters["label"] for t in trials} >= {"mdsg-gc", "crmgc-paper"}
+    cases = {}
+    for trial in trials:
+        cases.setdefault(trial.parameters["label"], []).append(trial.seed)
+    assert len(cases) == 9 and {len(found) for label, found in cases.items() if label not in ("mdsg-gc", "demd")} == {17}
+    # The two GCN-per-case methods run the first 10 cases, which every other label runs too.
+    assert cases["mdsg-gc"] == cases["demd"] == cases["cen"][:10] and len(trials) == 7 * 17 + 2 * 10
 
 
 def test_a_real_trial_matches_its_logged_convention_and_feeds_the_table():

@@ -65,6 +65,13 @@ def test_profiles_differ_in_size_and_keys_are_distinct():
     fig11 = [t for t in paper if t.experiment == "fig11"]
     assert {t.parameters["destroyed"] for t in fig11} == set(range(10, 200, 10))
     assert len({t.seed for t in fig11}) == 100
+    seeds = {}
+    for trial in fig11:
+        seeds.setdefault((trial.parameters["label"], trial.parameters["destroyed"]), []).append(trial.seed)
+    # The paper's methods keep the paper's 100 repetitions; the field's GCN-per-instance methods
+    # run the first 10 seeds of each count, the instances every other label runs too.
+    assert {len(found) for (label, _), found in seeds.items() if label not in ("mdsg-gc", "demd")} == {100}
+    assert {tuple(found) for (label, _), found in seeds.items() if label in ("mdsg-gc", "demd")} == {tuple(range(10))}
     assert {t.parameters["scenario"] for t in paper if t.experiment == "fig15_16"} == {f"general-{i:02d}" for i in range(1, 11)}
 
 
@@ -111,8 +118,9 @@ def test_quick_profile_counts():
     assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
                       "scale": 3 * 2, "mdsg": 4 * 2, "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
-    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 14 * 19 * 100, "fig12": 1,
-                     "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3, "mdsg": 9 * (17 + 43 + 17 * 50), "claims": claims}
+    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
+                     "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
+                     "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "claims": claims}
     assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
 
 
