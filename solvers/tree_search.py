@@ -43,6 +43,14 @@ node is left (the incumbent is optimal), at the time or node limit, or after ``s
 seconds without the gap shrinking by 1% (a plateau of equal bounds, where the search enumerates
 parts of the tree that do not change the bound).
 
+Stars of 3 (``star_solves > 0``, off by default). With 3 or more components, every tree's
+internal components link to two others, so f(T) is also at least the merged bound of such a
+star of 3 components (:func:`_star_bound`). Measured with 60 s of search alone (issue 12): on
+the gap study's instance 180 destroyed, seed 2 (n = 20) it raised the proven bound from 122.7 to
+127.1 m (incumbent 144.0 m in both); on the benchmark's seed 111 (n = 20) from 154.8 to 155.8 m,
+with a worse incumbent (168.8 against 167.7 m, 9,228 nodes against 9,772). Neither closes the
+gap, so the solver does not use it yet.
+
 Incumbent. At every node F is completed into a spanning tree by Kruskal on the pair lengths at
 the node's planned positions (F's SOCP solution, the other UAVs where they are); the SOCP of
 that tree (on the shrunk range R' of :func:`solvers.tree_socp.shrunk_range`, so the plan passes
@@ -267,6 +275,101 @@ def _bottleneck_cut(
     return float(values[heaviest]), {root: bool(sides[position[root]] == anchor) for root in roots}
 
 
+def _star_bound(
+    oracle: "ForestOracle",
+    forced_edges: dict[int, list[tuple[int, int]]],
+    labels: np.ndarray,
+    roots: list[int],
+    crossing: list[tuple[float, tuple[int, int]]],
+    floor: float,
+    ceiling: float,
+    solves_per_component: int,
+) -> float:
+    """A lower bound on f over a node's trees from the components they must pass through (stars of 3).
+
+    Contracting the forest's components turns every tree of the node into a tree on the
+    components. With 3 or more components it has internal nodes, and an internal component C
+    has links to two different components D1, D2, so f(T) >= w2(C), the least merged bound
+    f(F_C + F_D1 + F_D2 + e1 + e2) over such link pairs. Hence f(T) <= tau only if T's links
+    weigh at most tau and its internal components have w2 <= tau: there must be a set S of
+    components with w2 <= tau, connected by links of weight <= tau, that every other component
+    reaches by one such link. The bound is the least candidate tau for which that holds.
+
+    w2(C) is bounded from below lazily: link pairs are taken in increasing order of the larger
+    merged bound of the two (a lower bound on their star's), at most ``solves_per_component``
+    stars are solved, and w2 is the least of the solved stars and the next unsolved key.
+    ``floor`` is a bound already known (the bottleneck): tau never goes below it. Returns
+    ``floor`` when nothing better is proven, and never more than ``ceiling``.
+    """
+    if len(roots) < 3 or solves_per_component <= 0:
+        return floor
+    incident: dict[int, list[tuple[float, tuple[int, int], int]]] = {root: [] for root in roots}
+    cheapest: dict[tuple[int, int], float] = {}
+    for value, pair in crossing:
+        a, b = int(labels[pair[0]]), int(labels[pair[1]])
+        incident[a].append((value, pair, b))
+        incident[b].append((value, pair, a))
+        key = (min(a, b), max(a, b))
+        cheapest[key] = min(cheapest.get(key, math.inf), value)
+    w2: dict[int, float] = {}
+    for root in roots:
+        links = sorted(incident[root])
+        best, solved, next_key = math.inf, 0, math.inf
+        for j in range(1, len(links)):
+            key = links[j][0]
+            if key >= best or key >= ceiling:
+                next_key = key
+                break
+            for i in range(j):
+                if links[i][2] == links[j][2]:
+                    continue  # two links to one component would close a cycle
+                if solved >= solves_per_component:
+                    next_key = key
+                    break
+                edges = sorted(forced_edges.get(root, []) + forced_edges.get(links[i][2], [])
+                               + forced_edges.get(links[j][2], []) + [links[i][1], links[j][1]])
+                best = min(best, oracle.bound(tuple(edges))[0])
+                solved += 1
+            if solved >= solves_per_component:
+                next_key = min(next_key, key)
+                break
+        w2[root] = min(best, next_key)
+    # Feasibility changes only at these values; floor itself is tried first, since nothing is
+    # known of the values below it.
+    candidates = sorted({floor, *(value for value in (*cheapest.values(), *w2.values()) if floor < value < ceiling)})
+
+    def feasible(tau: float) -> bool:
+        inner = [root for root in roots if w2[root] <= tau]
+        if not inner:
+            return False
+        position = {root: k for k, root in enumerate(roots)}
+        linked = [(a, b) for (a, b), value in cheapest.items() if value <= tau]
+        inside = [(position[a], position[b]) for a, b in linked if w2[a] <= tau and w2[b] <= tau]
+        graph = sparse.coo_matrix((np.ones(len(inside)), ([a for a, _ in inside], [b for _, b in inside])),
+                                  shape=(len(roots), len(roots)))
+        groups = csgraph.connected_components(graph, directed=False)[1]
+        neighbours: dict[int, set[int]] = {k: set() for k in range(len(roots))}
+        for a, b in linked:
+            neighbours[position[a]].add(position[b])
+            neighbours[position[b]].add(position[a])
+        for group in {int(groups[position[root]]) for root in inner}:
+            members = {position[root] for root in inner if groups[position[root]] == group}
+            if all(k in members or neighbours[k] & members for k in range(len(roots))):
+                return True
+        return False
+
+    low, high = 0, len(candidates)
+    while low < high:
+        middle = (low + high) // 2
+        if feasible(candidates[middle]):
+            high = middle
+        else:
+            low = middle + 1
+    if low == len(candidates):
+        return ceiling  # no tau below the ceiling passes: no tree of the node is below it
+    return max(floor, candidates[low])
+
+
 def _bridges(labels: np.ndarray, crossing: list[tuple[float, tuple[int, int]]]) -> list[tuple[int, int]]:
     """Links that are bridges of the component multigraph (a single link between two sides)."""
     import networkx as nx
@@ -354,6 +457,7 @@ def tree_branch_and_bound(
     node_limit: int | None = None,
     stall_time: float | None = None,
     should_stop: Callable[[], bool] | None = None,
+    star_solves: int = 0,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -380,6 +484,10 @@ def tree_branch_and_bound(
         Polled at every node; the search stops (``stopped_by="requested"``) when it returns True
         (:func:`solvers.misocp.solve_misocp` stops it when SCIP, running alongside, has proven
         the optimum).
+    star_solves : int
+        With 3 or more components, also bound each node by the stars of 3 components its trees
+        must contain (:func:`_star_bound`), solving at most this many stars per component and
+        node (0: off).
 
     Returns
     -------
@@ -510,6 +618,8 @@ def tree_branch_and_bound(
             continue  # the allowed links cannot join the components: no tree in this node
         bottleneck, side = cut
         bound = max(node.bound, forest_bound, bottleneck)
+        if star_solves and bound < target:
+            bound = max(bound, _star_bound(oracle, forced_edges, labels, roots, crossing, bound, best, star_solves))
 
         tree = _complete(oracle, positions, forced, forced_edges, crossing)
         if tree is not None:

@@ -49,14 +49,23 @@ def test_known_answers(known_answer):
 
 @settings(max_examples=25)
 @given(small_swarms(min_size=2, max_size=5))
-def test_search_matches_enumeration_of_all_trees(positions):
-    outcome = _search(positions)
+@pytest.mark.parametrize("star_solves", [0, 8])
+def test_search_matches_enumeration_of_all_trees(star_solves, positions):
+    outcome = _search(positions, star_solves=star_solves)
     optimum = _every_tree_optimum(positions)
     assert outcome.complete
     assert is_connected(outcome.positions)
     assert outcome.objective == pytest.approx(optimum, rel=2e-4, abs=ANSWER_TOLERANCE)
     # The bound is certified: never above the true optimum (up to the shrunk range's cost).
     assert outcome.lower_bound <= optimum + ANSWER_TOLERANCE
+
+
+@settings(max_examples=30)
+@given(small_swarms(min_size=3, max_size=5))
+def test_star_bound_of_the_root_never_exceeds_the_optimum(positions):
+    # One node: the root's bound with the stars of 3 components, against every tree's optimum.
+    outcome = _search(positions, star_solves=50, node_limit=1)
+    assert outcome.lower_bound <= _every_tree_optimum(positions) + ANSWER_TOLERANCE
 
 
 def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():

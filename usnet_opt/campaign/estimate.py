@@ -176,8 +176,9 @@ class GroupEstimate:
     group : str
         The group's label (:func:`cost_group`; "" for an experiment whose trials carry none).
     n_trials, n_to_run, n_sampled : int
+        ``n_sampled`` counts the sampled trials and the stored ones whose time was known.
     mean_s : float
-        Seconds per sampled trial of the group (NaN when none was sampled).
+        Seconds per measured trial of the group (NaN when none was measured).
     cpu_hours : float
         ``n_trials`` times ``mean_s`` (the experiment's mean stands in for a group with no sample).
     """
@@ -319,7 +320,7 @@ class CampaignEstimate:
         if heaviest:
             lines.append("")
             lines.append("heaviest method groups")
-            lines.append(f"{'experiment':<14}{'group':<24}{'trials':>8}{'sampled':>9}{'mean s':>10}{'CPU-h':>9}")
+            lines.append(f"{'experiment':<14}{'group':<24}{'trials':>8}{'measured':>9}{'mean s':>10}{'CPU-h':>9}")
             for experiment, group in heaviest[:_HEAVIEST_SHOWN]:
                 lines.append(f"{experiment:<14}{group.group:<24}{group.n_trials:>8,}{group.n_sampled:>9}"
                              f"{_number(group.mean_s, ''):>10}{_number(group.cpu_hours, '', digits=2):>9}")
@@ -327,7 +328,8 @@ class CampaignEstimate:
         lines.append(f"wall time at {self.workers} worker(s): {mark}{_duration(self.wall_hours)} for all {self.n_trials:,} "
                      f"trials, {mark}{_duration(self.wall_hours_to_run)} for the {self.n_to_run:,} the store lacks")
         lines.append(
-            f"(CPU-h = the sum over method groups of trials x mean s per sampled trial; wall = CPU-h / workers, "
+            f"(CPU-h = the sum over method groups of trials x mean s per measured trial (sampled, or stored "
+            f"with its time); wall = CPU-h / workers, "
             f"at least the longest sampled trial. "
             f"Sample: {len(self.timings)} trials, up to {self.per_experiment} per experiment and method group "
             f"spread over its strata, "
@@ -592,7 +594,7 @@ def estimate_campaign(
     timings: Iterable[SampleTiming],
     *,
     workers: int,
-    stored_ok: Iterable[str] = (),
+    stored_ok: Iterable[str] | Mapping[str, float | None] = (),
     **sample_info: Any,
 ) -> CampaignEstimate:
     """Extrapolate sampled timings to the campaign (a pure function).
@@ -605,8 +607,11 @@ def estimate_campaign(
         Timings of trials of the campaign.
     workers : int
         Worker count of the wall-time estimate.
-    stored_ok : iterable of str, optional
-        Keys the store already holds as ok (they need not run again).
+    stored_ok : iterable of str, or mapping of str to float or None, optional
+        Keys the store already holds as ok (they need not run again). A mapping also gives the
+        stored wall time of each (None: unknown): those times join the sample in the price of
+        their method group, so that after a partial run (a slice) the estimate of the rest
+        rests on every trial already measured.
     **sample_info
         ``per_experiment``, ``seed``, ``time_limit_s``, ``sample_workers``, ``sample_wall_s``:
         how the sample was taken, kept in the result.
@@ -621,6 +626,8 @@ def estimate_campaign(
         If ``workers`` is not an integer >= 1.
     """
     _check_count(workers, "workers", "estimate_campaign", 1)
+    stored_seconds = ({key: float(value) for key, value in stored_ok.items() if value is not None and math.isfinite(value)}
+                      if isinstance(stored_ok, Mapping) else {})
     done = set(stored_ok)
     timings = tuple(timings)
     by_experiment: dict[str, list[SampleTiming]] = {}
@@ -634,6 +641,7 @@ def estimate_campaign(
         groups = []
         for group, members in _groups(planned).items():
             sampled = [timing.seconds for timing in measured if cost_group(timing.trial) == group]
+            sampled += [stored_seconds[trial.key] for trial in members if trial.key in stored_seconds]
             mean = statistics.fmean(sampled) if sampled else math.nan
             # A group the sample missed (timings taken elsewhere) is priced at the experiment's mean.
             price = mean if sampled else overall
@@ -661,14 +669,15 @@ def estimate_campaign(
     return CampaignEstimate(tuple(entries), workers, timings, **sample_info)
 
 
-def _stored_ok(store: str | os.PathLike[str] | None) -> set[str]:
-    """Keys an existing store holds as ok (nothing for a missing store, which is not created)."""
+def _stored_ok(store: str | os.PathLike[str] | None) -> dict[str, float | None]:
+    """Keys an existing store holds as ok, with their wall times (nothing for a missing store,
+    which is not created)."""
     if store is None or not Path(store).is_file():
-        return set()
+        return {}
     from usnet_opt.campaign.store import ResultStore
 
     with ResultStore(store) as opened:
-        return {key for key, status in opened.statuses().items() if status == "ok"}
+        return {record["key"]: record.get("wall_time_s") for record in opened.records(status="ok")}
 
 
 def estimate(
@@ -701,8 +710,9 @@ def estimate(
         Local processes that run the sample (default: ``workers``, at most the CPUs available,
         so that the timings are those of a loaded but not oversubscribed machine).
     store : path, optional
-        A result store: trials it holds as ok are counted as done (it is only read, and not
-        created when missing).
+        A result store: trials it holds as ok are counted as done, and their stored wall times
+        price their method groups beside the sample (it is only read, and not created when
+        missing).
     progress : bool, optional
         Show a progress bar while the sample runs.
 

@@ -187,3 +187,15 @@ def test_report_refuses_bad_options_with_exit_status_2(tmp_path, capsys, argv, m
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert not (tmp_path / "out").exists()
+
+
+def test_stored_wall_times_price_their_group_beside_the_sample():
+    trials = [Trial("sweep", {"label": "slow", "x": 0}, seed=s) for s in range(10)]
+    sample = [SampleTiming(trials[5], 10.0, "ok")]
+    stored = {trials[0].key: 2.0, trials[1].key: 3.0, trials[2].key: None}  # None: time unknown
+    result = estimate_campaign(trials, sample, workers=1, stored_ok=stored)
+    (group,) = result.experiments[0].groups
+    assert group.n_sampled == 3 and group.mean_s == pytest.approx(5.0) and group.n_to_run == 7
+    assert result.cpu_hours == pytest.approx(10 * 5.0 / 3600) and result.cpu_hours_to_run == pytest.approx(7 * 5.0 / 3600)
+    # A plain list of keys counts them as done without timing them.
+    assert estimate_campaign(trials, sample, workers=1, stored_ok=list(stored)).experiments[0].groups[0].mean_s == 10.0
