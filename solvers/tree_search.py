@@ -48,8 +48,9 @@ internal components link to two others, so f(T) is also at least the merged boun
 star of 3 components (:func:`_star_bound`). Measured with 60 s of search alone (issue 12): on
 the gap study's instance 180 destroyed, seed 2 (n = 20) it raised the proven bound from 122.7 to
 127.1 m (incumbent 144.0 m in both); on the benchmark's seed 111 (n = 20) from 154.8 to 155.8 m,
-with a worse incumbent (168.8 against 167.7 m, 9,228 nodes against 9,772). Neither closes the
-gap, so the solver does not use it yet.
+with a worse incumbent (168.8 against 167.7 m, 9,228 nodes against 9,772); on the n = 30 seeds 28
+and 90 of ``benchmarks/bench_exact.py`` not at all (94.98 and 102.55 m either way). None closes
+the gap, so the solver does not use it yet.
 
 Incumbent. At every node F is completed into a spanning tree by Kruskal on the pair lengths at
 the node's planned positions (F's SOCP solution, the other UAVs where they are); the SOCP of
