@@ -58,8 +58,9 @@ PROVEN_GAP = 1e-4
 def open_instances(n: int, count: int, first_seed: int, open_only: bool) -> Iterator[tuple[int, np.ndarray]]:
     """``count`` seeded instances with n remaining UAVs (only those whose a-priori bound leaves a gap, if asked)."""
     from solvers.bounds import best_lower_bound
+    from solvers.misocp.solve import starting_plan
     from solvers.result import relative_gap
-    from solvers.tree_socp import improved_tree_socp
+    from usnet_opt.links import DEFAULT_LINK_MODEL
 
     found = 0
     for seed, positions in destructions(N_UAVS - n, 10**6, first_seed):
@@ -68,8 +69,7 @@ def open_instances(n: int, count: int, first_seed: int, open_only: bool) -> Iter
         if open_only:
             bound, _ = best_lower_bound(positions)
             # The heuristic of solve_misocp's first step, so that "open" means open for the solver.
-            plan = improved_tree_socp(positions, lower_bound=bound, swaps=n - 1, per_cut=3, max_rounds=50,
-                                      first_improvement=False, time_limit=15.0)
+            plan = starting_plan(positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=15.0)
             if relative_gap(plan.objective, bound) <= PROVEN_GAP:
                 continue
         found += 1

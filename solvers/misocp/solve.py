@@ -44,7 +44,7 @@ from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_st
 from solvers.result import SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp
 
-__all__ = ["solve_misocp", "resolve_options", "TRACE_LIMIT"]
+__all__ = ["solve_misocp", "resolve_options", "starting_plan", "TRACE_LIMIT"]
 
 #: The most events of ``info["trace"]`` (enough for a gap-over-time curve; a store keeps one
 #: trace per solve, so it stays short).
@@ -128,6 +128,17 @@ def solve_misocp(
     return _Solve(positions, link_model, options, start).run()
 
 
+def starting_plan(positions: np.ndarray, *, link_model: LinkModel, lower_bound: float, time_limit: float) -> SolverResult:
+    """The improved tree-SOCP plan the MISOCP starts from (step 1 of the module doc).
+
+    Every tree edge is a swap candidate here: a good U prunes pairs and tightens big-M.
+    ``benchmarks/bench_exact.py --open-only`` uses it to tell which instances the a-priori
+    bound already closes.
+    """
+    return improved_tree_socp(positions, link_model=link_model, lower_bound=lower_bound, swaps=positions.shape[0] - 1,
+                              per_cut=3, max_rounds=50, first_improvement=False, time_limit=time_limit)
+
+
 class _Solve:
     """One call of :func:`solve_misocp` past its checks: the incumbent, the bound, the facts."""
 
@@ -139,17 +150,8 @@ class _Solve:
         # The wall-clock time of ``start``: SCIP's process stamps its events with time.time().
         self.wall_start = time.time() - (time.perf_counter() - start)
         self.a_priori_bound, self.a_priori_name = best_lower_bound(positions, link_model=link_model)
-        # Every tree edge is a swap candidate here: a good U prunes pairs and tightens big-M.
-        heuristic = improved_tree_socp(
-            positions,
-            link_model=link_model,
-            lower_bound=self.a_priori_bound,
-            swaps=positions.shape[0] - 1,
-            per_cut=3,
-            max_rounds=50,
-            first_improvement=False,
-            time_limit=max(0.25 * options.time_limit, 1e-3),
-        )
+        heuristic = starting_plan(positions, link_model=link_model, lower_bound=self.a_priori_bound,
+                                  time_limit=max(0.25 * options.time_limit, 1e-3))
         if heuristic.positions is None or not heuristic.connected:
             raise SolverError("The tree-SOCP heuristic gave no connected plan to start the MISOCP from.")
         edges = np.asarray(heuristic.info["edges"], dtype=int)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import time
 from abc import abstractmethod
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -35,6 +37,20 @@ def hop_counts(positions: np.ndarray, link_model: LinkModel) -> np.ndarray:
     """Hop distances (N, N) on the link graph of ``positions``; ``inf`` between components."""
     matrix = csr_matrix(adjacency(positions, link_model, representation="sparse"))
     return csgraph.shortest_path(matrix, directed=False, unweighted=True)
+
+
+@contextmanager
+def torch_threads(count: int | None) -> Iterator[None]:
+    """torch's intra-op threads set to ``count`` for the block and restored after (None: left as they are)."""
+    import torch
+
+    previous = torch.get_num_threads()
+    if count is not None:
+        torch.set_num_threads(count)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
 
 
 def shrink_to_connect(positions: np.ndarray, link_model: LinkModel, *, iterations: int = 40) -> np.ndarray:

@@ -70,6 +70,7 @@ from usnet_opt.methods._mdsg_common import (
     check_fallback,
     check_hops,
     hop_counts,
+    torch_threads,
 )
 from usnet_opt.methods.mdsg_gc import gco_propagation
 
@@ -186,23 +187,16 @@ class DEMD(TargetController):
 
     def plan_targets(self, remaining: np.ndarray, destroyed: np.ndarray, *, link_model: LinkModel,
                      seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
-        import torch
-
         seed = self.seed if self.seed is not None else (0 if seed is None else int(seed))
         axes = active_axes(np.vstack([remaining, destroyed]) if len(destroyed) else remaining)
-        previous = torch.get_num_threads()
-        if self.threads is not None:
-            torch.set_num_threads(self.threads)
         chosen = None
-        try:
+        with torch_threads(self.threads):
             for k in self.hops:
                 (value, targets, step, connected), ran = self._train(remaining, destroyed, k, axes, link_model, seed)
                 displacement = float(np.linalg.norm(targets - remaining[:, :axes], axis=1).max())
                 key = (not connected, displacement)
                 if chosen is None or key < chosen[0]:
                     chosen = (key, k, targets, step, ran, value)
-        finally:
-            torch.set_num_threads(previous)
         assert chosen is not None
         _, k, best, step, ran, value = chosen
         targets = remaining.copy()

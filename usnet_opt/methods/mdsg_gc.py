@@ -87,6 +87,7 @@ from usnet_opt.methods._mdsg_common import (
     check_fallback,
     check_hops,
     hop_counts,
+    torch_threads,
 )
 
 __all__ = ["MDSGGC", "damage_differential_adjacency", "gco_propagation"]
@@ -96,12 +97,14 @@ AREA_M = (1000.0, 1000.0, 100.0)
 
 
 def damage_differential_adjacency(remaining: np.ndarray, destroyed: np.ndarray, centre: np.ndarray, *,
-                                  hops: int, link_model: LinkModel) -> np.ndarray:
+                                  hops: int, link_model: LinkModel, reach: np.ndarray | None = None) -> np.ndarray:
     """The k-hop damage-differential adjacency (n + m + 1, n + m + 1) of MDSG-GC.
 
     Node order: the n remaining UAVs, the m destroyed UAVs, the centre node. Remaining i and
     destroyed j are linked when j is within ``hops`` hops of i on the link graph of all the
-    nodes' positions; every node is linked to the centre; nothing else is linked.
+    nodes' positions; every node is linked to the centre; nothing else is linked. ``reach``: the
+    hop counts of those nodes (:func:`~usnet_opt.methods._mdsg_common.hop_counts`), when a batch of
+    k shares them.
 
     Examples
     --------
@@ -112,9 +115,9 @@ def damage_differential_adjacency(remaining: np.ndarray, destroyed: np.ndarray, 
     >>> a.astype(int).tolist()
     [[0, 0, 1, 1], [0, 0, 1, 1], [1, 1, 0, 1], [1, 1, 1, 0]]
     """
-    nodes = np.vstack([remaining, destroyed, centre[None, :]])
     n, m = len(remaining), len(destroyed)
-    reach = hop_counts(nodes, link_model)
+    if reach is None:
+        reach = hop_counts(np.vstack([remaining, destroyed, centre[None, :]]), link_model)
     a = np.zeros((n + m + 1, n + m + 1))
     block = reach[:n, n:n + m] <= hops
     a[:n, n:n + m] = block
@@ -199,16 +202,16 @@ class MDSGGC(TargetController):
         if axes == 2:
             centre[2] = remaining[0, 2]  # the plane's z: the centre node lies in the plane
         n = len(remaining)
+        nodes = np.vstack([remaining, destroyed, centre[None, :]])
+        # One hop-count matrix serves every k of the batch.
+        reach = hop_counts(nodes, link_model)
         propagations = np.stack([
-            gco_propagation(damage_differential_adjacency(remaining, destroyed, centre, hops=k, link_model=link_model), 0.5)
+            gco_propagation(damage_differential_adjacency(remaining, destroyed, centre, hops=k, link_model=link_model,
+                                                          reach=reach), 0.5)
             for k in self.hops
         ])
-        nodes = np.vstack([remaining, destroyed, centre[None, :]])[:, :axes]
-        features = nodes / area if self.normalise_inputs else nodes
-        previous = torch.get_num_threads()
-        if self.threads is not None:
-            torch.set_num_threads(self.threads)
-        try:
+        features = nodes[:, :axes] / area if self.normalise_inputs else nodes[:, :axes]
+        with torch_threads(self.threads):
             with torch.random.fork_rng(devices=[]):
                 torch.manual_seed(seed)
                 network = build_deep_gcn(axes, self.width, axes, layers=self.layers, dropout=self.dropout)
@@ -232,8 +235,6 @@ class MDSGGC(TargetController):
                     optimiser.zero_grad()
                     losses.sum().backward()
                     optimiser.step()
-        finally:
-            torch.set_num_threads(previous)
         targets = remaining.copy()
         targets[:, :axes] = best_targets
         return targets, {"hops": best_k, "best_episode": best_step, "best_loss": float(best_loss),

@@ -28,7 +28,7 @@ from typing import Any
 
 from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
-from validation.experiments.profiles import check_profile
+from validation.experiments.profiles import check_profile, sizes
 from validation.experiments.variants import labelled
 
 __all__ = ["Record", "SPECS", "MDSG_LABELS", "LOG_NAMES", "build_trials", "mdsg_trial", "logged_step"]
@@ -172,7 +172,6 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None, *, counts
         take fewer for some labels).
     """
     from usnet_opt.sim.mdsg_instances import MDSG_SETTING, mdsg_cases
-    from validation.experiments.profiles import sizes
 
     check_profile(profile, "mdsg_logs.build_trials")
     fewer = sizes(profile).mdsg_cases_by_label
