@@ -164,7 +164,7 @@ class MDSGGC(TargetController):
 
     name: ClassVar[str] = "mdsg-gc"
     label = "MDSG-GC"
-    colour = "#bcbd22"
+    colour = "#a6761d"
     display_order = 71
     information_used: ClassVar[str] = "global positions of the remaining UAVs and last positions of the destroyed UAVs"
 
