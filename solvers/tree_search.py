@@ -81,7 +81,7 @@ from usnet_opt.errors import InvalidParameterError, SolverError, TooFewUAVsError
 from solvers.result import relative_gap
 from solvers.tree_socp import shrunk_range
 
-__all__ = ["ForestOracle", "TreeSearchOutcome", "forest_components", "tree_branch_and_bound"]
+__all__ = ["ForestOracle", "TreeSearchOutcome", "forest_components", "improve_on_mst", "tree_branch_and_bound"]
 
 
 class ForestOracle:
@@ -421,7 +421,7 @@ def _complete(
     return _kruskal(positions.shape[0], forced, weighted)
 
 
-def _improve(
+def improve_on_mst(
     oracle: ForestOracle,
     positions: np.ndarray,
     forced: tuple[tuple[int, int], ...],
@@ -429,7 +429,12 @@ def _improve(
     crossing: list[tuple[float, tuple[int, int]]],
     rounds: int = 3,
 ) -> tuple[float, np.ndarray, list[tuple[int, int]]]:
-    """Plan on ``tree``, then re-plan on the MST (containing ``forced``) of the plan, while it helps."""
+    """Plan on ``tree``, then re-plan on the MST (containing ``forced``) of the plan, while it helps.
+
+    The MSTs are taken over the pairs of ``crossing`` ((value, pair) entries; only the pairs
+    are read) and the forced links, with the pairs' lengths at the current plan as weights.
+    Returns (J_s, positions, tree) of the best plan, at most ``rounds`` re-plans later.
+    """
     objective, targets = oracle.plan(tree)
     seen = {tuple(sorted(tree))}
     for _ in range(rounds):
@@ -459,6 +464,7 @@ def tree_branch_and_bound(
     stall_time: float | None = None,
     should_stop: Callable[[], bool] | None = None,
     star_solves: int = 0,
+    oracle: ForestOracle | None = None,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -489,6 +495,9 @@ def tree_branch_and_bound(
         With 3 or more components, also bound each node by the stars of 3 components its trees
         must contain (:func:`_star_bound`), solving at most this many stars per component and
         node (0: off).
+    oracle : ForestOracle, optional
+        The oracle of these positions and ``link_range`` to use, with its cache of tree SOCPs
+        (a search that resumes after another method reuses the solves); a new one by default.
 
     Returns
     -------
@@ -519,7 +528,11 @@ def tree_branch_and_bound(
     if not math.isfinite(upper_objective) or upper_objective < 0:
         raise InvalidParameterError(parameter_message("upper_objective", owner, "a finite J_s >= 0", upper_objective))
     deadline = start + time_limit
-    oracle = ForestOracle(positions, link_range)
+    if oracle is None:
+        oracle = ForestOracle(positions, link_range)
+    elif oracle.link_range != link_range or not np.array_equal(oracle.positions, positions):
+        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle of these positions and link_range",
+                                                      "one of other positions or another range"))
     distance = squareform(pdist(positions))
     best = float(upper_objective)
     best_positions = np.asarray(upper_positions, dtype=float)
@@ -539,6 +552,10 @@ def tree_branch_and_bound(
     order = np.argsort(pair_lengths, kind="stable")
     pairs_by_length = [tuple(int(v) for v in pair) for pair in pairs_by_length[order]]
     pair_lengths = pair_lengths[order]
+
+    def target_of(incumbent: float) -> float:
+        # Trees at or above it are not sought: they are within the gap of the incumbent.
+        return incumbent / (1.0 + gap_limit)
 
     def allowed_limit() -> float:
         # A link longer than R + 2 * best needs J_s > best.
@@ -577,7 +594,7 @@ def tree_branch_and_bound(
         node = heapq.heappop(heap)
         if node.bound >= best:
             continue
-        if relative_gap(best, node.bound) <= gap_limit:
+        if node.bound >= target_of(best):
             dropped_floor = min(dropped_floor, node.bound)
             continue
         nodes += 1
@@ -585,7 +602,7 @@ def tree_branch_and_bound(
         # Propagation: links whose merged bound reaches the target are useless; a link that is
         # the only way left between two parts of the component graph (a bridge) is in every
         # remaining tree, so it is forced. Repeat until nothing changes.
-        target = best / (1.0 + gap_limit)
+        target = target_of(best)
         feasible = True
         while True:
             labels, forced_edges = forest_components(n, forced)
@@ -624,14 +641,15 @@ def tree_branch_and_bound(
 
         tree = _complete(oracle, positions, forced, forced_edges, crossing)
         if tree is not None:
-            objective, targets, tree = _improve(oracle, positions, forced, tree, crossing)
+            objective, targets, tree = improve_on_mst(oracle, positions, forced, tree, crossing)
             if objective < best:
                 best, best_positions, best_tree = objective, targets, tree
                 improvements.append((time.perf_counter() - start, best))
 
+        target = target_of(best)
         if bound >= best:
             continue
-        if relative_gap(best, bound) <= gap_limit:
+        if bound >= target:
             dropped_floor = min(dropped_floor, bound)
             continue
         # Branch on the bottleneck cut: every tree of the node crosses it, each child with its
@@ -659,7 +677,7 @@ def tree_branch_and_bound(
             child_bound = max(bound, value)
             if child_bound >= best:
                 break
-            if relative_gap(best, child_bound) <= gap_limit:
+            if child_bound >= target:
                 dropped_floor = min(dropped_floor, child_bound)
             else:
                 heapq.heappush(

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from usnet_opt._validation import check_in_range, check_positive
+from usnet_opt._validation import check_in_range, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
 from solvers.result import OPTIMALITY_GAP
@@ -70,6 +70,13 @@ class MisocpOptions:
         In [0, 0.95]. 0: SCIP only. Otherwise the branch and bound over spanning trees of
         :mod:`solvers.tree_search` runs too: side by side with SCIP for the whole time
         (two processes), or first, for this share of the time (one process).
+    merges : float
+        In [0, 0.9]. When the tree search stalls (no 1% of its gap closed in 10% of the time),
+        randomized greedy merges of components (:mod:`solvers.merge_heuristic`) look for better
+        plans for this share of the time limit, and SCIP's rounds are told of each; then the
+        tree search goes on (two processes) or SCIP's rounds run (one). 0: never.
+    seed : int
+        Seed of the randomized merges (>= 0): the same seed gives the same constructions.
     propagate : bool
         Give SCIP the forest propagator (:func:`solvers.misocp.plugins.attach_forest_propagator`).
         On the n = 20 instance seed 14 of the benchmark, the round restricted to t <= 160 is
@@ -114,6 +121,8 @@ class MisocpOptions:
     cuts: tuple[str, ...] = ("two-hop",)
     bisection: bool = True
     tree_search: float = 0.5
+    merges: float = 0.2
+    seed: int = 0
     propagate: bool = True
     workers: int | None = None
     scip_params: tuple[tuple[str, Any], ...] = ()
@@ -125,6 +134,8 @@ class MisocpOptions:
             "time_limit": check_positive(self.time_limit, "time_limit", _OWNER),
             "gap_limit": check_in_range(self.gap_limit, "gap_limit", _OWNER, 0.0, 1.0),
             "tree_search": check_in_range(self.tree_search, "tree_search", _OWNER, 0.0, 0.95),
+            "merges": check_in_range(self.merges, "merges", _OWNER, 0.0, 0.9),
+            "seed": check_int(self.seed, "seed", _OWNER, minimum=0),
             "connectivity": _check_connectivity(self.connectivity),
             "cuts": _check_cuts(self.cuts),
             "workers": _check_workers(self.workers),

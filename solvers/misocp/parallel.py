@@ -4,7 +4,9 @@ With two cores (``workers=2``) :func:`solvers.misocp.solve_misocp` runs the bran
 over spanning trees of :mod:`solvers.tree_search` in its own process and SCIP's rounds
 (:func:`solvers.misocp.rounds.scip_rounds`) in a :class:`ScipMember`, for the whole time limit;
 each is stronger on other instances (the search on steady progress, SCIP on plateaus of equal
-bounds), and each stops the other when it proves the optimum.
+bounds), and each stops the other when it proves the optimum. The parent sends SCIP's process
+what it learns on the way (:meth:`ScipMember.send`: a better plan, a higher proven bound), which
+its rounds read between rounds, so that their bisection works on the tightest interval known.
 """
 
 from __future__ import annotations
@@ -51,13 +53,26 @@ def with_oracle(setting: RoundSetting) -> RoundSetting:
     return dataclasses.replace(setting, oracle=ForestOracle(setting.positions, float(setting.link_model.range)))
 
 
-def _scip_member_main(channel: Any, solved: Any, payload: dict[str, Any]) -> None:
+def _drain(news: Any) -> list[dict[str, Any]]:
+    """The parent's messages so far (none waits)."""
+    import queue
+
+    messages = []
+    while True:
+        try:
+            messages.append(news.get_nowait())
+        except queue.Empty:
+            return messages
+
+
+def _scip_member_main(channel: Any, solved: Any, news: Any, payload: dict[str, Any]) -> None:
     """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`)."""
     try:
         # The oracle is built here: its cache lives in this process.
         setting = with_oracle(payload["setting"])
         deadline = time.perf_counter() + (payload["wall_deadline"] - time.time())
-        outcome = scip_rounds(setting, incumbent=payload["incumbent"], lower=payload["lower"], deadline=deadline)
+        outcome = scip_rounds(setting, incumbent=payload["incumbent"], lower=payload["lower"], deadline=deadline,
+                              inbox=lambda: _drain(news))
         channel.put({"ok": True, **outcome})
         if outcome["closed"]:
             solved.set()
@@ -68,8 +83,8 @@ def _scip_member_main(channel: Any, solved: Any, payload: dict[str, Any]) -> Non
 class ScipMember:
     """SCIP's rounds in a spawned process; the parent polls :meth:`done` and calls :meth:`collect`."""
 
-    def __init__(self, process: Any, channel: Any, event: Any) -> None:
-        self.process, self.channel, self.event = process, channel, event
+    def __init__(self, process: Any, channel: Any, event: Any, news: Any) -> None:
+        self.process, self.channel, self.event, self.news = process, channel, event, news
         self.failure = ""
 
     @classmethod
@@ -78,7 +93,7 @@ class ScipMember:
         import multiprocessing
 
         context = multiprocessing.get_context("spawn")
-        channel, event = context.Queue(), context.Event()
+        channel, event, news = context.Queue(), context.Event(), context.Queue()
         payload = {
             "setting": dataclasses.replace(setting, oracle=None),
             "incumbent": incumbent,
@@ -86,13 +101,27 @@ class ScipMember:
             # Wall-clock time: perf_counter's origin differs between processes.
             "wall_deadline": time.time() + seconds,
         }
-        process = context.Process(target=_scip_member_main, args=(channel, event, payload), daemon=True)
+        process = context.Process(target=_scip_member_main, args=(channel, event, news, payload), daemon=True)
         process.start()
-        return cls(process, channel, event)
+        return cls(process, channel, event, news)
+
+    def send(self, *, incumbent: Incumbent | None = None, lower: float | None = None) -> None:
+        """Tell SCIP's rounds of a better connected plan or a higher proven lower bound."""
+        message: dict[str, Any] = {}
+        if incumbent is not None:
+            message["incumbent"] = Incumbent(incumbent.objective, incumbent.targets, incumbent.tree, incumbent.source)
+        if lower is not None:
+            message["lower"] = float(lower)
+        if message and self.process.is_alive():
+            self.news.put(message)
 
     def done(self) -> bool:
         """What the tree search polls: stop when SCIP has proven the optimum or has died."""
         return self.event.is_set() or not self.process.is_alive()
+
+    def solved(self) -> bool:
+        """True once SCIP's rounds have closed the gap (a died process is not solved)."""
+        return self.event.is_set()
 
     def stop(self) -> None:
         """End the process (terminate, then kill)."""

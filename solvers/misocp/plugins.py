@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
-__all__ = ["attach_forest_propagator", "attach_cut_handler", "forest_reductions", "gomory_hu_sides"]
+__all__ = ["attach_forest_propagator", "attach_cut_handler", "attach_interrupt", "forest_reductions", "gomory_hu_sides"]
 
 
 def forest_reductions(
@@ -114,6 +114,37 @@ def attach_forest_propagator(model: Any, y_vars: list, pairs: np.ndarray, oracle
         propagator, "p1forest", "tree SOCP bounds of the fixed links",
         presolpriority=0, presolmaxrounds=0, proptiming=SCIP_PROPTIMING.BEFORELP, priority=100, freq=1, delay=False,
     )
+
+
+class _InterruptCallbacks:
+    """SCIP's event callbacks of :func:`attach_interrupt`, mixed into PySCIPOpt's ``Eventhdlr``."""
+
+    should_stop: Any
+    events: int
+
+    def eventinit(self) -> None:
+        self.model.catchEvent(self.events, self)
+
+    def eventexit(self) -> None:
+        self.model.dropEvent(self.events, self)
+
+    def eventexec(self, event: Any) -> None:
+        if self.should_stop():
+            self.model.interruptSolve()
+
+
+def attach_interrupt(model: Any, should_stop: Any) -> None:
+    """Interrupt SCIP's solve (status "userinterrupt") when ``should_stop()`` turns True.
+
+    It is polled after every solved node and LP, so a solve ends soon after another process
+    has proven the optimum instead of running to its time limit.
+    """
+    from pyscipopt import SCIP_EVENTTYPE, Eventhdlr
+
+    handler = type("_Interrupt", (_InterruptCallbacks, Eventhdlr), {})()
+    handler.should_stop = should_stop
+    handler.events = SCIP_EVENTTYPE.NODESOLVED | SCIP_EVENTTYPE.LPSOLVED
+    model.includeEventhdlr(handler, "p1interrupt", "ends the solve when another process has proven the optimum")
 
 
 def _components(n: int, pairs: np.ndarray, weights: np.ndarray, threshold: float) -> np.ndarray:

@@ -14,7 +14,9 @@ answer), until 75% of the time: SCIP proving the restricted model infeasible cer
 (every plan with t <= tau would be a solution of it); a solution lowers U; a round's dual bound
 D certifies min(D, tau) (plans with t <= tau have t >= D, the others t > tau). Then the full
 model (t <= U, warm start) gets the remaining time. Each round's SCIP status, bounds, gap and
-node count are kept in its summary (``info["scip_rounds"]`` of the result).
+node count are kept in its summary (``info["scip_rounds"]`` of the result). Before each round
+the ``inbox`` (when given) is read: plans and bounds found meanwhile by the other process of
+:mod:`solvers.misocp.parallel` narrow [LB, U] before tau is chosen.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -31,12 +33,12 @@ from usnet_opt.links import LinkModel
 
 from solvers.misocp.formulation import build_misocp, recover_misocp, warm_start_vector
 from solvers.misocp.options import MisocpOptions
-from solvers.misocp.plugins import attach_cut_handler, attach_forest_propagator
+from solvers.misocp.plugins import attach_cut_handler, attach_forest_propagator, attach_interrupt
 from solvers.misocp.scip_bridge import ConicModel, add_warm_start, compile_for_scip, optimize, read_bounds
 from solvers.result import relative_gap
 from solvers.tree_socp import solve_tree_socp
 
-__all__ = ["Incumbent", "RoundSetting", "scip_round", "scip_rounds"]
+__all__ = ["Incumbent", "RoundSetting", "proof_round", "scip_round", "scip_rounds"]
 
 #: A plan found by a round: (J_s, targets, where it came from).
 Plan = tuple[float, np.ndarray, str]
@@ -91,7 +93,13 @@ class RoundSetting:
 
 
 def scip_round(
-    setting: RoundSetting, *, upper: float, lower: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float
+    setting: RoundSetting,
+    *,
+    upper: float,
+    lower: float,
+    warm: tuple[np.ndarray, np.ndarray] | None,
+    seconds: float,
+    should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back.
 
@@ -104,6 +112,8 @@ def scip_round(
         A starting solution for SCIP.
     seconds : float
         SCIP's time limit.
+    should_stop : callable, optional
+        Polled after each node and LP; True interrupts the solve (:func:`attach_interrupt`).
 
     Returns
     -------
@@ -127,6 +137,8 @@ def scip_round(
     data["positions"] = setting.positions
     conic = compile_for_scip(problem)
     _attach_plugins(conic, data, setting, upper)
+    if should_stop is not None:
+        attach_interrupt(conic.model, should_stop)
     warm_accepted = None
     if warm is not None:
         vector = warm_start_vector(data, conic.problem_data, warm[0], warm[1])
@@ -191,8 +203,10 @@ def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: Ro
 class _Rounds:
     """The state of :func:`scip_rounds`: the incumbent, the proven bound and what each round said."""
 
-    def __init__(self, setting: RoundSetting, incumbent: Incumbent, lower: float) -> None:
+    def __init__(self, setting: RoundSetting, incumbent: Incumbent, lower: float,
+                 should_stop: Callable[[], bool] | None = None) -> None:
         self.setting = setting
+        self.should_stop = should_stop
         self.best = Incumbent(incumbent.objective, incumbent.targets, incumbent.tree, incumbent.source)
         self.lower = lower
         self.rounds: list[dict[str, Any]] = []
@@ -206,11 +220,24 @@ class _Rounds:
         self.connected_best = incumbent.objective
         self.events: list[tuple[float, float, float]] = []
 
+    def read_inbox(self, inbox: Callable[[], list[dict[str, Any]]] | None) -> None:
+        """Take the other process's better plans and higher bounds (they are proven there)."""
+        if inbox is None:
+            return
+        for message in inbox():
+            incumbent = message.get("incumbent")
+            if incumbent is not None and self.best.offer(incumbent.objective, incumbent.targets, incumbent.source,
+                                                         incumbent.tree):
+                self.connected_best = min(self.connected_best, incumbent.objective)
+            if message.get("lower") is not None:
+                self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
+
     def is_open(self) -> bool:
         return relative_gap(self.best.objective, self.lower) > self.setting.options.gap_limit
 
     def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float) -> dict[str, Any]:
-        outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds)
+        outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds,
+                             should_stop=self.should_stop)
         self.rounds.append(outcome["summary"])
         self.logs.append(outcome["log"])
         for objective, targets, origin in outcome["plans"]:
@@ -245,18 +272,25 @@ class _Rounds:
         self._note()
         return not outcome["plans"] and outcome["status"] not in ("optimal", "gaplimit")
 
-    def raise_bound(self, scip_start: float, scip_budget: float) -> None:
+    def raise_bound(self, scip_start: float, scip_budget: float, inbox: Callable[[], list[dict[str, Any]]] | None) -> None:
         # Rounds until 75% of the budget, each with a third of what is left of that (at least
         # 10% of the budget); a round that times out without an answer halves the step towards
-        # LB, down to 1/8.
+        # LB, down to 1/8, and one that times out at 1/8 doubles the next round's time.
         bisection_deadline = scip_start + 0.75 * scip_budget
-        step = 0.5
-        while self.is_open():
+        step, longer = 0.5, 0.0
+        while True:
+            self.read_inbox(inbox)
+            if not self.is_open():
+                break
             remaining = bisection_deadline - time.perf_counter()
             if remaining < 0.3:
                 break
             tau = self.lower + step * (self.best.objective - self.lower)
-            if self.restricted_round(tau, min(remaining, max(remaining / 3.0, 0.1 * scip_budget))):
+            seconds = min(remaining, max(remaining / 3.0, 0.1 * scip_budget, longer))
+            if self.restricted_round(tau, seconds):
+                if step <= 0.125:
+                    # The same tau again with no more time would end as this round did.
+                    longer = 2.0 * seconds
                 step = max(0.5 * step, 0.125)
 
     def outcome(self) -> dict[str, Any]:
@@ -264,7 +298,14 @@ class _Rounds:
                 "scip_gap": self.scip_gap, "closed": not self.is_open(), "events": self.events}
 
 
-def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, deadline: float) -> dict[str, Any]:
+def scip_rounds(
+    setting: RoundSetting,
+    *,
+    incumbent: Incumbent,
+    lower: float,
+    deadline: float,
+    inbox: Callable[[], list[dict[str, Any]]] | None = None,
+) -> dict[str, Any]:
     """SCIP's rounds of one solve (module doc, "Bound raising") until ``deadline``.
 
     Parameters
@@ -276,6 +317,9 @@ def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, de
         The proven lower bound so far (LB).
     deadline : float
         ``time.perf_counter()`` value at which the rounds must end.
+    inbox : callable, optional
+        Returns the messages (``{"incumbent": Incumbent}`` and/or ``{"lower": float}``) that
+        arrived since it was last called; read before every round.
 
     Returns
     -------
@@ -292,8 +336,34 @@ def scip_rounds(setting: RoundSetting, *, incumbent: Incumbent, lower: float, de
     scip_budget = max(deadline - scip_start, 1e-2)
     state.full_round(max((0.1 if bisection else 1.0) * scip_budget, 1e-2))
     if bisection:
-        state.raise_bound(scip_start, scip_budget)
+        state.raise_bound(scip_start, scip_budget, inbox)
+        state.read_inbox(inbox)
         remaining = deadline - time.perf_counter()
         if state.is_open() and remaining > 0.3:
             state.full_round(remaining)
+    return state.outcome()
+
+
+def proof_round(
+    setting: RoundSetting,
+    *,
+    incumbent: Incumbent,
+    lower: float,
+    deadline: float,
+    should_stop: Callable[[], bool] | None = None,
+) -> dict[str, Any]:
+    """One round on t <= tau = U / (1 + gap_limit / 2), until ``deadline``: the proof of the incumbent.
+
+    SCIP proving it infeasible proves U optimal within the gap (half of it: a dual bound a hair
+    below tau, or a plan a hair below U, still closes it); a plan it finds is better than
+    U; otherwise its dual bound D certifies min(D, tau). It is the top-down half of two
+    processes' work (:func:`solvers.misocp.solve_misocp` runs it beside the bisection of
+    :func:`scip_rounds` from below, once the tree search has stalled). Returns what
+    :func:`scip_rounds` returns.
+    """
+    state = _Rounds(setting, incumbent, lower, should_stop=should_stop)
+    seconds = deadline - time.perf_counter()
+    if state.is_open() and seconds > 0.3:
+        state.restricted_round(incumbent.objective / (1.0 + 0.5 * setting.options.gap_limit), seconds)
+        state.rounds[-1]["proof_round"] = True
     return state.outcome()

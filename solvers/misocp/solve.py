@@ -9,7 +9,24 @@
    which bounds each node with the tree SOCP of its forced links, much tighter than the big-M
    relaxation; on most instances it closes the gap by itself in a second or two;
 3. SCIP's rounds of :mod:`solvers.misocp.rounds`, side by side with the tree search in a spawned
-   process (:mod:`solvers.misocp.parallel`, two workers) or after it in the time it leaves.
+   process (:mod:`solvers.misocp.parallel`, two workers) or after it in the time it leaves;
+4. when the tree search stalls (no 1% of its gap closed in 10% of the time; ``merges > 0``), the
+   randomized greedy merges of :mod:`solvers.merge_heuristic` look for better plans (at most
+   ``merges`` of the time, and stop after 5% of it without a better one); side by side, each
+   better plan and the search's bound are sent to SCIP's process at once, and this process then
+   runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`, t <= U / (1 + gap / 2))
+   while the other raises the bound from below. Alone, SCIP's rounds follow the merges.
+
+Why step 4. On the hard instances of ``benchmarks/bench_exact.py`` (n = 20 seed 94; n = 30 seeds
+28, 29, 30, 85, 90; n = 50 seed 77: none proven in 60 s before) the tree search stalls within
+seconds far below the optimum, the local search's plan can be 10% above it (seed 90: 131.06
+against 118.51 m) and SCIP's bisection from below ends on a round it cannot finish. With step 4,
+60 s proved 6 of the 7 (one run each; seed 28 ended at 0.72%); without it, none. What did not
+help there: an aspiration level for the tree search (search only below tau, tau bisected: seed
+90's bound 103.3 m after 120 s, against 102.6 m after 165 s without), stars of 3 components
+(:mod:`solvers.tree_search`), contracting the swarm towards a UAV or the centroid as a start
+(plans 3-64% worse than the local search's), and SCIP's pseudo-cost branching instead of strong
+branching (seed 90's round t <= 119: 33 nodes instead of 15 in 30 s, and still no plan).
 
 The best plan that passes the exact connectivity re-check is returned with the highest proven
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
@@ -26,6 +43,7 @@ value a little longer than it held, which overstates the gap and never understat
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any
@@ -39,7 +57,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 from solvers.misocp.options import MisocpOptions
 from solvers.misocp.parallel import ScipMember, parallel_workers, with_oracle
-from solvers.misocp.rounds import Incumbent, RoundSetting, scip_rounds
+from solvers.misocp.rounds import Incumbent, RoundSetting, proof_round, scip_rounds
 from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_status
 from solvers.result import SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp
@@ -158,6 +176,9 @@ class _Solve:
         self.best = Incumbent(heuristic.objective, heuristic.positions, edges, "tree-socp heuristic")
         self.lower = self.a_priori_bound if options.use_bounds else 0.0
         self.events: list[tuple[float, float, float]] = [(self._elapsed(), self.best.objective, self.lower)]
+        # The proof round of this process, when it ran one beside SCIP's (see _tree_search).
+        self.proof: dict[str, Any] | None = None
+        self.tree_bound = self.lower
         self.info: dict[str, Any] = {
             "a_priori_bound": self.a_priori_bound,
             "a_priori_bound_name": self.a_priori_name,
@@ -202,11 +223,13 @@ class _Solve:
         if parallel:
             member = ScipMember.start(setting, incumbent=self.best, lower=self.lower, seconds=self.deadline - time.perf_counter())
         if self.options.tree_search > 0:
-            proven = self._tree_search(member)
+            proven = self._tree_search(member, setting)
             if proven is not None:
                 return proven
-        tree_bound = self.lower
+        tree_bound = self.lower if self.proof is None else self.tree_bound
         outcome, alone = self._scip(setting, member)
+        if self.proof is not None:
+            outcome = _joined(outcome, self.proof)
         return self._finish(outcome, alone=alone, tree_bound=tree_bound)
 
     def _without_scip(self, proven: float, log: str, **details: Any) -> SolverResult:
@@ -225,11 +248,61 @@ class _Solve:
             info={**self.info, **details, "scip_status": None},
         )
 
-    def _tree_search(self, member: ScipMember | None) -> SolverResult | None:
-        """Run the tree search; its proven answer when it closes the gap, else None."""
+    def _tree_search(self, member: ScipMember | None, setting: RoundSetting) -> SolverResult | None:
+        """The tree search, and the randomized merges when it stalls; the proven answer when the gap closes, else None.
+
+        Alone, the search gets ``tree_search`` of the time and stops on a stall; the merges
+        then get ``merges`` of the time limit, and SCIP's rounds the rest. Beside SCIP, a
+        search that stalls (when ``merges > 0``) hands ``merges`` of the time to the merges,
+        whose plans SCIP's rounds are sent at once, and this process then runs the proof round
+        until the end.
+        """
+        from solvers.tree_search import ForestOracle
+
+        # One oracle for every phase: its cache of tree SOCPs carries over.
+        oracle = ForestOracle(self.positions, float(self.link_model.range))
+        self.info["tree_search"] = {"searches": 0, "nodes": 0, "wall_time_s": 0.0}
+        stall = max(0.1 * self.options.time_limit, 1e-3)
+        remaining = self.deadline - time.perf_counter()
+        if member is None:
+            searched = self._search(oracle, None, max(self.options.tree_search * remaining, 1e-3), stall)
+        else:
+            searched = self._search(oracle, member, max(remaining - 0.3, 1e-3), stall if self.options.merges > 0 else None)
+        if self._closed():
+            return self._proven_by_search(member)
+        if searched.stopped_by != "stall" or self.options.merges <= 0:
+            return None
+        if member is not None:
+            member.send(lower=self.lower)
+        self._merge(oracle, member)
+        if self._closed():
+            return self._proven_by_search(member)
+        if member is None:
+            return None
+        # The search has stalled and the merges have had their time: this process's core now
+        # tries to prove the incumbent (SCIP on t <= U / (1 + gap / 2)) while the other one
+        # raises the bound from below.
+        self.tree_bound = self.lower
+        if self.options.propagate:
+            setting = dataclasses.replace(setting, oracle=oracle)
+        self.proof = proof_round(setting, incumbent=self.best, lower=self.lower, deadline=self.deadline - 0.3,
+                                 should_stop=member.solved)
+        for objective, targets, origin in self.proof["plans"]:
+            if is_connected(targets, self.link_model) and self.best.offer(objective, targets, origin):
+                member.send(incumbent=self.best)
+        self.lower = max(self.lower, min(self.proof["lower"], self.best.objective))
+        if self._closed():
+            member.stop()
+            return self._finish(self.proof, alone=False, tree_bound=self.tree_bound)
+        return None
+
+    def _closed(self) -> bool:
+        return relative_gap(self.best.objective, self.lower) <= self.options.gap_limit
+
+    def _search(self, oracle: Any, member: ScipMember | None, seconds: float, stall: float | None) -> Any:
+        """One run of the tree search from the best plan and bound known; its plan and bound are kept."""
         from solvers.tree_search import tree_branch_and_bound
 
-        remaining = self.deadline - time.perf_counter()
         offset = self._elapsed()
         searched = tree_branch_and_bound(
             self.positions,
@@ -239,34 +312,72 @@ class _Solve:
             upper_tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
             lower_bound=self.lower,
             gap_limit=self.options.gap_limit,
-            time_limit=max((remaining - 0.3) if member is not None else self.options.tree_search * remaining, 1e-3),
-            # Alone, a search that has stopped improving is on a plateau of equal bounds, where
-            # SCIP's rounds (with the forest propagator) do better: they get the time instead.
-            stall_time=None if member is not None else max(0.1 * self.options.time_limit, 1e-3),
+            time_limit=seconds,
+            # A search that has stopped improving is on a plateau of equal bounds: the merges
+            # look for plans meanwhile, and alone SCIP's rounds (with the forest propagator)
+            # get the time after them.
+            stall_time=stall,
             should_stop=member.done if member is not None else None,
+            oracle=oracle,
         )
         self.events += [(offset + elapsed, upper, bound) for elapsed, upper, bound in searched.trace]
-        self.info["tree_search"] = {
+        figures = self.info["tree_search"]
+        figures.update({
             "objective": searched.objective,
             "lower_bound": searched.lower_bound,
             "complete": searched.complete,
             "stopped_by": searched.stopped_by,
-            "nodes": searched.nodes,
-            "oracle_solves": searched.oracle_solves,
-            "wall_time_s": searched.wall_time_s,
-        }
+            "searches": figures["searches"] + 1,
+            "nodes": figures["nodes"] + searched.nodes,
+            "oracle_solves": oracle.solves,
+            "wall_time_s": figures["wall_time_s"] + searched.wall_time_s,
+        })
         if searched.objective < self.best.objective and is_connected(searched.positions, self.link_model):
             self.best.offer(searched.objective, searched.positions, "tree search", np.asarray(searched.tree, dtype=int))
+            if member is not None:
+                member.send(incumbent=self.best)
         self.lower = max(self.lower, searched.lower_bound)
-        if relative_gap(self.best.objective, self.lower) > self.options.gap_limit:
-            return None
+        return searched
+
+    def _merge(self, oracle: Any, member: ScipMember | None) -> None:
+        """Randomized greedy merges for ``merges`` of the time limit; each better plan is kept and sent to SCIP."""
+        from solvers.merge_heuristic import randomized_merges
+
+        seconds = min(self.options.merges * self.options.time_limit, self.deadline - time.perf_counter() - 0.5)
+        if seconds <= 0:
+            return
+        offset = time.perf_counter()
+
+        def found(objective: float, targets: np.ndarray, tree: list[tuple[int, int]]) -> None:
+            # Only a plan that passes the exact re-check is kept or sent.
+            if is_connected(targets, self.link_model) and self.best.offer(
+                objective, targets, "randomized merges", np.asarray(tree, dtype=int)
+            ):
+                self.events.append((self._elapsed(), objective, self.lower))
+                if member is not None:
+                    member.send(incumbent=self.best)
+
+        stop = (lambda: member.done() or self._closed()) if member is not None else self._closed
+        merged = randomized_merges(oracle, upper=self.best.objective, seconds=seconds, seed=self.options.seed,
+                                   patience=max(0.05 * self.options.time_limit, 1e-3), should_stop=stop,
+                                   on_improvement=found)
+        self.info["merges"] = {
+            "constructions": merged.constructions,
+            "abandoned": merged.abandoned,
+            "improvements": [[round(seconds, 3), value] for seconds, value in merged.improvements],
+            "objective": merged.objective,
+            "wall_time_s": time.perf_counter() - offset,
+        }
+
+    def _proven_by_search(self, member: ScipMember | None) -> SolverResult:
         if member is not None:
             member.stop()
         return self._without_scip(
             self.lower,
-            f"the tree search closed the gap in {searched.nodes} nodes; SCIP was not needed",
+            f"the tree search (and the merges) closed the gap in {self.info['tree_search']['nodes']} nodes; "
+            "SCIP was not needed",
             plan_source=self.best.source,
-            lower_bound_name="tree-search",
+            lower_bound_name="tree-search" if self.lower > self.a_priori_bound else self.a_priori_name,
         )
 
     def _scip(self, setting: RoundSetting, member: ScipMember | None) -> tuple[dict[str, Any], bool]:
@@ -323,6 +434,18 @@ class _Solve:
         if tree_bound > self.a_priori_bound:
             return "tree-search"
         return self.a_priori_name
+
+
+def _joined(member: dict[str, Any], proof: dict[str, Any]) -> dict[str, Any]:
+    """The outcome of SCIP's process and this process's proof round, as one."""
+    return {
+        "plans": member["plans"] + proof["plans"],
+        "lower": max(member["lower"], proof["lower"]),
+        "rounds": member["rounds"] + proof["rounds"],
+        "logs": member["logs"] + proof["logs"],
+        "scip_gap": math.nan,
+        "events": list(member.get("events", ())) + list(proof.get("events", ())),
+    }
 
 
 def _scip_facts(rounds: list[dict[str, Any]], n: int) -> dict[str, Any]:

@@ -68,6 +68,19 @@ def test_star_bound_of_the_root_never_exceeds_the_optimum(positions):
     assert outcome.lower_bound <= _every_tree_optimum(positions) + ANSWER_TOLERANCE
 
 
+def test_a_shared_oracle_gives_the_same_answer_and_keeps_its_solves():
+    positions = benchmark_instance(8, seed=3)
+    oracle = ForestOracle(positions, 120.0)
+    first = _search(positions, oracle=oracle)
+    solves = oracle.solves
+    again = _search(positions, oracle=oracle)
+    fresh = _search(positions)
+    assert first.complete and again.complete and fresh.complete
+    assert again.objective == pytest.approx(fresh.objective, rel=1e-9)
+    # The second search reads the first one's bounds from the cache (only plans are re-solved).
+    assert oracle.solves - solves < fresh.oracle_solves
+
+
 def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
     positions = benchmark_instance(20, seed=1)
     full = _search(positions)
@@ -125,3 +138,7 @@ def test_bad_inputs():
         tree_branch_and_bound(start, **{**options, "upper_objective": np.inf})
     with pytest.raises(InvalidParameterError, match="tree_search"):
         solve_misocp(start, tree_search=1.5)
+    with pytest.raises(InvalidParameterError, match="oracle"):
+        tree_branch_and_bound(start, oracle=ForestOracle(start + 1.0, 120.0), **options)
+    with pytest.raises(InvalidParameterError, match="oracle"):
+        tree_branch_and_bound(start, oracle=ForestOracle(start, 100.0), **options)

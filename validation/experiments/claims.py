@@ -54,7 +54,9 @@ class Record(ExperimentRecord):
 SPECS = (
     ExperimentSpec("claims", "ledger", "The claims ledger",
                    "Each checkable statement of the paper, with the section, equation or figure it comes from.",
-                   "validation.experiments.claims:claim_trial", Record, version="2"),
+                   # Version 3: the optimality claims' MISOCP runs randomized merges and a proof
+                   # round when its tree search stalls (issue 12).
+                   "validation.experiments.claims:claim_trial", Record, version="3"),
 )
 
 

@@ -107,7 +107,9 @@ SPECS = (
                    # setting of Fig. 11. Version 5: rows of one schema (GapRow). Version 6: rows
                    # carry the time limit and the MISOCP's anytime trace. Version 7: controllers fly
                    # with the destruction known (the field's methods steer by the destroyed UAVs).
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="7"),
+                   # Version 8: the MISOCP runs randomized merges and a proof round when its tree
+                   # search stalls (issue 12), so its plans and bounds change.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="8"),
 )
 
 

@@ -1,0 +1,83 @@
+import time
+
+import numpy as np
+import pytest
+
+from solvers.bounds import best_lower_bound
+from solvers.misocp import MisocpOptions, solve_misocp
+from solvers.misocp.parallel import with_oracle
+from solvers.misocp.rounds import Incumbent, RoundSetting, _Rounds, proof_round, scip_round
+from solvers.result import Status
+from usnet_opt.links import DEFAULT_LINK_MODEL
+
+from tests.solvers.conftest import benchmark_instance
+
+pytestmark = pytest.mark.solver
+
+
+def _setting(positions):
+    bound, _ = best_lower_bound(positions)
+    return with_oracle(RoundSetting(positions, DEFAULT_LINK_MODEL, MisocpOptions(), bound)), bound
+
+
+@pytest.fixture(scope="module")
+def solved():
+    # n = 10, seed 0 of the benchmark: SCIP proves it within a few seconds.
+    positions = benchmark_instance(10, seed=0)
+    result = solve_misocp(positions, time_limit=30, workers=1)
+    assert result.status is Status.OPTIMAL
+    return positions, result
+
+
+def test_the_inbox_narrows_the_interval_and_a_bound_never_passes_the_plan(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    worse = Incumbent(2.0 * result.objective, positions + 0.0, None, "start")
+    state = _Rounds(setting, worse, bound)
+    state.read_inbox(lambda: [{"incumbent": Incumbent(result.objective, result.positions, None, "other process")}])
+    assert state.best.objective == result.objective and state.best.source == "other process"
+    assert state.connected_best == result.objective
+    state.read_inbox(lambda: [{"lower": 0.5 * (bound + result.objective)}, {"lower": 3.0 * result.objective}])
+    assert state.lower == result.objective  # capped by the plan: a bound above it proves nothing more
+    state.read_inbox(lambda: [{"incumbent": worse}])
+    assert state.best.objective == result.objective  # a worse plan is not taken
+    state.read_inbox(None)
+    assert state.lower == result.objective
+
+
+def test_the_proof_round_proves_the_optimum_within_half_the_gap(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    incumbent = Incumbent(result.objective, result.positions, None, "solve")
+    outcome = proof_round(setting, incumbent=incumbent, lower=bound, deadline=time.perf_counter() + 30)
+    (summary,) = outcome["rounds"]
+    assert summary["proof_round"] and summary["scip_status"] == "infeasible"
+    assert summary["t_max"] == pytest.approx(result.objective / (1 + 0.5e-4))
+    assert outcome["lower"] == pytest.approx(summary["t_max"]) and outcome["closed"]
+
+
+def test_the_proof_round_of_a_poor_plan_finds_a_better_one(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
+    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 30)
+    assert outcome["plans"] and min(objective for objective, _, _ in outcome["plans"]) < poor.objective
+    assert outcome["lower"] <= result.objective * (1 + 1e-6)
+
+
+def test_the_proof_round_does_nothing_when_the_gap_is_closed(solved):
+    positions, result = solved
+    setting, _ = _setting(positions)
+    incumbent = Incumbent(result.objective, result.positions, None, "solve")
+    outcome = proof_round(setting, incumbent=incumbent, lower=result.objective, deadline=time.perf_counter() + 30)
+    assert outcome["rounds"] == [] and outcome["closed"]
+
+
+def test_should_stop_interrupts_scip():
+    positions = benchmark_instance(30, seed=90)
+    setting, bound = _setting(positions)
+    start = time.perf_counter()
+    outcome = scip_round(setting, upper=119.0, lower=bound, warm=None, seconds=60.0, should_stop=lambda: True)
+    assert outcome["status"] == "userinterrupt"
+    assert time.perf_counter() - start < 20.0  # the round alone runs its 60 s on this instance
+    assert outcome["plans"] == []

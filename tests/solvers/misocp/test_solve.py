@@ -1,0 +1,70 @@
+import pytest
+
+from solvers.misocp import solve_misocp
+from solvers.result import Status
+from usnet_opt.graph import is_connected
+
+from tests.solvers.conftest import benchmark_instance
+
+pytestmark = pytest.mark.solver
+
+#: The hard instances of benchmarks/bench_exact.py (n remaining, seed) and their optima, proven
+#: in issue 12 (n = 30 seed 90 also by a 600 s solve without the merges: 118.510, bound 118.507).
+HARD_OPTIMA = {
+    (20, 94): 150.523,
+    (30, 29): 84.288,
+    (30, 30): 93.307,
+    (30, 85): 79.562,
+    (30, 90): 118.510,
+    (50, 77): 42.055,
+}
+
+
+@pytest.fixture(scope="module")
+def hard_instance():
+    # n = 30, seed 90: the tree search stalls at about 102 m; the local search's plan is 131.06 m.
+    return benchmark_instance(30, seed=90)
+
+
+def _checked(result, positions, optimum):
+    assert result.positions is not None and is_connected(result.positions)
+    assert result.lower_bound <= result.objective
+    # Certified: no bound above the optimum, no plan below it (up to the shrunk range).
+    assert result.lower_bound <= optimum + 1e-3 and result.objective >= optimum - 1e-3
+
+
+def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_instance):
+    result = solve_misocp(hard_instance, time_limit=20, workers=2)
+    _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
+    assert result.info["tree_search"]["searches"] == 1 and result.info["tree_search"]["stopped_by"] == "stall"
+    merges = result.info["merges"]
+    assert merges["constructions"] > 0 and merges["improvements"]
+    # The merges' first plans are better than the local search's.
+    assert result.objective < result.info["heuristic_objective"] - 1.0
+    proofs = [summary for summary in result.info["scip_rounds"] if summary.get("proof_round")]
+    assert len(proofs) == 1 and proofs[0]["t_max"] < result.info["heuristic_objective"]
+
+
+def test_without_merges_the_search_runs_beside_scip_to_the_end(hard_instance):
+    result = solve_misocp(hard_instance, time_limit=8, workers=2, merges=0)
+    _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
+    assert "merges" not in result.info
+    assert result.info["tree_search"]["stopped_by"] != "stall"
+    assert not any(summary.get("proof_round") for summary in result.info["scip_rounds"])
+
+
+def test_one_process_runs_the_merges_between_the_search_and_scip(hard_instance):
+    result = solve_misocp(hard_instance, time_limit=20, workers=1)
+    _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
+    assert result.info["processes"] == 1 and result.info["merges"]["constructions"] > 0
+    assert result.info["scip_rounds"] and not any(summary.get("proof_round") for summary in result.info["scip_rounds"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("remaining, seed", sorted(HARD_OPTIMA))
+def test_hard_instances_are_proven_optimal(remaining, seed):
+    positions = benchmark_instance(remaining, seed=seed)
+    result = solve_misocp(positions, time_limit=120)
+    _checked(result, positions, HARD_OPTIMA[(remaining, seed)])
+    assert result.status is Status.OPTIMAL
+    assert result.objective == pytest.approx(HARD_OPTIMA[(remaining, seed)], abs=2e-3)
