@@ -71,10 +71,12 @@ class MisocpOptions:
         :mod:`solvers.tree_search` runs too: side by side with SCIP for the whole time
         (two processes), or first, for this share of the time (one process).
     merges : float
-        In [0, 0.9]. When the tree search stalls (no 1% of its gap closed in 10% of the time),
-        randomized greedy merges of components (:mod:`solvers.merge_heuristic`) look for better
-        plans for this share of the time limit, and SCIP's rounds are told of each; then the
-        tree search goes on (two processes) or SCIP's rounds run (one). 0: never.
+        In [0, 0.9]. When the tree search stalls (no 1% of its gap closed in 10% of the time,
+        at most 6 s), randomized greedy merges of components (:mod:`solvers.merge_heuristic`)
+        look for better plans for at most this share of the time limit; with two processes
+        SCIP's rounds are told of each at once and the search's process then runs SCIP's proof
+        round (:func:`solvers.misocp.rounds.proof_round`); with one, SCIP's rounds follow.
+        0: never.
     seed : int
         Seed of the randomized merges (>= 0): the same seed gives the same constructions.
     propagate : bool

@@ -10,9 +10,10 @@
    relaxation; on most instances it closes the gap by itself in a second or two;
 3. SCIP's rounds of :mod:`solvers.misocp.rounds`, side by side with the tree search in a spawned
    process (:mod:`solvers.misocp.parallel`, two workers) or after it in the time it leaves;
-4. when the tree search stalls (no 1% of its gap closed in 10% of the time; ``merges > 0``), the
-   randomized greedy merges of :mod:`solvers.merge_heuristic` look for better plans (at most
-   ``merges`` of the time, and stop after 5% of it without a better one); side by side, each
+4. when the tree search stalls (no 1% of its gap closed in 10% of the time, at most 6 s;
+   ``merges > 0``), the randomized greedy merges of :mod:`solvers.merge_heuristic` look for
+   better plans (at most ``merges`` of the time, and stop after 5% of it without a better
+   one); side by side, each
    better plan and the search's bound are sent to SCIP's process at once, and this process then
    runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`, t <= U / (1 + gap / 2))
    while the other raises the bound from below. Alone, SCIP's rounds follow the merges.
@@ -63,6 +64,10 @@ from solvers.result import SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp
 
 __all__ = ["solve_misocp", "resolve_options", "starting_plan", "TRACE_LIMIT"]
+
+#: The longest stall of the tree search (seconds without 1% of its gap closed) before the
+#: merges take over; 10% of the time limit below 60 s.
+STALL_CAP_S = 6.0
 
 #: The most events of ``info["trace"]`` (enough for a gap-over-time curve; a store keeps one
 #: trace per solve, so it stays short).
@@ -262,7 +267,9 @@ class _Solve:
         # One oracle for every phase: its cache of tree SOCPs carries over.
         oracle = ForestOracle(self.positions, float(self.link_model.range))
         self.info["tree_search"] = {"searches": 0, "nodes": 0, "wall_time_s": 0.0}
-        stall = max(0.1 * self.options.time_limit, 1e-3)
+        # A stall: no 1% of the gap closed in 10% of the time, or in STALL_CAP_S seconds on
+        # longer limits (else a long solve may never hand over to the merges).
+        stall = max(min(0.1 * self.options.time_limit, STALL_CAP_S), 1e-3)
         remaining = self.deadline - time.perf_counter()
         if member is None:
             searched = self._search(oracle, None, max(self.options.tree_search * remaining, 1e-3), stall)
