@@ -13,10 +13,12 @@ Why. The tree-SOCP local search (:func:`solvers.tree_socp.improved_tree_socp`) s
 at a time and stops in a local optimum; on the hard instances of ``benchmarks/bench_exact.py``
 the optimum's tree differs from it in about half of its links (n = 30, seed 90: 13 of 29, the
 local optimum 131.06 m against 118.51 m), and neither the tree search's completions nor SCIP's
-rounds improved on it within 60 s. Measured there with 15 s of constructions (choices 3,
-seed 0): seed 90 131.06 -> 119.18 m, n = 20 seed 94 153.07 -> 150.52 m; on n = 30 seeds 28 and
-29 nothing better than the local optimum. Plain greedy merging (choices 1) was no better than
-the local search on any of them.
+rounds improved on it within 60 s. Measured there with a first version of this function (15 s
+of constructions, choices 3, seed 0, without the re-planning on the MST): seed 90 131.06 ->
+119.18 m, n = 20 seed 94 153.07 -> 150.52 m; on n = 30 seeds 28 and 29 nothing better than the
+local optimum. Plain greedy merging (choices 1) was no better than the local search on any of
+them. Inside :func:`solvers.misocp.solve_misocp` (where it runs when the tree search stalls), seed
+90's better plans came after 0.5, 2.6 and 3.5 s (129.80, 123.39, 119.18 m).
 """
 
 from __future__ import annotations
