@@ -23,6 +23,7 @@ them. Inside :func:`solvers.misocp.solve_misocp` (where it runs when the tree se
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -140,21 +141,24 @@ def randomized_merges(
     constructions = abandoned = 0
     improvements: list[tuple[float, float]] = []
     last_found = start
+    pairs_for = math.nan
     while time.perf_counter() - start < seconds and not (should_stop is not None and should_stop()):
         if patience is not None and time.perf_counter() - last_found >= patience:
             break
         if max_constructions is not None and constructions >= max_constructions:
             break
-        # A link longer than R + 2 J_s needs a larger J_s; recomputed as the incumbent falls.
-        rows, cols = np.nonzero(np.triu(distance <= oracle.link_range + 2.0 * best, k=1))
-        order = np.argsort(distance[rows, cols], kind="stable")
-        pairs = [(int(rows[k]), int(cols[k])) for k in order]
+        if best != pairs_for:
+            # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
+            rows, cols = np.nonzero(np.triu(distance <= oracle.link_range + 2.0 * best, k=1))
+            order = np.argsort(distance[rows, cols], kind="stable")
+            pairs = [(int(rows[k]), int(cols[k])) for k in order]
+            crossing = [(0.0, pair) for pair in pairs]
+            pairs_for = best
         constructions += 1
         tree = _construct(oracle, pairs, best, rng, choices)
         if tree is None:
             abandoned += 1
             continue
-        crossing = [(0.0, pair) for pair in pairs]
         objective, targets, tree = improve_on_mst(oracle, positions, (), tree, crossing)
         if objective < best:
             best, best_positions, best_tree = objective, targets, tree
@@ -162,6 +166,5 @@ def randomized_merges(
             improvements.append((time.perf_counter() - start, best))
             if on_improvement is not None:
                 on_improvement(best, best_positions, best_tree)
-    if best_positions is None:
-        return MergeOutcome(None, None, None, constructions, abandoned, improvements)
-    return MergeOutcome(best, best_positions, best_tree, constructions, abandoned, improvements)
+    found = best if best_positions is not None else None
+    return MergeOutcome(found, best_positions, best_tree, constructions, abandoned, improvements)

@@ -109,6 +109,8 @@ class ScipMember:
         """Tell SCIP's rounds of a better connected plan or a higher proven lower bound."""
         message: dict[str, Any] = {}
         if incumbent is not None:
+            # A copy: the queue pickles it later, on its own thread, and the caller's Incumbent
+            # changes in place when a better plan is offered.
             message["incumbent"] = Incumbent(incumbent.objective, incumbent.targets, incumbent.tree, incumbent.source)
         if lower is not None:
             message["lower"] = float(lower)
