@@ -465,6 +465,7 @@ def tree_branch_and_bound(
     should_stop: Callable[[], bool] | None = None,
     star_solves: int = 0,
     oracle: ForestOracle | None = None,
+    outside_bound: Callable[[], float] | None = None,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -498,6 +499,12 @@ def tree_branch_and_bound(
     oracle : ForestOracle, optional
         The oracle of these positions and ``link_range`` to use, with its cache of tree SOCPs
         (a search that resumes after another method reuses the solves); a new one by default.
+    outside_bound : callable, optional
+        Polled at every node: a lower bound proven elsewhere (SCIP's rounds beside the search).
+        While it is above the search's own bound, a rise of the search's bound is not progress
+        for ``stall_time`` (only a better incumbent is): the search then adds nothing to the
+        bound, so it stalls after ``stall_time`` seconds. The search's ``lower_bound`` stays its
+        own.
 
     Returns
     -------
@@ -579,8 +586,12 @@ def tree_branch_and_bound(
         # Every tree lies in an open node, a dropped node or a pruned one (f >= best), so this
         # minimum is a lower bound on the optimum; any bound once proven stays proven.
         proven = max(global_lower, min(heap[0].bound, dropped_floor, best))
-        # Progress: the gap shrank by 1% of itself (tiny creeping steps on a plateau do not count).
-        if relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
+        # Progress: the gap shrank by 1% of itself (tiny creeping steps on a plateau do not count);
+        # below a higher bound proven elsewhere, only a better incumbent counts.
+        if outside_bound is not None and outside_bound() > proven:
+            if best < last_best and relative_gap(best, last_lower) <= 0.99 * relative_gap(last_best, last_lower):
+                last_best, last_progress = best, time.perf_counter()
+        elif relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
             last_best, last_lower, last_progress = best, proven, time.perf_counter()
         global_lower = proven
         if best < trace[-1][1] or proven > trace[-1][2] * (1.0 + _TRACE_STEP):

@@ -6,7 +6,10 @@ over spanning trees of :mod:`solvers.tree_search` in its own process and SCIP's 
 each is stronger on other instances (the search on steady progress, SCIP on plateaus of equal
 bounds), and each stops the other when it proves the optimum. The parent sends SCIP's process
 what it learns on the way (:meth:`ScipMember.send`: a better plan, a higher proven bound), which
-its rounds read between rounds, so that their bisection works on the tightest interval known.
+its rounds read between rounds, so that their bisection works on the tightest interval known;
+and SCIP's process reports back after each round that raised its bound or found a better plan
+(:meth:`ScipMember.reports`), so that the parent's search knows when SCIP's bound has passed its
+own, and the merges and the proof round start from SCIP's plans too.
 """
 
 from __future__ import annotations
@@ -65,14 +68,15 @@ def _drain(news: Any) -> list[dict[str, Any]]:
             return messages
 
 
-def _scip_member_main(channel: Any, solved: Any, news: Any, payload: dict[str, Any]) -> None:
+def _scip_member_main(channel: Any, solved: Any, halted: Any, news: Any, reports: Any, payload: dict[str, Any]) -> None:
     """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`)."""
     try:
         # The oracle is built here: its cache lives in this process.
         setting = with_oracle(payload["setting"])
         deadline = time.perf_counter() + (payload["wall_deadline"] - time.time())
         outcome = scip_rounds(setting, incumbent=payload["incumbent"], lower=payload["lower"], deadline=deadline,
-                              inbox=lambda: _drain(news))
+                              inbox=lambda: _drain(news), outbox=reports.put,
+                              should_stop=halted.is_set)
         channel.put({"ok": True, **outcome})
         if outcome["closed"]:
             solved.set()
@@ -83,8 +87,9 @@ def _scip_member_main(channel: Any, solved: Any, news: Any, payload: dict[str, A
 class ScipMember:
     """SCIP's rounds in a spawned process; the parent polls :meth:`done` and calls :meth:`collect`."""
 
-    def __init__(self, process: Any, channel: Any, event: Any, news: Any) -> None:
-        self.process, self.channel, self.event, self.news = process, channel, event, news
+    def __init__(self, process: Any, channel: Any, event: Any, halted: Any, news: Any, reports: Any) -> None:
+        self.process, self.channel, self.event, self.halted = process, channel, event, halted
+        self.news, self.reports_queue = news, reports
         self.failure = ""
 
     @classmethod
@@ -93,7 +98,8 @@ class ScipMember:
         import multiprocessing
 
         context = multiprocessing.get_context("spawn")
-        channel, event, news = context.Queue(), context.Event(), context.Queue()
+        channel, news, reports = context.Queue(), context.Queue(), context.Queue()
+        event, halted = context.Event(), context.Event()
         payload = {
             "setting": dataclasses.replace(setting, oracle=None),
             "incumbent": incumbent,
@@ -101,9 +107,10 @@ class ScipMember:
             # Wall-clock time: perf_counter's origin differs between processes.
             "wall_deadline": time.time() + seconds,
         }
-        process = context.Process(target=_scip_member_main, args=(channel, event, news, payload), daemon=True)
+        process = context.Process(target=_scip_member_main, args=(channel, event, halted, news, reports, payload),
+                                  daemon=True)
         process.start()
-        return cls(process, channel, event, news)
+        return cls(process, channel, event, halted, news, reports)
 
     def send(self, *, incumbent: Incumbent | None = None, lower: float | None = None) -> None:
         """Tell SCIP's rounds of a better connected plan or a higher proven lower bound."""
@@ -116,6 +123,14 @@ class ScipMember:
             message["lower"] = float(lower)
         if message and self.process.is_alive():
             self.news.put(message)
+
+    def reports(self) -> list[dict[str, Any]]:
+        """What SCIP's rounds reported since the last call (``{"lower": float}``, ``{"incumbent": Incumbent}``)."""
+        return _drain(self.reports_queue)
+
+    def halt(self) -> None:
+        """Ask SCIP's rounds to end now (their round is interrupted) and answer with what they have."""
+        self.halted.set()
 
     def done(self) -> bool:
         """What the tree search polls: stop when SCIP has proven the optimum or has died."""

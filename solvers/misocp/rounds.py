@@ -204,9 +204,12 @@ class _Rounds:
     """The state of :func:`scip_rounds`: the incumbent, the proven bound and what each round said."""
 
     def __init__(self, setting: RoundSetting, incumbent: Incumbent, lower: float,
-                 should_stop: Callable[[], bool] | None = None) -> None:
+                 should_stop: Callable[[], bool] | None = None,
+                 outbox: Callable[[dict[str, Any]], None] | None = None) -> None:
         self.setting = setting
         self.should_stop = should_stop
+        self.outbox = outbox
+        self.reported = (incumbent.objective, lower)
         self.best = Incumbent(incumbent.objective, incumbent.targets, incumbent.tree, incumbent.source)
         self.lower = lower
         self.rounds: list[dict[str, Any]] = []
@@ -231,9 +234,15 @@ class _Rounds:
                 self.connected_best = min(self.connected_best, incumbent.objective)
             if message.get("lower") is not None:
                 self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
+        # What came from the other process is not reported back to it.
+        self.reported = (min(self.reported[0], self.connected_best), max(self.reported[1], self.lower))
 
     def is_open(self) -> bool:
         return relative_gap(self.best.objective, self.lower) > self.setting.options.gap_limit
+
+    def stopped(self) -> bool:
+        """True once ``should_stop`` asks the rounds to end (the other process has closed the gap)."""
+        return self.should_stop is not None and bool(self.should_stop())
 
     def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float) -> dict[str, Any]:
         outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds,
@@ -249,6 +258,17 @@ class _Rounds:
 
     def _note(self) -> None:
         self.events.append((time.time(), self.connected_best, self.lower))
+        if self.outbox is None:
+            return
+        message: dict[str, Any] = {}
+        if self.lower > self.reported[1]:
+            message["lower"] = self.lower
+        # Only plans that passed the exact re-check are reported (the others stay SCIP's own).
+        if self.connected_best < self.reported[0] and self.best.objective == self.connected_best:
+            message["incumbent"] = Incumbent(self.best.objective, self.best.targets, self.best.tree, self.best.source)
+        if message:
+            self.reported = (min(self.reported[0], self.connected_best), max(self.reported[1], self.lower))
+            self.outbox(message)
 
     def full_round(self, seconds: float) -> None:
         upper = self.best.objective
@@ -280,7 +300,7 @@ class _Rounds:
         step, longer = 0.5, 0.0
         while True:
             self.read_inbox(inbox)
-            if not self.is_open():
+            if not self.is_open() or self.stopped():
                 break
             remaining = bisection_deadline - time.perf_counter()
             if remaining < 0.3:
@@ -305,6 +325,8 @@ def scip_rounds(
     lower: float,
     deadline: float,
     inbox: Callable[[], list[dict[str, Any]]] | None = None,
+    outbox: Callable[[dict[str, Any]], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """SCIP's rounds of one solve (module doc, "Bound raising") until ``deadline``.
 
@@ -320,6 +342,11 @@ def scip_rounds(
     inbox : callable, optional
         Returns the messages (``{"incumbent": Incumbent}`` and/or ``{"lower": float}``) that
         arrived since it was last called; read before every round.
+    outbox : callable, optional
+        Called after a round that raised the bound or found a better connected plan, with
+        ``{"lower": float}`` and/or ``{"incumbent": Incumbent}`` (the other process's inbox).
+    should_stop : callable, optional
+        Polled inside SCIP and between rounds: True interrupts the round and ends the rounds.
 
     Returns
     -------
@@ -329,7 +356,7 @@ def scip_rounds(
         a full one, else nan), ``closed`` (the gap is closed to ``gap_limit``) and ``events``
         ((``time.time()``, best connected J_s, proven bound) after each round).
     """
-    state = _Rounds(setting, incumbent, lower)
+    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
     bisection = setting.options.bisection
     # A short round on the full model first: small instances are solved outright.
     scip_start = time.perf_counter()
@@ -339,7 +366,7 @@ def scip_rounds(
         state.raise_bound(scip_start, scip_budget, inbox)
         state.read_inbox(inbox)
         remaining = deadline - time.perf_counter()
-        if state.is_open() and remaining > 0.3:
+        if state.is_open() and not state.stopped() and remaining > 0.3:
             state.full_round(remaining)
     return state.outcome()
 

@@ -48,7 +48,11 @@ __all__ = [
 #: Five root rounds rather than 20: with the forest propagator, on 20 seeded instances each of
 #: n = 15 and n = 20 (benchmarks/bench_solvers.py's instances, 60 s), 19/20 and 19/20 were proven
 #: optimal against 18/20 and 19/20 with 20 rounds.
-SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 5, "separating/maxrounds": 2}
+#: The MPEC heuristic off: on the hard instances of benchmarks/bench_exact.py it took 11.7 s of a
+#: 20 s round (n = 30 seed 90, t <= 104.02, two calls of IPOPT) and found nothing; without it that
+#: round proved infeasibility in 7.6 s, and proof rounds (t <= optimum / (1 + 5e-5), 30 s) ended
+#: sooner on 6 of 8 hard instances (e.g. n = 50 seed 77: 2.95 s against 15.0 s).
+SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 5, "separating/maxrounds": 2, "heuristics/mpec/freq": -1}
 
 #: What a round's SCIP status says about the whole solve, before the gap is looked at. P1 always
 #: has a plan (the heuristic's), so a round that ends cleanly leaves a feasible answer: also an

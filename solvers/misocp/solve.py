@@ -183,7 +183,10 @@ class _Solve:
         self.events: list[tuple[float, float, float]] = [(self._elapsed(), self.best.objective, self.lower)]
         # The proof round of this process, when it ran one beside SCIP's (see _tree_search).
         self.proof: dict[str, Any] | None = None
+        # The bound proven in this process without SCIP (the a-priori bound, the tree search's);
+        # self.lower also takes what SCIP's process reports.
         self.tree_bound = self.lower
+        self.listened = -math.inf
         self.info: dict[str, Any] = {
             "a_priori_bound": self.a_priori_bound,
             "a_priori_bound_name": self.a_priori_name,
@@ -231,11 +234,14 @@ class _Solve:
             proven = self._tree_search(member, setting)
             if proven is not None:
                 return proven
-        tree_bound = self.lower if self.proof is None else self.tree_bound
+        if member is not None and self._closed():
+            # A bound SCIP's process reported closed the gap with a plan it may not know yet:
+            # its round ends now and it answers.
+            member.halt()
         outcome, alone = self._scip(setting, member)
         if self.proof is not None:
             outcome = _joined(outcome, self.proof)
-        return self._finish(outcome, alone=alone, tree_bound=tree_bound)
+        return self._finish(outcome, alone=alone, tree_bound=self.tree_bound)
 
     def _without_scip(self, proven: float, log: str, **details: Any) -> SolverResult:
         # Clarabel's plans and certified bounds closed the gap: SCIP's answer is not needed.
@@ -276,32 +282,52 @@ class _Solve:
         else:
             searched = self._search(oracle, member, max(remaining - 0.3, 1e-3), stall if self.options.merges > 0 else None)
         if self._closed():
-            return self._proven_by_search(member)
+            return self._proven_by_search(member) if self.lower <= self.tree_bound else None
         if searched.stopped_by != "stall" or self.options.merges <= 0:
             return None
         if member is not None:
             member.send(lower=self.lower)
         self._merge(oracle, member)
         if self._closed():
-            return self._proven_by_search(member)
+            return self._proven_by_search(member) if self.lower <= self.tree_bound else None
         if member is None:
             return None
         # The search has stalled and the merges have had their time: this process's core now
         # tries to prove the incumbent (SCIP on t <= U / (1 + gap / 2)) while the other one
         # raises the bound from below.
-        self.tree_bound = self.lower
+        self._listen(member)
         if self.options.propagate:
             setting = dataclasses.replace(setting, oracle=oracle)
         self.proof = proof_round(setting, incumbent=self.best, lower=self.lower, deadline=self.deadline - 0.3,
-                                 should_stop=member.solved)
+                                 should_stop=lambda: member.solved() or self._closed_by_reports(member))
         for objective, targets, origin in self.proof["plans"]:
             if is_connected(targets, self.link_model) and self.best.offer(objective, targets, origin):
                 member.send(incumbent=self.best)
-        self.lower = max(self.lower, min(self.proof["lower"], self.best.objective))
-        if self._closed():
+        if relative_gap(self.best.objective, min(self.proof["lower"], self.best.objective)) <= self.options.gap_limit:
+            self.lower = max(self.lower, min(self.proof["lower"], self.best.objective))
             member.stop()
             return self._finish(self.proof, alone=False, tree_bound=self.tree_bound)
+        self.lower = max(self.lower, min(self.proof["lower"], self.best.objective))
         return None
+
+    def _listen(self, member: ScipMember | None) -> float:
+        """Take what SCIP's process reported (at most every 50 ms): its connected plans and bounds; the bound."""
+        now = time.perf_counter()
+        if member is None or now - self.listened < 0.05:
+            return self.lower
+        self.listened = now
+        for message in member.reports():
+            incumbent = message.get("incumbent")
+            # Never trusted: SCIP's process re-checked the plan, and it is re-checked here.
+            if incumbent is not None and is_connected(incumbent.targets, self.link_model):
+                self.best.offer(incumbent.objective, incumbent.targets, incumbent.source, incumbent.tree)
+            if message.get("lower") is not None:
+                self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
+        return self.lower
+
+    def _closed_by_reports(self, member: ScipMember) -> bool:
+        self._listen(member)
+        return self._closed()
 
     def _closed(self) -> bool:
         return relative_gap(self.best.objective, self.lower) <= self.options.gap_limit
@@ -317,7 +343,7 @@ class _Solve:
             upper_objective=self.best.objective,
             upper_positions=self.best.targets,
             upper_tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
-            lower_bound=self.lower,
+            lower_bound=self.tree_bound,
             gap_limit=self.options.gap_limit,
             time_limit=seconds,
             # A search that has stopped improving is on a plateau of equal bounds: the merges
@@ -326,6 +352,8 @@ class _Solve:
             stall_time=stall,
             should_stop=member.done if member is not None else None,
             oracle=oracle,
+            # SCIP's reported bound: once it passes the search's own, the search stalls sooner.
+            outside_bound=(lambda: self._listen(member)) if member is not None else None,
         )
         self.events += [(offset + elapsed, upper, bound) for elapsed, upper, bound in searched.trace]
         figures = self.info["tree_search"]
@@ -344,6 +372,7 @@ class _Solve:
             if member is not None:
                 member.send(incumbent=self.best)
         self.lower = max(self.lower, searched.lower_bound)
+        self.tree_bound = max(self.tree_bound, searched.lower_bound)
         return searched
 
     def _merge(self, oracle: Any, member: ScipMember | None) -> None:
@@ -364,7 +393,7 @@ class _Solve:
                 if member is not None:
                     member.send(incumbent=self.best)
 
-        stop = (lambda: member.done() or self._closed()) if member is not None else self._closed
+        stop = (lambda: member.done() or self._closed_by_reports(member)) if member is not None else self._closed
         merged = randomized_merges(oracle, upper=self.best.objective, seconds=seconds, seed=self.options.seed,
                                    patience=max(0.05 * self.options.time_limit, 1e-3), should_stop=stop,
                                    on_improvement=found)

@@ -92,6 +92,18 @@ def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
     assert is_connected(stopped.positions)
 
 
+def test_a_higher_bound_proven_elsewhere_makes_the_search_stall_sooner():
+    # n = 20 seed 22: the search closes the gap in about 4 s of steady progress of its bound,
+    # its last better plan after about 1 s.
+    positions = benchmark_instance(20, seed=22)
+    alone = _search(positions, stall_time=1.5, time_limit=60, outside_bound=lambda: 0.0)
+    assert alone.stopped_by == "gap"
+    beside = _search(positions, stall_time=1.5, time_limit=60, outside_bound=lambda: 1e6)
+    assert beside.stopped_by == "stall" and beside.nodes < alone.nodes
+    # Its bound stays its own, and valid.
+    assert beside.lower_bound <= alone.objective + 1e-6
+
+
 def test_oracle_single_link_is_half_the_excess_and_grows_with_links():
     positions = np.array([[0.0, 0, 0], [200.0, 0, 0], [400.0, 0, 0]])
     oracle = ForestOracle(positions, 120.0)

@@ -6,8 +6,9 @@ import pytest
 from solvers.bounds import best_lower_bound
 from solvers.misocp import MisocpOptions, solve_misocp
 from solvers.misocp.parallel import with_oracle
-from solvers.misocp.rounds import Incumbent, RoundSetting, _Rounds, proof_round, scip_round
+from solvers.misocp.rounds import Incumbent, RoundSetting, _Rounds, proof_round, scip_round, scip_rounds
 from solvers.result import Status
+from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL
 
 from tests.solvers.conftest import benchmark_instance
@@ -81,3 +82,43 @@ def test_should_stop_interrupts_scip():
     assert outcome["status"] == "userinterrupt"
     assert time.perf_counter() - start < 20.0  # the round alone runs its 60 s on this instance
     assert outcome["plans"] == []
+
+
+def test_the_rounds_report_each_higher_bound_and_better_connected_plan(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    poor = Incumbent(1.5 * result.objective, positions + 0.0, None, "poor")
+    messages = []
+    outcome = scip_rounds(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 30,
+                          outbox=messages.append)
+    assert outcome["closed"]
+    lowers = [message["lower"] for message in messages if "lower" in message]
+    plans = [message["incumbent"] for message in messages if "incumbent" in message]
+    assert lowers and lowers == sorted(set(lowers)) and lowers[0] > bound
+    assert lowers[-1] <= result.objective * (1 + 1e-6)
+    assert plans and all(is_connected(plan.targets) for plan in plans)
+    objectives = [plan.objective for plan in plans]
+    assert objectives == sorted(set(objectives), reverse=True) and objectives[0] < poor.objective
+    assert objectives[-1] <= result.objective * (1 + 1e-4)
+
+
+def test_the_rounds_report_nothing_the_other_process_sent(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    messages = []
+    state = _Rounds(setting, Incumbent(2.0 * result.objective, positions + 0.0, None, "start"), bound,
+                    outbox=messages.append)
+    state.read_inbox(lambda: [{"incumbent": Incumbent(result.objective, result.positions, None, "other process"),
+                               "lower": bound + 1.0}])
+    state._note()
+    assert messages == []
+
+
+def test_should_stop_ends_the_rounds_after_the_interrupted_one():
+    positions = benchmark_instance(30, seed=90)
+    setting, bound = _setting(positions)
+    start = time.perf_counter()
+    incumbent = Incumbent(131.06, positions + 0.0, None, "start")
+    outcome = scip_rounds(setting, incumbent=incumbent, lower=bound, deadline=start + 60.0, should_stop=lambda: True)
+    assert [summary["scip_status"] for summary in outcome["rounds"]] == ["userinterrupt"]
+    assert time.perf_counter() - start < 20.0 and not outcome["closed"]
