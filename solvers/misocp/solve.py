@@ -10,8 +10,12 @@
    relaxation; on most instances it closes the gap by itself in a second or two;
 3. SCIP's rounds of :mod:`solvers.misocp.rounds`, side by side with the tree search in a spawned
    process (:mod:`solvers.misocp.parallel`, two workers) or after it in the time it leaves;
-4. when the tree search stalls (no 1% of its gap closed in 10% of the time, at most 6 s;
-   ``merges > 0``), the randomized greedy merges of :mod:`solvers.merge_heuristic` look for
+   side by side, SCIP's process reports each bound it raises and each better plan (re-checked
+   here), so that the search knows when its own bound has fallen behind, and a gap that SCIP's
+   bound closes with this process's plan ends SCIP's round at once;
+4. when the tree search stalls (no 1% of its gap closed in 10% of the time, at most 6 s; below
+   a higher bound reported by SCIP, only better plans count; ``merges > 0``), the randomized
+   greedy merges of :mod:`solvers.merge_heuristic` look for
    better plans (at most ``merges`` of the time, and stop after 5% of it without a better
    one); side by side, each
    better plan and the search's bound are sent to SCIP's process at once, and this process then
@@ -28,6 +32,15 @@ help there: an aspiration level for the tree search (search only below tau, tau 
 (:mod:`solvers.tree_search`), contracting the swarm towards a UAV or the centroid as a start
 (plans 3-64% worse than the local search's), and SCIP's pseudo-cost branching instead of strong
 branching (seed 90's round t <= 119: 33 nodes instead of 15 in 30 s, and still no plan).
+
+Why SCIP's reports (issue 12, 60 s, one run each). On n = 20 seed 94 the search's bound crept
+up by 1% every few seconds (124 to 128 m) while SCIP's rounds had proven 146.6 m, so the search
+never stalled, the merges never ran and the optimal plan (150.52 m, which the merges find in
+0.1 s) was never found. With the reports the search stalls 6 s after SCIP's bound passes its
+own: proven in 33.4 s. Together with SCIP's MPEC heuristic off
+(:data:`solvers.misocp.scip_bridge.SCIP_DEFAULTS`), the proofs of n = 30 seeds 29, 30, 85 took
+17.9, 22.7, 23.0 s (27.9-49.6 s before, with 120 s), n = 50 seed 77 13.6 s (26.7 s) and n = 20
+seeds 9, 12 19.9 and 6.4 s (59.1 and 57.0 s).
 
 The best plan that passes the exact connectivity re-check is returned with the highest proven
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,

@@ -55,8 +55,9 @@ SPECS = (
     ExperimentSpec("claims", "ledger", "The claims ledger",
                    "Each checkable statement of the paper, with the section, equation or figure it comes from.",
                    # Version 3: the optimality claims' MISOCP runs randomized merges and a proof
-                   # round when its tree search stalls (issue 12).
-                   "validation.experiments.claims:claim_trial", Record, version="3"),
+                   # round when its tree search stalls (issue 12). Version 4: SCIP's MPEC
+                   # heuristic is off and SCIP's process reports its bounds to the search.
+                   "validation.experiments.claims:claim_trial", Record, version="4"),
 )
 
 

@@ -108,8 +108,9 @@ SPECS = (
                    # carry the time limit and the MISOCP's anytime trace. Version 7: controllers fly
                    # with the destruction known (the field's methods steer by the destroyed UAVs).
                    # Version 8: the MISOCP runs randomized merges and a proof round when its tree
-                   # search stalls (issue 12), so its plans and bounds change.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="8"),
+                   # search stalls (issue 12), so its plans and bounds change. Version 9: SCIP's
+                   # MPEC heuristic is off and SCIP's process reports its bounds to the search.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="9"),
 )
 
 

@@ -9,19 +9,22 @@ from tests.solvers.conftest import benchmark_instance
 pytestmark = pytest.mark.solver
 
 #: The hard instances of benchmarks/bench_exact.py (n remaining, seed) and their optima, proven
-#: in issue 12 (n = 30 seed 90 also by a 600 s solve without the merges: 118.510, bound 118.507).
+#: in issue 12 (n = 30 seed 90 also by a 600 s solve without the merges: 118.510, bound 118.507;
+#: n = 30 seeds 26 and 28 by 60 s solves: bounds 134.810 and 121.351).
 HARD_OPTIMA = {
     (20, 94): 150.523,
+    (30, 26): 134.817,
+    (30, 28): 121.360,
     (30, 29): 84.288,
     (30, 30): 93.307,
     (30, 85): 79.562,
     (30, 90): 118.510,
     (50, 77): 42.055,
 }
-#: Those that 120 s does not always prove (n = 20 seed 94 and n = 30 seed 90 were proven in some
-#: runs of 40-111 s and not in others): for them the solve must find the optimal plan, with a
+#: Those that a time limit of 60 s does not always prove (n = 30 seed 90: proven in 38.5-48.2 s
+#: in four runs, 0.33% short in a fifth): for them the solve must find the optimal plan, with a
 #: bound that stays valid.
-NOT_ALWAYS_PROVEN = {(20, 94), (30, 90)}
+NOT_ALWAYS_PROVEN = {(30, 90)}
 
 
 @pytest.fixture(scope="module")

@@ -128,10 +128,10 @@ def test_changed_records_are_versioned():
     versions = {spec.name: spec.version for spec in EXPERIMENTS}
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
     # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace,
-    # controllers flown with the destruction known, the MISOCP's merges and proof round;
-    # mdsg: the logs' numbers of each case; claims: the MISOCP's merges and proof round)
+    # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
+    # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP)
     assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "5", "gaps": "8", "scale": "1", "mdsg": "2", "claims": "3"}
+                        "fig15_16": "5", "gaps": "9", "scale": "1", "mdsg": "2", "claims": "4"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
