@@ -70,6 +70,9 @@ def _drain(news: Any) -> list[dict[str, Any]]:
 
 def _scip_member_main(channel: Any, solved: Any, halted: Any, news: Any, reports: Any, payload: dict[str, Any]) -> None:
     """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`)."""
+    # Reports are advice (the answer on ``channel`` holds every bound and plan): an exit must not
+    # wait on a parent that has stopped reading them.
+    reports.cancel_join_thread()
     try:
         # The oracle is built here: its cache lives in this process.
         setting = with_oracle(payload["setting"])
