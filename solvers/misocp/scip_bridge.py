@@ -50,8 +50,9 @@ __all__ = [
 #: optimal against 18/20 and 19/20 with 20 rounds.
 #: The MPEC heuristic off: on the hard instances of benchmarks/bench_exact.py it took 11.7 s of a
 #: 20 s round (n = 30 seed 90, t <= 104.02, two calls of IPOPT) and found nothing; without it that
-#: round proved infeasibility in 7.6 s, and proof rounds (t <= optimum / (1 + 5e-5), 30 s) ended
-#: sooner on 6 of 8 hard instances (e.g. n = 50 seed 77: 2.95 s against 15.0 s).
+#: round proved infeasibility in 7.6 s, and proof rounds (t <= optimum / (1 + 5e-5), 30 s) on 8
+#: hard instances proved 6 against 5, sooner on 5 (e.g. n = 50 seed 77: 2.95 s against 15.0 s)
+#: and 2.5 s later on one (n = 20 seed 94).
 SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 5, "separating/maxrounds": 2, "heuristics/mpec/freq": -1}
 
 #: What a round's SCIP status says about the whole solve, before the gap is looked at. P1 always
