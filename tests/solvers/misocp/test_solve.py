@@ -21,9 +21,9 @@ HARD_OPTIMA = {
     (30, 90): 118.510,
     (50, 77): 42.055,
 }
-#: Those that a time limit of 60 s does not always prove (n = 30 seed 90: proven in 38.5-48.2 s
-#: in four runs, 0.33% short in a fifth): for them the solve must find the optimal plan, with a
-#: bound that stays valid.
+#: Those that a time limit of 60 s does not always prove (n = 30 seed 90: proven in 38.5-57.5 s
+#: in five of seven runs, 0.95% and 0.33% short in the other two): for them the solve must find
+#: the optimal plan, with a bound that stays valid.
 NOT_ALWAYS_PROVEN = {(30, 90)}
 
 
