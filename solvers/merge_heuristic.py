@@ -56,21 +56,35 @@ def _construct(
     """One randomized construction: a spanning tree, or None when no merge below ``cap`` was left."""
     n = oracle.positions.shape[0]
     forced: tuple[tuple[int, int], ...] = ()
+    labels, edges_of = forest_components(n, forced)
+
+    def price(pair: tuple[int, int]) -> float:
+        a, b = int(labels[pair[0]]), int(labels[pair[1]])
+        return oracle.bound(tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [pair])))[0]
+
+    # A merge's price only grows as its components grow (f is monotone), so a pair priced at or
+    # above the cap is dropped for good, and after a merge only the pairs touching the merged
+    # component are priced again.
+    prices = {pair: value for pair in pairs if (value := price(pair)) < cap}
     while len(forced) < n - 1:
-        labels, edges_of = forest_components(n, forced)
-        offers = []
-        for i, j in pairs:
-            a, b = int(labels[i]), int(labels[j])
-            if a == b:
-                continue
-            value = oracle.bound(tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [(i, j)])))[0]
-            if value < cap:
-                offers.append((value, (i, j)))
-        if not offers:
+        if not prices:
             return None
-        offers.sort()
+        offers = sorted((value, pair) for pair, value in prices.items())
         _, pick = offers[int(rng.integers(min(choices, len(offers))))]
         forced = tuple(sorted(forced + (pick,)))
+        labels, edges_of = forest_components(n, forced)
+        merged = labels[pick[0]]
+        kept = {}
+        for pair, value in prices.items():
+            a, b = labels[pair[0]], labels[pair[1]]
+            if a == b:
+                continue
+            if a == merged or b == merged:
+                value = price(pair)
+                if value >= cap:
+                    continue
+            kept[pair] = value
+        prices = kept
     return list(forced)
 
 
