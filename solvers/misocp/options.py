@@ -31,7 +31,7 @@ CONNECTIVITIES = ("cuts", "single-flow", "multi-flow")
 CUTS = ("two-hop", "coupled-cones")
 
 _OWNER = "MisocpOptions"
-_FLAGS = ("prune", "warm_start", "use_bounds", "shortcut", "bisection", "propagate", "verbose")
+_FLAGS = ("prune", "warm_start", "use_bounds", "shortcut", "bisection", "propagate", "proof_restarts", "verbose")
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,11 @@ class MisocpOptions:
         On the n = 20 instance seed 14 of the benchmark, the round restricted to t <= 160 is
         proven infeasible in 5.0 s and 119 nodes instead of 12.5 s and 805 nodes, and the round
         t <= 170 is solved (168.76) in 23 s where it timed out at 30 s without.
+    proof_restarts : bool
+        Start the proof round again on each plan it finds 0.1% better
+        (:func:`solvers.misocp.rounds.proof_round`). Off by default: faster on the hard instances
+        measured alone, but not better over a whole benchmark run (:mod:`solvers.misocp.solve`,
+        "Restarts of the proof round").
     workers : {None, 1, 2}
         2: the tree search (in this process) and SCIP's rounds (in a spawned process) run side
         by side; 1: one after the other. None: 2 where two cores are available, unless this is a
@@ -126,6 +131,7 @@ class MisocpOptions:
     merges: float = 0.2
     seed: int = 0
     propagate: bool = True
+    proof_restarts: bool = False
     workers: int | None = None
     scip_params: tuple[tuple[str, Any], ...] = ()
     verbose: bool = False

@@ -32,7 +32,12 @@ __all__ = ["attach_forest_propagator", "attach_cut_handler", "attach_interrupt",
 
 
 def forest_reductions(
-    pairs: list[tuple[int, int]], lower: list[float], upper: list[float], oracle: Any, limit: float
+    pairs: list[tuple[int, int]],
+    lower: list[float],
+    upper: list[float],
+    oracle: Any,
+    limit: float,
+    memo: dict[tuple[tuple[int, ...], float], _ForestState] | None = None,
 ) -> list[int] | None:
     """Free pairs that the forest bound fixes to 0 at a node, or None when the node is cut off.
 
@@ -46,37 +51,67 @@ def forest_reductions(
         Certified tree SOCP bounds of forests (cached).
     limit : float
         Only solutions with t <= ``limit`` matter below this node.
+    memo : dict, optional
+        What earlier calls learned about each forest (its components and each pair's verdict),
+        keyed by the forced pairs and ``limit``. SCIP calls the propagator about ten times per
+        node, mostly on a forest it has seen, and without the memo the components and the
+        merged link sets are rebuilt each time (issue 12: about a fifth of a proof round's time
+        on n = 30 seed 28). The answers are the same with or without it.
     """
-    from solvers.tree_search import forest_components
+    forced = tuple(k for k, lb in enumerate(lower) if lb > 0.5)
+    key = (forced, float(limit))
+    state = memo.get(key) if memo is not None else None
+    if state is None:
+        state = _ForestState(pairs, forced, oracle, limit)
+        if memo is not None:
+            if len(memo) >= _MEMO_LIMIT:
+                memo.clear()
+            memo[key] = state
+    if state.cut_off:
+        return None
+    return [k for k, (lb, ub) in enumerate(zip(lower, upper)) if lb <= 0.5 and ub >= 0.5 and state.fixes(k)]
 
-    forced = tuple(pair for pair, lb in zip(pairs, lower) if lb > 0.5)
-    labels, edges_of = forest_components(oracle.positions.shape[0], forced)
-    for edges in edges_of.values():
-        if oracle.bound(tuple(sorted(edges)))[0] > limit:
-            return None
-    fixed = []
-    for k, (i, j) in enumerate(pairs):
-        if lower[k] > 0.5 or upper[k] < 0.5:
-            continue
-        a, b = int(labels[i]), int(labels[j])
-        if a != b:
-            merged = tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [(i, j)]))
-            if oracle.bound(merged)[0] <= limit:
-                continue
-        fixed.append(k)  # joining i and j costs too much, or closes a cycle
-    return fixed
+
+#: The most forests :func:`forest_reductions` remembers (a few MB); the memo starts afresh past it.
+_MEMO_LIMIT = 20000
+
+
+class _ForestState:
+    """One forest F of :func:`forest_reductions` at one limit: cut off or not, and each pair's verdict."""
+
+    def __init__(self, pairs: list[tuple[int, int]], forced: tuple[int, ...], oracle: Any, limit: float) -> None:
+        from solvers.tree_search import forest_components
+
+        self.pairs, self.oracle, self.limit = pairs, oracle, limit
+        self.labels, self.edges_of = forest_components(oracle.positions.shape[0], tuple(pairs[k] for k in forced))
+        self.cut_off = any(oracle.bound(tuple(sorted(edges)))[0] > limit for edges in self.edges_of.values())
+        self.verdicts: dict[int, bool] = {}
+
+    def fixes(self, k: int) -> bool:
+        """True when the free pair k joins two components at a cost above the limit, or closes a cycle."""
+        verdict = self.verdicts.get(k)
+        if verdict is None:
+            i, j = self.pairs[k]
+            a, b = int(self.labels[i]), int(self.labels[j])
+            verdict = a == b
+            if not verdict:
+                merged = tuple(sorted(self.edges_of.get(a, []) + self.edges_of.get(b, []) + [(i, j)]))
+                verdict = self.oracle.bound(merged)[0] > self.limit
+            self.verdicts[k] = verdict
+        return verdict
 
 
 class _ForestCallbacks:
     """SCIP's callback of the forest propagator (module doc), mixed into PySCIPOpt's ``Prop``.
 
-    :func:`attach_forest_propagator` sets ``y_vars``, ``pairs``, ``oracle`` and ``threshold``.
+    :func:`attach_forest_propagator` sets ``y_vars``, ``pairs``, ``oracle``, ``threshold`` and ``memo``.
     """
 
     y_vars: list
     pairs: list[tuple[int, int]]
     oracle: Any
     threshold: float
+    memo: dict
 
     def _vars(self) -> list:
         if not hasattr(self, "_transformed"):
@@ -91,7 +126,7 @@ class _ForestCallbacks:
         limit = min(self.threshold, self.model.getPrimalbound())
         lower = [v.getLbLocal() for v in variables]
         upper = [v.getUbLocal() for v in variables]
-        fixed = forest_reductions(self.pairs, lower, upper, self.oracle, limit)
+        fixed = forest_reductions(self.pairs, lower, upper, self.oracle, limit, self.memo)
         if fixed is None:
             return {"result": SCIP_RESULT.CUTOFF}
         reduced = False
@@ -110,6 +145,7 @@ def attach_forest_propagator(model: Any, y_vars: list, pairs: np.ndarray, oracle
     propagator = type("_ForestPropagator", (_ForestCallbacks, Prop), {})()
     propagator.y_vars, propagator.oracle, propagator.threshold = y_vars, oracle, threshold
     propagator.pairs = [tuple(int(v) for v in pair) for pair in np.asarray(pairs, dtype=int).tolist()]
+    propagator.memo = {}
     model.includeProp(
         propagator, "p1forest", "tree SOCP bounds of the fixed links",
         presolpriority=0, presolmaxrounds=0, proptiming=SCIP_PROPTIMING.BEFORELP, priority=100, freq=1, delay=False,

@@ -38,7 +38,11 @@ from solvers.misocp.scip_bridge import ConicModel, add_warm_start, compile_for_s
 from solvers.result import relative_gap
 from solvers.tree_socp import solve_tree_socp
 
-__all__ = ["Incumbent", "RoundSetting", "proof_round", "scip_round", "scip_rounds"]
+__all__ = ["Incumbent", "PROOF_RESTART_GAIN", "RoundSetting", "proof_round", "scip_round", "scip_rounds"]
+
+#: The relative improvement on tau of a plan found by the proof round that restarts it on that
+#: plan (:func:`proof_round`).
+PROOF_RESTART_GAIN = 1e-3
 
 #: A plan found by a round: (J_s, targets, where it came from).
 Plan = tuple[float, np.ndarray, str]
@@ -100,6 +104,7 @@ def scip_round(
     warm: tuple[np.ndarray, np.ndarray] | None,
     seconds: float,
     should_stop: Callable[[], bool] | None = None,
+    restart_below: float | None = None,
 ) -> dict[str, Any]:
     """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back.
 
@@ -114,6 +119,9 @@ def scip_round(
         SCIP's time limit.
     should_stop : callable, optional
         Polled after each node and LP; True interrupts the solve (:func:`attach_interrupt`).
+    restart_below : float, optional
+        Interrupt the solve as well once SCIP has a plan with t below this value (the proof
+        round then starts again on that plan, :func:`proof_round`).
 
     Returns
     -------
@@ -137,8 +145,17 @@ def scip_round(
     data["positions"] = setting.positions
     conic = compile_for_scip(problem)
     _attach_plugins(conic, data, setting, upper)
-    if should_stop is not None:
-        attach_interrupt(conic.model, should_stop)
+    interrupt = should_stop
+    if restart_below is not None:
+        model = conic.model
+
+        def interrupt() -> bool:
+            if should_stop is not None and should_stop():
+                return True
+            return model.getNSols() > 0 and model.getPrimalbound() < restart_below
+
+    if interrupt is not None:
+        attach_interrupt(conic.model, interrupt)
     warm_accepted = None
     if warm is not None:
         vector = warm_start_vector(data, conic.problem_data, warm[0], warm[1])
@@ -244,9 +261,10 @@ class _Rounds:
         """True once ``should_stop`` asks the rounds to end (the other process has closed the gap)."""
         return self.should_stop is not None and bool(self.should_stop())
 
-    def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float) -> dict[str, Any]:
+    def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float,
+             restart_below: float | None = None) -> dict[str, Any]:
         outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds,
-                             should_stop=self.should_stop)
+                             should_stop=self.should_stop, restart_below=restart_below)
         self.rounds.append(outcome["summary"])
         self.logs.append(outcome["log"])
         for objective, targets, origin in outcome["plans"]:
@@ -279,9 +297,9 @@ class _Rounds:
         self.scip_gap = outcome["gap"]
         self._note()
 
-    def restricted_round(self, tau: float, seconds: float) -> bool:
+    def restricted_round(self, tau: float, seconds: float, restart_below: float | None = None) -> bool:
         """A round on t <= tau; True when it ended without an answer (the step should shrink)."""
-        outcome = self._run(upper=tau, warm=None, seconds=seconds)
+        outcome = self._run(upper=tau, warm=None, seconds=seconds, restart_below=restart_below)
         self.scip_gap = math.nan  # SCIP's gap of a restricted model is not the gap of P1
         if outcome["status"] == "infeasible":
             self.lower = max(self.lower, tau)
@@ -312,6 +330,30 @@ class _Rounds:
                     # The same tau again with no more time would end as this round did.
                     longer = 2.0 * seconds
                 step = max(0.5 * step, 0.125)
+
+    def proof(self, deadline: float, outside_lower: Callable[[], float] | None = None) -> None:
+        """The proof round of :func:`proof_round` until ``deadline``, restarted on each better plan."""
+        gap_limit = self.setting.options.gap_limit
+        restarts = restart = self.setting.options.proof_restarts
+        while True:
+            if outside_lower is not None and self.rounds:
+                # Proven elsewhere (the other process's rounds): each restart's model starts there.
+                self.lower = max(self.lower, min(float(outside_lower()), self.best.objective))
+            if not self.is_open() or self.stopped():
+                return
+            seconds = deadline - time.perf_counter()
+            if seconds <= 0.3:
+                return
+            before = self.best.objective
+            tau = before / (1.0 + 0.5 * gap_limit)
+            self.restricted_round(tau, seconds, restart_below=tau * (1.0 - PROOF_RESTART_GAIN) if restart else None)
+            self.rounds[-1]["proof_round"] = True
+            if self.rounds[-1]["scip_status"] != "userinterrupt":
+                return
+            # Interrupted for a better plan (or by should_stop, which the loop reads): a plan
+            # that failed the re-check leaves the best unchanged, and one last round then runs
+            # without restarts, so the loop ends.
+            restart = restarts and self.best.objective < before * (1.0 - PROOF_RESTART_GAIN)
 
     def outcome(self) -> dict[str, Any]:
         return {"plans": self.plans, "lower": self.lower, "rounds": self.rounds, "logs": self.logs,
@@ -378,8 +420,10 @@ def proof_round(
     lower: float,
     deadline: float,
     should_stop: Callable[[], bool] | None = None,
+    outside_lower: Callable[[], float] | None = None,
+    outbox: Callable[[dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
-    """One round on t <= tau = U / (1 + gap_limit / 2), until ``deadline``: the proof of the incumbent.
+    """A round on t <= tau = U / (1 + gap_limit / 2), until ``deadline``: the proof of the incumbent.
 
     SCIP proving it infeasible proves U optimal within the gap (half of it: a dual bound a hair
     below tau, or a plan a hair below U, still closes it); a plan it finds is better than
@@ -387,10 +431,19 @@ def proof_round(
     processes' work (:func:`solvers.misocp.solve_misocp` runs it beside the bisection of
     :func:`scip_rounds` from below, once the tree search has stalled). Returns what
     :func:`scip_rounds` returns.
+
+    Restarts (``options.proof_restarts``, off by default). Once SCIP has a plan with t below
+    tau (1 - :data:`PROOF_RESTART_GAIN`), the
+    round is interrupted and a new one starts on that plan's tau: its model prunes more pairs
+    and has a smaller big-M, and it only has to prove infeasibility, where the first one had to
+    close a gap under a plan with a looser model (measurements: :mod:`solvers.misocp.solve`,
+    "Restarts of the proof round"). Each restart also starts from the highest bound proven so
+    far, ``outside_lower()`` included when given (a bound proven elsewhere, e.g. by the other
+    process's rounds). The loop ends: each restart lowers the best plan by at least that gain,
+    and a round interrupted for a plan that failed the connectivity re-check is followed by one
+    last round without restarts. ``outbox`` (as in :func:`scip_rounds`) hears of each better
+    connected plan and higher bound after each round, so a restart's plan is known at once.
     """
-    state = _Rounds(setting, incumbent, lower, should_stop=should_stop)
-    seconds = deadline - time.perf_counter()
-    if state.is_open() and seconds > 0.3:
-        state.restricted_round(incumbent.objective / (1.0 + 0.5 * setting.options.gap_limit), seconds)
-        state.rounds[-1]["proof_round"] = True
+    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
+    state.proof(deadline, outside_lower)
     return state.outcome()

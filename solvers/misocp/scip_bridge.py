@@ -53,6 +53,12 @@ __all__ = [
 #: round proved infeasibility in 7.6 s, and proof rounds (t <= optimum / (1 + 5e-5), 30 s) on 8
 #: hard instances proved 6 against 5, sooner on 5 (e.g. n = 50 seed 77: 2.95 s against 15.0 s)
 #: and 2.5 s later on one (n = 20 seed 94).
+#: Two separation rounds per node, not one (issue 12): one made SCIP's proof rounds faster on 7
+#: of 9 hard instances when measured alone (e.g. the infeasibility proof of n = 30 seed 90 took
+#: 8.2 against 16.6 s), but a whole benchmark run with it (and the proof round's restarts)
+#: proved 99, 98 and 100 of 100 at n = 20, 30 and 50: n = 20 seed 11, which the tree search
+#: alone proves in 18-24 s (2,042 nodes), stopped its search after 1,389 nodes and ended at
+#: 0.45% (benchmarks/results/bench_exact-2026-12-21-v3-sepa1.jsonl).
 SCIP_DEFAULTS: dict[str, Any] = {"separating/maxroundsroot": 5, "separating/maxrounds": 2, "heuristics/mpec/freq": -1}
 
 #: What a round's SCIP status says about the whole solve, before the gap is looked at. P1 always

@@ -19,8 +19,9 @@
    better plans (at most ``merges`` of the time, and stop after 5% of it without a better
    one); side by side, each
    better plan and the search's bound are sent to SCIP's process at once, and this process then
-   runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`, t <= U / (1 + gap / 2))
-   while the other raises the bound from below. Alone, SCIP's rounds follow the merges.
+   runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`, t <= U / (1 + gap / 2);
+   with ``proof_restarts``, started again on each plan it finds 0.1% better) while the other
+   raises the bound from below. Alone, SCIP's rounds follow the merges.
 
 Why step 4. On the hard instances of ``benchmarks/bench_exact.py`` (n = 20 seed 94; n = 30 seeds
 28, 29, 30, 85, 90; n = 50 seed 77: none proven in 60 s before) the tree search stalls within
@@ -41,6 +42,16 @@ own: proven in 33.4 s. Together with SCIP's MPEC heuristic off
 (:data:`solvers.misocp.scip_bridge.SCIP_DEFAULTS`), the proofs of n = 30 seeds 29, 30, 85 took
 17.9, 22.7, 23.0 s (27.9-49.6 s before, with 120 s), n = 50 seed 77 13.6 s (26.7 s) and n = 20
 seeds 9, 12 19.9 and 6.4 s (59.1 and 57.0 s).
+
+Restarts of the proof round (``proof_restarts``, issue 12; off by default). SCIP often finds the
+better plan inside the proof round and then spends most of it closing the gap under a model
+built on the old plan. Proof rounds alone (one process, 60 s, the other core busy): n = 30
+seed 90 from the merges' 119.18 m took 25.3-33.5 s, and 11.8 s with restarts (found 118.51 m,
+restarted, proven); n = 30 seed 28 from 121.79 m timed out at 60 s, and took 50.0 s with
+restarts; seed 29 took 16.8 s against 12.7 s. But a whole benchmark run with them
+(``benchmarks/bench_exact.py --sizes 20 30 50 --instances 100``) proved 99, 99 and 100 of 100
+(n = 20 seed 94 at 0.53%, n = 30 seed 28 at 0.85%; results/bench_exact-2026-12-21-v3-restarts.jsonl),
+where the runs without proved 100, 100 and 100, so they stay an option.
 
 The best plan that passes the exact connectivity re-check is returned with the highest proven
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
@@ -312,7 +323,9 @@ class _Solve:
         if self.options.propagate:
             setting = dataclasses.replace(setting, oracle=oracle)
         self.proof = proof_round(setting, incumbent=self.best, lower=self.lower, deadline=self.deadline - 0.3,
-                                 should_stop=lambda: member.solved() or self._closed_by_reports(member))
+                                 should_stop=lambda: member.solved() or self._closed_by_reports(member),
+                                 outside_lower=lambda: self._listen(member),
+                                 outbox=lambda news: self._heard(news, member))
         for objective, targets, origin in self.proof["plans"]:
             if is_connected(targets, self.link_model) and self.best.offer(objective, targets, origin):
                 member.send(incumbent=self.best)
@@ -337,6 +350,17 @@ class _Solve:
             if message.get("lower") is not None:
                 self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
         return self.lower
+
+    def _heard(self, news: dict[str, Any], member: ScipMember) -> None:
+        """A better plan or bound from this process's proof round, before it restarts: kept, and sent on."""
+        incumbent = news.get("incumbent")
+        if incumbent is not None and is_connected(incumbent.targets, self.link_model) and self.best.offer(
+            incumbent.objective, incumbent.targets, incumbent.source, incumbent.tree
+        ):
+            self.events.append((self._elapsed(), self.best.objective, self.lower))
+            member.send(incumbent=self.best)
+        if news.get("lower") is not None:
+            self.lower = max(self.lower, min(float(news["lower"]), self.best.objective))
 
     def _closed_by_reports(self, member: ScipMember) -> bool:
         self._listen(member)

@@ -1,3 +1,4 @@
+import dataclasses
 import time
 
 import numpy as np
@@ -6,7 +7,9 @@ import pytest
 from solvers.bounds import best_lower_bound
 from solvers.misocp import MisocpOptions, solve_misocp
 from solvers.misocp.parallel import with_oracle
-from solvers.misocp.rounds import Incumbent, RoundSetting, _Rounds, proof_round, scip_round, scip_rounds
+from solvers.misocp.rounds import (
+    PROOF_RESTART_GAIN, Incumbent, RoundSetting, _Rounds, proof_round, scip_round, scip_rounds,
+)
 from solvers.result import Status
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL
@@ -64,6 +67,42 @@ def test_the_proof_round_of_a_poor_plan_finds_a_better_one(solved):
     outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 30)
     assert outcome["plans"] and min(objective for objective, _, _ in outcome["plans"]) < poor.objective
     assert outcome["lower"] <= result.objective * (1 + 1e-6)
+    # Without proof_restarts (the default) the better plan does not restart it.
+    assert len(outcome["rounds"]) == 1
+
+
+def test_a_better_plan_restarts_the_proof_round_on_its_own_tau(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    setting = dataclasses.replace(setting, options=MisocpOptions(proof_restarts=True))
+    poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
+    messages = []
+    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 60,
+                          outbox=messages.append)
+    rounds = outcome["rounds"]
+    assert len(rounds) >= 2 and all(summary["proof_round"] for summary in rounds)
+    # Each restart comes from a plan at least PROOF_RESTART_GAIN below the round's tau, and the
+    # next round proves that plan: its tau is lower.
+    assert all(summary["scip_status"] == "userinterrupt" for summary in rounds[:-1])
+    taus = [summary["t_max"] for summary in rounds]
+    assert all(later < earlier * (1 - PROOF_RESTART_GAIN) for earlier, later in zip(taus, taus[1:]))
+    assert taus[0] == pytest.approx(poor.objective / (1 + 0.5e-4))
+    # The last round proves the optimum (n = 10 seed 0 takes seconds), and no bound passes it.
+    assert outcome["closed"] and outcome["lower"] <= result.objective * (1 + 1e-6)
+    # Each restart's plan was sent on before the next round: connected, better each time.
+    sent = [message["incumbent"] for message in messages if "incumbent" in message]
+    assert len(sent) >= len(rounds) - 1 and all(is_connected(plan.targets) for plan in sent)
+    assert [plan.objective for plan in sent] == sorted({plan.objective for plan in sent}, reverse=True)
+    assert sent[-1].objective < poor.objective and sent[-1].objective <= taus[-1] * (1 + 1e-4)
+
+
+def test_a_restart_threshold_interrupts_scip_once_it_has_a_plan_below_it(solved):
+    positions, result = solved
+    setting, bound = _setting(positions)
+    upper = 1.2 * result.objective
+    outcome = scip_round(setting, upper=upper, lower=bound, warm=None, seconds=30.0, restart_below=upper)
+    assert outcome["status"] == "userinterrupt" and outcome["summary"]["primal_bound"] < upper
+    assert outcome["plans"] and all(is_connected(targets) for _, targets, _ in outcome["plans"])
 
 
 def test_the_proof_round_does_nothing_when_the_gap_is_closed(solved):
