@@ -49,9 +49,11 @@ built on the old plan. Proof rounds alone (one process, 60 s, the other core bus
 seed 90 from the merges' 119.18 m took 25.3-33.5 s, and 11.8 s with restarts (found 118.51 m,
 restarted, proven); n = 30 seed 28 from 121.79 m timed out at 60 s, and took 50.0 s with
 restarts; seed 29 took 16.8 s against 12.7 s. But a whole benchmark run with them
-(``benchmarks/bench_exact.py --sizes 20 30 50 --instances 100``) proved 99, 99 and 100 of 100
-(n = 20 seed 94 at 0.53%, n = 30 seed 28 at 0.85%; results/bench_exact-2026-12-21-v3-restarts.jsonl),
-where the runs without proved 100, 100 and 100, so they stay an option.
+(``benchmarks/bench_exact.py --sizes 20 30 50 --instances 100``, rows in
+``benchmarks/results/bench_exact-2026-12-21-v3-restarts.jsonl``) proved 99, 99 and 100 of 100:
+n = 30 seed 28 ended at 0.85% with the optimal plan found, and n = 20 seed 94 at 0.53%, where
+the plan is optimal from the start and nothing restarts (SCIP's path differs from run to run
+there). Two runs without them proved 100, 100 and 100, so they stay an option.
 
 The best plan that passes the exact connectivity re-check is returned with the highest proven
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
