@@ -58,14 +58,10 @@ def _construct(
     forced: tuple[tuple[int, int], ...] = ()
     labels, edges_of = forest_components(n, forced)
 
-    def price(pair: tuple[int, int]) -> float:
-        a, b = int(labels[pair[0]]), int(labels[pair[1]])
-        return oracle.bound(tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [pair])))[0]
-
     # A merge's price only grows as its components grow (f is monotone), so a pair priced at or
     # above the cap is dropped for good, and after a merge only the pairs touching the merged
     # component are priced again.
-    prices = {pair: value for pair in pairs if (value := price(pair)) < cap}
+    prices = {pair: value for pair in pairs if (value := oracle.merged_bound(edges_of, labels, pair)) < cap}
     while len(forced) < n - 1:
         if not prices:
             return None
@@ -80,7 +76,7 @@ def _construct(
             if a == b:
                 continue
             if a == merged or b == merged:
-                value = price(pair)
+                value = oracle.merged_bound(edges_of, labels, pair)
                 if value >= cap:
                     continue
             kept[pair] = value

@@ -173,6 +173,14 @@ class ForestOracle:
             cached = self._bounds[edges] = (lower, nodes, planned)
         return cached
 
+    def merged_bound(self, edges_of: dict[int, list[tuple[int, int]]], labels: np.ndarray, pair: tuple[int, int]) -> float:
+        """w(pair) = f(F_C + F_D + pair): the bound of joining the components C, D of ``pair``'s ends.
+
+        ``labels`` and ``edges_of`` are a forest's components, as :func:`forest_components` gives them.
+        """
+        a, b = int(labels[pair[0]]), int(labels[pair[1]])
+        return self.bound(tuple(sorted(edges_of.get(a, []) + edges_of.get(b, []) + [tuple(pair)])))[0]
+
     def plan(self, tree: list[tuple[int, int]]) -> tuple[float, np.ndarray]:
         """A plan on the spanning ``tree`` at the shrunk range: (J_s, positions)."""
         _, _, nodes, planned = self._solve(tuple(tree), self.plan_range)
@@ -568,11 +576,6 @@ def tree_branch_and_bound(
         # A link longer than R + 2 * best needs J_s > best.
         return link_range + 2.0 * best
 
-    def merged_bound(forced_edges: dict[int, list], labels: np.ndarray, edge: tuple[int, int]) -> float:
-        a, b = labels[edge[0]], labels[edge[1]]
-        edges = tuple(sorted(forced_edges.get(int(a), []) + forced_edges.get(int(b), []) + [edge]))
-        return oracle.bound(edges)[0]
-
     while heap:
         if time.perf_counter() >= deadline:
             stopped_by = "time_limit"
@@ -630,7 +633,7 @@ def tree_branch_and_bound(
                     break
                 if labels[pair[0]] == labels[pair[1]] or pair in node.excluded:
                     continue
-                value = max(forest_bound, merged_bound(forced_edges, labels, pair))
+                value = max(forest_bound, oracle.merged_bound(forced_edges, labels, pair))
                 if value >= target:
                     if value < best:
                         dropped_floor = min(dropped_floor, value)

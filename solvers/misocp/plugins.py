@@ -92,11 +92,9 @@ class _ForestState:
         verdict = self.verdicts.get(k)
         if verdict is None:
             i, j = self.pairs[k]
-            a, b = int(self.labels[i]), int(self.labels[j])
-            verdict = a == b
-            if not verdict:
-                merged = tuple(sorted(self.edges_of.get(a, []) + self.edges_of.get(b, []) + [(i, j)]))
-                verdict = self.oracle.bound(merged)[0] > self.limit
+            verdict = bool(self.labels[i] == self.labels[j]) or (
+                self.oracle.merged_bound(self.edges_of, self.labels, (i, j)) > self.limit
+            )
             self.verdicts[k] = verdict
         return verdict
 

@@ -345,24 +345,25 @@ class _Solve:
             return self.lower
         self.listened = now
         for message in member.reports():
-            incumbent = message.get("incumbent")
-            # Never trusted: SCIP's process re-checked the plan, and it is re-checked here.
-            if incumbent is not None and is_connected(incumbent.targets, self.link_model):
-                self.best.offer(incumbent.objective, incumbent.targets, incumbent.source, incumbent.tree)
-            if message.get("lower") is not None:
-                self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
+            self._take(message)
         return self.lower
+
+    def _take(self, message: dict[str, Any]) -> bool:
+        """Keep a message's better connected plan and higher bound; True when the plan was kept."""
+        incumbent = message.get("incumbent")
+        # Never trusted: the rounds re-checked the plan, and it is re-checked here.
+        kept = (incumbent is not None and incumbent.objective < self.best.objective
+                and is_connected(incumbent.targets, self.link_model)
+                and self.best.offer(incumbent.objective, incumbent.targets, incumbent.source, incumbent.tree))
+        if message.get("lower") is not None:
+            self.lower = max(self.lower, min(float(message["lower"]), self.best.objective))
+        return kept
 
     def _heard(self, news: dict[str, Any], member: ScipMember) -> None:
         """A better plan or bound from this process's proof round, before it restarts: kept, and sent on."""
-        incumbent = news.get("incumbent")
-        if incumbent is not None and is_connected(incumbent.targets, self.link_model) and self.best.offer(
-            incumbent.objective, incumbent.targets, incumbent.source, incumbent.tree
-        ):
+        if self._take(news):
             self.events.append((self._elapsed(), self.best.objective, self.lower))
             member.send(incumbent=self.best)
-        if news.get("lower") is not None:
-            self.lower = max(self.lower, min(float(news["lower"]), self.best.objective))
 
     def _closed_by_reports(self, member: ScipMember) -> bool:
         self._listen(member)
