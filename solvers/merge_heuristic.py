@@ -1,4 +1,4 @@
-"""Randomized greedy merging of components: incumbents for problem P1 where local search stalls.
+"""Randomized greedy merging of components, and ruins of a plan's tree: incumbents for problem P1.
 
 A spanning tree is built by merging components one link at a time, as Kruskal's algorithm does,
 but a link (i, j) between the components C and D is priced by the tree SOCP of the merged
@@ -19,6 +19,25 @@ of constructions, choices 3, seed 0, without the re-planning on the MST): seed 9
 local optimum. Plain greedy merging (choices 1) was no better than the local search on any of
 them. Inside :func:`solvers.misocp.solve_misocp` (where it runs when the tree search stalls), seed
 90's better plans came after 0.5, 2.6 and 3.5 s (129.80, 123.39, 119.18 m).
+
+Ruins (:func:`ruin_and_recreate`, a large-neighbourhood search). From the best plan, a few
+links of its tree are removed and the forest left is merged again as above (merges priced at or
+above the incumbent are never taken); the first better plan replaces it, and plans better by a
+rounding error move the search along a plateau. Each step draws one ruin of :data:`RUINS`:
+``binding`` removes links drawn with weight exp((d - d_max) / (0.02 d_max)), d the larger
+displacement of the link's two UAVs in the plan (the UAVs that set J_s); ``random`` removes
+links uniformly; ``spatial`` removes the links whose planned midpoints are closest to one UAV
+drawn with the binding weights. Why: the merges build every tree from nothing, and the optimum
+of the hard instances is a few links away from their best plan, a neighbourhood they rarely
+sample. Measured (issue 12; seconds after 12 s of constructions, 3 s of patience, to the
+proven optimum; 4 seeds; > 25: not within 25 s): n = 30 seed 90 from 119.179 m 0.4, > 25, 6.8,
+10.2 (one ruin at a time: binding 11.4, 8.0; random > 25, 18.4; spatial 1.2, 1.2, 7.3, 2.0);
+seed 28, where the constructions find nothing below the local search's 137.305 m, 0.3-0.8 s to
+121.360; seed 29 (84.894 to 84.288 m; the two trees differ in 7 of 29 links) > 25, 6.7, 15.5,
+5.6 (spatial: > 25 in all four); n = 20 seed 9 4.9, 1.8, 7.1, > 25 (146.979 to 144.661); n = 20
+seed 11 0.4-2.5 s (172.7 to 166.638); the gap study's n = 50 (150 destroyed, seed 9) 0.2-1.9 s
+(71.204 to 67.937), where the constructions found nothing better in 7 of them. No ruin alone
+was fast on all; the mixture was.
 """
 
 from __future__ import annotations
@@ -35,7 +54,7 @@ from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from solvers.tree_search import ForestOracle, forest_components, improve_on_mst
 
-__all__ = ["MergeOutcome", "randomized_merges"]
+__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "RUINS"]
 
 
 @dataclass
@@ -51,17 +70,24 @@ class MergeOutcome:
 
 
 def _construct(
-    oracle: ForestOracle, pairs: list[tuple[int, int]], cap: float, rng: np.random.Generator, choices: int
+    oracle: ForestOracle,
+    pairs: list[tuple[int, int]],
+    cap: float,
+    rng: np.random.Generator,
+    choices: int,
+    kept: list[tuple[int, int]] | None = None,
 ) -> list[tuple[int, int]] | None:
-    """One randomized construction: a spanning tree, or None when no merge below ``cap`` was left."""
+    """One randomized construction from the forest ``kept`` (none: single UAVs): a spanning tree,
+    or None when no merge below ``cap`` was left."""
     n = oracle.positions.shape[0]
-    forced: tuple[tuple[int, int], ...] = ()
+    forced: tuple[tuple[int, int], ...] = tuple(sorted(kept or ()))
     labels, edges_of = forest_components(n, forced)
 
     # A merge's price only grows as its components grow (f is monotone), so a pair priced at or
     # above the cap is dropped for good, and after a merge only the pairs touching the merged
     # component are priced again.
-    prices = {pair: value for pair in pairs if (value := oracle.merged_bound(edges_of, labels, pair)) < cap}
+    prices = {pair: value for pair in pairs
+              if labels[pair[0]] != labels[pair[1]] and (value := oracle.merged_bound(edges_of, labels, pair)) < cap}
     while len(forced) < n - 1:
         if not prices:
             return None
@@ -82,6 +108,17 @@ def _construct(
             kept[pair] = value
         prices = kept
     return list(forced)
+
+
+def _candidate_pairs(
+    distance: np.ndarray, link_range: float, upper: float
+) -> tuple[list[tuple[int, int]], list[tuple[float, tuple[int, int]]]]:
+    """The pairs a plan below ``upper`` may link, shortest first, and as ``improve_on_mst``'s (value, pair) list."""
+    # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
+    rows, cols = np.nonzero(np.triu(distance <= link_range + 2.0 * upper, k=1))
+    order = np.argsort(distance[rows, cols], kind="stable")
+    pairs = [(int(rows[k]), int(cols[k])) for k in order]
+    return pairs, [(0.0, pair) for pair in pairs]
 
 
 def randomized_merges(
@@ -158,11 +195,7 @@ def randomized_merges(
         if max_constructions is not None and constructions >= max_constructions:
             break
         if best != pairs_for:
-            # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
-            rows, cols = np.nonzero(np.triu(distance <= oracle.link_range + 2.0 * best, k=1))
-            order = np.argsort(distance[rows, cols], kind="stable")
-            pairs = [(int(rows[k]), int(cols[k])) for k in order]
-            crossing = [(0.0, pair) for pair in pairs]
+            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
             pairs_for = best
         constructions += 1
         tree = _construct(oracle, pairs, best, rng, choices)
@@ -178,3 +211,148 @@ def randomized_merges(
                 on_improvement(best, best_positions, best_tree)
     found = best if best_positions is not None else None
     return MergeOutcome(found, best_positions, best_tree, constructions, abandoned, improvements)
+
+
+#: The ruins of :func:`ruin_and_recreate`, one drawn uniformly per step, with the range of the
+#: number of links removed (capped at the tree's size).
+RUINS = {"binding": (3, 8), "random": (4, 12), "spatial": (3, 12)}
+
+# The temperature of the binding weights, as a share of the largest displacement: a UAV 2% less
+# displaced than the most displaced one weighs e times less.
+_BINDING_TEMPERATURE = 0.02
+
+
+def _ruined(
+    tree: list[tuple[int, int]], positions: np.ndarray, targets: np.ndarray, rng: np.random.Generator
+) -> list[tuple[int, int]]:
+    """The links of ``tree`` that one ruin keeps (:data:`RUINS`, module doc)."""
+    kind = list(RUINS)[int(rng.integers(len(RUINS)))]
+    low, high = RUINS[kind]
+    count = min(int(rng.integers(low, high + 1)), len(tree))
+    displacement = np.linalg.norm(targets - positions, axis=1)
+    scale = _BINDING_TEMPERATURE * max(float(displacement.max()), 1e-12)
+    weights = np.exp((displacement - displacement.max()) / scale)
+    ends = np.asarray(tree, dtype=int).reshape(-1, 2)
+    if kind == "binding":
+        link_weights = np.maximum(weights[ends[:, 0]], weights[ends[:, 1]])
+        dropped = rng.choice(len(tree), size=count, replace=False, p=link_weights / link_weights.sum())
+    elif kind == "random":
+        dropped = rng.choice(len(tree), size=count, replace=False)
+    else:
+        centre = targets[int(rng.choice(len(weights), p=weights / weights.sum()))]
+        midpoints = 0.5 * (targets[ends[:, 0]] + targets[ends[:, 1]])
+        dropped = np.argsort(np.linalg.norm(midpoints - centre, axis=1), kind="stable")[:count]
+    gone = set(int(index) for index in dropped)
+    return [link for index, link in enumerate(tree) if index not in gone]
+
+
+def ruin_and_recreate(
+    oracle: ForestOracle,
+    *,
+    objective: float,
+    targets: np.ndarray,
+    tree: list[tuple[int, int]],
+    seconds: float,
+    seed: int = 0,
+    choices: int = 3,
+    patience: float | None = None,
+    max_iterations: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None = None,
+) -> MergeOutcome:
+    """Large-neighbourhood search from a plan: ruin a few of its tree's links, merge again (module doc).
+
+    Parameters
+    ----------
+    oracle : ForestOracle
+        The positions, the range R and the cache of tree SOCPs.
+    objective, targets, tree
+        The plan to start from: its J_s, its positions and a spanning tree it satisfies.
+    seconds : float
+        Time for the steps (checked between them).
+    seed : int
+        Seed of the ruins and the merges' choices (the same seed and cache give the same steps).
+    choices : int
+        Each merge picks uniformly among this many cheapest merges.
+    patience : float, optional
+        Stop after this many seconds without a better plan. Plans better by a rounding error
+        count: they move the search along a plateau of equal J_s, where the hard instances'
+        better plans were found (n = 30 seed 90: 119.179 m for 5-8 s, then 118.510 m).
+    max_iterations : int, optional
+        Stop after this many steps (with it, the outcome depends on ``seed`` alone).
+    should_stop : callable, optional
+        Polled between steps; True ends them.
+    on_improvement : callable, optional
+        Called with (J_s, positions, tree) of each better plan, as it is found.
+
+    Returns
+    -------
+    MergeOutcome
+        ``constructions`` counts the steps, ``abandoned`` those that ran out of merges below
+        the incumbent; ``objective`` is None when no plan better than ``objective`` was found.
+
+    Examples
+    --------
+    >>> from solvers.tree_search import ForestOracle
+    >>> points = np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0], [200, 200, 0.0]])
+    >>> oracle = ForestOracle(points, 120.0)
+    >>> start = [(0, 3), (1, 3), (2, 3)]  # a star around the fourth UAV
+    >>> value, planned = oracle.plan(start)
+    >>> found = ruin_and_recreate(oracle, objective=value, targets=planned, tree=start, seconds=5.0,
+    ...                           max_iterations=20)
+    >>> found.objective < value, sorted(found.tree)
+    (True, [(0, 1), (1, 2), (1, 3)])
+    """
+    owner = "ruin_and_recreate"
+    objective = check_positive(objective, "objective", owner)
+    seconds = check_positive(seconds, "seconds", owner)
+    if patience is not None:
+        patience = check_positive(patience, "patience", owner)
+    if max_iterations is not None:
+        max_iterations = check_int(max_iterations, "max_iterations", owner, minimum=1)
+    seed = check_int(seed, "seed", owner, minimum=0)
+    choices = check_int(choices, "choices", owner, minimum=1)
+    if not isinstance(oracle, ForestOracle):
+        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle", type(oracle).__name__))
+    positions = oracle.positions
+    n = positions.shape[0]
+    targets = np.asarray(targets, dtype=float)
+    if targets.shape != positions.shape or not np.all(np.isfinite(targets)):
+        raise InvalidParameterError(parameter_message("targets", owner, f"a finite array of shape {positions.shape}",
+                                                      f"shape {targets.shape}"))
+    tree = [tuple(sorted((int(i), int(j)))) for i, j in tree]
+    inside = all(0 <= i < j < n for i, j in tree)
+    if not inside or len(tree) != n - 1 or np.unique(forest_components(n, tuple(sorted(tree)))[0]).size != 1:
+        raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
+    start = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    distance = squareform(pdist(positions))
+    best, best_targets, best_tree = float(objective), targets, tree
+    steps = abandoned = 0
+    improvements: list[tuple[float, float]] = []
+    found = False
+    last_found = start
+    pairs_for = math.nan
+    while time.perf_counter() - start < seconds and not (should_stop is not None and should_stop()):
+        if patience is not None and time.perf_counter() - last_found >= patience:
+            break
+        if max_iterations is not None and steps >= max_iterations:
+            break
+        if best != pairs_for:
+            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
+            pairs_for = best
+        steps += 1
+        candidate = _construct(oracle, pairs, best, rng, choices, _ruined(best_tree, positions, best_targets, rng))
+        if candidate is None:
+            abandoned += 1
+            continue
+        value, planned, candidate = improve_on_mst(oracle, positions, (), candidate, crossing)
+        if value < best:
+            last_found = time.perf_counter()
+            best, best_targets, best_tree, found = value, planned, candidate, True
+            improvements.append((time.perf_counter() - start, best))
+            if on_improvement is not None:
+                on_improvement(best, best_targets, best_tree)
+    if not found:
+        return MergeOutcome(None, None, None, steps, abandoned, improvements)
+    return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)

@@ -31,7 +31,7 @@ CONNECTIVITIES = ("cuts", "single-flow", "multi-flow")
 CUTS = ("two-hop", "coupled-cones")
 
 _OWNER = "MisocpOptions"
-_FLAGS = ("prune", "warm_start", "use_bounds", "shortcut", "bisection", "propagate", "proof_restarts", "verbose")
+_FLAGS = ("prune", "warm_start", "use_bounds", "shortcut", "bisection", "propagate", "proof_restarts", "proof_race", "verbose")
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,11 @@ class MisocpOptions:
         (:func:`solvers.misocp.rounds.proof_round`). Off by default: faster on the hard instances
         measured alone, but not better over a whole benchmark run (:mod:`solvers.misocp.solve`,
         "Restarts of the proof round").
+    proof_race : bool
+        With two processes, SCIP's process leaves its bisection for a proof round of its own
+        (another random seed of SCIP's) when this process starts its proof round; the first to
+        finish ends both. SCIP's time to a proof varies several-fold with its seed
+        (:mod:`solvers.misocp.solve`, "Why the race").
     workers : {None, 1, 2}
         2: the tree search (in this process) and SCIP's rounds (in a spawned process) run side
         by side; 1: one after the other. None: 2 where two cores are available, unless this is a
@@ -132,6 +137,7 @@ class MisocpOptions:
     seed: int = 0
     propagate: bool = True
     proof_restarts: bool = False
+    proof_race: bool = True
     workers: int | None = None
     scip_params: tuple[tuple[str, Any], ...] = ()
     verbose: bool = False

@@ -15,11 +15,12 @@ own, and the merges and the proof round start from SCIP's plans too.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import time
 from typing import Any
 
-from solvers.misocp.rounds import Incumbent, RoundSetting, scip_rounds
+from solvers.misocp.rounds import Incumbent, RoundSetting, proof_round, scip_rounds
 
 __all__ = ["parallel_workers", "ScipMember", "with_oracle"]
 
@@ -68,8 +69,50 @@ def _drain(news: Any) -> list[dict[str, Any]]:
             return messages
 
 
-def _scip_member_main(channel: Any, solved: Any, halted: Any, news: Any, reports: Any, payload: dict[str, Any]) -> None:
-    """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`)."""
+#: The seed shift of the SCIP process's proof round (:meth:`ScipMember.prove`), added to the
+#: user's ``randomization/randomseedshift``: the two proof rounds of a race differ in it alone.
+RACE_SEED_SHIFT = 1
+
+
+def _raced_setting(setting: RoundSetting) -> RoundSetting:
+    """The setting of the SCIP process's proof round: SCIP's random seed shifted by :data:`RACE_SEED_SHIFT`."""
+    parameters = setting.options.scip_parameters
+    shift = int(parameters.get("randomization/randomseedshift", 0)) + RACE_SEED_SHIFT
+    options = setting.options.with_changes(scip_params={**parameters, "randomization/randomseedshift": shift})
+    return dataclasses.replace(setting, options=options)
+
+
+def _race(setting: RoundSetting, bisected: dict[str, Any], news: Any, reports: Any, halted: Any,
+          deadline: float) -> dict[str, Any]:
+    """The proof round of :meth:`ScipMember.prove` after the bisection's ``bisected`` outcome, joined to it."""
+    incumbent, lower = bisected["incumbent"], bisected["lower"]
+    for message in _drain(news):
+        plan = message.get("incumbent")
+        if plan is not None and plan.objective < incumbent.objective:
+            incumbent = plan
+        if message.get("lower") is not None:
+            lower = max(lower, float(message["lower"]))
+    lower = min(lower, incumbent.objective)
+    proof = proof_round(_raced_setting(setting), incumbent=incumbent, lower=lower, deadline=deadline,
+                        should_stop=halted.is_set, outbox=reports.put)
+    for summary in proof["rounds"]:
+        summary["raced"] = True
+    return {
+        **bisected,
+        "plans": bisected["plans"] + proof["plans"],
+        "lower": max(bisected["lower"], proof["lower"]),
+        "rounds": bisected["rounds"] + proof["rounds"],
+        "logs": bisected["logs"] + proof["logs"],
+        "events": bisected["events"] + proof["events"],
+        "closed": bool(bisected["closed"] or proof["closed"]),
+        "incumbent": proof["incumbent"],
+        "scip_gap": math.nan,
+    }
+
+
+def _scip_member_main(channel: Any, solved: Any, halted: Any, proving: Any, news: Any, reports: Any,
+                      payload: dict[str, Any]) -> None:
+    """Entry point of the SCIP process of :class:`ScipMember` (runs :func:`scip_rounds`, then maybe a proof round)."""
     # Reports are advice (the answer on ``channel`` holds every bound and plan): an exit must not
     # wait on a parent that has stopped reading them.
     reports.cancel_join_thread()
@@ -79,7 +122,10 @@ def _scip_member_main(channel: Any, solved: Any, halted: Any, news: Any, reports
         deadline = time.perf_counter() + (payload["wall_deadline"] - time.time())
         outcome = scip_rounds(setting, incumbent=payload["incumbent"], lower=payload["lower"], deadline=deadline,
                               inbox=lambda: _drain(news), outbox=reports.put,
-                              should_stop=halted.is_set)
+                              should_stop=lambda: halted.is_set() or proving.is_set())
+        if proving.is_set() and not halted.is_set() and not outcome["closed"] and deadline - time.perf_counter() > 0.3:
+            outcome = _race(setting, outcome, news, reports, halted, deadline)
+        outcome.pop("incumbent", None)
         channel.put({"ok": True, **outcome})
         if outcome["closed"]:
             solved.set()
@@ -90,8 +136,9 @@ def _scip_member_main(channel: Any, solved: Any, halted: Any, news: Any, reports
 class ScipMember:
     """SCIP's rounds in a spawned process; the parent polls :meth:`done` and calls :meth:`collect`."""
 
-    def __init__(self, process: Any, channel: Any, event: Any, halted: Any, news: Any, reports: Any) -> None:
-        self.process, self.channel, self.event, self.halted = process, channel, event, halted
+    def __init__(self, process: Any, channel: Any, event: Any, halted: Any, proving: Any, news: Any,
+                 reports: Any) -> None:
+        self.process, self.channel, self.event, self.halted, self.proving = process, channel, event, halted, proving
         self.news, self.reports_queue = news, reports
         self.failure = ""
 
@@ -102,7 +149,7 @@ class ScipMember:
 
         context = multiprocessing.get_context("spawn")
         channel, news, reports = context.Queue(), context.Queue(), context.Queue()
-        event, halted = context.Event(), context.Event()
+        event, halted, proving = context.Event(), context.Event(), context.Event()
         payload = {
             "setting": dataclasses.replace(setting, oracle=None),
             "incumbent": incumbent,
@@ -110,10 +157,10 @@ class ScipMember:
             # Wall-clock time: perf_counter's origin differs between processes.
             "wall_deadline": time.time() + seconds,
         }
-        process = context.Process(target=_scip_member_main, args=(channel, event, halted, news, reports, payload),
-                                  daemon=True)
+        process = context.Process(target=_scip_member_main,
+                                  args=(channel, event, halted, proving, news, reports, payload), daemon=True)
         process.start()
-        return cls(process, channel, event, halted, news, reports)
+        return cls(process, channel, event, halted, proving, news, reports)
 
     def send(self, *, incumbent: Incumbent | None = None, lower: float | None = None) -> None:
         """Tell SCIP's rounds of a better connected plan or a higher proven lower bound."""
@@ -130,6 +177,11 @@ class ScipMember:
     def reports(self) -> list[dict[str, Any]]:
         """What SCIP's rounds reported since the last call (``{"lower": float}``, ``{"incumbent": Incumbent}``)."""
         return _drain(self.reports_queue)
+
+    def prove(self) -> None:
+        """Ask SCIP's rounds to leave their bisection for a proof round of the best plan they know
+        (SCIP's seed shifted by :data:`RACE_SEED_SHIFT`), until the time limit or :meth:`halt`."""
+        self.proving.set()
 
     def halt(self) -> None:
         """Ask SCIP's rounds to end now (their round is interrupted) and answer with what they have."""

@@ -357,7 +357,8 @@ class _Rounds:
 
     def outcome(self) -> dict[str, Any]:
         return {"plans": self.plans, "lower": self.lower, "rounds": self.rounds, "logs": self.logs,
-                "scip_gap": self.scip_gap, "closed": not self.is_open(), "events": self.events}
+                "scip_gap": self.scip_gap, "closed": not self.is_open(), "events": self.events,
+                "incumbent": self.best}
 
 
 def scip_rounds(
@@ -395,8 +396,9 @@ def scip_rounds(
     dict
         ``plans`` found (J_s, targets, origin), the proven lower bound ``lower``, each round's
         ``rounds`` summary and ``logs``, ``scip_gap`` (SCIP's gap of the last round when it was
-        a full one, else nan), ``closed`` (the gap is closed to ``gap_limit``) and ``events``
-        ((``time.time()``, best connected J_s, proven bound) after each round).
+        a full one, else nan), ``closed`` (the gap is closed to ``gap_limit``), ``events``
+        ((``time.time()``, best connected J_s, proven bound) after each round) and
+        ``incumbent``, the best plan the rounds knew at the end (theirs or the inbox's).
     """
     state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
     bisection = setting.options.bisection

@@ -15,13 +15,15 @@
    bound closes with this process's plan ends SCIP's round at once;
 4. when the tree search stalls (no 1% of its gap closed in 10% of the time, at most 6 s; below
    a higher bound reported by SCIP, only better plans count; ``merges > 0``), the randomized
-   greedy merges of :mod:`solvers.merge_heuristic` look for
-   better plans (at most ``merges`` of the time, and stop after 5% of it without a better
-   one); side by side, each
-   better plan and the search's bound are sent to SCIP's process at once, and this process then
-   runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`, t <= U / (1 + gap / 2);
-   with ``proof_restarts``, started again on each plan it finds 0.1% better) while the other
-   raises the bound from below. Alone, SCIP's rounds follow the merges.
+   greedy merges of :mod:`solvers.merge_heuristic` look for better plans (at most half of
+   ``merges`` of the time, and stop after 5% of it without a better one), then its ruins of the
+   best plan's tree (the rest of that time, and stop after 10% of it without a better one);
+   side by side, each better plan and the search's bound are sent to SCIP's process at once,
+   and this process then runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`,
+   t <= U / (1 + gap / 2); with ``proof_restarts``, started again on each plan it finds 0.1%
+   better) while SCIP's process leaves its bisection for the same proof round with another
+   random seed of SCIP's (``proof_race``; without it, it raises the bound from below). The
+   first proof to finish ends both. Alone, SCIP's rounds follow the merges and ruins.
 
 Why step 4. On the hard instances of ``benchmarks/bench_exact.py`` (n = 20 seed 94; n = 30 seeds
 28, 29, 30, 85, 90; n = 50 seed 77: none proven in 60 s before) the tree search stalls within
@@ -322,6 +324,9 @@ class _Solve:
         # tries to prove the incumbent (SCIP on t <= U / (1 + gap / 2)) while the other one
         # raises the bound from below.
         self._listen(member)
+        if self.options.proof_race:
+            # The best plan was sent when it was found: SCIP's process reads it before its round.
+            member.prove()
         if self.options.propagate:
             setting = dataclasses.replace(setting, oracle=oracle)
         self.proof = proof_round(setting, incumbent=self.best, lower=self.lower, deadline=self.deadline - 0.3,
@@ -416,13 +421,15 @@ class _Solve:
         return searched
 
     def _merge(self, oracle: Any, member: ScipMember | None) -> None:
-        """Randomized greedy merges for ``merges`` of the time limit; each better plan is kept and sent to SCIP."""
-        from solvers.merge_heuristic import randomized_merges
+        """Randomized greedy merges, then ruins and merges from the best plan, for ``merges`` of the
+        time limit; each better plan is kept and sent to SCIP."""
+        from solvers.merge_heuristic import randomized_merges, ruin_and_recreate
 
         seconds = min(self.options.merges * self.options.time_limit, self.deadline - time.perf_counter() - 0.5)
         if seconds <= 0:
             return
         offset = time.perf_counter()
+        patience = max(0.05 * self.options.time_limit, 1e-3)
 
         def found(objective: float, targets: np.ndarray, tree: list[tuple[int, int]]) -> None:
             # Only a plan that passes the exact re-check is kept or sent.
@@ -434,14 +441,28 @@ class _Solve:
                     member.send(incumbent=self.best)
 
         stop = (lambda: member.done() or self._closed_by_reports(member)) if member is not None else self._closed
-        merged = randomized_merges(oracle, upper=self.best.objective, seconds=seconds, seed=self.options.seed,
-                                   patience=max(0.05 * self.options.time_limit, 1e-3), should_stop=stop,
-                                   on_improvement=found)
+        # The constructions find a good plan's neighbourhood within a few seconds; the ruins then
+        # search it (module doc, "Why the ruins").
+        merged = randomized_merges(oracle, upper=self.best.objective, seconds=0.5 * seconds, seed=self.options.seed,
+                                   patience=patience, should_stop=stop, on_improvement=found)
+        constructions_s = time.perf_counter() - offset
+        ruined = None
+        left = seconds - constructions_s
+        if left > 0 and not stop():
+            ruined = ruin_and_recreate(oracle, objective=self.best.objective, targets=self.best.targets,
+                                       tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+                                       seconds=left, seed=self.options.seed, patience=2.0 * patience,
+                                       should_stop=stop, on_improvement=found)
         self.info["merges"] = {
             "constructions": merged.constructions,
             "abandoned": merged.abandoned,
             "improvements": [[round(seconds, 3), value] for seconds, value in merged.improvements],
             "objective": merged.objective,
+            "constructions_s": constructions_s,
+            "ruins": ruined.constructions if ruined is not None else 0,
+            "ruin_improvements": [] if ruined is None else [
+                [round(constructions_s + seconds, 3), value] for seconds, value in ruined.improvements],
+            "ruin_objective": None if ruined is None else ruined.objective,
             "wall_time_s": time.perf_counter() - offset,
         }
 

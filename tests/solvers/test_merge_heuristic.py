@@ -3,10 +3,13 @@ import pytest
 from hypothesis import given, settings
 
 from solvers.bounds import best_lower_bound
-from solvers.merge_heuristic import randomized_merges
+from solvers.merge_heuristic import randomized_merges, ruin_and_recreate
+from solvers.misocp.solve import starting_plan
 from solvers.tree_search import ForestOracle
 from usnet_opt.errors import InvalidParameterError
 from usnet_opt.graph import is_connected
+
+from usnet_opt.links import DEFAULT_LINK_MODEL
 
 from tests.solvers.conftest import ANSWER_TOLERANCE, benchmark_instance
 from tests.solvers.strategies import small_swarms
@@ -80,3 +83,75 @@ def test_bad_parameters_are_named(name, value):
 def test_an_oracle_is_required():
     with pytest.raises(InvalidParameterError, match="oracle"):
         randomized_merges(LINE, upper=100.0, seconds=1.0)
+
+
+def _star_start(positions):
+    """A poor plan to start the ruins from: the star around the last UAV, planned by the oracle."""
+    oracle = ForestOracle(positions, 120.0)
+    tree = [(i, len(positions) - 1) for i in range(len(positions) - 1)]
+    objective, targets = oracle.plan(tree)
+    return oracle, objective, targets, tree
+
+
+@settings(max_examples=20, deadline=None)
+@given(small_swarms(min_size=3, max_size=5))
+def test_ruined_plans_are_connected_better_and_never_below_the_optimum(positions):
+    oracle, objective, targets, tree = _star_start(positions)
+    found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=10.0, max_iterations=15)
+    optimum = _every_tree_optimum(positions)
+    if found.objective is None:
+        # Nothing better than the star: the star was optimal (five UAVs: 15 steps rebuild most trees).
+        assert found.positions is None and found.improvements == []
+        assert objective <= optimum + 1e-4 or len(positions) == 5
+        return
+    assert found.objective < objective
+    assert found.objective >= optimum - ANSWER_TOLERANCE
+    assert is_connected(found.positions)
+    assert np.linalg.norm(found.positions - positions, axis=1).max() == pytest.approx(found.objective, abs=1e-9)
+    assert len(found.tree) == len(positions) - 1
+
+
+def test_ruins_reach_the_proven_optimum_of_a_hard_benchmark_instance():
+    # n = 30, seed 28 of benchmarks/bench_exact.py: the tree-SOCP plan is 137.305 m, and the
+    # randomized merges find nothing better within 3 s; the MISOCP proved 121.360 m optimal.
+    positions = benchmark_instance(30, seed=28)
+    bound, _ = best_lower_bound(positions)
+    start = starting_plan(positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=15.0)
+    oracle = ForestOracle(positions, 120.0)
+    found = ruin_and_recreate(oracle, objective=start.objective, targets=start.positions,
+                              tree=[tuple(edge) for edge in start.info["edges"]], seconds=60.0, max_iterations=80)
+    assert found.objective == pytest.approx(121.360, abs=1e-3)
+    assert is_connected(found.positions)
+    seen = [value for _, value in found.improvements]
+    assert seen == sorted(seen, reverse=True) and seen[-1] == found.objective
+
+
+def test_the_same_seed_gives_the_same_ruins():
+    positions = benchmark_instance(20, seed=1)
+    runs = []
+    for _ in range(2):
+        oracle, objective, targets, tree = _star_start(positions)
+        runs.append(ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=60.0,
+                                      seed=3, max_iterations=10))
+    assert runs[0].objective == runs[1].objective and runs[0].tree == runs[1].tree
+    assert runs[0].improvements != [] and runs[0].constructions == 10
+
+
+def test_ruins_stop_when_asked():
+    oracle, objective, targets, tree = _star_start(LINE)
+    found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=60.0,
+                              should_stop=lambda: True)
+    assert found.constructions == 0 and found.objective is None
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [("objective", 0.0), ("objective", np.nan), ("seconds", -1.0), ("seed", -1), ("choices", 0), ("patience", 0.0),
+     ("max_iterations", 0), ("targets", np.zeros((2, 3))), ("targets", np.full((3, 3), np.nan)),
+     ("tree", [(0, 1), (0, 1)]), ("tree", [(0, 1)]), ("tree", [(0, 1), (1, 3)])],
+)
+def test_bad_ruin_parameters_are_named(name, value):
+    oracle, objective, targets, tree = _star_start(LINE)
+    options = {"objective": objective, "targets": targets, "tree": tree, "seconds": 1.0, name: value}
+    with pytest.raises(InvalidParameterError, match=name):
+        ruin_and_recreate(oracle, **options)

@@ -60,7 +60,7 @@ def test_defaults_are_the_documented_ones_and_frozen():
     assert options.to_dict() == {
         "time_limit": 60.0, "gap_limit": 1e-4, "prune": True, "warm_start": True, "use_bounds": True,
         "shortcut": True, "connectivity": "single-flow", "cuts": ["two-hop"], "bisection": True,
-        "tree_search": 0.5, "merges": 0.2, "seed": 0, "propagate": True, "proof_restarts": False, "workers": None,
+        "tree_search": 0.5, "merges": 0.2, "seed": 0, "propagate": True, "proof_restarts": False, "proof_race": True, "workers": None,
         "scip_params": {},
         "verbose": False,
     }

@@ -50,7 +50,13 @@ def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_inst
     # The merges' first plans are better than the local search's.
     assert result.objective < result.info["heuristic_objective"] - 1.0
     proofs = [summary for summary in result.info["scip_rounds"] if summary.get("proof_round")]
-    assert len(proofs) == 1 and proofs[0]["t_max"] < result.info["heuristic_objective"]
+    own = [summary for summary in proofs if not summary.get("raced")]
+    assert len(own) == 1 and own[0]["t_max"] < result.info["heuristic_objective"]
+    # SCIP's process races the proof round on a plan the merges or ruins sent it (under a loaded
+    # test run its bisection may still be in its last round when the time runs out).
+    raced = [summary for summary in proofs if summary.get("raced")]
+    assert len(raced) <= 1 and all(summary["t_max"] < result.info["heuristic_objective"] for summary in raced)
+    assert merges["ruins"] > 0
 
 
 def test_without_merges_the_search_runs_beside_scip_to_the_end(hard_instance):
