@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from scipy.spatial.distance import pdist, squareform
@@ -121,6 +121,33 @@ def _candidate_pairs(
     return pairs, [(0.0, pair) for pair in pairs]
 
 
+def _checked_budget(
+    owner: str, oracle: Any, seconds: float, seed: int, choices: int, patience: float | None, limit: int | None,
+    limit_name: str,
+) -> tuple[float, int, int, float | None, int | None]:
+    """The budget and choice parameters shared by the constructions and the ruins, checked."""
+    if not isinstance(oracle, ForestOracle):
+        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle", type(oracle).__name__))
+    seconds = check_positive(seconds, "seconds", owner)
+    if patience is not None:
+        patience = check_positive(patience, "patience", owner)
+    if limit is not None:
+        limit = check_int(limit, limit_name, owner, minimum=1)
+    return (seconds, check_int(seed, "seed", owner, minimum=0), check_int(choices, "choices", owner, minimum=1),
+            patience, limit)
+
+
+def _go_on(start: float, seconds: float, should_stop: Callable[[], bool] | None, patience: float | None,
+           last_found: float, limit: int | None, count: int) -> bool:
+    """Whether another step fits: time, ``should_stop``, patience and the step limit."""
+    now = time.perf_counter()
+    if now - start >= seconds or (should_stop is not None and should_stop()):
+        return False
+    if patience is not None and now - last_found >= patience:
+        return False
+    return limit is None or count < limit
+
+
 def randomized_merges(
     oracle: ForestOracle,
     *,
@@ -171,15 +198,8 @@ def randomized_merges(
     """
     owner = "randomized_merges"
     upper = check_positive(upper, "upper", owner)
-    seconds = check_positive(seconds, "seconds", owner)
-    if patience is not None:
-        patience = check_positive(patience, "patience", owner)
-    if max_constructions is not None:
-        max_constructions = check_int(max_constructions, "max_constructions", owner, minimum=1)
-    seed = check_int(seed, "seed", owner, minimum=0)
-    choices = check_int(choices, "choices", owner, minimum=1)
-    if not isinstance(oracle, ForestOracle):
-        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle", type(oracle).__name__))
+    seconds, seed, choices, patience, max_constructions = _checked_budget(
+        owner, oracle, seconds, seed, choices, patience, max_constructions, "max_constructions")
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     positions = oracle.positions
@@ -189,11 +209,7 @@ def randomized_merges(
     improvements: list[tuple[float, float]] = []
     last_found = start
     pairs_for = math.nan
-    while time.perf_counter() - start < seconds and not (should_stop is not None and should_stop()):
-        if patience is not None and time.perf_counter() - last_found >= patience:
-            break
-        if max_constructions is not None and constructions >= max_constructions:
-            break
+    while _go_on(start, seconds, should_stop, patience, last_found, max_constructions, constructions):
         if best != pairs_for:
             pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
             pairs_for = best
@@ -305,15 +321,8 @@ def ruin_and_recreate(
     """
     owner = "ruin_and_recreate"
     objective = check_positive(objective, "objective", owner)
-    seconds = check_positive(seconds, "seconds", owner)
-    if patience is not None:
-        patience = check_positive(patience, "patience", owner)
-    if max_iterations is not None:
-        max_iterations = check_int(max_iterations, "max_iterations", owner, minimum=1)
-    seed = check_int(seed, "seed", owner, minimum=0)
-    choices = check_int(choices, "choices", owner, minimum=1)
-    if not isinstance(oracle, ForestOracle):
-        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle", type(oracle).__name__))
+    seconds, seed, choices, patience, max_iterations = _checked_budget(
+        owner, oracle, seconds, seed, choices, patience, max_iterations, "max_iterations")
     positions = oracle.positions
     n = positions.shape[0]
     targets = np.asarray(targets, dtype=float)
@@ -333,11 +342,7 @@ def ruin_and_recreate(
     found = False
     last_found = start
     pairs_for = math.nan
-    while time.perf_counter() - start < seconds and not (should_stop is not None and should_stop()):
-        if patience is not None and time.perf_counter() - last_found >= patience:
-            break
-        if max_iterations is not None and steps >= max_iterations:
-            break
+    while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
         if best != pairs_for:
             pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
             pairs_for = best
