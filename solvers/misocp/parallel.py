@@ -15,12 +15,11 @@ own, and the merges and the proof round start from SCIP's plans too.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import time
 from typing import Any
 
-from solvers.misocp.rounds import Incumbent, RoundSetting, proof_round, scip_rounds
+from solvers.misocp.rounds import Incumbent, RoundSetting, joined_outcomes, proof_round, scip_rounds
 
 __all__ = ["parallel_workers", "ScipMember", "with_oracle"]
 
@@ -97,17 +96,7 @@ def _race(setting: RoundSetting, bisected: dict[str, Any], news: Any, reports: A
                         should_stop=halted.is_set, outbox=reports.put)
     for summary in proof["rounds"]:
         summary["raced"] = True
-    return {
-        **bisected,
-        "plans": bisected["plans"] + proof["plans"],
-        "lower": max(bisected["lower"], proof["lower"]),
-        "rounds": bisected["rounds"] + proof["rounds"],
-        "logs": bisected["logs"] + proof["logs"],
-        "events": bisected["events"] + proof["events"],
-        "closed": bool(bisected["closed"] or proof["closed"]),
-        "incumbent": proof["incumbent"],
-        "scip_gap": math.nan,
-    }
+    return joined_outcomes(bisected, proof)
 
 
 def _scip_member_main(channel: Any, solved: Any, halted: Any, proving: Any, news: Any, reports: Any,

@@ -38,7 +38,7 @@ from solvers.misocp.scip_bridge import ConicModel, add_warm_start, compile_for_s
 from solvers.result import relative_gap
 from solvers.tree_socp import solve_tree_socp
 
-__all__ = ["Incumbent", "PROOF_RESTART_GAIN", "RoundSetting", "proof_round", "scip_round", "scip_rounds"]
+__all__ = ["Incumbent", "PROOF_RESTART_GAIN", "RoundSetting", "joined_outcomes", "proof_round", "scip_round", "scip_rounds"]
 
 #: The relative improvement on tau of a plan found by the proof round that restarts it on that
 #: plan (:func:`proof_round`).
@@ -449,3 +449,21 @@ def proof_round(
     state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
     state.proof(deadline, outside_lower)
     return state.outcome()
+
+
+def joined_outcomes(first: dict[str, Any], second: dict[str, Any]) -> dict[str, Any]:
+    """Two outcomes of :func:`scip_rounds` or :func:`proof_round` (one process's in turn, or two
+    processes'), as one: their plans, rounds, logs and events, and the higher bound."""
+    joined = {
+        "plans": first["plans"] + second["plans"],
+        "lower": max(first["lower"], second["lower"]),
+        "rounds": first["rounds"] + second["rounds"],
+        "logs": first["logs"] + second["logs"],
+        # SCIP's gap of a last full round is not the gap of the two together.
+        "scip_gap": math.nan,
+        "events": list(first.get("events", ())) + list(second.get("events", ())),
+        "closed": bool(first.get("closed") or second.get("closed")),
+    }
+    if "incumbent" in second:
+        joined["incumbent"] = second["incumbent"]
+    return joined

@@ -45,6 +45,20 @@ own: proven in 33.4 s. Together with SCIP's MPEC heuristic off
 17.9, 22.7, 23.0 s (27.9-49.6 s before, with 120 s), n = 50 seed 77 13.6 s (26.7 s) and n = 20
 seeds 9, 12 19.9 and 6.4 s (59.1 and 57.0 s).
 
+Why the ruins and the race (issue 12). Two things were left on the hard instances. (1) The
+merges' best plan was not optimal on n = 30 seeds 28, 29 and 90 (0.35-0.7% above the optimum),
+and the proof round cannot prove a plan that is not optimal; the ruins of
+:func:`solvers.merge_heuristic.ruin_and_recreate` reach the optimum within a few seconds on
+them (measured there). (2) SCIP's time to a proof varies several-fold with its random seed:
+proof rounds started on the optimum and run alone (the other core busy) took, over
+``randomization/randomseedshift`` 0-7, on n = 20 seed 94 19.6, 27.9, > 40, 31.2, > 40, 8.7,
+4.1 and 9.4 s, and on n = 30 seed 90 36.8, 6.5, 6.7, 7.4, 15.1, 16.7, 13.4 and 11.8 s;
+the bisection from below, which the race replaces once the proof round starts, rarely closes
+those gaps. Whole 60 s solves of 11 hard instances (n = 20 seeds 9, 11, 20, 94; n = 30 seeds
+26, 28, 29, 30, 85, 90; the gap study's n = 50 instance, 150 destroyed, seed 9), one run each:
+with the ruins alone, 9 proven (n = 30 seed 90 ended at 0.1% and n = 20 seed 94 at 1.3%); with
+the ruins and the race, all 11, in 22.9-47.4 s.
+
 Restarts of the proof round (``proof_restarts``, issue 12; off by default). SCIP often finds the
 better plan inside the proof round and then spends most of it closing the gap under a model
 built on the old plan. Proof rounds alone (one process, 60 s, the other core busy): n = 30
@@ -86,7 +100,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 from solvers.misocp.options import MisocpOptions
 from solvers.misocp.parallel import ScipMember, parallel_workers, with_oracle
-from solvers.misocp.rounds import Incumbent, RoundSetting, proof_round, scip_rounds
+from solvers.misocp.rounds import Incumbent, RoundSetting, joined_outcomes, proof_round, scip_rounds
 from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_status
 from solvers.result import SolverResult, Status, finalize, relative_gap
 from solvers.tree_socp import connected_result, improved_tree_socp
@@ -268,7 +282,7 @@ class _Solve:
             member.halt()
         outcome, alone = self._scip(setting, member)
         if self.proof is not None:
-            outcome = _joined(outcome, self.proof)
+            outcome = joined_outcomes(outcome, self.proof)
         return self._finish(outcome, alone=alone, tree_bound=self.tree_bound)
 
     def _without_scip(self, proven: float, log: str, **details: Any) -> SolverResult:
@@ -320,9 +334,9 @@ class _Solve:
             return self._proven_by_search(member) if self.lower <= self.tree_bound else None
         if member is None:
             return None
-        # The search has stalled and the merges have had their time: this process's core now
-        # tries to prove the incumbent (SCIP on t <= U / (1 + gap / 2)) while the other one
-        # raises the bound from below.
+        # The search has stalled and the merges and ruins have had their time: this process's
+        # core now tries to prove the incumbent (SCIP on t <= U / (1 + gap / 2)); the other one
+        # races it with another SCIP seed, or raises the bound from below.
         self._listen(member)
         if self.options.proof_race:
             # The best plan was sent when it was found: SCIP's process reads it before its round.
@@ -442,7 +456,7 @@ class _Solve:
 
         stop = (lambda: member.done() or self._closed_by_reports(member)) if member is not None else self._closed
         # The constructions find a good plan's neighbourhood within a few seconds; the ruins then
-        # search it (module doc, "Why the ruins").
+        # search it (module doc, "Why the ruins and the race").
         merged = randomized_merges(oracle, upper=self.best.objective, seconds=0.5 * seconds, seed=self.options.seed,
                                    patience=patience, should_stop=stop, on_improvement=found)
         constructions_s = time.perf_counter() - offset
@@ -531,18 +545,6 @@ class _Solve:
         if tree_bound > self.a_priori_bound:
             return "tree-search"
         return self.a_priori_name
-
-
-def _joined(member: dict[str, Any], proof: dict[str, Any]) -> dict[str, Any]:
-    """The outcome of SCIP's process and this process's proof round, as one."""
-    return {
-        "plans": member["plans"] + proof["plans"],
-        "lower": max(member["lower"], proof["lower"]),
-        "rounds": member["rounds"] + proof["rounds"],
-        "logs": member["logs"] + proof["logs"],
-        "scip_gap": math.nan,
-        "events": list(member.get("events", ())) + list(proof.get("events", ())),
-    }
 
 
 def _scip_facts(rounds: list[dict[str, Any]], n: int) -> dict[str, Any]:

@@ -1,4 +1,5 @@
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -8,7 +9,7 @@ from solvers.bounds import best_lower_bound
 from solvers.misocp import MisocpOptions, solve_misocp
 from solvers.misocp.parallel import with_oracle
 from solvers.misocp.rounds import (
-    PROOF_RESTART_GAIN, Incumbent, RoundSetting, _Rounds, proof_round, scip_round, scip_rounds,
+    PROOF_RESTART_GAIN, Incumbent, RoundSetting, _Rounds, joined_outcomes, proof_round, scip_round, scip_rounds,
 )
 from solvers.result import Status
 from usnet_opt.graph import is_connected
@@ -161,3 +162,16 @@ def test_should_stop_ends_the_rounds_after_the_interrupted_one():
     outcome = scip_rounds(setting, incumbent=incumbent, lower=bound, deadline=start + 60.0, should_stop=lambda: True)
     assert [summary["scip_status"] for summary in outcome["rounds"]] == ["userinterrupt"]
     assert time.perf_counter() - start < 20.0 and not outcome["closed"]
+
+
+def test_joined_outcomes_keep_both_and_the_higher_bound():
+    plan = Incumbent(10.0, np.zeros((2, 3)), None, "given")
+    first = {"plans": [(11.0, None, "a")], "lower": 8.0, "rounds": [{"n": 1}], "logs": ["one"], "scip_gap": 0.1,
+             "events": [(1.0, 11.0, 8.0)], "closed": False}
+    second = {"plans": [(10.0, None, "b")], "lower": 9.5, "rounds": [{"n": 2}], "logs": ["two"],
+              "scip_gap": math.nan, "events": [(2.0, 10.0, 9.5)], "closed": True, "incumbent": plan}
+    joined = joined_outcomes(first, second)
+    assert joined["lower"] == 9.5 and joined["closed"] and joined["incumbent"] is plan
+    assert [p[2] for p in joined["plans"]] == ["a", "b"] and joined["rounds"] == [{"n": 1}, {"n": 2}]
+    assert joined["logs"] == ["one", "two"] and len(joined["events"]) == 2 and math.isnan(joined["scip_gap"])
+    assert "incumbent" not in joined_outcomes(second, first)

@@ -10,8 +10,12 @@ pytestmark = pytest.mark.solver
 
 #: The hard instances of benchmarks/bench_exact.py (n remaining, seed) and their optima, proven
 #: in issue 12 (n = 30 seed 90 also by a 600 s solve without the merges: 118.510, bound 118.507;
-#: n = 30 seeds 26 and 28 by 60 s solves: bounds 134.810 and 121.351).
+#: n = 30 seeds 26 and 28 by 60 s solves: bounds 134.810 and 121.351; n = 20 seeds 9, 11 and 20
+#: by the benchmark's 60 s solves of issue 12).
 HARD_OPTIMA = {
+    (20, 9): 144.661,
+    (20, 11): 166.638,
+    (20, 20): 164.122,
     (20, 94): 150.523,
     (30, 26): 134.817,
     (30, 28): 121.360,
