@@ -93,7 +93,7 @@ class MisocpOptions:
         With two processes, SCIP's process leaves its bisection for a proof round of its own
         (another random seed of SCIP's) when this process starts its proof round; the first to
         finish ends both. SCIP's time to a proof varies several-fold with its seed
-        (:mod:`solvers.misocp.solve`, "Why the race").
+        (:mod:`solvers.misocp.solve`, "Why the ruins and the race").
     workers : {None, 1, 2}
         2: the tree search (in this process) and SCIP's rounds (in a spawned process) run side
         by side; 1: one after the other. None: 2 where two cores are available, unless this is a

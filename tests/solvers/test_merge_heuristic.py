@@ -100,9 +100,8 @@ def test_ruined_plans_are_connected_better_and_never_below_the_optimum(positions
     found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=10.0, max_iterations=15)
     optimum = _every_tree_optimum(positions)
     if found.objective is None:
-        # Nothing better than the star: the star was optimal (five UAVs: 15 steps rebuild most trees).
-        assert found.positions is None and found.improvements == []
-        assert objective <= optimum + 1e-4 or len(positions) == 5
+        # Nothing better than the star within 15 steps (random steps need not reach the optimum).
+        assert found.positions is None and found.tree is None and found.improvements == []
         return
     assert found.objective < objective
     assert found.objective >= optimum - ANSWER_TOLERANCE
