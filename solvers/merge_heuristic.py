@@ -339,7 +339,6 @@ def ruin_and_recreate(
     best, best_targets, best_tree = float(objective), targets, tree
     steps = abandoned = 0
     improvements: list[tuple[float, float]] = []
-    found = False
     last_found = start
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
@@ -354,10 +353,10 @@ def ruin_and_recreate(
         value, planned, candidate = improve_on_mst(oracle, positions, (), candidate, crossing)
         if value < best:
             last_found = time.perf_counter()
-            best, best_targets, best_tree, found = value, planned, candidate, True
+            best, best_targets, best_tree = value, planned, candidate
             improvements.append((time.perf_counter() - start, best))
             if on_improvement is not None:
                 on_improvement(best, best_targets, best_tree)
-    if not found:
+    if not improvements:
         return MergeOutcome(None, None, None, steps, abandoned, improvements)
     return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)

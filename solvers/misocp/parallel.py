@@ -84,16 +84,8 @@ def _raced_setting(setting: RoundSetting) -> RoundSetting:
 def _race(setting: RoundSetting, bisected: dict[str, Any], news: Any, reports: Any, halted: Any,
           deadline: float) -> dict[str, Any]:
     """The proof round of :meth:`ScipMember.prove` after the bisection's ``bisected`` outcome, joined to it."""
-    incumbent, lower = bisected["incumbent"], bisected["lower"]
-    for message in _drain(news):
-        plan = message.get("incumbent")
-        if plan is not None and plan.objective < incumbent.objective:
-            incumbent = plan
-        if message.get("lower") is not None:
-            lower = max(lower, float(message["lower"]))
-    lower = min(lower, incumbent.objective)
-    proof = proof_round(_raced_setting(setting), incumbent=incumbent, lower=lower, deadline=deadline,
-                        should_stop=halted.is_set, outbox=reports.put)
+    proof = proof_round(_raced_setting(setting), incumbent=bisected["incumbent"], lower=bisected["lower"],
+                        deadline=deadline, should_stop=halted.is_set, outbox=reports.put, inbox=lambda: _drain(news))
     for summary in proof["rounds"]:
         summary["raced"] = True
     return joined_outcomes(bisected, proof)

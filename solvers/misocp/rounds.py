@@ -331,11 +331,13 @@ class _Rounds:
                     longer = 2.0 * seconds
                 step = max(0.5 * step, 0.125)
 
-    def proof(self, deadline: float, outside_lower: Callable[[], float] | None = None) -> None:
+    def proof(self, deadline: float, outside_lower: Callable[[], float] | None = None,
+              inbox: Callable[[], list[dict[str, Any]]] | None = None) -> None:
         """The proof round of :func:`proof_round` until ``deadline``, restarted on each better plan."""
         gap_limit = self.setting.options.gap_limit
         restarts = restart = self.setting.options.proof_restarts
         while True:
+            self.read_inbox(inbox)
             if outside_lower is not None and self.rounds:
                 # Proven elsewhere (the other process's rounds): each restart's model starts there.
                 self.lower = max(self.lower, min(float(outside_lower()), self.best.objective))
@@ -424,6 +426,7 @@ def proof_round(
     should_stop: Callable[[], bool] | None = None,
     outside_lower: Callable[[], float] | None = None,
     outbox: Callable[[dict[str, Any]], None] | None = None,
+    inbox: Callable[[], list[dict[str, Any]]] | None = None,
 ) -> dict[str, Any]:
     """A round on t <= tau = U / (1 + gap_limit / 2), until ``deadline``: the proof of the incumbent.
 
@@ -445,9 +448,10 @@ def proof_round(
     and a round interrupted for a plan that failed the connectivity re-check is followed by one
     last round without restarts. ``outbox`` (as in :func:`scip_rounds`) hears of each better
     connected plan and higher bound after each round, so a restart's plan is known at once.
+    ``inbox`` (as in :func:`scip_rounds`) is read before each round starts.
     """
     state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
-    state.proof(deadline, outside_lower)
+    state.proof(deadline, outside_lower, inbox)
     return state.outcome()
 
 
