@@ -47,13 +47,11 @@ Examples
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
 import json
 import random
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
 from typing import Any, Sequence
 
 import numpy as np
@@ -63,6 +61,7 @@ from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_mes
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DistanceThreshold, LinkModel
 from usnet_opt.methods.base import Controller, MethodStyle, Observation, Planner, Proposal, RestorationMethod
+from usnet_opt.sim.shipped_data import checked_package_text, indices_sha256, package_data_text, positions_from_csv_text
 
 __all__ = [
     "MDSG_REPOSITORY",
@@ -179,57 +178,19 @@ class MDSGSetting:
 MDSG_SETTING = MDSGSetting()
 
 
-def indices_sha256(indices: Sequence[int] | np.ndarray) -> str:
-    """sha256 (hex) of a destroyed index set, in the toolkit's one encoding.
-
-    The indices sorted ascending as little-endian int64, their raw bytes: the same encoding as
-    ``validation.experiments.profiles.destroyed_sha256`` (which the core cannot import), so the
-    order of the draw does not change the hash.
-
-    Examples
-    --------
-    >>> indices_sha256([3, 1]) == indices_sha256(np.array([1, 3]))
-    True
-    """
-    array = np.sort(np.asarray(list(indices), dtype="<i8"))
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
-
-
-def _data_text(name: str) -> str:
-    try:
-        return resources.files("usnet_opt.data").joinpath(name).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DataFileError(
-            f"The package data file usnet_opt/data/{name} cannot be read ({exc}); the package-data entry of "
-            "pyproject.toml must ship usnet_opt/data/*.csv."
-        ) from exc
-
-
 @lru_cache(maxsize=1)
 def mdsg_provenance() -> dict[str, Any]:
     """The shipped provenance of the MDSG data (repository, commit, sources, sha256 per file)."""
-    return json.loads(_data_text("mdsg_provenance.json"))
+    return json.loads(package_data_text("mdsg_provenance.json"))
 
 
 def _checked_text(name: str) -> str:
-    try:
-        raw = resources.files("usnet_opt.data").joinpath(name).read_bytes()
-    except OSError as exc:
-        raise DataFileError(f"The package data file usnet_opt/data/{name} cannot be read ({exc}).") from exc
-    expected = mdsg_provenance()["files"][name]["sha256"]
-    # Hashed as bytes: text mode would translate line endings and change the hash.
-    text = raw.decode("utf-8")
-    if hashlib.sha256(raw).hexdigest() != expected:
-        raise DataFileError(f"The package data file usnet_opt/data/{name} fails its sha256 check (expected {expected}).")
-    return text
+    return checked_package_text(name, mdsg_provenance()["files"][name]["sha256"])
 
 
 @lru_cache(maxsize=1)
 def _swarm_xyz() -> np.ndarray:
-    rows = list(csv.DictReader(io.StringIO(_checked_text("mdsg_swarm_positions_200.csv"))))
-    array = np.array([[float(row["x"]), float(row["y"]), float(row["z"])] for row in rows])
-    array.setflags(write=False)
-    return array
+    return positions_from_csv_text(_checked_text("mdsg_swarm_positions_200.csv"), "mdsg_swarm_positions_200.csv")
 
 
 def mdsg_swarm(*, dimension: int = 2, z: float = MDSG_PLANE_Z) -> np.ndarray:
