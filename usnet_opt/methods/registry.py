@@ -4,7 +4,7 @@ Three sources, looked up in this order:
 
 1. methods registered at run time with :func:`register_method` (tests, notebooks);
 2. the core's own methods (CEN, GCO, CR-MGC, GCN-2017, HERO, SIDR, CSDS, CR-MGCM, CR-MGCM_glob,
-   and the MDSG repository's MDSG-GC, MDSG-APF and DEMD);
+   the MDSG repository's MDSG-GC, MDSG-APF and DEMD, and ML-DAGL);
 3. the entry-point group ``usnet_opt.methods`` of every installed package: the ``solvers``
    package registers its planners there (``mst-socp``, ``misocp``, ``nlp``) and so can any
    third-party package, so that ``--method``, campaigns and reports find its methods.
@@ -61,6 +61,8 @@ _CORE: dict[str, str] = {
     "mdsg-gc": "usnet_opt.methods.mdsg_gc:MDSGGC",
     "mdsg-apf": "usnet_opt.methods.mdsg_apf:MDSGAPF",
     "demd": "usnet_opt.methods.demd:DEMD",
+    # The field's N = 1,000 benchmark methods (issue 28).
+    "ml-dagl": "usnet_opt.methods.ml_dagl:MLDAGL",
 }
 
 _RUNTIME: dict[str, Factory | str] = {}

@@ -30,6 +30,7 @@ LIGHT_OPTIONS = {
     "misocp": {"time_limit": 20.0},
     "nlp": {"time_limit": 20.0},
     "mst-socp": {"time_limit": 20.0},
+    "ml-dagl": {"episodes": 10, "width": 64},
 }
 
 INSTANCES = {
