@@ -14,9 +14,16 @@ Sections (``--section``):
   is appended to ``--out`` (resumable: cases already there are skipped), with the plan's J_s,
   the training steps run, the plan's wall and CPU time and the load average.
 * ``pretraining``: a network pre-trained on-line on ``--train-cases`` draws of the same swarm
-  disjoint from the benchmark's cases (seed indices from ``--train-offset`` on, far beyond the
-  first 50 disconnecting draws of any count), then each test case is planned from that start
-  and from the seeded random start; printed: the plans' J_s, connectivity and CPU time.
+  disjoint from the benchmark's cases (seed indices from ``--train-offset`` = 5000 on; the
+  benchmark's cases use seed indices up to 324 at N = 200 and 130 at N = 1,000), case after
+  case, keeping the weights of the last connected best iterate (written to ``--weights`` as
+  safetensors, or read from there when the file exists); then each test case is planned from
+  the seeded random start (the default ``benchmark`` preset), from the pre-trained start with
+  the same preset, and from the pre-trained start with ML-DAGL's 50 steps; printed per plan:
+  J_s, whether the best iterate is connected, the steps run and the CPU time.
+* ``eigen-count``: plan the cases again and compute the algebraic connectivity of each plan's
+  link graph and the cluster count under the code's rule (float32 Laplacian eigenvalues below
+  1e-4): a connected plan the code would count as split.
 
 Example (quote the printed output; the fidelity section at N = 1,000 takes about 2-3 CPU
 minutes per case, several times that in wall time on a busy 2-core machine)::
@@ -24,7 +31,8 @@ minutes per case, several times that in wall time on a busy 2-core machine)::
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_ml_dagl.py --section fidelity --n 1000 \\
         --destroyed 50 200 500 800 950 --cases 3 --out /tmp/ml_dagl_n1000.jsonl
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_ml_dagl.py --section pretraining --n 200 \\
-        --destroyed 20 100 180 --cases 2 --train-cases 6 --out /tmp/ml_dagl_pretraining.jsonl
+        --destroyed 20 100 180 --cases 2 --train-cases 6 --weights /tmp/ml_dagl_n200.safetensors \\
+        --out /tmp/ml_dagl_pretraining.jsonl
 """
 
 from __future__ import annotations
@@ -81,12 +89,14 @@ def fidelity(args: argparse.Namespace) -> None:
 
     benchmark = instance_set(f"morphica-n{args.n}")
     out = Path(args.out)
-    done = {(r["n"], r["destroyed"], r["case"], r["options"]) for r in _records(out) if r["section"] == "fidelity"}
     options = json.loads(args.options)
     key = json.dumps(options, sort_keys=True)
     for count in args.destroyed:
         for number in range(args.cases):
-            if (args.n, count, number, key) in done:
+            # Read again before each case, so that runs over other counts can share the file.
+            done = {(r["n"], r["destroyed"], r["case"], r["options"], r["seed"]) for r in _records(out)
+                    if r["section"] == "fidelity"}
+            if (args.n, count, number, key, args.seed) in done:
                 continue
             case = benchmark.case(count, number)
             timed = _Timed(MLDAGL(**options))
@@ -108,8 +118,10 @@ def fidelity(args: argparse.Namespace) -> None:
             _append(out, record)
             print(json.dumps(record), flush=True)
     published = {row.destroyed: row for row in morphica_published_table() if row.method == "ML-DAGL"}
-    rows = [r for r in _records(out) if r["section"] == "fidelity" and r["n"] == args.n and r["options"] == key]
-    print(f"\nML-DAGL at N = {args.n}, options {key}: steps to reconnect (this toolkit) against the published table")
+    rows = [r for r in _records(out) if r["section"] == "fidelity" and r["n"] == args.n and r["options"] == key
+            and r["seed"] == args.seed]
+    print(f"\nML-DAGL at N = {args.n}, options {key}, seed {args.seed}: steps to reconnect (this toolkit) against the "
+          "published table")
     print("| D | cases | steps per case | mean | median | published RMST [95% CI] | published median [Q1, Q3] |"
           " plan J_s (m) | plan CPU s (median) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -142,8 +154,34 @@ def _disjoint_training_cases(benchmark_n: int, counts: list[int], how_many: int,
     return found
 
 
+def _pretrain(args: argparse.Namespace, swarm: np.ndarray, link_model) -> tuple[dict[str, Any] | None, float]:
+    """The on-line training run case after case on one network; the start of each case and the
+    result are the weights of the last best iterate that was connected (the code's commented-out
+    save rule: keep a state whose output is connected)."""
+    from usnet_opt.methods._mdsg_common import torch_threads
+    from usnet_opt.methods.ml_dagl import MLDAGL
+
+    planner = MLDAGL(threads=1)
+    state = None
+    cpu = 0.0
+    for index, count, destroyed in _disjoint_training_cases(args.n, args.destroyed, args.train_cases, args.train_offset):
+        alive = np.ones(len(swarm), bool)
+        alive[destroyed] = False
+        start = time.process_time()
+        with torch_threads(1):
+            trained = planner.online_training(swarm[alive], swarm[~alive], link_model=link_model, seed=index,
+                                              initial_state=state)
+        cpu += time.process_time() - start
+        connected = trained.info["best_clusters"] == 1
+        if connected:
+            state = trained.best_state
+        print(f"pre-training on seed index {index} (D = {count}): best loss {trained.info['best_loss']:.1f}, "
+              f"connected {connected}, {trained.info['episodes_run']} steps", flush=True)
+    return state, cpu
+
+
 def pretraining(args: argparse.Namespace) -> None:
-    import torch
+    from safetensors.torch import load_file, save_file
 
     from usnet_opt.methods._mdsg_common import torch_threads
     from usnet_opt.methods.ml_dagl import MLDAGL
@@ -153,34 +191,27 @@ def pretraining(args: argparse.Namespace) -> None:
     swarm = benchmark.swarm()
     link_model = benchmark.link_model()
     out = Path(args.out)
-    planner = MLDAGL(threads=1)
-    # Pre-training: the on-line training run case after case on one network, keeping the weights
-    # of the last case's best connected iterate (the code's commented-out save rule: keep a
-    # state whose output is connected).
-    state = None
-    pretraining_cpu = 0.0
-    for index, count, destroyed in _disjoint_training_cases(args.n, args.destroyed, args.train_cases, args.train_offset):
-        alive = np.ones(len(swarm), bool)
-        alive[destroyed] = False
-        start = time.process_time()
-        with torch_threads(1):
-            trained = planner.online_training(swarm[alive], swarm[~alive], link_model=link_model, seed=index,
-                                              initial_state=state)
-        pretraining_cpu += time.process_time() - start
-        if trained.best_state is not None:
-            state = trained.best_state
-        print(f"pre-training on seed index {index} (D = {count}): best loss {trained.info['best_loss']:.1f}, "
-              f"connected {trained.info['best_clusters'] == 1}", flush=True)
-    print(f"pre-training CPU time: {pretraining_cpu:.1f} s over {args.train_cases} cases")
+    weights = Path(args.weights)
+    if weights.exists():
+        state, pretraining_cpu = load_file(str(weights)), float("nan")
+        print(f"pre-trained start read from {weights}")
+    else:
+        state, pretraining_cpu = _pretrain(args, swarm, link_model)
+        if state is None:
+            raise SystemExit("no pre-training case gave a connected best iterate")
+        save_file({name: tensor.contiguous() for name, tensor in state.items()}, str(weights))
+        print(f"pre-training CPU time: {pretraining_cpu:.1f} s over {args.train_cases} cases; weights in {weights}")
     starts = {"random/benchmark": (MLDAGL(threads=1), None),
               "pretrained/benchmark": (MLDAGL(threads=1), state),
               "pretrained/50-steps": (MLDAGL(threads=1, early_stop=False, episodes=50), state)}
-    for count in args.destroyed:
+    for count in args.test_destroyed or args.destroyed:
         for number in range(args.cases):
             case = benchmark.case(count, number)
             alive = np.ones(len(swarm), bool)
             alive[list(case.destroyed)] = False
             for name, (method, initial) in starts.items():
+                if args.starts and name not in args.starts:
+                    continue
                 start = time.process_time()
                 with torch_threads(1):
                     trained = method.online_training(swarm[alive], swarm[~alive], link_model=link_model, seed=args.seed,
@@ -188,17 +219,49 @@ def pretraining(args: argparse.Namespace) -> None:
                 cpu = time.process_time() - start
                 js = float(np.linalg.norm(trained.targets - swarm[alive], axis=1).max())
                 record = {"section": "pretraining", "n": args.n, "destroyed": count, "case": number, "start": name,
-                          "js_m": js, "connected": trained.info["best_clusters"] == 1, "cpu_s": cpu,
-                          "episodes_run": trained.info["episodes_run"], "load": _load(),
-                          "pretraining_cpu_s": pretraining_cpu, "train_cases": args.train_cases}
+                          "weights": str(weights), "js_m": js, "connected": trained.info["best_clusters"] == 1,
+                          "cpu_s": cpu, "episodes_run": trained.info["episodes_run"],
+                          "best_episode": trained.info["best_episode"], "load": _load(),
+                          "pretraining_cpu_s": pretraining_cpu}
                 _append(out, record)
                 print(json.dumps(record), flush=True)
-    del torch
+
+
+def eigen_count(args: argparse.Namespace) -> None:
+    """Would the code's cluster count accept this toolkit's plans? The code counts the float32
+    Laplacian's eigenvalues below 1e-4; a connected plan whose algebraic connectivity is below
+    that counts as two or more clusters there, so the code would have kept an earlier iterate."""
+    import torch
+
+    from usnet_opt.graph import adjacency, laplacian
+    from usnet_opt.methods.ml_dagl import MLDAGL
+    from usnet_opt.sim.instance_sets import instance_set
+
+    benchmark = instance_set(f"morphica-n{args.n}")
+    swarm = benchmark.swarm()
+    out = Path(args.out)
+    for count in args.destroyed:
+        for number in range(args.cases):
+            case = benchmark.case(count, number)
+            alive = np.ones(len(swarm), bool)
+            alive[list(case.destroyed)] = False
+            plan = MLDAGL(**json.loads(args.options)).plan_after(swarm[alive], swarm[~alive],
+                                                                 link_model=benchmark.link_model(), seed=args.seed)
+            matrix = np.asarray(laplacian(np.asarray(adjacency(plan.targets, benchmark.link_model(),
+                                                                  representation="dense"), dtype=float)))
+            exact = np.linalg.eigvalsh(matrix)
+            single = torch.linalg.eigvalsh(torch.as_tensor(matrix, dtype=torch.float32)).numpy()
+            record = {"section": "eigen-count", "n": args.n, "destroyed": count, "case": number, "seed": args.seed,
+                      "plan_js_m": plan.max_displacement, "connected": plan.connected,
+                      "algebraic_connectivity": float(exact[1]) if len(exact) > 1 else None,
+                      "code_cluster_count": int(np.sum(single < 1e-4)), "load": _load()}
+            _append(out, record)
+            print(json.dumps(record), flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--section", choices=("fidelity", "pretraining"), required=True)
+    parser.add_argument("--section", choices=("fidelity", "pretraining", "eigen-count"), required=True)
     parser.add_argument("--n", type=int, default=1000, help="swarm size of the morphica-N instance set")
     parser.add_argument("--destroyed", type=int, nargs="+", default=[50, 200, 500, 800, 950])
     parser.add_argument("--cases", type=int, default=3, help="first cases per destroyed count")
@@ -206,9 +269,16 @@ def main() -> None:
     parser.add_argument("--options", default='{"threads": 1}', help="MLDAGL options as JSON")
     parser.add_argument("--train-cases", type=int, default=6)
     parser.add_argument("--train-offset", type=int, default=5000)
+    parser.add_argument("--weights", default="/tmp/ml_dagl_pretrained.safetensors",
+                        help="pretraining: the pre-trained start (read when it exists, else trained and written)")
+    parser.add_argument("--starts", nargs="*", default=None,
+                        choices=("random/benchmark", "pretrained/benchmark", "pretrained/50-steps"),
+                        help="pretraining: the starts compared (default: all three)")
+    parser.add_argument("--test-destroyed", type=int, nargs="*", default=None,
+                        help="pretraining: the destroyed counts of the test cases (default: --destroyed)")
     parser.add_argument("--out", required=True, help="JSON-lines file (appended; fidelity resumes from it)")
     args = parser.parse_args()
-    (fidelity if args.section == "fidelity" else pretraining)(args)
+    {"fidelity": fidelity, "pretraining": pretraining, "eigen-count": eigen_count}[args.section](args)
 
 
 if __name__ == "__main__":

@@ -178,6 +178,21 @@ def damage_attention_blocks(remaining: np.ndarray, destroyed: np.ndarray, centre
     of all the nodes (remaining, destroyed, centre); the rest of A_k is its transpose and the
     links of every node to the centre (:func:`usnet_opt.methods.mdsg_gc.damage_differential_adjacency`).
 
+    Parameters
+    ----------
+    remaining, destroyed : array (n, 3), (m, 3)
+        The remaining UAVs and the destroyed UAVs' last positions.
+    centre : array (3,)
+        The virtual centre node.
+    hops : sequence of int
+        The k of the batch.
+    link_model : LinkModel
+        Defines the hops (one hop: one link).
+
+    Returns
+    -------
+    ndarray (K, n, m) of bool
+
     Examples
     --------
     >>> import numpy as np
@@ -259,8 +274,17 @@ class DamageAttentivePropagation:
 def derived_box(positions: np.ndarray, area: Sequence[float] | None) -> tuple[np.ndarray, np.ndarray]:
     """The output box (lo, hi) of ML-DAGL, each (3,) in metres.
 
-    ``area=(W, L, H)``: the code's [0, W] x [0, L] x [0, H]. None: the bounding box of
-    ``positions`` (every UAV the method knows at the destruction).
+    Parameters
+    ----------
+    positions : array (N, 3)
+        Every UAV the method knows at the destruction (remaining and destroyed).
+    area : sequence of 3 floats or None
+        ``(W, L, H)``: the code's box [0, W] x [0, L] x [0, H]. None: the bounding box of
+        ``positions``.
+
+    Returns
+    -------
+    lo, hi : ndarray (3,)
 
     Examples
     --------
@@ -298,8 +322,23 @@ def _check_input_scale(value: Any, owner: str) -> str | float:
 
 
 def build_bipartite_gcn(in_features: int, width: int, out_features: int, *, dropout: float):
-    """ML-DAGL's 8-layer residual GCN (``Bipartite_GCN.py``) as a torch module.
+    """ML-DAGL's 8-layer residual GCN (``Bipartite_GCN.py``) as a torch module (torch is imported
+    here, lazily, as for :func:`usnet_opt.methods._mdsg_common.build_deep_gcn`).
 
+    Parameters
+    ----------
+    in_features, width, out_features : int
+        Input columns (the active axes), hidden width, output columns.
+    dropout : float
+        Dropout probability after the first layer and on the two residual sums before layers 4
+        and 6.
+
+    Returns
+    -------
+    torch.nn.Module
+
+    Notes
+    -----
     Layers are :class:`usnet_opt.gcn.layers.GraphConvolution` (weights and biases uniform in
     +-1/sqrt(fan_out), the code's initialisation) applied with a propagation callable such as
     :class:`DamageAttentivePropagation`. ``forward(x, propagate)`` takes x (K, M, in_features)

@@ -178,18 +178,20 @@ def test_presets_set_the_two_copies_defaults():
     assert MLDAGL(preset="dagl", episodes=7).episodes == 7
 
 
-def test_plans_at_n_1000_are_not_degenerate():
+def test_plans_at_n_1000_and_2000_are_not_degenerate():
     benchmark = instance_set("morphica-n1000")
     case = benchmark.case(500, 0)
     swarm = benchmark.swarm()
     alive = np.ones(len(swarm), bool)
     alive[list(case.destroyed)] = False
-    for area in (None, benchmark.area_m):
+    large = _damaged_swarm(2000, 1000, 0)
+    instances = [(swarm[alive], swarm[~alive], None), (swarm[alive], swarm[~alive], benchmark.area_m), (*large, None)]
+    for remaining, destroyed, area in instances:
         trained = MLDAGL(width=16, episodes=2, hops=(1, 2), area=area, threads=1).online_training(
-            swarm[alive], swarm[~alive], link_model=benchmark.link_model(), seed=0)
+            remaining, destroyed, link_model=benchmark.link_model(), seed=0)
         # At N = 2,000 the fixed 1,000 m box of the older GCN methods gave a median of 0.7 m.
         assert np.median(pdist(trained.targets)) > 50.0
-        assert trained.targets[:, :2].max() > 1000.0
+        assert np.ptp(trained.targets[:, 0]) > 500.0
 
 
 def test_flown_by_the_simulator_it_reconnects_a_small_swarm():
