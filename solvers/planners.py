@@ -114,6 +114,11 @@ class MISOCPPlanner(Planner):
         from solvers.misocp.solve import resolve_options
 
         self.options = resolve_options(options, option_fields)
+        if self.options.scip_parameters:
+            from solvers.misocp.scip_bridge import check_scip_params
+
+            # Here, not at the solve: a bad name is refused in the words of the option that gave it.
+            check_scip_params(self.options.scip_parameters)
 
     def describe(self) -> dict[str, Any]:
         """Name, kind and the whole :meth:`MisocpOptions.to_dict`."""

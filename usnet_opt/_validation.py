@@ -14,13 +14,28 @@ from usnet_opt.errors import (
     parameter_message,
 )
 
-__all__ = ["as_positions", "check_in_range", "check_positive", "check_int"]
+__all__ = ["COORDINATE_LIMIT_M", "COORDINATE_LIMIT_TEXT", "as_positions", "check_in_range", "check_positive", "check_int"]
+
+#: The largest absolute coordinate (metres) a swarm may have. Every Earth-fixed frame a swarm is
+#: given in stays far inside it (Earth-centred coordinates reach 6.4e6 m, UTM northings 1e7 m;
+#: 1e9 m is 2.6 times the distance to the Moon), and the solvers give the same plan at an offset
+#: of 1e9 m as at the origin. Beyond it precision goes: a double's spacing at 1e9 m is 1.2e-7 m,
+#: at 1e15 m 0.125 m, a visible share of the 120 m link range; and from about 1.3e154 m the
+#: squared distances of the graph code, the bounds and the solvers overflow to infinity.
+COORDINATE_LIMIT_M = 1e9
+
+#: What the errors of :data:`COORDINATE_LIMIT_M` say: the limit and why.
+COORDINATE_LIMIT_TEXT = (
+    f"coordinates of at most {COORDINATE_LIMIT_M:,.0f} m in absolute value (metres; farther out, distances lose "
+    "the precision the link range needs and their squares overflow)"
+)
 
 
 def as_positions(
     positions: Any, owner: str, *, name: str = "positions", min_count: int = 0
 ) -> np.ndarray:
-    """Return ``positions`` as a float array of shape (n, 3) or raise a clear error."""
+    """Return ``positions`` as a float array of shape (n, 3) of finite coordinates of at most
+    :data:`COORDINATE_LIMIT_M` in absolute value, or raise a clear error."""
     try:
         array = np.asarray(positions, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -36,6 +51,12 @@ def as_positions(
         raise InvalidPositionsError(
             f"The '{name}' parameter of {owner} must hold finite coordinates. "
             f"Got a NaN or infinite value in row {bad} (counted from 0) instead."
+        )
+    if array.size and np.abs(array).max() > COORDINATE_LIMIT_M:
+        row = int(np.argwhere(np.abs(array) > COORDINATE_LIMIT_M)[0][0])
+        raise InvalidPositionsError(
+            f"The '{name}' parameter of {owner} must hold {COORDINATE_LIMIT_TEXT}. "
+            f"Got {np.abs(array[row]).max():g} in row {row} (counted from 0) instead."
         )
     if array.shape[0] < min_count:
         raise TooFewUAVsError(

@@ -10,20 +10,36 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from usnet_opt.errors import UsnetError
 
 __all__ = ["build_parser", "main"]
+
+#: The status when stdout is closed before the output is written: 128 + SIGPIPE, as a shell
+#: reports a program that the closed pipe stopped.
+EXIT_BROKEN_PIPE = 141
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose usage errors are one line, as the toolkit's own errors are.
+
+    argparse prints the whole usage (up to a dozen lines) above its message; the message
+    already names the option and what it expected, and ``--help`` shows the usage.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every discovered subcommand."""
     from usnet_opt import __version__, commands
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="usnet-opt",
         description=(
             "Resilient UAV swarm networks: reproduce, verify and report the CR-MGC paper "
@@ -31,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog=(
             "example:\n  usnet-opt swarm --n 200 --seed 0 --out swarm.csv\n  usnet-opt COMMAND --help\n\n"
-            "exit status: 0 success, 1 as the command's --help says, 2 bad input, 130 interrupted"
+            "exit status: 0 success, 1 as the command's --help says, 2 bad input, 130 interrupted, "
+            f"{EXIT_BROKEN_PIPE} its output was closed early (| head)"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -51,16 +68,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     0 on success; 1 where a command says so (``plan``: the plan is not connected; ``verify``: a
     check crashed); 2 for bad input (argparse's usage errors, every :class:`UsnetError`, an
     unwritable output path found before any work starts, running out of memory), printed as
-    one line without a traceback; 130 when interrupted.
+    one line without a traceback; 130 when interrupted; 141 when stdout was closed early.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from usnet_opt.commands._common import check_outputs, reworded_for_args
+    from usnet_opt.commands._common import check_outputs, check_seeds, reworded_for_args
 
     try:
+        check_seeds(args)
         check_outputs(args)  # before any work: an unwritable output fails at once
         return int(args.func(args) or 0)
     except UsnetError as exc:
@@ -76,6 +94,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"usnet-opt {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # Whoever read stdout stopped (`usnet-opt bound ... | head -1`): no traceback, and none
+        # at exit either, when Python flushes what is left into the closed pipe.
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):  # a stdout without a file (captured)
+            pass
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":  # pragma: no cover

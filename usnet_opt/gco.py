@@ -26,7 +26,7 @@ from typing import Literal
 import numpy as np
 from scipy import sparse
 
-from usnet_opt._validation import as_positions, check_int, check_positive
+from usnet_opt._validation import COORDINATE_LIMIT_M, as_positions, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import DEFAULT_ETA_READING, EtaReading, VirtualGraph, is_connected, virtual_graph
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
@@ -134,7 +134,9 @@ class GCOResult:
         max_i ||p_i^{k*} - p_i|| (None when not converged).
     converged : bool
     reason : str
-        "connected", "already connected", "max_iterations" or "diverged".
+        "connected", "already connected", "max_iterations", "diverged" or "oscillates" (the
+        iterates repeat every second step and are not connected: no k* exists, see
+        :func:`iterate_to_connected`).
     iterations : int
         Iterations performed.
     trajectory : ndarray (iterations + 1, n, 3) or None
@@ -176,8 +178,7 @@ def iterate_to_connected(
         Reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
     link_model : LinkModel
     max_iterations : int
-        Bound on the iteration; the result says when it was reached (e.g. epsilon = 1 on a
-        two-node VRG swaps the nodes forever).
+        Bound on the iteration; the result says when it was reached.
     record_trajectory : bool
         Keep every iterate.
     graph : VirtualGraph, optional
@@ -187,6 +188,24 @@ def iterate_to_connected(
     Returns
     -------
     GCOResult
+
+    Notes
+    -----
+    Proposition 1 states a contraction for 0 < H <= 1/||A_v||_inf, but at H = 1/||A_v||_inf
+    (epsilon = 1, the paper's value) a VRG with a bipartite component whose nodes all have the
+    largest degree, two UAVs always, gives I - H L_v the eigenvalue -1: the iterates swap back
+    and forth for ever and no k* exists. Once an iterate equals the one two steps before (to
+    1e-9 of the swarm's spread) without being connected, the iteration stops with reason
+    ``"oscillates"`` instead of running to ``max_iterations`` (which took seconds for nothing).
+
+    Examples
+    --------
+    >>> apart = np.array([[0.0, 0, 0], [5000.0, 0, 0]])
+    >>> result = iterate_to_connected(apart, epsilon=1.0)
+    >>> result.reason, result.iterations
+    ('oscillates', 2)
+    >>> iterate_to_connected(apart, epsilon=0.99).reason
+    'connected'
     """
     positions = as_positions(positions, "iterate_to_connected", min_count=2)
     max_iterations = check_int(max_iterations, "max_iterations", "iterate_to_connected", minimum=1)
@@ -220,16 +239,21 @@ def iterate_to_connected(
 
     if is_connected(positions, link_model):
         return finish(positions.copy(), 0, "already connected", 0)
-    current = positions
-    # An iterate far outside the initial spread means the map expands (epsilon too large).
+    current = previous = positions
+    # An iterate far outside the initial spread, or the toolkit's coordinate range, means the
+    # map expands (epsilon too large).
     spread = float(np.ptp(positions, axis=0).max()) + 1.0
     centre = positions.mean(axis=0)
     for k in range(1, max_iterations + 1):
+        before_previous, previous = previous, current
         current = gco_step(current, propagation)
         if trajectory is not None:
             trajectory.append(current.copy())
-        if not np.all(np.isfinite(current)) or np.abs(current - centre).max() > 1e6 * spread:
+        if (not np.all(np.isfinite(current)) or np.abs(current - centre).max() > 1e6 * spread
+                or np.abs(current).max() > COORDINATE_LIMIT_M):
             return finish(current, None, "diverged", k)
         if is_connected(current, link_model):
             return finish(current, k, "connected", k)
+        if k >= 2 and np.abs(current - before_previous).max() <= 1e-9 * spread:
+            return finish(current, None, "oscillates", k)  # the -1 mode alone is left (Notes)
     return finish(current, None, "max_iterations", max_iterations)

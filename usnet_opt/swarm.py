@@ -21,7 +21,7 @@ from typing import Literal
 import numpy as np
 from scipy.spatial import cKDTree
 
-from usnet_opt._validation import as_positions, check_int
+from usnet_opt._validation import COORDINATE_LIMIT_M, COORDINATE_LIMIT_TEXT, as_positions, check_int
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, parameter_message
 from usnet_opt.graph import DENSE_LIMIT, cluster_labels, is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
@@ -238,7 +238,7 @@ def _rejection(n: int, box: tuple[float, float, float], link_model: LinkModel, r
             return positions
     raise DestructionNotFoundError(
         f"generate_connected_swarm found no connected swarm of {n} UAVs in a box {tuple(box)} "
-        f"with link range {link_model.range:.1f} m after {max_attempts} draws; use more UAVs, a smaller box "
+        f"with link range {link_model.range:g} m after {max_attempts} draws; use more UAVs, a smaller box "
         f"or method='joined'."
     )
 
@@ -397,13 +397,12 @@ def save_positions(path: str | Path, positions: np.ndarray) -> Path:
     return path
 
 
-def _load_npy(path: Path) -> np.ndarray:
-    shown = str(path)
+def _load_npy(path: Path, subject: str) -> np.ndarray:
     with path.open("rb") as handle:
         magic = handle.read(len(_NPY_MAGIC))
     if magic != _NPY_MAGIC:
         raise DataFileError(
-            f"The positions file {shown!r} is not a valid .npy array file: it does not start with NumPy's "
+            f"The {subject} is not a valid .npy array file: it does not start with NumPy's "
             f".npy header (write one with numpy.save or usnet-opt swarm --out FILE.npy)."
         )
     try:
@@ -411,48 +410,60 @@ def _load_npy(path: Path) -> np.ndarray:
     except ValueError as exc:
         if "pickle" in str(exc):
             raise DataFileError(
-                f"The positions file {shown!r} is not a valid .npy array file of numbers: it holds Python "
+                f"The {subject} is not a valid .npy array file of numbers: it holds Python "
                 f"objects, which are not loaded (they could run code)."
             ) from exc
-        raise DataFileError(f"The positions file {shown!r} is not a valid .npy array file: {exc}") from exc
-    if array.ndim != 2 or array.shape[1] != 3 or not np.issubdtype(array.dtype, np.number):
+        raise DataFileError(f"The {subject} is not a valid .npy array file: {exc}") from exc
+    real = np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
+    if array.ndim != 2 or array.shape[1] != 3 or not real:
         raise DataFileError(
-            f"The positions file {shown!r} must hold a numeric array of shape (n, 3). "
+            f"The {subject} must hold a real numeric array of shape (n, 3). "
             f"Got {array.dtype} of shape {array.shape} instead."
         )
     array = array.astype(float)
     bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
     if bad.size:
         raise DataFileError(
-            f"The positions file {shown!r} must hold finite coordinates. "
+            f"The {subject} must hold finite coordinates. "
             f"Got a NaN or infinite value in array row {int(bad[0])} (counted from 0) instead."
+        )
+    far = np.flatnonzero((np.abs(array) > COORDINATE_LIMIT_M).any(axis=1))
+    if far.size:
+        raise DataFileError(
+            f"The {subject} must hold {COORDINATE_LIMIT_TEXT}. "
+            f"Got {np.abs(array[far[0]]).max():g} in array row {int(far[0])} (counted from 0) instead."
         )
     return array
 
 
-def _parse_cell(cell: str, line: int, shown: str) -> float:
+def _parse_cell(cell: str, line: int, subject: str) -> float:
     try:
         value = float(cell)
     except ValueError:
         raise DataFileError(
-            f"Line {line} of the positions file {shown!r} must hold 3 numbers. Got {cell.strip()!r} instead."
+            f"Line {line} of the {subject} must hold 3 numbers. Got {cell.strip()!r} instead."
         ) from None
     if not math.isfinite(value):
         raise DataFileError(
-            f"Line {line} of the positions file {shown!r} must hold finite numbers. Got {cell.strip()!r} instead."
+            f"Line {line} of the {subject} must hold finite numbers. Got {cell.strip()!r} instead."
+        )
+    if abs(value) > COORDINATE_LIMIT_M:
+        raise DataFileError(
+            f"Line {line} of the {subject} must hold {COORDINATE_LIMIT_TEXT}. Got {cell.strip()!r} instead."
         )
     return value
 
 
-def _load_csv(path: Path) -> np.ndarray:
-    shown = str(path)
+def _load_csv(path: Path, subject: str) -> np.ndarray:
     values: list[list[float]] = []
-    with path.open(newline="") as handle:
+    # utf-8-sig: a spreadsheet's CSV starts with a byte-order mark; the csv module reads its
+    # CRLF line ends.
+    with path.open(newline="", encoding="utf-8-sig") as handle:
         reader = csv.reader(handle)
         header = next(reader, None)
         if header is None or [cell.strip().lower() for cell in header] != ["x", "y", "z"]:
             raise DataFileError(
-                f"The positions file {shown!r} must start with the header 'x,y,z'. "
+                f"The {subject} must start with the header 'x,y,z'. "
                 f"Got {','.join(header) if header is not None else 'an empty file'!r} instead."
             )
         for row in reader:
@@ -461,42 +472,60 @@ def _load_csv(path: Path) -> np.ndarray:
             line = reader.line_num  # the file's line number (1 is the header)
             if len(row) != 3:
                 raise DataFileError(
-                    f"Line {line} of the positions file {shown!r} must have 3 values. Got {len(row)} instead."
+                    f"Line {line} of the {subject} must have 3 values. Got {len(row)} instead."
                 )
-            values.append([_parse_cell(cell, line, shown) for cell in row])
+            values.append([_parse_cell(cell, line, subject) for cell in row])
     return np.array(values, dtype=float).reshape(-1, 3)
 
 
-def load_positions(path: str | Path, *, min_count: int = 1) -> np.ndarray:
+def load_positions(
+    path: str | Path, *, min_count: int = 1, label: str = "positions file", option: str | None = None
+) -> np.ndarray:
     """Read positions from a ``.npy`` file or a CSV with header ``x,y,z``.
 
     Parameters
     ----------
     path : str or Path
-        A ``.npy`` file (an (n, 3) float array); any other name is read as CSV.
+        A ``.npy`` file (an (n, 3) float array); any other name is read as CSV (UTF-8, with or
+        without a byte-order mark, LF or CRLF line ends: a spreadsheet's CSV reads as it is).
     min_count : int, optional
         The fewest UAVs the file may hold (1 by default: a file without UAVs is refused).
+    label : str, optional
+        What the file is, in the errors ("positions file", "targets file", ...).
+    option : str, optional
+        The command-line option that named the file, given in the errors (``"--targets"``).
 
     Raises
     ------
     DataFileError
         When the file is missing, unreadable, lacks the header, is not a valid .npy array file,
-        holds non-numeric, NaN / infinite values or the wrong number of columns (a CSV file's
-        problems are given with the file's line number), or holds fewer than ``min_count`` UAVs.
+        holds non-numeric, NaN / infinite values, coordinates beyond
+        :data:`usnet_opt._validation.COORDINATE_LIMIT_M` (1e9 m), or the wrong number of columns
+        (a CSV file's problems are given with the file's line number), or holds fewer than
+        ``min_count`` UAVs.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> _ = (folder / "excel.csv").write_bytes(b"\\xef\\xbb\\xbfx,y,z\\r\\n0,0,0\\r\\n100,0,0\\r\\n")
+    >>> load_positions(folder / "excel.csv").tolist()
+    [[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]]
     """
     path = Path(path)
+    subject = f"{label} {str(path)!r}" + (f" ({option})" if option else "")
     if not path.is_file():
-        raise DataFileError(f"The positions file {str(path)!r} does not exist or is not a file.")
+        raise DataFileError(f"The {subject} does not exist or is not a file.")
     min_count = check_int(min_count, "min_count", "load_positions", minimum=0)
     try:
-        array = _load_npy(path) if _suffix(path) == ".npy" else _load_csv(path)
+        array = _load_npy(path, subject) if _suffix(path) == ".npy" else _load_csv(path, subject)
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         if isinstance(exc, DataFileError):
             raise
-        raise DataFileError(f"The positions file {str(path)!r} could not be read: {exc}") from exc
+        raise DataFileError(f"The {subject} could not be read: {exc}") from exc
     if array.shape[0] < min_count:
         raise DataFileError(
-            f"The positions file {str(path)!r} must hold at least {min_count} UAV{'s' if min_count != 1 else ''}. "
-            f"Got {array.shape[0]} UAVs instead."
+            f"The {subject} must hold at least {min_count} UAV{'s' if min_count != 1 else ''}. "
+            f"Got {array.shape[0]} UAV{'s' if array.shape[0] != 1 else ''} instead."
         )
     return as_positions(array, f"load_positions({os.fspath(path)!r})")

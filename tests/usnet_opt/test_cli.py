@@ -156,7 +156,11 @@ def test_report_store_and_read_only_folders_are_refused(tmp_path, capsys):
 def test_output_checks_leave_nothing_behind_and_accept_new_folders(tmp_path):
     from usnet_opt.commands._common import check_output_path
 
-    assert check_output_path(tmp_path / "a" / "b" / "x.csv", option="--out", command="swarm") == tmp_path / "a" / "b" / "x.csv"
+    # A file in a missing folder is refused (issue 32); in a folder the command creates, accepted.
+    with pytest.raises(InvalidParameterError, match="its folder .* does not exist"):
+        check_output_path(tmp_path / "a" / "b" / "x.csv", option="--out", command="swarm")
+    assert check_output_path(tmp_path / "a" / "x.csv", option="--store", command="report",
+                             creates=[tmp_path / "a"]) == tmp_path / "a" / "x.csv"
     assert check_output_path(tmp_path / "new", option="--out", command="report", kind="folder") == tmp_path / "new"
     existing = tmp_path / "old.csv"
     existing.write_text("keep")
@@ -209,8 +213,9 @@ def test_running_out_of_memory_is_a_clean_error(tmp_path, capsys, monkeypatch):
 def test_a_header_only_csv_is_refused(tmp_path, capsys):
     empty = tmp_path / "empty.csv"
     empty.write_text("x,y,z\n")
-    for argv in (["plan", "--method", "cen"], ["simulate", "--method", "cen", "--destroy", "0"], ["bound"]):
-        _refused([*argv, "--positions", str(empty)], capsys, "must hold at least 1 UAV. Got 0 UAVs instead")
+    for argv, fewest in ((["plan", "--method", "cen"], "2 UAVs"), (["simulate", "--method", "cen", "--destroy", "0"], "1 UAV"),
+                         (["bound"], "2 UAVs")):
+        _refused([*argv, "--positions", str(empty)], capsys, f"must hold at least {fewest}. Got 0 UAVs instead")
 
 
 def test_duplicate_and_outside_destroy_indices_are_refused(tmp_path, capsys):

@@ -73,16 +73,24 @@ def test_step_size_needs_an_edge():
         gco.step_size(empty)
 
 
-def test_two_nodes_epsilon_one_never_connects():
+def test_two_nodes_epsilon_one_never_connects_and_says_so_at_once():
+    # I - H L_v = [[0, 1], [1, 0]]: the two nodes swap at every step, so the iteration stops as
+    # soon as an iterate repeats (it ran to max_iterations before: 10,000 steps, seconds).
     result = gco.iterate_to_connected(TWO, epsilon=1.0, max_iterations=50, record_trajectory=True)
     assert not result.converged
-    assert result.reason == "max_iterations"
+    assert result.reason == "oscillates"
     assert result.k_star is None and result.L_max is None
-    assert result.iterations == 50
+    assert result.iterations == 2
     assert result.H == 1.0
-    # The two nodes swap at every step.
     assert np.allclose(result.trajectory[1], TWO[::-1]) and np.allclose(result.trajectory[2], TWO)
-    assert result.trajectory.shape == (51, 2, 3)
+    assert result.trajectory.shape == (3, 2, 3)
+
+
+def test_a_slow_contraction_is_not_taken_for_an_oscillation():
+    # epsilon = 0.999: the offset shrinks by 0.998 per step, alternating sides; never an oscillation.
+    apart = np.array([[0.0, 0, 0], [5000.0, 0, 0]])
+    result = gco.iterate_to_connected(apart, epsilon=0.999)
+    assert result.reason == "connected" and result.k_star > 1000
 
 
 def test_two_nodes_epsilon_half_connects_in_one_step():

@@ -384,7 +384,7 @@ def test_k_star_exists_when_the_iteration_converges(positions, eta, epsilon):
 def test_k_star_does_not_exist_for_two_nodes_at_epsilon_one():
     verdict = prop.check_k_star(np.array([[0.0, 0, 0], [200.0, 0, 0]]), epsilon=1.0, max_iterations=500)
     assert not verdict.holds
-    assert verdict.details["reason"] == "max_iterations" and verdict.details["k_star"] is None
+    assert verdict.details["reason"] == "oscillates" and verdict.details["k_star"] is None
     assert verdict.details["consistent"]
     half = prop.check_k_star(np.array([[0.0, 0, 0], [200.0, 0, 0]]), epsilon=0.5)
     assert half.holds and half.details["k_star"] == 1

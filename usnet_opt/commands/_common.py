@@ -28,6 +28,10 @@ from usnet_opt.json_ready import to_json_ready
 __all__ = [
     "add_command",
     "add_link_model_argument",
+    "add_seed_argument",
+    "check_seeds",
+    "SEED_MAX",
+    "MIN_UAVS",
     "OutputPath",
     "check_output_path",
     "check_outputs",
@@ -91,6 +95,37 @@ def add_link_model_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The fewest UAVs a positions file of ``plan``, ``check`` and ``bound`` may hold: problem P1
+#: (reconnect the remaining UAVs) needs two; a lone UAV has no network to restore.
+MIN_UAVS = 2
+
+#: The largest seed a command accepts. Seeds feed NumPy's SeedSequence (any integer >= 0), torch's
+#: ``manual_seed`` (below 2**64) and the store's SQLite integers (below 2**63), and some are
+#: derived (``seed * 1000 + repetition`` in the claims ledger); 2**32 - 1, the range of NumPy's
+#: classic ``RandomState``, keeps every derived seed inside all three.
+SEED_MAX = 2**32 - 1
+
+
+def add_seed_argument(parser: argparse.ArgumentParser, *, option: str = "--seed", help: str) -> None:
+    """Add a seed option (default 0) that :func:`check_seeds` checks before the command starts."""
+    parser.add_argument(option, type=int, default=0, help=help)
+    parser.set_defaults(seed_options=(*(parser.get_default("seed_options") or ()), option))
+
+
+def check_seeds(args: argparse.Namespace) -> None:
+    """Refuse a seed outside [0, :data:`SEED_MAX`] of the options :func:`add_seed_argument` declared.
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming the option, e.g. "The '--seed' option of usnet-opt swarm must be an integer in
+        [0, 4294967295]. Got -1 instead."
+    """
+    for option in getattr(args, "seed_options", ()):
+        value = getattr(args, option.lstrip("-").replace("-", "_"))
+        check_int_option(value, option, args.command, minimum=0, maximum=SEED_MAX)
+
+
 # ------------------------------------------------------------------------------ output paths
 
 
@@ -112,7 +147,7 @@ def _probe_folder(folder: Path) -> str | None:
     return None
 
 
-def _unwritable(path: Path, kind: str) -> str | None:
+def _unwritable(path: Path, kind: str, creates: Sequence[Path] = ()) -> str | None:
     if _exists(path):
         if kind == "folder":
             return _probe_folder(path) if path.is_dir() else f"{str(path)!r} is a file, not a folder"
@@ -129,6 +164,8 @@ def _unwritable(path: Path, kind: str) -> str | None:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         return f"{str(ancestor)!r} is a file, not a folder"
+    if kind == "file" and ancestor != path.parent and path.parent not in creates:
+        return f"its folder {str(path.parent)!r} does not exist (create it first)"
     return _probe_folder(ancestor)
 
 
@@ -139,13 +176,16 @@ def check_output_path(
     command: str,
     kind: str = "file",
     suffixes: Sequence[str] | None = None,
+    creates: Sequence[Path] = (),
 ) -> Path:
     """Return ``value`` as a Path once it is known that the command can write it.
 
     A file (``kind="file"``) must end in one of ``suffixes`` (when given) and be writable: an
-    existing file that opens for writing, or a new one whose nearest existing folder accepts
-    files (missing folders are created later). A folder (``kind="folder"``) must be an existing
-    folder that accepts files, or a new one that can be created. Nothing is left behind.
+    existing file that opens for writing, or a new one in an existing folder that accepts files
+    (a missing folder is refused: a typo in its name must not create a tree of folders), or in
+    one of ``creates``, the folders the command itself creates (``report --store`` in its
+    ``--out``), when that can be created. A folder (``kind="folder"``) must be an existing folder
+    that accepts files, or a new one that can be created. Nothing is left behind.
 
     Raises
     ------
@@ -157,7 +197,7 @@ def check_output_path(
         raise InvalidParameterError(
             option_message(option, command, f"a file name ending in {' or '.join(suffixes)}", str(value))
         )
-    problem = _unwritable(path, kind)
+    problem = _unwritable(path, kind, tuple(Path(folder) for folder in creates))
     if problem is not None:
         expected = "a file that can be written" if kind == "file" else "a folder that can be written"
         raise InvalidParameterError(option_message(option, command, expected, str(value), because=problem))
@@ -184,17 +224,28 @@ class OutputPath:
     suffixes: tuple[str, ...] | None = None
     unless: str | None = None
 
-    def check(self, args: argparse.Namespace, command: str) -> None:
-        """Raise InvalidParameterError when the option's value cannot be written."""
+    def value(self, args: argparse.Namespace) -> Any:
+        """The option's value in ``args``, or None when it is not given or moot."""
         value = getattr(args, self.option.lstrip("-").replace("-", "_"), None)
-        if value and not (self.unless and getattr(args, self.unless, False)):
-            check_output_path(value, option=self.option, command=command, kind=self.kind, suffixes=self.suffixes)
+        return value if value and not (self.unless and getattr(args, self.unless, False)) else None
+
+    def check(self, args: argparse.Namespace, command: str, creates: Sequence[Path] = ()) -> None:
+        """Raise InvalidParameterError when the option's value cannot be written."""
+        value = self.value(args)
+        if value:
+            check_output_path(value, option=self.option, command=command, kind=self.kind, suffixes=self.suffixes,
+                              creates=creates)
 
 
 def check_outputs(args: argparse.Namespace) -> None:
-    """Run the :class:`OutputPath` checks a parser declared with ``set_defaults(outputs=...)``."""
-    for output in getattr(args, "outputs", ()):
-        output.check(args, args.command)
+    """Run the :class:`OutputPath` checks a parser declared with ``set_defaults(outputs=...)``.
+
+    A file may lie in a folder output of the same command (which the command creates).
+    """
+    outputs = getattr(args, "outputs", ())
+    folders = [Path(output.value(args)) for output in outputs if output.kind == "folder" and output.value(args)]
+    for output in outputs:
+        output.check(args, args.command, creates=folders)
 
 
 def check_int_option(value: Any, option: str, command: str, *, minimum: int, maximum: int | None = None,

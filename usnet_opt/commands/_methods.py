@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from typing import Any
 
 from usnet_opt.commands._common import parse_parameter_message
@@ -55,11 +56,22 @@ def parse_options(pairs: list[str], *, command: str = "plan") -> dict[str, Any]:
     return options
 
 
+def _no_time_limit(args: argparse.Namespace, command: str) -> InvalidParameterError:
+    """``--time-limit`` given to a method that has no time limit."""
+    return InvalidParameterError(option_message(
+        "--time-limit", command, "given only with a method that takes a time limit (the solver methods mst-socp, "
+        "misocp and nlp)", args.time_limit, because=f"method {args.method!r} has none",
+    ))
+
+
 def _option_error(exc: InvalidParameterError, args: argparse.Namespace, command: str) -> InvalidParameterError:
     """The constructor's error in the words of ``--option`` / ``--time-limit``."""
     parts = parse_parameter_message(str(exc))
     pairs = {_key(pair): pair for pair in args.option}
     method = args.method
+    timed = getattr(args, "time_limit", None) is not None and "time_limit" not in pairs
+    if parts is not None and timed and parts["got"].strip("'\"") == "time_limit":
+        return _no_time_limit(args, command)  # an unknown key: --time-limit's, e.g. GCNSettings.with_changes
     if parts is not None and parts["name"] == "time_limit" and getattr(args, "time_limit", None) is not None:
         message = option_message("--time-limit", command, parts["expected"], args.time_limit)
     elif parts is not None and parts["name"] in pairs:
@@ -77,6 +89,16 @@ def _option_error(exc: InvalidParameterError, args: argparse.Namespace, command:
     return InvalidParameterError(message)
 
 
+def _why_refused(message: str, method: str) -> str:
+    """A constructor's TypeError in the command's words (it names Python's class and arguments)."""
+    unknown = re.search(r"unexpected keyword argument '([^']+)'", message)
+    if unknown:
+        return f"method {method!r} has no option {unknown.group(1)!r}"
+    if "takes no arguments" in message or "takes no keyword arguments" in message:
+        return f"method {method!r} takes no options"
+    return f"method {method!r} refused them ({message})"
+
+
 def method_from_args(args: argparse.Namespace):
     """Instantiate ``args.method`` with the ``--option`` pairs and ``--time-limit``.
 
@@ -92,7 +114,7 @@ def method_from_args(args: argparse.Namespace):
     if getattr(args, "time_limit", None) is not None:
         options["time_limit"] = args.time_limit
     try:
-        return get_method(args.method, **options)
+        method = get_method(args.method, **options)
     except NoSuchMethodError as exc:
         if args.method in available_methods():
             raise  # registered but broken: the registry's own message says why
@@ -100,7 +122,14 @@ def method_from_args(args: argparse.Namespace):
     except InvalidParameterError as exc:
         raise _option_error(exc, args, command) from exc
     except TypeError as exc:
-        given = " ".join(args.option + ([f"--time-limit {args.time_limit}"] if args.time_limit is not None else []))
-        raise InvalidParameterError(
-            option_message("--option", command, f"options that method {args.method!r} accepts", given, because=str(exc))
-        ) from exc
+        if getattr(args, "time_limit", None) is not None and ("'time_limit'" in str(exc) or not args.option):
+            raise _no_time_limit(args, command) from exc
+        raise InvalidParameterError(option_message(
+            "--option", command, f"options that method {args.method!r} accepts", " ".join(args.option),
+            because=_why_refused(str(exc), args.method),
+        )) from exc
+    # A method that passes its options on (CR-MGCM to its planner) may take --time-limit without
+    # using it: only one whose settings hold a time limit keeps the promise.
+    if getattr(args, "time_limit", None) is not None and "time_limit" not in method.describe():
+        raise _no_time_limit(args, command)
+    return method

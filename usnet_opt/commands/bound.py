@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from usnet_opt.commands._common import add_command, add_link_model_argument, emit
+from usnet_opt.commands._common import MIN_UAVS, add_command, add_link_model_argument, add_seed_argument, emit
 
 __all__ = ["register", "run"]
 
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ],
     )
     parser.add_argument("--positions", required=True, help="remaining UAVs' positions (CSV x,y,z or .npy)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
+    add_seed_argument(parser, help="seed of the projection bound's random directions (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_link_model_argument(parser)
     parser.set_defaults(func=run)
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.links import link_model_from_name
     from usnet_opt.swarm import load_positions
 
-    positions = load_positions(args.positions)
+    positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
     link_model = link_model_from_name(args.link_model)
     start = time.perf_counter()
     report = lower_bounds(positions, link_model=link_model, seed=args.seed)

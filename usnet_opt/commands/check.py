@@ -9,7 +9,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from usnet_opt.commands._common import add_command, add_link_model_argument, elapsed_progress, emit
+from usnet_opt.commands._common import (
+    MIN_UAVS,
+    add_command,
+    add_link_model_argument,
+    add_seed_argument,
+    elapsed_progress,
+    emit,
+)
 
 __all__ = ["register", "run"]
 
@@ -44,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--exact-time-limit", type=float, default=None, metavar="S",
         help="also run the exact MISOCP for S seconds (at most 50 UAVs; skipped beyond)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
+    add_seed_argument(parser, help="seed of the projection bound's random directions (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar of the exact solve")
     add_link_model_argument(parser)
@@ -58,8 +65,8 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.swarm import load_positions
     from validation.check import EXACT_MAX_N, check_plan
 
-    positions = load_positions(args.positions)
-    targets = load_positions(args.targets)
+    positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
+    targets = load_positions(args.targets, label="targets file", option="--targets")
     if targets.shape != positions.shape:
         raise InvalidPositionsError(
             option_message("--targets", "check", f"a file of {positions.shape[0]} targets, one per UAV of "

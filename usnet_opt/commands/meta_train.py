@@ -69,7 +69,7 @@ def _command_line(args) -> str:
 
 def register(subparsers) -> None:
     """Add the ``meta-train`` parser."""
-    from usnet_opt.commands._common import OutputPath, add_command
+    from usnet_opt.commands._common import OutputPath, add_command, add_seed_argument
 
     parser = add_command(
         subparsers,
@@ -94,7 +94,7 @@ def register(subparsers) -> None:
                         help="GCN settings (default: fair, the toolkit's default CR-MGC)")
     parser.add_argument("--width", type=int, default=None, help="hidden width (default: the preset's)")
     parser.add_argument("--layers", type=int, default=None, help="number of layers Q (default 8)")
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed_argument(parser, help="seed of the meta-training (default: 0)")
     parser.add_argument("--mode", default="per-n", choices=["per-n", "shared", "buckets"],
                         help="one network per n (paper), one shared, or one per n-bucket")
     parser.add_argument("--buckets", type=_buckets, default=None, help="for --mode buckets: e.g. 2-50,51-100,101-200")

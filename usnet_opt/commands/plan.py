@@ -6,13 +6,19 @@ import argparse
 
 from typing import Any
 
-from usnet_opt.commands._common import add_link_model_argument, elapsed_progress, emit, step_progress
+from usnet_opt.commands._common import (
+    MIN_UAVS,
+    add_link_model_argument,
+    elapsed_progress,
+    emit,
+    step_progress,
+)
 from usnet_opt.commands._methods import add_method_arguments, method_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``plan`` parser (its ``--out`` is checked before any work starts)."""
-    from usnet_opt.commands._common import OutputPath, add_command
+    from usnet_opt.commands._common import OutputPath, add_command, add_seed_argument
     from usnet_opt.swarm import POSITIONS_SUFFIXES
 
     parser = add_command(
@@ -33,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--positions", required=True, help="remaining UAVs' positions (CSV x,y,z or .npy)")
     add_method_arguments(parser)
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    add_seed_argument(parser, help="random seed (default: 0)")
     parser.add_argument("--out", default=None, help="write the targets here (CSV x,y,z or .npy)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar of long plans")
@@ -45,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.links import link_model_from_name
     from usnet_opt.swarm import load_positions, save_positions
 
-    positions = load_positions(args.positions)
+    positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
     link_model = link_model_from_name(args.link_model)
     method = method_from_args(args)
     plan = _plan_with_progress(method, positions, link_model=link_model, seed=args.seed, enabled=not args.no_progress)

@@ -19,7 +19,7 @@ from usnet_opt.commands._common import json_default
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``report`` parser (its ``--out`` and ``--store`` are checked before any work starts)."""
-    from usnet_opt.commands._common import OutputPath, add_command
+    from usnet_opt.commands._common import OutputPath, add_command, add_seed_argument
 
     parser = add_command(
         subparsers,
@@ -62,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sample-time-limit", type=float, default=None, metavar="SECONDS",
                         help="with --estimate: stop a sampled trial after this long and count it as a lower bound "
                         "(default: 60)")
-    parser.add_argument("--sample-seed", type=int, default=0, help="with --estimate: the sample's seed (default: 0)")
+    add_seed_argument(parser, option="--sample-seed", help="with --estimate: the sample's seed (default: 0)")
     parser.add_argument("--slice", type=float, default=None, metavar="FRACTION",
                         help="a stratified slice of the profile: of every stratum (trials that differ only in their "
                         "seed), the ceil(FRACTION x n) of lowest seed, so that every figure keeps its points with "
@@ -116,7 +116,6 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.sample_time_limit is not None and not args.sample_time_limit > 0:
         raise InvalidParameterError(option_message("--sample-time-limit", "report", "a number of seconds > 0",
                                                    args.sample_time_limit))
-    check_int_option(args.sample_seed, "--sample-seed", "report", minimum=0)
     if args.compare or args.render_only:
         raise InvalidParameterError(option_message(
             "--estimate", "report", "used without --compare and --render-only (it runs nothing either)", True))

@@ -16,6 +16,7 @@ from usnet_opt.commands._common import (
     OutputPath,
     add_command,
     add_link_model_argument,
+    add_seed_argument,
     check_int_option,
     emit,
     reworded,
@@ -60,7 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--scenario-name", default=None, help="which scenario of --scenario-file to run")
     parser.add_argument("--breaking", action="store_true", help="with --destroy: only destructions that break connectivity")
     add_method_arguments(parser)
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    add_seed_argument(parser, help="random seed (default: 0)")
     parser.add_argument("--horizon", type=int, default=None, help=f"time steps T (default: {DEFAULT_HORIZON_STEPS}, or the scenario's)")
     parser.add_argument(
         "--information", choices=("global", "monitoring"), default="global",
@@ -86,12 +87,25 @@ def _read_indices(path: str, n: int) -> list[int]:
     try:
         if text.lstrip().startswith("["):
             values = json.loads(text)
-            if not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
-                raise ValueError(f"not all entries are integers: {values!r}")
+            if not isinstance(values, list):
+                raise ValueError(f"Got a JSON {type(values).__name__} instead")
+            bad = [v for v in values if not (isinstance(v, int) and not isinstance(v, bool))]
+            if bad:
+                raise ValueError(f"Got {bad[0]!r} instead")
         else:
-            values = [int(token) for token in text.replace(",", " ").split()]
+            tokens = text.replace(",", " ").split()
+            bad = [token for token in tokens if not token.lstrip("+-").isdigit()]
+            if bad:
+                raise ValueError(f"Got {bad[0]!r} instead")
+            values = [int(token) for token in tokens]
     except (ValueError, TypeError) as exc:
-        raise DataFileError(f"{shown} must hold integers (a JSON list or one per line): {exc}") from exc
+        raise DataFileError(f"{shown} must hold integers (a JSON list or one per line). {exc}.") from exc
+    if not values:
+        # Destroying nothing is --destroy 0; an empty file is more likely a mistake than a wish.
+        raise DataFileError(
+            f"{shown} must list at least one UAV to destroy. Got {'an empty file' if not text.strip() else 'no index'} "
+            f"instead (--destroy 0 destroys none)."
+        )
     repeated = sorted({v for v in values if values.count(v) > 1})
     if repeated:
         raise DataFileError(f"{shown} must list each UAV once. Got {repeated} more than once instead.")
@@ -191,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.swarm import load_positions, save_positions
 
     _check_flags(args)
-    positions = load_positions(args.positions)
+    positions = load_positions(args.positions, option="--positions")
     n = positions.shape[0]
     link_model = link_model_from_name(args.link_model)
     method = method_from_args(args)

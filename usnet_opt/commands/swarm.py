@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from usnet_opt.commands._common import OutputPath, add_command, add_link_model_argument, check_int_option, emit
-from usnet_opt.errors import InvalidParameterError, option_message
+from usnet_opt.commands._common import (
+    OutputPath,
+    add_command,
+    add_link_model_argument,
+    add_seed_argument,
+    check_int_option,
+    emit,
+)
+from usnet_opt._validation import COORDINATE_LIMIT_M
+from usnet_opt.errors import DestructionNotFoundError, InvalidParameterError, option_message
 from usnet_opt.swarm import GENERATION_METHODS, POSITIONS_SUFFIXES, REJECTION_LIMIT
 
 __all__ = ["register", "run"]
@@ -32,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ],
     )
     parser.add_argument("--n", type=int, default=200, help="number of UAVs (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    add_seed_argument(parser, help="random seed (default: 0)")
     parser.add_argument(
         "--box", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
         help="box sides in metres (default: the paper's density for --n, 1000 1000 100 at N = 200 and "
@@ -57,15 +65,24 @@ def run(args: argparse.Namespace) -> int:
 
     n = check_int_option(args.n, "--n", "swarm", minimum=1)
     box = paper_density_box(n) if args.box is None else tuple(args.box)
-    if any(not side > 0 for side in box):
-        raise InvalidParameterError(option_message("--box", "swarm", "three positive lengths", list(box)))
+    if any(not 0 < side <= COORDINATE_LIMIT_M for side in box):
+        raise InvalidParameterError(option_message(
+            "--box", "swarm", f"three positive lengths of at most {COORDINATE_LIMIT_M:,.0f} m (the coordinate bound "
+            f"of positions files)", list(box)))
     link_model = link_model_from_name(args.link_model)
     shortfall = swarm_memory_shortfall(n, box=box, link_model=link_model, method=args.method)
     if shortfall is not None:
         raise InvalidParameterError(
             option_message("--n", "swarm", "small enough for the available memory", n, because=shortfall)
         )
-    positions = generate_connected_swarm(n, box=box, link_model=link_model, seed=args.seed, method=args.method)
+    try:
+        positions = generate_connected_swarm(n, box=box, link_model=link_model, seed=args.seed, method=args.method)
+    except DestructionNotFoundError as exc:
+        raise DestructionNotFoundError(
+            f"No connected swarm of {n} UAVs in a box of {' x '.join(f'{side:g}' for side in box)} m with link range "
+            f"{link_model.range:g} m was found in the seeded draws of --seed {args.seed} (--method rejection); use "
+            f"more UAVs (--n), a smaller --box, a longer --link-model range, or --method joined."
+        ) from exc
     path = save_positions(args.out, positions)
     emit(
         {"n": n, "seed": args.seed, "box_m": list(box), "out": str(path), "method": args.method,

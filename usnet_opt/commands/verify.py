@@ -8,7 +8,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from usnet_opt.commands._common import OutputPath, add_command
+from usnet_opt.commands._common import OutputPath, add_command, add_seed_argument
 from usnet_opt.json_ready import to_json_ready
 
 __all__ = ["register", "run"]
@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--only", action="append", default=None, metavar="ID", help="run only this claim (repeatable)")
     parser.add_argument("--list", action="store_true", help="list the claim ids and exit")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the checks' random instances (default: %(default)s)")
+    add_seed_argument(parser, help="seed of the checks' random instances (default: 0)")
     parser.add_argument("--out", default="claims.json", help="write the ledger as JSON here (default: %(default)s)")
     parser.add_argument("--json", action="store_true", help="print the ledger as one JSON object instead of a table")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")

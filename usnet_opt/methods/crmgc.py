@@ -37,10 +37,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
-from usnet_opt.gco import iterate_to_connected
 from usnet_opt.graph import is_connected
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Planner
+from usnet_opt.methods.gco import contracting_gco
+from usnet_opt.params import GCOParameters
 
 __all__ = ["CRMGC", "AUTO_SINGLE_THREAD_SIZE", "online_threads"]
 
@@ -248,13 +249,16 @@ class CRMGC(Planner):
             info.update(self._coverage_gap(len(positions)))
         targets = result.targets
         if not result.connected and self.fallback == "gco":
-            gco = iterate_to_connected(
+            # The GCO planner's iteration, at epsilon = 0.99 where the settings' epsilon oscillates.
+            gco, epsilon_used, oscillated = contracting_gco(
                 positions, eta=self.settings.eta, epsilon=self.settings.epsilon,
-                eta_reading=self.settings.eta_reading, link_model=link_model,  # type: ignore[arg-type]
-                graph=result.graph,
+                eta_reading=self.settings.eta_reading, link_model=link_model,
+                max_iterations=GCOParameters().max_iterations, graph=result.graph,
             )
             info["k_star"] = gco.k_star
             info["fallback_reason"] = gco.reason
+            if oscillated:
+                info["fallback_epsilon"] = epsilon_used
             if gco.converged:
                 targets = gco.positions
                 info["fallback_used"] = True

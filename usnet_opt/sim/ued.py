@@ -160,28 +160,63 @@ class Scenario:
         }
 
 
+#: What a scenario file holds, as the errors show it.
+_SCENARIO_LAYOUT = '{"scenarios": [{"name": ..., "events": [{"step": ..., "destroy": ...}]}]}'
+
+
+def _whole(value: object, what: str, source: str, minimum: int) -> int:
+    """``value`` of a scenario file if it is an integer >= ``minimum`` (JSON's 3 or 3.0), else a DataFileError."""
+    whole = isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(value, float) and value.is_integer():
+        value, whole = int(value), True
+    if not whole or value < minimum:  # type: ignore[operator]
+        raise DataFileError(
+            f"The scenario file {source} must give {what} as an integer >= {minimum}. Got {value!r} instead."
+        )
+    return int(value)  # type: ignore[arg-type]
+
+
 def _parse_scenarios(data: object, source: str) -> list[Scenario]:
+    if not isinstance(data, dict) or "scenarios" not in data:
+        got = f"an object with the keys {sorted(data)}" if isinstance(data, dict) else f"a JSON {type(data).__name__}"
+        raise DataFileError(f"The scenario file {source} must hold a JSON object {_SCENARIO_LAYOUT}. Got {got} instead.")
     try:
-        horizon = int(data.get("horizon_steps", DEFAULT_HORIZON_STEPS))  # type: ignore[union-attr]
+        horizon = _whole(data.get("horizon_steps", DEFAULT_HORIZON_STEPS), "'horizon_steps'", source, 1)
         scenarios = []
         for entry in data["scenarios"]:  # type: ignore[index]
             events = []
-            for event in entry["events"]:
+            for number, event in enumerate(entry["events"], start=1):
+                where = f"event {number} of scenario {entry['name']!r}"
                 indices = event.get("indices")
+                if indices is not None:
+                    indices = [_whole(i, f"the 'indices' of {where}", source, 0) for i in indices]
+                    repeated = sorted({i for i in indices if indices.count(i) > 1})
+                    if repeated:
+                        raise DataFileError(
+                            f"The scenario file {source} must list each UAV of {where} once. Got {repeated} more "
+                            f"than once instead."
+                        )
+                step = _whole(event["step"], f"the 'step' of {where}", source, 0)
+                if step > horizon:
+                    raise DataFileError(
+                        f"The scenario file {source} must time {where} within its horizon of {horizon} steps "
+                        f"('horizon_steps'). Got step {step} instead."
+                    )
                 events.append(
                     DestructionEvent(
-                        step=int(event["step"]),
-                        count=int(event.get("destroy", 0)),
-                        indices=tuple(int(i) for i in indices) if indices is not None else None,
+                        step=step,
+                        count=_whole(event.get("destroy", 0), f"the 'destroy' count of {where}", source, 0),
+                        indices=tuple(indices) if indices is not None else None,
                     )
                 )
             scenarios.append(
                 Scenario(name=str(entry["name"]), events=tuple(sorted(events, key=lambda e: e.step)), horizon=horizon)
             )
+    except DataFileError:
+        raise
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise DataFileError(
-            f"The scenario file {source} must hold {{'scenarios': [{{'name', 'events': [{{'step', 'destroy'}}]}}]}}: {exc}"
-        ) from exc
+        why = f"an entry lacks the key {exc}" if isinstance(exc, KeyError) else str(exc)
+        raise DataFileError(f"The scenario file {source} must hold a JSON object {_SCENARIO_LAYOUT}: {why}.") from exc
     return scenarios
 
 
@@ -206,10 +241,28 @@ def scenario_by_name(name: str) -> Scenario:
 
 
 def load_scenario_file(path: str | Path) -> list[Scenario]:
-    """Scenarios from a JSON file with the shipped file's layout."""
+    """Scenarios from a JSON file with the shipped file's layout, ``{"scenarios": [...]}``.
+
+    Raises
+    ------
+    DataFileError
+        When the file is missing, unreadable, empty, not JSON or not of that layout.
+    """
     path = Path(path)
+    shown = f"The scenario file {str(path)!r}"
+    if not path.is_file():
+        raise DataFileError(f"{shown} does not exist or is not a file.")
     try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise DataFileError(f"The scenario file {str(path)!r} could not be read: {exc}") from exc
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataFileError(f"{shown} could not be read: {exc}") from exc
+    if not text.strip():
+        raise DataFileError(f"{shown} must hold a JSON object {_SCENARIO_LAYOUT}. Got an empty file instead.")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DataFileError(
+            f"{shown} must hold a JSON object {_SCENARIO_LAYOUT}. Got text that is not JSON instead "
+            f"(line {exc.lineno}, column {exc.colno}: {exc.msg})."
+        ) from exc
     return _parse_scenarios(data, repr(str(path)))

@@ -278,3 +278,13 @@ def test_crmgc_on_3200_uavs_stays_far_below_n_squared_memory():
     planner = CRMGC(width=8, layers=2, episodes=2, fallback=None, eta=0.0, output="displacement")
     peak = peak_numpy_bytes(lambda: planner.plan(positions, seed=0))
     assert peak < n * n / 2, f"peak {peak / 1e6:.1f} MB against n^2 = {n * n / 1e6:.1f} MB"
+
+
+def test_the_gco_fallback_contracts_where_epsilon_one_swaps_two_uavs():
+    # Two UAVs 5 km apart: the GCN's output stays apart, and at epsilon = 1 the GCO fallback swaps
+    # them for ever (no fallback, not connected); it runs again at the authors' epsilon = 0.99.
+    apart = np.array([[0.0, 0, 0], [5000.0, 0, 0]])
+    plan = CRMGC(**dict(TINY, episodes=2, output="displacement", displacement_scale=1.0)).plan(apart, seed=0)
+    assert plan.info["gcn_connected"] is False and plan.info["fallback_used"] is True
+    assert plan.info["fallback_epsilon"] == 0.99 and plan.info["fallback_reason"] == "connected"
+    assert plan.connected and 2440.0 <= plan.max_displacement < 2600.0
