@@ -29,6 +29,7 @@ from usnet_opt.campaign.executors import (
     ExecutorUnavailableError,
     InProcessExecutor,
     LocalProcessExecutor,
+    SchedulerLostError,
     TrialExecutor,
     execute_trial,
     get_executor,
@@ -57,5 +58,6 @@ __all__ = [
     "execute_trial",
     "ExecutorUnavailableError",
     "ExecutorError",
+    "SchedulerLostError",
     "DASK_INSTALL_HINT",
 ]

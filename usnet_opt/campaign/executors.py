@@ -54,6 +54,7 @@ from usnet_opt.json_ready import to_json_ready
 __all__ = [
     "ExecutorUnavailableError",
     "ExecutorError",
+    "SchedulerLostError",
     "TrialExecutor",
     "InProcessExecutor",
     "LocalProcessExecutor",
@@ -89,6 +90,28 @@ class ExecutorUnavailableError(UsnetError, ImportError):
 
 class ExecutorError(UsnetError, RuntimeError):
     """An executor could not start (e.g. no Dask scheduler answers at the given address)."""
+
+
+class SchedulerLostError(ExecutorError):
+    """The Dask scheduler stopped answering mid-campaign; the trials in flight are lost with it.
+
+    :func:`usnet_opt.campaign.run_campaign` raises it with what the store holds and how to
+    resume (attributes ``n_stored``, ``n_not_stored``, ``store_path``, set there).
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address.
+    message : str, optional
+        The whole message (default: what the executor knows, the address).
+    """
+
+    def __init__(self, address: str, message: str | None = None) -> None:
+        self.address = address
+        self.n_stored: int | None = None
+        self.n_not_stored: int | None = None
+        self.store_path: Path | None = None
+        super().__init__(message or f"The Dask scheduler at {address!r} stopped answering mid-campaign.")
 
 
 # -- trial functions ----------------------------------------------------------------------------
@@ -618,7 +641,10 @@ def _quiet_distributed_logs() -> Iterator[None]:
     Stopping workers that are mid-trial makes distributed log one warning or traceback per
     worker and comm; they say nothing the user needs after Ctrl-C.
     """
-    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    # distributed sets levels of its own on some children ("distributed.client"): silence them too.
+    families = ("distributed", "tornado", "asyncio")
+    names = [name for name in list(logging.root.manager.loggerDict) if name.split(".")[0] in families]
+    loggers = [logging.getLogger(name) for name in {*families, *names}]
     levels = [logger.level for logger in loggers]
     for logger in loggers:
         logger.setLevel(logging.CRITICAL + 1)
@@ -794,7 +820,7 @@ class DaskExecutor(TrialExecutor):
                 except StopIteration:
                     break
             lost: list[str] = []
-            for future in completed:
+            for future in _finished(completed, client, self.address or "the LocalCluster"):
                 key = futures.pop(future)
                 if time.monotonic() - checked > 5.0:
                     window, checked = _window(client), time.monotonic()
@@ -818,6 +844,31 @@ class DaskExecutor(TrialExecutor):
         finally:
             with shielded_from_sigint(), _quiet_distributed_logs() if not finished else nullcontext():
                 _stop_dask(client, cluster, [future for future in futures if not future.done()], fast=not finished)
+
+
+def _scheduler_lost(client: Any) -> bool:
+    """True once the client has lost its scheduler: it then cancels every future (distributed's
+    ``Client._reconnect``), and a task submitted meanwhile waits for ever, or raises once it closes."""
+    return client.status != "running"
+
+
+def _finished(completed: Any, client: Any, address: str) -> Iterator[Any]:
+    """The futures of ``completed`` as they finish; :class:`SchedulerLostError` once the scheduler is lost.
+
+    distributed's own iterator waits for ever when the scheduler dies: the futures submitted
+    after the loss never finish.
+    """
+    while not completed.is_empty():
+        if _scheduler_lost(client):
+            raise SchedulerLostError(address)
+        batch = completed.next_batch(block=False)
+        if not batch:
+            time.sleep(0.05)
+        for future in batch:
+            # Futures the loss cancelled hold no result: they are not the trials' outcomes.
+            if _scheduler_lost(client):
+                raise SchedulerLostError(address)
+            yield future
 
 
 def _window(client: Any) -> int:

@@ -18,7 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from usnet_opt.campaign.executors import ExecutorError, TrialExecutor, function_path, get_executor
+from usnet_opt.campaign.executors import (
+    ExecutorError,
+    SchedulerLostError,
+    TrialExecutor,
+    function_path,
+    get_executor,
+)
 from usnet_opt.campaign.interrupts import deferred_sigint, shielded_from_sigint
 from usnet_opt.campaign.progress import CampaignProgress
 from usnet_opt.campaign.store import ResultStore, open_store
@@ -54,6 +60,18 @@ class CampaignInterrupted(KeyboardInterrupt):
             f"{n_not_stored} were not run or were interrupted and are not stored (none as failed). "
             f"Run the same campaign again to resume."
         )
+
+def _lost_with_counts(lost: SchedulerLostError, n_stored: int, n_not_stored: int, store_path: Path) -> SchedulerLostError:
+    """The executor's :class:`SchedulerLostError` with what the store holds and how to resume."""
+    error = SchedulerLostError(
+        lost.address,
+        f"{lost} {n_stored} trial(s) of this run were stored in {str(store_path)!r}; {n_not_stored} were not run "
+        f"or were lost with the scheduler and are not stored (none as failed). Restart the scheduler and its "
+        f"workers, then run the same campaign again to resume.",
+    )
+    error.n_stored, error.n_not_stored, error.store_path = n_stored, n_not_stored, Path(store_path)
+    return error
+
 
 @dataclass(frozen=True)
 class CampaignResult:
@@ -250,6 +268,9 @@ def run_campaign(
         If a Dask executor is requested and ``distributed`` is not installed.
     ExecutorError
         If no Dask scheduler answers, or a local worker process died (see Notes).
+    SchedulerLostError
+        An :class:`ExecutorError`: the Dask scheduler stopped answering mid-campaign; the
+        message says how many trials were stored and that running the campaign again resumes it.
     DataFileError
         If the store is not a result store or has an unknown schema version.
     CampaignInterrupted
@@ -302,6 +323,7 @@ def run_campaign(
         bar = CampaignProgress(len(tasks), skipped=skipped["ok"] + skipped["failed"], enabled=progress)
         outcomes = chosen.run(tasks)
         interrupted = False
+        lost: SchedulerLostError | None = None
         try:
             for outcome in outcomes:
                 # A Ctrl-C that arrives while an outcome is written waits for the commit: a
@@ -314,6 +336,8 @@ def run_campaign(
                         failed_keys.append(trial.key)
         except KeyboardInterrupt:
             interrupted = True
+        except SchedulerLostError as exc:
+            lost = exc
         finally:
             # Closing the executor's generator cancels pending trials and stops the workers; a
             # second Ctrl-C must not break that halfway (every step has its own time limit).
@@ -322,6 +346,8 @@ def run_campaign(
                 bar.close()
         if interrupted:
             raise CampaignInterrupted(bar.done, len(tasks) - bar.done, result_store.path) from None
+        if lost is not None:
+            raise _lost_with_counts(lost, bar.done, len(tasks) - bar.done, result_store.path) from None
         result_store.finish_run(run_id, n_ok=bar.ok, n_failed=bar.failed, n_skipped=skipped["ok"] + skipped["failed"])
         return CampaignResult(
             n_trials=len(distinct),

@@ -145,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
     _check_options(args)
     if args.compare:
         return _compare(args)
-    from usnet_opt.campaign import CampaignInterrupted, run_campaign
+    from usnet_opt.campaign import CampaignInterrupted, SchedulerLostError, run_campaign
     from validation.experiments import campaign_trials, check_experiment_names, trial_registry
     from validation.experiments.variants import check_method_labels
 
@@ -182,6 +182,9 @@ def run(args: argparse.Namespace) -> int:
             # What was kept and how to resume; the CLI then says "interrupted" and exits 130.
             print(f"usnet-opt report: {stop}", file=sys.stderr)
             raise
+        except SchedulerLostError as lost:
+            # What was kept, and the command that resumes (the CLI prints it as one line, exit 2).
+            raise SchedulerLostError(lost.address, f"{lost} The command: {_command_line(args)}") from None
         summary["campaign"] = result.to_dict()
     campaign_time = time.perf_counter() - start
     from reports.html import build_report
@@ -205,6 +208,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"report: {summary['html']}" + (f" and {summary['pdf']}" if "pdf" in summary else ""))
         print(f"store:  {store}  (time {summary['total_time_s']:.1f} s)")
     return 0
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """This run's command line, quoted for a shell."""
+    import shlex
+
+    return shlex.join(["usnet-opt", *getattr(args, "argv", ["report"])])
 
 
 def _compare(args: argparse.Namespace) -> int:

@@ -177,13 +177,12 @@ class DaskProcesses:
             kill_group(process)
 
 
-@pytest.fixture(scope="module")
-def dask_cluster(tmp_path_factory):
-    """A real scheduler and two single-threaded workers, shared by a test module (torn down after it)."""
+def start_cluster(folder: Path) -> DaskProcesses:
+    """A real scheduler and two single-threaded workers in ``folder`` (the caller closes them)."""
     pytest.importorskip("distributed")
     if not os.path.exists(DASK):
         pytest.skip("the dask command is not installed next to this Python")
-    cluster = DaskProcesses(tmp_path_factory.mktemp("dask-cluster"))
+    cluster = DaskProcesses(folder)
     try:
         cluster.start_scheduler()
         cluster.start_worker("w1")
@@ -192,6 +191,13 @@ def dask_cluster(tmp_path_factory):
     except BaseException:
         cluster.close()
         raise
+    return cluster
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """A real scheduler and two single-threaded workers, shared by a test module (torn down after it)."""
+    cluster = start_cluster(tmp_path_factory.mktemp("dask-cluster"))
     yield cluster
     cluster.close()
 
@@ -210,5 +216,5 @@ def procs():
     return types.SimpleNamespace(
         start_client=start_client, count_rows=count_rows, wait_for_rows=wait_for_rows,
         live_group_members=live_group_members, wait_group_gone=wait_group_gone, kill_group=kill_group,
-        DaskProcesses=DaskProcesses,
+        DaskProcesses=DaskProcesses, start_cluster=start_cluster,
     )
