@@ -9,6 +9,7 @@ packages above it at import time.
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import pkgutil
@@ -17,7 +18,7 @@ from typing import NoReturn, Sequence
 
 from usnet_opt.errors import UsnetError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "console", "main"]
 
 #: The status when stdout is closed before the output is written: 128 + SIGPIPE, as a shell
 #: reports a program that the closed pipe stopped.
@@ -70,6 +71,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     unwritable output path found before any work starts, running out of memory), printed as
     one line without a traceback; 130 when interrupted; 141 when stdout was closed early.
     """
+    from usnet_opt.commands._common import COMMAND_CLOCK
+
+    COMMAND_CLOCK.start()  # a time limit counts from here (from the process's start for console())
     parser = build_parser()
     args = parser.parse_args(argv)
     # The command line as given, for the messages that say how to run it again (resume a campaign).
@@ -106,5 +110,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BROKEN_PIPE
 
 
+def console() -> NoReturn:
+    """The ``usnet-opt`` console script: :func:`main`, then an exit without the interpreter's teardown.
+
+    Its time limits (``plan --time-limit``) count from the process's start, not from main's call.
+
+    Clearing the modules of cvxpy, SciPy and PySCIPOpt at exit took 0.6 s of a 2 s ``plan`` at
+    load 12 (0.05 s without it), and ``--time-limit`` promises the command's wall time. The exit
+    handlers still run (logging, temporary folders, multiprocessing) and stdout and stderr are
+    flushed first; only the teardown of the modules is skipped.
+    """
+    from usnet_opt.commands._common import COMMAND_CLOCK
+
+    COMMAND_CLOCK.start(whole_process=True)  # the process is the command: its start-up counts
+    status = main()
+    atexit._run_exitfuncs()  # what Python runs at exit before its teardown
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be said
+            pass
+    os._exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

@@ -41,7 +41,9 @@ class MisocpOptions:
     Parameters
     ----------
     time_limit : float
-        Seconds (> 0) for the whole call; SCIP gets what the bounds and the heuristic leave.
+        Seconds (> 0) for the whole call, SCIP's process start-up and model building included;
+        it returns within 10% of it or 0.5 s, whichever is larger (:mod:`solvers.misocp.solve`).
+        SCIP gets what the bounds and the heuristic leave.
     gap_limit : float
         Relative gap in [0, 1] at which the search stops (SCIP's ``limits/gap``).
     prune : bool

@@ -21,7 +21,18 @@ from typing import Any
 
 from solvers.misocp.rounds import Incumbent, RoundSetting, joined_outcomes, proof_round, scip_rounds
 
-__all__ = ["parallel_workers", "ScipMember", "with_oracle"]
+__all__ = ["ANSWER_GRACE_S", "SCIP_PROCESS_START_S", "parallel_workers", "ScipMember", "with_oracle"]
+
+#: What starting SCIP's process costs before its first round: a spawned interpreter that imports
+#: NumPy, SciPy, cvxpy and PySCIPOpt and unpickles the setting. Measured on this project's 2-core
+#: machine: about 0.6 s alone, 1.3 s at load 9. :func:`solvers.misocp.solve_misocp` starts the
+#: process only when the time left pays for it twice; with less, one process does everything.
+SCIP_PROCESS_START_S = 1.0
+
+#: SCIP's process ends its rounds this long before the deadline, so that its answer is there by
+#: it; the parent waits at least this long past the deadline for the answer once it has asked the
+#: process to end its round (:meth:`ScipMember.halt`), then gives up on it and keeps its own result.
+ANSWER_GRACE_S = 0.25
 
 
 def parallel_workers(workers: int | None) -> int:
@@ -135,8 +146,9 @@ class ScipMember:
             "setting": dataclasses.replace(setting, oracle=None),
             "incumbent": incumbent,
             "lower": lower,
-            # Wall-clock time: perf_counter's origin differs between processes.
-            "wall_deadline": time.time() + seconds,
+            # Wall-clock time: perf_counter's origin differs between processes. Its rounds end a
+            # grace before the parent's deadline, so that their answer is there at it.
+            "wall_deadline": time.time() + seconds - ANSWER_GRACE_S,
         }
         process = context.Process(target=_scip_member_main,
                                   args=(channel, event, halted, proving, news, reports, payload), daemon=True)
@@ -185,26 +197,31 @@ class ScipMember:
             self.process.kill()
             self.process.join(1.0)
 
-    def collect(self, deadline: float) -> dict[str, Any] | None:
-        """The process's outcome, waiting until ``deadline`` (plus a grace for SCIP's last step).
+    def collect(self, deadline: float, grace: float = ANSWER_GRACE_S) -> dict[str, Any] | None:
+        """The process's outcome, waiting until ``deadline``; then it is asked to end its round
+        (:meth:`halt`) and given ``grace`` seconds more to answer.
 
-        None when it failed; :attr:`failure` then says why.
+        None when it failed or did not answer in time (still starting up, or stuck in SCIP);
+        :attr:`failure` then says why. What it reported on the way stays in :meth:`reports`.
         """
-        message = self._wait(deadline)
+        message = self._wait(deadline, grace)
         self.stop()
         if not message.get("ok"):
             self.failure = message.get("error", "unknown failure")
             return None
         return message
 
-    def _wait(self, deadline: float) -> dict[str, Any]:
+    def _wait(self, deadline: float, grace: float) -> dict[str, Any]:
         import queue
 
         while True:
             try:
-                return self.channel.get(timeout=0.2)
+                return self.channel.get(timeout=0.05)
             except queue.Empty:
                 pass
+            now = time.perf_counter()
+            if now >= deadline and not self.halted.is_set():
+                self.halt()  # its round is interrupted and it answers with what it has
             if not self.process.is_alive():
                 try:  # it may have answered just before ending
                     return self.channel.get(timeout=0.5)
@@ -215,5 +232,5 @@ class ScipMember:
                         "a script that calls solve_misocp needs an `if __name__ == \"__main__\":` guard "
                         "for its spawned process, or workers=1",
                     }
-            if time.perf_counter() > deadline + 5.0:
-                return {"ok": False, "error": "SCIP's process gave no answer before the time limit"}
+            if now > deadline + grace:
+                return {"ok": False, "error": "SCIP's process gave no answer by the time limit"}

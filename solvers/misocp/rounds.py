@@ -44,6 +44,16 @@ __all__ = ["Incumbent", "PROOF_RESTART_GAIN", "RoundSetting", "joined_outcomes",
 #: plan (:func:`proof_round`).
 PROOF_RESTART_GAIN = 1e-3
 
+#: Seconds per squared UAV count that building a round's model (cvxpy's formulation compiled for
+#: SCIP) is assumed to take before a first round has been timed: about 0.25 s at n = 50 and 1 s
+#: at n = 110 were measured on this project's 2-core machine at load 16, so 5e-5 n^2 (0.6 s at
+#: n = 110) assumes a fair share of the machine. Later rounds use the longest build timed.
+BUILD_S_PER_N2 = 5e-5
+
+#: The fewest seconds of SCIP's own solving that make a round worth building: a round that
+#: would get less before the deadline is not started (the time limit is a promise).
+MIN_ROUND_SOLVE_S = 0.1
+
 #: A plan found by a round: (J_s, targets, where it came from).
 Plan = tuple[float, np.ndarray, str]
 
@@ -105,6 +115,7 @@ def scip_round(
     seconds: float,
     should_stop: Callable[[], bool] | None = None,
     restart_below: float | None = None,
+    deadline: float | None = None,
 ) -> dict[str, Any]:
     """Build the MISOCP restricted to lower <= t <= upper, solve it with SCIP, read it back.
 
@@ -122,6 +133,9 @@ def scip_round(
     restart_below : float, optional
         Interrupt the solve as well once SCIP has a plan with t below this value (the proof
         round then starts again on that plan, :func:`proof_round`).
+    deadline : float, optional
+        ``time.perf_counter()`` value by which the round must end: SCIP gets at most what is
+        left of it once the model is built (building it takes time of its own).
 
     Returns
     -------
@@ -129,9 +143,11 @@ def scip_round(
         ``status`` (SCIP's), ``dual`` and ``gap`` (``inf`` when SCIP has none), ``plans`` (a list
         of (J_s, targets, origin) that pass the connectivity re-check), ``log`` and ``summary``
         (JSON-ready: ``t_max``, ``t_min``, ``scip_status``, ``dual_bound``, ``primal_bound``,
-        ``gap``, ``nodes``, ``time_s``, ``candidate_pairs``, ``warm_start_accepted``).
+        ``gap``, ``nodes``, ``time_s``, ``build_s`` (building and compiling the model),
+        ``candidate_pairs``, ``warm_start_accepted``).
     """
     options = setting.options
+    started = time.perf_counter()
     problem, data = build_misocp(
         setting.positions,
         link_range=float(setting.link_model.range),
@@ -161,6 +177,9 @@ def scip_round(
         vector = warm_start_vector(data, conic.problem_data, warm[0], warm[1])
         if vector is not None:
             warm_accepted = add_warm_start(conic, vector)
+    built = time.perf_counter()
+    if deadline is not None:
+        seconds = min(seconds, deadline - built)
     log = optimize(
         conic.model, seconds=seconds, gap_limit=options.gap_limit, scip_params=options.scip_parameters, verbose=options.verbose
     )
@@ -175,6 +194,7 @@ def scip_round(
         "gap": scip_gap if math.isfinite(scip_gap) else None,
         "nodes": int(model.getNNodes()),
         "time_s": float(model.getSolvingTime()),
+        "build_s": built - started,
         "candidate_pairs": int(len(data["pairs"])),
         "warm_start_accepted": warm_accepted,
     }
@@ -222,8 +242,12 @@ class _Rounds:
 
     def __init__(self, setting: RoundSetting, incumbent: Incumbent, lower: float,
                  should_stop: Callable[[], bool] | None = None,
-                 outbox: Callable[[dict[str, Any]], None] | None = None) -> None:
+                 outbox: Callable[[dict[str, Any]], None] | None = None,
+                 deadline: float = math.inf) -> None:
         self.setting = setting
+        self.deadline = deadline
+        # How long building a round's model takes: estimated from n until a round is timed.
+        self.build_s = BUILD_S_PER_N2 * setting.positions.shape[0] ** 2
         self.should_stop = should_stop
         self.outbox = outbox
         self.reported = (incumbent.objective, lower)
@@ -261,10 +285,15 @@ class _Rounds:
         """True once ``should_stop`` asks the rounds to end (the other process has closed the gap)."""
         return self.should_stop is not None and bool(self.should_stop())
 
+    def has_room(self) -> bool:
+        """Whether a round built now would still leave SCIP :data:`MIN_ROUND_SOLVE_S` before the deadline."""
+        return self.deadline - time.perf_counter() >= self.build_s + MIN_ROUND_SOLVE_S
+
     def _run(self, *, upper: float, warm: tuple[np.ndarray, np.ndarray] | None, seconds: float,
              restart_below: float | None = None) -> dict[str, Any]:
         outcome = scip_round(self.setting, upper=upper, lower=self.lower, warm=warm, seconds=seconds,
-                             should_stop=self.should_stop, restart_below=restart_below)
+                             should_stop=self.should_stop, restart_below=restart_below, deadline=self.deadline)
+        self.build_s = max(self.build_s if self.rounds else 0.0, outcome["summary"]["build_s"])
         self.rounds.append(outcome["summary"])
         self.logs.append(outcome["log"])
         for objective, targets, origin in outcome["plans"]:
@@ -321,7 +350,7 @@ class _Rounds:
             if not self.is_open() or self.stopped():
                 break
             remaining = bisection_deadline - time.perf_counter()
-            if remaining < 0.3:
+            if remaining < 0.3 or not self.has_room():
                 break
             tau = self.lower + step * (self.best.objective - self.lower)
             seconds = min(remaining, max(remaining / 3.0, 0.1 * scip_budget, longer))
@@ -344,7 +373,7 @@ class _Rounds:
             if not self.is_open() or self.stopped():
                 return
             seconds = deadline - time.perf_counter()
-            if seconds <= 0.3:
+            if seconds <= 0.3 or not self.has_room():
                 return
             before = self.best.objective
             tau = before / (1.0 + 0.5 * gap_limit)
@@ -383,7 +412,9 @@ def scip_rounds(
     lower : float
         The proven lower bound so far (LB).
     deadline : float
-        ``time.perf_counter()`` value at which the rounds must end.
+        ``time.perf_counter()`` value at which the rounds must end: a round starts only when
+        building its model (timed, or estimated by :data:`BUILD_S_PER_N2` before the first) leaves
+        SCIP :data:`MIN_ROUND_SOLVE_S` of it, and SCIP gets only what is left once it is built.
     inbox : callable, optional
         Returns the messages (``{"incumbent": Incumbent}`` and/or ``{"lower": float}``) that
         arrived since it was last called; read before every round.
@@ -402,8 +433,11 @@ def scip_rounds(
         ((``time.time()``, best connected J_s, proven bound) after each round) and
         ``incumbent``, the best plan the rounds knew at the end (theirs or the inbox's).
     """
-    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
+    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox, deadline=deadline)
     bisection = setting.options.bisection
+    if not state.has_room():
+        # Building a model would pass the deadline: no round at all (the time limit is a promise).
+        return state.outcome()
     # A short round on the full model first: small instances are solved outright.
     scip_start = time.perf_counter()
     scip_budget = max(deadline - scip_start, 1e-2)
@@ -412,7 +446,7 @@ def scip_rounds(
         state.raise_bound(scip_start, scip_budget, inbox)
         state.read_inbox(inbox)
         remaining = deadline - time.perf_counter()
-        if state.is_open() and not state.stopped() and remaining > 0.3:
+        if state.is_open() and not state.stopped() and remaining > 0.3 and state.has_room():
             state.full_round(remaining)
     return state.outcome()
 
@@ -450,7 +484,7 @@ def proof_round(
     connected plan and higher bound after each round, so a restart's plan is known at once.
     ``inbox`` (as in :func:`scip_rounds`) is read before each round starts.
     """
-    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox)
+    state = _Rounds(setting, incumbent, lower, should_stop=should_stop, outbox=outbox, deadline=deadline)
     state.proof(deadline, outside_lower, inbox)
     return state.outcome()
 

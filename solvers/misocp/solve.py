@@ -76,6 +76,23 @@ lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dua
 ``"tree-search"`` or the name of the a-priori bound), and ``info["a_priori_bound"]`` (with
 ``info["a_priori_bound_name"]``) keeps the bound of step 1 for comparison.
 
+The time limit is a promise (issue 32): the call returns within ``time_limit`` plus 10% of it
+or 0.5 s, whichever is larger (``_slack_s``), with the best certified plan and bound so far and
+status ``time_limit``. Before, 50 UAVs took 5.05 s at a limit of 0.001 s, 2.58 s at 1 s and
+4.77 s at 3 s (load 2.4): SCIP's process was started whatever the time left, though its
+start-up alone takes 0.6-1.3 s (:data:`solvers.misocp.parallel.SCIP_PROCESS_START_S`), and the
+parent waited up to 5 s past the deadline for its answer; a round's model was built (0.25 s at
+n = 50, 1 s at n = 110, load 16) before SCIP's time limit started; and the root node of the
+tree search alone took 0.3-0.9 s. Now SCIP's process starts only when twice its start-up is
+left; the parent asks it to end its round at the deadline and waits at most half the slack for
+its answer, then keeps what it reported on the way; a round is built only when its timed (or
+estimated) build leaves SCIP time, and SCIP gets what is left once it is built; and the forest
+oracle of the search and the merges refuses solves past the deadline plus half the slack, the
+search then keeping the best plan it solved and the bound it started from. What no part
+can shorten is the first plan: the tree SOCP of the improved heuristic (0.1-0.9 s, cvxpy's first
+compilation in a fresh process) is always solved. ``benchmarks/bench_time_limits.py`` measures
+the command's wall time in fresh processes (``benchmarks/RESULTS.md``).
+
 Anytime record. ``info["trace"]`` lists ``[elapsed_s, incumbent_m, bound_m]`` events: seconds
 since the call started, the best connected plan's J_s and the best proven lower bound at that
 moment, merged over the parts (the heuristic, the tree search's improvements, the end of each
@@ -99,10 +116,11 @@ from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 from solvers.misocp.options import MisocpOptions
-from solvers.misocp.parallel import ScipMember, parallel_workers, with_oracle
+from solvers.misocp.parallel import ANSWER_GRACE_S, SCIP_PROCESS_START_S, ScipMember, parallel_workers, with_oracle
 from solvers.misocp.rounds import Incumbent, RoundSetting, joined_outcomes, proof_round, scip_rounds
 from solvers.misocp.scip_bridge import check_scip_params, check_solver, solve_status
 from solvers.result import SolverResult, Status, finalize, relative_gap
+from solvers.tree_search import ForestOracle
 from solvers.tree_socp import connected_result, improved_tree_socp
 
 __all__ = ["solve_misocp", "resolve_options", "starting_plan", "TRACE_LIMIT"]
@@ -204,6 +222,46 @@ def starting_plan(positions: np.ndarray, *, link_model: LinkModel, lower_bound: 
                               per_cut=3, max_rounds=50, first_improvement=False, time_limit=time_limit)
 
 
+class _OutOfTime(Exception):
+    """A tree SOCP asked for past the :class:`_TimedOracle`'s hard deadline."""
+
+
+class _TimedOracle(ForestOracle):
+    """The forest oracle of one solve, which ends a search or a merge that would break the time limit.
+
+    The tree search and the merges check their time between nodes and constructions, but a node
+    can be long: the root node of the search took 0.3-0.9 s of tree SOCPs on 50 and 110 UAVs at
+    load 14, so a search given half a second could end a second late. Past ``hard_deadline``
+    (the solve's deadline plus a share of the slack the time limit allows, :func:`_slack_s`)
+    every solve raises :class:`_OutOfTime`; the best plan any solve gave stays in ``best_plan``.
+    """
+
+    def __init__(self, positions: np.ndarray, link_range: float, hard_deadline: float) -> None:
+        super().__init__(positions, link_range)
+        self.hard_deadline = hard_deadline
+        self.best_plan: tuple[float, np.ndarray, list[tuple[int, int]]] | None = None
+
+    def _check(self) -> None:
+        if time.perf_counter() > self.hard_deadline:
+            raise _OutOfTime
+
+    def bound(self, edges: tuple[tuple[int, int], ...]) -> tuple[float, np.ndarray, np.ndarray]:
+        self._check()
+        return super().bound(edges)
+
+    def plan(self, tree: list[tuple[int, int]]) -> tuple[float, np.ndarray]:
+        self._check()
+        objective, targets = super().plan(tree)
+        if self.best_plan is None or objective < self.best_plan[0]:
+            self.best_plan = (objective, targets, list(tree))
+        return objective, targets
+
+
+def _slack_s(time_limit: float) -> float:
+    """What the time limit allows past it: 10% of it or 0.5 s, whichever is larger."""
+    return max(0.1 * time_limit, 0.5)
+
+
 class _Solve:
     """One call of :func:`solve_misocp` past its checks: the incumbent, the bound, the facts."""
 
@@ -268,6 +326,11 @@ class _Solve:
             )
         setting = RoundSetting(self.positions, self.link_model, self.options, self.a_priori_bound)
         parallel = self.options.tree_search > 0 and parallel_workers(self.options.workers) == 2
+        if parallel and self.deadline - time.perf_counter() < 2.0 * SCIP_PROCESS_START_S:
+            # Its start-up would eat the time it has (the time limit holds start-ups too).
+            parallel = False
+            self.info["scip_process_skipped"] = (
+                f"{self.deadline - time.perf_counter():.2f} s left, less than twice the start-up of SCIP's process")
         self.info["processes"] = 2 if parallel else 1
         member = None
         if parallel:
@@ -310,10 +373,10 @@ class _Solve:
         whose plans SCIP's rounds are sent at once, and this process then runs the proof round
         until the end.
         """
-        from solvers.tree_search import ForestOracle
-
-        # One oracle for every phase: its cache of tree SOCPs carries over.
-        oracle = ForestOracle(self.positions, float(self.link_model.range))
+        # One oracle for every phase: its cache of tree SOCPs carries over. Its hard deadline
+        # leaves half the slack of the time limit for the rest of the solve.
+        oracle = _TimedOracle(self.positions, float(self.link_model.range),
+                              self.deadline + 0.5 * _slack_s(self.options.time_limit))
         self.info["tree_search"] = {"searches": 0, "nodes": 0, "wall_time_s": 0.0}
         # A stall: no 1% of the gap closed in 10% of the time, or in STALL_CAP_S seconds on
         # longer limits (else a long solve may never hand over to the merges).
@@ -342,6 +405,8 @@ class _Solve:
             # The best plan was sent when it was found: SCIP's process reads it before its round.
             member.prove()
         if self.options.propagate:
+            # Inside SCIP's propagator a raise would break SCIP's round: SCIP keeps its own time.
+            oracle.hard_deadline = math.inf
             setting = dataclasses.replace(setting, oracle=oracle)
         self.proof = proof_round(setting, incumbent=self.best, lower=self.lower, deadline=self.deadline - 0.3,
                                  should_stop=lambda: member.solved() or self._closed_by_reports(member),
@@ -393,27 +458,11 @@ class _Solve:
 
     def _search(self, oracle: Any, member: ScipMember | None, seconds: float, stall: float | None) -> Any:
         """One run of the tree search from the best plan and bound known; its plan and bound are kept."""
-        from solvers.tree_search import tree_branch_and_bound
-
         offset = self._elapsed()
-        searched = tree_branch_and_bound(
-            self.positions,
-            link_range=float(self.link_model.range),
-            upper_objective=self.best.objective,
-            upper_positions=self.best.targets,
-            upper_tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
-            lower_bound=self.tree_bound,
-            gap_limit=self.options.gap_limit,
-            time_limit=seconds,
-            # A search that has stopped improving is on a plateau of equal bounds: the merges
-            # look for plans meanwhile, and alone SCIP's rounds (with the forest propagator)
-            # get the time after them.
-            stall_time=stall,
-            should_stop=member.done if member is not None else None,
-            oracle=oracle,
-            # SCIP's reported bound: once it passes the search's own, the search stalls sooner.
-            outside_bound=(lambda: self._listen(member)) if member is not None else None,
-        )
+        try:
+            searched = self._searched(oracle, member, seconds, stall)
+        except _OutOfTime:
+            searched = self._cut_short(oracle, offset)
         self.events += [(offset + elapsed, upper, bound) for elapsed, upper, bound in searched.trace]
         figures = self.info["tree_search"]
         figures.update({
@@ -433,6 +482,40 @@ class _Solve:
         self.lower = max(self.lower, searched.lower_bound)
         self.tree_bound = max(self.tree_bound, searched.lower_bound)
         return searched
+
+    def _searched(self, oracle: Any, member: ScipMember | None, seconds: float, stall: float | None) -> Any:
+        from solvers.tree_search import tree_branch_and_bound
+
+        return tree_branch_and_bound(
+            self.positions,
+            link_range=float(self.link_model.range),
+            upper_objective=self.best.objective,
+            upper_positions=self.best.targets,
+            upper_tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+            lower_bound=self.tree_bound,
+            gap_limit=self.options.gap_limit,
+            time_limit=seconds,
+            # A search that has stopped improving is on a plateau of equal bounds: the merges
+            # look for plans meanwhile, and alone SCIP's rounds (with the forest propagator)
+            # get the time after them.
+            stall_time=stall,
+            should_stop=member.done if member is not None else None,
+            oracle=oracle,
+            # SCIP's reported bound: once it passes the search's own, the search stalls sooner.
+            outside_bound=(lambda: self._listen(member)) if member is not None else None,
+        )
+
+    def _cut_short(self, oracle: _TimedOracle, offset: float) -> Any:
+        """What a search ended by the oracle's hard deadline leaves: the best plan it solved, no new bound."""
+        from solvers.tree_search import TreeSearchOutcome
+
+        objective, targets, tree = oracle.best_plan or (self.best.objective, self.best.targets, [])
+        elapsed = self._elapsed() - offset
+        return TreeSearchOutcome(
+            objective=objective, positions=targets, tree=tree, lower_bound=self.tree_bound, complete=False,
+            stopped_by="time_limit", nodes=0, oracle_solves=oracle.solves, wall_time_s=elapsed,
+            trace=[(elapsed, min(objective, self.best.objective), self.tree_bound)],
+        )
 
     def _merge(self, oracle: Any, member: ScipMember | None) -> None:
         """Randomized greedy merges, then ruins and merges from the best plan, for ``merges`` of the
@@ -457,16 +540,21 @@ class _Solve:
         stop = (lambda: member.done() or self._closed_by_reports(member)) if member is not None else self._closed
         # The constructions find a good plan's neighbourhood within a few seconds; the ruins then
         # search it (module doc, "Why the ruins and the race").
-        merged = randomized_merges(oracle, upper=self.best.objective, seconds=0.5 * seconds, seed=self.options.seed,
-                                   patience=patience, should_stop=stop, on_improvement=found)
-        constructions_s = time.perf_counter() - offset
-        ruined = None
-        left = seconds - constructions_s
-        if left > 0 and not stop():
-            ruined = ruin_and_recreate(oracle, objective=self.best.objective, targets=self.best.targets,
-                                       tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
-                                       seconds=left, seed=self.options.seed, patience=2.0 * patience,
-                                       should_stop=stop, on_improvement=found)
+        try:
+            merged = randomized_merges(oracle, upper=self.best.objective, seconds=0.5 * seconds, seed=self.options.seed,
+                                       patience=patience, should_stop=stop, on_improvement=found)
+            constructions_s = time.perf_counter() - offset
+            ruined = None
+            left = seconds - constructions_s
+            if left > 0 and not stop():
+                ruined = ruin_and_recreate(oracle, objective=self.best.objective, targets=self.best.targets,
+                                           tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+                                           seconds=left, seed=self.options.seed, patience=2.0 * patience,
+                                           should_stop=stop, on_improvement=found)
+        except _OutOfTime:
+            # Each better plan was kept as it was found (``found``).
+            self.info["merges"] = {"stopped_by": "time_limit", "wall_time_s": time.perf_counter() - offset}
+            return
         self.info["merges"] = {
             "constructions": merged.constructions,
             "abandoned": merged.abandoned,
@@ -494,10 +582,13 @@ class _Solve:
     def _scip(self, setting: RoundSetting, member: ScipMember | None) -> tuple[dict[str, Any], bool]:
         """SCIP's outcome (from its process, or run here), and whether SCIP ran alone."""
         if member is not None:
-            outcome = member.collect(self.deadline)
+            # Past the deadline, the answer may take half the slack of the time limit.
+            outcome = member.collect(self.deadline, grace=max(ANSWER_GRACE_S, 0.5 * _slack_s(self.options.time_limit)))
             if outcome is not None:
                 return outcome, False
             self.info["scip_process_error"] = member.failure
+            for message in member.reports():  # its bounds and plans as it reported them, read to the last
+                self._take(message)
             if self.deadline - time.perf_counter() <= 1.0:
                 return {"plans": [], "lower": self.lower, "rounds": [], "logs": [member.failure], "scip_gap": math.nan}, False
             # SCIP's process died early: its rounds run here, in the time left.

@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
 import tempfile
 import textwrap
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -32,6 +34,9 @@ __all__ = [
     "check_seeds",
     "SEED_MAX",
     "MIN_UAVS",
+    "COMMAND_CLOCK",
+    "seconds_since_start",
+    "time_limit_left",
     "OutputPath",
     "check_output_path",
     "check_outputs",
@@ -124,6 +129,85 @@ def check_seeds(args: argparse.Namespace) -> None:
     for option in getattr(args, "seed_options", ()):
         value = getattr(args, option.lstrip("-").replace("-", "_"))
         check_int_option(value, option, args.command, minimum=0, maximum=SEED_MAX)
+
+
+# ------------------------------------------------------------------------------ time limits
+
+#: When this module was imported: the start of the process where /proc cannot say (the command
+#: line imports it first thing).
+_IMPORTED_AT = time.monotonic()
+
+#: The least time a solver is given: one whose limit was spent before it started still returns
+#: its first certified plan (with status ``time_limit``).
+MIN_SOLVE_S = 1e-3
+
+#: What a command keeps of its time limit for after the solve: the re-check and the output
+#: (the console script then exits without the interpreter's teardown, usnet_opt.cli.console).
+END_RESERVE_S = 0.2
+
+
+def _process_age_s() -> float:
+    """Seconds since this process started, its interpreter's start-up included.
+
+    Linux: from the process's start time in ``/proc/self/stat`` (clock ticks since boot) and
+    ``CLOCK_BOOTTIME``; elsewhere, or when that reads oddly, since this module was imported.
+    """
+    since_import = time.monotonic() - _IMPORTED_AT
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of stat(5)
+        elapsed = time.clock_gettime(time.CLOCK_BOOTTIME) - started
+    except (OSError, ValueError, IndexError, AttributeError):
+        return since_import
+    # Clock ticks are 10 ms; a value below the time since the import cannot be right.
+    return elapsed if since_import <= elapsed < since_import + 3600.0 else since_import
+
+
+class _CommandClock:
+    """When the running command started: its process's start for the console script (the whole
+    process is the command), the call of :func:`usnet_opt.cli.main` for a caller in Python."""
+
+    def __init__(self) -> None:
+        self.whole_process = False
+        self.started = time.monotonic()
+
+    def start(self, *, whole_process: bool | None = None) -> None:
+        if whole_process is not None:
+            self.whole_process = whole_process
+        self.started = time.monotonic()
+
+    def elapsed(self) -> float:
+        return _process_age_s() if self.whole_process else time.monotonic() - self.started
+
+
+#: The clock of the command that runs (usnet_opt.cli.main and console start it).
+COMMAND_CLOCK = _CommandClock()
+
+
+def seconds_since_start() -> float:
+    """Seconds since the running command started (:data:`COMMAND_CLOCK`): for ``usnet-opt`` its
+    process's start, interpreter and imports included."""
+    return COMMAND_CLOCK.elapsed()
+
+
+def time_limit_left(value: float | None, option: str, command: str) -> float | None:
+    """The seconds left now of a command's time limit (``--time-limit``), which counts from the
+    command's start (:func:`seconds_since_start`): the promise is the command's wall time,
+    start-up included, so the solver gets the limit less the time since the start and
+    :data:`END_RESERVE_S`.
+
+    Returns None for no limit, and at least :data:`MIN_SOLVE_S`.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``value`` is not a finite number > 0, naming ``option``.
+    """
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameterError(option_message(option, command, "a finite number > 0", value))
+    return max(value - seconds_since_start() - END_RESERVE_S, MIN_SOLVE_S)
 
 
 # ------------------------------------------------------------------------------ output paths

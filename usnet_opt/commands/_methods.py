@@ -35,7 +35,9 @@ def add_method_arguments(parser: argparse.ArgumentParser, *, default: str | None
         help="constructor option of the method (repeatable; VALUE parsed as JSON when it can be), "
         "e.g. --option width=64 --option episodes=20",
     )
-    parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds (solver methods)")
+    parser.add_argument("--time-limit", type=float, default=None, metavar="S",
+                        help="time limit in seconds of a solver method (mst-socp, misocp, nlp); for plan, of the "
+                        "whole command, start-up included: the solver returns its best certified plan by then")
 
 
 def _key(pair: str) -> str:
@@ -99,8 +101,16 @@ def _why_refused(message: str, method: str) -> str:
     return f"method {method!r} refused them ({message})"
 
 
-def method_from_args(args: argparse.Namespace):
+def method_from_args(args: argparse.Namespace, *, time_limit: float | None = None):
     """Instantiate ``args.method`` with the ``--option`` pairs and ``--time-limit``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    time_limit : float, optional
+        The solver's time limit in place of ``args.time_limit`` (what is left of it when the
+        command's start-up counts, :func:`usnet_opt.commands._common.time_limit_left`); errors
+        still name the value given.
 
     Raises
     ------
@@ -112,7 +122,7 @@ def method_from_args(args: argparse.Namespace):
     command = getattr(args, "command", None) or "plan"
     options = parse_options(args.option, command=command)
     if getattr(args, "time_limit", None) is not None:
-        options["time_limit"] = args.time_limit
+        options["time_limit"] = args.time_limit if time_limit is None else time_limit
     try:
         method = get_method(args.method, **options)
     except NoSuchMethodError as exc:

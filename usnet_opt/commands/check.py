@@ -16,6 +16,7 @@ from usnet_opt.commands._common import (
     add_seed_argument,
     elapsed_progress,
     emit,
+    time_limit_left,
 )
 
 __all__ = ["register", "run"]
@@ -49,7 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--targets", required=True, help="the plan's target of each UAV, same order (CSV x,y,z or .npy)")
     parser.add_argument(
         "--exact-time-limit", type=float, default=None, metavar="S",
-        help="also run the exact MISOCP for S seconds (at most 50 UAVs; skipped beyond)",
+        help="also run the exact MISOCP (at most 50 UAVs; skipped beyond), the whole command within S seconds, "
+        "start-up included",
     )
     add_seed_argument(parser, help="seed of the projection bound's random directions (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -76,9 +78,10 @@ def run(args: argparse.Namespace) -> int:
     link_model = link_model_from_name(args.link_model)
     # Only a solve that will run gets a bar (the bounds take milliseconds).
     solving = args.exact_time_limit is not None and 2 <= positions.shape[0] <= EXACT_MAX_N
+    # --exact-time-limit is the command's wall time: the MISOCP gets what start-up has left of it.
+    left = time_limit_left(args.exact_time_limit, "--exact-time-limit", "check")
     with elapsed_progress(args.exact_time_limit, description="check (MISOCP)", enabled=solving and not args.no_progress):
-        record = check_plan(positions, targets, link_model=link_model, exact_time_limit=args.exact_time_limit,
-                            seed=args.seed)
+        record = check_plan(positions, targets, link_model=link_model, exact_time_limit=left, seed=args.seed)
     emit(record.to_dict(), as_json=args.json, lines=_lines(record))
     return 0 if record.connected else 1
 

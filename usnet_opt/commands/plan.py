@@ -11,7 +11,9 @@ from usnet_opt.commands._common import (
     add_link_model_argument,
     elapsed_progress,
     emit,
+    seconds_since_start,
     step_progress,
+    time_limit_left,
 )
 from usnet_opt.commands._methods import add_method_arguments, method_from_args
 
@@ -53,11 +55,18 @@ def run(args: argparse.Namespace) -> int:
 
     positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
     link_model = link_model_from_name(args.link_model)
-    method = method_from_args(args)
+    # --time-limit is the command's wall time: the solver gets what start-up has left of it.
+    left = time_limit_left(args.time_limit, "--time-limit", "plan")
+    method = method_from_args(args, time_limit=left)
+    before_solve = seconds_since_start()
     plan = _plan_with_progress(method, positions, link_model=link_model, seed=args.seed, enabled=not args.no_progress)
     payload = plan.to_dict()
     payload["n"] = int(positions.shape[0])
     payload["link_model"] = link_model.describe()
+    if args.time_limit is not None:
+        payload["time_limit_s"] = args.time_limit
+        payload["solver_time_limit_s"] = left
+        payload["time_before_solve_s"] = before_solve
     if args.out:
         payload["out"] = str(save_positions(args.out, plan.targets))
     lines = [

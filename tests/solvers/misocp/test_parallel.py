@@ -35,7 +35,7 @@ def test_scip_process_reports_its_bounds_and_ends_its_round_when_halted():
         assert all(is_connected(report["incumbent"].targets) for report in reports if "incumbent" in report)
         member.halt()
         halted = time.perf_counter()
-        outcome = member.collect(halted + 1.0)
+        outcome = member.collect(halted + 1.0, grace=5.0)
     finally:
         member.stop()
     # Its 60 s are not run out: the round in progress is interrupted.
@@ -66,7 +66,7 @@ def test_a_proving_scip_process_leaves_its_bisection_and_proves_the_plan():
         start = time.perf_counter()
         while not member.done() and time.perf_counter() - start < 45.0:
             time.sleep(0.1)
-        outcome = member.collect(time.perf_counter() + 1.0)
+        outcome = member.collect(time.perf_counter() + 1.0, grace=5.0)
     finally:
         member.stop()
     assert outcome is not None and outcome["closed"] and member.solved()
