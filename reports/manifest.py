@@ -21,14 +21,15 @@ import json
 import os
 import platform
 from collections import Counter
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 # The destroyed sets' encoding is the records' own (general-UED records store their hash).
-from validation.experiments.profiles import destroyed_sha256
+from usnet_opt.hashing import DESTROYED_ENCODING, POSITIONS_ENCODING, positions_sha256
+from usnet_opt.hashing import indices_sha256 as destroyed_sha256
 
 __all__ = [
     "INSTANCE_KINDS",
@@ -64,23 +65,8 @@ INSTANCE_KINDS: dict[str, str] = {
     "mdsg": "mdsg", "claims": "none",
 }
 
-_POSITIONS_ENCODING = "sha256 of the C-order bytes of the (n, 3) positions as little-endian float64 ('<f8')"
-_DESTROYED_ENCODING = "sha256 of the bytes of the sorted destroyed indices as little-endian int64 ('<i8')"
-
-
-def positions_sha256(positions: np.ndarray) -> str:
-    """The sha256 (hex) of a positions array.
-
-    Encoding: the array as a C-ordered ``(n, 3)`` array of little-endian float64 (``'<f8'``),
-    its raw bytes, no header or shape.
-
-    Examples
-    --------
-    >>> positions_sha256(np.zeros((0, 3)))
-    'e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855'
-    """
-    array = np.ascontiguousarray(np.asarray(positions, dtype="<f8").reshape(-1, 3))
-    return hashlib.sha256(array.tobytes()).hexdigest()
+_POSITIONS_ENCODING = POSITIONS_ENCODING
+_DESTROYED_ENCODING = DESTROYED_ENCODING
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:

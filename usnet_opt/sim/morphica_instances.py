@@ -87,6 +87,7 @@ __all__ = [
     "benchmark_case",
     "morphica_published_table",
     "PUBLISHED_METHODS",
+    "benchmark_step",
 ]
 
 MORPHICA_REPOSITORY = "lytxzt/morphica-swarm-repair"
@@ -315,6 +316,26 @@ def benchmark_case(count: int, case: int, *, n_uavs: int = 1000) -> InstanceCase
     if case >= len(cases):
         raise InvalidParameterError(parameter_message("case", "benchmark_case", f"a case number in [0, {len(cases) - 1}]", case))
     return cases[case]
+
+
+def benchmark_step(steps_to_connect: int | None, setting: BenchmarkSetting) -> int:
+    """The step the benchmark logs for a run, from the toolkit's ``steps_to_connect``.
+
+    ``Swarm.solve()`` loops ``for step in range(max_step)``: it moves every UAV, counts the
+    clusters and breaks when there is one, returning the loop index. A swarm that is one cluster
+    after its k-th move (the toolkit's ``steps_to_connect = k``) is logged as ``k - 1``, and a run
+    that never reconnects ends the loop at ``max_step - 1`` (:attr:`BenchmarkSetting.censor_step`),
+    where it is censored.
+
+    Examples
+    --------
+    >>> setting = benchmark_setting(1000)
+    >>> benchmark_step(28, setting), benchmark_step(None, setting), benchmark_step(1800, setting)
+    (27, 1799, 1799)
+    """
+    if steps_to_connect is None:
+        return setting.censor_step
+    return min(max(int(steps_to_connect) - 1, 0), setting.censor_step)
 
 
 #: The published table's method names, in its order.

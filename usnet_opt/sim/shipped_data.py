@@ -2,13 +2,9 @@
 
 The peers' swarms, logs and tables ship in ``usnet_opt/data`` beside a provenance JSON that gives
 each file's source and sha256; a file that fails its check is refused (:class:`DataFileError`),
-so a tampered or truncated copy never becomes an instance. :func:`indices_sha256` is the one
-encoding of a destroyed index set that every instance set and experiment stores.
-
-Examples
---------
->>> indices_sha256([3, 1]) == indices_sha256(np.array([1, 3]))
-True
+so a tampered or truncated copy never becomes an instance. :func:`indices_sha256` (from
+:mod:`usnet_opt.hashing`) is the one encoding of a destroyed index set that every instance set
+and experiment stores.
 """
 
 from __future__ import annotations
@@ -17,24 +13,13 @@ import csv
 import hashlib
 import io
 from importlib import resources
-from typing import Sequence
 
 import numpy as np
 
 from usnet_opt.errors import DataFileError
+from usnet_opt.hashing import indices_sha256
 
 __all__ = ["indices_sha256", "package_data_text", "checked_package_text", "positions_from_csv_text"]
-
-
-def indices_sha256(indices: Sequence[int] | np.ndarray) -> str:
-    """sha256 (hex) of a destroyed index set, in the toolkit's one encoding.
-
-    The indices sorted ascending as little-endian int64, their raw bytes: the same encoding as
-    ``validation.experiments.profiles.destroyed_sha256`` (which the core cannot import), so the
-    order of the draw does not change the hash.
-    """
-    array = np.sort(np.asarray(list(indices), dtype="<i8"))
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
 def _package_bytes(name: str) -> bytes:

@@ -16,14 +16,13 @@ the trial seed draws the destruction and seeds the method.
 
 from __future__ import annotations
 
-import hashlib
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
+from usnet_opt.hashing import indices_sha256
 
 __all__ = [
     "PROFILES",
@@ -187,16 +186,6 @@ def one_off_instance(parameters: dict[str, Any], seed: int) -> tuple[np.ndarray,
     return swarm, destroyed, swarm[keep]
 
 
-def destroyed_sha256(indices: Iterable[int] | np.ndarray) -> str:
-    """The sha256 (hex) of a destroyed index set: the one encoding of the manifest and the records.
-
-    Encoding: the indices sorted ascending as little-endian int64 (``'<i8'``), their raw bytes
-    (so the order the destruction drew them in does not matter).
-
-    Examples
-    --------
-    >>> destroyed_sha256([3, 1]) == destroyed_sha256(np.array([1, 3]))
-    True
-    """
-    array = np.sort(np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices, dtype="<i8"))
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
+#: The one encoding of a destroyed index set (:func:`usnet_opt.hashing.indices_sha256`), under the
+#: name the experiments and the manifest use.
+destroyed_sha256 = indices_sha256
