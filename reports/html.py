@@ -19,6 +19,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from reports import figures as _figures
@@ -41,6 +42,7 @@ SECTION_TITLES: dict[str, str] = {
     "data": "Data",
     "provenance": "Provenance",
     "mdsg": "Against the MDSG logs",
+    "morphica": "Against MORPHICA's N = 1,000 table",
 }
 
 _TEMPLATE = "report.html.j2"
@@ -366,7 +368,17 @@ def collect_report(
         "benchmark": benchmark,
         "scale": scale,
         "mdsg": _mdsg_context(ok),
+        "morphica": _morphica_context(ok),
     }
+
+
+def _section_image(figure: Any) -> dict[str, Any]:
+    """A section's figure as the template shows it: the PNG inlined, and its width printed at its own size
+    relative to the widest figure, as every other figure is ({} without a figure)."""
+    if figure is None:
+        return {}
+    return {"image": base64.b64encode(_figures.figure_png(figure)).decode("ascii"),
+            "width_pct": round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)}
 
 
 def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -382,11 +394,61 @@ def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             shown = _label_methods(table.drop(columns=["log_method"]), "label")
             context["table"] = _table(shown)
             context["notes"] = mdsg_tables.comparison_note(table)
-            figure = mdsg_figures.mdsg_figure(table)
-            if figure is not None:
-                context["image"] = base64.b64encode(_figures.figure_png(figure)).decode("ascii")
-                # Printed at its own size relative to the widest figure, as every other figure is.
-                context["width_pct"] = round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)
+            context.update(_section_image(mdsg_figures.mdsg_figure(table)))
+    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
+        context["error"] = f"{type(exc).__name__}: {exc}"
+    return context
+
+
+def _interval_text(centre: float, low: float, high: float) -> str:
+    """``"centre [low, high]"``; the centre alone where the interval is undefined (fewer than two runs)."""
+    if not np.isfinite(centre):
+        return ""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return f"{centre:.1f}"
+    return f"{centre:.1f} [{low:.1f}, {high:.1f}]"
+
+
+def _morphica_display(table: pd.DataFrame) -> pd.DataFrame:
+    """The comparison table as a reader sees it: one cell per quantity with its interval."""
+    rows = []
+    for row in table.sort_values(["label", "destroyed"]).itertuples(index=False):
+        inside = {True: "yes", False: "no"}.get(row.within_ci, "")
+        ratio = "" if not np.isfinite(row.over_limit_low) else (
+            f"{row.over_limit_low:.1f}" + ("" if not np.isfinite(row.over_limit_high) or
+                                           abs(row.over_limit_high - row.over_limit_low) < 0.05
+                                           else f"-{row.over_limit_high:.1f}"))
+        rows.append({
+            "method": _figures.method_label(str(row.label)), "D": int(row.destroyed), "cases": int(row.cases),
+            "RMST [95% CI]": _interval_text(row.rmst, row.rmst_low, row.rmst_high),
+            "median": "" if not np.isfinite(row.median) else f"{row.median:.0f}", "failures": row.failures,
+            "published RMST [95% CI]": _interval_text(row.published_rmst, row.published_low, row.published_high),
+            "published median": "" if not np.isfinite(row.published_median) else f"{row.published_median:.0f}",
+            "published failures": row.published_failures or "", "inside CI": inside,
+            "limit (steps)": "" if not np.isfinite(row.limit_low) else f"{row.limit_low:.1f}-{row.limit_high:.1f}",
+            "RMST / limit": ratio,
+        })
+    return pd.DataFrame(rows)
+
+
+def _morphica_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The "Against MORPHICA's N = 1,000 table" section (issue 28): figure, tables, notes."""
+    from reports import morphica_figures, morphica_tables
+
+    context: dict[str, Any] = {"table": None, "limits": None, "best": None, "image": None, "width_pct": 100.0,
+                               "notes": [], "error": None}
+    try:
+        table = morphica_tables.morphica_comparison(ok)
+        limits = morphica_tables.limit_summary(ok)
+        if not table.empty:
+            context["table"] = _table(_morphica_display(table))
+            context["notes"] = morphica_tables.reproduction_notes(table)
+            best = morphica_tables.best_over_limit(table)
+            best["best_label"] = [_figures.method_label(str(v)) for v in best["best_label"]]
+            context["best"] = _table(best)
+        if not limits.empty:
+            context["limits"] = _table(limits)
+        context.update(_section_image(morphica_figures.morphica_figure(table, limits)))
     except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
         context["error"] = f"{type(exc).__name__}: {exc}"
     return context

@@ -58,11 +58,13 @@ PACKAGES = ("usnet-opt", "numpy", "scipy", "pandas", "pyarrow", "networkx", "tor
 #: (the seeded swarm; a scenario's destructions are drawn during the run) or ``"none"`` (no
 #: swarm: meta-training, the claims ledger); ``"scale"`` and ``"mdsg"`` are rebuilt by their own
 #: experiments' builders (:func:`validation.experiments.scale.scale_instance`,
-#: :func:`validation.experiments.mdsg_logs.mdsg_instance`).
+#: :func:`validation.experiments.mdsg_logs.mdsg_instance`); ``"stored"``: the trial stored its own
+#: instance's hashes in its record (``swarm_sha256``, ``positions_sha256``, ``destroyed_sha256``), so
+#: the report reads them instead of rebuilding the instance.
 INSTANCE_KINDS: dict[str, str] = {
     "fig6": "one-off", "fig7": "one-off", "fig8": "one-off", "fig9": "none", "fig10": "one-off",
     "fig11": "one-off", "fig12": "one-off", "fig15_16": "general", "gaps": "one-off", "scale": "scale",
-    "mdsg": "mdsg", "claims": "none",
+    "mdsg": "mdsg", "morphica": "stored", "limits": "stored", "claims": "none",
 }
 
 _POSITIONS_ENCODING = POSITIONS_ENCODING
@@ -160,6 +162,10 @@ def instance_hashes(
             swarm, indices, remaining = _mdsg(int(parameters["destroyed"]), int(seed))
             out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
                        n_destroyed=int(parameters["destroyed"]))
+        elif kind == "stored":
+            recorded = dict(metrics or {})
+            out.update(swarm_sha256=recorded.get("swarm_sha256"), positions_sha256=recorded.get("positions_sha256"),
+                       destroyed_sha256=recorded.get("destroyed_sha256"), n_destroyed=int(parameters["destroyed"]))
         elif kind == "general":
             _, swarm = _swarm(n_uavs, swarm_seed)
             recorded = dict(metrics or {})

@@ -84,6 +84,12 @@ def _shrunk(trial: Trial) -> Trial | None:
         # One case of two labels: the comparison's table and figure, at a test's cost.
         first_case = min(t.seed for t in campaign_trials(PROFILE, only=["mdsg"]))
         return trial if p["label"] in ("cen", "mdsg-apf") and trial.seed == first_case else None
+    elif trial.experiment == "morphica":
+        # CEN at 900 destroyed reconnects in about a second; the larger runs stay out.
+        return trial if p["label"] == "cen" and p["destroyed"] == 900 else None
+    elif trial.experiment == "limits":
+        # At 500 destroyed the a-priori bound is proven at once; 900 keeps a gap (and the solve's time).
+        return trial if p["destroyed"] == 500 else None
     elif trial.experiment == "claims":
         return trial if p["id"] in CLAIMS else None
     return Trial(trial.experiment, p, seed=trial.seed, version=trial.version)

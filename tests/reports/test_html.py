@@ -397,11 +397,12 @@ def test_empty_store_renders_empty_sections(tmp_path):
     text = paths.html.read_text(encoding="utf-8")
     assert paths.pdf is None
     # Every paper figure, every figure of the solver-benchmark view, the scale figure and the
-    # MDSG section say they have no records.
+    # MDSG and MORPHICA sections say they have no records.
     from reports.benchmark_figures import BENCHMARK_FIGURES
 
-    assert text.count("No records of") == len(figures.FIGURES) + len(BENCHMARK_FIGURES) + 2
+    assert text.count("No records of") == len(figures.FIGURES) + len(BENCHMARK_FIGURES) + 3
     assert "No records of the mdsg experiment" in text and "No scale records." in text
+    assert "No records of the morphica or limits experiments" in text
     assert "No trial failed." in text and 'The store holds no records of the experiment "claims"' in text
 
 

@@ -99,7 +99,7 @@ def test_rendering_again_writes_the_same_manifest(report, fixture_store, tmp_pat
 
 def test_every_experiment_has_an_instance_kind():
     assert set(INSTANCE_KINDS) == set(experiment_names())
-    assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "scale", "mdsg", "none"}
+    assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "scale", "mdsg", "stored", "none"}
 
 
 def test_scale_and_mdsg_instances_hash_what_their_trials_flew():

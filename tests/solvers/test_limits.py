@@ -8,25 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
-from usnet_opt.links import LinkModel
-from usnet_opt.methods.base import Planner, Proposal
+from usnet_opt.methods.base import FixedTargetsPlanner
 from usnet_opt.methods.registry import get_method
 from usnet_opt.sim.instance_sets import instance_set
 from usnet_opt.sim.simulator import simulate
 
 from solvers.limits import certified_limit, recovery_steps
-
-
-class FixedTargets(Planner):
-    """Flies to targets given in advance (the certified plan)."""
-
-    name = "fixed-targets"
-
-    def __init__(self, targets: np.ndarray) -> None:
-        self.fixed = np.asarray(targets, dtype=float)
-
-    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
-        return Proposal(self.fixed.copy(), {})
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +28,7 @@ def test_flying_the_certified_plan_reconnects_within_its_bracket(small_case):
     bracket = certified_limit(remaining, link_model=benchmark.link_model(), time_limit=20, workers=1)
     earliest, latest = bracket.steps(benchmark.speed_m_per_step)
     assert bracket.lower_bound_m <= bracket.plan_J_s_m and earliest <= latest
-    result = simulate(benchmark.swarm(), FixedTargets(bracket.targets), destroyed=list(case.destroyed), seed=0,
+    result = simulate(benchmark.swarm(), FixedTargetsPlanner(bracket.targets), destroyed=list(case.destroyed), seed=0,
                       horizon=benchmark.horizon, link_model=benchmark.link_model())
     assert result.healed and earliest <= result.steps_to_connect <= latest
     # No method beats the lower end: CEN, flown on the same case, reconnects at or after it.

@@ -7,9 +7,11 @@ the command line is the one place where ``usnet_opt`` reaches up to ``validation
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from usnet_opt.commands._common import add_command, add_link_model_argument, elapsed_progress, emit
+from usnet_opt.commands._instances import add_speed_argument, check_speed, recovery_bracket_lines
 
 __all__ = ["register", "run"]
 
@@ -35,6 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "usnet-opt plan --positions remaining.csv --method crmgc --out targets.csv",
             "usnet-opt check --positions remaining.csv --targets targets.csv",
             "usnet-opt check --positions remaining.csv --targets targets.npy --exact-time-limit 30 --json",
+            "usnet-opt check --positions remaining.csv --targets targets.csv --speed 1",
         ],
         exit_one="the plan is not connected (the swarm is not healed)",
     )
@@ -47,6 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar of the exact solve")
+    add_speed_argument(parser)
     add_link_model_argument(parser)
     parser.set_defaults(func=run, parameter_options={"exact_time_limit": "--exact-time-limit"})
 
@@ -58,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.swarm import load_positions
     from validation.check import EXACT_MAX_N, check_plan
 
+    speed = check_speed(args, "check")
     positions = load_positions(args.positions)
     targets = load_positions(args.targets)
     if targets.shape != positions.shape:
@@ -72,7 +77,14 @@ def run(args: argparse.Namespace) -> int:
     with elapsed_progress(args.exact_time_limit, description="check (MISOCP)", enabled=solving and not args.no_progress):
         record = check_plan(positions, targets, link_model=link_model, exact_time_limit=args.exact_time_limit,
                             seed=args.seed)
-    emit(record.to_dict(), as_json=args.json, lines=_lines(record))
+    payload, lines = record.to_dict(), _lines(record)
+    if speed is not None:
+        proven = [record.lower_bound_m] + ([record.exact.lower_bound_m] if record.exact is not None else [])
+        bound = max(value for value in proven if math.isfinite(value))
+        bracket, bracket_lines = recovery_bracket_lines(bound, record.J_s_m if record.connected else None, speed)
+        payload["recovery"] = bracket
+        lines[-1:-1] = bracket_lines
+    emit(payload, as_json=args.json, lines=lines)
     return 0 if record.connected else 1
 
 

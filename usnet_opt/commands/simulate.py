@@ -21,6 +21,7 @@ from usnet_opt.commands._common import (
     reworded,
     step_progress,
 )
+from usnet_opt.commands._instances import add_instance_set_arguments, instance_case
 from usnet_opt.commands._methods import add_method_arguments, method_from_args
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, option_message
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
@@ -41,7 +42,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "One-off UED: --destroy K (random, seeded; with --breaking only draws that disconnect the swarm) or "
             "--destroy-indices FILE; --out-remaining FILE writes the surviving UAVs' positions for "
-            "'usnet-opt plan'. General UED: --scenario NAME (general-01..general-10) or --scenario-file FILE.\n\n"
+            "'usnet-opt plan'. General UED: --scenario NAME (general-01..general-10) or --scenario-file FILE. "
+            "A peer's benchmark case: --instance-set NAME --destroyed D --case K instead of --positions and the "
+            "destruction (its swarm, destroyed UAVs, link model and horizon; the output adds the step in the "
+            "benchmark's own convention).\n\n"
             "A progress bar on stderr shows the steps of runs longer than 2 s (--no-progress hides it; "
             "--json output on stdout stays one JSON object)."
         ),
@@ -49,10 +53,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "usnet-opt simulate --positions swarm.csv --destroy 100 --breaking --method crmgc --seed 1 \\",
             "    --out-remaining remaining.csv",
             "usnet-opt simulate --positions swarm.csv --scenario general-01 --method crmgcm --information monitoring",
+            "usnet-opt simulate --instance-set morphica-n1000 --destroyed 500 --case 3 --method cen",
         ],
     )
-    parser.add_argument("--positions", required=True, help="initial swarm (CSV x,y,z or .npy)")
-    ued = parser.add_mutually_exclusive_group(required=True)
+    parser.add_argument("--positions", default=None, help="initial swarm (CSV x,y,z or .npy)")
+    add_instance_set_arguments(parser)
+    ued = parser.add_mutually_exclusive_group()
     ued.add_argument("--destroy", type=int, metavar="K", help="destroy K random UAVs at t = 0")
     ued.add_argument("--destroy-indices", metavar="FILE", help="file of UAV indices to destroy at t = 0 (JSON list or one per line)")
     ued.add_argument("--scenario", metavar="NAME", help="a shipped general-UED scenario, e.g. general-01")
@@ -169,8 +175,30 @@ def _scenario(args: argparse.Namespace, n: int):
     return scenario
 
 
+def _benchmark_step(benchmark, steps_to_connect: int | None) -> int:
+    """The step the instance set's own code logs for a run (MORPHICA's: one less; the MDSG logs': the same)."""
+    if benchmark.name.startswith("morphica-"):
+        from usnet_opt.sim.morphica_instances import benchmark_setting, benchmark_step
+
+        return benchmark_step(steps_to_connect, benchmark_setting(benchmark.n_uavs))
+    return benchmark.censor_step if steps_to_connect is None else min(int(steps_to_connect), benchmark.censor_step)
+
+
 def _check_flags(args: argparse.Namespace) -> None:
     one_off = args.destroy is not None or bool(args.destroy_indices)
+    destruction = one_off or args.scenario or args.scenario_file
+    if args.instance_set is not None:
+        if args.positions is not None or destruction:
+            raise InvalidParameterError(
+                "The '--instance-set' option of usnet-opt simulate replaces --positions and the destruction options "
+                "(--destroy, --destroy-indices, --scenario, --scenario-file): give the case with --destroyed D --case K.")
+        return
+    if args.positions is None:
+        raise InvalidParameterError("usnet-opt simulate needs --positions FILE (or --instance-set NAME).")
+    if not destruction:
+        raise InvalidParameterError(
+            "usnet-opt simulate needs one destruction: --destroy K, --destroy-indices FILE, --scenario NAME or "
+            "--scenario-file FILE.")
     if args.breaking and args.destroy is None:
         raise InvalidParameterError("The '--breaking' option of usnet-opt simulate needs --destroy K (it chooses the K UAVs).")
     if args.scenario_name and not args.scenario_file:
@@ -191,12 +219,23 @@ def run(args: argparse.Namespace) -> int:
     from usnet_opt.swarm import load_positions, save_positions
 
     _check_flags(args)
-    positions = load_positions(args.positions)
-    n = positions.shape[0]
-    link_model = link_model_from_name(args.link_model)
+    found = instance_case(args, "simulate")
     method = method_from_args(args)
     destroyed = scenario = None
-    if args.destroy is not None or args.destroy_indices:
+    if found is not None:
+        benchmark, case = found
+        positions, link_model = benchmark.swarm(), benchmark.link_model()
+        method = benchmark.prepare(method)
+        destroyed = np.asarray(case.destroyed, dtype=int)
+        args.horizon = args.horizon or benchmark.horizon
+    else:
+        positions = load_positions(args.positions)
+        link_model = link_model_from_name(args.link_model)
+    n = positions.shape[0]
+    if found is not None:
+        if args.out_remaining:
+            save_positions(args.out_remaining, benchmark.remaining(case))
+    elif args.destroy is not None or args.destroy_indices:
         destroyed = _one_off(args, positions, link_model)
         if args.out_remaining:
             keep = np.ones(n, dtype=bool)
@@ -226,6 +265,8 @@ def run(args: argparse.Namespace) -> int:
     payload["link_model"] = link_model.describe()
     if args.out_remaining:
         payload["out_remaining"] = str(args.out_remaining)
+    if found is not None:
+        payload["instance"] = {**case.to_dict(), "benchmark_step": _benchmark_step(benchmark, result.steps_to_connect)}
     if scenario is None:
         lines = [
             f"method:              {result.method}",
@@ -237,6 +278,11 @@ def run(args: argparse.Namespace) -> int:
             f"clusters at end:     {int(result.clusters_per_step[-1])}",
             f"wall time:           {result.wall_time_s:.3f} s",
         ]
+        if found is not None:
+            lines.insert(1, f"instance:            {benchmark.name}, {case.destroyed_count} destroyed, case {case.case} "
+                            f"(seed index {case.seed_index})")
+            lines.insert(5, f"benchmark's step:    {payload['instance']['benchmark_step']} (its own convention, "
+                            f"censored at {benchmark.censor_step})")
         if args.out_remaining:
             lines.append(f"remaining UAVs ({n - len(destroyed)}) written to {args.out_remaining}")
     else:

@@ -30,6 +30,7 @@ from typing import Any, ClassVar, Literal, Mapping, NamedTuple
 import numpy as np
 
 from usnet_opt._validation import as_positions
+from usnet_opt.errors import InvalidPositionsError
 from usnet_opt.graph import is_connected
 from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
@@ -45,6 +46,7 @@ __all__ = [
     "Planner",
     "Controller",
     "PlannerController",
+    "FixedTargetsPlanner",
     "checked_plan",
     "unit_directions",
 ]
@@ -389,6 +391,41 @@ class Planner(RestorationMethod):
         self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None
     ) -> Proposal | tuple[np.ndarray, dict[str, Any]]:
         """Return a :class:`Proposal` (or a ``(targets, info)`` pair) for validated positions."""
+
+
+class FixedTargetsPlanner(Planner):
+    """Targets decided in advance (a certified plan, a plan read from a file), flown as any plan.
+
+    Parameters
+    ----------
+    targets : array (n, 3)
+        One target per remaining UAV, in the order of the positions it will be asked to plan for.
+
+    Raises
+    ------
+    InvalidPositionsError
+        For targets that are not finite (n, 3) coordinates, or, when planning, a number of
+        remaining UAVs other than n.
+
+    Examples
+    --------
+    >>> planner = FixedTargetsPlanner([[0.0, 0, 0], [100, 0, 0]])
+    >>> planner.plan(np.array([[0.0, 0, 0], [300, 0, 0]])).connected
+    True
+    """
+
+    name = "fixed-targets"
+    label = "Fixed targets"
+
+    def __init__(self, targets: np.ndarray) -> None:
+        self.fixed_targets = as_positions(targets, "FixedTargetsPlanner", name="targets")
+
+    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
+        if positions.shape != self.fixed_targets.shape:
+            raise InvalidPositionsError(
+                f"The 'positions' parameter of FixedTargetsPlanner.plan must hold {self.fixed_targets.shape[0]} UAVs, "
+                f"one per fixed target. Got {positions.shape[0]} instead.")
+        return Proposal(self.fixed_targets.copy(), {})
 
 
 class Controller(RestorationMethod):

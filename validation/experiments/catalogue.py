@@ -16,6 +16,9 @@ profile:
 * ``mdsg`` (:mod:`~validation.experiments.mdsg_logs`): 8 and 6,750 (the MDSG instances, MDSG-GC and
   DEMD on 10 cases per count; quick runs the four methods whose plans take a second or two on two
   cases);
+* ``morphica``, ``limits`` (:mod:`~validation.experiments.morphica_n1000`): MORPHICA's N = 1,000
+  benchmark, 2 and 2 trials in quick (CEN and MORPHICA on one case at 500 and 900 destroyed, and
+  their limits), 7,600 and 950 in paper (every case for every label, and every case's limit);
 * ``claims`` (:mod:`~validation.experiments.claims`): one per claim in both.
 
 A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, the scale sizes
@@ -39,6 +42,7 @@ from validation.experiments import (
     general_ued,
     mdsg_logs,
     meta_learning,
+    morphica_n1000,
     one_off,
     online_curves,
     scale,
@@ -61,7 +65,7 @@ __all__ = [
 
 _MODULES: tuple[ModuleType, ...] = (
     virtual_clusters, gco_sweep, meta_learning, online_curves, one_off, single_destruction, general_ued, gap_study, scale,
-    mdsg_logs, claims,
+    mdsg_logs, morphica_n1000, claims,
 )
 
 #: Every experiment's spec, in the report's order.

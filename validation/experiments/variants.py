@@ -47,7 +47,7 @@ __all__ = [
 ]
 
 #: The experiments that compare methods, which ``campaign_trials(methods=...)`` restricts.
-COMPARISON_EXPERIMENTS = ("fig11", "fig12", "fig15_16", "gaps")
+COMPARISON_EXPERIMENTS = ("fig11", "fig12", "fig15_16", "gaps", "morphica")
 
 #: The six algorithms of the paper's comparisons, for one-off UEDs (Fig. 11) ...
 COMPARED_METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen")

@@ -24,7 +24,8 @@ from validation.experiments.one_off import one_off_trial
 from validation.experiments.variants import CRMGC_LABELS
 from validation.experiments.virtual_clusters import virtual_clusters_trial
 
-NAMES = ["fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps", "scale", "mdsg", "claims"]
+NAMES = ["fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig15_16", "gaps", "scale", "mdsg", "morphica", "limits",
+         "claims"]
 
 
 def test_every_paper_figure_has_an_experiment():
@@ -52,9 +53,9 @@ def test_no_trial_is_keyed_by_its_profile():
     shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
     # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
     # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the scale sizes
-    # at seed 0, the MDSG slice, every claim
+    # at seed 0, the MDSG slice, CEN's two N = 1,000 cases (the limits' time limits differ), every claim
     assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
-                      "claims": len(claim_ids())}
+                      "morphica": 2, "claims": len(claim_ids())}
 
 
 def test_profiles_differ_in_size_and_keys_are_distinct():
@@ -116,11 +117,12 @@ def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
     assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
-                      "scale": 3 * 2, "mdsg": 4 * 2, "claims": claims}
+                      "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2, "limits": 2, "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
-                     "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "claims": claims}
+                     "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "morphica": 8 * 19 * 50, "limits": 19 * 50,
+                     "claims": claims}
     assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
 
 
@@ -131,7 +133,8 @@ def test_changed_records_are_versioned():
     # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
     # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP)
     assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "5", "gaps": "9", "scale": "1", "mdsg": "2", "claims": "4"}
+                        "fig15_16": "5", "gaps": "9", "scale": "1", "mdsg": "2", "morphica": "1", "limits": "1",
+                        "claims": "4"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
@@ -221,8 +224,9 @@ def test_a_method_restricted_campaign_runs_the_comparisons_for_those_methods_onl
     trials = campaign_trials("quick", methods=["hero", "crmgc-paper"])
     counts = Counter(trial.experiment for trial in trials)
     # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 3 scenarios x 2 information
-    # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP.
-    assert counts == {"fig11": 20, "fig15_16": 12, "gaps": 6, "fig12": 1}
+    # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP;
+    # the N = 1,000 benchmark: one case at 2 destroyed counts per label (its limits are not a method).
+    assert counts == {"fig11": 20, "fig15_16": 12, "gaps": 6, "fig12": 1, "morphica": 4}
     assert {t.parameters["label"] for t in trials if t.experiment == "fig11"} == {"hero", "crmgc-paper"}
     (fig12,) = [t for t in trials if t.experiment == "fig12"]
     assert set(fig12.parameters["methods"]) == {"hero", "crmgc-paper"} and fig12.parameters["trajectory_method"] == "hero"
