@@ -61,6 +61,7 @@ _CORE: dict[str, str] = {
     "mdsg-gc": "usnet_opt.methods.mdsg_gc:MDSGGC",
     "mdsg-apf": "usnet_opt.methods.mdsg_apf:MDSGAPF",
     "demd": "usnet_opt.methods.demd:DEMD",
+    "morphica": "usnet_opt.methods.morphica:MORPHICA",  # MORPHICA's controller (issue 28)
 }
 
 _RUNTIME: dict[str, Factory | str] = {}
