@@ -16,7 +16,7 @@ of the main table's D = 500 row: their mean is its 120.5, their median its 113.5
 counts how many of the flown cases give exactly the published step.
 
 Usage: python benchmarks/bench_morphica.py [--counts 50 200 500 800 950] [--cases 5]
-       [--ablation full] [--json PATH]
+       [--option KEY=VALUE ...] [--json PATH]
 """
 
 from __future__ import annotations
@@ -47,10 +47,11 @@ def logged_step(steps_to_connect: int | None, censor_step: int) -> int:
     return min(max(steps_to_connect - 1, 0), censor_step)
 
 
-def fly(count: int, cases: int, ablation: str) -> list[dict]:
+def fly(count: int, cases: int, options: dict) -> list[dict]:
     """Fly the first ``cases`` cases of ``count`` destroyed UAVs; one record per case."""
     from usnet_opt.methods.morphica import MORPHICA
     from usnet_opt.sim.instance_sets import instance_set
+    from usnet_opt.sim.morphica_instances import SEED_INDEX_OFFSET
     from usnet_opt.sim.simulator import simulate
 
     benchmark = instance_set("morphica-n1000")
@@ -58,8 +59,10 @@ def fly(count: int, cases: int, ablation: str) -> list[dict]:
     records = []
     for case in benchmark.cases(count)[:cases]:
         wall, cpu = time.perf_counter(), time.process_time()
-        result = simulate(swarm, MORPHICA(area=benchmark.area_m, ablation=ablation), destroyed=list(case.destroyed),
-                          horizon=benchmark.horizon, link_model=link_model, seed=case.seed_index)
+        # The seed is the code's observation seed (seed index + 1725): its noise and lost links
+        # are then the code's draws (a run without them draws nothing).
+        result = simulate(swarm, MORPHICA(area=benchmark.area_m, **options), destroyed=list(case.destroyed),
+                          horizon=benchmark.horizon, link_model=link_model, seed=case.seed_index + SEED_INDEX_OFFSET)
         records.append({"destroyed": count, "case": case.case, "seed_index": case.seed_index,
                         "steps_to_connect": result.steps_to_connect,
                         "logged_step": logged_step(result.steps_to_connect, benchmark.censor_step),
@@ -68,7 +71,7 @@ def fly(count: int, cases: int, ablation: str) -> list[dict]:
     return records
 
 
-def summary(records: list[dict], published) -> dict:
+def summary(records: list[dict], published, *, exact: bool) -> dict:
     """The sample's statistics beside the published row."""
     steps = np.array([record["logged_step"] for record in records], dtype=float)
     q1, median, q3 = np.percentile(steps, [25, 50, 75])
@@ -82,7 +85,7 @@ def summary(records: list[dict], published) -> dict:
            "cpu_s_median": statistics.median(record["cpu_s"] for record in records),
            "cpu_s_max": max(record["cpu_s"] for record in records),
            "wall_s_median": statistics.median(record["wall_s"] for record in records)}
-    if row["destroyed"] == 500:
+    if exact and row["destroyed"] == 500:
         row["exact_d500"] = sum(record["logged_step"] == PUBLISHED_D500_STEPS[record["case"]] for record in records)
     return row
 
@@ -91,11 +94,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--counts", type=int, nargs="+", default=[50, 200, 500, 800, 950])
     parser.add_argument("--cases", type=int, default=5)
-    parser.add_argument("--ablation", default="full")
+    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                        help="a MORPHICA option (VALUE read as JSON when it can be), e.g. ablation=\"no-S\" or "
+                             "delay_steps=3; the published columns stay those of the full, ideal controller")
     parser.add_argument("--json", type=Path, default=None, help="write every case's record and the rows here")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from usnet_opt.commands._methods import parse_options
     from usnet_opt.sim.morphica_instances import morphica_published_table
+
+    options = parse_options(args.option)
 
     published = {row.destroyed: row for row in morphica_published_table() if row.method == "MORPHICA"}
     print(f"# python {platform.python_version()}, {platform.machine()}, load {os.getloadavg()[0]:.2f}", file=sys.stderr)
@@ -104,19 +112,21 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     rows, every = [], []
     for count in args.counts:
-        records = fly(count, args.cases, args.ablation)
+        records = fly(count, args.cases, options)
         every.extend(records)
-        row = summary(records, published[count])
+        row = summary(records, published[count], exact=not options)
         rows.append(row)
         exact = f" ({row['exact_d500']}/{row['cases']} cases exactly the published step)" if "exact_d500" in row else ""
+        # With options the published columns are the ideal controller's: no verdict against them.
+        in_ci = "-" if options else ("yes" if row["mean_in_ci"] else "no")
         print(f"| {count} | {row['cases']} | {row['mean']:.1f} [{row['published_rmst']}, {row['published_ci'][0]}-"
-              f"{row['published_ci'][1]}]{exact} | {'yes' if row['mean_in_ci'] else 'no'} | {row['median']:.1f} "
+              f"{row['published_ci'][1]}]{exact} | {in_ci} | {row['median']:.1f} "
               f"[{row['q1']:.1f}, {row['q3']:.1f}] | {row['published_median']} [{row['published_q'][0]}, "
               f"{row['published_q'][1]}] | {row['failures']} ({row['published_failures']}) | {row['cpu_s_median']:.2f} "
               f"({row['cpu_s_max']:.2f}) | {row['wall_s_median']:.2f} |", flush=True)
     print(f"# load at the end {os.getloadavg()[0]:.2f}", file=sys.stderr)
     if args.json is not None:
-        args.json.write_text(json.dumps({"ablation": args.ablation, "rows": rows, "cases": every}, indent=1))
+        args.json.write_text(json.dumps({"options": options, "rows": rows, "cases": every}, indent=1))
 
 
 if __name__ == "__main__":

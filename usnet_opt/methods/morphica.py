@@ -51,9 +51,11 @@ Non-ideal observation (the code's ``--position-noise``, ``--delay``, ``--packet-
 default): ``position_noise`` sigma in metres adds N(0, sigma^2) to every sensed coordinate at
 every step, ``delay_steps`` tau senses the positions of tau steps before (the oldest kept until
 tau steps have passed), ``packet_loss`` p drops each link of the sensed graph with probability p
-at every step. The random draws come from the run's seeded generator (``Observation.rng``), so
-the same seed gives the same run; they are not the code's stream (it draws an N x N matrix for
-the links), only its distribution.
+at every step. The random draws come from the run's seeded generator (``Observation.rng``, which
+the simulator seeds with its ``seed``), so the same seed gives the same run, and they are the
+code's draws in the code's order: per step, N(0, sigma^2) of shape (N, 3) for all UAVs, then a
+uniform (n, n) matrix over the remaining ones whose upper triangle drops the links below p. A run
+seeded with the code's observation seed (seed index + 1725) therefore draws the code's stream.
 
 Where the published code differs from its own description
 ---------------------------------------------------------
@@ -72,6 +74,19 @@ Where the published code differs from its own description
   centroid's (rare: a component wrapped around a), so the "collective gradient renormalisation"
   of its docstring seldom acts; the unit normalisation makes the force magnitudes matter only
   relative to each other.
+
+Reproduction of the published benchmark
+---------------------------------------
+Flown by :func:`usnet_opt.sim.simulator.simulate` with ``area`` set to the benchmark's area and a
+horizon of 1,800 steps, the published step of a case is ``steps_to_connect - 1``: ``Swarm.solve()``
+logs the 0-based index of the loop iteration after whose move the swarm was connected, while
+``steps_to_connect`` counts the moves; a run that never reconnects is logged at 1,799. In this
+convention the toolkit gives exactly the published step on each of the 50 cases at 500 destroyed
+whose steps are published (full controller, ``no-P`` and ``no-S``), and the published RMST,
+median and quartiles of every one of the 19 destroyed counts; seeded with the code's observation
+seed (seed index + 1725), also the RMST, median and quartiles of the published non-ideal rows at
+500 destroyed (delays of 1, 3 and 5 steps, noise of 2 and 10 m, 5% lost links)
+(``benchmarks/bench_morphica.py``; its table is in ``benchmarks/RESULTS.md``).
 
 Differences of this implementation: neighbours come from a KD-tree and components from
 ``scipy.sparse.csgraph`` instead of an N x N Gram matrix; distances are differences' norms, not
@@ -302,10 +317,12 @@ def morphica_directions(
         return np.zeros((0, 3))
     reach = float(link_model.range)
     pairs, distances = _linked_pairs(positions, link_model)
-    if packet_loss > 0.0 and len(pairs):
+    if packet_loss > 0.0:
         if rng is None:
             raise InvalidParameterError(parameter_message("rng", "morphica_directions", "a Generator when packet_loss > 0", rng))
-        kept = rng.random(len(pairs)) >= packet_loss
+        # The code draws an (n, n) uniform matrix and drops link (i, j), i < j, where its upper
+        # triangle is below p: the same draw keeps a run seeded like theirs on their stream.
+        kept = rng.random((n, n))[pairs[:, 0], pairs[:, 1]] >= packet_loss
         pairs, distances = pairs[kept], distances[kept]
     graph = sparse.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     count, labels = csgraph.connected_components(graph, directed=False)

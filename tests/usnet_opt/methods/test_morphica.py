@@ -25,8 +25,7 @@ EPS = 1e-4
 
 # -- a straightforward reading of the published rules, one UAV at a time --------------------------
 
-def _components(positions: np.ndarray, reach: float) -> list[list[int]]:
-    n = len(positions)
+def _components(n: int, linked) -> list[list[int]]:
     seen, components = [False] * n, []
     for start in range(n):
         if seen[start]:
@@ -36,18 +35,23 @@ def _components(positions: np.ndarray, reach: float) -> list[list[int]]:
             i = stack.pop()
             members.append(i)
             for j in range(n):
-                if not seen[j] and j != i and np.linalg.norm(positions[i] - positions[j]) <= reach:
+                if not seen[j] and linked(i, j):
                     seen[j] = True
                     stack.append(j)
         components.append(sorted(members))
     return components
 
 
-def _plain_directions(positions, anchor, n_total, ablation="full", reach=120.0, margin=20.0, gate_floor=0.01, closest=3):
+def _plain_directions(positions, anchor, n_total, ablation="full", reach=120.0, margin=20.0, gate_floor=0.01, closest=3,
+                      dropped=frozenset()):
     positions, anchor = np.asarray(positions, float), np.asarray(anchor, float)
     n = len(positions)
+
+    def linked(i, j):
+        return i != j and (min(i, j), max(i, j)) not in dropped and np.linalg.norm(positions[i] - positions[j]) <= reach
+
     force = np.zeros((n, 3))
-    for members in _components(positions, reach):
+    for members in _components(n, linked):
         member_positions = positions[members]
         centre = member_positions.mean(axis=0)
         distance = np.linalg.norm(anchor - centre)
@@ -63,7 +67,7 @@ def _plain_directions(positions, anchor, n_total, ablation="full", reach=120.0, 
                 if r >= EPS:
                     force[i] += len(members) / n_total * min(r, reach) * (anchor - positions[i]) / r
         for i in members:
-            neighbours = [j for j in members if j != i and np.linalg.norm(positions[j] - positions[i]) <= reach]
+            neighbours = [j for j in members if linked(i, j)]
             if len(neighbours) < 2:
                 continue
             if ablation == "vector-scout":
@@ -120,6 +124,33 @@ def test_vectorised_directions_agree_with_a_plain_reading(seed, n, width, ablati
     expected = _plain_directions(positions, anchor, n_total, ablation)
     found = morphica_directions(positions, anchor, n_total=n_total, link_model=LINK, ablation=ablation)
     np.testing.assert_allclose(found, expected, atol=1e-9)
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 30), loss=st.floats(0.05, 0.9))
+def test_lost_links_follow_the_upper_triangle_of_one_uniform_draw(seed, n, loss):
+    positions = _scattered(seed, n, 400.0)
+    anchor = np.array([200.0, 200.0, 50.0])
+    draw = np.random.default_rng(seed).random((n, n))
+    dropped = frozenset((i, j) for i in range(n) for j in range(i + 1, n) if draw[i, j] < loss)
+    expected = _plain_directions(positions, anchor, n, dropped=dropped)
+    found = morphica_directions(positions, anchor, n_total=n, link_model=LINK, packet_loss=loss,
+                                rng=np.random.default_rng(seed))
+    np.testing.assert_allclose(found, expected, atol=1e-9)
+
+
+def test_a_symmetric_ring_needs_its_bearer():
+    # The code's symmetry diagnostic: 8 UAVs on a 150 m ring (neighbours 114.8 m apart: one
+    # component with no contacts closer than 100 m) around one UAV at the anchor. Both centroids
+    # sit on the anchor, so without polarization nothing moves; the ring's bearer breaks it.
+    anchor = np.array([500.0, 500.0, 50.0])
+    angles = 2 * np.pi * np.arange(8) / 8
+    ring = np.tile(anchor, (9, 1))
+    ring[1:, :2] += 150 * np.column_stack((np.cos(angles), np.sin(angles)))
+    still = simulate(ring, MORPHICA(anchor=anchor, ablation="no-P"), horizon=50, link_model=LINK, record_trajectory=True)
+    assert not still.healed and np.array_equal(still.trajectory[-1], ring)
+    moving = simulate(ring, MORPHICA(anchor=anchor), horizon=50, link_model=LINK)
+    assert moving.healed and moving.steps_to_connect == 30
 
 
 def test_spreading_pushes_an_edge_uav_into_its_free_side():
@@ -273,3 +304,39 @@ def test_reproduces_the_published_steps_at_500_destroyed(ablation):
                           horizon=benchmark.horizon, link_model=benchmark.link_model())
         # The published step is the index of the loop iteration after whose move the swarm connected.
         assert result.steps_to_connect - 1 == logged, (ablation, case)
+
+
+#: The first 50 published steps at D = 500 (seed indices 0-49, the main table's 50 cases).
+PUBLISHED_D500_ALL = (
+    113, 91, 114, 163, 146, 123, 104, 118, 110, 74, 157, 161, 97, 181, 60, 177, 119, 91, 161, 205, 143, 98, 89,
+    120, 143, 151, 100, 96, 79, 97, 98, 76, 60, 100, 135, 86, 124, 126, 110, 138, 92, 140, 108, 110, 147, 127,
+    222, 76, 168, 102,
+)
+
+
+def _logged_steps(count: int, cases: int, **options) -> list[int]:
+    benchmark = instance_set("morphica-n1000")
+    swarm = benchmark.swarm()
+    steps = []
+    for case in benchmark.cases(count)[:cases]:
+        # The code's observation seed is the seed index + 1725 (``tools/run_manuscript_evidence.py``).
+        result = simulate(swarm, MORPHICA(area=benchmark.area_m, **options), destroyed=list(case.destroyed),
+                          horizon=benchmark.horizon, link_model=benchmark.link_model(), seed=case.seed_index + 1725)
+        steps.append(benchmark.censor_step if result.steps_to_connect is None else result.steps_to_connect - 1)
+    return steps
+
+
+@pytest.mark.slow
+def test_reproduces_every_published_step_at_500_destroyed():
+    assert tuple(_logged_steps(500, 50)) == PUBLISHED_D500_ALL
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("options, rmst, median", [({"position_noise": 2.0}, 142.6, 139.0),
+                                                    ({"packet_loss": 0.05}, 146.8, 143.0),
+                                                    ({"delay_steps": 3}, 130.2, 124.0)])
+def test_reproduces_the_published_non_ideal_rows_at_500_destroyed(options, rmst, median):
+    # Paper/tables/nonideal.csv: 25 cases (seed indices 0-24); the noise and the lost links are
+    # the code's own draws when the run is seeded with its observation seed.
+    steps = _logged_steps(500, 25, **options)
+    assert round(float(np.mean(steps)), 1) == rmst and float(np.median(steps)) == median
