@@ -70,10 +70,12 @@ Where the published code differs from its own description
   information"; the anchor is one global point every UAV knows (the area's centre), and the
   polarization boost divides by the swarm's size before the damage, which no UAV of a component
   can count locally. The toolkit follows the code in all of these.
-* The retraction weight w_R is 1 unless the component's median distance to a is below its
-  centroid's (rare: a component wrapped around a), so the "collective gradient renormalisation"
-  of its docstring seldom acts; the unit normalisation makes the force magnitudes matter only
-  relative to each other.
+* The retraction weight w_R stays close to 1: the median distance to a differs from the
+  centroid's only by the component's spread along the direction to a (at the first step of the
+  first 5 benchmark cases at 50, 500 and 900 destroyed, w_R < 1 for 25-76% of the components but
+  above 0.99 for at least 90% of them, smallest 0.83), so the "collective gradient
+  renormalisation" of its docstring acts little; the unit normalisation makes the force
+  magnitudes matter only relative to each other.
 
 Reproduction of the published benchmark
 ---------------------------------------
