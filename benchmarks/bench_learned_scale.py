@@ -1,25 +1,31 @@
-"""Scale benchmark of the learned and graph-convolution methods (issue 13, "Ten thousand UAVs").
+"""Scale benchmark of the learned methods (issues 13, 28 point 4 and 30 points 3 and 4).
 
-For a seeded connected swarm of N UAVs at the paper's density
-(``generate_connected_swarm(N, seed=..., box=paper_density_box(N))``) and a one-off UED that
-destroys half of it (``destroy_breaking``, Appendix A), each measurement runs in a fresh
-subprocess and reports its wall time and its peak resident memory (``getrusage`` max RSS of
-that subprocess, so imports and torch's own allocator count too):
+Sections (``--section``, repeatable; default: scale):
 
-* one plan each of CR-MGC (preset ``fair``, the default, and ``reference-code``, the authors'
-  code's settings), GCN-2017, GCO and CEN (flown until connected or the horizon), at every N of
-  ``--sizes``;
-* CR-MGCM with the monitoring mechanism for the 450 steps of a shipped general-UED scenario at
-  ``--monitoring-size`` UAVs (``--monitoring-size 0`` skips it). The scenario's destruction counts
-  were written for 200 UAVs; they are scaled by N / 200 so that the same share of the swarm is
-  destroyed (``--no-scale-events`` keeps them).
+scale       For every N of ``--sizes`` and every method of ``--methods``: ``--cases`` seeded one-off
+            UEDs that destroy half of a connected N-UAV swarm at the paper's density
+            (``generate_connected_swarm(N, seed=0, box=paper_density_box(N))``, ``destroy_breaking``
+            with seed = case), each plan in a fresh subprocess on one thread
+            (``OMP_NUM_THREADS=1``; the methods' own thread policy inside). Prints method, N, n
+            (the remaining UAVs), the median and worst wall and CPU time per plan, the peak RSS
+            (``getrusage`` of the subprocess, imports and torch's allocator included), the mean
+            J_s, connected plans k/cases and the median pairwise distance of the targets against
+            the remaining swarm's (a collapsed plan puts every target within metres of one point).
+            The field's controllers (MDSG-GC, DEMD) plan once from the remaining UAVs and the
+            destroyed UAVs' last positions (``plan_after``), as in a simulated run; CEN is flown
+            until connected (``plan_with``).
+quality     Mean J_s and the median time per plan of ``--methods`` on the same seeded 200-UAV cases
+            as the one-off sweep (Fig. 11's swarm, seed 0; destroyed counts of ``--counts``,
+            trial seeds 0 .. ``--seeds`` - 1), in this process. ``--json`` stores the run,
+            ``--baseline FILE`` prints each method's change against a stored run (same cases).
+monitoring  CR-MGCM with the monitoring mechanism for the 450 steps of a shipped general-UED
+            scenario at ``--monitoring-size`` UAVs, destruction counts scaled by N / 200.
 
-Targets of the issue: CR-MGC at N = 2,000 under 30 s per plan and 2 GB.
+Examples::
 
-Usage::
-
-    .venv/bin/python benchmarks/bench_learned_scale.py --sizes 200,1000,2000 --repeats 3
-    .venv/bin/python benchmarks/bench_learned_scale.py --sizes 200 --repeats 1 --monitoring-size 0 --json out.json
+    .venv/bin/python benchmarks/bench_learned_scale.py --sizes 200,1000,2000 --cases 3
+    .venv/bin/python benchmarks/bench_learned_scale.py --section quality --methods mdsg-gc,demd --json after.json \\
+        --baseline before.json
 """
 
 from __future__ import annotations
@@ -33,89 +39,121 @@ import sys
 import time
 from typing import Any
 
-PLANNERS = {
+#: label -> (registered method, constructor options)
+METHODS = {
     "crmgc": ("crmgc", {}),
     "crmgc-reference-code": ("crmgc", {"preset": "reference-code"}),
     "gcn2017": ("gcn2017", {}),
+    "mdsg-gc": ("mdsg-gc", {}),
+    "mdsg-gc-published": ("mdsg-gc", {"width": 512}),
+    "demd": ("demd", {}),
     "gco": ("gco", {}),
     "cen": ("cen", {}),
 }
+DEFAULT_SCALE_METHODS = ("crmgc", "gcn2017", "mdsg-gc", "demd", "gco", "cen")
 
 
-def _swarm(n: int, seed: int):
+def _swarm(n: int):
+    from usnet_opt.swarm import generate_connected_swarm, paper_density_box
+
+    return generate_connected_swarm(n, seed=0, box=paper_density_box(n))
+
+
+def _method(label: str, extra: dict[str, Any] | None = None):
+    from usnet_opt.methods.registry import get_method
+
+    name, options = METHODS[label]
+    return get_method(name, **{**options, **(extra or {})})
+
+
+def plan_once(method, swarm, destroyed, seed: int):
+    """(plan, CPU seconds) of one plan of ``method`` after ``destroyed`` (indices into ``swarm``)."""
+    import warnings
+
+    import numpy as np
+
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.sim.planning import plan_with
+
+    alive = np.ones(len(swarm), bool)
+    alive[np.asarray(destroyed, dtype=int)] = False
+    remaining, lost = swarm[alive], swarm[~alive]
+    start = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if hasattr(method, "plan_after"):
+            method.reset(swarm, link_model=DEFAULT_LINK_MODEL, seed=seed)
+            plan = method.plan_after(remaining, lost, link_model=DEFAULT_LINK_MODEL, seed=seed)
+        else:
+            plan = plan_with(method, remaining, seed=seed, destroyed_positions=lost)
+    return plan, time.process_time() - start
+
+
+def _spread(points) -> float:
+    """Median pairwise distance of ``points`` (a random 2,000 of them beyond that many)."""
+    import numpy as np
+    from scipy.spatial.distance import pdist
+
+    if len(points) > 2000:
+        points = points[np.random.default_rng(0).choice(len(points), 2000, replace=False)]
+    return float(np.median(pdist(points)))
+
+
+def _child_plan(spec: dict[str, Any]) -> dict[str, Any]:
     import numpy as np
 
     from usnet_opt.sim.ued import destroy_breaking
-    from usnet_opt.swarm import generate_connected_swarm, paper_density_box
 
-    swarm = generate_connected_swarm(n, seed=seed, box=paper_density_box(n))
-    return swarm, np.delete(swarm, destroy_breaking(swarm, n // 2, seed=seed), axis=0)
-
-
-def _measure_plan(label: str, n: int, seed: int) -> dict[str, Any]:
-    import warnings
-
-    from usnet_opt.methods.registry import get_method
-    from usnet_opt.sim.planning import plan_with
-
-    name, options = PLANNERS[label]
-    _, remaining = _swarm(n, seed)
-    method = get_method(name, **options)
-    start = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        plan = plan_with(method, remaining, seed=seed)
-    wall = time.perf_counter() - start
-    info = plan.info
-    return {"connected": bool(plan.connected), "J_s_m": float(plan.max_displacement), "wall_s": wall,
-            "remaining": int(remaining.shape[0]),
-            "details": {k: info.get(k) for k in ("episodes", "graph_time_s", "network_time_s", "fallback_used",
-                                                 "k_star", "steps_to_connect") if k in info}}
+    swarm = _swarm(spec["n"])
+    destroyed = destroy_breaking(swarm, spec["n"] // 2, seed=spec["case"])
+    method = _method(spec["label"])
+    wall = time.perf_counter()
+    plan, cpu = plan_once(method, swarm, destroyed, spec["case"])
+    wall = time.perf_counter() - wall
+    remaining = np.delete(swarm, destroyed, axis=0)
+    return {"connected": bool(plan.connected), "J_s_m": float(plan.max_displacement), "wall_s": wall, "cpu_s": cpu,
+            "remaining": int(len(remaining)), "spread_m": _spread(plan.targets), "swarm_spread_m": _spread(remaining),
+            "details": {k: plan.info.get(k) for k in ("episodes", "fallback_used", "method_connected", "gcn_connected",
+                                                      "hops", "steps_to_connect") if k in plan.info}}
 
 
-def _measure_monitoring(n: int, seed: int, scenario_name: str, scale: bool, horizon: int | None,
-                        method: str = "crmgcm") -> dict[str, Any]:
+def _child_monitoring(spec: dict[str, Any]) -> dict[str, Any]:
     import warnings
 
     from usnet_opt.methods.registry import get_method
     from usnet_opt.sim.simulator import simulate
     from usnet_opt.sim.ued import DestructionEvent, Scenario, scenario_by_name
 
-    swarm, _ = _swarm(n, seed)
-    scenario = scenario_by_name(scenario_name)
-    if scale:
+    n = spec["n"]
+    swarm = _swarm(n)
+    scenario = scenario_by_name(spec["scenario"])
+    if spec["scale"]:
         factor = n / 200.0
         scenario = Scenario(scenario.name, tuple(DestructionEvent(e.step, count=int(round(e.count * factor)))
                                                  for e in scenario.events), scenario.horizon)
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = simulate(swarm, get_method(method), scenario=scenario, seed=seed, information="monitoring",
-                          horizon=horizon)
+        result = simulate(swarm, get_method(spec["method"]), scenario=scenario, seed=0, information="monitoring",
+                          horizon=spec["horizon"])
     wall = time.perf_counter() - start
     info = result.method_info
     return {"wall_s": wall, "J_c": float(result.J_c), "horizon": int(result.horizon),
             "details": {"planner_runs": info.get("planner_runs"), "replans": info.get("replans"),
                         "planner_wall_time_s": info.get("planner_wall_time_s"),
-                        "monitoring_and_control_s": wall - float(info.get("planner_wall_time_s") or 0.0),
                         "destroyed": sum(len(i) for _, i in result.events)}}
 
 
 def _child(spec: dict[str, Any]) -> None:
     import resource
 
-    if spec["kind"] == "plan":
-        out = _measure_plan(spec["label"], spec["n"], spec["seed"])
-    else:
-        out = _measure_monitoring(spec["n"], spec["seed"], spec["scenario"], spec["scale"], spec["horizon"],
-                                  spec.get("method", "crmgcm"))
+    out = _child_plan(spec) if spec["kind"] == "plan" else _child_monitoring(spec)
     out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(json.dumps(out))
 
 
 def _run(spec: dict[str, Any], timeout: float) -> dict[str, Any]:
-    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
-           "MKL_NUM_THREADS": os.environ.get("MKL_NUM_THREADS", "1")}
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     try:
         done = subprocess.run([sys.executable, __file__, "--child", json.dumps(spec)], capture_output=True, text=True,
                               timeout=timeout, env=env, check=False)
@@ -126,28 +164,125 @@ def _run(spec: dict[str, Any], timeout: float) -> dict[str, Any]:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def _summarise(label: str, n: int, runs: list[dict[str, Any]]) -> dict[str, Any]:
-    good = [r for r in runs if "error" not in r]
-    row: dict[str, Any] = {"method": label, "N": n, "runs": runs}
-    if good:
-        row["median_wall_s"] = statistics.median(r["wall_s"] for r in good)
-        row["median_max_rss_mb"] = statistics.median(r["max_rss_mb"] for r in good)
-    return row
+def section_scale(args) -> list[dict[str, Any]]:
+    rows = []
+    print(f"{'method':22s} {'N':>5s} {'n':>5s} {'median s':>9s} {'worst s':>8s} {'med CPU s':>9s} {'peak RSS MB':>11s} "
+          f"{'mean J_s m':>10s} {'connected':>9s} {'spread m':>9s} {'swarm m':>8s}  load")
+    for n in args.sizes:
+        for label in args.methods:
+            runs = [_run({"kind": "plan", "label": label, "n": n, "case": case}, args.timeout)
+                    for case in range(args.first_case, args.first_case + args.cases)]
+            good = [r for r in runs if "error" not in r]
+            row: dict[str, Any] = {"method": label, "N": n, "runs": runs, "load": os.getloadavg()[0]}
+            if not good:
+                print(f"{label:22s} {n:5d} error: {runs[0]['error']}", flush=True)
+                rows.append(row)
+                continue
+            row.update({
+                "remaining": good[0]["remaining"],
+                "median_wall_s": statistics.median(r["wall_s"] for r in good),
+                "worst_wall_s": max(r["wall_s"] for r in good),
+                "median_cpu_s": statistics.median(r["cpu_s"] for r in good),
+                "peak_rss_mb": max(r["max_rss_mb"] for r in good),
+                "mean_J_s_m": statistics.fmean(r["J_s_m"] for r in good),
+                "connected": sum(r["connected"] for r in good),
+                "median_spread_m": statistics.median(r["spread_m"] for r in good),
+                "swarm_spread_m": statistics.median(r["swarm_spread_m"] for r in good),
+                "errors": len(runs) - len(good),
+            })
+            rows.append(row)
+            print(f"{label:22s} {n:5d} {row['remaining']:5d} {row['median_wall_s']:9.2f} {row['worst_wall_s']:8.2f} "
+                  f"{row['median_cpu_s']:9.2f} {row['peak_rss_mb']:11.0f} {row['mean_J_s_m']:10.1f} "
+                  f"{row['connected']:>4d}/{len(runs):<4d} {row['median_spread_m']:9.1f} {row['swarm_spread_m']:8.1f}"
+                  f"  {row['load']:.1f}", flush=True)
+    return rows
+
+
+def quality_cases(counts: list[int], seeds: int):
+    """(destroyed count, trial seed, swarm, destroyed indices) of the one-off sweep's instances."""
+    from validation.experiments.profiles import one_off_instance, swarm_parameters
+
+    out = []
+    for count in counts:
+        for seed in range(seeds):
+            swarm, destroyed, _ = one_off_instance({**swarm_parameters(), "destroyed": count}, seed)
+            out.append((count, seed, swarm, destroyed))
+    return out
+
+
+def section_quality(args) -> dict[str, Any]:
+    cases = quality_cases(args.counts, args.seeds)
+    baseline = {}
+    if args.baseline:
+        with open(args.baseline) as handle:
+            baseline = json.load(handle).get("quality", {})
+    out: dict[str, Any] = {}
+    print(f"{'method':22s} {'cases':>5s} {'mean J_s m':>10s} {'connected':>9s} {'median CPU s':>12s} "
+          f"{'median wall s':>13s}  against the baseline")
+    for label in args.methods:
+        method = _method(label)
+        rows = []
+        for count, seed, swarm, destroyed in cases:
+            wall = time.perf_counter()
+            plan, cpu = plan_once(method, swarm, destroyed, seed)
+            rows.append({"destroyed": count, "seed": seed, "J_s_m": float(plan.max_displacement),
+                         "connected": bool(plan.connected), "cpu_s": cpu, "wall_s": time.perf_counter() - wall})
+        mean = statistics.fmean(r["J_s_m"] for r in rows)
+        summary = {"cases": rows, "mean_J_s_m": mean, "connected": sum(r["connected"] for r in rows),
+                   "median_cpu_s": statistics.median(r["cpu_s"] for r in rows),
+                   "median_wall_s": statistics.median(r["wall_s"] for r in rows), "load": os.getloadavg()[0]}
+        out[label] = summary
+        against = ""
+        if label in baseline:
+            before = baseline[label]
+            same = [(a["J_s_m"], b["J_s_m"]) for a, b in zip(rows, before["cases"])
+                    if (a["destroyed"], a["seed"]) == (b["destroyed"], b["seed"])]
+            if len(same) == len(rows):
+                change = sum(a for a, _ in same) / sum(b for _, b in same) - 1.0
+                against = (f"mean J_s {before['mean_J_s_m']:.1f} m -> {mean:.1f} m ({100 * change:+.1f}%), CPU "
+                           f"{before['median_cpu_s']:.2f} -> {summary['median_cpu_s']:.2f} s")
+            else:
+                against = "the baseline holds other cases"
+        print(f"{label:22s} {len(rows):5d} {mean:10.1f} {summary['connected']:>4d}/{len(rows):<4d} "
+              f"{summary['median_cpu_s']:12.2f} {summary['median_wall_s']:13.2f}  {against}", flush=True)
+    return out
+
+
+def section_monitoring(args) -> list[dict[str, Any]]:
+    rows = []
+    for n in args.monitoring_sizes:
+        spec = {"kind": "monitoring", "n": n, "scenario": args.scenario, "scale": True,
+                "horizon": args.monitoring_horizon, "method": "crmgcm"}
+        result = _run(spec, args.timeout)
+        rows.append({"method": "crmgcm-monitoring", "N": n, **result})
+        if "error" in result:
+            print(f"crmgcm-monitoring {n:6d} error: {result['error']}")
+        else:
+            print(f"crmgcm-monitoring {n:6d} {result['wall_s']:9.2f} s {result['max_rss_mb']:7.0f} MB "
+                  f"J_c={result['J_c']:.3f} steps={result['horizon']} {result['details']}  load {os.getloadavg()[0]:.1f}",
+                  flush=True)
+    return rows
+
+
+def _ints(text: str) -> list[int]:
+    return [int(part) for part in text.split(",") if part.strip()]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--section", action="append", choices=("scale", "quality", "monitoring"),
+                        help="what to run (repeatable; default: scale)")
     parser.add_argument("--sizes", default="200,1000,2000", help="swarm sizes N before the UED (comma separated)")
-    parser.add_argument("--repeats", type=int, default=3, help="fresh subprocesses per measurement (median)")
-    parser.add_argument("--methods", default=",".join(PLANNERS), help=f"planners, from {','.join(PLANNERS)}")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the swarm, the UED and the methods")
-    parser.add_argument("--monitoring-size", type=int, default=2000, help="N of the CR-MGCM run (0 skips it)")
-    parser.add_argument("--monitoring-repeats", type=int, default=1, help="repeats of the CR-MGCM run")
+    parser.add_argument("--cases", type=int, default=3, help="seeded UEDs per N and method (scale)")
+    parser.add_argument("--first-case", type=int, default=0, help="seed of the first UED (scale)")
+    parser.add_argument("--methods", default=None, help=f"labels, from {','.join(METHODS)}")
+    parser.add_argument("--counts", default="10,50,100,150,190", help="destroyed counts of the quality cases")
+    parser.add_argument("--seeds", type=int, default=4, help="trial seeds per destroyed count (quality)")
+    parser.add_argument("--baseline", default=None, help="a --json file of an earlier quality run to compare with")
+    parser.add_argument("--monitoring-sizes", default="1000,2000", help="N of the CR-MGCM runs (monitoring)")
     parser.add_argument("--monitoring-horizon", type=int, default=None, help="steps of the CR-MGCM run (scenario's: 450)")
     parser.add_argument("--scenario", default="general-01", help="shipped general-UED scenario of the CR-MGCM run")
-    parser.add_argument("--monitoring-method", default="crmgcm",
-                        help="method flown on the monitoring databases (crmgcm; cen times the mechanism itself)")
-    parser.add_argument("--no-scale-events", action="store_true", help="keep the scenario's 200-UAV destruction counts")
     parser.add_argument("--timeout", type=float, default=3600.0, help="seconds allowed per subprocess")
     parser.add_argument("--json", default=None, help="also write the results to this file")
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
@@ -155,43 +290,28 @@ def main(argv: list[str] | None = None) -> int:
     if args.child is not None:
         _child(json.loads(args.child))
         return 0
-    if args.repeats < 1:
-        parser.error(f"--repeats must be at least 1. Got {args.repeats} instead.")
-    sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    unknown = sorted(set(methods) - set(PLANNERS))
+    sections = args.section or ["scale"]
+    if args.cases < 1 or args.seeds < 1:
+        parser.error(f"--cases and --seeds must be at least 1. Got {args.cases} and {args.seeds} instead.")
+    args.sizes, args.counts, args.monitoring_sizes = _ints(args.sizes), _ints(args.counts), _ints(args.monitoring_sizes)
+    args.methods = ([m.strip() for m in args.methods.split(",") if m.strip()] if args.methods
+                    else list(DEFAULT_SCALE_METHODS))
+    unknown = sorted(set(args.methods) - set(METHODS))
     if unknown:
-        parser.error(f"--methods must be among {','.join(PLANNERS)}. Got {','.join(unknown)} instead.")
-    rows = []
-    print(f"{'method':22s} {'N':>6s} {'n':>6s} {'median s':>9s} {'max RSS MB':>11s}  connected  details")
-    for n in sizes:
-        for label in methods:
-            runs = [_run({"kind": "plan", "label": label, "n": n, "seed": args.seed}, args.timeout)
-                    for _ in range(args.repeats)]
-            row = _summarise(label, n, runs)
-            rows.append(row)
-            first = next((r for r in runs if "error" not in r), runs[0])
-            if "error" in first:
-                print(f"{label:22s} {n:6d} {'':>6s} error: {first['error']}")
-            else:
-                print(f"{label:22s} {n:6d} {first['remaining']:6d} {row['median_wall_s']:9.2f} "
-                      f"{row['median_max_rss_mb']:11.0f}  {str(first['connected']):9s}  {first['details']}", flush=True)
-    if args.monitoring_size > 0:
-        spec = {"kind": "monitoring", "n": args.monitoring_size, "seed": args.seed, "scenario": args.scenario,
-                "scale": not args.no_scale_events, "horizon": args.monitoring_horizon, "method": args.monitoring_method}
-        runs = [_run(spec, args.timeout) for _ in range(args.monitoring_repeats)]
-        label = f"{args.monitoring_method}-monitoring"
-        row = _summarise(label, args.monitoring_size, runs)
-        rows.append(row)
-        first = next((r for r in runs if "error" not in r), runs[0])
-        if "error" in first:
-            print(f"{label:22s} {args.monitoring_size:6d} error: {first['error']}")
-        else:
-            print(f"{label:22s} {args.monitoring_size:6d} {'':>6s} {row['median_wall_s']:9.2f} "
-                  f"{row['median_max_rss_mb']:11.0f}  J_c={first['J_c']:.3f} steps={first['horizon']} {first['details']}")
+        parser.error(f"--methods must be among {','.join(METHODS)}. Got {','.join(unknown)} instead.")
+    import torch
+
+    torch.set_num_threads(1)
+    results: dict[str, Any] = {"load_before": os.getloadavg()[0], "argv": sys.argv[1:]}
+    for section in sections:
+        results[section] = {"scale": section_scale, "quality": section_quality,
+                            "monitoring": section_monitoring}[section](args)
+    results["load_after"] = os.getloadavg()[0]
+    print(f"machine load average (1 min) before/after: {results['load_before']:.2f} / {results['load_after']:.2f} "
+          f"on {os.cpu_count()} CPUs")
     if args.json:
         with open(args.json, "w") as handle:
-            json.dump({"seed": args.seed, "rows": rows}, handle, indent=2)
+            json.dump(results, handle, indent=2)
     return 0
 
 

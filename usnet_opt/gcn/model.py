@@ -4,6 +4,13 @@ X^q = ReLU(P X^{q-1} Theta^q) for q < Q, the last layer without ReLU, then an ou
 ``box`` (the authors' code): 0.5 box (tanh(z) + 1), a point inside the box;
 ``displacement``: p + z (the input position plus a learned offset).
 Dropout between layers is optional and drawn from the model's seeded generator.
+
+The network works in its frame, the box [0, box] (the paper's area). An ``area`` other than the
+frame (:mod:`usnet_opt.area`) is mapped onto it: the inputs are (p - lower) box / sides, a box
+output is lower + 0.5 sides (tanh(z) + 1) and a displacement output is scaled back by
+sides / box, so the targets are metres of the area. When the area is the frame itself (None, or
+a swarm inside the paper's area) no map is applied and the outputs are bit for bit those of the
+unmapped network.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import torch
 from torch import nn
 
 from usnet_opt._validation import check_in_range, check_int
+from usnet_opt.area import PAPER_AREA_M, Area
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.gcn.layers import GraphConvolution
 
@@ -34,7 +42,9 @@ class GCN(nn.Module):
         Drop probability between layers while training; 0 disables it.
     output : {"box", "displacement"}
     box : tuple of 3 floats
-        Size of the box for the ``box`` output.
+        The frame [0, box]: where the ``box`` output lies when no area is mapped onto it.
+    area : Area, optional
+        The swarm's area, mapped onto the frame (see the module docstring); None: the frame.
     displacement_scale : float
         Metres per output unit for the ``displacement`` output (p + scale z).
     seed : int or None
@@ -55,7 +65,8 @@ class GCN(nn.Module):
         bias: bool = True,
         dropout: float = 0.0,
         output: Literal["box", "displacement"] = "box",
-        box: tuple[float, float, float] = (1000.0, 1000.0, 100.0),
+        box: tuple[float, float, float] = PAPER_AREA_M,
+        area: Area | None = None,
         displacement_scale: float = 500.0,
         seed: int | None = 0,
         dtype: torch.dtype = torch.float32,
@@ -73,9 +84,23 @@ class GCN(nn.Module):
         self.layers = nn.ModuleList(
             GraphConvolution(a, b, bias=bias, dtype=dtype) for a, b in zip(sizes[:-1], sizes[1:])
         )
-        self.register_buffer("half_box", 0.5 * torch.tensor(box, dtype=dtype), persistent=False)
+        self.box = tuple(float(side) for side in box)
+        self.register_buffer("half_box", 0.5 * torch.tensor(self.box, dtype=dtype), persistent=False)
+        self.set_area(area)
         self.generator = torch.Generator()
         self.reset_parameters(seed)
+
+    def set_area(self, area: Area | None) -> None:
+        """Map ``area`` onto the frame from now on (None, or the frame itself: no map)."""
+        self.area = None if area is None or area.is_frame(self.box) else area
+        dtype = self.half_box.dtype
+        lower = (0.0, 0.0, 0.0) if self.area is None else self.area.lower
+        sides = self.box if self.area is None else self.area.sides
+        # Not parameters: the map is part of the instance, not of the learned state.
+        self.register_buffer("area_lower", torch.tensor(lower, dtype=dtype), persistent=False)
+        self.register_buffer("half_area", 0.5 * torch.tensor(sides, dtype=dtype), persistent=False)
+        self.register_buffer("frame_scale", torch.tensor(self.box, dtype=dtype) / torch.tensor(sides, dtype=dtype),
+                             persistent=False)
 
     def reset_parameters(self, seed: int | None = 0) -> None:
         """Re-initialise every layer from ``seed`` (which also restarts the dropout stream)."""
@@ -87,7 +112,8 @@ class GCN(nn.Module):
             layer.reset_parameters(self.generator)
 
     def forward(self, positions: torch.Tensor, propagation: torch.Tensor) -> torch.Tensor:
-        x = positions
+        mapped = self.area is not None
+        x = (positions - self.area_lower) * self.frame_scale if mapped else positions
         last = len(self.layers) - 1
         for q, layer in enumerate(self.layers):
             x = layer(x, propagation)
@@ -98,12 +124,16 @@ class GCN(nn.Module):
                     mask = torch.rand(x.shape, generator=self.generator, dtype=x.dtype) < keep
                     x = x * mask / keep
         if self.output == "box":
+            if mapped:
+                return self.area_lower + self.half_area * (torch.tanh(x) + 1.0)
             return self.half_box * (torch.tanh(x) + 1.0)
+        if mapped:
+            return positions + self.displacement_scale * x / self.frame_scale
         return positions + self.displacement_scale * x
 
 
 def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.float32) -> GCN:
-    """A :class:`GCN` from :class:`usnet_opt.gcn.presets.GCNSettings`."""
+    """A :class:`GCN` from :class:`usnet_opt.gcn.presets.GCNSettings` (its box, and its area when set)."""
     return GCN(
         width=settings.width,
         layers=settings.layers,
@@ -111,6 +141,7 @@ def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.fl
         dropout=settings.dropout,
         output=settings.output,
         box=tuple(settings.box),
+        area=settings.output_area(),
         displacement_scale=settings.displacement_scale,
         seed=seed,
         dtype=dtype,

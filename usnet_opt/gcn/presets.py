@@ -42,6 +42,13 @@ not converged from a random start (the meta initialisation is what the paper rel
 
 Settings neither source fixes take the code's values in every preset: weights and biases uniform in
 +-1/sqrt(fan_out), output 0.5 box (tanh + 1), dropout 0, tau = 1000.
+
+The box and the area. ``box`` is the network's frame, the paper's area 1000 x 1000 x 100 m (the
+code's ``config_width``, ``config_length``, ``config_height``), where meta-training draws its
+topologies. ``area`` is the swarm's area, which the network's inputs and outputs are mapped onto
+that frame from (:mod:`usnet_opt.area`); None, the default, derives it from the positions of each
+plan (:meth:`GCNSettings.for_positions`): for a swarm inside the paper's area the map is the
+identity and the plans are the published setting's.
 """
 
 from __future__ import annotations
@@ -50,6 +57,7 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt.area import PAPER_AREA_M, Area, check_area, swarm_area
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.params import DEFAULT_ETA_READING, check_eta_reading
 
@@ -86,6 +94,13 @@ class GCNSettings:
         ``box``: 0.5 box (tanh(z) + 1), a position inside the box (the code's);
         ``displacement``: p + displacement_scale z.
     box : tuple of 3 floats
+        The network's frame [0, box] (the paper's area): the ``box`` output covers it, and
+        meta-training draws its topologies in it.
+    area : None or ((3 floats), (3 floats))
+        The swarm's area as corners (lower, upper), mapped onto the frame (:mod:`usnet_opt.area`;
+        three side lengths are read as [0, sides]). None: derived from each plan's positions by
+        :meth:`for_positions`; a network built straight from settings with None works in the
+        frame itself.
     displacement_scale : float
         Metres per unit of the last layer for the ``displacement`` output (the hidden
         activations of a freshly initialised network are far below 1).
@@ -126,7 +141,8 @@ class GCNSettings:
     bias: bool = True
     dropout: float = 0.0
     output: Output = "box"
-    box: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
+    box: tuple[float, float, float] = PAPER_AREA_M
+    area: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
     displacement_scale: float = 500.0
     tau: float = 1000.0
     optimizer: Literal["adam", "sgd"] = "adam"
@@ -172,6 +188,8 @@ class GCNSettings:
                 raise InvalidParameterError(parameter_message(key, owner, f"one of {list(allowed)}", value))
         if len(self.box) != 3 or any(float(b) <= 0 for b in self.box):
             raise InvalidParameterError(parameter_message("box", owner, "three positive lengths", self.box))
+        # Stored as corners whatever form was given, so equal areas compare equal.
+        object.__setattr__(self, "area", check_area(self.area, owner))
 
     def with_changes(self, **changes: Any) -> "GCNSettings":
         """Copy with some fields replaced (unknown names raise InvalidParameterError)."""
@@ -186,8 +204,30 @@ class GCNSettings:
         """JSON-ready copy (tuples become lists)."""
         out = asdict(self)
         out["box"] = list(self.box)
+        out["area"] = None if self.area is None else [list(corner) for corner in self.area]
         out["meta_lr_schedule"] = [list(item) for item in self.meta_lr_schedule]
         return out
+
+    def output_area(self) -> Area | None:
+        """The area the network maps onto its frame (None: the frame itself)."""
+        return None if self.area is None else Area(*self.area)
+
+    def for_positions(self, positions) -> "GCNSettings":
+        """These settings with ``area`` fixed for one plan of ``positions`` (n, 3).
+
+        An explicit ``area`` is kept; None becomes :func:`usnet_opt.area.swarm_area` of the
+        positions (the paper's area for every swarm inside it).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> GCNSettings().for_positions(np.array([[0.0, 0, 0], [2500, 10, 50]])).area
+        ((0.0, 0.0, 0.0), (2500.0, 1000.0, 100.0))
+        """
+        if self.area is not None:
+            return self
+        derived = swarm_area(positions, owner="GCNSettings.for_positions")
+        return replace(self, area=(derived.lower, derived.upper))
 
     def meta_lr_at(self, episode: int) -> float:
         """Learning rate of the ``adam-delta`` schedule at 0-based ``episode``."""

@@ -93,7 +93,10 @@ class CRMGC(Planner):
         setting beyond. None leaves torch's setting; an int forces it.
     **overrides
         Any other :class:`~usnet_opt.gcn.presets.GCNSettings` field (output, learning_rate,
-        eta, epsilon, dropout, surrogate_weight, ...).
+        eta, epsilon, dropout, surrogate_weight, ...). ``area`` is the swarm's area that the
+        network's frame is mapped onto (:mod:`usnet_opt.area`): None (the default) derives it
+        from each plan's positions, the paper's area for a swarm inside it; an instance set
+        passes its own, e.g. ``area=(2250, 2250, 100)``.
 
     Examples
     --------
@@ -225,7 +228,8 @@ class CRMGC(Planner):
 
         state, how = self.initial_state(len(positions))
         result = train_online(
-            positions, settings=self.settings, initial_state=state, propagation=self.propagation,  # type: ignore[arg-type]
+            positions, settings=self.settings.for_positions(positions), initial_state=state,
+            propagation=self.propagation,  # type: ignore[arg-type]
             link_model=link_model, seed=seed,
         )
         return result, how

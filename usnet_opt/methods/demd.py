@@ -32,6 +32,7 @@ setting                default here         published
 ``dropout``            0.1                  0.1
 ``learning_rate``      1e-4                 1e-4
 ``episodes``           300                  up to 1000 (with the early stop above)
+``area``               None: from the swarm 1000 x 1000 x 100 m (only its unused direction term)
 ``fallback``           ``"shrink"``         none
 =====================  ===================  =====================================================
 
@@ -41,6 +42,11 @@ the code's budget (up to 1000 steps for each of five k) is several minutes per p
 budget. With several k, the k chosen is the one with the smallest largest displacement among
 the connected iterates (the code takes the smallest displacement even when disconnected, which
 can fly a plan that never connects).
+
+The area (:mod:`usnet_opt.area`, option ``area``): the network reads the positions mapped from the
+swarm's area onto the paper's, and its metre outputs are mapped back, so that at any size it
+works on inputs of the magnitude it has at the paper's sizes. ``area=None`` derives the area from
+the remaining and destroyed UAVs (the paper's area, and no map at all, for a swarm inside it).
 
 Where the published code differs from its paper: the code is the MDSG authors'
 re-implementation of DEMD; it also computes a direction term (towards (500, 500)) that it
@@ -60,6 +66,7 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
+from usnet_opt.area import Area, check_area, swarm_area
 from usnet_opt.graph import adjacency, number_of_clusters
 from usnet_opt.links import LinkModel
 from usnet_opt._validation import check_in_range, check_int, check_positive
@@ -115,6 +122,10 @@ class DEMD(TargetController):
         Fixes the initialisation and dropout; otherwise the run's seed is used.
     threads : int, optional
         torch intra-op threads while training (restored after); None leaves torch's setting.
+    area : None, 3 side lengths or 2 corners
+        The swarm's area (:mod:`usnet_opt.area`): the network reads the positions mapped from it
+        onto the paper's area and its outputs are mapped back. None: derived from the remaining
+        and destroyed UAVs' positions (the paper's area, and no map, for a swarm inside it).
     """
 
     name: ClassVar[str] = "demd"
@@ -125,8 +136,10 @@ class DEMD(TargetController):
 
     def __init__(self, *, hops: Sequence[int] = (4,), width: int = 512, layers: int = 8, dropout: float = 0.1,
                  learning_rate: float = 1e-4, episodes: int = 300, penalty: float = 1000.0,
-                 fallback: str | None = "shrink", seed: int | None = None, threads: int | None = 1) -> None:
+                 fallback: str | None = "shrink", seed: int | None = None, threads: int | None = 1,
+                 area: Any = None) -> None:
         owner = "DEMD"
+        self.area = check_area(area, owner)
         self.hops = check_hops(hops, owner)
         self.width = check_int(width, "width", owner, minimum=1)
         self.layers = check_int(layers, "layers", owner, minimum=2)
@@ -141,10 +154,11 @@ class DEMD(TargetController):
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
                 "layers": self.layers, "dropout": self.dropout, "learning_rate": self.learning_rate,
-                "episodes": self.episodes, "penalty": self.penalty, "fallback": self.fallback, "seed": self.seed}
+                "episodes": self.episodes, "penalty": self.penalty, "fallback": self.fallback, "seed": self.seed,
+                "area": None if self.area is None else [list(corner) for corner in self.area]}
 
     def _train(self, remaining: np.ndarray, destroyed: np.ndarray, hops: int, axes: int, link_model: LinkModel,
-               seed: int):
+               seed: int, area: Area):
         import torch
 
         n = len(remaining)
@@ -154,20 +168,25 @@ class DEMD(TargetController):
         degree = a.sum(axis=0)
         weights = degree / degree.sum() if degree.sum() > 0 else np.full(n, 1.0 / n)
         box_centre = 0.5 * (remaining[:, :axes].max(axis=0) + remaining[:, :axes].min(axis=0))
+        lower = np.asarray(area.lower)[:axes]
+        scale = np.asarray(area.frame_scale())[:axes]
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             network = build_deep_gcn(axes, self.width, axes, layers=self.layers, dropout=self.dropout)
             optimiser = torch.optim.Adam(network.parameters(), lr=self.learning_rate)
             p = torch.as_tensor(gco_propagation(a, 0.99), dtype=torch.float32)
             first = torch.as_tensor(a_fixed, dtype=torch.float32)
-            x = torch.as_tensor(everything[:, :axes], dtype=torch.float32)
+            # The network reads and writes metres of the paper's area (the identity inside it).
+            x = torch.as_tensor((everything[:, :axes] - lower) * scale, dtype=torch.float32)
+            area_lower = torch.as_tensor(lower, dtype=torch.float32)
+            metres_per_unit = torch.as_tensor(1.0 / scale, dtype=torch.float32)
             start = torch.as_tensor(remaining[:, :axes], dtype=torch.float32)
             w = torch.as_tensor(weights[:, None], dtype=torch.float32)
             b = torch.as_tensor(box_centre, dtype=torch.float32)
             best = (np.inf, remaining[:, :axes].copy(), -1, False)
             stalled = 0
             for step in range(self.episodes):
-                out = network(x, p, first=first, keep=n)
+                out = area_lower + network(x, p, first=first, keep=n) * metres_per_unit
                 loss = (out - start).norm(dim=1).max() + ((out * w).sum(dim=0) - b).norm()
                 positions = remaining.copy()
                 positions[:, :axes] = out.detach().numpy()
@@ -188,11 +207,14 @@ class DEMD(TargetController):
     def plan_targets(self, remaining: np.ndarray, destroyed: np.ndarray, *, link_model: LinkModel,
                      seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
         seed = self.seed if self.seed is not None else (0 if seed is None else int(seed))
-        axes = active_axes(np.vstack([remaining, destroyed]) if len(destroyed) else remaining)
+        everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
+        axes = active_axes(everything)
+        area = swarm_area(everything, self.area, owner="DEMD")
         chosen = None
         with torch_threads(self.threads):
             for k in self.hops:
-                (value, targets, step, connected), ran = self._train(remaining, destroyed, k, axes, link_model, seed)
+                (value, targets, step, connected), ran = self._train(remaining, destroyed, k, axes, link_model, seed,
+                                                                     area)
                 displacement = float(np.linalg.norm(targets - remaining[:, :axes], axis=1).max())
                 key = (not connected, displacement)
                 if chosen is None or key < chosen[0]:
@@ -202,4 +224,4 @@ class DEMD(TargetController):
         targets = remaining.copy()
         targets[:, :axes] = best
         return targets, {"hops": k, "best_episode": step, "episodes_run": ran, "best_loss": float(value),
-                         "dimension": axes}
+                         "dimension": axes, "area": area.to_dict()}

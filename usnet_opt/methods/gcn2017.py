@@ -41,8 +41,8 @@ class GCN2017(CRMGC):
     fallback : {None, "gco"}
         None by default (the baseline as published); "gco" adds CR-MGC's safety net.
     **options
-        As for :class:`~usnet_opt.methods.crmgc.CRMGC` (width, layers, episodes, seed, ...);
-        ``meta_store`` is not accepted.
+        As for :class:`~usnet_opt.methods.crmgc.CRMGC` (width, layers, episodes, seed, ``area``,
+        ...); ``meta_store`` is not accepted.
     """
 
     name: ClassVar[str] = "gcn2017"
@@ -73,12 +73,16 @@ class GCN2017(CRMGC):
     def _train(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None):
         from usnet_opt.gcn.online import train_online
 
+        settings = self.settings.for_positions(positions)
         if not self.persistent:
-            result = train_online(positions, settings=self.settings, propagation="kipf-welling", link_model=link_model, seed=seed)
+            result = train_online(positions, settings=settings, propagation="kipf-welling", link_model=link_model, seed=seed)
             return result, "random"
         how = "random" if self._model is None else "persistent"
+        if self._model is not None:
+            # The kept network maps this replan's area (the swarm may have moved beyond the last one).
+            self._model.set_area(settings.output_area())
         result = train_online(
-            positions, settings=self.settings, model=self._model, optimizer=self._optimizer,
+            positions, settings=settings, model=self._model, optimizer=self._optimizer,
             propagation="kipf-welling", link_model=link_model, seed=seed if self._model is None else None,
         )
         self._model, self._optimizer = result.model, result.optimizer

@@ -7,7 +7,7 @@ arXiv 2411.11342).
 
 The damage-differential graph has n + m + 1 nodes: the n remaining UAVs, the m destroyed UAVs at
 their last positions and one centre node at the area's centre ((500, 500) in 2-D, (500, 500, 50)
-in 3-D). Remaining UAV i and destroyed UAV j are linked when j is within k hops of i on the link
+in 3-D, in the paper's area; see ``area`` below). Remaining UAV i and destroyed UAV j are linked when j is within k hops of i on the link
 graph of all n + m + 1 positions; every node is linked to the centre; remaining UAVs are not
 linked to each other (hence the code's "bipartite" GCN). For each k of a batch (k = 1..10) the
 propagation is P_k = I - (0.5 / ||A_k||_inf) L_k. An 8-layer GCN (width 512, ReLU, dropout 0.1
@@ -37,6 +37,7 @@ setting                       default here             published
                                                        1000 from scratch (``MDSG_GC.py``)
 ``penalty``                   5000                     5000 (batch); 50000 (``MDSG_GC.py``)
 ``normalise_inputs``          False                    False (raw metres)
+``area``                      None: from the swarm     1000 x 1000 x 100 m, fixed
 ``fallback``                  ``"shrink"``             none
 ============================  =======================  ======================================
 
@@ -57,6 +58,13 @@ Differences of this implementation, and why:
   513 m normalised against 198 and 341 m raw, both connected after 50 steps;
 * the code's GradNorm re-weighting of the ten loss_k is replaced by their plain sum (with one
   network shared by the batch, GradNorm only rescales the ten terms);
+* the area (:mod:`usnet_opt.area`): the code fixes it at 1000 x 1000 x 100 m, so on a larger
+  swarm every target lies in that box and the plan collapses (at N = 1,000 at the paper's density
+  the targets' median pairwise distance was 64-66 m, the swarm's 1,150 m). Here the centre node
+  lies at the centre of the swarm's area, the node positions are read mapped from it onto the
+  paper's area and the outputs are 0.5 area (tanh(z) + 1) of the swarm's area. ``area=None``
+  derives it from the remaining and destroyed UAVs (the smallest box holding them and the
+  paper's area: the paper's area itself, and the code's plans, for a swarm inside it);
 * a destroyed UAV unreachable from a remaining one is simply not linked (the code's hop loop
   would not terminate there);
 * ``fallback="shrink"``: when no iterate is connected, the targets shrink the remaining UAVs
@@ -77,6 +85,7 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
+from usnet_opt.area import PAPER_AREA_M, check_area, swarm_area
 from usnet_opt.graph import number_of_clusters
 from usnet_opt.links import LinkModel
 from usnet_opt._validation import check_in_range, check_int, check_positive
@@ -91,9 +100,6 @@ from usnet_opt.methods._mdsg_common import (
 )
 
 __all__ = ["MDSGGC", "damage_differential_adjacency", "gco_propagation"]
-
-#: The area of the published configuration [m] (the output box and the centre node).
-AREA_M = (1000.0, 1000.0, 100.0)
 
 
 def damage_differential_adjacency(remaining: np.ndarray, destroyed: np.ndarray, centre: np.ndarray, *,
@@ -160,6 +166,10 @@ class MDSGGC(TargetController):
         Fixes the initialisation and dropout; otherwise the run's seed is used.
     threads : int, optional
         torch intra-op threads while training (restored after); None leaves torch's setting.
+    area : None, 3 side lengths or 2 corners
+        The swarm's area (:mod:`usnet_opt.area`): the centre node lies at its centre, the inputs
+        are mapped from it onto the paper's area and the outputs back. None: derived from the
+        remaining and destroyed UAVs' positions (the paper's area for a swarm inside it).
     """
 
     name: ClassVar[str] = "mdsg-gc"
@@ -171,8 +181,9 @@ class MDSGGC(TargetController):
     def __init__(self, *, hops: Sequence[int] = tuple(range(1, 11)), width: int = 512, layers: int = 8,
                  dropout: float = 0.1, learning_rate: float = 1e-4, episodes: int = 50, penalty: float = 5000.0,
                  normalise_inputs: bool = False, fallback: str | None = "shrink", seed: int | None = None,
-                 threads: int | None = 1) -> None:
+                 threads: int | None = 1, area: Any = None) -> None:
         owner = "MDSGGC"
+        self.area = check_area(area, owner)
         self.hops = check_hops(hops, owner)
         self.width = check_int(width, "width", owner, minimum=1)
         self.layers = check_int(layers, "layers", owner, minimum=2)
@@ -189,18 +200,22 @@ class MDSGGC(TargetController):
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
                 "layers": self.layers, "dropout": self.dropout, "learning_rate": self.learning_rate,
                 "episodes": self.episodes, "penalty": self.penalty, "normalise_inputs": self.normalise_inputs,
-                "fallback": self.fallback, "seed": self.seed}
+                "fallback": self.fallback, "seed": self.seed,
+                "area": None if self.area is None else [list(corner) for corner in self.area]}
 
     def plan_targets(self, remaining: np.ndarray, destroyed: np.ndarray, *, link_model: LinkModel,
                      seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
         import torch
 
         seed = self.seed if self.seed is not None else (0 if seed is None else int(seed))
-        axes = active_axes(np.vstack([remaining, destroyed]) if len(destroyed) else remaining)
-        area = np.asarray(AREA_M[:axes])
-        centre = np.array([500.0, 500.0, 50.0])
+        everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
+        axes = active_axes(everything)
+        area = swarm_area(everything, self.area, owner="MDSGGC")
+        centre = np.asarray(area.centre)
         if axes == 2:
             centre[2] = remaining[0, 2]  # the plane's z: the centre node lies in the plane
+        lower, sides = np.asarray(area.lower)[:axes], np.asarray(area.sides)[:axes]
+        frame = np.asarray(PAPER_AREA_M)[:axes]
         n = len(remaining)
         nodes = np.vstack([remaining, destroyed, centre[None, :]])
         # One hop-count matrix serves every k of the batch.
@@ -210,7 +225,9 @@ class MDSGGC(TargetController):
                                                           reach=reach), 0.5)
             for k in self.hops
         ])
-        features = nodes[:, :axes] / area if self.normalise_inputs else nodes[:, :axes]
+        # The network reads the nodes in the paper's area (the identity for a swarm inside it).
+        framed = (nodes[:, :axes] - lower) * (frame / sides)
+        features = framed / frame if self.normalise_inputs else framed
         with torch_threads(self.threads):
             with torch.random.fork_rng(devices=[]):
                 torch.manual_seed(seed)
@@ -219,10 +236,11 @@ class MDSGGC(TargetController):
                 p = torch.as_tensor(propagations, dtype=torch.float32)
                 x = torch.as_tensor(np.broadcast_to(features, (len(self.hops), *features.shape)).copy(), dtype=torch.float32)
                 start = torch.as_tensor(remaining[:, :axes], dtype=torch.float32)
-                half_area = torch.as_tensor(0.5 * area, dtype=torch.float32)
+                area_lower = torch.as_tensor(lower, dtype=torch.float32)
+                half_area = torch.as_tensor(0.5 * sides, dtype=torch.float32)
                 best_loss, best_targets, best_k, best_step = np.inf, remaining[:, :axes].copy(), self.hops[0], -1
                 for step in range(self.episodes):
-                    out = half_area * (torch.tanh(network(x, p)[:, :n, :]) + 1.0)
+                    out = area_lower + half_area * (torch.tanh(network(x, p)[:, :n, :]) + 1.0)
                     moved = out - start
                     losses = moved.norm(dim=2).max(dim=1).values + moved.abs().sum(dim=2).sum(dim=1) / n
                     candidates = out.detach().numpy().astype(float)
@@ -238,4 +256,4 @@ class MDSGGC(TargetController):
         targets = remaining.copy()
         targets[:, :axes] = best_targets
         return targets, {"hops": best_k, "best_episode": best_step, "best_loss": float(best_loss),
-                         "episodes": self.episodes, "dimension": axes}
+                         "episodes": self.episodes, "dimension": axes, "area": area.to_dict()}

@@ -5,8 +5,14 @@ for UAV Swarm Networks", IEEE Access 8:77089-77105, 2020 (doi 10.1109/ACCESS.202
 potential-field controller that aggregates the surviving sub-networks into one. The paper's
 comparison (Sec. V-D, V-E) reduces it to: split the remaining UAVs into clusters under the link
 model; every member of a cluster flies a unit step from the cluster's mean position towards the
-fixed point (500, 500, 50) (the box centre); no CEN blend; all stop once connected (the oracle
-stop on true positions).
+fixed point (500, 500, 50) (the centre of the paper's area); no CEN blend; all stop once
+connected (the oracle stop on true positions).
+
+The rally point is the centre of the swarm's area (:mod:`usnet_opt.area`, option ``area``): by
+default the smallest box that holds the paper's area and the initial swarm, read at the start of
+each run, so (500, 500, 50) for every swarm inside the paper's area and the middle of a larger
+swarm beyond it; an instance set passes its own area (MORPHICA's N = 1,000 benchmark:
+``area=(2250, 2250, 100)``, rally point (1125, 1125, 50)); ``rally_point`` fixes the point itself.
 
 Variants (constructor option ``variant``)
 -----------------------------------------
@@ -29,11 +35,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from usnet_opt.area import check_area, swarm_area
 from usnet_opt.graph import cluster_labels
+from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Controller, Observation, unit_directions
 from usnet_opt.methods.hero import check_variant
 from usnet_opt.errors import InvalidParameterError, parameter_message
-from usnet_opt.params import SwarmParameters
 
 __all__ = ["SIDR"]
 
@@ -46,7 +53,11 @@ class SIDR(Controller):
     variant : {"published", "fixed"}
         See the module docstring.
     rally_point : sequence of 3 floats, optional
-        Default: the centre of the paper's box, (500, 500, 50).
+        The point itself (not with ``area``). Default: the centre of the swarm's area.
+    area : None, 3 side lengths or 2 corners
+        The swarm's area, whose centre is the rally point (:func:`usnet_opt.area.check_area`).
+        None: derived from the initial swarm of each run (:func:`usnet_opt.area.swarm_area`;
+        (500, 500, 50) for a swarm inside the paper's area).
     """
 
     name = "sidr"
@@ -58,17 +69,39 @@ class SIDR(Controller):
         "monitoring) and a fixed rally point"
     )
 
-    def __init__(self, *, variant: str = "published", rally_point: Sequence[float] | None = None) -> None:
+    def __init__(self, *, variant: str = "published", rally_point: Sequence[float] | None = None,
+                 area: Any = None) -> None:
         self.variant = check_variant(variant, "SIDR")
-        if rally_point is None:
-            rally_point = tuple(0.5 * side for side in SwarmParameters().box_m)
-        point = np.asarray(rally_point, dtype=float)
-        if point.shape != (3,) or not np.all(np.isfinite(point)):
-            raise InvalidParameterError(parameter_message("rally_point", "SIDR", "3 finite coordinates", rally_point))
-        self.rally_point = point
+        self.area = check_area(area, "SIDR")
+        if rally_point is not None and self.area is not None:
+            raise InvalidParameterError(parameter_message(
+                "rally_point", "SIDR", "None when 'area' is given (the rally point is the area's centre)", rally_point))
+        self.fixed_point: np.ndarray | None = None
+        if rally_point is not None:
+            point = np.asarray(rally_point, dtype=float)
+            if point.shape != (3,) or not np.all(np.isfinite(point)):
+                raise InvalidParameterError(parameter_message("rally_point", "SIDR", "3 finite coordinates", rally_point))
+            self.fixed_point = point
+        # The point of the current run; before any run, that of a swarm inside the paper's area.
+        self.rally_point = self._point_for(np.empty((0, 3)))
+
+    def _point_for(self, swarm: np.ndarray) -> np.ndarray:
+        if self.fixed_point is not None:
+            return self.fixed_point.copy()
+        return np.asarray(swarm_area(swarm, self.area, owner="SIDR").centre, dtype=float)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "kind": self.kind, "variant": self.variant, "rally_point": self.rally_point.tolist()}
+        return {"name": self.name, "kind": self.kind, "variant": self.variant,
+                "rally_point": None if self.fixed_point is None else self.fixed_point.tolist(),
+                "area": None if self.area is None else [list(corner) for corner in self.area]}
+
+    def reset(self, initial_positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> None:
+        """Fix the run's rally point: the centre of the area of ``initial_positions``."""
+        self.rally_point = self._point_for(np.asarray(initial_positions, dtype=float))
+
+    def run_info(self) -> dict[str, Any]:
+        """The rally point the run flew towards."""
+        return {"rally_point": self.rally_point.tolist()}
 
     def velocities(self, observation: Observation) -> np.ndarray:
         positions, alive = observation.positions, observation.alive

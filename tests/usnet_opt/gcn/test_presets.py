@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from usnet_opt.errors import InvalidParameterError
@@ -47,3 +48,18 @@ def test_schedule_and_dict():
     assert [ref.meta_lr_at(u) for u in (0, 99, 100, 249, 250, 499)] == [1e-3, 1e-3, 1e-4, 1e-4, 1e-5, 1e-5]
     d = ref.to_dict()
     assert d["box"] == [1000.0, 1000.0, 100.0] and d["meta_lr_schedule"][0] == [0, 1e-3]
+
+
+def test_area_is_stored_as_corners_and_fixed_per_plan():
+    assert gcn_settings().area is None and gcn_settings().to_dict()["area"] is None
+    given = gcn_settings(area=[2250, 2250, 100])
+    assert given.area == ((0.0, 0.0, 0.0), (2250.0, 2250.0, 100.0)) == gcn_settings(area=given.area).area
+    assert given.to_dict()["area"] == [[0.0, 0.0, 0.0], [2250.0, 2250.0, 100.0]]
+    inside = np.array([[5.0, 5.0, 5.0], [995.0, 990.0, 95.0]])
+    assert gcn_settings().for_positions(inside).area == ((0.0, 0.0, 0.0), (1000.0, 1000.0, 100.0))
+    assert given.for_positions(inside) is given  # an explicit area is kept
+    wide = gcn_settings().for_positions(np.array([[-20.0, 5.0, 5.0], [3100.0, 990.0, 95.0]]))
+    assert wide.area == ((-20.0, 0.0, 0.0), (3100.0, 1000.0, 100.0))
+    for bad in ([1000, 1000], [1000, -1, 100], ((0, 0, 0), (0, 10, 10)), "big"):
+        with pytest.raises(InvalidParameterError, match="area"):
+            gcn_settings(area=bad)
