@@ -85,8 +85,8 @@ def _shrunk(trial: Trial) -> Trial | None:
         first_case = min(t.seed for t in campaign_trials(PROFILE, only=["mdsg"]))
         return trial if p["label"] in ("cen", "mdsg-apf") and trial.seed == first_case else None
     elif trial.experiment == "morphica":
-        # CEN at 900 destroyed reconnects in about a second; the larger runs stay out.
-        return trial if p["label"] == "cen" and p["destroyed"] == 900 else None
+        # CEN and MORPHICA at 900 destroyed reconnect in about a second; the larger runs stay out.
+        return trial if p["label"] in ("cen", "morphica") and p["destroyed"] == 900 else None
     elif trial.experiment == "limits":
         # At 500 destroyed the a-priori bound is proven at once; 900 keeps a gap (and the solve's time).
         return trial if p["destroyed"] == 500 else None

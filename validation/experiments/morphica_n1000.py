@@ -17,7 +17,7 @@ steps, the first 50 disconnecting draws of each D = 50, 100, ..., 950):
 
 Labels: ``morphica``, ``ml-dagl``, ``cen``, ``hero``, ``sidr``, ``crmgc`` (the toolkit's
 default) and ``crmgc-paper`` (the paper's settings), ``demd`` (:data:`LABELS`); methods that
-read an area or rally point get the benchmark's (:func:`benchmark_options`). The ``paper``
+read an area get the benchmark's (:func:`benchmark_options`). The ``paper``
 profile runs every case for every label (19 x 50 x 8 method trials and 950 limits); ``quick``
 runs one case at two destroyed counts for the methods whose runs take seconds.
 
@@ -65,7 +65,7 @@ PUBLISHED_NAMES: dict[str, str | None] = {
 LABELS = tuple(PUBLISHED_NAMES)
 
 #: The quick profile's slice: methods whose runs take seconds at N = 1,000, one case at two counts.
-QUICK_LABELS = ("cen",)
+QUICK_LABELS = ("cen", "morphica")
 QUICK_COUNTS = (500, 900)
 QUICK_CASES = 1
 #: Seconds of the exact solve per limit: the quick profile's and the paper profile's.
@@ -213,23 +213,22 @@ SPECS = (
 )
 
 
-def benchmark_options(method: str, area_m: tuple[float, float, float]) -> dict[str, Any]:
-    """The options that put a method in the benchmark's area: its rally point or output box.
+#: The methods that take the benchmark's area (``area``): the learned methods map it onto their
+#: networks' frame (:mod:`usnet_opt.area`), SIDR rallies at its centre, MORPHICA retracts towards it.
+AREA_METHODS = frozenset({"morphica", "ml-dagl", "sidr", "crmgc", "gcn2017", "mdsg-gc", "demd"})
 
-    SIDR rallies at the area's centre (``config_central_point``), as MORPHICA's benchmark does;
-    the toolkit's default is the seed paper's 1,000 m box centre.
+
+def benchmark_options(method: str, area_m: tuple[float, float, float]) -> dict[str, Any]:
+    """The options that put a method in the benchmark's area (MORPHICA's ``config_space_range``).
 
     Examples
     --------
     >>> benchmark_options("sidr", (2250.0, 2250.0, 100.0))
-    {'rally_point': [1125.0, 1125.0, 50.0]}
+    {'area': [2250.0, 2250.0, 100.0]}
     >>> benchmark_options("cen", (2250.0, 2250.0, 100.0))
     {}
     """
-    centre = [0.5 * float(side) for side in area_m]
-    if method == "sidr":
-        return {"rally_point": centre}
-    return {}
+    return {"area": [float(side) for side in area_m]} if method in AREA_METHODS else {}
 
 
 def build_trials(profile: str, methods: tuple[str, ...] | None = None, *, counts: tuple[int, ...] | None = None,

@@ -25,7 +25,7 @@ def test_paper_profile_runs_every_case_for_every_label_and_every_limit():
     assert len(methods) == len(LABELS) * 19 * 50 and len(limits) == 950
     assert {t.parameters["time_limit"] for t in limits} == {60.0}
     sidr = next(t for t in methods if t.parameters["label"] == "sidr")
-    assert sidr.parameters["options"]["rally_point"] == [1125.0, 1125.0, 50.0]
+    assert sidr.parameters["options"]["area"] == [2250.0, 2250.0, 100.0]
     assert len({t.key for t in trials}) == len(trials)
 
 
@@ -62,6 +62,11 @@ def test_a_limit_brackets_the_flown_plan_and_the_report_reads_it():
     assert reproduction_notes(table)[0].startswith("CEN (published as CEN): the toolkit's RMST lies inside")
 
 
-def test_benchmark_options_put_sidr_at_the_areas_centre():
-    assert benchmark_options("sidr", (2250.0, 2250.0, 100.0)) == {"rally_point": [1125.0, 1125.0, 50.0]}
+def test_benchmark_options_give_the_area_to_the_methods_that_take_one():
+    from usnet_opt.methods.registry import get_method
+
+    for method in ("sidr", "morphica", "crmgc", "demd"):
+        options = benchmark_options(method, (2250.0, 2250.0, 100.0))
+        assert options == {"area": [2250.0, 2250.0, 100.0]}
+        get_method(method, **options)  # the method accepts it
     assert benchmark_options("hero", (2250.0, 2250.0, 100.0)) == {}

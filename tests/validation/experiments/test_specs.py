@@ -53,9 +53,10 @@ def test_no_trial_is_keyed_by_its_profile():
     shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
     # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
     # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the scale sizes
-    # at seed 0, the MDSG slice, CEN's two N = 1,000 cases (the limits' time limits differ), every claim
+    # at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits' time limits
+    # differ), every claim
     assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
-                      "morphica": 2, "claims": len(claim_ids())}
+                      "morphica": 4, "claims": len(claim_ids())}
 
 
 def test_profiles_differ_in_size_and_keys_are_distinct():
@@ -117,7 +118,7 @@ def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
     assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
-                      "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2, "limits": 2, "claims": claims}
+                      "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
