@@ -16,6 +16,8 @@ module                                          the paper
 :mod:`~validation.claims.meta_learning`         Sec. V-C, Figs. 9-10
 :mod:`~validation.claims.comparisons`           Sec. V-D (Fig. 11) and V-F (Fig. 17), the baselines
 :mod:`~validation.claims.optimality`            P1 (Sec. III-B) against the exact MISOCP
+:mod:`~validation.claims.benchmark_n1000`       the field's N = 1,000 benchmark (MORPHICA's table)
+                                                and its physical limit
 ==============================================  ====================================================
 
 Two helper modules serve the checks: :mod:`~validation.claims.shared` (the seeded one-off UEDs of
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 # Importing a check module registers its claims.
 from validation.claims import (  # noqa: F401
+    benchmark_n1000,
     comparisons,
     gcn,
     gco,
@@ -68,5 +71,8 @@ _LEDGER_ORDER = (
     "jc-ratio-98",  # monitoring
     "crmgc-minimises-js",  # optimality
     "fig6-vrg-connects-at-c1",  # system_model
+    "n1000-morphica-never-fails",  # benchmark_n1000
+    "n1000-crmgc-fails-a-third",  # benchmark_n1000
+    "n1000-best-method-near-the-limit",  # benchmark_n1000
 )
 order_claims(_LEDGER_ORDER)

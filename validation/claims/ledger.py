@@ -64,24 +64,30 @@ class ClaimOutcome:
 
 @dataclass(frozen=True)
 class Claim:
-    """One checkable statement of the paper."""
+    """One checkable statement of the paper.
+
+    ``quick`` is False for a check that takes minutes (flights of a 1,000-UAV benchmark): the
+    quick profile's campaign leaves it out, the paper profile and ``usnet-opt verify`` run it.
+    """
 
     id: str
     source: str
     statement: str
     check: str
     function: Callable[[int], ClaimOutcome] = field(repr=False, compare=False)
+    quick: bool = True
 
 
 #: Every claim, by id, in the ledger's order (:func:`order_claims`).
 CLAIMS: dict[str, Claim] = {}
 
 
-def register_claim(id: str, source: str, statement: str, check: str):
-    """Decorator: register the check function it wraps in :data:`CLAIMS` under ``id``."""
+def register_claim(id: str, source: str, statement: str, check: str, *, quick: bool = True):
+    """Decorator: register the check function it wraps in :data:`CLAIMS` under ``id`` (``quick``:
+    whether the quick profile's campaign runs it, :class:`Claim`)."""
 
     def register(function: Callable[[int], ClaimOutcome]) -> Callable[[int], ClaimOutcome]:
-        CLAIMS[id] = Claim(id, source, statement, check, function)
+        CLAIMS[id] = Claim(id, source, statement, check, function, quick)
         return function
 
     return register
@@ -96,9 +102,9 @@ def order_claims(ids: Sequence[str]) -> None:
     CLAIMS.update((claim.id, claim) for claim in claims)
 
 
-def claim_ids() -> list[str]:
-    """The claim ids in the ledger's order."""
-    return list(CLAIMS)
+def claim_ids(*, quick_only: bool = False) -> list[str]:
+    """The claim ids in the ledger's order (``quick_only``: those the quick profile runs)."""
+    return [claim_id for claim_id, claim in CLAIMS.items() if claim.quick or not quick_only]
 
 
 def run_claim(claim_id: str, *, seed: int = 0) -> dict[str, Any]:

@@ -1,7 +1,8 @@
 """The claims ledger as campaign trials: one trial per claim of :mod:`validation.claims`.
 
 A claim's check is the same in every profile (its size is the check's own, stated in its
-``size_note``), so both profiles plan the same trials and the store runs each once.
+``size_note``), so both profiles plan the same trials and the store runs each once; the quick
+profile leaves out the checks that take minutes (``Claim.quick``).
 """
 
 from __future__ import annotations
@@ -62,11 +63,11 @@ SPECS = (
 
 
 def build_trials(profile: str) -> list[Trial]:
-    """One trial per claim of the ledger (the same for every profile)."""
+    """One trial per claim of the ledger (the quick profile: the claims whose checks take seconds)."""
     from validation.claims import claim_ids
 
     check_profile(profile)
-    return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids()]
+    return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids(quick_only=profile == "quick")]
 
 
 def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:

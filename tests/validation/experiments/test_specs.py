@@ -56,7 +56,7 @@ def test_no_trial_is_keyed_by_its_profile():
     # at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits' time limits
     # differ), every claim
     assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
-                      "morphica": 4, "claims": len(claim_ids())}
+                      "morphica": 4, "claims": len(claim_ids(quick_only=True))}
 
 
 def test_profiles_differ_in_size_and_keys_are_distinct():
@@ -117,14 +117,16 @@ _ONE_OFF = {"crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code", "gcn20
 def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
+    quick_claims = len(claim_ids(quick_only=True))
+    assert quick_claims < claims  # the N = 1,000 benchmark's claims run in the paper profile only
     assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
-                      "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": claims}
+                      "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
                      "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "morphica": 8 * 19 * 50, "limits": 19 * 50,
                      "claims": claims}
-    assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
+    assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": quick_claims}
 
 
 def test_changed_records_are_versioned():
