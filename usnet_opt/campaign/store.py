@@ -6,7 +6,7 @@ in WAL journal mode, so readers (a report, a test polling progress) never block 
 campaign, and a campaign killed at any moment leaves a consistent file that loses at most the
 trials that were still running.
 
-Tables (schema version 2):
+Tables (schema version 3):
 
 * ``trials``: one row per trial key: the trial (experiment, canonical JSON parameters, seed,
   version), its status (``"ok"`` with the metrics as JSON text, or ``"failed"`` with the error
@@ -14,15 +14,22 @@ Tables (schema version 2):
   function, wall time, host name, start and finish timestamps (UTC, ISO 8601), and the number
   of attempts. Nothing of how a trial was requested is in its key or its row.
 * ``runs``: one row per campaign run: its *tag* (the report's profile, or none), when it started
-  and finished, how many trials it planned per experiment, and how many it ran, skipped and saw
-  fail.
+  and finished, how many trials it planned per experiment, and how many it ran, skipped, saw
+  fail, and found computed by another run at the same time; and who runs it (host name, pid
+  namespace, pid) with the expiry of its leases, which its heartbeat renews.
+* ``leases``: one row per trial a run is computing (:meth:`ResultStore.claim`), so that a
+  concurrent run on the same store does not compute it too. A lease is released in the
+  transaction that stores the trial, and dies with its run (:mod:`usnet_opt.campaign.leases`).
 * ``plans``: the trial keys a tagged run planned, per experiment. The *current plan* of a tag and
   an experiment is that of the latest run with the tag that planned the experiment; a run whose
   plan equals the current one adds no rows. So one trial planned by two profiles is stored once
   and belongs to both, and a report reads the planned counts and its trials from the store alone.
 
-A store of schema version 1 (where the profile was a parameter of every trial, hence of its key)
-is refused with a message saying so: none of its trials could be reused.
+A store of schema version 2 (no leases) is migrated to version 3 when opened: the ``leases``
+table and the new ``runs`` columns are added, in one transaction, and nothing else changes; a
+usnet-opt that reads version 2 only then refuses the store. A store of schema version 1 (where
+the profile was a parameter of every trial, hence of its key) is refused with a message saying
+so: none of its trials could be reused.
 
 Metrics are stored as JSON text (never pickles). Non-finite floats in metrics (an infinite
 gap, a NaN objective) are kept with Python's ``NaN`` / ``Infinity`` JSON extension, which
@@ -34,11 +41,13 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import AbstractContextManager, contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from usnet_opt.campaign.leases import Claims, RunOwner
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -48,11 +57,31 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 __all__ = ["ResultStore", "SCHEMA_VERSION", "STATUSES", "open_store"]
 
-#: Version of the table layout below. A store with another version is refused, never guessed at.
-SCHEMA_VERSION = 2
+#: Version of the table layout below. A version 2 store is migrated (it lacks the leases only);
+#: any other version is refused, never guessed at.
+SCHEMA_VERSION = 3
 
 #: The statuses a stored trial can have.
 STATUSES = ("ok", "failed")
+
+# Columns schema version 3 added to ``runs``: trials computed by another run, the run's owner, and
+# when its leases die unless its heartbeat renews them (seconds since the epoch).
+_RUN_LEASE_COLUMNS = (
+    ("n_elsewhere", "INTEGER"),
+    ("hostname", "TEXT"),
+    ("pid", "INTEGER"),
+    ("pid_namespace", "TEXT"),
+    ("lease_expires_at", "REAL"),
+)
+
+_LEASES = """
+CREATE TABLE IF NOT EXISTS leases (
+    key TEXT PRIMARY KEY NOT NULL,
+    run_id INTEGER NOT NULL REFERENCES runs (id),
+    claimed_at REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS leases_run ON leases (run_id);
+"""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS schema_version (
@@ -88,7 +117,7 @@ CREATE TABLE IF NOT EXISTS runs (
     n_ok INTEGER,
     n_failed INTEGER,
     n_skipped INTEGER,
-    executor TEXT
+    executor TEXT""" + "".join(f",\n    {name} {kind}" for name, kind in _RUN_LEASE_COLUMNS) + """
 );
 CREATE TABLE IF NOT EXISTS plans (
     run_id INTEGER NOT NULL REFERENCES runs (id),
@@ -97,9 +126,10 @@ CREATE TABLE IF NOT EXISTS plans (
     PRIMARY KEY (run_id, key)
 );
 CREATE INDEX IF NOT EXISTS plans_experiment ON plans (experiment, run_id);
-"""
+""" + _LEASES
 
-_RUN_COLUMNS = ("id", "tag", "started_at", "finished_at", "planned", "n_ok", "n_failed", "n_skipped", "executor")
+_RUN_COLUMNS = ("id", "tag", "started_at", "finished_at", "planned", "n_ok", "n_failed", "n_skipped", "executor",
+                *(name for name, _ in _RUN_LEASE_COLUMNS))
 
 _COLUMNS = (
     "key",
@@ -206,32 +236,29 @@ class ResultStore:
                     f"reads schema version {SCHEMA_VERSION}. Start a new store (another --store path, or delete "
                     f"this file), or use the usnet-opt version that wrote it."
                 )
-            if versions != [SCHEMA_VERSION]:
+            if versions not in ([2], [SCHEMA_VERSION]):
                 found = versions[0] if len(versions) == 1 else versions
                 raise DataFileError(
                     f"The result store {where!r} has schema version {found!r}, but this usnet-opt "
-                    f"reads schema version {SCHEMA_VERSION} only. Use the usnet-opt version that "
-                    f"wrote it, or start a new store."
+                    f"reads schema version {SCHEMA_VERSION} only (and migrates version 2 to it). Use the "
+                    f"usnet-opt version that wrote it, or start a new store."
                 )
         # WAL: readers never block the writer; a killed writer leaves a consistent database.
         mode = connection.execute("PRAGMA journal_mode = WAL").fetchone()[0]
         if str(mode).lower() != "wal":  # e.g. some network file systems
             raise DataFileError(f"The result store {where!r} cannot use WAL journal mode (got {mode!r}).")
         connection.execute("PRAGMA foreign_keys = ON")
-        if not tables:
-            connection.execute("BEGIN IMMEDIATE")
-            try:
+        if tables:
+            if versions == [2]:
+                _migrate_from_2(connection)
+        else:
+            with _transaction(connection):
                 for statement in _SCHEMA.split(";"):
                     if statement.strip():
                         connection.execute(statement)
                 # Another process may have created the store between our check and BEGIN.
                 if connection.execute("SELECT COUNT(*) FROM schema_version").fetchone()[0] == 0:
                     connection.execute("INSERT INTO schema_version (version) VALUES (?)", (SCHEMA_VERSION,))
-                connection.execute("COMMIT")
-            except BaseException:
-                if connection.in_transaction:
-                    connection.execute("ROLLBACK")
-                raise
 
     @property
     def connection(self) -> sqlite3.Connection:
@@ -255,8 +282,13 @@ class ResultStore:
     def __repr__(self) -> str:
         return f"ResultStore({str(self.path)!r})"
 
+    def _transaction(self) -> AbstractContextManager[sqlite3.Connection]:
+        return _transaction(self.connection)
+
     # -- writing ------------------------------------------------------------------------------
-    def write(self, trial: Trial, outcome: Mapping[str, Any], *, function: str | None = None) -> bool:
+    def write(
+        self, trial: Trial, outcome: Mapping[str, Any], *, function: str | None = None, run_id: int | None = None
+    ) -> bool:
         """Store the outcome of one finished trial in its own transaction.
 
         Parameters
@@ -270,6 +302,9 @@ class ResultStore:
             ``finished_at``, ``package_version``, ``git_commit``).
         function : str, optional
             The ``"module:function"`` that evaluated the trial.
+        run_id : int, optional
+            The run that computed it: its lease on the trial (:meth:`claim`) is released in the
+            same transaction.
 
         Returns
         -------
@@ -305,16 +340,12 @@ class ResultStore:
             outcome.get("started_at"),
             outcome.get("finished_at"),
         )
-        connection = self.connection
-        connection.execute("BEGIN IMMEDIATE")
-        try:
+        with self._transaction() as connection:
             cursor = connection.execute(_UPSERT, values)
-            connection.execute("COMMIT")
-        except BaseException:
-            if connection.in_transaction:
-                connection.execute("ROLLBACK")
-            raise
-        return cursor.rowcount > 0
+            written = cursor.rowcount > 0
+            if run_id is not None:
+                connection.execute("DELETE FROM leases WHERE key = ? AND run_id = ?", (trial.key, int(run_id)))
+        return written
 
     def delete(self, keys: Iterable[str]) -> int:
         """Delete stored trials, e.g. to force them to run again.
@@ -330,21 +361,18 @@ class ResultStore:
             Number of rows deleted.
         """
         keys = list(keys)
-        connection = self.connection
-        connection.execute("BEGIN IMMEDIATE")
-        try:
-            removed = 0
-            for key in keys:
-                removed += connection.execute("DELETE FROM trials WHERE key = ?", (key,)).rowcount
-            connection.execute("COMMIT")
-        except BaseException:
-            if connection.in_transaction:
-                connection.execute("ROLLBACK")
-            raise
-        return removed
+        with self._transaction() as connection:
+            return sum(connection.execute("DELETE FROM trials WHERE key = ?", (key,)).rowcount for key in keys)
 
     # -- runs and their plans ------------------------------------------------------------------
-    def begin_run(self, trials: Iterable[Trial], *, tag: str | None = None, executor: str | None = None) -> int:
+    def begin_run(
+        self,
+        trials: Iterable[Trial],
+        *,
+        tag: str | None = None,
+        executor: str | None = None,
+        owner: RunOwner | None = None,
+    ) -> int:
         """Record the start of a campaign run and, for a tagged run, its plan.
 
         Parameters
@@ -356,11 +384,13 @@ class ResultStore:
             current plan of each experiment they belong to; other experiments keep theirs.
         executor : str, optional
             Description of the executor, kept with the run.
+        owner : RunOwner, optional
+            The process running it, whose exit ends the run's leases (default: the caller).
 
         Returns
         -------
         int
-            The run's id (for :meth:`finish_run`).
+            The run's id (for :meth:`claim` and :meth:`finish_run`).
 
         Raises
         ------
@@ -369,16 +399,17 @@ class ResultStore:
         """
         if tag is not None and (not isinstance(tag, str) or not tag):
             raise InvalidParameterError(parameter_message("tag", "ResultStore.begin_run", "a non-empty string or None", tag))
+        owner = RunOwner.current() if owner is None else owner
         planned: dict[str, dict[str, None]] = {}  # experiment -> ordered set of keys
         for trial in trials:
             planned.setdefault(trial.experiment, {})[trial.key] = None
         counts = {experiment: len(keys) for experiment, keys in planned.items()}
-        connection = self.connection
-        connection.execute("BEGIN IMMEDIATE")
-        try:
+        with self._transaction() as connection:
             cursor = connection.execute(
-                "INSERT INTO runs (tag, started_at, planned, executor) VALUES (?, ?, ?, ?)",
-                (tag, _now(), json.dumps(counts, sort_keys=True), executor),
+                "INSERT INTO runs (tag, started_at, planned, executor, hostname, pid, pid_namespace)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (tag, _now(), json.dumps(counts, sort_keys=True), executor, owner.hostname, owner.pid,
+                 owner.pid_namespace),
             )
             run_id = int(cursor.lastrowid)
             if tag is not None:
@@ -390,15 +421,11 @@ class ResultStore:
                             "INSERT INTO plans (run_id, experiment, key) VALUES (?, ?, ?)",
                             [(run_id, experiment, key) for key in keys],
                         )
-            connection.execute("COMMIT")
-        except BaseException:
-            if connection.in_transaction:
-                connection.execute("ROLLBACK")
-            raise
         return run_id
 
-    def finish_run(self, run_id: int, *, n_ok: int, n_failed: int, n_skipped: int) -> None:
-        """Record the end of a run begun with :meth:`begin_run` (an interrupted run has none).
+    def finish_run(self, run_id: int, *, n_ok: int, n_failed: int, n_skipped: int, n_elsewhere: int = 0) -> None:
+        """Record the end of a run begun with :meth:`begin_run` (an interrupted run has none),
+        and release the leases it still holds.
 
         Parameters
         ----------
@@ -406,20 +433,137 @@ class ResultStore:
         n_ok, n_failed : int
             Trials the run evaluated that succeeded / failed.
         n_skipped : int
-            Trials it did not run because the store held them.
+            Trials it did not run because the store held them when it started.
+        n_elsewhere : int, optional
+            Trials it did not run because another run held them, and stored them meanwhile.
         """
-        connection = self.connection
-        connection.execute("BEGIN IMMEDIATE")
-        try:
+        with self._transaction() as connection:
             connection.execute(
-                "UPDATE runs SET finished_at = ?, n_ok = ?, n_failed = ?, n_skipped = ? WHERE id = ?",
-                (_now(), int(n_ok), int(n_failed), int(n_skipped), int(run_id)),
+                "UPDATE runs SET finished_at = ?, n_ok = ?, n_failed = ?, n_skipped = ?, n_elsewhere = ?,"
+                " lease_expires_at = NULL WHERE id = ?",
+                (_now(), int(n_ok), int(n_failed), int(n_skipped), int(n_elsewhere), int(run_id)),
             )
-            connection.execute("COMMIT")
-        except BaseException:
-            if connection.in_transaction:
-                connection.execute("ROLLBACK")
-            raise
+            connection.execute("DELETE FROM leases WHERE run_id = ?", (int(run_id),))
+
+    # -- leases ---------------------------------------------------------------------------------
+    def claim(
+        self,
+        run_id: int,
+        keys: Iterable[str],
+        *,
+        expected_attempts: Mapping[str, int],
+        now: float,
+        duration_s: float,
+        limit: int | None = None,
+    ) -> Claims:
+        """Lease trials to a run, in one transaction, unless stored or leased by a live run.
+
+        The keys are examined in order until ``limit`` of them are claimed. A key is *done* if
+        the store holds it as ok, or with other attempts than ``expected_attempts`` says (it
+        was stored, or a failure retried, since the run planned it); *held* if another run
+        leases it and that run is live; otherwise it is leased to ``run_id`` (taking over the
+        lease of a dead run). A run is live until it finishes, its lease expiry
+        (``now + duration_s`` at its last claim or :meth:`renew_leases`) passes, or its owner
+        is known to be gone (:meth:`usnet_opt.campaign.leases.RunOwner.is_gone`). Claiming
+        renews the claiming run's leases.
+
+        Parameters
+        ----------
+        run_id : int
+            The claiming run (:meth:`begin_run`).
+        keys : iterable of str
+            Trial keys, in the order to examine them.
+        expected_attempts : Mapping[str, int]
+            Attempts of each key stored when the run planned it; absent keys: 0 (not stored).
+        now : float
+            The time, in seconds since the epoch (every run on the store uses the same clock).
+        duration_s : float
+            How long the run's leases last without a renewal.
+        limit : int, optional
+            Claim at most this many keys (None: every claimable key).
+
+        Returns
+        -------
+        Claims
+            The examined keys, claimed, held or done (unexamined keys are in none).
+        """
+        claimed: list[str] = []
+        held: list[str] = []
+        done: list[str] = []
+        live: dict[int, bool] = {}
+        run_id = int(run_id)
+        with self._transaction() as connection:
+            connection.execute("UPDATE runs SET lease_expires_at = ? WHERE id = ? AND finished_at IS NULL",
+                               (now + duration_s, run_id))
+            for key in keys:
+                if limit is not None and len(claimed) >= limit:
+                    break
+                stored = connection.execute("SELECT status, attempts FROM trials WHERE key = ?", (key,)).fetchone()
+                if stored is not None and (stored[0] == "ok" or stored[1] != expected_attempts.get(key, 0)):
+                    done.append(key)
+                    continue
+                lease = connection.execute("SELECT run_id FROM leases WHERE key = ?", (key,)).fetchone()
+                if lease is not None and lease[0] != run_id:
+                    if lease[0] not in live:
+                        live[lease[0]] = self._run_is_live(lease[0], now)
+                    if live[lease[0]]:
+                        held.append(key)
+                        continue
+                connection.execute(
+                    "INSERT INTO leases (key, run_id, claimed_at) VALUES (?, ?, ?) ON CONFLICT (key) DO UPDATE SET"
+                    " run_id = excluded.run_id, claimed_at = excluded.claimed_at",
+                    (key, run_id, now),
+                )
+                claimed.append(key)
+        return Claims(tuple(claimed), tuple(held), tuple(done))
+
+    def _run_is_live(self, run_id: int, now: float) -> bool:
+        row = self.connection.execute(
+            "SELECT finished_at, lease_expires_at, hostname, pid, pid_namespace FROM runs WHERE id = ?", (run_id,)
+        ).fetchone()
+        if row is None or row[0] is not None or row[1] is None or row[1] <= now:
+            return False
+        hostname, pid, namespace = row[2], row[3], row[4]
+        return hostname is None or pid is None or not RunOwner(hostname, int(pid), namespace).is_gone()
+
+    def renew_leases(self, run_id: int, *, now: float, duration_s: float) -> None:
+        """The heartbeat of an unfinished run: its leases now last until ``now + duration_s``.
+
+        Parameters
+        ----------
+        run_id : int
+        now : float
+            Seconds since the epoch.
+        duration_s : float
+        """
+        with self._transaction() as connection:
+            connection.execute("UPDATE runs SET lease_expires_at = ? WHERE id = ? AND finished_at IS NULL",
+                               (now + duration_s, int(run_id)))
+
+    def release_leases(self, run_id: int) -> int:
+        """Release every lease of a run (it stopped): another run may claim those trials at once.
+
+        Parameters
+        ----------
+        run_id : int
+
+        Returns
+        -------
+        int
+            How many leases were released.
+        """
+        with self._transaction() as connection:
+            return connection.execute("DELETE FROM leases WHERE run_id = ?", (int(run_id),)).rowcount
+
+    def leases(self) -> list[dict[str, Any]]:
+        """The current leases, oldest claim first: ``key``, ``run_id``, ``claimed_at`` and the
+        run's ``hostname``, ``pid`` and ``lease_expires_at`` (seconds since the epoch)."""
+        names = ("key", "run_id", "claimed_at", "hostname", "pid", "lease_expires_at")
+        rows = self.connection.execute(
+            "SELECT l.key, l.run_id, l.claimed_at, r.hostname, r.pid, r.lease_expires_at FROM leases l"
+            " JOIN runs r ON r.id = l.run_id ORDER BY l.claimed_at, l.rowid"
+        )
+        return [dict(zip(names, row)) for row in rows]
 
     def runs(self, tag: str | None = None) -> list[dict[str, Any]]:
         """The recorded runs (of one tag, or all), oldest first, ``planned`` decoded from JSON."""
@@ -487,8 +631,18 @@ class ResultStore:
         keys : iterable of str, optional
             Only these keys (those not stored are absent from the answer); all trials if None.
         """
-        rows = self.connection.execute("SELECT key, status FROM trials").fetchall()
-        found = dict(rows)
+        return {key: status for key, (status, _) in self.stored_states(keys).items()}
+
+    def stored_states(self, keys: Iterable[str] | None = None) -> dict[str, tuple[str, int]]:
+        """Return ``{key: (status, attempts)}`` of stored trials, read at one instant.
+
+        Parameters
+        ----------
+        keys : iterable of str, optional
+            Only these keys (those not stored are absent from the answer); all trials if None.
+        """
+        found = {key: (status, int(attempts))
+                 for key, status, attempts in self.connection.execute("SELECT key, status, attempts FROM trials")}
         if keys is None:
             return found
         return {key: found[key] for key in keys if key in found}
@@ -647,6 +801,33 @@ class ResultStore:
 
 def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+@contextmanager
+def _transaction(connection: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
+    """One write transaction (``BEGIN IMMEDIATE``: it holds the write lock from its start, so what
+    it reads cannot change before it commits), rolled back on any error, Ctrl-C included."""
+    connection.execute("BEGIN IMMEDIATE")
+    try:
+        yield connection
+        connection.execute("COMMIT")
+    except BaseException:
+        if connection.in_transaction:
+            connection.execute("ROLLBACK")
+        raise
+
+
+def _migrate_from_2(connection: sqlite3.Connection) -> None:
+    """Add schema version 3's leases to a version 2 store, in one transaction (nothing else changes)."""
+    with _transaction(connection):
+        # Another process may have migrated it between our check and BEGIN.
+        if [row[0] for row in connection.execute("SELECT version FROM schema_version")] == [2]:
+            for name, kind in _RUN_LEASE_COLUMNS:
+                connection.execute(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
+            for statement in _LEASES.split(";"):
+                if statement.strip():
+                    connection.execute(statement)
+            connection.execute("UPDATE schema_version SET version = ?", (SCHEMA_VERSION,))
 
 
 def _decoded(row: tuple[Any, ...], tags: Mapping[str, list[str]]) -> dict[str, Any]:
