@@ -6,7 +6,8 @@ record of metrics. :func:`run_campaign` evaluates the trials a :class:`ResultSto
 hold yet, on local processes (default) or Dask, and stores each record as it completes. A trial's
 key is what changes its answer (experiment, parameters, seed, version), never the profile that
 asked for it: each run is tagged (the report's ``--profile``) and stores the trials it planned,
-so two profiles share the trials they have in common.
+so two profiles share the trials they have in common. Runs on one store at the same time lease
+each trial before computing it (:mod:`usnet_opt.campaign.leases`), so none is computed twice.
 
 Examples
 --------
@@ -33,6 +34,7 @@ from usnet_opt.campaign.executors import (
     execute_trial,
     get_executor,
 )
+from usnet_opt.campaign.leases import LeasePolicy, RunOwner
 from usnet_opt.campaign.progress import CampaignProgress
 from usnet_opt.campaign.runner import CampaignInterrupted, CampaignResult, plan_campaign, run_campaign
 from usnet_opt.campaign.store import SCHEMA_VERSION, ResultStore
@@ -49,6 +51,8 @@ __all__ = [
     "CampaignResult",
     "CampaignInterrupted",
     "CampaignProgress",
+    "LeasePolicy",
+    "RunOwner",
     "TrialExecutor",
     "InProcessExecutor",
     "LocalProcessExecutor",

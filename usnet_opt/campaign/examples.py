@@ -4,12 +4,14 @@ They live in the package (not under ``tests/``) because spawned and Dask worker 
 import trial functions by their ``"module:function"`` address, e.g.
 ``"usnet_opt.campaign.examples:square"``. They have no scientific content; each shows one
 behaviour of the runner: a pure seeded computation, a slow trial, a failing trial, a trial that
-kills its process, a CPU-bound trial (the speed-up benchmark's), and one that reports the threads
-its worker process may use.
+kills its process, a CPU-bound trial (the speed-up benchmark's), one that reports the threads
+its worker process may use, and one that logs each computation of it and can wait for a signal
+(the concurrent-runs tests').
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import time
@@ -17,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["square", "sleepy", "fail_when", "bad_metrics", "exit_when", "cpu_burn", "thread_report"]
+__all__ = ["square", "sleepy", "fail_when", "bad_metrics", "exit_when", "cpu_burn", "thread_report", "logged"]
 
 
 def square(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
@@ -94,6 +96,53 @@ def fail_when(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     if parameters["x"] in parameters.get("fail_on", []):
         raise ValueError(f"fail_when was asked to fail for x={parameters['x']}")
     return square(parameters, seed)
+
+
+def logged(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+    """Log that this trial is being computed, wait for a gate file if asked, then :func:`fail_when`.
+
+    Each call appends one JSON line (``x``, ``seed``, process id) to ``parameters["log"]``
+    before anything else, so the log counts how often each trial was computed, across every
+    process that computed it (appends of one short line are atomic). With ``parameters["gate"]``
+    it then waits until that file exists, so a test can hold trials in flight until it has seen
+    what it wants (e.g. two runs each leasing trials), without guessing how long that takes.
+
+    Parameters
+    ----------
+    parameters : dict
+        ``{"x": number, "log": path, "gate": path (optional), "gate_timeout_s": seconds
+        (default 120), "fail_on": [numbers] (optional)}``.
+    seed : int
+        Seed of the :func:`square` record.
+
+    Raises
+    ------
+    TimeoutError
+        If the gate file does not appear within ``gate_timeout_s`` (the trial fails, and a
+        test waiting for it sees why, instead of hanging).
+    ValueError
+        When ``x`` is in ``fail_on``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> log = pathlib.Path(tempfile.mkdtemp()) / "log.jsonl"
+    >>> logged({"x": 3, "log": str(log)}, seed=0)["square"]
+    9
+    >>> json.loads(log.read_text())["x"]
+    3
+    """
+    with open(parameters["log"], "a", encoding="utf-8") as log:
+        log.write(json.dumps({"x": parameters["x"], "seed": seed, "pid": os.getpid()}) + "\n")
+    gate = parameters.get("gate")
+    if gate is not None:
+        timeout_s = float(parameters.get("gate_timeout_s", 120.0))
+        deadline = time.monotonic() + timeout_s
+        while not os.path.exists(gate):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"logged: the gate file {gate!r} did not appear within {timeout_s:g} s")
+            time.sleep(0.01)
+    return fail_when(parameters, seed)
 
 
 def bad_metrics(parameters: dict[str, Any], seed: int) -> Any:

@@ -324,7 +324,11 @@ class TrialExecutor(abc.ABC):
         Parameters
         ----------
         tasks : sequence of (str, Mapping)
-            ``(function, payload)`` pairs as :func:`execute_trial` takes them.
+            ``(function, payload)`` pairs as :func:`execute_trial` takes them. A campaign passes
+            :class:`usnet_opt.campaign.leases.LeasedTasks`, which claims each task in the store
+            as it is iterated: executors take a task from the iterator only when they are about
+            to submit it, so that a concurrent run can take the others; ``len(tasks)`` is then
+            an upper bound of what iterating still gives.
 
         Closing the iterator early (the runner does so on Ctrl-C or on a store error) cancels
         pending tasks and shuts the workers down.
@@ -429,30 +433,47 @@ class LocalProcessExecutor(TrialExecutor):
         )
         futures: dict[Any, str] = {}
         finished = False
-        try:
-            for function, payload in tasks:
+        queue = iter(tasks)
+
+        def submit_more() -> None:
+            # Two trials per worker: one running, one queued for when it ends. A trial is taken
+            # from `tasks` (for a campaign: claimed in the store) only now, not all up front, so
+            # that a concurrent run can claim the others.
+            while len(futures) < 2 * self.workers:
+                try:
+                    function, payload = next(queue)
+                except StopIteration:
+                    return
                 futures[pool.submit(execute_trial, function, payload)] = payload["key"]
-            for future in as_completed(futures):
-                key = futures[future]
+
+        try:
+            submit_more()
+            while futures:
+                future = next(as_completed(futures))
+                key = futures.pop(future)
                 try:
                     outcome = future.result()
                 except CancelledError:
-                    continue
-                except BrokenProcessPool as exc:
-                    # A worker died (segfault, out of memory, a failed start). The pool cannot tell
-                    # which trial killed it, so no trial is blamed: the unfinished ones stay
-                    # unrecorded and run again on the next call.
-                    raise ExecutorError(
-                        "A worker process of the local pool died abruptly (a crash or out of memory "
-                        "in a trial, or a worker that could not start; scripts using the local "
-                        "executor need an `if __name__ == '__main__':` guard). Finished trials are "
-                        "stored; the others are not and will run when the campaign is resumed. Use "
-                        "workers=1 or a Dask executor to find a crashing trial."
-                    ) from exc
+                    outcome = None
+                except BrokenProcessPool:
+                    raise
                 except Exception as exc:  # noqa: BLE001 - e.g. the outcome could not be unpickled
                     outcome = _failed_outcome(key, exc)
-                yield outcome
+                if outcome is not None:
+                    yield outcome
+                submit_more()  # the queued trial keeps the worker busy meanwhile
             finished = True
+        except BrokenProcessPool as exc:
+            # A worker died (segfault, out of memory, a failed start). The pool cannot tell which
+            # trial killed it, so no trial is blamed: the unfinished ones stay unrecorded and run
+            # again on the next call.
+            raise ExecutorError(
+                "A worker process of the local pool died abruptly (a crash or out of memory "
+                "in a trial, or a worker that could not start; scripts using the local "
+                "executor need an `if __name__ == '__main__':` guard). Finished trials are "
+                "stored; the others are not and will run when the campaign is resumed. Use "
+                "workers=1 or a Dask executor to find a crashing trial."
+            ) from exc
         finally:
             if finished:
                 pool.shutdown(wait=True)
@@ -775,6 +796,7 @@ class DaskExecutor(TrialExecutor):
             queue = iter(tasks)
 
             def submit_next() -> Any:
+                # A campaign's task is claimed in the store here, as it is submitted.
                 function, payload = next(queue)  # StopIteration: every task is submitted
                 future = client.submit(
                     execute_trial_on_worker, function, dict(payload), pure=False,

@@ -1,9 +1,11 @@
 """Progress reporting of a campaign: a tqdm bar on stderr.
 
 The bar counts the trials this run evaluates (``done/total`` with tqdm's rate and ETA, so the
-remaining count is ``total - done``), and its postfix shows how many of them failed and how many
-trials were skipped because the store already had them. On a terminal it refreshes often; when
-stderr is not a terminal (a log file, CI) it writes a line at most every 30 s and at the end.
+remaining count is ``total - done``), and its postfix shows how many of them failed, how many
+trials were skipped because the store already had them, and, when another run on the same store
+computes some of them, how many it computed (``elsewhere``) and how many this run waits for. On
+a terminal it refreshes often; when stderr is not a terminal (a log file, CI) it writes a line
+at most every 30 s and at the end.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ class CampaignProgress:
     Parameters
     ----------
     total : int
-        Number of trials this run will evaluate.
+        Number of trials this run will evaluate (or see another run evaluate).
     skipped : int, optional
         Trials not run because the store already holds them (shown in the postfix).
     enabled : bool, optional
@@ -37,6 +39,8 @@ class CampaignProgress:
     ----------
     ok, failed, skipped : int
         Counts so far.
+    elsewhere : int
+        Trials of ``total`` another run computed and stored while this one ran.
     """
 
     def __init__(
@@ -52,6 +56,8 @@ class CampaignProgress:
         self.ok = 0
         self.failed = 0
         self.skipped = skipped
+        self.elsewhere = 0
+        self._waiting = 0
         self._bar: Any = None
         if not enabled:
             return
@@ -72,7 +78,12 @@ class CampaignProgress:
         self._bar.set_postfix(self._postfix(), refresh=False)
 
     def _postfix(self) -> dict[str, int]:
-        return {"failed": self.failed, "skipped": self.skipped}
+        postfix = {"failed": self.failed, "skipped": self.skipped}
+        if self.elsewhere:
+            postfix["elsewhere"] = self.elsewhere
+        if self._waiting:
+            postfix["waiting"] = self._waiting
+        return postfix
 
     @property
     def done(self) -> int:
@@ -81,8 +92,8 @@ class CampaignProgress:
 
     @property
     def remaining(self) -> int:
-        """Trials of this run not finished yet."""
-        return self.total - self.done
+        """Trials of this run not finished yet (here or elsewhere)."""
+        return self.total - self.done - self.elsewhere
 
     def update(self, status: str) -> None:
         """Count one finished trial.
@@ -99,6 +110,20 @@ class CampaignProgress:
         if self._bar is not None:
             self._bar.set_postfix(self._postfix(), refresh=False)
             self._bar.update(1)
+
+    def computed_elsewhere(self) -> None:
+        """Count one trial another run on the store computed and stored (this run will not)."""
+        self.elsewhere += 1
+        if self._bar is not None:
+            self._bar.set_postfix(self._postfix(), refresh=False)
+            self._bar.update(1)
+
+    def waiting_for(self, count: int) -> None:
+        """Show that this run waits for ``count`` trials another run is computing (0: none)."""
+        if count != self._waiting:
+            self._waiting = count
+            if self._bar is not None:
+                self._bar.set_postfix(self._postfix())
 
     def close(self) -> None:
         """Draw the final state and release the bar (idempotent)."""

@@ -7,6 +7,11 @@ executor, and write each outcome to the store, in the parent process and in its 
 transaction, the moment it completes. A run that is interrupted (Ctrl-C, ``kill -9``, a
 crashed machine) therefore loses at most the trials that were in flight, and running the same
 campaign again resumes where it stopped, with no duplicates.
+
+Runs on one store at the same time share the work: each trial is leased in the store before it
+is submitted (:mod:`usnet_opt.campaign.leases`), a run skips the trials another live run leases,
+and waits at its end for those to be stored (or takes them over when that run died), so each
+trial is computed once and every run ends with its whole campaign stored.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from typing import Any
 
 from usnet_opt.campaign.executors import ExecutorError, TrialExecutor, function_path, get_executor
 from usnet_opt.campaign.interrupts import deferred_sigint, shielded_from_sigint
+from usnet_opt.campaign.leases import LeasedTasks, LeasePolicy
 from usnet_opt.campaign.progress import CampaignProgress
 from usnet_opt.campaign.store import ResultStore, open_store
 from usnet_opt.campaign.trial import Trial
@@ -67,6 +73,9 @@ class CampaignResult:
         Trials not run because the store already had them as ok.
     n_skipped_failed : int
         Trials not run because the store had them as failed and ``retry_failed`` was False.
+    n_elsewhere : int
+        Trials not run because another run on the store was computing them; it stored them
+        (as ok or failed) while this call ran, so the store holds every trial either way.
     n_ok, n_failed : int
         Trials evaluated by this call that succeeded / failed.
     wall_time_s : float
@@ -97,6 +106,7 @@ class CampaignResult:
     executor: str
     tag: str | None = None
     run_id: int | None = None
+    n_elsewhere: int = 0
 
     @property
     def n_run(self) -> int:
@@ -109,6 +119,7 @@ class CampaignResult:
             "n_trials": self.n_trials,
             "n_skipped": self.n_skipped,
             "n_skipped_failed": self.n_skipped_failed,
+            "n_elsewhere": self.n_elsewhere,
             "n_run": self.n_run,
             "n_ok": self.n_ok,
             "n_failed": self.n_failed,
@@ -177,21 +188,29 @@ def plan_campaign(
     skipped : dict
         ``{"ok": trials skipped as already ok, "failed": failed trials not retried}``.
     """
+    distinct, to_run, skipped, _ = _plan(trials, store, retry_failed=retry_failed)
+    return distinct, to_run, skipped
+
+
+def _plan(
+    trials: Iterable[Trial | Mapping[str, Any]], store: ResultStore, *, retry_failed: bool
+) -> tuple[list[Trial], list[Trial], dict[str, int], dict[str, int]]:
+    """:func:`plan_campaign`, and the attempts of the stored trials to run (what a claim expects)."""
     distinct: dict[str, Trial] = {}
     for item in trials:
         trial = _as_trial(item)
         distinct.setdefault(trial.key, trial)
-    statuses = store.statuses(distinct)
-    to_run, skipped = [], {"ok": 0, "failed": 0}
+    states = store.stored_states(distinct)
+    to_run, skipped, attempts = [], {"ok": 0, "failed": 0}, {}
     for key, trial in distinct.items():
-        status = statuses.get(key)
+        status, attempts[key] = states.get(key, (None, 0))
         if status == "ok":
             skipped["ok"] += 1
         elif status == "failed" and not retry_failed:
             skipped["failed"] += 1
         else:
             to_run.append(trial)
-    return list(distinct.values()), to_run, skipped
+    return list(distinct.values()), to_run, skipped, attempts
 
 
 def run_campaign(
@@ -204,6 +223,7 @@ def run_campaign(
     retry_failed: bool = False,
     progress: bool = True,
     tag: str | None = None,
+    lease: LeasePolicy | None = None,
 ) -> CampaignResult:
     """Evaluate the trials not yet in the store and store each record as it finishes.
 
@@ -235,6 +255,9 @@ def run_campaign(
         what :meth:`ResultStore.records` with ``tag`` returns and how a report counts the
         planned and missing trials. Trials are never keyed by their tag: a trial two tags plan
         runs once.
+    lease : LeasePolicy, optional
+        How long this run's leases on its trials last without a heartbeat, and how often it
+        looks again at trials another run holds (default :class:`LeasePolicy`'s).
 
     Returns
     -------
@@ -260,9 +283,17 @@ def run_campaign(
     Notes
     -----
     Exceptions raised by a trial function are stored as failed records (error text and
-    traceback); they never stop the campaign. The trial function must be a pure function of
-    ``(parameters, seed)``: the runner passes each trial's seed, and resuming relies on a
-    re-run giving the same result.
+    traceback); they never stop the campaign.
+
+    Several runs may use one store at the same time (two reports, a report and a script): each
+    leases a trial in the store just before its executor gets it, skips the trials another live
+    run leases, and once it has run all it could, waits for those to be stored, counting them
+    in ``n_elsewhere``. A run that stops releases its leases; one that is killed holds them
+    until another run sees its process gone, or its heartbeat ``lease.duration_s`` old, and
+    takes the trials over (:mod:`usnet_opt.campaign.leases`).
+
+    The trial function must be a pure function of ``(parameters, seed)``: the runner passes
+    each trial's seed, and resuming relies on a re-run giving the same result.
 
     The local executor starts its workers with ``spawn``, which re-imports the calling script
     in each worker: a script that calls ``run_campaign`` with ``workers > 1`` must do so under
@@ -286,11 +317,13 @@ def run_campaign(
     3
     """
     start = time.perf_counter()
+    if lease is not None and not isinstance(lease, LeasePolicy):
+        raise InvalidParameterError(parameter_message("lease", "run_campaign", "a LeasePolicy or None", lease))
     resolve = _function_resolver(function_or_registry)
     chosen = get_executor(executor, workers=workers)
     result_store, owned = open_store(store)
     try:
-        distinct, to_run, skipped = plan_campaign(trials, result_store, retry_failed=retry_failed)
+        distinct, to_run, skipped, attempts = _plan(trials, result_store, retry_failed=retry_failed)
         functions = {trial.key: resolve(trial) for trial in distinct}  # fails early for unknown experiments
         run_id = result_store.begin_run(distinct, tag=tag, executor=repr(chosen))
         by_key = {trial.key: trial for trial in to_run}
@@ -300,7 +333,11 @@ def run_campaign(
         ]
         failed_keys: list[str] = []
         bar = CampaignProgress(len(tasks), skipped=skipped["ok"] + skipped["failed"], enabled=progress)
-        outcomes = chosen.run(tasks)
+        # Each trial is claimed in the store just before the executor gets it; trials another run
+        # holds are waited for at the end (stored by it, or taken over if it died).
+        leased = LeasedTasks(result_store, run_id, tasks, expected_attempts=attempts,
+                             policy=lease or LeasePolicy(), progress=bar)
+        outcomes = leased.outcomes(chosen)
         interrupted = False
         try:
             for outcome in outcomes:
@@ -308,7 +345,7 @@ def run_campaign(
                 # finished trial is never lost to it.
                 with deferred_sigint():
                     trial = by_key[outcome["key"]]
-                    result_store.write(trial, outcome, function=functions[trial.key])
+                    result_store.write(trial, outcome, function=functions[trial.key], run_id=run_id)
                     bar.update(outcome["status"])
                     if outcome["status"] != "ok":
                         failed_keys.append(trial.key)
@@ -321,8 +358,9 @@ def run_campaign(
                 outcomes.close()
                 bar.close()
         if interrupted:
-            raise CampaignInterrupted(bar.done, len(tasks) - bar.done, result_store.path) from None
-        result_store.finish_run(run_id, n_ok=bar.ok, n_failed=bar.failed, n_skipped=skipped["ok"] + skipped["failed"])
+            raise CampaignInterrupted(bar.done, bar.remaining, result_store.path) from None
+        result_store.finish_run(run_id, n_ok=bar.ok, n_failed=bar.failed, n_skipped=skipped["ok"] + skipped["failed"],
+                                n_elsewhere=bar.elsewhere)
         return CampaignResult(
             n_trials=len(distinct),
             n_skipped=skipped["ok"],
@@ -336,6 +374,7 @@ def run_campaign(
             executor=repr(chosen),
             tag=tag,
             run_id=run_id,
+            n_elsewhere=bar.elsewhere,
         )
     finally:
         if owned:
