@@ -203,6 +203,9 @@ def run(args: argparse.Namespace) -> int:
         campaign = summary.get("campaign", {})
         if campaign:
             print(f"trials: {json.dumps(campaign, default=json_default)[:400]}")
+            if campaign.get("n_elsewhere"):
+                print(f"        {campaign['n_elsewhere']} of them were not run here because another run on this store "
+                      "was computing them; it stored them, and this report includes them")
         print(f"report: {summary['html']}" + (f" and {summary['pdf']}" if "pdf" in summary else ""))
         print(f"store:  {store}  (time {summary['total_time_s']:.1f} s)")
     return 0

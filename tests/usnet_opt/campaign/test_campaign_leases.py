@@ -419,36 +419,40 @@ def test_ctrl_c_of_a_real_run_releases_its_leases(tmp_path, procs):
 @pytest.mark.timeout(900)
 def test_two_reports_on_one_store_compute_each_trial_once(tmp_path):
     """The issue's case: two ``usnet-opt report`` on one store (here fig9's 4 quick trials, one
-    worker each, the second started while the first computes). About 3 minutes at load 15."""
+    worker each, the second started while the first computes). Under a minute at load 15."""
     store = tmp_path / "results.sqlite"
     command = Path(sys.executable).with_name("usnet-opt")
 
-    def report(out):
+    def report(out, *options):
         return subprocess.Popen(
             [str(command), "report", "--profile", "quick", "--only", "fig9", "--workers", "1", "--no-pdf",
-             "--no-progress", "--json", "--store", str(store), "--out", str(tmp_path / out)],
+             "--no-progress", *options, "--store", str(store), "--out", str(tmp_path / out)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
         )
 
-    first = report("first")
+    first = report("first", "--json")
     second = None
     try:
         wait_until(lambda: len(lease_holders(store)) == 1, [first], "the first report leasing a trial", timeout=300)
         second = report("second")
-        summaries = []
+        outputs = []
         for process in (first, second):
             out, err = process.communicate(timeout=800)
             assert process.returncode == 0, err
-            summaries.append(json.loads(out)["campaign"])
+            outputs.append(out)
     finally:
         for process in (first, second):
             if process is not None and process.poll() is None:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.communicate()
-    print("two reports:", [{k: s[k] for k in ("n_ok", "n_elsewhere", "n_skipped")} for s in summaries])
     with ResultStore(store) as opened:
         runs = opened.runs()
         assert opened.summary()["ok"] == 4 and opened.leases() == []
+    print("two reports:", [{k: run[k] for k in ("n_ok", "n_elsewhere", "n_skipped")} for run in runs])
     assert sum(run["n_ok"] + run["n_failed"] for run in runs) == 4  # each trial computed by one report
-    assert all(s["n_ok"] + s["n_elsewhere"] + s["n_skipped"] == 4 for s in summaries)
+    assert all(run["n_ok"] + run["n_elsewhere"] + run["n_skipped"] == 4 for run in runs)
+    assert json.loads(outputs[0])["campaign"]["n_elsewhere"] == runs[0]["n_elsewhere"]
+    # the text summary says how many trials the other report computed
+    said = f"{runs[1]['n_elsewhere']} of them were not run here because another run on this store was computing them"
+    assert (said in outputs[1]) == (runs[1]["n_elsewhere"] > 0), outputs[1]
     assert (tmp_path / "first" / "index.html").is_file() and (tmp_path / "second" / "index.html").is_file()
