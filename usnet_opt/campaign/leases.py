@@ -31,7 +31,9 @@ What a run does with trials another run holds: it first runs every trial it can 
 waits (polling every :attr:`LeasePolicy.poll_s` seconds) until each held trial is stored by its
 holder -- counted as *computed elsewhere* and read from the store like any stored trial -- or
 its lease is released or dead, and then claims and runs it itself. So both runs end with every
-trial of their campaign in the store, and each trial is computed once.
+trial of their campaign in the store, and each trial is computed once. (One exception: trials
+running on an external Dask cluster when their run is stopped finish there, unseen; their
+leases are released with the run's, so another run may compute them again.)
 """
 
 from __future__ import annotations
@@ -259,6 +261,20 @@ class LeasedTasks:
     policy : LeasePolicy
     progress : CampaignProgress, optional
         Told of trials computed elsewhere and of how many the run waits for.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from usnet_opt.campaign import InProcessExecutor, ResultStore, Trial
+    >>> store = ResultStore(pathlib.Path(tempfile.mkdtemp()) / "r.sqlite")
+    >>> trial = Trial("square", {"x": 3}, seed=0)
+    >>> task = ("usnet_opt.campaign.examples:square", {"key": trial.key, "parameters": {"x": 3}, "seed": 0})
+    >>> leased = LeasedTasks(store, store.begin_run([trial]), [task], expected_attempts={}, policy=LeasePolicy())
+    >>> [(outcome["key"] == trial.key, outcome["status"]) for outcome in leased.outcomes(InProcessExecutor())]
+    [(True, 'ok')]
+    >>> store.leases()  # released when the outcomes end (a campaign stores each one as it comes)
+    []
+    >>> store.close()
     """
 
     def __init__(
@@ -287,11 +303,6 @@ class LeasedTasks:
     def __iter__(self) -> Iterator[tuple[str, Mapping[str, Any]]]:
         while self._ready or self._claim_next():
             yield self._tasks[self._ready.popleft()]
-
-    @property
-    def waiting(self) -> int:
-        """Trials another live run holds, which this run waits for."""
-        return len(self._held)
 
     def _claim(self, keys: Sequence[str], *, limit: int | None) -> Claims:
         if self._heartbeat is None:
