@@ -23,10 +23,17 @@ surrogate   the loss options (faithful, mst, algebraic) x outputs (box, displace
 options     non-default options (sparser VRG, displacement output, mst surrogate) with the fallback on.
 sharing     per-n versus shared versus bucketed meta initialisation: on-line loss curves, J_s,
             storage size.
+authors     side by side with the authors' published CR-MGC (``--authors-code PATH``, a checkout of
+            their repository, run in a subprocess and never imported here): per seeded case at
+            n = 190, 110, 50 and 10 remaining UAVs, both times (wall and CPU), episodes, J_s and
+            connectivity, and the speed-up per n.
 
 Example::
 
     .venv/bin/python benchmarks/bench_crmgc.py --section presets --section threads --json results.json
+    git --git-dir /work/.mirror/OWNER+REPO/repo archive HEAD -- Main_algorithm_GCN Utils.py Configurations.py \
+        | tar -x -C /tmp/authors
+    .venv/bin/python benchmarks/bench_crmgc.py --section authors --authors-code /tmp/authors --timing-cases 3
 """
 
 from __future__ import annotations
@@ -343,11 +350,15 @@ PRESETS = {
 }
 
 
-def _timing_cases(count: int) -> dict[int, list]:
-    """``count`` seeded one-off UEDs per n in (190, 110, 50) remaining UAVs (10, 90, 150 destroyed)."""
+#: Remaining UAVs of the timed cases (of 200-UAV swarms).
+TIMING_NS = (190, 110, 50)
+
+
+def _timing_cases(count: int, ns: tuple[int, ...] = TIMING_NS) -> dict[int, list]:
+    """``count`` seeded one-off UEDs of 200-UAV swarms per n remaining UAVs (200 - n destroyed)."""
     from usnet_opt.hyperparameters import one_off_instances
 
-    return {n: one_off_instances([200 - n], count, seed=500) for n in (190, 110, 50)}
+    return {n: one_off_instances([200 - n], count, seed=500) for n in ns}
 
 
 def _degenerate(plan) -> bool:
@@ -477,9 +488,130 @@ def section_threads(args) -> dict:
     return out
 
 
+#: Remaining UAVs of the side-by-side cases (``--section authors``).
+AUTHORS_NS = (190, 110, 50, 10)
+#: The authors' on-line CR-MGC inside their checkout.
+AUTHORS_MODULE = Path("Main_algorithm_GCN") / "CR_MGC.py"
+
+
+def _authors_child(path: str, threads: int) -> None:
+    """Runs in a subprocess: the authors' CR-MGC (random start, as published) on cases read as
+    JSON lines on stdin, one JSON line of results per case on stdout.
+
+    Their ``Configurations.py`` reads the initial swarm from a spreadsheet that the repository
+    does not publish, at import time; the on-line CR-MGC never uses it, so ``pandas.read_excel``
+    is handed a frame of zeros for it. Nothing else of theirs is touched, and their printing goes
+    to a buffer (counted: one "episode" line per training step).
+    """
+    import contextlib
+    import io
+    import os
+    import sys
+
+    import pandas
+
+    os.chdir(path)
+    sys.path.insert(0, path)
+    torch.set_num_threads(threads)
+    pandas.read_excel = lambda *args, **kwargs: pandas.DataFrame(np.zeros((200, 4)))
+    with contextlib.redirect_stdout(io.StringIO()):
+        from Main_algorithm_GCN.CR_MGC import CR_MGC
+    reply = sys.stdout
+    for line in sys.stdin:
+        case = json.loads(line)
+        positions = np.asarray(case["positions"], dtype=float)
+        torch.manual_seed(int(case["seed"]))
+        planner = CR_MGC(use_meta=False)
+        printed = io.StringIO()
+        wall, cpu = time.perf_counter(), time.process_time()
+        with contextlib.redirect_stdout(printed):
+            _, _, targets = planner.cr_gcm(positions, list(range(len(positions))))
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        reply.write(json.dumps({"wall_s": wall, "cpu_s": cpu, "targets": np.asarray(targets, dtype=float).tolist(),
+                                "episodes": printed.getvalue().count("episode ")}) + "\n")
+        reply.flush()
+
+
+def _toolkit_times(planner, positions, seed: int, repeats: int):
+    """(median wall, median CPU, last plan) of ``repeats`` plans of one case."""
+    walls, cpus, plan = [], [], None
+    for _ in range(repeats):
+        cpu = time.process_time()
+        plan = planner.plan(positions, seed=seed)
+        cpus.append(time.process_time() - cpu)
+        walls.append(plan.wall_time_s)
+    return statistics.median(walls), statistics.median(cpus), plan
+
+
+def section_authors(args) -> dict:
+    """CR-MGC (default options) beside the authors' published CR-MGC, case by case, interleaved."""
+    import subprocess
+    import sys
+
+    from usnet_opt.graph import is_connected
+    from usnet_opt.methods.crmgc import CRMGC
+
+    if args.authors_code is None:
+        raise SystemExit("--section authors needs --authors-code PATH (a checkout of the authors' repository).")
+    root = Path(args.authors_code).resolve()
+    if not (root / AUTHORS_MODULE).is_file():
+        raise SystemExit(f"--authors-code must be a checkout holding {AUTHORS_MODULE}. Got {root} instead.")
+    child = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--authors-child", str(root),
+                              "--authors-threads", str(args.authors_threads)],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    planner = CRMGC()
+    cases = _timing_cases(args.timing_cases, AUTHORS_NS)
+    planner.plan(cases[AUTHORS_NS[-1]][0].positions, seed=0)  # warm-up
+    rows = []
+    print(f"[authors] {args.timing_cases} seeded one-off UEDs of 200-UAV swarms per n; toolkit: CRMGC() (default), "
+          f"median of {args.repeats} plans per case, its thread policy; authors: {root}, random start, "
+          f"{args.authors_threads} torch thread(s)")
+    print(f"[authors] {'n':>4s} {'case':>4s} {'authors s':>10s} {'(cpu)':>7s} {'ep':>5s} {'J_s m':>7s} {'conn':>5s} | "
+          f"{'toolkit s':>10s} {'(cpu)':>7s} {'ep':>5s} {'J_s m':>7s} {'conn':>5s} | {'speed-up':>8s} {'(cpu)':>7s}")
+    try:
+        for n, instances in cases.items():
+            for r, instance in enumerate(instances):
+                wall, cpu, plan = _toolkit_times(planner, instance.positions, r, args.repeats)
+                child.stdin.write(json.dumps({"positions": instance.positions.tolist(), "seed": r}) + "\n")
+                child.stdin.flush()
+                theirs = json.loads(child.stdout.readline())
+                targets = np.asarray(theirs["targets"])
+                row = {"n": n, "case": r, "authors_wall_s": theirs["wall_s"], "authors_cpu_s": theirs["cpu_s"],
+                       "authors_episodes": theirs["episodes"],
+                       "authors_J_s_m": float(np.linalg.norm(targets - instance.positions, axis=1).max()),
+                       "authors_connected": bool(is_connected(targets)),
+                       "toolkit_wall_s": wall, "toolkit_cpu_s": cpu, "toolkit_episodes": plan.info.get("episodes"),
+                       "toolkit_J_s_m": float(plan.max_displacement), "toolkit_connected": bool(plan.connected)}
+                rows.append(row)
+                print(f"[authors] {n:4d} {r:4d} {row['authors_wall_s']:10.3f} {row['authors_cpu_s']:7.3f} "
+                      f"{row['authors_episodes']:5d} {row['authors_J_s_m']:7.1f} {str(row['authors_connected']):>5s} | "
+                      f"{wall:10.3f} {cpu:7.3f} {row['toolkit_episodes']:5d} {row['toolkit_J_s_m']:7.1f} "
+                      f"{str(row['toolkit_connected']):>5s} | {theirs['wall_s'] / wall:7.1f}x {theirs['cpu_s'] / cpu:6.1f}x",
+                      flush=True)
+    finally:
+        child.stdin.close()
+        child.wait(timeout=60)
+    summary = {}
+    for n in cases:
+        mine = [r for r in rows if r["n"] == n]
+        entry = {key: statistics.median(r[key] for r in mine)
+                 for key in ("authors_wall_s", "authors_cpu_s", "toolkit_wall_s", "toolkit_cpu_s")}
+        entry["speed_up"] = entry["authors_wall_s"] / entry["toolkit_wall_s"]
+        entry["speed_up_cpu"] = entry["authors_cpu_s"] / entry["toolkit_cpu_s"]
+        summary[n] = entry
+        print(f"[authors] n = {n:3d}: median {entry['authors_wall_s']:.3f} s against {entry['toolkit_wall_s']:.3f} s per plan: "
+              f"{entry['speed_up']:.1f}x (CPU time {entry['speed_up_cpu']:.1f}x)")
+    means = {who: float(np.mean([r[f"{who}_J_s_m"] for r in rows])) for who in ("authors", "toolkit")}
+    print(f"[authors] mean J_s over the {len(rows)} cases: authors {means['authors']:.1f} m "
+          f"({sum(r['authors_connected'] for r in rows)} connected), toolkit {means['toolkit']:.1f} m "
+          f"({sum(r['toolkit_connected'] for r in rows)} connected)")
+    return {"rows": rows, "per_n": summary, "mean_J_s_m": means, "authors_code": str(root)}
+
+
 SECTIONS = {"presets": section_presets, "profile": section_profile, "threads": section_threads,
             "options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
-            "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing}
+            "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing,
+            "authors": section_authors}
 
 
 def main() -> None:
@@ -497,8 +629,15 @@ def main() -> None:
     parser.add_argument("--surrogate-lrs", type=float, nargs="+", default=[1e-4])
     parser.add_argument("--surrogate-etas", type=float, nargs="+", default=[0.3])
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--authors-code", default=None,
+                        help="authors: a checkout of the authors' repository (never installed or imported otherwise)")
+    parser.add_argument("--authors-threads", type=int, default=1, help="authors: torch threads of the authors' code")
+    parser.add_argument("--authors-child", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--json", default=None, help="also write the results here")
     args = parser.parse_args()
+    if args.authors_child is not None:
+        _authors_child(args.authors_child, args.authors_threads)
+        return
     torch.set_num_threads(args.threads)
     if args.oneoff_width is None:
         from usnet_opt.gcn.presets import DEFAULT_WIDTH

@@ -237,7 +237,9 @@ def _upper_triangle_graph(n: int, linked: np.ndarray) -> sparse.csr_matrix:
     np.cumsum(per_row, out=indptr[1:n])
     indptr[n] = indptr[n - 1]
     chosen = columns[linked]
-    return sparse.csr_matrix((np.ones(chosen.size, dtype=np.int8), chosen, indptr), shape=(n, n))
+    # float64 entries: connected_components converts any other dtype to float64 first (a copy
+    # that took a fifth of a count at n = 50).
+    return sparse.csr_matrix((np.ones(chosen.size), chosen, indptr), shape=(n, n))
 
 
 def number_of_clusters(

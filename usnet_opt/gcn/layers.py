@@ -37,6 +37,9 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
 __all__ = [
     "SPARSE_PROPAGATION_MIN_N",
+    "DENSE_PRODUCT_MIN_SHARE",
+    "DENSE_PRODUCT_MAX_BYTES",
+    "for_dense_products",
     "GraphConvolution",
     "gco_propagation",
     "kipf_welling_propagation",
@@ -49,6 +52,39 @@ __all__ = [
 #: dense tensors, so that the paper's sizes keep their stored results bit for bit (a sparse
 #: product sums in another order and changes the last bits).
 SPARSE_PROPAGATION_MIN_N = SPARSE_GCO_MIN_N
+
+
+#: A CSR propagation matrix with at least this share of non-zero entries is multiplied as a dense
+#: tensor (:func:`for_dense_products`). The VRG at the paper's eta = 0.3 holds about 40% of all
+#: pairs at every n, where BLAS on the dense matrix beats the CSR kernel (measured at n = 1000,
+#: width 128, one thread: 2.8 ms against 13 ms per product in float32, 0.6 ms in bfloat16, which
+#: has no CSR kernel); Kipf-Welling's matrix of the link graph has a few entries per row and stays CSR.
+DENSE_PRODUCT_MIN_SHARE = 0.05
+#: ... as long as the dense float32 matrix takes at most this many bytes (n = 8192 UAVs).
+DENSE_PRODUCT_MAX_BYTES = 256 * 2**20
+
+
+def for_dense_products(matrix: torch.Tensor) -> torch.Tensor:
+    """``matrix`` as a dense tensor when it is a CSR tensor dense enough for BLAS to win.
+
+    A CSR tensor with at least :data:`DENSE_PRODUCT_MIN_SHARE` of its n^2 entries non-zero, and
+    whose dense form fits in :data:`DENSE_PRODUCT_MAX_BYTES`, is expanded by torch straight from
+    its CSR arrays (no float64 or boolean n x n array of the graph code is made); any other
+    tensor is returned as it is. The products are the same up to the order of the sums.
+
+    Examples
+    --------
+    >>> csr = torch.eye(3).to_sparse_csr()
+    >>> for_dense_products(csr).layout
+    torch.strided
+    """
+    if matrix.layout != torch.sparse_csr:
+        return matrix
+    n_rows, n_cols = matrix.shape
+    dense_bytes = n_rows * n_cols * matrix.element_size()
+    if matrix.values().numel() < DENSE_PRODUCT_MIN_SHARE * n_rows * n_cols or dense_bytes > DENSE_PRODUCT_MAX_BYTES:
+        return matrix
+    return matrix.to_dense()
 
 
 def use_sparse_propagation(n: int, representation: str = "auto", *, owner: str = "use_sparse_propagation") -> bool:

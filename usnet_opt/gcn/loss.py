@@ -30,7 +30,18 @@ from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import minimum_spanning_tree_edges, number_of_clusters
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
-__all__ = ["LossTerms", "restoration_loss", "faithful_loss_value", "mst_surrogate", "algebraic_surrogate", "SURROGATES"]
+__all__ = [
+    "LossTerms",
+    "TrainingObjective",
+    "restoration_loss",
+    "training_objective",
+    "max_displacement_gradient",
+    "count_clusters",
+    "faithful_loss_value",
+    "mst_surrogate",
+    "algebraic_surrogate",
+    "SURROGATES",
+]
 
 #: Surrogates aim slightly inside the link range so that outputs do not sit on its boundary.
 RANGE_MARGIN = 0.99
@@ -106,9 +117,115 @@ SURROGATES = {"mst": mst_surrogate, "algebraic": algebraic_surrogate}
 CONDENSED_COUNT_LIMIT = 3000
 
 
-def _count_clusters(targets: np.ndarray, link_model: LinkModel) -> int:
+def count_clusters(targets: np.ndarray, link_model: LinkModel = DEFAULT_LINK_MODEL) -> int:
+    """C^Q of an output (n, 3) under ``link_model``, from condensed distances up to
+    :data:`CONDENSED_COUNT_LIMIT` UAVs and KD-tree pairs beyond (the same count either way)."""
+    if targets.shape[0] == 0:
+        return 0
     representation = "dense" if targets.shape[0] <= CONDENSED_COUNT_LIMIT else "sparse"
     return number_of_clusters(targets, link_model, representation=representation)
+
+
+@dataclass
+class TrainingObjective:
+    """The differentiable part of the loss of Sec. III-B, without the cluster count.
+
+    Attributes
+    ----------
+    total : torch.Tensor
+        max_i ||p^Q_i - p_i|| plus the weighted surrogate: what the gradient step descends
+        (tau (C^Q - 1) is a constant for autograd, so it is left out).
+    max_displacement : float
+        J_s of the output, metres.
+    surrogate : float
+        Value of the surrogate term (0 when none).
+    """
+
+    total: torch.Tensor
+    max_displacement: float
+    surrogate: float = 0.0
+
+
+def _check_surrogate(surrogate: str | None, owner: str) -> None:
+    if surrogate not in (None, *SURROGATES):
+        raise InvalidParameterError(parameter_message("surrogate", owner, f"one of {[None, *SURROGATES]}", surrogate))
+
+
+def training_objective(
+    targets: torch.Tensor,
+    positions: torch.Tensor,
+    *,
+    link_model: LinkModel = DEFAULT_LINK_MODEL,
+    tau: float = 1000.0,
+    surrogate: str | None = None,
+    surrogate_weight: float = 10.0,
+) -> TrainingObjective:
+    """max_i ||p^Q_i - p_i|| (Sec. III-B), optionally plus a surrogate, with no cluster count.
+
+    The gradient of :func:`restoration_loss` is this objective's: its cluster term is constant.
+    On-line training descends it at every episode and counts C^Q only for the iterates that
+    may be kept (:func:`usnet_opt.gcn.online.train_online`).
+
+    Parameters
+    ----------
+    targets, positions : tensor (n, 3)
+        The GCN output X^Q and its input X_t.
+    link_model : LinkModel
+        Its range scales the surrogates.
+    tau : float
+        Scales the ``algebraic`` surrogate (see :func:`restoration_loss`).
+    surrogate : {None, "mst", "algebraic"}
+    surrogate_weight : float
+
+    Returns
+    -------
+    TrainingObjective
+    """
+    _check_surrogate(surrogate, "training_objective")
+    displacement = _safe_norm(targets - positions).max()
+    total = displacement
+    value = 0.0
+    if surrogate is not None:
+        term = SURROGATES[surrogate](targets, link_model.range)
+        scale = surrogate_weight if surrogate == "mst" else surrogate_weight * tau / ALGEBRAIC_TARGET
+        total = total + scale * term
+        value = float(term.detach())
+    return TrainingObjective(total=total, max_displacement=float(displacement.detach()), surrogate=value)
+
+
+def max_displacement_gradient(targets: torch.Tensor, positions: torch.Tensor) -> tuple[float, torch.Tensor]:
+    """J_s = max_i ||p^Q_i - p_i|| and its gradient with respect to ``targets``, without autograd.
+
+    The same value and gradient as autograd gives for :func:`training_objective` without a
+    surrogate: (p^Q_i - p_i) / ||p^Q_i - p_i|| (with the same 1e-12 offset) on the farthest-moved
+    row, shared equally by tied rows as torch's ``max`` shares it.
+
+    Parameters
+    ----------
+    targets, positions : tensor (n, 3), n >= 1
+
+    Returns
+    -------
+    (float, tensor (n, 3))
+
+    Examples
+    --------
+    >>> value, grad = max_displacement_gradient(torch.tensor([[3.0, 4, 0], [1, 0, 0]]), torch.zeros(2, 3))
+    >>> round(value, 3), grad[0].tolist(), grad[1].tolist()
+    (5.0, [0.6000000238418579, 0.800000011920929, 0.0], [0.0, 0.0, 0.0])
+    """
+    with torch.no_grad():
+        difference = targets - positions
+        norms = _safe_norm(difference)
+        top, row = norms.max(dim=0)
+        grad = torch.zeros_like(difference)
+        ties = int((norms == top).sum())
+        if ties == 1:
+            grad[row] = difference[row] / top
+        else:
+            rows = norms == top
+            grad[rows] = difference[rows] / (top * ties)
+        return float(top), grad
 
 
 def restoration_loss(
@@ -143,25 +260,25 @@ def restoration_loss(
     LossTerms
         ``total`` carries gradient only through the displacement term (and the surrogate): the
         cluster count tau (C^Q - 1) is a constant for autograd.
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown ``surrogate``.
     """
-    if surrogate not in (None, *SURROGATES):
-        raise InvalidParameterError(
-            parameter_message("surrogate", "restoration_loss", f"one of {[None, *SURROGATES]}", surrogate)
-        )
-    displacement = _safe_norm(targets - positions).max()
-    clusters = _count_clusters(targets.detach().cpu().double().numpy(), link_model) if len(targets) else 0
-    total = displacement + tau * (clusters - 1)
-    value = 0.0
-    if surrogate is not None:
-        term = SURROGATES[surrogate](targets, link_model.range)
-        scale = surrogate_weight if surrogate == "mst" else surrogate_weight * tau / ALGEBRAIC_TARGET
-        total = total + scale * term
-        value = float(term.detach())
-    d = float(displacement.detach())
-    return LossTerms(total=total, faithful=tau * (clusters - 1) + d, clusters=int(clusters), max_displacement=d, surrogate=value)
+    _check_surrogate(surrogate, "restoration_loss")
+    objective = training_objective(
+        targets, positions, link_model=link_model, tau=tau, surrogate=surrogate, surrogate_weight=surrogate_weight
+    )
+    clusters = count_clusters(targets.detach().cpu().double().numpy(), link_model) if len(targets) else 0
+    d = objective.max_displacement
+    return LossTerms(
+        total=objective.total + tau * (clusters - 1), faithful=tau * (clusters - 1) + d, clusters=int(clusters),
+        max_displacement=d, surrogate=objective.surrogate,
+    )
 
 
 def faithful_loss_value(targets: np.ndarray, positions: np.ndarray, *, link_model: LinkModel, tau: float) -> float:
     """NumPy value of tau (C - 1) + max displacement (no autograd)."""
-    clusters = _count_clusters(np.asarray(targets, dtype=float), link_model)
+    clusters = count_clusters(np.asarray(targets, dtype=float), link_model)
     return float(tau * (clusters - 1) + np.linalg.norm(targets - positions, axis=1).max())

@@ -97,9 +97,17 @@ class GCN(nn.Module):
                     keep = 1.0 - self.dropout
                     mask = torch.rand(x.shape, generator=self.generator, dtype=x.dtype) < keep
                     x = x * mask / keep
+        return self.output_map(x, positions)
+
+    def output_map(self, last: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+        """Targets (n, 3) from the last layer's output ``last`` (n, 3) and the input ``positions``.
+
+        The one place that defines the output head; :mod:`usnet_opt.gcn.fused` differentiates
+        it with autograd, so a new head needs no change there.
+        """
         if self.output == "box":
-            return self.half_box * (torch.tanh(x) + 1.0)
-        return positions + self.displacement_scale * x
+            return self.half_box * (torch.tanh(last) + 1.0)
+        return positions + self.displacement_scale * last
 
 
 def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.float32) -> GCN:

@@ -102,7 +102,13 @@ class GCNSettings:
     lr_drop_to : float or None
     warmup_steps, max_bad_steps : int
     patience : int or None
-        Stop once the best faithful loss has not improved for this many episodes (None: never).
+        Stop once the kept iterate is connected and has not improved for this many episodes
+        (None: never).
+    precision : {"auto", "float32", "bfloat16"}
+        Precision of the hidden layers' products in on-line training
+        (:mod:`usnet_opt.gcn.fused`); weights, optimiser, first and last layer stay float32.
+        ``"auto"``: bfloat16 from :data:`usnet_opt.gcn.fused.BFLOAT16_MIN_ROWS` UAVs on CPUs that
+        multiply bfloat16 in hardware, float32 otherwise.
     meta_episodes : int
         U0, support/query pairs per n.
     meta_update : {"gradient", "adam-delta"}
@@ -137,6 +143,7 @@ class GCNSettings:
     warmup_steps: int = 50
     max_bad_steps: int = 4
     patience: int | None = None
+    precision: Literal["auto", "float32", "bfloat16"] = "float32"
     meta_episodes: int = 400
     meta_update: Literal["gradient", "adam-delta"] = "gradient"
     meta_learning_rate: float = 1e-4
@@ -166,6 +173,7 @@ class GCNSettings:
             "optimizer": (self.optimizer, ("adam", "sgd")),
             "meta_update": (self.meta_update, ("gradient", "adam-delta")),
             "surrogate": (self.surrogate, (None, "mst", "algebraic")),
+            "precision": (self.precision, ("auto", "float32", "bfloat16")),
         }
         for key, (value, allowed) in choices.items():
             if value not in allowed:
@@ -199,7 +207,7 @@ class GCNSettings:
 
 
 GCN_PRESETS: dict[str, GCNSettings] = {
-    "fair": GCNSettings(),
+    "fair": GCNSettings(patience=100, precision="auto"),
     "paper": GCNSettings(name="paper", episodes=50),
     "reference-code": GCNSettings(
         name="reference-code",

@@ -4,10 +4,19 @@ On-line part: VRG with eta and epsilon, meta parameters for the n remaining UAVs
 :class:`~usnet_opt.gcn.store.MetaStore` (``meta_store="shipped"`` is the store shipped with the
 package, :func:`usnet_opt.gcn.store.shipped_store_path`), M episodes of training, the best
 iterate as targets. ``info["initialisation"]`` says which start was used: ``"meta"``, or
-``"random"`` when no store is given or the store does not cover n. The latter is never silent:
-it emits a :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning` (a ``UserWarning``, printed on
-stderr by Python's default warning filter, so also by the CLI) naming the store, n and what the
-store covers, and records ``meta_store_missing_n`` and ``initialisation_reason`` in the info.
+``"random"``.
+
+Which start. The default ``meta_store="auto"`` starts from the shipped meta initialisation
+wherever it applies, the paper's own argument for few on-line episodes (Sec. III-C): when the
+network's settings are those it was trained for (width, layers, bias, output of the ``fair``
+preset) and it covers n (2..200); elsewhere (another width, n > 200, GCN-2017's Kipf-Welling
+propagation) from random parameters, with ``initialisation_reason`` in the info. A store named
+explicitly (``"shipped"`` or a directory) is strict: other network settings raise
+:class:`~usnet_opt.errors.DataFileError`, and an n it does not cover starts randomly with a
+:class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning` (a ``UserWarning``, printed on stderr by
+Python's default warning filter, so also by the CLI) naming the store, n and what the store
+covers, recording ``meta_store_missing_n`` and ``initialisation_reason`` in the info.
+``meta_store=None`` always starts randomly.
 The plan's ``info`` says whether the GCN's own output is connected (``gcn_connected``). When
 it is not, the default ``fallback="gco"`` returns the GCO's X^{k*} instead (connected by
 construction when the GCO converges) and records ``fallback_used``;
@@ -42,7 +51,10 @@ from usnet_opt.graph import is_connected
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Planner
 
-__all__ = ["CRMGC", "AUTO_SINGLE_THREAD_SIZE", "online_threads"]
+__all__ = ["CRMGC", "AUTO_META_STORE", "AUTO_SINGLE_THREAD_SIZE", "online_threads"]
+
+#: The default ``meta_store``: the shipped meta initialisation where it applies (module docstring).
+AUTO_META_STORE = "auto"
 
 #: Up to this many hidden activations (n UAVs x width) the on-line training runs on one torch
 #: thread. Measured (benchmarks/bench_crmgc.py --section threads): at n = 190 and width 128 or
@@ -76,11 +88,13 @@ class CRMGC(Planner):
         GCN settings (:mod:`usnet_opt.gcn.presets`): eta, epsilon, width, M, early stop, ...
     width, layers, episodes : int, optional
         Override the preset's hidden width, Q and M.
-    meta_store : str or Path, optional
-        Directory of stored meta parameters, or ``"shipped"`` for the store shipped with the
-        package (a local directory of that name is ``"./shipped"``). None: random
-        initialisation; a store that does not cover n: random initialisation with a
-        :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning`.
+    meta_store : str, Path or None
+        ``"auto"`` (the default): the shipped meta initialisation where its network and n range
+        apply, a random start elsewhere (module docstring). A directory of stored meta
+        parameters, or ``"shipped"`` for the store shipped with the package (a local directory of
+        either name is ``"./shipped"``, ``"./auto"``): strict, a store that does not cover n
+        starts randomly with a :class:`~usnet_opt.gcn.store.MetaStoreCoverageWarning`. None:
+        random initialisation.
     fallback : {"gco", None}
         What to return when the GCN output is disconnected.
     surrogate : {None, "mst", "algebraic"}
@@ -116,7 +130,7 @@ class CRMGC(Planner):
         width: int | None = None,
         layers: int | None = None,
         episodes: int | None = None,
-        meta_store: str | Path | None = None,
+        meta_store: str | Path | None = AUTO_META_STORE,
         fallback: str | None = "gco",
         surrogate: str | None = None,
         seed: int | None = None,
@@ -132,16 +146,16 @@ class CRMGC(Planner):
         self.settings = gcn_settings(
             preset, width=width, layers=layers, episodes=episodes, surrogate=surrogate, **overrides
         )
-        # The literal name (not a Path) selects the shipped store; it is resolved now so that a
+        # The literal names (not Paths) select the shipped store; it is resolved now so that a
         # build without the package data fails at construction, not in the middle of a run.
-        self.meta_store_name = (
-            SHIPPED if isinstance(meta_store, str) and meta_store == SHIPPED
-            else (str(meta_store) if meta_store is not None else None)
-        )
-        if self.meta_store_name == SHIPPED:
+        named = isinstance(meta_store, str) and meta_store in (SHIPPED, AUTO_META_STORE)
+        self.meta_store_name = meta_store if named else (str(meta_store) if meta_store is not None else None)
+        # "auto" is lenient: the shipped network is CR-MGC's, for its GCO propagation only.
+        self._strict_store = self.meta_store_name != AUTO_META_STORE
+        if named and (self._strict_store or self.propagation == "gco"):
             self.meta_store: Path | None = shipped_store_path()
         else:
-            self.meta_store = Path(meta_store) if meta_store is not None else None
+            self.meta_store = Path(meta_store) if meta_store is not None and not named else None
         self.fallback = fallback
         self.seed = seed
         if not (threads is None or threads == "auto" or (isinstance(threads, int) and threads >= 1)):
@@ -178,14 +192,22 @@ class CRMGC(Planner):
         """
         if self.meta_store is None:
             return None, "random"
+        from usnet_opt.errors import DataFileError
         from usnet_opt.gcn.store import MetaStore, MetaStoreCoverageWarning
 
         if self._store is None:
             self._store = MetaStore.open(self.meta_store)
         # Refused before anything else, also for an n the store lacks: a mismatched store is
-        # a configuration error, not a coverage gap.
-        self._store.check_settings(self.settings)
+        # a configuration error, not a coverage gap (except for the lenient default).
+        try:
+            self._store.check_settings(self.settings)
+        except DataFileError:
+            if self._strict_store:
+                raise
+            return None, "random"
         if not self._store.has(n):
+            if not self._strict_store:
+                return None, "random"
             reason = self._coverage_gap(n)["initialisation_reason"]
             warnings.warn(f"CR-MGC: {reason}; starting from a random initialisation.", MetaStoreCoverageWarning,
                           stacklevel=2)
@@ -197,8 +219,17 @@ class CRMGC(Planner):
         return self._states[key], "meta"
 
     def _coverage_gap(self, n: int) -> dict[str, Any]:
-        """Plan-info entries saying that the opened store has no parameters for n."""
+        """Plan-info entries saying why the opened store gave no parameters for n."""
         assert self._store is not None
+        if not self._strict_store:
+            from usnet_opt.errors import DataFileError
+
+            try:
+                self._store.check_settings(self.settings)
+            except DataFileError as error:
+                return {"initialisation_reason": f"the shipped meta initialisation does not fit: {error}"}
+            return {"meta_store_missing_n": int(n),
+                    "initialisation_reason": f"the shipped meta initialisation covers {self._store.describe_coverage()}"}
         where = (self.meta_store_name if self.meta_store_name == str(self.meta_store)
                  else f"{self.meta_store_name} ({self.meta_store})")
         reason = (f"the meta-parameter store {where} has no parameters for n = {n} remaining UAVs "
@@ -224,9 +255,11 @@ class CRMGC(Planner):
         from usnet_opt.gcn.online import train_online
 
         state, how = self.initial_state(len(positions))
+        # No loss curve is kept: only the iterates that may become the plan have their clusters
+        # counted (the plan is the same, see train_online's ``trace``).
         result = train_online(
             positions, settings=self.settings, initial_state=state, propagation=self.propagation,  # type: ignore[arg-type]
-            link_model=link_model, seed=seed,
+            link_model=link_model, seed=seed, trace=False,
         )
         return result, how
 

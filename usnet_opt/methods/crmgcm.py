@@ -16,7 +16,14 @@ CR-MGCM_glob is the same with the global information D_G,t in place of every dat
 Shared computation. UAVs whose databases are identical (all UAVs of a cluster right after
 broadcasting) would compute the same plan from the same seed, so one planner run serves every
 UAV of a distinct view; a step costs one run per distinct view among the UAVs that replan, never
-one per UAV. :meth:`CRMGCM.run_info` reports the counts.
+one per UAV. With ``reuse_plans=True`` (the default) a view that was planned before, at any
+step, bit for bit the same (its IISR and its individual positions over it), keeps that plan
+instead of running the planner again: the UAVs keep the plan of a view that has not changed.
+For a planner that is a function of its input alone (CR-MGC from the meta initialisation, the
+default at n <= 200; the GCO) this is exactly what a rerun would compute; for one that draws from
+its seed (a random start, n > 200) a rerun would draw other random parameters for the same
+input, which ``reuse_plans=False`` keeps doing. :meth:`CRMGCM.run_info` reports the counts
+(``planner_runs``, ``plans_reused``).
 
 Reading of Algorithm 3's counter. As printed, line 10 increments C_I only in the planning
 branch, so C_I would stay at 1 and never reach kappa (the UAV would never replan while
@@ -114,6 +121,8 @@ class CRMGCM(Controller):
         (the oracle stop) and equivalent under global information.
     arrival_tolerance : float
         A UAV within this distance of its target has arrived (0.55 m).
+    reuse_plans : bool
+        A view planned before (bit for bit) keeps its plan (module docstring).
     **planner_options
         Keyword options of the default planner (e.g. ``preset``, ``width``, ``episodes``).
     """
@@ -138,6 +147,7 @@ class CRMGCM(Controller):
         variant: str = "paper",
         connectivity_test: str = "broadcasts",
         arrival_tolerance: float = 0.55,
+        reuse_plans: bool = True,
         **planner_options: Any,
     ) -> None:
         if variant not in ("paper", "published"):
@@ -162,6 +172,9 @@ class CRMGCM(Controller):
         self.variant = variant
         self.connectivity_test = connectivity_test
         self.arrival_tolerance = check_positive(arrival_tolerance, "arrival_tolerance", type(self).__name__, allow_zero=True)
+        if not isinstance(reuse_plans, (bool, np.bool_)):
+            raise InvalidParameterError(parameter_message("reuse_plans", type(self).__name__, "a bool", reuse_plans))
+        self.reuse_plans = bool(reuse_plans)
         self._seed: int | None = 0
         self._link_model: LinkModel | None = None
         self._reset_state(0)
@@ -173,6 +186,9 @@ class CRMGCM(Controller):
         self._global_counter = 0
         self._misrouted: dict[int, np.ndarray] = {}
         self.planner_runs = 0
+        self.plans_reused = 0
+        # Plans by view (IISR indices and positions over them, as bytes), for reuse_plans.
+        self._plans: dict[bytes, np.ndarray] = {}
         self.replan_steps: list[int] = []
         self.distinct_views_per_replan: list[int] = []
         self.planning_uavs_per_replan: list[int] = []
@@ -190,6 +206,7 @@ class CRMGCM(Controller):
             "variant": self.variant,
             "connectivity_test": self.connectivity_test,
             "inertia": self.inertia,
+            "reuse_plans": self.reuse_plans,
             "planner": planner,
         }
 
@@ -224,6 +241,7 @@ class CRMGCM(Controller):
             "inertia": self.inertia,
             "planner": self.planner.name if self.planner is not None else self.planner_name,
             "planner_runs": int(self.planner_runs),
+            "plans_reused": int(self.plans_reused),
             "replans": len(self.replan_steps),
             "replan_steps": list(self.replan_steps),
             "distinct_views_per_replan": list(self.distinct_views_per_replan),
@@ -276,12 +294,19 @@ class CRMGCM(Controller):
             return None
         return int(np.random.SeedSequence([int(self._seed), int(step)]).generate_state(1)[0])
 
-    def _plan(self, view_positions: np.ndarray, link_model: LinkModel, step: int) -> np.ndarray:
+    def _plan(self, indices: np.ndarray, view_positions: np.ndarray, link_model: LinkModel, step: int) -> np.ndarray:
+        """The planner's targets for one view (of the UAVs ``indices``), or its earlier plan."""
+        key = indices.tobytes() + view_positions.tobytes() if self.reuse_plans else None
+        if key is not None and key in self._plans:
+            self.plans_reused += 1
+            return self._plans[key]
         start = time.perf_counter()
         plan = self.planner.plan(view_positions, link_model=link_model, seed=self._step_seed(step))
         self.planner_wall_time_s += time.perf_counter() - start
         self.planner_runs += 1
         self.plans_connected += int(plan.connected)
+        if key is not None:
+            self._plans[key] = plan.targets
         return plan.targets
 
     def _fly(self, members: np.ndarray, positions: np.ndarray, speed: float) -> np.ndarray:
@@ -327,7 +352,7 @@ class CRMGCM(Controller):
             # A view that looks connected gives CR-MGC nothing to heal (its plan would be the
             # view itself); those UAVs keep their targets instead of stopping through the plan.
             if planners.size and not looks_connected:
-                targets = self._plan(view_positions, link_model, observation.step)
+                targets = self._plan(indices, view_positions, link_model, observation.step)
                 rows = np.searchsorted(indices, planners)
                 self.targets[planners] = targets[rows]
                 views_planned += 1
@@ -374,7 +399,7 @@ class CRMGCM(Controller):
                 # computed once per cluster).
                 key = indices.tobytes() + view_positions.tobytes()
                 if key not in plans:
-                    plans[key] = self._plan(view_positions, link_model, observation.step)
+                    plans[key] = self._plan(indices, view_positions, link_model, observation.step)
                 targets = plans[key]
                 rows = np.searchsorted(indices, members)
                 self.targets[members] = targets[rows]

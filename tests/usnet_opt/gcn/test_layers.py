@@ -150,7 +150,26 @@ def test_large_swarm_propagation_is_csr_without_dense_arrays():
 
     x = _random_swarm(6, 800) * np.array([2.0, 2.0, 1.0])
     for kind in ("gco", "kipf-welling"):
-        matrix, graph = prepare_propagation(x, kind=kind)
+        matrix, graph = prepare_propagation(x, kind=kind, representation="sparse")
         assert matrix.layout == torch.sparse_csr and matrix.shape == (800, 800)
         if graph is not None:
             assert sparse.issparse(graph.adjacency) and sparse.issparse(graph.laplacian)
+
+
+def test_dense_vrg_is_multiplied_dense_and_sparse_link_graph_stays_csr(monkeypatch):
+    from usnet_opt.gcn import layers
+    from usnet_opt.gcn.online import prepare_propagation
+
+    x = _random_swarm(6, 800) * np.array([2.0, 2.0, 1.0])
+    csr, graph = prepare_propagation(x, representation="sparse")
+    dense, _ = prepare_propagation(x)
+    # The VRG at eta = 0.3 holds a large share of all pairs: the product form is dense, built
+    # from the CSR arrays (the graph code's VRG stays sparse), with the CSR matrix's entries.
+    assert sparse.issparse(graph.adjacency)
+    assert csr.values().numel() > layers.DENSE_PRODUCT_MIN_SHARE * 800 * 800
+    assert dense.layout == torch.strided
+    torch.testing.assert_close(dense, csr.to_dense(), rtol=0, atol=0)
+    assert prepare_propagation(x, kind="kipf-welling")[0].layout == torch.sparse_csr
+    # Past the memory bound the CSR tensor is kept.
+    monkeypatch.setattr(layers, "DENSE_PRODUCT_MAX_BYTES", 800 * 800 * 4 - 1)
+    assert prepare_propagation(x)[0].layout == torch.sparse_csr

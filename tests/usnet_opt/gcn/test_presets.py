@@ -22,7 +22,13 @@ def test_paper_and_reference_differ_where_documented():
 def test_fair_default_keeps_the_papers_settings_but_m():
     fair, paper = gcn_settings(), GCN_PRESETS["paper"]
     assert fair.name == "fair" and fair.episodes == 200
-    assert fair.with_changes(name="paper", episodes=50) == paper
+    # Beyond M: the stop once the connected best has not improved for 100 episodes, and the
+    # hidden products' precision chosen by the swarm's size and the CPU.
+    assert (fair.patience, fair.precision) == (100, "auto")
+    assert (paper.patience, paper.precision) == (None, "float32")
+    assert fair.with_changes(name="paper", episodes=50, patience=None, precision="float32") == paper
+    with pytest.raises(InvalidParameterError, match="precision"):
+        gcn_settings(precision="float16")
 
 
 def test_overrides_and_errors():

@@ -252,8 +252,11 @@ def test_threads_policy():
 
 
 # ---------------------------------------------------------------- large swarms: no n x n array
-def test_crmgc_on_1700_uavs_builds_no_dense_n_by_n_tensor():
-    # The paper's eta = 0.3: the VRG holds about 40% of all pairs, still stored as CSR values.
+def test_crmgc_on_1700_uavs_builds_one_dense_n_by_n_tensor_at_most(monkeypatch):
+    # The paper's eta = 0.3: the VRG holds about 40% of all pairs, built as CSR; the one n x n
+    # tensor is the propagation matrix expanded from it for BLAS, which the products read.
+    from usnet_opt.gcn import layers
+
     positions = large_remaining(3400, seed=11)
     n = positions.shape[0]
     spy = SquareTensorSpy(n)
@@ -261,6 +264,13 @@ def test_crmgc_on_1700_uavs_builds_no_dense_n_by_n_tensor():
     with spy.mode:
         plan = planner.plan(positions, seed=0)
     assert plan.info["episodes"] == 2
+    made = [op for op, _ in spy.seen if op not in ("aten.mm.default", "aten.addmm.default")]
+    assert made == ["aten._to_dense.default"]
+    # Past the dense matrix's memory bound the products read the CSR values: no n x n tensor.
+    monkeypatch.setattr(layers, "DENSE_PRODUCT_MAX_BYTES", 0)
+    spy = SquareTensorSpy(n)
+    with spy.mode:
+        planner.plan(positions, seed=0)
     assert spy.seen == []
     # The spy does see a dense propagation matrix when one is forced (the check can fail).
     from usnet_opt.gcn.online import prepare_propagation

@@ -345,3 +345,66 @@ def test_registry_names_and_bad_options():
     with pytest.raises(InvalidParameterError, match="default planner"):
         CRMGCM(planner=GCOPlanner(), width=8)
     assert "database" in CRMGCM.information_used and "global" in CRMGCMGlobal.information_used
+
+
+def _hub_and_arms(arms: int) -> np.ndarray:
+    """A hub (UAV 0) with ``arms`` (<= 5) two-UAV arms at 110 and 210 m: the arms are linked only
+    through it (neighbouring inner UAVs are 2 x 110 sin(36 deg) = 129 m > 120 m apart)."""
+    angles = 2 * np.pi * np.arange(arms) / arms
+    points = [[0.0, 0.0, 0.0]]
+    for angle in angles:
+        direction = np.array([np.cos(angle), np.sin(angle), 0.0])
+        points += [110.0 * direction, 210.0 * direction]
+    return np.array(points) + np.array([500.0, 500.0, 50.0])
+
+
+class StayingPlanner(Planner):
+    """Counts its calls and plans that nobody moves: an unchanged view stays unchanged."""
+
+    name = "staying"
+
+    def __init__(self):
+        self.calls = []
+
+    def _targets(self, positions, *, link_model, seed):
+        self.calls.append((positions.copy(), seed))
+        return positions.copy(), {}
+
+
+@pytest.mark.parametrize("arms", [3, 5])
+def test_a_replan_with_k_identical_views_plans_once(arms):
+    # Destroying the hub splits the swarm into `arms` clusters; every cluster noticed the hub
+    # (each has a UAV linked to it) and the swarm had not moved: k clusters, one identical view.
+    swarm = _hub_and_arms(arms)
+    scenario = Scenario("hub", (DestructionEvent(step=1, indices=(0,)),), horizon=3)
+    planner = CountingGCO()
+    result = simulate(swarm, CRMGCM(planner=planner, inertia=50), scenario=scenario, seed=0, information="monitoring")
+    info = result.method_info
+    assert result.clusters_per_step[1] == arms
+    assert len(planner.calls) == info["planner_runs"] == 1
+    assert info["replan_steps"] == [1] and info["distinct_views_per_replan"] == [1]
+    assert info["planning_uavs_per_replan"] == [2 * arms] and info["plans_reused"] == 0
+    # The one plan is the one each cluster would compute on its own view.
+    own = GCOPlanner().plan(swarm[1:]).targets
+    controller = CRMGCM(planner=GCOPlanner(), inertia=50)
+    simulate(swarm, controller, scenario=scenario, seed=0, information="monitoring")
+    np.testing.assert_allclose(controller.targets[1:], own)
+
+
+def test_an_unchanged_view_keeps_its_plan_across_replans():
+    # Two clusters that never move (the planner says stay): their views never change, so after
+    # the first plan every kappa-step replan reuses it; with reuse off the planner reruns.
+    swarm = line([0, 100, 400, 500])
+    reused = StayingPlanner()
+    result = simulate(swarm, CRMGCMGlobal(planner=reused, inertia=10), horizon=45)
+    info = result.method_info
+    assert info["replan_steps"] == [1, 11, 21, 31, 41]
+    assert len(reused.calls) == info["planner_runs"] == 1 and info["plans_reused"] == 4
+    rerun = StayingPlanner()
+    again = simulate(swarm, CRMGCMGlobal(planner=rerun, inertia=10, reuse_plans=False), horizon=45)
+    assert len(rerun.calls) == again.method_info["planner_runs"] == 5 and again.method_info["plans_reused"] == 0
+    # The seeds differ by step, the inputs do not: a seed-free planner gives the same flight.
+    assert len({seed for _, seed in rerun.calls}) == 5
+    np.testing.assert_array_equal(result.clusters_per_step, again.clusters_per_step)
+    with pytest.raises(InvalidParameterError, match="reuse_plans"):
+        CRMGCM(reuse_plans="yes")
