@@ -7,7 +7,7 @@ optimiser step. Autograd records and replays that graph at every episode and the
 computes the same forward pass, the gradient of the same objective and the same Adam (or plain
 gradient) update without autograd on the layers:
 
-forward   S^1 = (P X) Theta^1 + b^1                    P X is a constant of the instance
+forward   S^1 = (P X) Theta^1 + b^1                    X = ``GCN.input_map``: P X is a constant
           S^q = P (X^{q-1} Theta^q) + b^q,  X^q = ReLU(S^q)
           targets = ``GCN.output_map(S^Q, X)``
 backward  G^Q = d objective / d S^Q                    autograd on the (n, 3) output map only
@@ -210,7 +210,8 @@ class FusedTrainer:
         self._low_propagation = propagation.to(self._low) if self._low is not None and dense else None
         if self._low is not None and not dense:
             self._low = None  # sparse products have no bfloat16 CPU kernel: stay in float32
-        self.propagated_input = propagate(propagation, positions)
+        with torch.no_grad():
+            self.propagated_input = propagate(propagation, model.input_map(positions))
         self._activations: list[torch.Tensor] = []
         self._last: torch.Tensor | None = None
 

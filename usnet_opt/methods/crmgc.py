@@ -107,7 +107,10 @@ class CRMGC(Planner):
         setting beyond. None leaves torch's setting; an int forces it.
     **overrides
         Any other :class:`~usnet_opt.gcn.presets.GCNSettings` field (output, learning_rate,
-        eta, epsilon, dropout, surrogate_weight, ...).
+        eta, epsilon, dropout, surrogate_weight, ...). ``area`` is the swarm's area that the
+        network's frame is mapped onto (:mod:`usnet_opt.area`): None (the default) derives it
+        from each plan's positions, the paper's area for a swarm inside it; an instance set
+        passes its own, e.g. ``area=(2250, 2250, 100)``.
 
     Examples
     --------
@@ -258,7 +261,8 @@ class CRMGC(Planner):
         # No loss curve is kept: only the iterates that may become the plan have their clusters
         # counted (the plan is the same, see train_online's ``trace``).
         result = train_online(
-            positions, settings=self.settings, initial_state=state, propagation=self.propagation,  # type: ignore[arg-type]
+            positions, settings=self.settings.for_positions(positions), initial_state=state,
+            propagation=self.propagation,  # type: ignore[arg-type]
             link_model=link_model, seed=seed, trace=False,
         )
         return result, how
