@@ -2,12 +2,16 @@
 
 Sections (``--section``, repeatable; default: presets):
 
-presets     every GCN preset (fair default, paper, reference-code, and the first two with the
-            shipped meta initialisation) on the same seeded cases: mean J_s on 30 one-off UEDs
-            (10..190 destroyed) against the reference-code preset, the share of degenerate plans,
-            and the median and worst time per plan at n = 190, 110 and 50.
-profile     where one on-line episode's time goes (VRG once; forward, backward, optimiser step and
-            cluster count per episode) for a preset at n = 190.
+default     ``CRMGC()`` as a user gets it: mean J_s on the 30 seeded cases and the time per plan at
+            n = 190, 110, 50 and 10, for whatever checkout ``usnet_opt`` is imported from (run it
+            again with ``PYTHONPATH=OTHER_CHECKOUT`` for the before/after pair).
+presets     every GCN preset (fair, the default, from the shipped meta initialisation and from a
+            random start; paper without and with it; reference-code) on the same seeded cases:
+            mean J_s on 30 one-off UEDs (10..190 destroyed) against the reference-code preset, the
+            share of degenerate plans, and the median and worst time per plan at n = 190, 110 and 50.
+profile     where one on-line episode's time goes (VRG once; forward, loss and cluster count,
+            backward, optimiser step per episode, CPU time) at n = 190, 110, 50 and 10: the autograd
+            loop beside the fused trainer (float32, and the preset's precision where it differs).
 threads     one plan alone, then two plans at once in two processes: the slowdown, under the
             default thread policy and with two torch threads forced.
 
@@ -344,8 +348,8 @@ def section_options(args) -> dict:
 PRESETS = {
     "reference-code": {"preset": "reference-code"},
     "fair (default)": {},
-    "paper": {"preset": "paper"},
-    "fair + shipped meta": {"meta_store": "shipped"},
+    "fair, random start": {"meta_store": None},
+    "paper": {"preset": "paper", "meta_store": None},
     "paper + shipped meta": {"preset": "paper", "meta_store": "shipped"},
 }
 
@@ -365,6 +369,50 @@ def _degenerate(plan) -> bool:
     """All targets within 10 m of their centroid: the collapse of the printed eta reading."""
     centre = plan.targets.mean(axis=0)
     return bool(np.linalg.norm(plan.targets - centre, axis=1).max() < 10.0)
+
+
+def section_default(args) -> dict:
+    """CR-MGC as a user gets it (``CRMGC()``): mean J_s on the 30 seeded cases and time per plan.
+
+    Runs against whatever ``usnet_opt`` is imported, so the same command under another checkout
+    (``PYTHONPATH=/path/to/checkout``) gives that code's row, on the same cases.
+    """
+    import usnet_opt
+    from usnet_opt.methods.crmgc import CRMGC
+
+    planner = CRMGC()
+    instances = _instances(args.instances)
+    timing = _timing_cases(args.timing_cases, AUTHORS_NS)
+    planner.plan(instances[0].positions, seed=0)  # warm-up: first-call allocations, store loading
+    js, connected, degenerate, fallback, episodes, cpu_all = [], [], [], [], [], 0.0
+    for i, instance in enumerate(instances):
+        tick = time.process_time()
+        plan = planner.plan(instance.positions, seed=i)
+        cpu_all += time.process_time() - tick
+        js.append(float(plan.max_displacement))
+        connected.append(bool(plan.connected))
+        degenerate.append(_degenerate(plan))
+        fallback.append(bool(plan.info.get("fallback_used")))
+        episodes.append(int(plan.info.get("episodes") or 0))
+    times = {}
+    for n, cases in timing.items():
+        walls, cpus = [], []
+        for r, instance in enumerate(cases):
+            wall, cpu, _ = _toolkit_times(planner, instance.positions, r, args.repeats)
+            walls.append(wall)
+            cpus.append(cpu)
+        times[n] = {"median_wall_s": statistics.median(walls), "worst_wall_s": max(walls),
+                    "median_cpu_s": statistics.median(cpus), "per_case_wall_s": walls, "per_case_cpu_s": cpus}
+    out = {"code": str(Path(usnet_opt.__file__).parent.parent), "mean_J_s_m": float(np.mean(js)), "J_s_m": js,
+           "connected": int(sum(connected)), "degenerate": int(sum(degenerate)), "fallback": int(sum(fallback)),
+           "mean_episodes": float(np.mean(episodes)), "cpu_s_30_cases": cpu_all, "time_per_plan": times}
+    print(f"[default] CRMGC() from {out['code']}: mean J_s {out['mean_J_s_m']:.1f} m on {len(instances)} seeded cases "
+          f"({out['connected']} connected, {out['degenerate']} degenerate, {out['fallback']} GCO fallbacks), "
+          f"mean episodes {out['mean_episodes']:.1f}, CPU {cpu_all:.2f} s for the {len(instances)} plans")
+    for n, row in times.items():
+        print(f"[default]   n = {n:3d}: median {row['median_wall_s']:.3f} s per plan (worst {row['worst_wall_s']:.3f} s), "
+              f"median CPU {row['median_cpu_s']:.3f} s ({args.timing_cases} cases x {args.repeats} plans)")
+    return out
 
 
 def section_presets(args) -> dict:
@@ -407,43 +455,93 @@ def section_presets(args) -> dict:
     return out
 
 
-def section_profile(args) -> dict:
-    """Time of each part of an episode, replaying train_online's loop with timers around each part."""
+#: Remaining UAVs profiled by ``--section profile`` (issue 30's sizes).
+PROFILE_NS = (190, 110, 50, 10)
+
+
+def _profile_autograd(settings, matrix, x, episodes: int) -> dict[str, float]:
+    """Median CPU seconds per part of an episode of the autograd loop (the toolkit before issue 30)."""
     from usnet_opt.gcn.loss import restoration_loss
     from usnet_opt.gcn.model import build_model
-    from usnet_opt.gcn.online import make_optimizer, prepare_propagation
+    from usnet_opt.gcn.online import make_optimizer
+
+    model = build_model(settings, seed=0)
+    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
+    parts: dict[str, list[float]] = {"forward": [], "loss, cluster count": [], "backward": [], "optimiser step": []}
+    for _ in range(episodes):
+        t0 = time.process_time()
+        out = model(x, matrix)
+        t1 = time.process_time()
+        terms = restoration_loss(out, x, tau=settings.tau)
+        t2 = time.process_time()
+        optimizer.zero_grad(set_to_none=True)
+        terms.total.backward()
+        t3 = time.process_time()
+        optimizer.step()
+        t4 = time.process_time()
+        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+            parts[key].append(value)
+    return {key: statistics.median(v) for key, v in parts.items()}
+
+
+def _profile_fused(settings, matrix, x, episodes: int, precision: str) -> dict[str, float]:
+    """Median CPU seconds per part of an episode of the fused trainer (the cluster count is timed
+    on every episode here; on-line planning counts only the iterates that may be kept)."""
+    from usnet_opt.gcn.fused import FusedTrainer
+    from usnet_opt.gcn.loss import count_clusters, max_displacement_gradient
+    from usnet_opt.gcn.model import build_model
+
+    trainer = FusedTrainer(build_model(settings, seed=0), matrix, x, learning_rate=settings.learning_rate,
+                           precision=precision)
+    parts: dict[str, list[float]] = {"forward": [], "loss, cluster count": [], "backward": [], "optimiser step": []}
+    for _ in range(episodes):
+        t0 = time.process_time()
+        targets = trainer.forward()
+        t1 = time.process_time()
+        _, grad = max_displacement_gradient(targets, x)
+        count_clusters(targets.double().numpy())
+        t2 = time.process_time()
+        (last,) = torch.autograd.grad(trainer._targets, trainer._last, grad)
+        trainer._last = None
+        with torch.no_grad():
+            trainer._backward(last)
+        t3 = time.process_time()
+        trainer._update()
+        t4 = time.process_time()
+        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+            parts[key].append(value)
+    return {key: statistics.median(v) for key, v in parts.items()}
+
+
+def section_profile(args) -> dict:
+    """Where an episode's time goes at n = 190, 110, 50, 10: the autograd loop against the fused trainer."""
+    from usnet_opt.gcn.fused import resolve_precision
+    from usnet_opt.gcn.online import prepare_propagation
     from usnet_opt.gcn.presets import gcn_settings
 
     settings = gcn_settings(args.profile_preset)
-    positions = _timing_cases(1)[190][0].positions
     torch.set_num_threads(1)
-    tick = time.perf_counter()
-    matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon, eta_reading=settings.eta_reading)
-    vrg_s = time.perf_counter() - tick
-    model = build_model(settings, seed=0)
-    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
-    x = torch.from_numpy(positions).float()
-    parts = {"forward": [], "loss and cluster count": [], "backward": [], "optimiser step": []}
-    for _ in range(args.profile_episodes):
-        t0 = time.perf_counter()
-        out = model(x, matrix)
-        t1 = time.perf_counter()
-        terms = restoration_loss(out, x, tau=settings.tau)
-        t2 = time.perf_counter()
-        optimizer.zero_grad(set_to_none=True)
-        terms.total.backward()
-        t3 = time.perf_counter()
-        optimizer.step()
-        t4 = time.perf_counter()
-        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
-            parts[key].append(value)
-    medians = {key: statistics.median(v) for key, v in parts.items()}
-    total = sum(medians.values())
-    print(f"[profile] preset {settings.name}, n = 190, width {settings.width}, 1 thread: VRG and propagation "
-          f"matrix once {vrg_s * 1e3:.1f} ms; per episode (median of {args.profile_episodes}) {total * 1e3:.2f} ms:")
-    for key, value in medians.items():
-        print(f"[profile]   {key:24s} {value * 1e3:6.2f} ms ({value / total:5.1%})")
-    return {"preset": settings.name, "vrg_s": vrg_s, "per_episode_s": medians, "episodes": args.profile_episodes}
+    out: dict = {"preset": settings.name, "episodes": args.profile_episodes, "per_n": {}}
+    for n, (instance, *_) in _timing_cases(1, PROFILE_NS).items():
+        positions = instance.positions
+        x = torch.from_numpy(positions).float()
+        tick = time.process_time()
+        matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon,
+                                        eta_reading=settings.eta_reading)
+        vrg_s = time.process_time() - tick
+        precision = resolve_precision(settings.precision, n)
+        engines = {"autograd": _profile_autograd(settings, matrix, x, args.profile_episodes),
+                   "fused float32": _profile_fused(settings, matrix, x, args.profile_episodes, "float32")}
+        if precision != "float32":
+            engines[f"fused {precision}"] = _profile_fused(settings, matrix, x, args.profile_episodes, precision)
+        out["per_n"][n] = {"vrg_s": vrg_s, "engines": engines}
+        print(f"[profile] n = {n}, preset {settings.name}, width {settings.width}, 1 thread: VRG and propagation matrix "
+              f"once {vrg_s * 1e3:.1f} ms CPU; per episode, median CPU ms of {args.profile_episodes}:")
+        for engine, parts in engines.items():
+            total = sum(parts.values())
+            cells = ", ".join(f"{key} {value * 1e3:.3f} ({value / total:.0%})" for key, value in parts.items())
+            print(f"[profile]   {engine:15s} {total * 1e3:6.3f} ms: {cells}")
+    return out
 
 
 def _plan_worker(options, positions, threads, seed, queue):  # runs in a spawned process
@@ -611,7 +709,7 @@ def section_authors(args) -> dict:
 SECTIONS = {"presets": section_presets, "profile": section_profile, "threads": section_threads,
             "options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
             "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing,
-            "authors": section_authors}
+            "authors": section_authors, "default": section_default}
 
 
 def main() -> None:

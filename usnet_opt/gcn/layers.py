@@ -16,7 +16,11 @@ the Kipf-Welling matrix of the link graph has a few entries per row, I - H L_v o
 paper's eta = 0.3 has about 40% of n^2 (pairs within d_v), so it costs about as much memory as
 the dense matrix (8 bytes per entry with int32 indices against 4 per float32 entry) and is
 about 1.5 times slower per product; what it avoids is the dense n x n intermediate arrays of
-the graph code (boolean adjacency, float64 Laplacian, identity).
+the graph code (boolean adjacency, float64 Laplacian, identity). So on-line training
+(:func:`usnet_opt.gcn.online.prepare_propagation`) expands a CSR matrix that dense into one float32
+tensor straight from its CSR arrays (:func:`for_dense_products`, up to
+:data:`DENSE_PRODUCT_MAX_BYTES`), where BLAS and its bfloat16 kernels apply; the graph code still
+builds no n x n array, and the Kipf-Welling matrix stays CSR.
 """
 
 from __future__ import annotations

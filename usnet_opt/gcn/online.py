@@ -6,6 +6,12 @@ best iterate (the output with the lowest loss seen, as the authors' code does). 
 whether the GCN's own output is connected; falling back to the GCO is the planner's business
 (:class:`usnet_opt.methods.crmgc.CRMGC`).
 
+Cost. The training runs on :class:`usnet_opt.gcn.fused.FusedTrainer` (a hand-written backward
+pass on one flat parameter buffer) wherever it computes what autograd would (no dropout, Adam or
+plain steps); autograd otherwise. The cluster count C^Q only decides which iterate is kept, so
+with ``trace=False`` (CR-MGC's planner) it is skipped for iterates whose J_s alone reaches the
+best loss so far: they cannot be kept (the faithful loss is J_s plus a non-negative term).
+
 :func:`train_online` works on any array of positions, so CR-MGCM can call it on a cluster's
 view of the swarm with its own seed and reuse stored meta parameters::
 

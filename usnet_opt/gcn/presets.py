@@ -40,6 +40,16 @@ not rest on them:
 not converged from a random start (the meta initialisation is what the paper relies on, see
 :mod:`usnet_opt.gcn.meta`), so ``fair`` trains 200 episodes. ``paper`` keeps M = 50.
 
+Speed at the same quality (issue 30). ``fair`` also stops once its kept iterate is connected and
+has not improved for 100 episodes (``patience``: late improvements after plateaus of 60-100
+episodes are common, a patience of 60 lost 8 to 15 m of mean J_s), and multiplies its hidden
+layers in bfloat16 from 100 UAVs on where the CPU does so in hardware (``precision="auto"``,
+:mod:`usnet_opt.gcn.fused`); CR-MGC starts it from the shipped meta initialisation wherever that
+applies (``CRMGC(meta_store="auto")``). Measured by ``benchmarks/bench_crmgc.py --section default``
+on its 30 seeded one-off cases: a mean J_s of 322.3 m in 169.5 episodes on average, against
+325.6 m in 200 before (random start, float32, no patience). With the meta start, 150 episodes
+gave 325.9 m, hence M stays 200. ``paper`` and ``reference-code`` keep float32 and no patience.
+
 Settings neither source fixes take the code's values in every preset: weights and biases uniform in
 +-1/sqrt(fan_out), output 0.5 box (tanh + 1), dropout 0, tau = 1000.
 

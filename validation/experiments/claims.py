@@ -57,7 +57,8 @@ SPECS = (
                    # Version 3: the optimality claims' MISOCP runs randomized merges and a proof
                    # round when its tree search stalls (issue 12). Version 4: SCIP's MPEC
                    # heuristic is off and SCIP's process reports its bounds to the search.
-                   "validation.experiments.claims:claim_trial", Record, version="4"),
+                   # Version 5: CR-MGC's on-line training of issue 30 changes the claims that run it.
+                   "validation.experiments.claims:claim_trial", Record, version="5"),
 )
 
 

@@ -110,7 +110,8 @@ SPECS = (
                    # Version 8: the MISOCP runs randomized merges and a proof round when its tree
                    # search stalls (issue 12), so its plans and bounds change. Version 9: SCIP's
                    # MPEC heuristic is off and SCIP's process reports its bounds to the search.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="9"),
+                   # Version 10: CR-MGC's on-line training of issue 30 changes its plans.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="10"),
 )
 
 

@@ -82,8 +82,10 @@ SPECS = (
                    # Version 3: CR-MGCM under the paper's settings; the published variant plans
                    # with the authors' code's GCN settings. Version 4: the record holds the
                    # destruction events as applied and the horizon. Version 5: the sha256 of the
-                   # destroyed UAVs.
-                   "validation.experiments.general_ued:general_ued_trial", Record, version="5"),
+                   # destroyed UAVs. Version 6: CR-MGCM's planner is issue 30's CR-MGC (fused
+                   # trainer, the default's shipped meta start, patience, bfloat16); the plan reuse
+                   # of unchanged views leaves the N = 200 runs as they are (checked run by run).
+                   "validation.experiments.general_ued:general_ued_trial", Record, version="6"),
 )
 
 

@@ -116,7 +116,8 @@ SPECS = (
                    "The MDSG repository's logs (commit 4e66ff9): MDSG-GC reconnects fastest at every destroyed count, "
                    "ahead of MDSG-APF, DEMD and CR-MGC; HERO and SIDR often never reconnect at 500 steps.",
                    # Version 2: the logs' numbers of the case stored with it (the report reads only the store).
-                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="2"),
+                   # Version 3: CR-MGC's and GCN-2017's on-line training runs the fused trainer (issue 30).
+                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="3"),
 )
 
 

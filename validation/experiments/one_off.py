@@ -97,8 +97,10 @@ SPECS = (
                    # Version 3: labelled trials; CR-MGC also with the shipped meta initialisation,
                    # under the paper's settings and under the authors' code's. Version 4: the record
                    # names its horizon and meta store. Version 5: the instance's certified lower
-                   # bound, for the performance profiles of the solver-benchmark view.
-                   "validation.experiments.one_off:one_off_trial", Record, version="5"),
+                   # bound, for the performance profiles of the solver-benchmark view. Version 6:
+                   # CR-MGC's on-line training of issue 30 (fused trainer, the default's shipped
+                   # meta start, patience and bfloat16 hidden products) changes its plans.
+                   "validation.experiments.one_off:one_off_trial", Record, version="6"),
 )
 
 

@@ -58,7 +58,8 @@ SPECS = (
                    "Meta parameters start near 570 (pre-trained 700, random 900) and end lowest.",
                    # Version 3: the paper's settings start from the shipped meta parameters; the
                    # authors' code's settings beside them. Version 4: a missing start is None.
-                   "validation.experiments.online_curves:online_curves_trial", Record, version="4"),
+                   # Version 5: the curves come from the fused trainer (issue 30; rounding only).
+                   "validation.experiments.online_curves:online_curves_trial", Record, version="5"),
 )
 
 

@@ -89,7 +89,8 @@ SPECS = (
                    "11 clusters after the UED; the GCO gathers the RUAVs; CR-MGC's largest displacement is 170 m and "
                    "it connects first.",
                    # Version 3: methods keyed by label, with the CR-MGC variants of Fig. 11.
-                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="3"),
+                   # Version 4: CR-MGC's on-line training of issue 30 changes its plans.
+                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="4"),
 )
 
 

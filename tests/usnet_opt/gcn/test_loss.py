@@ -74,3 +74,21 @@ def test_unknown_surrogate_raises(split60):
     x = torch.from_numpy(split60).float()
     with pytest.raises(InvalidParameterError, match="surrogate"):
         restoration_loss(x, x, surrogate="magic")
+
+
+def test_max_displacement_gradient_equals_autograd(split60):
+    from usnet_opt.gcn.loss import max_displacement_gradient, training_objective
+
+    x = torch.from_numpy(split60).float()
+    targets = (x * 1.01 + 3.0).requires_grad_(True)
+    value, grad = max_displacement_gradient(targets.detach(), x)
+    objective = training_objective(targets, x)
+    (expected,) = torch.autograd.grad(objective.total, targets)
+    assert value == pytest.approx(objective.max_displacement, rel=1e-7)
+    torch.testing.assert_close(grad, expected)
+    # Ties share the gradient as torch's max does.
+    tied = torch.tensor([[3.0, 4.0, 0.0], [0.0, 0.0, 5.0], [1.0, 0.0, 0.0]], requires_grad=True)
+    value, grad = max_displacement_gradient(tied.detach(), torch.zeros(3, 3))
+    (expected,) = torch.autograd.grad(training_objective(tied, torch.zeros(3, 3)).total, tied)
+    torch.testing.assert_close(grad, expected)
+    assert value == pytest.approx(5.0) and float(grad[2].abs().sum()) == 0.0

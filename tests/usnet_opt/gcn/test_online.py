@@ -72,3 +72,47 @@ def test_dropout_keeps_deterministic_iterate(split60):
 def test_subset_of_positions_and_kipf_propagation(split60):
     result = train_online(split60[:25], settings=SMALL, propagation="kipf-welling", seed=0)
     assert result.targets.shape == (25, 3) and result.graph is None
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_untraced_training_keeps_the_same_iterate_with_fewer_counts(split60, seed):
+    settings = SMALL.with_changes(layers=8, episodes=40)
+    traced = train_online(split60, settings=settings, seed=seed)
+    untraced = train_online(split60, settings=settings, seed=seed, trace=False)
+    np.testing.assert_array_equal(untraced.targets, traced.targets)
+    assert (untraced.best_episode, untraced.loss, untraced.clusters) == (traced.best_episode, traced.loss, traced.clusters)
+    assert traced.clusters_counted == 41 and len(traced.losses) == 41
+    assert untraced.losses == [] and 1 <= untraced.clusters_counted < traced.clusters_counted
+
+
+def test_fused_and_autograd_engines_train_alike(split60):
+    settings = SMALL.with_changes(layers=4, episodes=3)
+    fused = train_online(split60, settings=settings, seed=2, engine="fused")
+    autograd = train_online(split60, settings=settings, seed=2, engine="autograd")
+    assert (fused.engine, autograd.engine) == ("fused", "autograd")
+    np.testing.assert_allclose(fused.losses, autograd.losses, rtol=1e-4)
+    for mine, theirs in zip(fused.model.parameters(), autograd.model.parameters()):
+        torch.testing.assert_close(mine, theirs, rtol=1e-4, atol=1e-6)
+    # The returned optimiser carries on where the fused steps stopped.
+    assert int(float(fused.optimizer.state[next(fused.model.parameters())]["step"])) == 3
+
+
+def test_engine_choice_and_errors(split60):
+    assert train_online(split60, settings=SMALL.with_changes(dropout=0.2), seed=0).engine == "autograd"
+    with pytest.raises(ValueError, match="'engine' parameter"):
+        train_online(split60, settings=SMALL.with_changes(dropout=0.2), seed=0, engine="fused")
+    with pytest.raises(ValueError, match="engine"):
+        train_online(split60, settings=SMALL, seed=0, engine="jit")
+    assert train_online(split60, settings=SMALL.with_changes(precision="auto"), seed=0).precision == "float32"
+
+
+def test_patience_stops_only_once_the_kept_iterate_is_connected(split60):
+    # A wide link range connects every output: the run stops `patience` episodes after the best.
+    wide = DistanceThreshold(5000.0)
+    stopped = train_online(split60, settings=SMALL.with_changes(episodes=60, patience=3), seed=0, link_model=wide)
+    assert stopped.connected and stopped.stopped_early
+    assert stopped.episodes_run == stopped.best_episode + 3 < 60
+    # The displacement output barely moves: never connected, so patience never stops it.
+    stuck = SMALL.with_changes(episodes=12, patience=2, output="displacement", displacement_scale=1e-3)
+    result = train_online(split60, settings=stuck, seed=0)
+    assert not result.connected and not result.stopped_early and result.episodes_run == 12

@@ -288,3 +288,41 @@ def test_crmgc_on_3200_uavs_stays_far_below_n_squared_memory():
     planner = CRMGC(width=8, layers=2, episodes=2, fallback=None, eta=0.0, output="displacement")
     peak = peak_numpy_bytes(lambda: planner.plan(positions, seed=0))
     assert peak < n * n / 2, f"peak {peak / 1e6:.1f} MB against n^2 = {n * n / 1e6:.1f} MB"
+
+
+# -- the default start: the shipped meta initialisation where it applies ------------------------
+
+def test_default_starts_from_the_shipped_meta_initialisation_where_it_fits(remaining):
+    import warnings
+
+    from usnet_opt.methods.gcn2017 import GCN2017
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MetaStoreCoverageWarning)
+        default = CRMGC(episodes=3).plan(remaining, seed=0)
+        assert default.info["initialisation"] == "meta" and default.info["meta_store"] == "auto"
+        # The shipped network is the fair preset's: another width starts randomly, saying why,
+        # without an error or a warning (an explicit store would raise).
+        narrow = CRMGC(**TINY).plan(remaining, seed=0)
+    assert narrow.info["initialisation"] == "random" and "width" in narrow.info["initialisation_reason"]
+    with pytest.raises(DataFileError, match="width"):
+        CRMGC(**TINY, meta_store="shipped").plan(remaining)
+    # The same plan as naming the shipped store; None always starts randomly.
+    shipped = CRMGC(episodes=3, meta_store="shipped").plan(remaining, seed=0)
+    np.testing.assert_array_equal(default.targets, shipped.targets)
+    assert CRMGC(episodes=3, meta_store=None).plan(remaining, seed=0).info["initialisation"] == "random"
+    # The meta parameters are CR-MGC's (GCO propagation): GCN-2017 does not take them.
+    assert GCN2017().meta_store is None
+
+
+def test_default_outside_the_shipped_range_starts_randomly_without_a_warning():
+    import warnings
+
+    positions = large_remaining(440, seed=3)
+    assert positions.shape[0] > 200
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MetaStoreCoverageWarning)
+        plan = CRMGC(episodes=2).plan(positions, seed=0)
+    info = plan.info
+    assert info["initialisation"] == "random" and info["meta_store_missing_n"] == positions.shape[0]
+    assert "covers n = 2..200" in info["initialisation_reason"]

@@ -132,10 +132,11 @@ def test_changed_records_are_versioned():
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
     # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace,
     # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
-    # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "5", "gaps": "9", "scale": "1", "mdsg": "2", "morphica": "1", "limits": "1",
-                        "claims": "4"}
+    # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP; fig10,
+    # fig11, fig12, fig15_16, gaps, mdsg, morphica, claims: CR-MGC's on-line training of issue 30)
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "6", "fig12": "4",
+                        "fig15_16": "6", "gaps": "10", "scale": "1", "mdsg": "3", "morphica": "2", "limits": "1",
+                        "claims": "5"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
