@@ -188,7 +188,6 @@ class FusedTrainer:
         self.learning_rate = float(learning_rate)
         self.betas = (float(betas[0]), float(betas[1]))
         self.eps = float(eps)
-        self.precision = precision
         self._parameters = list(model.parameters())
         with torch.no_grad():
             self.flat = torch.cat([p.detach().reshape(-1) for p in self._parameters])
@@ -205,11 +204,12 @@ class FusedTrainer:
         )
         if optimizer_state is not None:
             self._load_optimizer_state(optimizer_state)
-        self._low = torch.bfloat16 if precision == "bfloat16" and model.n_layers > 2 else None
+        # Hidden layers exist from three layers on; CSR products have no bfloat16 CPU kernel.
         dense = propagation.layout == torch.strided
-        self._low_propagation = propagation.to(self._low) if self._low is not None and dense else None
-        if self._low is not None and not dense:
-            self._low = None  # sparse products have no bfloat16 CPU kernel: stay in float32
+        self._low = torch.bfloat16 if precision == "bfloat16" and model.n_layers > 2 and dense else None
+        self._low_propagation = propagation.to(self._low) if self._low is not None else None
+        #: The precision the hidden products run in ("float32" where bfloat16 does not apply).
+        self.precision = "bfloat16" if self._low is not None else "float32"
         with torch.no_grad():
             self.propagated_input = propagate(propagation, model.input_map(positions))
         self._activations: list[torch.Tensor] = []

@@ -246,10 +246,11 @@ class _FusedEngine(_AutogradEngine):
                  objective_options: dict[str, Any], *, settings: GCNSettings, continued: bool) -> None:
         super().__init__(model, optimizer, x, matrix, objective_options)
         self.trainer = FusedTrainer(
-            model, matrix, x, optimizer=settings.optimizer, learning_rate=optimizer.param_groups[0]["lr"],
-            precision=resolve_precision(settings.precision, x.shape[0]), optimizer_state=optimizer if continued else None,
+            model, matrix, x, optimizer="adam" if isinstance(optimizer, torch.optim.Adam) else "sgd",
+            learning_rate=optimizer.param_groups[0]["lr"], precision=resolve_precision(settings.precision, x.shape[0]),
+            optimizer_state=optimizer if continued else None,
         )
-        self.precision = self.trainer.precision if self.trainer._low is not None else "float32"
+        self.precision = self.trainer.precision
         self._gradient: torch.Tensor | None = None
 
     def evaluate(self) -> tuple[torch.Tensor, float, torch.Tensor, float]:
