@@ -381,7 +381,7 @@ def section_default(args) -> dict:
     from usnet_opt.methods.crmgc import CRMGC
 
     planner = CRMGC()
-    instances = _instances(args.instances)
+    instances = _instances(args.instances, seed=args.case_seed)
     timing = _timing_cases(args.timing_cases, AUTHORS_NS)
     planner.plan(instances[0].positions, seed=0)  # warm-up: first-call allocations, store loading
     js, connected, degenerate, fallback, episodes, cpu_all = [], [], [], [], [], 0.0
@@ -720,6 +720,8 @@ def main() -> None:
     parser.add_argument("--profile-preset", default="fair", help="profile: the preset to profile")
     parser.add_argument("--profile-episodes", type=int, default=200, help="profile: episodes timed")
     parser.add_argument("--instances", type=int, default=30)
+    parser.add_argument("--case-seed", type=int, default=0,
+                        help="default: seed of the J_s cases (0: the 30 seeded cases; 1000: the held-out ones)")
     parser.add_argument("--widths", type=int, nargs="+", default=[32, 64, 128, 256, 500])
     parser.add_argument("--meta-widths", type=int, nargs="+", default=[500])
     parser.add_argument("--oneoff-width", type=int, default=None, help="width for oneoff/surrogate/sharing (default: paper preset)")
