@@ -252,8 +252,11 @@ def test_threads_policy():
 
 
 # ---------------------------------------------------------------- large swarms: no n x n array
-def test_crmgc_on_1700_uavs_builds_no_dense_n_by_n_tensor():
-    # The paper's eta = 0.3: the VRG holds about 40% of all pairs, still stored as CSR values.
+def test_crmgc_on_1700_uavs_builds_one_dense_n_by_n_tensor_at_most(monkeypatch):
+    # The paper's eta = 0.3: the VRG holds about 40% of all pairs, built as CSR; the one n x n
+    # tensor is the propagation matrix expanded from it for BLAS, which the products read.
+    from usnet_opt.gcn import layers
+
     positions = large_remaining(3400, seed=11)
     n = positions.shape[0]
     spy = SquareTensorSpy(n)
@@ -261,6 +264,13 @@ def test_crmgc_on_1700_uavs_builds_no_dense_n_by_n_tensor():
     with spy.mode:
         plan = planner.plan(positions, seed=0)
     assert plan.info["episodes"] == 2
+    made = [op for op, _ in spy.seen if op not in ("aten.mm.default", "aten.addmm.default")]
+    assert made == ["aten._to_dense.default"]
+    # Past the dense matrix's memory bound the products read the CSR values: no n x n tensor.
+    monkeypatch.setattr(layers, "DENSE_PRODUCT_MAX_BYTES", 0)
+    spy = SquareTensorSpy(n)
+    with spy.mode:
+        planner.plan(positions, seed=0)
     assert spy.seen == []
     # The spy does see a dense propagation matrix when one is forced (the check can fail).
     from usnet_opt.gcn.online import prepare_propagation
@@ -288,3 +298,41 @@ def test_the_gco_fallback_contracts_where_epsilon_one_swaps_two_uavs():
     assert plan.info["gcn_connected"] is False and plan.info["fallback_used"] is True
     assert plan.info["fallback_epsilon"] == 0.99 and plan.info["fallback_reason"] == "connected"
     assert plan.connected and 2440.0 <= plan.max_displacement < 2600.0
+
+
+# -- the default start: the shipped meta initialisation where it applies ------------------------
+
+def test_default_starts_from_the_shipped_meta_initialisation_where_it_fits(remaining):
+    import warnings
+
+    from usnet_opt.methods.gcn2017 import GCN2017
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MetaStoreCoverageWarning)
+        default = CRMGC(episodes=3).plan(remaining, seed=0)
+        assert default.info["initialisation"] == "meta" and default.info["meta_store"] == "auto"
+        # The shipped network is the fair preset's: another width starts randomly, saying why,
+        # without an error or a warning (an explicit store would raise).
+        narrow = CRMGC(**TINY).plan(remaining, seed=0)
+    assert narrow.info["initialisation"] == "random" and "width" in narrow.info["initialisation_reason"]
+    with pytest.raises(DataFileError, match="width"):
+        CRMGC(**TINY, meta_store="shipped").plan(remaining)
+    # The same plan as naming the shipped store; None always starts randomly.
+    shipped = CRMGC(episodes=3, meta_store="shipped").plan(remaining, seed=0)
+    np.testing.assert_array_equal(default.targets, shipped.targets)
+    assert CRMGC(episodes=3, meta_store=None).plan(remaining, seed=0).info["initialisation"] == "random"
+    # The meta parameters are CR-MGC's (GCO propagation): GCN-2017 does not take them.
+    assert GCN2017().meta_store is None
+
+
+def test_default_outside_the_shipped_range_starts_randomly_without_a_warning():
+    import warnings
+
+    positions = large_remaining(440, seed=3)
+    assert positions.shape[0] > 200
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MetaStoreCoverageWarning)
+        plan = CRMGC(episodes=2).plan(positions, seed=0)
+    info = plan.info
+    assert info["initialisation"] == "random" and info["meta_store_missing_n"] == positions.shape[0]
+    assert "covers n = 2..200" in info["initialisation_reason"]
