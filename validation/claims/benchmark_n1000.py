@@ -43,10 +43,11 @@ def _flown(label: str, method: str, options: dict[str, Any], destroyed: int, cas
 
 
 def _failure_share(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    from reports.statistics import wilson_interval
+    from scipy.stats import binomtest
 
     failures = sum(not row["healed"] for row in rows)
-    low, high = wilson_interval(failures, len(rows))
+    interval = binomtest(failures, len(rows)).proportion_ci(confidence_level=0.95, method="wilson")
+    low, high = float(interval.low), float(interval.high)
     return {"failures": failures, "runs": len(rows), "share": failures / len(rows), "wilson_95": [low, high]}
 
 
