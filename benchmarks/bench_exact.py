@@ -39,7 +39,7 @@ import statistics
 import sys
 import time
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -76,7 +76,8 @@ def open_instances(n: int, count: int, first_seed: int, open_only: bool) -> Iter
         yield seed, positions
 
 
-def _done(path: Path | None) -> dict[tuple, dict[str, Any]]:
+def read_rows(path: Path | None, key: Callable[[dict[str, Any]], tuple]) -> dict[tuple, dict[str, Any]]:
+    """The result rows of a JSON-lines file by ``key`` (empty when there is no file); a broken line stops the run."""
     if path is None or not path.is_file():
         return {}
     rows = {}
@@ -85,11 +86,15 @@ def _done(path: Path | None) -> dict[tuple, dict[str, Any]]:
             continue
         try:
             row = json.loads(line)
-            rows[(row["variant"], row["n"], row["seed"], row["time_limit"])] = row
+            rows[key(row)] = row
         except (json.JSONDecodeError, KeyError) as error:
-            raise SystemExit(f"bench_exact: line {number} of {path} is not a result row ({error}); "
+            raise SystemExit(f"{Path(sys.argv[0]).stem}: line {number} of {path} is not a result row ({error}); "
                              "move the file away or repair it") from None
     return rows
+
+
+def _done(path: Path | None) -> dict[tuple, dict[str, Any]]:
+    return read_rows(path, lambda row: (row["variant"], row["n"], row["seed"], row["time_limit"]))
 
 
 def solve_row(variant: str, n: int, seed: int, positions: np.ndarray, time_limit: float) -> dict[str, Any]:
@@ -136,35 +141,48 @@ def proof_times(rows: list[dict[str, Any]], n: int, limit: float) -> tuple[list[
     return seeds, {v: [by[(v, s)]["time_s"] if by[(v, s)]["gap"] <= PROVEN_GAP else None for s in seeds] for v in variants}
 
 
-def plot_profiles(rows: list[dict[str, Any]], path: Path) -> None:
+def draw_profile(ax: Any, values: dict[str, list[float | None]], xlabel: str, title: str) -> None:
+    """One Dolan-More profile panel: ``values`` per variant on the same instances (None: unsolved)."""
+    from reports.benchmark_figures import profile_curves
+    from reports.statistics import performance_ratios
+
+    ratios = performance_ratios({v: [max(t, 1e-3) if t is not None else None for t in series] for v, series in values.items()})
+    taus, curves = profile_curves(ratios)
+    for variant, curve in curves.items():
+        ax.step(taus, curve, where="post", label=variant)
+    ax.set_xscale("log")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel(xlabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def save_profiles(panels: list[tuple[dict[str, list[float | None]], str, str] | None], path: Path, ylabel: str) -> None:
+    """A row of :func:`draw_profile` panels ((values, xlabel, title); None: an empty panel) saved to ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from reports.benchmark_figures import profile_curves
-    from reports.statistics import performance_ratios
-
-    cases = sorted({(r["n"], r["time_limit"]) for r in rows})
-    figure, axes = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 3.6), squeeze=False, layout="constrained")
-    for ax, (n, limit) in zip(axes[0], cases):
-        seeds, times = proof_times(rows, n, limit)
-        if len(times) < 1 or not seeds:
+    figure, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels), 3.6), squeeze=False, layout="constrained")
+    for ax, panel in zip(axes[0], panels):
+        if panel is None:
             ax.set_visible(False)
             continue
-        ratios = performance_ratios({v: [max(t, 1e-3) if t is not None else None for t in values] for v, values in times.items()})
-        taus, curves = profile_curves(ratios)
-        for variant, curve in curves.items():
-            ax.step(taus, curve, where="post", label=variant)
-        ax.set_xscale("log")
-        ax.set_ylim(0, 1.02)
-        ax.set_xlabel("time to a proof / fastest variant's")
-        ax.set_title(f"n = {n}, {len(seeds)} instances, limit {limit:g} s", fontsize=9)
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("share of instances proven")
+        draw_profile(ax, *panel)
+    axes[0][0].set_ylabel(ylabel)
     axes[0][0].legend(fontsize=8, loc="lower right")
     figure.savefig(path, dpi=130)
     print(f"wrote {path}")
+
+
+def plot_profiles(rows: list[dict[str, Any]], path: Path) -> None:
+    panels: list[tuple[dict[str, list[float | None]], str, str] | None] = []
+    for n, limit in sorted({(r["n"], r["time_limit"]) for r in rows}):
+        seeds, times = proof_times(rows, n, limit)
+        panels.append((times, "time to a proof / fastest variant's", f"n = {n}, {len(seeds)} instances, limit {limit:g} s")
+                      if times and seeds else None)
+    save_profiles(panels, path, "share of instances proven")
 
 
 def main(argv: list[str] | None = None) -> int:

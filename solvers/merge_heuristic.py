@@ -42,13 +42,14 @@ was fast on all; the mixture was.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from scipy.spatial.distance import pdist, squareform
+from scipy.spatial import cKDTree
 
 from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
@@ -69,56 +70,111 @@ class MergeOutcome:
     improvements: list[tuple[float, float]]
 
 
+class _Components:
+    """Union-find over the UAVs with the forced links of each component, for one construction.
+
+    Each merge gives the merged component a new identity, so a price stamped with the two
+    identities it was computed for is known to be current exactly while both are still roots.
+    """
+
+    def __init__(self, n: int, forced: tuple[tuple[int, int], ...]) -> None:
+        labels, edges_of = forest_components(n, forced)
+        self.parent = np.asarray(labels, dtype=int).copy()
+        self.edges: dict[int, list[tuple[int, int]]] = {int(label): [] for label in np.unique(labels)}
+        for label, edges in edges_of.items():
+            self.edges[int(label)] = list(edges)
+        self.next_label = int(labels.max()) + 1 if n else 0
+
+    def root(self, uav: int) -> int:
+        # The labels are flat after every merge (each UAV points at its component), so one lookup.
+        return int(self.parent[uav])
+
+    def merge(self, pair: tuple[int, int]) -> int:
+        """Join the components of ``pair``'s ends with that link; the new component's label."""
+        a, b = self.root(pair[0]), self.root(pair[1])
+        label = self.next_label
+        self.next_label += 1
+        self.parent[(self.parent == a) | (self.parent == b)] = label
+        self.edges[label] = self.edges.pop(a) + self.edges.pop(b) + [pair]
+        return label
+
+
 def _construct(
     oracle: ForestOracle,
     pairs: list[tuple[int, int]],
+    lengths: np.ndarray,
     cap: float,
     rng: np.random.Generator,
     choices: int,
     kept: list[tuple[int, int]] | None = None,
+    deadline: float = math.inf,
 ) -> list[tuple[int, int]] | None:
     """One randomized construction from the forest ``kept`` (none: single UAVs): a spanning tree,
-    or None when no merge below ``cap`` was left."""
-    n = oracle.positions.shape[0]
-    forced: tuple[tuple[int, int], ...] = tuple(sorted(kept or ()))
-    labels, edges_of = forest_components(n, forced)
+    or None when no merge below ``cap`` was left or the ``deadline`` (perf_counter) passed.
 
-    # A merge's price only grows as its components grow (f is monotone), so a pair priced at or
-    # above the cap is dropped for good, and after a merge only the pairs touching the merged
-    # component are priced again.
-    prices = {pair: value for pair in pairs
-              if labels[pair[0]] != labels[pair[1]] and (value := oracle.merged_bound(edges_of, labels, pair)) < cap}
-    while len(forced) < n - 1:
-        if not prices:
+    Prices are computed lazily. A merge's price only grows as its components grow (f is
+    monotone), and it is at least max(f(C), f(D), (d - R) / 2), d the pair's distance (its two
+    ends alone need d - R of motion between them). So every pair enters a heap with that key,
+    and a pair's SOCP is solved only when it reaches the top with a key that is not its price
+    for the current components; the ``choices`` cheapest current prices are then the top of
+    the heap, and a pick among them is the pick of pricing every pair after every merge (up to
+    ties). A pair priced at or above ``cap`` is dropped for good.
+    """
+    n = oracle.positions.shape[0]
+    components = _Components(n, tuple(sorted(kept or ())))
+    own = {label: oracle.bound(tuple(sorted(edges)))[0] if edges else 0.0 for label, edges in components.edges.items()}
+    heap: list[tuple[float, tuple[int, int], tuple[int, int] | None]] = []
+    gaps = np.maximum((np.asarray(lengths, dtype=float) - oracle.link_range) / 2.0, 0.0)
+    for pair, gap in zip(pairs, gaps.tolist()):
+        a, b = components.root(pair[0]), components.root(pair[1])
+        if a != b:
+            key = max(gap, own[a], own[b])
+            if key < cap:
+                heap.append((key, pair, None))
+    heapq.heapify(heap)
+    merges = 0
+    while merges < n - 1 - len(kept or ()):
+        if time.perf_counter() >= deadline:
             return None
-        offers = sorted((value, pair) for pair, value in prices.items())
-        _, pick = offers[int(rng.integers(min(choices, len(offers))))]
-        forced = tuple(sorted(forced + (pick,)))
-        labels, edges_of = forest_components(n, forced)
-        merged = labels[pick[0]]
-        kept = {}
-        for pair, value in prices.items():
-            a, b = labels[pair[0]], labels[pair[1]]
+        offers: list[tuple[float, tuple[int, int], tuple[int, int]]] = []
+        while heap and len(offers) < choices:
+            key, pair, stamp = heapq.heappop(heap)
+            a, b = components.root(pair[0]), components.root(pair[1])
             if a == b:
                 continue
-            if a == merged or b == merged:
-                value = oracle.merged_bound(edges_of, labels, pair)
-                if value >= cap:
-                    continue
-            kept[pair] = value
-        prices = kept
-    return list(forced)
+            if stamp == (a, b):
+                offers.append((key, pair, stamp))
+                continue
+            edges = components.edges
+            value = oracle.bound(tuple(sorted(edges[a] + edges[b] + [pair])))[0]
+            if value < cap:
+                heapq.heappush(heap, (value, pair, (a, b)))
+        if not offers:
+            return None
+        pick = int(rng.integers(len(offers)))
+        for index, offer in enumerate(offers):
+            if index != pick:
+                heapq.heappush(heap, offer)
+        pair = offers[pick][1]
+        label = components.merge(pair)
+        own[label] = offers[pick][0]
+        merges += 1
+    return sorted(edge for edges in components.edges.values() for edge in edges)
 
 
 def _candidate_pairs(
-    distance: np.ndarray, link_range: float, upper: float
-) -> tuple[list[tuple[int, int]], list[tuple[float, tuple[int, int]]]]:
-    """The pairs a plan below ``upper`` may link, shortest first, and as ``improve_on_mst``'s (value, pair) list."""
+    positions: np.ndarray, link_range: float, upper: float
+) -> tuple[list[tuple[int, int]], np.ndarray, list[tuple[float, tuple[int, int]]]]:
+    """The pairs a plan below ``upper`` may link, shortest first, their lengths, and the pairs as
+    ``improve_on_mst``'s (value, pair) list."""
     # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
-    rows, cols = np.nonzero(np.triu(distance <= link_range + 2.0 * upper, k=1))
-    order = np.argsort(distance[rows, cols], kind="stable")
-    pairs = [(int(rows[k]), int(cols[k])) for k in order]
-    return pairs, [(0.0, pair) for pair in pairs]
+    found = cKDTree(positions).query_pairs((link_range + 2.0 * upper) * (1.0 + 1e-9), output_type="ndarray")
+    found = np.sort(found.reshape(-1, 2), axis=1)
+    lengths = np.linalg.norm(positions[found[:, 0]] - positions[found[:, 1]], axis=1)
+    order = np.lexsort((found[:, 1], found[:, 0], lengths))
+    found, lengths = found[order], lengths[order]
+    pairs = [(int(i), int(j)) for i, j in found.tolist()]
+    return pairs, lengths, [(0.0, pair) for pair in pairs]
 
 
 def _checked_budget(
@@ -203,7 +259,6 @@ def randomized_merges(
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     positions = oracle.positions
-    distance = squareform(pdist(positions))
     best, best_positions, best_tree = float(upper), None, None
     constructions = abandoned = 0
     improvements: list[tuple[float, float]] = []
@@ -211,10 +266,10 @@ def randomized_merges(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_constructions, constructions):
         if best != pairs_for:
-            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
+            pairs, lengths, crossing = _candidate_pairs(positions, oracle.link_range, best)
             pairs_for = best
         constructions += 1
-        tree = _construct(oracle, pairs, best, rng, choices)
+        tree = _construct(oracle, pairs, lengths, best, rng, choices, deadline=start + seconds)
         if tree is None:
             abandoned += 1
             continue
@@ -335,7 +390,6 @@ def ruin_and_recreate(
         raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
-    distance = squareform(pdist(positions))
     best, best_targets, best_tree = float(objective), targets, tree
     steps = abandoned = 0
     improvements: list[tuple[float, float]] = []
@@ -343,10 +397,11 @@ def ruin_and_recreate(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
         if best != pairs_for:
-            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
+            pairs, lengths, crossing = _candidate_pairs(positions, oracle.link_range, best)
             pairs_for = best
         steps += 1
-        candidate = _construct(oracle, pairs, best, rng, choices, _ruined(best_tree, positions, best_targets, rng))
+        candidate = _construct(oracle, pairs, lengths, best, rng, choices, _ruined(best_tree, positions, best_targets, rng),
+                               deadline=start + seconds)
         if candidate is None:
             abandoned += 1
             continue
