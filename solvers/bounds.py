@@ -14,6 +14,13 @@ Bounds
     max over unit directions u of the exact optimum of P1 projected onto the line along u; it
     is exact for collinear swarms (e.g. three collinear points at spacing D > R give D - R,
     twice the MST bound).
+``stars``
+    every UAV holds all its links from one place within J_s of it, so it can serve only the
+    neighbours whose (J_s + R)-disks meet there, and a spanning tree must fit those capacities
+    (:func:`star_bound`, a bisection over a flow check). Measured on the N = 1,000 benchmark
+    (issue 29): 800 destroyed, case 2, 81.8 -> 104.1 m; 900 destroyed, case 2, 90.7 -> 101.5 m;
+    the 90%-destroyed 2,000-UAV swarm of seed 0, 133.3 -> 149.6 m; nothing on dense remnants,
+    where its first check (the stars around the UAVs' own positions) passes at once.
 
 A nearest-neighbour bound ((D_i - R) / 2 for the distance D_i of a point to its nearest other
 point) also holds but is dominated by ``mst-bottleneck``: the nearest-neighbour edge of every
@@ -23,9 +30,12 @@ point belongs to some EMST, so D_i <= L. It is therefore not offered separately.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, sparse
+from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
 
 from usnet_opt._validation import as_positions, check_int, check_positive
 from usnet_opt.errors import TooFewUAVsError, parameter_message
@@ -36,6 +46,9 @@ __all__ = [
     "mst_bottleneck_bound",
     "line_optimum",
     "projection_bound",
+    "star_capacities",
+    "stars_admit",
+    "star_bound",
     "BoundReport",
     "lower_bounds",
     "best_lower_bound",
@@ -218,6 +231,250 @@ def projection_bound(
     return best_value, best_direction
 
 
+def _plane_basis(positions: np.ndarray) -> np.ndarray:
+    """Two orthonormal rows spanning the swarm's principal plane (projecting onto any plane is 1-Lipschitz)."""
+    centred = positions - positions.mean(axis=0)
+    return np.linalg.svd(centred, full_matrices=False)[2][:2]
+
+
+def _reach_lists(positions: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """CSR of the pairs at most ``radius`` apart (a little beyond it: more pairs only weaken the check)."""
+    n = positions.shape[0]
+    pairs = cKDTree(positions).query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray").reshape(-1, 2)
+    ends = np.concatenate([pairs, pairs[:, ::-1]])
+    order = np.lexsort((ends[:, 1], ends[:, 0]))
+    ends = ends[order]
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ends[:, 0], minlength=n), out=start[1:])
+    return start, ends[:, 1]
+
+
+def _largest_star(centre: np.ndarray, others: np.ndarray, tau: float, reach: float) -> int:
+    """Upper estimate of max over x in B(centre, tau) of #{j : ||x - others_j|| <= reach}, in the plane.
+
+    The deepest region of the disks is an intersection of disks; it has a vertex on two of the
+    circles, or it is the disk B(centre, tau) itself (a disk of radius ``reach`` > tau cannot lie
+    inside it), so the pairwise intersection points and one point of that disk are enough. A
+    slack of a micrometre in every containment test only overestimates the count.
+    """
+    if len(others) == 0:
+        return 0
+    centres = np.vstack([centre[None, :], others])
+    radii = np.concatenate([[tau], np.full(len(others), reach)])
+    first, second = np.triu_indices(len(centres), k=1)
+    offset = centres[second] - centres[first]
+    distance = np.linalg.norm(offset, axis=1)
+    slack = 1e-6 * (1.0 + reach)
+    meet = (distance > 0) & (distance <= radii[first] + radii[second] + slack) \
+        & (distance >= np.abs(radii[first] - radii[second]) - slack)
+    offset, distance, r1, r2, base = offset[meet], distance[meet], radii[first][meet], radii[second][meet], centres[first][meet]
+    along = (r1**2 - r2**2 + distance**2) / (2.0 * distance)
+    height = np.sqrt(np.maximum(r1**2 - along**2, 0.0))
+    unit = offset / distance[:, None]
+    normal = np.column_stack([-unit[:, 1], unit[:, 0]])
+    middle = base + along[:, None] * unit
+    points = np.vstack([middle + height[:, None] * normal, middle - height[:, None] * normal,
+                        centre[None, :] + np.array([[tau, 0.0]])])
+    points = points[np.linalg.norm(points - centre, axis=1) <= tau + slack]
+    if len(points) == 0:
+        return 0
+    inside = np.linalg.norm(points[:, None, :] - others[None, :, :], axis=2) <= reach + slack
+    return int(inside.sum(axis=1).max())
+
+
+def star_capacities(
+    positions: np.ndarray,
+    tau: float,
+    *,
+    link_range: float,
+    reach: tuple[np.ndarray, np.ndarray] | None = None,
+    uavs: np.ndarray | None = None,
+) -> np.ndarray:
+    """K_i(tau): an upper estimate of the most links UAV i can hold with every UAV within tau of it.
+
+    The largest number of disks B(P p_j, tau + R), j within 2 tau + R of i, with a common point
+    in B(P p_i, tau), P the projection onto the swarm's principal plane (:func:`star_bound`).
+    ``reach`` is the CSR of the pairs within 2 tau + R when already known; ``uavs`` limits the
+    work to those UAVs (the others get 0).
+    """
+    start, neighbours = reach if reach is not None else _reach_lists(positions, 2.0 * tau + link_range)
+    planar = (positions - positions.mean(axis=0)) @ _plane_basis(positions).T
+    capacity = np.zeros(positions.shape[0], dtype=np.int64)
+    for i in range(positions.shape[0]) if uavs is None else uavs.tolist():
+        capacity[i] = _largest_star(planar[i], planar[neighbours[start[i]:start[i + 1]]], tau, tau + link_range)
+    return capacity
+
+
+def _central_stars(positions: np.ndarray, tau: float, link_range: float, start: np.ndarray,
+                   neighbours: np.ndarray) -> np.ndarray:
+    """A lower estimate of K_i(tau): the UAVs within tau + R of p_i itself (x_i = p_i)."""
+    owners = np.repeat(np.arange(positions.shape[0]), np.diff(start))
+    close = np.linalg.norm(positions[owners] - positions[neighbours], axis=1) <= tau + link_range
+    return np.bincount(owners[close], minlength=positions.shape[0]).astype(np.int64)
+
+
+def _parent_flow(capacity: np.ndarray, start: np.ndarray, neighbours: np.ndarray, root: int | None) -> tuple[int, Any]:
+    """Max flow of "every UAV (but ``root``) picks a parent it can link to, UAV j takes at most
+    capacity_j - 1 children (the root capacity_root)"; the flow value and SciPy's result."""
+    n = capacity.shape[0]
+    demand = np.ones(n, dtype=np.int32)
+    supply = np.maximum(capacity - 1, 0).astype(np.int32)
+    if root is not None:
+        demand[root] = 0
+        supply[root] = capacity[root]
+    sink = 2 * n + 1
+    owners = np.repeat(np.arange(n), np.diff(start))
+    # Middle arcs get capacity n (infinite for this flow), so a minimum cut holds no middle arc.
+    rows = np.concatenate([np.zeros(n, dtype=np.int64), 1 + owners, 1 + n + np.arange(n)])
+    cols = np.concatenate([1 + np.arange(n), 1 + n + neighbours, np.full(n, sink)])
+    values = np.concatenate([demand, np.full(len(owners), n, dtype=np.int32), supply])
+    keep = values > 0
+    graph = sparse.csr_matrix((values[keep].astype(np.int32), (rows[keep], cols[keep])), shape=(sink + 1, sink + 1))
+    result = csgraph.maximum_flow(graph, 0, sink)
+    return int(result.flow_value), (graph, result)
+
+
+def _deficient_uavs(n: int, graph: sparse.csr_matrix, result: Any) -> np.ndarray:
+    """UAVs on the source side of a minimum cut of :func:`_parent_flow`: the demanders that
+    cannot all be served and the suppliers they can reach (all full)."""
+    residual = (graph - result.flow).tocsr()
+    residual.data[residual.data < 0] = 0
+    residual.eliminate_zeros()
+    reached = csgraph.breadth_first_order(residual, 0, directed=True, return_predecessors=False)
+    reached = reached[(reached >= 1) & (reached <= 2 * n)]
+    return np.unique((reached - 1) % n)
+
+
+def _capacities_admit(capacity: np.ndarray, start: np.ndarray, neighbours: np.ndarray, max_roots: int) -> bool:
+    """The rooted parent check of :func:`star_bound` for these capacities (False: no tree fits them)."""
+    n = capacity.shape[0]
+    if capacity.min() < 1 or capacity.sum() < 2 * n - 2:
+        return False
+    value, (graph, result) = _parent_flow(capacity, start, neighbours, None)
+    deficit = n - value
+    if deficit == 0:
+        return True
+    if deficit >= 3:
+        return False  # a root lowers the demand by one and raises the supply by one
+    if _deficient_uavs(n, graph, result).size < n:
+        return False  # a root outside the deficient part leaves its deficit as it is
+    for root in np.argsort(capacity, kind="stable")[:max_roots]:
+        if _parent_flow(capacity, start, neighbours, int(root))[0] < n - 1:
+            return False
+    return True
+
+
+def stars_admit(positions: np.ndarray, tau: float, *, link_range: float, max_roots: int = 64) -> bool:
+    """False when no plan with J_s <= tau exists by the star argument (:func:`star_bound`); True otherwise.
+
+    The check is first made with the stars centred on the UAVs' own positions, which are at
+    most K_i(tau): more capacity only helps the check, so when these pass the exact ones do,
+    and dense swarms are done without the planar geometry.
+    """
+    start, neighbours = _reach_lists(positions, 2.0 * tau + link_range)
+    central = _central_stars(positions, tau, link_range, start, neighbours)
+    if _capacities_admit(central, start, neighbours, max_roots):
+        return True
+    # Then with the exact stars of the UAVs whose central ones are small (still at most K_i),
+    # and only then with every UAV's: dense swarms have a few isolated UAVs and many crowded ones.
+    scarce = np.flatnonzero(central < _SCARCE_STAR)
+    capacity = np.maximum(central, star_capacities(positions, tau, link_range=link_range, reach=(start, neighbours),
+                                                   uavs=scarce))
+    if scarce.size < positions.shape[0] and _capacities_admit(capacity, start, neighbours, max_roots):
+        return True
+    rest = np.flatnonzero(central >= _SCARCE_STAR)
+    capacity = np.maximum(capacity, star_capacities(positions, tau, link_range=link_range, reach=(start, neighbours),
+                                                    uavs=rest))
+    return _capacities_admit(capacity, start, neighbours, max_roots)
+
+
+#: Central stars below this size are computed exactly before the check is made with every UAV's.
+_SCARCE_STAR = 4
+
+
+def star_bound(
+    positions: np.ndarray,
+    *,
+    link_range: float,
+    lower: float = 0.0,
+    upper: float | None = None,
+    tolerance: float = 1e-6,
+    max_roots: int = 64,
+) -> float:
+    """The star bound: a plan needs every UAV to hold its links in one place within J_s of it.
+
+    Parameters
+    ----------
+    positions : array (n, 3), n >= 2
+    link_range : float
+        R.
+    lower : float
+        A certified lower bound already known (the search starts there; returned when the
+        stars prove nothing more).
+    upper : float, optional
+        A J_s that the stars admit (e.g. a plan's); found by doubling from ``lower`` when omitted.
+    tolerance : float
+        Relative width of the final bisection interval.
+    max_roots : int
+        Roots tried by the rooted check, smallest capacity first (any root is a valid check).
+
+    Returns
+    -------
+    float
+        The largest tau found at which :func:`stars_admit` is False (J_s* > tau), or ``lower``.
+
+    Notes
+    -----
+    Proof. Let x be a plan with J_s = t <= tau and T a spanning tree of its link graph. (1) A
+    tree neighbour j of UAV i has ||x_i - x_j|| <= R and ||x_j - p_j|| <= t, so
+    ||x_i - p_j|| <= tau + R and, projecting onto a plane (distances do not grow),
+    ||P x_i - P p_j|| <= tau + R with ||P x_i - P p_i|| <= tau. So deg_T(i) <= K_i(tau), the
+    largest number of disks B(P p_j, tau + R) with a common point in B(P p_i, tau)
+    (:func:`star_capacities`, over the j with ||p_i - p_j|| <= 2 tau + R, which holds for every
+    tree neighbour by the triangle inequality). (2) Root T at any UAV r: every other UAV has
+    one parent, a tree neighbour; UAV j has deg_T(j) - 1 <= K_j(tau) - 1 children (r: deg_T(r)
+    <= K_r(tau)). So the flow of :func:`_parent_flow` with root r carries n - 1 units, for
+    every r. Without a root (every UAV demands a parent, every j supplies K_j - 1) the same
+    assignment carries n - 1 units less at most one over r's supply, so at least n - 2, and
+    the deficit n - F0 <= 2. If a deficient set W of demanders (the source side of a minimum
+    cut: |W| - supply(N(W)) = n - F0 >= 1) leaves some UAV r outside W and N(W), rooting at r
+    changes neither W's demand nor N(W)'s supply, and the rooted flow falls short. So when the
+    check of :func:`stars_admit` fails, no plan has J_s <= tau, and the check only gets easier
+    as tau grows (K_i and the pairs grow), so bisection finds the threshold.
+
+    Why: the bottleneck bound lets a UAV move towards each of its neighbours separately; a UAV
+    between two gaps, or with more neighbours to serve than one place within tau can reach,
+    needs more. The bound is exact for three collinear UAVs (the middle one serves both gaps).
+
+    Examples
+    --------
+    >>> round(star_bound(np.array([[0.0, 0, 0], [200, 0, 0], [400, 0, 0]]), link_range=120.0), 3)
+    80.0
+    """
+    positions = _positions(positions, "star_bound")
+    link_range = check_positive(link_range, "link_range", "star_bound")
+    max_roots = check_int(max_roots, "max_roots", "star_bound", minimum=1)
+    lower = max(float(lower), 0.0)
+
+    def admits(tau: float) -> bool:
+        return stars_admit(positions, tau, link_range=link_range, max_roots=max_roots)
+
+    step = max(tolerance * max(lower, link_range), 1e-9)
+    if admits(lower + step):
+        return lower
+    low = lower + step
+    high = max(float(upper), low) if upper is not None else max(2.0 * low, link_range)
+    while not admits(high):
+        low, high = high, 2.0 * high
+    while high - low > tolerance * high:
+        middle = 0.5 * (low + high)
+        if admits(middle):
+            high = middle
+        else:
+            low = middle
+    return float(low)
+
+
 @dataclass(frozen=True)
 class BoundReport:
     """The best certified lower bound and every bound computed.
@@ -256,7 +513,10 @@ def lower_bounds(
         return BoundReport(0.0, "connected", {"connected": 0.0})
     mst = mst_bottleneck_bound(positions, link_range=link_range)
     projection, direction = projection_bound(positions, link_range=link_range, seed=seed)
-    bounds = {"mst-bottleneck": mst, "projection": projection}
+    # The stars start where the other two end: they only add what those do not prove (a tie
+    # keeps the earlier name).
+    stars = star_bound(positions, link_range=link_range, lower=max(mst, projection))
+    bounds = {"mst-bottleneck": mst, "projection": projection, "stars": stars}
     name = max(bounds, key=lambda key: bounds[key])
     return BoundReport(bounds[name], name, bounds, {"projection_direction": direction.tolist()})
 

@@ -6,6 +6,11 @@
   x_c - x_a <= 2R gives 400 - 2t <= 240, t >= 80 = D - R.
 * ``uneven-collinear``: 0, 150, 400 m: x_a = 80, x_b = 200, x_c = 320 is feasible with t = 80;
   the path argument above gives 400 - 2t <= 240 again, so 80 is optimal.
+* ``tripod``: a UAV at the centre and three at 300 m from it, 120 degrees apart (their
+  circumcentre): a tree on the four either is the star around the centre, whose centre must be
+  within t + R of all three (every point is at least 300 m from one of them), so t >= 180, or
+  links two outer UAVs 519.6 m apart, t >= (519.6 - 120) / 2 > 180; the star with the outer
+  UAVs flown 180 m in gives 180. The cut and projection bounds give 90 and 105, the star bound 180.
 * ``connected``: already connected, optimum 0.
 """
 
@@ -19,6 +24,8 @@ KNOWN_ANSWERS = {
     "two-points-3d": (np.array([[10.0, 20.0, 5.0], [10.0 + 120.0, 20.0 + 160.0, 5.0]]), 40.0),
     "three-collinear": (np.array([[0.0, 0.0, 50.0], [200.0, 0.0, 50.0], [400.0, 0.0, 50.0]]), 80.0),
     "uneven-collinear": (np.array([[0.0, 0.0, 0.0], [150.0, 0.0, 0.0], [400.0, 0.0, 0.0]]), 80.0),
+    "tripod": (np.array([[0.0, 0.0, 0.0], [0.0, 300.0, 0.0], [-300.0 * np.sqrt(0.75), -150.0, 0.0],
+                         [300.0 * np.sqrt(0.75), -150.0, 0.0]]), 180.0),
     "connected": (np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 100.0, 0.0], [0, 50.0, 60.0]]), 0.0),
 }
 
