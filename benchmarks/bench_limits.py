@@ -59,6 +59,10 @@ import numpy as np
 from bench_exact import PROVEN_GAP, read_rows, save_profiles
 
 ROOT = Path(__file__).resolve().parents[1]
+#: A solve still running after KILL_FACTOR times its limit (and at least KILL_GRACE_S seconds
+#: past it) is ended and recorded as ``killed``.
+KILL_FACTOR = 3.0
+KILL_GRACE_S = 120.0
 #: The bands of the summary: a solve counts in a band when its gap is at most the band's value.
 BANDS = {"proven": PROVEN_GAP, "1%": 0.01, "5%": 0.05}
 
@@ -121,10 +125,19 @@ def solve_row(fields: dict[str, Any], positions: np.ndarray, link_range: float, 
         np.save(given, positions)
         load_before = os.getloadavg()[0]
         start = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-c", _CHILD, str(args.code), str(given), str(link_range), str(args.time_limit),
-             str(args.workers), str(args.seed), str(plan)],
-            capture_output=True, text=True, env=environment, cwd=args.code, check=False)
+        command = [sys.executable, "-c", _CHILD, str(args.code), str(given), str(link_range), str(args.time_limit),
+                   str(args.workers), str(args.seed), str(plan)]
+        patience = max(KILL_FACTOR * args.time_limit, args.time_limit + KILL_GRACE_S)
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, env=environment, cwd=args.code, check=False,
+                                  timeout=patience)
+        except subprocess.TimeoutExpired:
+            # A solve that overruns its limit this far is recorded as such (the baseline's 1,000-UAV
+            # solves did), not waited for: its row has no bound and no plan.
+            return {"label": args.label, **fields, "n": int(positions.shape[0]), "time_limit": args.time_limit,
+                    "workers": args.workers, "seed": args.seed, "status": "killed", "gap": None,
+                    "lower_bound_m": None, "lower_bound_name": None, "plan_J_s_m": None, "plan_name": None,
+                    "time_s": time.perf_counter() - start, "load_before": load_before, "load_after": os.getloadavg()[0]}
         wall = time.perf_counter() - start
         lines = [line for line in done.stdout.splitlines() if line.startswith("ROW ")]
         if done.returncode != 0 or not lines:
@@ -156,11 +169,13 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
         counts = [sum(_gap(r) <= limit for r in group) for limit in BANDS.values()]
         closed = [r for r in group if _gap(r) <= BANDS["1%"]]
         bounds = Counter(r["lower_bound_name"] for r in closed)
+        killed = sum(r["status"] == "killed" for r in group)
         plans = Counter(r["plan_name"] for r in closed)
         lines.append(f"{key[0]:<16}{key[1]:<16}{key[2]:>5}{len(group):>7}" + "".join(f"{c:>8}" for c in counts)
                      + f"{statistics.median(times):>10.1f}{max(times):>9.1f}{max(_gap(r) for r in group):>11.2%}  "
                      + ", ".join(f"{name} {count}" for name, count in bounds.most_common()) + "; "
-                     + ", ".join(f"{name} {count}" for name, count in plans.most_common()))
+                     + ", ".join(f"{name} {count}" for name, count in plans.most_common())
+                     + (f"; {killed} killed" if killed else ""))
     return lines
 
 
@@ -228,8 +243,8 @@ def main(argv: list[str] | None = None) -> int:
                 with args.results.open("a") as handle:
                     handle.write(json.dumps(row) + "\n")
             print(f"[limits] {args.label} {fields['set']} D={fields['destroyed']} case={fields['case']} n={row['n']}: "
-                  f"{row['status']} gap={_gap(row):.3g} L={row['lower_bound_m']:.3f} ({row['lower_bound_name']}) "
-                  f"U={row['plan_J_s_m']:.3f} ({row['plan_name']}) time={row['time_s']:.1f}s load={row['load_before']:.1f}",
+                  f"{row['status']} gap={_gap(row):.3g} L={row['lower_bound_m']} ({row['lower_bound_name']}) "
+                  f"U={row['plan_J_s_m']} ({row['plan_name']}) time={row['time_s']:.1f}s load={row['load_before']:.1f}",
                   flush=True)
     if not rows:
         print("no solves to summarise")

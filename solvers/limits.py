@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from usnet_opt._validation import as_positions, check_positive
+from usnet_opt._validation import as_positions, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, SolverError, TooFewUAVsError, parameter_message
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
@@ -114,6 +114,93 @@ class LimitBracket:
         return out
 
 
+#: Share of the time limit for the merges and ruins of the exact solve once its tree search
+#: stalls (:class:`solvers.misocp.MisocpOptions` ``merges``; the solver's default is 0.2). Where
+#: the tree search stalls, the remaining UAVs are sparse and the plan is far from the bound:
+#: on the N = 1,000 benchmark's first 950-destroyed case the ruins took the plan from 340.9 to
+#: 281.5 m in 35 s of one core (issue 29), while SCIP's proof round of a plan 60% above the bound
+#: finishes nothing.
+LIMIT_MERGES = 0.5
+
+#: From this many remaining UAVs up, no MISOCP is built (SCIP's model of thousands of candidate
+#: pairs does not finish a round in a minute, and its process took one of the two cores): the
+#: heuristic plan, the ruins of one region at a time in both processes, and the tree search's
+#: bound between them (:func:`_large_limit`). Every case of the N = 1,000 benchmark with more
+#: UAVs left (D <= 550) is proven by the a-priori bound and the heuristic plan alone.
+LARGE_SWARM = 400
+
+
+def _ruins_worker(positions: np.ndarray, link_range: float, objective: float, targets: np.ndarray,
+                  tree: list[tuple[int, int]], seconds: float, seed: int) -> tuple[float, np.ndarray, list] | None:
+    """The second process of :func:`_large_limit`: the ruins of one region at a time from the same plan."""
+    from solvers.merge_heuristic import local_ruins
+    from solvers.tree_search import ForestOracle
+
+    found = local_ruins(ForestOracle(positions, link_range), objective=objective, targets=targets, tree=tree,
+                        seconds=seconds, seed=seed)
+    return None if found.objective is None else (found.objective, found.positions, found.tree)
+
+
+def _large_limit(positions: np.ndarray, link_model: LinkModel, deadline: float, seed: int, workers: int,
+                 bound: float) -> tuple[float, np.ndarray, str, float, str | None]:
+    """Plan and bound for a large remnant (:data:`LARGE_SWARM`): (J_s, targets, plan's part, bound, bound's name or None).
+
+    The heuristic plan of the exact solve (:func:`solvers.misocp.solve.starting_plan`, at most
+    10% of the time); with two workers a spawned process runs the ruins of one region at a time
+    (:func:`solvers.merge_heuristic.local_ruins`, another seed) from it for the rest of the time,
+    while this one runs them for 40% of what is left, then the tree search of
+    :mod:`solvers.tree_search` (its bound; 30%, and it stops after 10% without progress), then
+    the ruins again until the deadline. The better plan of the two processes is returned.
+    """
+    from solvers.merge_heuristic import local_ruins
+    from solvers.misocp.solve import starting_plan
+    from solvers.tree_search import ForestOracle, tree_branch_and_bound
+
+    link_range = float(link_model.range)
+    heuristic = starting_plan(positions, link_model=link_model, lower_bound=bound,
+                              time_limit=max(0.1 * (deadline - time.perf_counter()), 1e-3))
+    objective, targets, source = float(heuristic.objective), np.asarray(heuristic.positions), "tree-socp heuristic"
+    tree = [tuple(int(v) for v in edge) for edge in heuristic.info["edges"]]
+    if relative_gap(objective, bound) <= 1e-4:
+        return objective, targets, source, bound, None
+    helper = None
+    if workers >= 2:
+        import concurrent.futures
+        import multiprocessing
+
+        helper = concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+        future = helper.submit(_ruins_worker, positions, link_range, objective, targets, tree,
+                               max(deadline - time.perf_counter() - 2.0, 1e-3), seed + 1)
+    oracle = ForestOracle(positions, link_range)
+
+    def ruins(seconds: float) -> None:
+        nonlocal objective, targets, tree, source
+        found = local_ruins(oracle, objective=objective, targets=targets, tree=tree, seconds=max(seconds, 1e-3), seed=seed)
+        if found.objective is not None and found.objective < objective:
+            objective, targets, tree, source = found.objective, found.positions, found.tree, "local ruins"
+
+    ruins(0.4 * (deadline - time.perf_counter()))
+    left = deadline - time.perf_counter()
+    searched = tree_branch_and_bound(positions, link_range=link_range, upper_objective=objective,
+                                     upper_positions=targets, upper_tree=tree, lower_bound=bound,
+                                     time_limit=max(0.3 * left, 1e-3), stall_time=max(0.1 * left, 1e-3), oracle=oracle)
+    name = "tree-search" if searched.lower_bound > bound else None
+    bound = max(bound, searched.lower_bound)
+    if searched.objective < objective:
+        objective, targets, tree, source = searched.objective, searched.positions, searched.tree, "tree search"
+    if relative_gap(objective, bound) > 1e-4:
+        ruins(deadline - time.perf_counter() - (2.0 if helper is not None else 0.5))
+    if helper is not None:
+        try:
+            other = future.result(timeout=max(deadline - time.perf_counter(), 0.0) + 5.0)
+        except Exception:  # the helper's plan is advice: this process's plan stands
+            other = None
+        helper.shutdown(wait=False, cancel_futures=True)
+        if other is not None and other[0] < objective:
+            objective, targets, source = other[0], np.asarray(other[1]), "local ruins (second process)"
+    return objective, targets, source, bound, name
+
+
 def certified_limit(
     positions: np.ndarray,
     *,
@@ -124,9 +211,11 @@ def certified_limit(
 ) -> LimitBracket:
     """The certified bracket on J_s* for the remaining UAVs at ``positions``.
 
-    The a-priori bounds of :mod:`solvers.bounds`, then the exact MISOCP (:func:`solvers.misocp.solve_misocp`,
-    its tree search and SCIP) for at most ``time_limit`` seconds; the best proven bound and the
-    best re-checked plan are kept.
+    The a-priori bounds of :mod:`solvers.bounds` (the cut, projection and star bounds), then the
+    exact MISOCP (:func:`solvers.misocp.solve_misocp`: its tree search beside SCIP's rounds,
+    and when the search stalls, the merges and ruins of :mod:`solvers.merge_heuristic` for
+    :data:`LIMIT_MERGES` of the time) in the time left of ``time_limit``; the best proven
+    bound and the best re-checked plan are kept.
 
     Parameters
     ----------
@@ -134,50 +223,71 @@ def certified_limit(
         The remaining UAVs right after the destruction, n >= 2.
     link_model : LinkModel
     time_limit : float
-        Seconds for the exact solve (> 0).
+        Seconds for the whole call, bounds included (> 0).
     seed : int
+        Seed of the projection bound's directions and of the merges and ruins (>= 0).
     workers : int, optional
         Processes of the exact solve (its default: 2).
 
     Returns
     -------
     LimitBracket
+        ``lower_bound_name`` names the a-priori bound or the part of the exact solve that proved
+        the bound; ``plan_name`` is ``misocp/`` and the part that found the plan.
 
     Raises
     ------
     TooFewUAVsError
         With fewer than 2 UAVs.
     InvalidParameterError
-        For bad positions or a time limit that is not positive.
+        For bad positions, a time limit that is not positive or a negative seed.
     """
-    from solvers.bounds import best_lower_bound
+    from solvers.bounds import lower_bounds
     from solvers.misocp import solve_misocp
     from solvers.misocp.solve import resolve_options
-    from usnet_opt.methods.base import checked_plan
 
     start = time.perf_counter()
     positions = as_positions(positions, "certified_limit")
     if positions.shape[0] < 2:
         raise TooFewUAVsError(parameter_message("positions", "certified_limit", "at least 2 UAVs", f"{positions.shape[0]} UAVs"))
     time_limit = check_positive(time_limit, "time_limit", "certified_limit")
+    seed = check_int(seed, "seed", "certified_limit", minimum=0)
     if is_connected(positions, link_model):
         return LimitBracket(0.0, "connected", 0.0, "connected", positions.copy(), 0.0, "optimal",
                             time.perf_counter() - start)
-    bound, bound_name = best_lower_bound(positions, link_model=link_model, seed=seed)
-    fields: dict[str, Any] = {"time_limit": time_limit}
+    report = lower_bounds(positions, link_model=link_model, seed=seed)
+    bound, bound_name = report.value, report.name
+    if positions.shape[0] >= LARGE_SWARM:
+        from solvers.misocp.parallel import parallel_workers
+
+        objective, targets, source, proven, proven_name = _large_limit(
+            positions, link_model, start + time_limit, seed, parallel_workers(workers), bound)
+        if proven_name is not None and proven > bound:
+            bound, bound_name = proven, proven_name
+        return _bracket(positions, targets, link_model, bound, bound_name, f"large/{source}", start)
+    fields: dict[str, Any] = {"time_limit": max(time_limit - (time.perf_counter() - start), 1e-3), "seed": seed,
+                              "merges": LIMIT_MERGES}
     if workers is not None:
         fields["workers"] = workers
     result = solve_misocp(positions, link_model=link_model, options=resolve_options(None, fields))
     if result.positions is None:
         raise SolverError(f"certified_limit: the exact solve returned no plan (status {result.status}).")
-    plan = checked_plan(positions, np.asarray(result.positions, dtype=float), method="misocp", link_model=link_model,
-                        wall_time_s=0.0)
-    if not plan.connected:
-        raise SolverError("certified_limit: the exact solve's plan fails the connectivity re-check.")
     if str(result.status) in ("optimal", "time_limit", "feasible") and math.isfinite(result.lower_bound) \
             and result.lower_bound > bound:
         bound, bound_name = float(result.lower_bound), str(result.info.get("lower_bound_name") or "misocp")
+    return _bracket(positions, np.asarray(result.positions, dtype=float), link_model, bound, bound_name,
+                    f"misocp/{result.info.get('plan_source') or 'tree-socp heuristic'}", start)
+
+
+def _bracket(positions: np.ndarray, targets: np.ndarray, link_model: LinkModel, bound: float, bound_name: str,
+             plan_name: str, start: float) -> LimitBracket:
+    """The bracket of a plan re-checked by the core graph code and a proven bound."""
+    from usnet_opt.methods.base import checked_plan
+
+    plan = checked_plan(positions, targets, method=plan_name, link_model=link_model, wall_time_s=0.0)
+    if not plan.connected:
+        raise SolverError(f"certified_limit: the plan of {plan_name} fails the connectivity re-check.")
     bound = min(bound, plan.max_displacement)  # rounding: a proof never exceeds the plan it brackets
     gap = relative_gap(plan.max_displacement, bound)
-    return LimitBracket(float(bound), bound_name, float(plan.max_displacement), "misocp", plan.targets, gap,
+    return LimitBracket(float(bound), bound_name, float(plan.max_displacement), plan_name, plan.targets, gap,
                         "optimal" if gap <= 1e-4 else "time_limit", time.perf_counter() - start)

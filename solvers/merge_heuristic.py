@@ -55,7 +55,7 @@ from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from solvers.tree_search import ForestOracle, forest_components, improve_on_mst
 
-__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "RUINS"]
+__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "local_ruins", "RUINS", "LOCAL_REGION"]
 
 
 @dataclass
@@ -102,7 +102,7 @@ class _Components:
 def _construct(
     oracle: ForestOracle,
     pairs: list[tuple[int, int]],
-    lengths: np.ndarray,
+    keys: np.ndarray,
     cap: float,
     rng: np.random.Generator,
     choices: int,
@@ -113,8 +113,9 @@ def _construct(
     or None when no merge below ``cap`` was left or the ``deadline`` (perf_counter) passed.
 
     Prices are computed lazily. A merge's price only grows as its components grow (f is
-    monotone), and it is at least max(f(C), f(D), (d - R) / 2), d the pair's distance (its two
-    ends alone need d - R of motion between them). So every pair enters a heap with that key,
+    monotone), and it is at least max(f(C), f(D), key), the pair's ``keys`` entry a lower bound
+    on its price alone ((d - R) / 2 for two free UAVs d apart: they need d - R of motion between
+    them; :func:`_pair_keys`). So every pair enters a heap with that key,
     and a pair's SOCP is solved only when it reaches the top with a key that is not its price
     for the current components; the ``choices`` cheapest current prices are then the top of
     the heap, and a pick among them is the pick of pricing every pair after every merge (up to
@@ -124,8 +125,7 @@ def _construct(
     components = _Components(n, tuple(sorted(kept or ())))
     own = {label: oracle.bound(tuple(sorted(edges)))[0] if edges else 0.0 for label, edges in components.edges.items()}
     heap: list[tuple[float, tuple[int, int], tuple[int, int] | None]] = []
-    gaps = np.maximum((np.asarray(lengths, dtype=float) - oracle.link_range) / 2.0, 0.0)
-    for pair, gap in zip(pairs, gaps.tolist()):
+    for pair, gap in zip(pairs, np.asarray(keys, dtype=float).tolist()):
         a, b = components.root(pair[0]), components.root(pair[1])
         if a != b:
             key = max(gap, own[a], own[b])
@@ -164,17 +164,34 @@ def _construct(
 
 def _candidate_pairs(
     positions: np.ndarray, link_range: float, upper: float
-) -> tuple[list[tuple[int, int]], np.ndarray, list[tuple[float, tuple[int, int]]]]:
-    """The pairs a plan below ``upper`` may link, shortest first, their lengths, and the pairs as
-    ``improve_on_mst``'s (value, pair) list."""
+) -> tuple[list[tuple[int, int]], list[tuple[float, tuple[int, int]]]]:
+    """The pairs a plan below ``upper`` may link, shortest first, and as ``improve_on_mst``'s (value, pair) list."""
     # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
     found = cKDTree(positions).query_pairs((link_range + 2.0 * upper) * (1.0 + 1e-9), output_type="ndarray")
     found = np.sort(found.reshape(-1, 2), axis=1)
     lengths = np.linalg.norm(positions[found[:, 0]] - positions[found[:, 1]], axis=1)
     order = np.lexsort((found[:, 1], found[:, 0], lengths))
-    found, lengths = found[order], lengths[order]
-    pairs = [(int(i), int(j)) for i, j in found.tolist()]
-    return pairs, lengths, [(0.0, pair) for pair in pairs]
+    pairs = [(int(i), int(j)) for i, j in found[order].tolist()]
+    return pairs, [(0.0, pair) for pair in pairs]
+
+
+def _pair_keys(oracle: ForestOracle, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """A lower bound on each pair's price alone: (d - R) / 2 between two free UAVs, ||p_i - a_j|| - R
+    from a free UAV i to a held one j (i alone closes the gap), 0 or infinity between two held
+    ones (linked at their anchors or never)."""
+    if not pairs:
+        return np.zeros(0)
+    ends = np.asarray(pairs, dtype=int)
+    if oracle.fixed is None:
+        lengths = np.linalg.norm(oracle.positions[ends[:, 0]] - oracle.positions[ends[:, 1]], axis=1)
+        return np.maximum((lengths - oracle.link_range) / 2.0, 0.0)
+    held = oracle.fixed[ends]
+    start = np.where(held[..., None], oracle.anchors[ends], oracle.positions[ends])
+    gap = np.linalg.norm(start[:, 0] - start[:, 1], axis=1) - oracle.link_range
+    free = (~held).sum(axis=1)
+    keys = np.where(free == 2, gap / 2.0, np.where(free == 1, gap, np.where(gap <= oracle.plan_range - oracle.link_range,
+                                                                              0.0, np.inf)))
+    return np.maximum(keys, 0.0)
 
 
 def _checked_budget(
@@ -266,10 +283,10 @@ def randomized_merges(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_constructions, constructions):
         if best != pairs_for:
-            pairs, lengths, crossing = _candidate_pairs(positions, oracle.link_range, best)
-            pairs_for = best
+            pairs, crossing = _candidate_pairs(positions, oracle.link_range, best)
+            keys, pairs_for = _pair_keys(oracle, pairs), best
         constructions += 1
-        tree = _construct(oracle, pairs, lengths, best, rng, choices, deadline=start + seconds)
+        tree = _construct(oracle, pairs, keys, best, rng, choices, deadline=start + seconds)
         if tree is None:
             abandoned += 1
             continue
@@ -397,10 +414,11 @@ def ruin_and_recreate(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
         if best != pairs_for:
-            pairs, lengths, crossing = _candidate_pairs(positions, oracle.link_range, best)
-            pairs_for = best
+            pairs, crossing = _candidate_pairs(positions, oracle.link_range, best)
+            keys, pairs_for = _pair_keys(oracle, pairs), best
         steps += 1
-        candidate = _construct(oracle, pairs, lengths, best, rng, choices, _ruined(best_tree, positions, best_targets, rng),
+        candidate = _construct(oracle, pairs, keys, best, rng, choices,
+                               _ruined(best_tree, positions, best_targets, rng),
                                deadline=start + seconds)
         if candidate is None:
             abandoned += 1
@@ -412,6 +430,150 @@ def ruin_and_recreate(
             improvements.append((time.perf_counter() - start, best))
             if on_improvement is not None:
                 on_improvement(best, best_targets, best_tree)
+    if not improvements:
+        return MergeOutcome(None, None, None, steps, abandoned, improvements)
+    return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)
+
+
+#: UAVs in one region of :func:`local_ruins` (the nearest ones, at the plan, to a UAV drawn with
+#: the binding weights): its SOCPs stay this small at any swarm size.
+LOCAL_REGION = 48
+
+
+def _region_pairs(oracle: ForestOracle, region: np.ndarray, upper: float) -> list[tuple[int, int]]:
+    """The pairs a region's construction may use, shortest first: from a region UAV to any UAV whose
+    start (its position if free, its anchor if held) is within R + 2 ``upper``, and between two
+    held UAVs near the region already within the plan's range of each other at their anchors."""
+    start = np.where(oracle.fixed[:, None], oracle.anchors, oracle.positions)
+    reach = oracle.link_range + 2.0 * upper
+    near = cKDTree(start).query_ball_point(oracle.positions[region], reach * (1.0 + 1e-9))
+    found = {(min(i, j), max(i, j)) for i, js in zip(region.tolist(), near) for j in js if i != j}
+    # Held UAVs linked at their anchors join their parts of the plan at no cost; only those near
+    # the region can matter to its merges.
+    held = np.flatnonzero(oracle.fixed)
+    close = held[np.linalg.norm(start[held] - start[region].mean(axis=0), axis=1) <= 2.0 * reach]
+    if close.size > 1:
+        for i, j in cKDTree(start[close]).query_pairs(oracle.plan_range, output_type="ndarray").tolist():
+            found.add((min(int(close[i]), int(close[j])), max(int(close[i]), int(close[j]))))
+    ends = np.array(sorted(found), dtype=int).reshape(-1, 2)
+    order = np.lexsort((ends[:, 1], ends[:, 0], np.linalg.norm(start[ends[:, 0]] - start[ends[:, 1]], axis=1)))
+    return [(int(i), int(j)) for i, j in ends[order].tolist()]
+
+
+def local_ruins(
+    oracle: ForestOracle,
+    *,
+    objective: float,
+    targets: np.ndarray,
+    tree: list[tuple[int, int]],
+    seconds: float,
+    seed: int = 0,
+    choices: int = 3,
+    region: int = LOCAL_REGION,
+    patience: float | None = None,
+    max_iterations: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None = None,
+) -> MergeOutcome:
+    """Ruins of one region of a plan at a time, the rest of the plan held: incumbents at hundreds of UAVs.
+
+    Each step draws a UAV with the binding weights of the ruins (a UAV 2% less displaced than the
+    most displaced weighs e times less), frees the ``region`` UAVs nearest to it at the plan,
+    removes the links between them nearest to it (as many as the ``spatial`` ruin of
+    :data:`RUINS` removes) and merges the forest again as :func:`ruin_and_recreate` does, with
+    every other UAV held at its planned position (an anchored
+    :class:`solvers.tree_search.ForestOracle`: the SOCPs have the region's UAVs as their only
+    variables, whatever the swarm's size). The new region plan replaces the old one
+    when the largest displacement inside the region falls; J_s falls once every region that
+    holds a most displaced UAV has, and each such plan is then re-planned on its whole tree with
+    every UAV free (which never makes it worse) and reported.
+
+    Why. On the 90%-destroyed swarms of 2,000 and 10,000 UAVs (200 and 1,000 left, 224 m apart),
+    the ruins of the whole tree solve SOCPs over every UAV of the components they merge, a
+    second and more per step at 1,000 UAVs; the gap there is the plan's (issue 29).
+
+    Parameters
+    ----------
+    oracle : ForestOracle
+        The positions and the range R (without anchors: each region gets its own anchored oracle).
+    objective, targets, tree
+        The plan to start from: its J_s, its positions and a spanning tree it satisfies.
+    seconds : float
+        Time for the steps (checked between them and inside each construction).
+    seed, choices, patience, max_iterations, should_stop, on_improvement
+        As for :func:`ruin_and_recreate`.
+    region : int
+        UAVs freed per step (>= 2).
+
+    Returns
+    -------
+    MergeOutcome
+        ``constructions`` counts the steps, ``abandoned`` those whose merges ran out below the
+        region's largest displacement; ``objective`` is None when J_s never fell.
+    """
+    owner = "local_ruins"
+    objective = check_positive(objective, "objective", owner)
+    seconds, seed, choices, patience, max_iterations = _checked_budget(
+        owner, oracle, seconds, seed, choices, patience, max_iterations, "max_iterations")
+    region = check_int(region, "region", owner, minimum=2)
+    positions = oracle.positions
+    n = positions.shape[0]
+    targets = np.asarray(targets, dtype=float)
+    if targets.shape != positions.shape or not np.all(np.isfinite(targets)):
+        raise InvalidParameterError(parameter_message("targets", owner, f"a finite array of shape {positions.shape}",
+                                                      f"shape {targets.shape}"))
+    tree = [tuple(sorted((int(i), int(j)))) for i, j in tree]
+    if len(tree) != n - 1 or np.unique(forest_components(n, tuple(sorted(tree)))[0]).size != 1:
+        raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
+    start = time.perf_counter()
+    deadline = start + seconds
+    rng = np.random.default_rng(seed)
+    best, best_targets, best_tree = float(objective), targets.copy(), tree
+    steps = abandoned = 0
+    improvements: list[tuple[float, float]] = []
+    last_found = start
+    size = min(region, n)
+    while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
+        steps += 1
+        displacement = np.linalg.norm(best_targets - positions, axis=1)
+        weights = np.exp((displacement - displacement.max()) / (_BINDING_TEMPERATURE * max(float(displacement.max()), 1e-12)))
+        centre = int(rng.choice(n, p=weights / weights.sum()))
+        members = np.sort(cKDTree(best_targets).query(best_targets[centre], k=size)[1].reshape(-1))
+        inside = np.zeros(n, dtype=bool)
+        inside[members] = True
+        ceiling = float(displacement[members].max())
+        local = ForestOracle(positions, oracle.link_range, anchors=best_targets, fixed=~inside)
+        # The spatial ruin inside the region: the links nearest to the drawn UAV whose both ends
+        # are free go; the region's other links stay as constraints of its SOCPs.
+        ends = np.asarray(best_tree, dtype=int)
+        within = np.flatnonzero(inside[ends[:, 0]] & inside[ends[:, 1]])
+        low, high = RUINS["spatial"]
+        midpoints = 0.5 * (best_targets[ends[within, 0]] + best_targets[ends[within, 1]])
+        count = min(int(rng.integers(low, high + 1)), within.size)
+        gone = set(within[np.argsort(np.linalg.norm(midpoints - best_targets[centre], axis=1), kind="stable")[:count]].tolist())
+        kept = [link for index, link in enumerate(best_tree) if index not in gone]
+        pairs = _region_pairs(local, members, ceiling)
+        candidate = _construct(local, pairs, _pair_keys(local, pairs), ceiling, rng, choices, kept, deadline=deadline)
+        if candidate is None:
+            abandoned += 1
+            continue
+        _, planned = local.plan(candidate)
+        if float(np.linalg.norm(planned[members] - positions[members], axis=1).max()) >= ceiling * (1.0 - 1e-9):
+            continue
+        best_targets, best_tree = planned, candidate
+        value = float(np.linalg.norm(best_targets - positions, axis=1).max())
+        if value >= best * (1.0 - 1e-9):
+            best = min(best, value)  # another region still holds the largest displacement
+            continue
+        # Every UAV free on the new tree: the held plan is one of its solutions, so no worse.
+        whole, replanned = oracle.plan(candidate)
+        if whole < value:
+            value, best_targets = whole, replanned
+        best = value
+        last_found = time.perf_counter()
+        improvements.append((last_found - start, best))
+        if on_improvement is not None:
+            on_improvement(best, best_targets, best_tree)
     if not improvements:
         return MergeOutcome(None, None, None, steps, abandoned, improvements)
     return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)

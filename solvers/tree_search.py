@@ -93,15 +93,24 @@ class ForestOracle:
         Current positions p_i.
     link_range : float
         The range R used for the bounds; plans use the shrunk range R'.
+    anchors : array (n, 3), optional
+        Targets of the UAVs that ``fixed`` marks: those do not move, their links to the others
+        are constants, and f is the largest displacement of the free UAVs alone (the ruins of one
+        region, :func:`solvers.merge_heuristic.local_ruins`, hold the rest of a plan so).
+    fixed : array (n,) of bool, optional
+        Which UAVs hold their ``anchors`` (none by default).
     """
 
-    def __init__(self, positions: np.ndarray, link_range: float) -> None:
+    def __init__(self, positions: np.ndarray, link_range: float, *, anchors: np.ndarray | None = None,
+                 fixed: np.ndarray | None = None) -> None:
         import clarabel
 
         self._clarabel = clarabel
         self.positions = np.asarray(positions, dtype=float)
         self.link_range = float(link_range)
         self.plan_range = shrunk_range(link_range)
+        self.fixed = None if fixed is None else np.asarray(fixed, dtype=bool)
+        self.anchors = self.positions if anchors is None else np.asarray(anchors, dtype=float)
         self._settings = clarabel.DefaultSettings()
         self._settings.verbose = False
         self._bounds: dict[tuple[tuple[int, int], ...], tuple[float, np.ndarray, np.ndarray]] = {}
@@ -109,31 +118,36 @@ class ForestOracle:
         self.solves = 0
 
     def _solve(self, edges: tuple[tuple[int, int], ...], radius: float) -> tuple[float, float, np.ndarray, np.ndarray]:
-        """Solve f on the UAVs touched by ``edges``; return (primal, lower, nodes, positions)."""
+        """Solve f on the (free) UAVs touched by ``edges``; return (primal, lower, nodes, positions)."""
         ends = np.asarray(edges, dtype=int).reshape(-1, 2)
-        nodes = np.unique(ends)
+        held = np.zeros(ends.shape, dtype=bool) if self.fixed is None else self.fixed[ends]
+        ends, held = ends[~held.all(axis=1)], held[~held.all(axis=1)]
+        nodes = np.unique(ends[~held])
         k = len(nodes)
         m = len(ends)
-        local = np.searchsorted(nodes, ends)
+        if k == 0:
+            return 0.0, 0.0, nodes, np.zeros((0, 3))
+        local = np.searchsorted(nodes, np.where(held, nodes[0], ends))
         # Centre the coordinates: the SOCP is translation invariant, and Clarabel is more
         # accurate on values of the size of the displacements.
         origin = self.positions[nodes].mean(axis=0)
         points = self.positions[nodes] - origin
-        # Cone of UAV l (rows 4l..4l+3): (t, x_l - p_l); cone of link e (rows 4(k+e)..): (R, x_i - x_j).
-        # Clarabel's form is b - A z in the cone, z = (x flattened row-major, t).
+        # Cone of UAV l (rows 4l..4l+3): (t, x_l - p_l); cone of link e (rows 4(k+e)..): (R, x_i - x_j),
+        # a held end a constant. Clarabel's form is b - A z in the cone, z = (x flattened row-major, t).
         axes = np.arange(3)
         node_rows = (4 * np.arange(k)[:, None] + 1 + axes).ravel()
-        link_rows = (4 * (k + np.arange(m))[:, None] + 1 + axes).ravel()
-        rows = np.concatenate([4 * np.arange(k), node_rows, link_rows, link_rows])
+        link_rows = (4 * (k + np.arange(m))[:, None] + 1 + axes)
+        rows = np.concatenate([4 * np.arange(k), node_rows, link_rows[~held[:, 0]].ravel(), link_rows[~held[:, 1]].ravel()])
         cols = np.concatenate(
             [
                 np.full(k, 3 * k),
                 (3 * np.arange(k)[:, None] + axes).ravel(),
-                (3 * local[:, 0][:, None] + axes).ravel(),
-                (3 * local[:, 1][:, None] + axes).ravel(),
+                (3 * local[~held[:, 0], 0][:, None] + axes).ravel(),
+                (3 * local[~held[:, 1], 1][:, None] + axes).ravel(),
             ]
         )
-        vals = np.concatenate([np.full(k + 3 * k + 3 * m, -1.0), np.ones(3 * m)])
+        vals = np.concatenate([np.full(k + 3 * k + 3 * int((~held[:, 0]).sum()), -1.0),
+                               np.ones(3 * int((~held[:, 1]).sum()))])
         # Compressed columns built directly: SciPy's (data, (rows, cols)) constructor costs a
         # tenth of the whole solve on these tiny problems.
         order = np.lexsort((rows, cols))
@@ -143,6 +157,10 @@ class ForestOracle:
         b = np.zeros(4 * (k + m))
         b[node_rows] = -points.ravel()
         b[4 * (k + np.arange(m))] = radius
+        if held.any():
+            constant = np.where(held[:, :1], self.anchors[ends[:, 0]] - origin, 0.0) \
+                - np.where(held[:, 1:], self.anchors[ends[:, 1]] - origin, 0.0)
+            b[link_rows.ravel()] = constant.ravel()
         cost = np.zeros(3 * k + 1)
         cost[3 * k] = 1.0
         cones = [self._clarabel.SecondOrderConeT(4)] * (k + m)
@@ -153,6 +171,9 @@ class ForestOracle:
         solution = solver.solve()
         self.solves += 1
         status = str(solution.status)
+        if self.fixed is not None and "PrimalInfeasible" in status:
+            # Held UAVs too far apart for the free ones to link: no plan has these links.
+            return math.inf, math.inf, nodes, np.tile(self.positions[nodes], 1)
         if "Solved" not in status:
             raise SolverError(f"Clarabel did not solve a tree SOCP ({status}) on {k} UAVs and {m} links.")
         primal = float(solution.obj_val)
@@ -169,9 +190,32 @@ class ForestOracle:
             return 0.0, np.zeros(0, dtype=int), np.zeros((0, 3))
         cached = self._bounds.get(edges)
         if cached is None:
+            if len(edges) == 1 and self.fixed is None:
+                cached = self._bounds[edges] = self._pair_bound(edges[0])
+                return cached
             _, lower, nodes, planned = self._solve(edges, self.link_range)
             cached = self._bounds[edges] = (lower, nodes, planned)
         return cached
+
+    def _pair_bound(self, pair: tuple[int, int]) -> tuple[float, np.ndarray, np.ndarray]:
+        """f of one link in closed form: both ends fly (d - R) / 2 towards each other (no SOCP).
+
+        Two UAVs d apart need d - R of motion between them (the cut bound of two), and moving
+        each by half of it along the segment links them. Most merges a search or a construction
+        prices first join two single UAVs, so this spares most of their SOCPs.
+        """
+        nodes = np.array(sorted(pair))
+        ends = self.positions[nodes]
+        offset = ends[1] - ends[0]
+        distance = float(np.linalg.norm(offset))
+        move = max(0.0, (distance - self.link_range) / 2.0)
+        planned = ends.copy()
+        if move > 0.0:
+            planned[0] += move / distance * offset
+            planned[1] -= move / distance * offset
+        # A few ulps of the magnitudes involved below the exact value keep it certified.
+        safety = 8.0 * np.finfo(float).eps * (distance + self.link_range + 1.0)
+        return max(0.0, move - safety), nodes, planned
 
     def merged_bound(self, edges_of: dict[int, list[tuple[int, int]]], labels: np.ndarray, pair: tuple[int, int]) -> float:
         """w(pair) = f(F_C + F_D + pair): the bound of joining the components C, D of ``pair``'s ends.
@@ -184,7 +228,7 @@ class ForestOracle:
     def plan(self, tree: list[tuple[int, int]]) -> tuple[float, np.ndarray]:
         """A plan on the spanning ``tree`` at the shrunk range: (J_s, positions)."""
         _, _, nodes, planned = self._solve(tuple(tree), self.plan_range)
-        targets = self.positions.copy()
+        targets = self.positions.copy() if self.fixed is None else np.where(self.fixed[:, None], self.anchors, self.positions)
         targets[nodes] = planned
         return float(np.linalg.norm(targets - self.positions, axis=1).max()), targets
 

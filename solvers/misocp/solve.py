@@ -437,7 +437,7 @@ class _Solve:
     def _merge(self, oracle: Any, member: ScipMember | None) -> None:
         """Randomized greedy merges, then ruins and merges from the best plan, for ``merges`` of the
         time limit; each better plan is kept and sent to SCIP."""
-        from solvers.merge_heuristic import randomized_merges, ruin_and_recreate
+        from solvers.merge_heuristic import LOCAL_REGION, local_ruins, randomized_merges, ruin_and_recreate
 
         seconds = min(self.options.merges * self.options.time_limit, self.deadline - time.perf_counter() - 0.5)
         if seconds <= 0:
@@ -463,10 +463,14 @@ class _Solve:
         ruined = None
         left = seconds - constructions_s
         if left > 0 and not stop():
-            ruined = ruin_and_recreate(oracle, objective=self.best.objective, targets=self.best.targets,
-                                       tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
-                                       seconds=left, seed=self.options.seed, patience=2.0 * patience,
-                                       should_stop=stop, on_improvement=found)
+            # From 2 regions' worth of UAVs up, the ruins of one region at a time (the rest held):
+            # their SOCPs stay small (issue 29: n = 100, 900 destroyed of 1,000, case 1: 164.5 m
+            # against 169.0 m for the whole tree's ruins in 12 s of one core).
+            ruins = local_ruins if self.positions.shape[0] >= 2 * LOCAL_REGION else ruin_and_recreate
+            ruined = ruins(oracle, objective=self.best.objective, targets=self.best.targets,
+                           tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+                           seconds=left, seed=self.options.seed, patience=2.0 * patience,
+                           should_stop=stop, on_improvement=found)
         self.info["merges"] = {
             "constructions": merged.constructions,
             "abandoned": merged.abandoned,
