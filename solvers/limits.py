@@ -133,11 +133,11 @@ LARGE_SWARM = 400
 def _ruins_worker(positions: np.ndarray, link_range: float, objective: float, targets: np.ndarray,
                   tree: list[tuple[int, int]], seconds: float, seed: int) -> tuple[float, np.ndarray, list] | None:
     """The second process of :func:`_large_limit`: the ruins of one region at a time from the same plan."""
-    from solvers.merge_heuristic import local_ruins
+    from solvers.merge_heuristic import LOCAL_REGION, ruin_and_recreate
     from solvers.tree_search import ForestOracle
 
-    found = local_ruins(ForestOracle(positions, link_range), objective=objective, targets=targets, tree=tree,
-                        seconds=seconds, seed=seed)
+    found = ruin_and_recreate(ForestOracle(positions, link_range), objective=objective, targets=targets, tree=tree,
+                              seconds=seconds, seed=seed, region=LOCAL_REGION)
     return None if found.objective is None else (found.objective, found.positions, found.tree)
 
 
@@ -147,12 +147,12 @@ def _large_limit(positions: np.ndarray, link_model: LinkModel, deadline: float, 
 
     The heuristic plan of the exact solve (:func:`solvers.misocp.solve.starting_plan`, at most
     10% of the time); with two workers a spawned process runs the ruins of one region at a time
-    (:func:`solvers.merge_heuristic.local_ruins`, another seed) from it for the rest of the time,
+    (:func:`solvers.merge_heuristic.ruin_and_recreate` with a region, another seed) from it for the rest of the time,
     while this one runs them for 40% of what is left, then the tree search of
     :mod:`solvers.tree_search` (its bound; 30%, and it stops after 10% without progress), then
     the ruins again until the deadline. The better plan of the two processes is returned.
     """
-    from solvers.merge_heuristic import local_ruins
+    from solvers.merge_heuristic import LOCAL_REGION, ruin_and_recreate
     from solvers.misocp.solve import starting_plan
     from solvers.tree_search import ForestOracle, tree_branch_and_bound
 
@@ -175,7 +175,8 @@ def _large_limit(positions: np.ndarray, link_model: LinkModel, deadline: float, 
 
     def ruins(seconds: float) -> None:
         nonlocal objective, targets, tree, source
-        found = local_ruins(oracle, objective=objective, targets=targets, tree=tree, seconds=max(seconds, 1e-3), seed=seed)
+        found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=max(seconds, 1e-3),
+                                  seed=seed, region=LOCAL_REGION)
         if found.objective is not None and found.objective < objective:
             objective, targets, tree, source = found.objective, found.positions, found.tree, "local ruins"
 

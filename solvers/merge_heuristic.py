@@ -55,7 +55,7 @@ from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from solvers.tree_search import ForestOracle, forest_components, improve_on_mst
 
-__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "local_ruins", "RUINS", "LOCAL_REGION"]
+__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "RUINS", "LOCAL_REGION"]
 
 
 @dataclass
@@ -347,6 +347,7 @@ def ruin_and_recreate(
     max_iterations: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None = None,
+    region: int | None = None,
 ) -> MergeOutcome:
     """Large-neighbourhood search from a plan: ruin a few of its tree's links, merge again (module doc).
 
@@ -372,6 +373,9 @@ def ruin_and_recreate(
         Polled between steps; True ends them.
     on_improvement : callable, optional
         Called with (J_s, positions, tree) of each better plan, as it is found.
+    region : int, optional
+        Ruin one region of this many UAVs at a time, the rest of the plan held
+        (:func:`_local_ruins`; >= 2); by default the whole tree's links are drawn from.
 
     Returns
     -------
@@ -405,6 +409,10 @@ def ruin_and_recreate(
     inside = all(0 <= i < j < n for i, j in tree)
     if not inside or len(tree) != n - 1 or np.unique(forest_components(n, tuple(sorted(tree)))[0]).size != 1:
         raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
+    if region is not None:
+        return _local_ruins(oracle, objective, targets, tree, seconds, seed, choices,
+                            check_int(region, "region", owner, minimum=2), patience, max_iterations, should_stop,
+                            on_improvement)
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     best, best_targets, best_tree = float(objective), targets, tree
@@ -435,7 +443,7 @@ def ruin_and_recreate(
     return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)
 
 
-#: UAVs in one region of :func:`local_ruins` (the nearest ones, at the plan, to a UAV drawn with
+#: UAVs in one region of the local ruins (:func:`ruin_and_recreate` with ``region``) (the nearest ones, at the plan, to a UAV drawn with
 #: the binding weights): its SOCPs stay this small at any swarm size.
 LOCAL_REGION = 48
 
@@ -460,20 +468,19 @@ def _region_pairs(oracle: ForestOracle, region: np.ndarray, upper: float) -> lis
     return [(int(i), int(j)) for i, j in ends[order].tolist()]
 
 
-def local_ruins(
+def _local_ruins(
     oracle: ForestOracle,
-    *,
     objective: float,
     targets: np.ndarray,
     tree: list[tuple[int, int]],
     seconds: float,
-    seed: int = 0,
-    choices: int = 3,
-    region: int = LOCAL_REGION,
-    patience: float | None = None,
-    max_iterations: int | None = None,
-    should_stop: Callable[[], bool] | None = None,
-    on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None = None,
+    seed: int,
+    choices: int,
+    region: int,
+    patience: float | None,
+    max_iterations: int | None,
+    should_stop: Callable[[], bool] | None,
+    on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None,
 ) -> MergeOutcome:
     """Ruins of one region of a plan at a time, the rest of the plan held: incumbents at hundreds of UAVs.
 
@@ -488,43 +495,22 @@ def local_ruins(
     holds a most displaced UAV has, and each such plan is then re-planned on its whole tree with
     every UAV free (which never makes it worse) and reported.
 
-    Why. On the 90%-destroyed swarms of 2,000 and 10,000 UAVs (200 and 1,000 left, 224 m apart),
-    the ruins of the whole tree solve SOCPs over every UAV of the components they merge, a
-    second and more per step at 1,000 UAVs; the gap there is the plan's (issue 29).
+    Why. The ruins of the whole tree solve SOCPs over every UAV of the components they merge, a
+    second and more per step at 1,000 UAVs. Measured (issue 29, seed 0, from the improved
+    tree-SOCP plan, one core's process time, the machine shared): the 90%-destroyed swarm of
+    10,000 UAVs (1,000 left, 224 m apart) 253.0 -> 190.1 m in 20 s (the cut bound is 180.2 m);
+    of 2,000 UAVs (200 left) 244.9 -> 185.0 m in 9.5 s (the merges and the whole tree's ruins:
+    183.5 m after 41 s); 900 of the N = 1,000 benchmark destroyed, case 1 (100 left), 164.5 m in
+    12 s against 169.0 m for the whole tree's ruins. With 50 left (950 destroyed, case 0), where
+    a region is nearly the whole swarm, the whole tree's ruins are better (296.7 against 340.9 m
+    in 11 s), so the exact solve uses these from 2 regions' worth of UAVs up.
 
-    Parameters
-    ----------
-    oracle : ForestOracle
-        The positions and the range R (without anchors: each region gets its own anchored oracle).
-    objective, targets, tree
-        The plan to start from: its J_s, its positions and a spanning tree it satisfies.
-    seconds : float
-        Time for the steps (checked between them and inside each construction).
-    seed, choices, patience, max_iterations, should_stop, on_improvement
-        As for :func:`ruin_and_recreate`.
-    region : int
-        UAVs freed per step (>= 2).
-
-    Returns
-    -------
-    MergeOutcome
-        ``constructions`` counts the steps, ``abandoned`` those whose merges ran out below the
-        region's largest displacement; ``objective`` is None when J_s never fell.
+    The arguments are those of :func:`ruin_and_recreate`, checked there; ``region`` UAVs are freed
+    per step. ``constructions`` counts the steps, ``abandoned`` those whose merges ran out below the
+    region's largest displacement.
     """
-    owner = "local_ruins"
-    objective = check_positive(objective, "objective", owner)
-    seconds, seed, choices, patience, max_iterations = _checked_budget(
-        owner, oracle, seconds, seed, choices, patience, max_iterations, "max_iterations")
-    region = check_int(region, "region", owner, minimum=2)
     positions = oracle.positions
     n = positions.shape[0]
-    targets = np.asarray(targets, dtype=float)
-    if targets.shape != positions.shape or not np.all(np.isfinite(targets)):
-        raise InvalidParameterError(parameter_message("targets", owner, f"a finite array of shape {positions.shape}",
-                                                      f"shape {targets.shape}"))
-    tree = [tuple(sorted((int(i), int(j)))) for i, j in tree]
-    if len(tree) != n - 1 or np.unique(forest_components(n, tuple(sorted(tree)))[0]).size != 1:
-        raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
     start = time.perf_counter()
     deadline = start + seconds
     rng = np.random.default_rng(seed)

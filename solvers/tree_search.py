@@ -96,7 +96,7 @@ class ForestOracle:
     anchors : array (n, 3), optional
         Targets of the UAVs that ``fixed`` marks: those do not move, their links to the others
         are constants, and f is the largest displacement of the free UAVs alone (the ruins of one
-        region, :func:`solvers.merge_heuristic.local_ruins`, hold the rest of a plan so).
+        region, :func:`solvers.merge_heuristic.ruin_and_recreate` with ``region``, hold the rest of a plan so).
     fixed : array (n,) of bool, optional
         Which UAVs hold their ``anchors`` (none by default).
     """

@@ -16,8 +16,9 @@
 4. when the tree search stalls (no 1% of its gap closed in 10% of the time, at most 6 s; below
    a higher bound reported by SCIP, only better plans count; ``merges > 0``), the randomized
    greedy merges of :mod:`solvers.merge_heuristic` look for better plans (at most half of
-   ``merges`` of the time, and stop after 5% of it without a better one), then its ruins of the
-   best plan's tree (the rest of that time, and stop after 10% of it without a better one);
+   ``merges`` of the time, and stop after a quarter of it without a better one: 5% of the time
+   at the default 0.2), then its ruins of the best plan's tree (the rest of that time, and stop
+   after half of it without a better one; from 96 UAVs up, the ruins of one region at a time);
    side by side, each better plan and the search's bound are sent to SCIP's process at once,
    and this process then runs SCIP's proof round (:func:`solvers.misocp.rounds.proof_round`,
    t <= U / (1 + gap / 2); with ``proof_restarts``, started again on each plan it finds 0.1%
@@ -437,13 +438,16 @@ class _Solve:
     def _merge(self, oracle: Any, member: ScipMember | None) -> None:
         """Randomized greedy merges, then ruins and merges from the best plan, for ``merges`` of the
         time limit; each better plan is kept and sent to SCIP."""
-        from solvers.merge_heuristic import LOCAL_REGION, local_ruins, randomized_merges, ruin_and_recreate
+        from solvers.merge_heuristic import LOCAL_REGION, randomized_merges, ruin_and_recreate
 
         seconds = min(self.options.merges * self.options.time_limit, self.deadline - time.perf_counter() - 0.5)
         if seconds <= 0:
             return
         offset = time.perf_counter()
-        patience = max(0.05 * self.options.time_limit, 1e-3)
+        # A quarter of the merges' time without a better construction, half of it without a
+        # better ruin (5% and 10% of the time at the default share 0.2): a larger share, as
+        # solvers.limits gives sparse remnants, is a longer search, not one cut short sooner.
+        patience = max(0.25 * self.options.merges * self.options.time_limit, 1e-3)
 
         def found(objective: float, targets: np.ndarray, tree: list[tuple[int, int]]) -> None:
             # Only a plan that passes the exact re-check is kept or sent.
@@ -466,11 +470,11 @@ class _Solve:
             # From 2 regions' worth of UAVs up, the ruins of one region at a time (the rest held):
             # their SOCPs stay small (issue 29: n = 100, 900 destroyed of 1,000, case 1: 164.5 m
             # against 169.0 m for the whole tree's ruins in 12 s of one core).
-            ruins = local_ruins if self.positions.shape[0] >= 2 * LOCAL_REGION else ruin_and_recreate
-            ruined = ruins(oracle, objective=self.best.objective, targets=self.best.targets,
-                           tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
-                           seconds=left, seed=self.options.seed, patience=2.0 * patience,
-                           should_stop=stop, on_improvement=found)
+            region = LOCAL_REGION if self.positions.shape[0] >= 2 * LOCAL_REGION else None
+            ruined = ruin_and_recreate(oracle, objective=self.best.objective, targets=self.best.targets,
+                                       tree=[tuple(edge) for edge in self.best.spanning_tree().tolist()],
+                                       seconds=left, seed=self.options.seed, patience=2.0 * patience,
+                                       should_stop=stop, on_improvement=found, region=region)
         self.info["merges"] = {
             "constructions": merged.constructions,
             "abandoned": merged.abandoned,

@@ -15,6 +15,9 @@ from usnet_opt.sim.instance_sets import instance_set
 from usnet_opt.sim.simulator import simulate
 
 from solvers.limits import certified_limit, recovery_steps
+from usnet_opt.graph import is_connected
+
+from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
 
 
 class FixedTargets(Planner):
@@ -84,3 +87,24 @@ def test_recovery_steps_bracket_the_continuous_times(lower, extra, speed):
 def test_bad_inputs_are_refused(call, error):
     with pytest.raises(error):
         call()
+
+
+def test_a_large_remnant_is_bracketed_without_the_misocp(monkeypatch):
+    # The large-swarm path (heuristic, ruins of one region at a time, the tree search's bound),
+    # forced on a known answer: its bracket holds the optimum.
+    import solvers.limits
+
+    monkeypatch.setattr(solvers.limits, "LARGE_SWARM", 3)
+    positions, optimum = KNOWN_ANSWERS["tripod"]
+    bracket = certified_limit(positions, time_limit=10, workers=1)
+    assert bracket.lower_bound_m <= optimum + ANSWER_TOLERANCE <= bracket.plan_J_s_m + 2 * ANSWER_TOLERANCE
+    assert bracket.status == "optimal" and bracket.plan_name.startswith("large/")
+    assert is_connected(bracket.targets)
+
+
+def test_the_star_bound_brackets_a_case_where_the_cut_bound_is_loose():
+    positions, optimum = KNOWN_ANSWERS["tripod"]
+    bracket = certified_limit(positions, time_limit=10, workers=1)
+    assert bracket.lower_bound_name == "stars" and bracket.status == "optimal"
+    assert bracket.plan_J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert bracket.plan_name.startswith("misocp/")

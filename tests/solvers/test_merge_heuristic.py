@@ -154,3 +154,53 @@ def test_bad_ruin_parameters_are_named(name, value):
     options = {"objective": objective, "targets": targets, "tree": tree, "seconds": 1.0, name: value}
     with pytest.raises(InvalidParameterError, match=name):
         ruin_and_recreate(oracle, **options)
+
+
+@settings(max_examples=15, deadline=None)
+@given(small_swarms(min_size=3, max_size=5, box=(700.0, 700.0, 60.0)))
+def test_local_ruins_only_lower_j_s_and_never_below_the_optimum(positions):
+    oracle, objective, targets, tree = _star_start(positions)
+    found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=20.0, region=3,
+                        max_iterations=12)
+    if found.objective is None:
+        assert found.positions is None and found.improvements == []
+        return
+    optimum = _every_tree_optimum(positions)
+    assert optimum - ANSWER_TOLERANCE <= found.objective < objective
+    assert is_connected(found.positions) and len(found.tree) == len(positions) - 1
+    assert np.linalg.norm(found.positions - positions, axis=1).max() == pytest.approx(found.objective, abs=1e-9)
+    seen = [value for _, value in found.improvements]
+    assert seen == sorted(seen, reverse=True) and seen[-1] == found.objective
+
+
+def test_local_ruins_mend_a_star_on_a_line():
+    # The star around the end UAV of three in a line: the ruins of a region that holds all three
+    # find the path, whose optimum is 80 m.
+    positions = LINE[[1, 2, 0]]
+    oracle = ForestOracle(positions, 120.0)
+    tree = [(0, 2), (1, 2)]
+    objective, targets = oracle.plan(tree)
+    found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=20.0, region=3,
+                        max_iterations=30)
+    assert objective > 100.0 and found.objective == pytest.approx(80.0, abs=ANSWER_TOLERANCE)
+    assert sorted(found.tree) == [(0, 1), (0, 2)]
+
+
+def test_the_same_seed_gives_the_same_local_ruins():
+    positions = benchmark_instance(20, seed=1)
+    runs = []
+    for _ in range(2):
+        oracle, objective, targets, tree = _star_start(positions)
+        runs.append(ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=60.0, seed=5,
+                                region=8, max_iterations=10))
+    assert runs[0].objective == runs[1].objective and runs[0].tree == runs[1].tree
+    assert runs[0].constructions == 10
+
+
+@pytest.mark.parametrize("name, value", [("region", 1), ("objective", -1.0), ("tree", [(0, 1)]),
+                                         ("targets", np.zeros((2, 3)))])
+def test_bad_local_ruin_parameters_are_named(name, value):
+    oracle, objective, targets, tree = _star_start(LINE)
+    options = {"objective": objective, "targets": targets, "tree": tree, "seconds": 1.0, name: value}
+    with pytest.raises(InvalidParameterError, match=name):
+        ruin_and_recreate(oracle, **options)

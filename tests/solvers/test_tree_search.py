@@ -154,3 +154,30 @@ def test_bad_inputs():
         tree_branch_and_bound(start, oracle=ForestOracle(start + 1.0, 120.0), **options)
     with pytest.raises(InvalidParameterError, match="oracle"):
         tree_branch_and_bound(start, oracle=ForestOracle(start, 100.0), **options)
+
+
+def test_a_single_link_in_closed_form_matches_its_socp():
+    positions = np.array([[0.0, 0, 0], [150.0, 200.0, 30.0], [10.0, 20.0, 0.0]])
+    oracle = ForestOracle(positions, 120.0)
+    value, nodes, planned = oracle.bound(((0, 1),))
+    _, lower, _, _ = oracle._solve(((0, 1),), 120.0)
+    assert value == pytest.approx(lower, abs=1e-5) and value <= (np.linalg.norm(positions[1]) - 120.0) / 2
+    assert np.linalg.norm(planned[0] - planned[1]) == pytest.approx(120.0)
+    assert oracle.bound(((0, 2),))[0] == 0.0  # already linked: nobody moves
+
+
+def test_anchored_uavs_hold_their_targets_and_the_rest_is_solved_around_them():
+    positions = np.array([[0.0, 0, 0], [200.0, 0, 0], [400.0, 0, 0]])
+    anchors = positions.copy()
+    anchors[2] = [330.0, 0.0, 0.0]  # the third UAV held 70 m in
+    fixed = np.array([False, False, True])
+    oracle = ForestOracle(positions, 120.0, anchors=anchors, fixed=fixed)
+    # Free: UAVs 0 and 1. UAV 1 must reach 210 m (within R of 330), UAV 0 then 90 m (within R of it).
+    value, nodes, _ = oracle.bound(((0, 1), (1, 2)))
+    assert nodes.tolist() == [0, 1] and value == pytest.approx(90.0, abs=1e-4)
+    objective, targets = oracle.plan([(0, 1), (1, 2)])
+    assert np.array_equal(targets[2], anchors[2]) and objective == pytest.approx(90.0, abs=1e-3)
+    assert is_connected(targets)
+    # Two held UAVs farther apart than 2 R around one free UAV: no plan links them.
+    apart = ForestOracle(positions, 120.0, anchors=positions, fixed=np.array([True, False, True]))
+    assert apart.bound(((0, 1), (1, 2)))[0] == np.inf
