@@ -398,7 +398,7 @@ def star_bound(
     link_range: float,
     lower: float = 0.0,
     upper: float | None = None,
-    tolerance: float = 1e-6,
+    tolerance: float = 1e-7,
     max_roots: int = 64,
 ) -> float:
     """The star bound: a plan needs every UAV to hold its links in one place within J_s of it.
@@ -456,22 +456,34 @@ def star_bound(
     max_roots = check_int(max_roots, "max_roots", "star_bound", minimum=1)
     lower = max(float(lower), 0.0)
 
-    def admits(tau: float) -> bool:
-        return stars_admit(positions, tau, link_range=link_range, max_roots=max_roots)
-
     step = max(tolerance * max(lower, link_range), 1e-9)
-    if admits(lower + step):
+    if stars_admit(positions, lower + step, link_range=link_range, max_roots=max_roots):
         return lower
+
+    def exact(tau: float, known: np.ndarray | None = None, same: np.ndarray | None = None) -> tuple[bool, np.ndarray]:
+        # K_i only grows with tau: where it is equal at both ends of the bisection interval it is
+        # that value inside too, so only the other UAVs' stars are computed again.
+        reach = _reach_lists(positions, 2.0 * tau + link_range)
+        todo = None if same is None else np.flatnonzero(~same)
+        capacity = star_capacities(positions, tau, link_range=link_range, reach=reach, uavs=todo)
+        if known is not None and same is not None:
+            capacity[same] = known[same]
+        return _capacities_admit(capacity, *reach, max_roots), capacity
+
     low = lower + step
+    _, at_low = exact(low)
     high = max(float(upper), low) if upper is not None else max(2.0 * low, link_range)
-    while not admits(high):
-        low, high = high, 2.0 * high
+    passed, at_high = exact(high)
+    while not passed:
+        low, at_low, high = high, at_high, 2.0 * high
+        passed, at_high = exact(high)
     while high - low > tolerance * high:
         middle = 0.5 * (low + high)
-        if admits(middle):
-            high = middle
+        passed, at_middle = exact(middle, at_low, at_low == at_high)
+        if passed:
+            high, at_high = middle, at_middle
         else:
-            low = middle
+            low, at_low = middle, at_middle
     return float(low)
 
 
