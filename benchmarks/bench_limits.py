@@ -45,6 +45,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -128,10 +129,14 @@ def solve_row(fields: dict[str, Any], positions: np.ndarray, link_range: float, 
         command = [sys.executable, "-c", _CHILD, str(args.code), str(given), str(link_range), str(args.time_limit),
                    str(args.workers), str(args.seed), str(plan)]
         patience = max(KILL_FACTOR * args.time_limit, args.time_limit + KILL_GRACE_S)
+        # Its own session, so that a solve ended for overrunning takes its spawned processes with it.
+        child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment,
+                                 cwd=args.code, start_new_session=True)
         try:
-            done = subprocess.run(command, capture_output=True, text=True, env=environment, cwd=args.code, check=False,
-                                  timeout=patience)
+            stdout, stderr = child.communicate(timeout=patience)
         except subprocess.TimeoutExpired:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.communicate()
             # A solve that overruns its limit this far is recorded as such (the baseline's 1,000-UAV
             # solves did), not waited for: its row has no bound and no plan.
             return {"label": args.label, **fields, "n": int(positions.shape[0]), "time_limit": args.time_limit,
@@ -139,9 +144,9 @@ def solve_row(fields: dict[str, Any], positions: np.ndarray, link_range: float, 
                     "lower_bound_m": None, "lower_bound_name": None, "plan_J_s_m": None, "plan_name": None,
                     "time_s": time.perf_counter() - start, "load_before": load_before, "load_after": os.getloadavg()[0]}
         wall = time.perf_counter() - start
-        lines = [line for line in done.stdout.splitlines() if line.startswith("ROW ")]
-        if done.returncode != 0 or not lines:
-            raise RuntimeError(f"{fields}: the solve failed (exit {done.returncode}):\n{done.stderr[-3000:]}")
+        lines = [line for line in stdout.splitlines() if line.startswith("ROW ")]
+        if child.returncode != 0 or not lines:
+            raise RuntimeError(f"{fields}: the solve failed (exit {child.returncode}):\n{stderr[-3000:]}")
         targets = np.load(plan)
     row = json.loads(lines[-1][4:])
     if not Path(row.pop("module")).resolve().is_relative_to(Path(args.code)):
