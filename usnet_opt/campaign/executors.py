@@ -54,6 +54,7 @@ from usnet_opt.json_ready import to_json_ready
 __all__ = [
     "ExecutorUnavailableError",
     "ExecutorError",
+    "SchedulerLostError",
     "TrialExecutor",
     "InProcessExecutor",
     "LocalProcessExecutor",
@@ -89,6 +90,28 @@ class ExecutorUnavailableError(UsnetError, ImportError):
 
 class ExecutorError(UsnetError, RuntimeError):
     """An executor could not start (e.g. no Dask scheduler answers at the given address)."""
+
+
+class SchedulerLostError(ExecutorError):
+    """The Dask scheduler stopped answering mid-campaign; the trials in flight are lost with it.
+
+    :func:`usnet_opt.campaign.run_campaign` raises it with what the store holds and how to
+    resume (attributes ``n_stored``, ``n_not_stored``, ``store_path``, set there).
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address.
+    message : str, optional
+        The whole message (default: what the executor knows, the address).
+    """
+
+    def __init__(self, address: str, message: str | None = None) -> None:
+        self.address = address
+        self.n_stored: int | None = None
+        self.n_not_stored: int | None = None
+        self.store_path: Path | None = None
+        super().__init__(message or f"The Dask scheduler at {address!r} stopped answering mid-campaign.")
 
 
 # -- trial functions ----------------------------------------------------------------------------
@@ -324,7 +347,11 @@ class TrialExecutor(abc.ABC):
         Parameters
         ----------
         tasks : sequence of (str, Mapping)
-            ``(function, payload)`` pairs as :func:`execute_trial` takes them.
+            ``(function, payload)`` pairs as :func:`execute_trial` takes them. A campaign passes
+            :class:`usnet_opt.campaign.leases.LeasedTasks`, which claims each task in the store
+            as it is iterated: executors take a task from the iterator only when they are about
+            to submit it, so that a concurrent run can take the others; ``len(tasks)`` is then
+            an upper bound of what iterating still gives.
 
         Closing the iterator early (the runner does so on Ctrl-C or on a store error) cancels
         pending tasks and shuts the workers down.
@@ -429,30 +456,47 @@ class LocalProcessExecutor(TrialExecutor):
         )
         futures: dict[Any, str] = {}
         finished = False
-        try:
-            for function, payload in tasks:
+        queue = iter(tasks)
+
+        def submit_more() -> None:
+            # Two trials per worker: one running, one queued for when it ends. A trial is taken
+            # from `tasks` (for a campaign: claimed in the store) only now, not all up front, so
+            # that a concurrent run can claim the others.
+            while len(futures) < 2 * self.workers:
+                try:
+                    function, payload = next(queue)
+                except StopIteration:
+                    return
                 futures[pool.submit(execute_trial, function, payload)] = payload["key"]
-            for future in as_completed(futures):
-                key = futures[future]
+
+        try:
+            submit_more()
+            while futures:
+                future = next(as_completed(futures))
+                key = futures.pop(future)
                 try:
                     outcome = future.result()
                 except CancelledError:
-                    continue
-                except BrokenProcessPool as exc:
-                    # A worker died (segfault, out of memory, a failed start). The pool cannot tell
-                    # which trial killed it, so no trial is blamed: the unfinished ones stay
-                    # unrecorded and run again on the next call.
-                    raise ExecutorError(
-                        "A worker process of the local pool died abruptly (a crash or out of memory "
-                        "in a trial, or a worker that could not start; scripts using the local "
-                        "executor need an `if __name__ == '__main__':` guard). Finished trials are "
-                        "stored; the others are not and will run when the campaign is resumed. Use "
-                        "workers=1 or a Dask executor to find a crashing trial."
-                    ) from exc
+                    outcome = None
+                except BrokenProcessPool:
+                    raise
                 except Exception as exc:  # noqa: BLE001 - e.g. the outcome could not be unpickled
                     outcome = _failed_outcome(key, exc)
-                yield outcome
+                if outcome is not None:
+                    yield outcome
+                submit_more()  # the queued trial keeps the worker busy meanwhile
             finished = True
+        except BrokenProcessPool as exc:
+            # A worker died (segfault, out of memory, a failed start). The pool cannot tell which
+            # trial killed it, so no trial is blamed: the unfinished ones stay unrecorded and run
+            # again on the next call.
+            raise ExecutorError(
+                "A worker process of the local pool died abruptly (a crash or out of memory "
+                "in a trial, or a worker that could not start; scripts using the local "
+                "executor need an `if __name__ == '__main__':` guard). Finished trials are "
+                "stored; the others are not and will run when the campaign is resumed. Use "
+                "workers=1 or a Dask executor to find a crashing trial."
+            ) from exc
         finally:
             if finished:
                 pool.shutdown(wait=True)
@@ -618,7 +662,10 @@ def _quiet_distributed_logs() -> Iterator[None]:
     Stopping workers that are mid-trial makes distributed log one warning or traceback per
     worker and comm; they say nothing the user needs after Ctrl-C.
     """
-    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    # distributed sets levels of its own on some children ("distributed.client"): silence them too.
+    families = ("distributed", "tornado", "asyncio")
+    names = [name for name in list(logging.root.manager.loggerDict) if name.split(".")[0] in families]
+    loggers = [logging.getLogger(name) for name in {*families, *names}]
     levels = [logger.level for logger in loggers]
     for logger in loggers:
         logger.setLevel(logging.CRITICAL + 1)
@@ -775,6 +822,7 @@ class DaskExecutor(TrialExecutor):
             queue = iter(tasks)
 
             def submit_next() -> Any:
+                # A campaign's task is claimed in the store here, as it is submitted.
                 function, payload = next(queue)  # StopIteration: every task is submitted
                 future = client.submit(
                     execute_trial_on_worker, function, dict(payload), pure=False,
@@ -794,7 +842,7 @@ class DaskExecutor(TrialExecutor):
                 except StopIteration:
                     break
             lost: list[str] = []
-            for future in completed:
+            for future in _finished(completed, client, self.address or "the LocalCluster"):
                 key = futures.pop(future)
                 if time.monotonic() - checked > 5.0:
                     window, checked = _window(client), time.monotonic()
@@ -818,6 +866,31 @@ class DaskExecutor(TrialExecutor):
         finally:
             with shielded_from_sigint(), _quiet_distributed_logs() if not finished else nullcontext():
                 _stop_dask(client, cluster, [future for future in futures if not future.done()], fast=not finished)
+
+
+def _scheduler_lost(client: Any) -> bool:
+    """True once the client has lost its scheduler: it then cancels every future (distributed's
+    ``Client._reconnect``), and a task submitted meanwhile waits for ever, or raises once it closes."""
+    return client.status != "running"
+
+
+def _finished(completed: Any, client: Any, address: str) -> Iterator[Any]:
+    """The futures of ``completed`` as they finish; :class:`SchedulerLostError` once the scheduler is lost.
+
+    distributed's own iterator waits for ever when the scheduler dies: the futures submitted
+    after the loss never finish.
+    """
+    while not completed.is_empty():
+        if _scheduler_lost(client):
+            raise SchedulerLostError(address)
+        batch = completed.next_batch(block=False)
+        if not batch:
+            time.sleep(0.05)
+        for future in batch:
+            # Futures the loss cancelled hold no result: they are not the trials' outcomes.
+            if _scheduler_lost(client):
+                raise SchedulerLostError(address)
+            yield future
 
 
 def _window(client: Any) -> int:

@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
 import tempfile
 import textwrap
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -28,6 +30,13 @@ from usnet_opt.json_ready import to_json_ready
 __all__ = [
     "add_command",
     "add_link_model_argument",
+    "add_seed_argument",
+    "check_seeds",
+    "SEED_MAX",
+    "MIN_UAVS",
+    "COMMAND_CLOCK",
+    "seconds_since_start",
+    "time_limit_left",
     "OutputPath",
     "check_output_path",
     "check_outputs",
@@ -91,6 +100,116 @@ def add_link_model_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The fewest UAVs a positions file of ``plan``, ``check`` and ``bound`` may hold: problem P1
+#: (reconnect the remaining UAVs) needs two; a lone UAV has no network to restore.
+MIN_UAVS = 2
+
+#: The largest seed a command accepts. Seeds feed NumPy's SeedSequence (any integer >= 0), torch's
+#: ``manual_seed`` (below 2**64) and the store's SQLite integers (below 2**63), and some are
+#: derived (``seed * 1000 + repetition`` in the claims ledger); 2**32 - 1, the range of NumPy's
+#: classic ``RandomState``, keeps every derived seed inside all three.
+SEED_MAX = 2**32 - 1
+
+
+def add_seed_argument(parser: argparse.ArgumentParser, *, option: str = "--seed", help: str) -> None:
+    """Add a seed option (default 0) that :func:`check_seeds` checks before the command starts."""
+    parser.add_argument(option, type=int, default=0, help=help)
+    parser.set_defaults(seed_options=(*(parser.get_default("seed_options") or ()), option))
+
+
+def check_seeds(args: argparse.Namespace) -> None:
+    """Refuse a seed outside [0, :data:`SEED_MAX`] of the options :func:`add_seed_argument` declared.
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming the option, e.g. "The '--seed' option of usnet-opt swarm must be an integer in
+        [0, 4294967295]. Got -1 instead."
+    """
+    for option in getattr(args, "seed_options", ()):
+        value = getattr(args, option.lstrip("-").replace("-", "_"))
+        check_int_option(value, option, args.command, minimum=0, maximum=SEED_MAX)
+
+
+# ------------------------------------------------------------------------------ time limits
+
+#: When this module was imported: the start of the process where /proc cannot say (the command
+#: line imports it first thing).
+_IMPORTED_AT = time.monotonic()
+
+#: The least time a solver is given: one whose limit was spent before it started still returns
+#: its first certified plan (with status ``time_limit``).
+MIN_SOLVE_S = 1e-3
+
+#: What a command keeps of its time limit for after the solve: the re-check and the output
+#: (the console script then exits without the interpreter's teardown, usnet_opt.cli.console).
+END_RESERVE_S = 0.2
+
+
+def _process_age_s() -> float:
+    """Seconds since this process started, its interpreter's start-up included.
+
+    Linux: from the process's start time in ``/proc/self/stat`` (clock ticks since boot) and
+    ``CLOCK_BOOTTIME``; elsewhere, or when that reads oddly, since this module was imported.
+    """
+    since_import = time.monotonic() - _IMPORTED_AT
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22 of stat(5)
+        elapsed = time.clock_gettime(time.CLOCK_BOOTTIME) - started
+    except (OSError, ValueError, IndexError, AttributeError):
+        return since_import
+    # Clock ticks are 10 ms; a value below the time since the import cannot be right.
+    return elapsed if since_import <= elapsed < since_import + 3600.0 else since_import
+
+
+class _CommandClock:
+    """When the running command started: its process's start for the console script (the whole
+    process is the command), the call of :func:`usnet_opt.cli.main` for a caller in Python."""
+
+    def __init__(self) -> None:
+        self.whole_process = False
+        self.started = time.monotonic()
+
+    def start(self, *, whole_process: bool | None = None) -> None:
+        if whole_process is not None:
+            self.whole_process = whole_process
+        self.started = time.monotonic()
+
+    def elapsed(self) -> float:
+        return _process_age_s() if self.whole_process else time.monotonic() - self.started
+
+
+#: The clock of the command that runs (usnet_opt.cli.main and console start it).
+COMMAND_CLOCK = _CommandClock()
+
+
+def seconds_since_start() -> float:
+    """Seconds since the running command started (:data:`COMMAND_CLOCK`): for ``usnet-opt`` its
+    process's start, interpreter and imports included."""
+    return COMMAND_CLOCK.elapsed()
+
+
+def time_limit_left(value: float | None, option: str, command: str) -> float | None:
+    """The seconds left now of a command's time limit (``--time-limit``), which counts from the
+    command's start (:func:`seconds_since_start`): the promise is the command's wall time,
+    start-up included, so the solver gets the limit less the time since the start and
+    :data:`END_RESERVE_S`.
+
+    Returns None for no limit, and at least :data:`MIN_SOLVE_S`.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``value`` is not a finite number > 0, naming ``option``.
+    """
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameterError(option_message(option, command, "a finite number > 0", value))
+    return max(value - seconds_since_start() - END_RESERVE_S, MIN_SOLVE_S)
+
+
 # ------------------------------------------------------------------------------ output paths
 
 
@@ -112,7 +231,7 @@ def _probe_folder(folder: Path) -> str | None:
     return None
 
 
-def _unwritable(path: Path, kind: str) -> str | None:
+def _unwritable(path: Path, kind: str, creates: Sequence[Path] = ()) -> str | None:
     if _exists(path):
         if kind == "folder":
             return _probe_folder(path) if path.is_dir() else f"{str(path)!r} is a file, not a folder"
@@ -129,6 +248,8 @@ def _unwritable(path: Path, kind: str) -> str | None:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         return f"{str(ancestor)!r} is a file, not a folder"
+    if kind == "file" and ancestor != path.parent and path.parent not in creates:
+        return f"its folder {str(path.parent)!r} does not exist (create it first)"
     return _probe_folder(ancestor)
 
 
@@ -139,13 +260,16 @@ def check_output_path(
     command: str,
     kind: str = "file",
     suffixes: Sequence[str] | None = None,
+    creates: Sequence[Path] = (),
 ) -> Path:
     """Return ``value`` as a Path once it is known that the command can write it.
 
     A file (``kind="file"``) must end in one of ``suffixes`` (when given) and be writable: an
-    existing file that opens for writing, or a new one whose nearest existing folder accepts
-    files (missing folders are created later). A folder (``kind="folder"``) must be an existing
-    folder that accepts files, or a new one that can be created. Nothing is left behind.
+    existing file that opens for writing, or a new one in an existing folder that accepts files
+    (a missing folder is refused: a typo in its name must not create a tree of folders), or in
+    one of ``creates``, the folders the command itself creates (``report --store`` in its
+    ``--out``), when that can be created. A folder (``kind="folder"``) must be an existing folder
+    that accepts files, or a new one that can be created. Nothing is left behind.
 
     Raises
     ------
@@ -157,7 +281,7 @@ def check_output_path(
         raise InvalidParameterError(
             option_message(option, command, f"a file name ending in {' or '.join(suffixes)}", str(value))
         )
-    problem = _unwritable(path, kind)
+    problem = _unwritable(path, kind, tuple(Path(folder) for folder in creates))
     if problem is not None:
         expected = "a file that can be written" if kind == "file" else "a folder that can be written"
         raise InvalidParameterError(option_message(option, command, expected, str(value), because=problem))
@@ -184,17 +308,28 @@ class OutputPath:
     suffixes: tuple[str, ...] | None = None
     unless: str | None = None
 
-    def check(self, args: argparse.Namespace, command: str) -> None:
-        """Raise InvalidParameterError when the option's value cannot be written."""
+    def value(self, args: argparse.Namespace) -> Any:
+        """The option's value in ``args``, or None when it is not given or moot."""
         value = getattr(args, self.option.lstrip("-").replace("-", "_"), None)
-        if value and not (self.unless and getattr(args, self.unless, False)):
-            check_output_path(value, option=self.option, command=command, kind=self.kind, suffixes=self.suffixes)
+        return value if value and not (self.unless and getattr(args, self.unless, False)) else None
+
+    def check(self, args: argparse.Namespace, command: str, creates: Sequence[Path] = ()) -> None:
+        """Raise InvalidParameterError when the option's value cannot be written."""
+        value = self.value(args)
+        if value:
+            check_output_path(value, option=self.option, command=command, kind=self.kind, suffixes=self.suffixes,
+                              creates=creates)
 
 
 def check_outputs(args: argparse.Namespace) -> None:
-    """Run the :class:`OutputPath` checks a parser declared with ``set_defaults(outputs=...)``."""
-    for output in getattr(args, "outputs", ()):
-        output.check(args, args.command)
+    """Run the :class:`OutputPath` checks a parser declared with ``set_defaults(outputs=...)``.
+
+    A file may lie in a folder output of the same command (which the command creates).
+    """
+    outputs = getattr(args, "outputs", ())
+    folders = [Path(output.value(args)) for output in outputs if output.kind == "folder" and output.value(args)]
+    for output in outputs:
+        output.check(args, args.command, creates=folders)
 
 
 def check_int_option(value: Any, option: str, command: str, *, minimum: int, maximum: int | None = None,

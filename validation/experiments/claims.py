@@ -1,7 +1,8 @@
 """The claims ledger as campaign trials: one trial per claim of :mod:`validation.claims`.
 
 A claim's check is the same in every profile (its size is the check's own, stated in its
-``size_note``), so both profiles plan the same trials and the store runs each once.
+``size_note``), so both profiles plan the same trials and the store runs each once; the quick
+profile leaves out the checks that take minutes (``Claim.quick``).
 """
 
 from __future__ import annotations
@@ -57,16 +58,17 @@ SPECS = (
                    # Version 3: the optimality claims' MISOCP runs randomized merges and a proof
                    # round when its tree search stalls (issue 12). Version 4: SCIP's MPEC
                    # heuristic is off and SCIP's process reports its bounds to the search.
-                   "validation.experiments.claims:claim_trial", Record, version="4"),
+                   # Version 5: CR-MGC's on-line training of issue 30 changes the claims that run it.
+                   "validation.experiments.claims:claim_trial", Record, version="5"),
 )
 
 
 def build_trials(profile: str) -> list[Trial]:
-    """One trial per claim of the ledger (the same for every profile)."""
+    """One trial per claim of the ledger (the quick profile: the claims whose checks take seconds)."""
     from validation.claims import claim_ids
 
     check_profile(profile)
-    return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids()]
+    return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids(quick_only=profile == "quick")]
 
 
 def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
