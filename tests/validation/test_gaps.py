@@ -17,8 +17,9 @@ def test_two_points_known_optimum():
     assert rows["mst-socp"]["ratio_to_bound"] == pytest.approx(1.0, rel=1e-4)
     assert rows["cen"]["J_s_m"] == pytest.approx(90.0, abs=1.0)
     assert rows["cen"]["connected"] and rows["mst-socp"]["connected"]
-    # The GCO at epsilon = 1 swaps two nodes forever: its plan is re-checked and never counted.
-    assert not rows["gco"]["connected"] and rows["gco"]["ratio_to_bound"] is None
+    # The GCO at epsilon = 1 swaps two nodes forever; the planner reruns it at the authors' 0.99, whose
+    # contracting iteration stops once the two UAVs are within range: a little above the optimum.
+    assert rows["gco"]["connected"] and 1.0 <= rows["gco"]["ratio_to_bound"] < 1.05
     assert rows["gco"]["best_known_m"] == pytest.approx(90.0, rel=1e-4)
 
 

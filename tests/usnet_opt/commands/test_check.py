@@ -46,7 +46,7 @@ def test_the_human_output_of_a_healed_plan(remaining, tmp_path, capsys):
     status, captured = _run(["check", "--positions", remaining, "--targets", targets], capsys)
     out = captured.out
     assert status == 0 and captured.err == ""
-    assert "connected:         yes" in out and "lower bound:       " in out and "(projection, certified)" in out
+    assert "connected:         yes" in out and "lower bound:       " in out and "(stars, certified)" in out
     assert out.splitlines()[-1].startswith("verdict:           HEALED: connected; J_s ")
 
 
