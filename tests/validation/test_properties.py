@@ -18,6 +18,8 @@ from scipy.sparse import csgraph
 from usnet_opt.gco import propagation_matrix, step_size
 from usnet_opt.graph import virtual_graph
 from usnet_opt.links import DistanceThreshold
+from usnet_opt.sim import simulator
+from usnet_opt.sim.ued import DestructionEvent, Scenario
 from validation import properties as prop
 from validation import strategies as vs
 
@@ -456,10 +458,6 @@ def _line_swarm() -> tuple[np.ndarray, list[int]]:
 
 
 def test_reported_js_match_the_trajectory():
-    try:
-        from usnet_opt.sim import simulator
-    except ImportError as exc:  # the lead's simulator may not exist yet
-        pytest.skip(f"usnet_opt.sim.simulator is not importable ({exc})")
     positions, destroyed = _line_swarm()
     result = simulator.simulate(positions, "gco", destroyed=destroyed, horizon=150, record_trajectory=True)
     verdict = prop.check_reported_js(result, speed=1.0)
@@ -476,11 +474,6 @@ def test_reported_js_match_the_trajectory():
 
 
 def test_reported_cluster_trace_matches_under_a_general_ued():
-    try:
-        from usnet_opt.sim import simulator
-        from usnet_opt.sim.ued import DestructionEvent, Scenario
-    except ImportError as exc:
-        pytest.skip(f"usnet_opt.sim is not importable ({exc})")
     positions, _ = _line_swarm()
     scenario = Scenario(name="t", events=(DestructionEvent(step=3, indices=(3,)), DestructionEvent(step=40, indices=(6,))), horizon=120)
     result = simulator.simulate(positions, "cen", scenario=scenario, record_trajectory=True)

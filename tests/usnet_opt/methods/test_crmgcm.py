@@ -190,12 +190,6 @@ def test_published_copy_by_position_bug_when_view_differs_from_remaining_list():
 
 
 def test_crmgc_planner_small_network():
-    pytest.importorskip("torch")
-    try:
-        controller = get_method("crmgcm", width=8, layers=2, episodes=3, inertia=30)
-        controller.reset(np.zeros((2, 3)), link_model=__import__("usnet_opt.links").links.DEFAULT_LINK_MODEL, seed=0)
-    except Exception as exc:  # the CR-MGC module is written in parallel
-        pytest.skip(f"crmgc unavailable: {exc}")
     # An untrained tiny network: only the plumbing is checked (one run per replan, every 30 steps).
     swarm = line([300, 400, 650, 750]) + np.array([0.0, 500.0, 50.0])
     result = simulate(swarm, get_method("crmgcm", width=8, layers=2, episodes=3, inertia=30), horizon=61, information="monitoring")
@@ -317,12 +311,7 @@ def test_monitoring_reconnects_after_a_split(swarm_seed, count, seed):
 
 
 def test_monitoring_reconnects_after_a_split_with_crmgc():
-    pytest.importorskip("torch")
     options = dict(preset="reference-code", width=16, episodes=10, inertia=50)
-    try:
-        CRMGCM(**options).reset(np.zeros((2, 3)), link_model=__import__("usnet_opt.links").links.DEFAULT_LINK_MODEL, seed=0)
-    except Exception as exc:  # the CR-MGC module is written in parallel
-        pytest.skip(f"crmgc unavailable: {exc}")
     swarm = generate_connected_swarm(30, box=(500.0, 500.0, 50.0), seed=5)
     scenario = Scenario("split", (DestructionEvent(step=5, count=9),), horizon=150)
     result = simulate(swarm, CRMGCM(**options), scenario=scenario, seed=2, information="monitoring")

@@ -53,12 +53,7 @@ def test_every_controller_runs_one_off_and_general(swarm, name, options, informa
 
 @pytest.mark.parametrize("name", ["gcn2017", "crmgc"])
 def test_gcn_planners_run_under_both_information_models(swarm, name):
-    pytest.importorskip("torch")
     scenario = Scenario("one", (DestructionEvent(step=2, count=6),), horizon=12)
-    try:
-        get_method(name, **SMALL_GCN)
-    except Exception as exc:  # written in parallel by another contributor
-        pytest.skip(f"{name} unavailable: {exc}")
     glob = simulate(swarm, get_method(name, **SMALL_GCN), scenario=scenario, seed=0)
     assert 0.0 <= glob.J_c <= 1.0
     # With the monitoring mechanism a planner is run on each distinct view through CR-MGCM.
