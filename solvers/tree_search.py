@@ -666,6 +666,12 @@ def tree_branch_and_bound(
         if bound >= target:
             dropped_floor = min(dropped_floor, bound)
             continue
+        if len(roots) == 1:
+            # The forced links span every UAV: the node holds one tree, planned above, and
+            # nothing is left to branch on. Its bound (range R) stays in the certificate: below
+            # its plan (range R') by more than the gap only when J_s is tiny.
+            dropped_floor = min(dropped_floor, bound)
+            continue
         # Branch on the bottleneck cut: every tree of the node crosses it, each child with its
         # own first crossing link (in increasing order of merged bound).
         # Of the bottleneck cut and the cuts around single components, the one that leaves the

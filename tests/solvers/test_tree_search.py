@@ -53,7 +53,9 @@ def test_known_answers(known_answer):
 def test_search_matches_enumeration_of_all_trees(star_solves, positions):
     outcome = _search(positions, star_solves=star_solves)
     optimum = _every_tree_optimum(positions)
-    assert outcome.complete
+    # The gap closed, or every tree was searched (with a tiny J_s the shrunk range's cost,
+    # 1.2e-4 m per link, can exceed the relative gap).
+    assert outcome.complete or outcome.stopped_by == "exhausted"
     assert is_connected(outcome.positions)
     assert outcome.objective == pytest.approx(optimum, rel=2e-4, abs=ANSWER_TOLERANCE)
     # The bound is certified: never above the true optimum (up to the shrunk range's cost).
@@ -66,6 +68,22 @@ def test_star_bound_of_the_root_never_exceeds_the_optimum(positions):
     # One node: the root's bound with the stars of 3 components, against every tree's optimum.
     outcome = _search(positions, star_solves=50, node_limit=1)
     assert outcome.lower_bound <= _every_tree_optimum(positions) + ANSWER_TOLERANCE
+
+
+def test_a_tree_forced_whole_at_the_root_ends_the_search():
+    # Two UAVs 120.03 m apart: their link is a bridge, forced at the root, so the root holds one
+    # tree. Its bound (range R, 0.01666 m) is 0.4% below its plan (range R', 0.01672 m), more
+    # than the gap: the search must end there (it raised ValueError branching on no cut).
+    positions = np.array([[0.0, 0, 0], [0, 118, 22]])
+    optimum = (np.linalg.norm(positions[1] - positions[0]) - 120.0) / 2
+    outcome = _search(positions)
+    assert (outcome.stopped_by, outcome.nodes) == ("exhausted", 1)
+    assert outcome.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE) and is_connected(outcome.positions)
+    assert outcome.lower_bound <= optimum
+    # The solve that called it ran on (SCIP's bound holds up to the shrunk range, as everywhere).
+    result = solve_misocp(positions, time_limit=600.0, workers=1)
+    assert result.connected and result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert result.lower_bound <= optimum + ANSWER_TOLERANCE
 
 
 def test_a_shared_oracle_gives_the_same_answer_and_keeps_its_solves():
