@@ -474,6 +474,7 @@ def tree_branch_and_bound(
     star_solves: int = 0,
     oracle: ForestOracle | None = None,
     outside_bound: Callable[[], float] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> TreeSearchOutcome:
     """Solve P1 with links "distance <= R" by branch and bound over spanning trees (module doc).
 
@@ -513,6 +514,10 @@ def tree_branch_and_bound(
         for ``stall_time`` (only a better incumbent is): the search then adds nothing to the
         bound, so it stalls after ``stall_time`` seconds. The search's ``lower_bound`` stays its
         own.
+    clock : callable, optional
+        The seconds that ``time_limit``, ``stall_time``, the trace and ``wall_time_s`` are read
+        on (``time.perf_counter`` by default). A test gives a clock that ticks once per call, so
+        that a stall comes after a fixed count of nodes on any machine.
 
     Returns
     -------
@@ -521,7 +526,7 @@ def tree_branch_and_bound(
         incumbent within ``gap_limit``); otherwise ``lower_bound`` is still a valid bound.
         ``trace`` follows the incumbent and the bound over the search (its anytime record).
     """
-    start = time.perf_counter()
+    start = clock()
     owner = "tree_branch_and_bound"
     positions = as_positions(positions, owner)
     n = positions.shape[0]
@@ -577,7 +582,7 @@ def tree_branch_and_bound(
         return link_range + 2.0 * best
 
     while heap:
-        if time.perf_counter() >= deadline:
+        if clock() >= deadline:
             stopped_by = "time_limit"
             break
         if node_limit is not None and nodes >= node_limit:
@@ -593,16 +598,16 @@ def tree_branch_and_bound(
         # below a higher bound proven elsewhere, only a better incumbent counts.
         if outside_bound is not None and outside_bound() > proven:
             if best < last_best and relative_gap(best, last_lower) <= 0.99 * relative_gap(last_best, last_lower):
-                last_best, last_progress = best, time.perf_counter()
+                last_best, last_progress = best, clock()
         elif relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
-            last_best, last_lower, last_progress = best, proven, time.perf_counter()
+            last_best, last_lower, last_progress = best, proven, clock()
         global_lower = proven
         if best < trace[-1][1] or proven > trace[-1][2] * (1.0 + _TRACE_STEP):
-            trace.append((time.perf_counter() - start, best, proven))
+            trace.append((clock() - start, best, proven))
         if relative_gap(best, global_lower) <= gap_limit:
             stopped_by = "gap"
             break
-        if stall_time is not None and time.perf_counter() - last_progress >= stall_time:
+        if stall_time is not None and clock() - last_progress >= stall_time:
             stopped_by = "stall"
             break
         node = heapq.heappop(heap)
@@ -658,7 +663,7 @@ def tree_branch_and_bound(
             objective, targets, tree = improve_on_mst(oracle, positions, forced, tree, crossing)
             if objective < best:
                 best, best_positions, best_tree = objective, targets, tree
-                improvements.append((time.perf_counter() - start, best))
+                improvements.append((clock() - start, best))
 
         target = target_of(best)
         if bound >= best:
@@ -707,7 +712,7 @@ def tree_branch_and_bound(
             excluded.add(pair)
     open_floor = heap[0].bound if heap else math.inf
     global_lower = max(global_lower, min(open_floor, dropped_floor, best))
-    wall_time_s = time.perf_counter() - start
+    wall_time_s = clock() - start
     trace.append((wall_time_s, best, min(global_lower, best)))
     return TreeSearchOutcome(
         objective=best,

@@ -20,6 +20,8 @@ import pytest
 from usnet_opt.campaign import ResultStore, Trial, run_campaign
 from validation.experiments import campaign_trials, experiment_spec, trial_registry
 
+from tests.solvers.conftest import PROOF_TIME_LIMIT
+
 PROFILE = "quick"
 #: A GCN small enough for a test.
 TINY_GCN = {"width": 8, "episodes": 3}
@@ -38,6 +40,9 @@ GAP_PLANNERS = ("cen", "gco", "crmgc", "crmgc-reference-code", "gcn2017", "mst-s
 CLAIMS = ("link-range-120m", "small-scale-negligible", "algorithm-1-minimal", "centre-bound", "fig6-vrg-connects-at-c1")
 #: The scale experiment's sizes here (its larger sizes are left out).
 SCALE_SIZES = {200: 60, 1000: 200}
+#: The gap study's MISOCP must prove its plan (the report's tests read it as proven): it ends when
+#: its gap closes, and this limit is only a guard (a few seconds would race the machine's load).
+MISOCP_TIME_LIMIT = PROOF_TIME_LIMIT
 #: The trial that fails: CSDS does not take this option.
 FAILING_OPTIONS = {"no_such_option": 1}
 
@@ -74,7 +79,7 @@ def _shrunk(trial: Trial) -> Trial | None:
     elif trial.experiment == "gaps":
         if trial.seed != 0 or p["destroyed"] != 190:
             return None
-        p["planners"] = {label: {"time_limit": 5.0} if label == "misocp" else tiny(label, o)
+        p["planners"] = {label: {"time_limit": MISOCP_TIME_LIMIT} if label == "misocp" else tiny(label, o)
                          for label, o in p["planners"].items() if label in GAP_PLANNERS}
     elif trial.experiment == "scale":
         if p["n_uavs"] not in SCALE_SIZES:

@@ -15,7 +15,7 @@ from reports import benchmark_tables as bt
 from reports.records import read_rows
 from solvers.result import OPTIMALITY_GAP
 
-from tests.reports.conftest import stored
+from tests.reports.conftest import MISOCP_TIME_LIMIT, stored
 
 
 def _gap_records(ok_records):
@@ -57,7 +57,7 @@ def test_bound_profile_uses_the_stored_ratios(ok_records):
         expected = row.ratio_to_bound if row.connected else math.inf
         expected = 1.0 if expected <= 1.0 + OPTIMALITY_GAP else expected
         assert ratios[row.planner][0] == pytest.approx(expected), row.planner
-    # The MISOCP proves its plan optimal within the time limit of 5 s: it is at tau = 1.
+    # The MISOCP proves its plan optimal (it ends when its gap closes): it is at tau = 1.
     assert ratios["misocp"][0] == 1.0
 
 
@@ -103,7 +103,7 @@ def test_timeouts_are_scored_at_the_limit(ok_records):
     records = [stored("gaps", replace(row.record, rows=rows), seed=row.seed)]
     frame = bt.benchmark_summary(records, "gaps").set_index("method")
     limit = next(r.time_limit_s for r in rows if r.planner == "misocp")
-    assert limit == 5.0 and frame.loc["misocp", "timeouts"] == 1
+    assert limit == MISOCP_TIME_LIMIT and frame.loc["misocp", "timeouts"] == 1
     assert frame.loc["misocp", "sgm_time_s"] == pytest.approx(limit)
     times = bf.profile_ratios(bf.benchmark_instances(records, "gaps"), "time")
     fastest = min(r.wall_time_s for r in rows if r.planner != "misocp")
@@ -125,7 +125,7 @@ def test_misocp_trace_and_its_integrals(ok_records):
     assert np.all(np.diff(trace[:, 0]) >= 0) and np.all(np.diff(trace[:, 1]) <= 0) and np.all(np.diff(trace[:, 2]) >= 0)
     assert trace[-1, 1] == pytest.approx(misocp.J_s_m) and trace[-1, 2] == pytest.approx(misocp.solver_lower_bound)
     (curve,) = bf.anytime_curves(ok_records)
-    assert curve.horizon_s == 5.0 and curve.best_known_m == pytest.approx(misocp.best_known_m)
+    assert curve.horizon_s == MISOCP_TIME_LIMIT and curve.best_known_m == pytest.approx(misocp.best_known_m)
     # The integrals by brute force: the step functions sampled on a fine grid over [0, T].
     grid = np.linspace(0.0, curve.horizon_s, 200001)[:-1] + curve.horizon_s / 400000
     index = np.searchsorted(trace[:, 0], grid, side="right") - 1

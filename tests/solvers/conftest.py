@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -36,6 +38,32 @@ def benchmark_instance(remaining: int, seed: int) -> np.ndarray:
 
 #: The shrunk range of the convex models costs at most ~1.2e-4 m per hop at R = 120 m.
 ANSWER_TOLERANCE = 1e-3
+
+#: The time limit of a solve or a SCIP round that a test needs to end by itself (proven, solved
+#: or interrupted): a guard against a hang, never the reason it stops. Such a solve ends when its
+#: gap closes, after a count of nodes that is the same on every machine, so a loaded machine only
+#: makes it take longer; a limit of a few seconds would make its answer depend on the load.
+PROOF_TIME_LIMIT = 600.0
+
+
+def enumerated_sizes(smallest: int) -> list:
+    """Parameters of the tests that check a search against every spanning tree of small swarms.
+
+    ``(smallest, 4)`` UAVs in the default run (at most 16 trees to enumerate), 5 UAVs (125 trees,
+    a tree SOCP each) in the slow run; a test draws its swarm with
+    ``small_swarms(min_size=sizes[0], max_size=sizes[1])``.
+    """
+    return [pytest.param((smallest, 4), id=f"{smallest}-4"), pytest.param((5, 5), id="5", marks=pytest.mark.slow)]
+
+
+def ticking_clock(step: float = 1.0):
+    """A fake clock for a ``clock`` seam: each call returns ``step`` more than the last (0 first).
+
+    Time read on it counts calls, so a stall or a time limit comes after the same work on any
+    machine (e.g. :func:`solvers.tree_search.tree_branch_and_bound` reads it about once per node).
+    """
+    calls = itertools.count()
+    return lambda: step * next(calls)
 
 
 @pytest.fixture(params=sorted(KNOWN_ANSWERS))

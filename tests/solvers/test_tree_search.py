@@ -2,6 +2,7 @@ import networkx as nx
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from solvers.bounds import best_lower_bound
 from solvers.misocp import solve_misocp
@@ -11,7 +12,7 @@ from solvers.tree_socp import mst_socp, solve_tree_socp
 from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
 from usnet_opt.graph import is_connected
 
-from tests.solvers.conftest import ANSWER_TOLERANCE, benchmark_instance
+from tests.solvers.conftest import ANSWER_TOLERANCE, PROOF_TIME_LIMIT, benchmark_instance, enumerated_sizes, ticking_clock
 from tests.solvers.strategies import small_swarms
 
 
@@ -47,10 +48,7 @@ def test_known_answers(known_answer):
     assert is_connected(outcome.positions)
 
 
-@settings(max_examples=25)
-@given(small_swarms(min_size=2, max_size=5))
-@pytest.mark.parametrize("star_solves", [0, 8])
-def test_search_matches_enumeration_of_all_trees(star_solves, positions):
+def _check_against_enumeration(positions, star_solves):
     outcome = _search(positions, star_solves=star_solves)
     optimum = _every_tree_optimum(positions)
     # The gap closed, or every tree was searched (with a tiny J_s the shrunk range's cost,
@@ -62,12 +60,25 @@ def test_search_matches_enumeration_of_all_trees(star_solves, positions):
     assert outcome.lower_bound <= optimum + ANSWER_TOLERANCE
 
 
-@settings(max_examples=30)
-@given(small_swarms(min_size=3, max_size=5))
-def test_star_bound_of_the_root_never_exceeds_the_optimum(positions):
+def _check_root_star_bound(positions):
     # One node: the root's bound with the stars of 3 components, against every tree's optimum.
     outcome = _search(positions, star_solves=50, node_limit=1)
     assert outcome.lower_bound <= _every_tree_optimum(positions) + ANSWER_TOLERANCE
+
+
+@settings(max_examples=25)
+@given(data=st.data())
+@pytest.mark.parametrize("sizes", enumerated_sizes(2))
+@pytest.mark.parametrize("star_solves", [0, 8])
+def test_search_matches_enumeration_of_all_trees(star_solves, sizes, data):
+    _check_against_enumeration(data.draw(small_swarms(min_size=sizes[0], max_size=sizes[1])), star_solves)
+
+
+@settings(max_examples=30)
+@given(data=st.data())
+@pytest.mark.parametrize("sizes", enumerated_sizes(3))
+def test_star_bound_of_the_root_never_exceeds_the_optimum(sizes, data):
+    _check_root_star_bound(data.draw(small_swarms(min_size=sizes[0], max_size=sizes[1])))
 
 
 def test_a_tree_forced_whole_at_the_root_ends_the_search():
@@ -81,7 +92,7 @@ def test_a_tree_forced_whole_at_the_root_ends_the_search():
     assert outcome.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE) and is_connected(outcome.positions)
     assert outcome.lower_bound <= optimum
     # The solve that called it ran on (SCIP's bound holds up to the shrunk range, as everywhere).
-    result = solve_misocp(positions, time_limit=600.0, workers=1)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
     assert result.connected and result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
     assert result.lower_bound <= optimum + ANSWER_TOLERANCE
 
@@ -99,6 +110,15 @@ def test_a_shared_oracle_gives_the_same_answer_and_keeps_its_solves():
     assert oracle.solves - solves < fresh.oracle_solves
 
 
+def test_the_time_limit_and_the_trace_are_read_on_the_clock():
+    positions = benchmark_instance(15, seed=0)
+    # A reading per node, and one per point of the trace: 12 ticks are 6 nodes here.
+    outcome = _search(positions, time_limit=12, clock=ticking_clock())
+    assert outcome.stopped_by == "time_limit" and not outcome.complete
+    assert outcome.nodes == 6 and outcome.wall_time_s == 15.0  # the last readings: the stop and the end
+    assert all(0 <= elapsed <= outcome.wall_time_s for elapsed, _, _ in outcome.trace)
+
+
 def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
     positions = benchmark_instance(20, seed=1)
     full = _search(positions)
@@ -111,12 +131,13 @@ def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
 
 
 def test_a_higher_bound_proven_elsewhere_makes_the_search_stall_sooner():
-    # n = 20 seed 22: the search closes the gap in about 4 s of steady progress of its bound,
-    # its last better plan after about 1 s.
-    positions = benchmark_instance(20, seed=22)
-    alone = _search(positions, stall_time=1.5, time_limit=60, outside_bound=lambda: 0.0)
+    # n = 15 seed 0, on a clock that ticks once per reading (about twice per node with a stall
+    # time): the search closes the gap in 75 nodes of steady progress of its bound, which never
+    # pauses for 50 ticks; counting only better plans, it stalls after 22 nodes.
+    positions = benchmark_instance(15, seed=0)
+    alone = _search(positions, stall_time=50, time_limit=1e6, outside_bound=lambda: 0.0, clock=ticking_clock())
     assert alone.stopped_by == "gap"
-    beside = _search(positions, stall_time=1.5, time_limit=60, outside_bound=lambda: 1e6)
+    beside = _search(positions, stall_time=50, time_limit=1e6, outside_bound=lambda: 1e6, clock=ticking_clock())
     assert beside.stopped_by == "stall" and beside.nodes < alone.nodes
     # Its bound stays its own, and valid.
     assert beside.lower_bound <= alone.objective + 1e-6
@@ -136,18 +157,19 @@ def test_oracle_single_link_is_half_the_excess_and_grows_with_links():
 
 def test_misocp_uses_the_search_and_agrees_with_scip_alone():
     positions = benchmark_instance(8, seed=3)
-    combined = solve_misocp(positions, time_limit=30)
-    alone = solve_misocp(positions, time_limit=30, tree_search=0)
+    combined = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT)
+    alone = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, tree_search=0)
     assert combined.status is Status.OPTIMAL and alone.status is Status.OPTIMAL
     assert combined.objective == pytest.approx(alone.objective, rel=2e-4)
     assert "tree_search" in combined.info and "tree_search" not in alone.info
     assert alone.info["lower_bound_name"] == "scip-dual-bound"
 
 
+@pytest.mark.slow
 def test_misocp_proves_a_twenty_uav_instance_that_scip_alone_left_open():
     # Seed 1 of benchmarks/bench_solvers.py at n = 20: SCIP alone ended at gap 18% in 60 s.
     positions = benchmark_instance(20, seed=1)
-    result = solve_misocp(positions, time_limit=30)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT)
     assert result.status is Status.OPTIMAL and result.gap <= 1e-4
     assert result.info["lower_bound_name"] in ("tree-search", "scip-dual-bound")
     assert result.connected

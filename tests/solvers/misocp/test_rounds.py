@@ -15,7 +15,7 @@ from solvers.result import Status
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL
 
-from tests.solvers.conftest import benchmark_instance
+from tests.solvers.conftest import PROOF_TIME_LIMIT, benchmark_instance
 
 pytestmark = pytest.mark.solver
 
@@ -29,7 +29,7 @@ def _setting(positions):
 def solved():
     # n = 10, seed 0 of the benchmark: SCIP proves it within a few seconds.
     positions = benchmark_instance(10, seed=0)
-    result = solve_misocp(positions, time_limit=30, workers=1)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
     assert result.status is Status.OPTIMAL
     return positions, result
 
@@ -54,7 +54,7 @@ def test_the_proof_round_proves_the_optimum_within_half_the_gap(solved):
     positions, result = solved
     setting, bound = _setting(positions)
     incumbent = Incumbent(result.objective, result.positions, None, "solve")
-    outcome = proof_round(setting, incumbent=incumbent, lower=bound, deadline=time.perf_counter() + 30)
+    outcome = proof_round(setting, incumbent=incumbent, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     (summary,) = outcome["rounds"]
     assert summary["proof_round"] and summary["scip_status"] == "infeasible"
     assert summary["t_max"] == pytest.approx(result.objective / (1 + 0.5e-4))
@@ -65,7 +65,7 @@ def test_the_proof_round_of_a_poor_plan_finds_a_better_one(solved):
     positions, result = solved
     setting, bound = _setting(positions)
     poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
-    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 30)
+    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     assert outcome["plans"] and min(objective for objective, _, _ in outcome["plans"]) < poor.objective
     assert outcome["lower"] <= result.objective * (1 + 1e-6)
     # Without proof_restarts (the default) the better plan does not restart it.
@@ -78,7 +78,7 @@ def test_a_better_plan_restarts_the_proof_round_on_its_own_tau(solved):
     setting = dataclasses.replace(setting, options=MisocpOptions(proof_restarts=True))
     poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
     messages = []
-    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 60,
+    outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT,
                           outbox=messages.append)
     rounds = outcome["rounds"]
     assert len(rounds) >= 2 and all(summary["proof_round"] for summary in rounds)
@@ -101,7 +101,7 @@ def test_a_restart_threshold_interrupts_scip_once_it_has_a_plan_below_it(solved)
     positions, result = solved
     setting, bound = _setting(positions)
     upper = 1.2 * result.objective
-    outcome = scip_round(setting, upper=upper, lower=bound, warm=None, seconds=30.0, restart_below=upper)
+    outcome = scip_round(setting, upper=upper, lower=bound, warm=None, seconds=PROOF_TIME_LIMIT, restart_below=upper)
     assert outcome["status"] == "userinterrupt" and outcome["summary"]["primal_bound"] < upper
     assert outcome["plans"] and all(is_connected(targets) for _, targets, _ in outcome["plans"])
 
@@ -110,18 +110,29 @@ def test_the_proof_round_does_nothing_when_the_gap_is_closed(solved):
     positions, result = solved
     setting, _ = _setting(positions)
     incumbent = Incumbent(result.objective, result.positions, None, "solve")
-    outcome = proof_round(setting, incumbent=incumbent, lower=result.objective, deadline=time.perf_counter() + 30)
+    outcome = proof_round(setting, incumbent=incumbent, lower=result.objective, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     assert outcome["rounds"] == [] and outcome["closed"]
 
 
+class _Asked:
+    """A ``should_stop`` that answers True and counts how often SCIP asked."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def __call__(self) -> bool:
+        self.calls += 1
+        return True
+
+
 def test_should_stop_interrupts_scip():
+    # n = 30 seed 90, t <= 119: the round alone runs for minutes; asked at its first event, it stops there.
     positions = benchmark_instance(30, seed=90)
     setting, bound = _setting(positions)
-    start = time.perf_counter()
-    outcome = scip_round(setting, upper=119.0, lower=bound, warm=None, seconds=60.0, should_stop=lambda: True)
-    assert outcome["status"] == "userinterrupt"
-    assert time.perf_counter() - start < 20.0  # the round alone runs its 60 s on this instance
-    assert outcome["plans"] == []
+    asked = _Asked()
+    outcome = scip_round(setting, upper=119.0, lower=bound, warm=None, seconds=PROOF_TIME_LIMIT, should_stop=asked)
+    assert outcome["status"] == "userinterrupt" and asked.calls == 1
+    assert outcome["summary"]["nodes"] <= 1 and outcome["plans"] == []
 
 
 def test_the_rounds_report_each_higher_bound_and_better_connected_plan(solved):
@@ -129,7 +140,7 @@ def test_the_rounds_report_each_higher_bound_and_better_connected_plan(solved):
     setting, bound = _setting(positions)
     poor = Incumbent(1.5 * result.objective, positions + 0.0, None, "poor")
     messages = []
-    outcome = scip_rounds(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + 30,
+    outcome = scip_rounds(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT,
                           outbox=messages.append)
     assert outcome["closed"]
     lowers = [message["lower"] for message in messages if "lower" in message]
@@ -157,11 +168,14 @@ def test_the_rounds_report_nothing_the_other_process_sent(solved):
 def test_should_stop_ends_the_rounds_after_the_interrupted_one():
     positions = benchmark_instance(30, seed=90)
     setting, bound = _setting(positions)
-    start = time.perf_counter()
     incumbent = Incumbent(131.06, positions + 0.0, None, "start")
-    outcome = scip_rounds(setting, incumbent=incumbent, lower=bound, deadline=start + 60.0, should_stop=lambda: True)
+    asked = _Asked()
+    outcome = scip_rounds(setting, incumbent=incumbent, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT,
+                          should_stop=asked)
+    # The first round is interrupted at SCIP's first question; no other round starts.
     assert [summary["scip_status"] for summary in outcome["rounds"]] == ["userinterrupt"]
-    assert time.perf_counter() - start < 20.0 and not outcome["closed"]
+    assert outcome["rounds"][0]["nodes"] <= 1 and not outcome["closed"]
+    assert asked.calls == 1 + 2  # SCIP's question, then the bisection's and the last full round's checks
 
 
 def test_joined_outcomes_keep_both_and_the_higher_bound():

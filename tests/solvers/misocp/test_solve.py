@@ -4,7 +4,7 @@ from solvers.misocp import solve_misocp
 from solvers.result import Status
 from usnet_opt.graph import is_connected
 
-from tests.solvers.conftest import benchmark_instance
+from tests.solvers.conftest import PROOF_TIME_LIMIT, benchmark_instance, ticking_clock
 
 pytestmark = pytest.mark.solver
 
@@ -31,6 +31,48 @@ HARD_OPTIMA = {
 NOT_ALWAYS_PROVEN = {(30, 90)}
 
 
+@pytest.fixture
+def counted_work(monkeypatch):
+    """The tree search on a ticking clock, the merges and the ruins limited by counts.
+
+    A solve's hand-overs (the search's stall, the merges' end) then come after the same work on
+    any machine; SCIP's rounds, under PROOF_TIME_LIMIT, end by proofs.
+    """
+    import solvers.merge_heuristic as merge_heuristic
+    import solvers.tree_search as tree_search
+
+    search = tree_search.tree_branch_and_bound
+    merges, ruins = merge_heuristic.randomized_merges, merge_heuristic.ruin_and_recreate
+    monkeypatch.setattr(tree_search, "tree_branch_and_bound", lambda *a, **k: search(*a, **{**k, "clock": ticking_clock()}))
+    monkeypatch.setattr(merge_heuristic, "randomized_merges", lambda *a, **k: merges(*a, **{**k, "max_constructions": 3}))
+    monkeypatch.setattr(merge_heuristic, "ruin_and_recreate", lambda *a, **k: ruins(*a, **{**k, "max_iterations": 5}))
+
+
+def test_a_stalled_search_hands_over_to_the_merges_then_scip_in_one_process(counted_work):
+    # n = 10 seed 0: the search stalls after 6 nodes (6 ticks without 1% of its gap closed), the
+    # 3 constructions and 5 ruins follow, then SCIP's first round proves the optimum.
+    positions = benchmark_instance(10, seed=0)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
+    assert result.status is Status.OPTIMAL and result.gap <= 1e-4
+    assert result.positions is not None and is_connected(result.positions) and result.lower_bound <= result.objective
+    info = result.info
+    assert info["processes"] == 1 and info["lower_bound_name"] == "scip-dual-bound"
+    search = info["tree_search"]
+    assert (search["searches"], search["stopped_by"], search["nodes"]) == (1, "stall", 6)
+    assert (info["merges"]["constructions"], info["merges"]["ruins"]) == (3, 5)
+    assert [summary["scip_status"] for summary in info["scip_rounds"]] == ["optimal"]
+    assert not any(summary.get("proof_round") for summary in info["scip_rounds"])
+
+
+def test_without_merges_the_search_beside_scip_never_stalls(counted_work):
+    # Whichever process proves the optimum first, a solve without merges hands nothing over.
+    positions = benchmark_instance(10, seed=0)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=2, merges=0)
+    assert result.status is Status.OPTIMAL and result.info["processes"] == 2
+    assert "merges" not in result.info and result.info["tree_search"]["stopped_by"] != "stall"
+    assert not any(summary.get("proof_round") for summary in result.info.get("scip_rounds", ()))
+
+
 @pytest.fixture(scope="module")
 def hard_instance():
     # n = 30, seed 90: the tree search stalls at about 102 m; the local search's plan is 131.06 m.
@@ -44,6 +86,9 @@ def _checked(result, positions, optimum):
     assert result.lower_bound <= optimum + 1e-3 and result.objective >= optimum - 1e-3
 
 
+# The three studies below run on the hard instance for 8-30 s each: their hand-overs follow the
+# clock (a stall is 10% of the time limit), so their counts vary with the machine's load.
+@pytest.mark.slow
 def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_instance):
     # 30 s: the merges get 1.5 s of patience, enough under a loaded test run too.
     result = solve_misocp(hard_instance, time_limit=30, workers=2)
@@ -63,6 +108,7 @@ def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_inst
     assert merges["ruins"] > 0
 
 
+@pytest.mark.slow
 def test_without_merges_the_search_runs_beside_scip_to_the_end(hard_instance):
     result = solve_misocp(hard_instance, time_limit=8, workers=2, merges=0)
     _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
@@ -71,6 +117,7 @@ def test_without_merges_the_search_runs_beside_scip_to_the_end(hard_instance):
     assert not any(summary.get("proof_round") for summary in result.info["scip_rounds"])
 
 
+@pytest.mark.slow
 def test_one_process_runs_the_merges_between_the_search_and_scip(hard_instance):
     result = solve_misocp(hard_instance, time_limit=20, workers=1)
     _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
