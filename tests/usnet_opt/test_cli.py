@@ -175,15 +175,13 @@ def test_a_swarm_too_large_for_memory_is_refused_at_once(tmp_path, capsys):
     assert not (tmp_path / "big.csv").exists() and "generate_connected_swarm" not in err
 
 
-def test_a_swarm_under_a_memory_limit_is_refused_in_a_second(tmp_path):
+def test_a_swarm_under_a_memory_limit_is_refused_on_the_estimate(tmp_path):
     import os
     import resource
-    import time
 
     def limit():  # 3 GB of address space, as `ulimit -v 3000000`
         resource.setrlimit(resource.RLIMIT_AS, (3 * 10**9, 3 * 10**9))
 
-    start = time.perf_counter()
     completed = subprocess.run(
         # The paper's box, not the paper-density default: 100,000 UAVs in 1000 x 1000 x 100 m need 18 GB.
         [sys.executable, "-m", "usnet_opt.cli", "swarm", "--n", "100000", "--box", "1000", "1000", "100",
@@ -191,9 +189,10 @@ def test_a_swarm_under_a_memory_limit_is_refused_in_a_second(tmp_path):
         capture_output=True, text=True, timeout=120, preexec_fn=limit,
         env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"},
     )
+    # Refused on the memory estimate (18 GB named), before any draw: a draw under this limit
+    # would end in a MemoryError and another message.
     assert completed.returncode == 2 and "Traceback" not in completed.stderr
     assert "'--n' option of usnet-opt swarm" in completed.stderr and "18." in completed.stderr
-    assert time.perf_counter() - start < 30
 
 
 def test_running_out_of_memory_is_a_clean_error(tmp_path, capsys, monkeypatch):

@@ -285,14 +285,13 @@ def test_cli_writes_a_connected_swarm_at_the_paper_density(tmp_path, capsys):
     assert swarm.shape == (2000, 3) and is_connected(swarm) and np.all(swarm <= paper_density_box(2000))
 
 
-def test_an_oversized_joined_request_is_refused_fast(monkeypatch):
-    import time
-
+def test_an_oversized_joined_request_is_refused_before_any_work(monkeypatch):
     import usnet_opt.swarm as swarm_module
 
-    monkeypatch.setattr(swarm_module, "available_memory_bytes", lambda: 10**9)
+    asked = []
+    monkeypatch.setattr(swarm_module, "available_memory_bytes", lambda: asked.append(1) or 10**9)
     monkeypatch.setattr(swarm_module, "uniform_positions", lambda *a, **k: pytest.fail("drew positions"))
-    start = time.perf_counter()
+    monkeypatch.setattr(swarm_module, "cluster_labels", lambda *a, **k: pytest.fail("built a graph"))
     with pytest.raises(InvalidParameterError, match=r"Got 100000000 instead: generating 100000000 UAVs .* needs about"):
         generate_connected_swarm(100_000_000, box=paper_density_box(100_000_000))
-    assert time.perf_counter() - start < 2
+    assert asked == [1]  # refused on the estimate alone: the memory was read once, nothing was drawn

@@ -43,7 +43,7 @@ import signal
 import statistics
 import threading
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -449,7 +449,7 @@ class _TimeLimitReached(BaseException):
     ``except Exception`` does not swallow it."""
 
 
-def timed_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
+def timed_trial(parameters: dict[str, Any], seed: int, *, clock: Callable[[], float] = time.perf_counter) -> dict[str, Any]:
     """Trial function of the estimate's sample: time another trial function under a time limit.
 
     Parameters
@@ -458,12 +458,15 @@ def timed_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         ``{"function": "module:function", "parameters": dict, "time_limit_s": float or None}``.
     seed : int
         The timed trial's seed.
+    clock : callable, optional
+        Seconds read before and after the trial (``time.perf_counter`` by default; a test gives
+        fixed readings). The time limit is an alarm, not read on it.
 
     Returns
     -------
     dict
         ``{"seconds", "status" ("ok", "failed" or "capped"), "error"}``; the timed trial's own
-        metrics are dropped (the sample is not stored).
+        metrics are dropped (the sample is not stored). A capped trial counts at least the limit.
 
     Notes
     -----
@@ -477,7 +480,7 @@ def timed_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     --------
     >>> out = timed_trial({"function": "usnet_opt.campaign.examples:sleepy",
     ...                    "parameters": {"x": 1, "sleep_s": 5.0}, "time_limit_s": 0.2}, seed=0)
-    >>> out["status"], 0.2 <= out["seconds"] < 2.0
+    >>> out["status"], out["seconds"] >= 0.2
     ('capped', True)
     """
     function = resolve_function(parameters["function"])
@@ -495,7 +498,7 @@ def timed_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 
     previous = signal.signal(signal.SIGALRM, on_alarm) if use_alarm else None
     status, error = "ok", None
-    start = time.perf_counter()
+    start = clock()
     try:
         try:
             if use_alarm:
@@ -510,7 +513,7 @@ def timed_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         status = "capped"
     except Exception as exc:  # noqa: BLE001 - a failing sampled trial still has a duration
         status, error = "failed", f"{type(exc).__name__}: {exc}"
-    seconds = time.perf_counter() - start
+    seconds = clock() - start
     if status == "capped":
         seconds = max(seconds, float(limit))
     return {"seconds": seconds, "status": status, "error": error}

@@ -22,6 +22,13 @@ import pytest
 
 DASK = str(Path(sys.executable).with_name("dask"))
 
+#: A trial that sleeps this long is never awaited by a test: only a campaign that stops it ends,
+#: so that a client exits at all shows that its running trials were stopped.
+HOUR_S = 3600.0
+#: How long a test waits for an event that must come (a process ends, rows appear, workers go):
+#: a guard against a hang, far below HOUR_S, never a measure of speed.
+HANG_GUARD_S = 120.0
+
 #: A campaign client: ``python -c CLIENT STORE EXECUTOR WORKERS TRIALS_JSON``. It behaves like the
 #: CLI on Ctrl-C: it prints the runner's message and exits 130. SIGINT gets Python's handler
 #: explicitly, because a test runner started as a background job passes SIGINT on as ignored.
@@ -66,7 +73,7 @@ def count_rows(path, where=""):
         return 0
 
 
-def wait_for_rows(process, path, count, timeout=60.0):
+def wait_for_rows(process, path, count, timeout=HANG_GUARD_S):
     """Wait until the store holds ``count`` rows; fail if the client ends first or time runs out."""
     deadline = time.monotonic() + timeout
     while count_rows(path) < count:
@@ -92,7 +99,7 @@ def live_group_members(pgid):
     return members
 
 
-def wait_group_gone(pgid, timeout=10.0):
+def wait_group_gone(pgid, timeout=HANG_GUARD_S):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if not live_group_members(pgid):

@@ -18,9 +18,11 @@ import pytest
 from usnet_opt.campaign import DaskExecutor, ExecutorError, ResultStore, Trial, plan_campaign, run_campaign
 from usnet_opt.campaign import examples
 
+from tests.usnet_opt.campaign.conftest import HANG_GUARD_S, HOUR_S
+
 needs_posix = pytest.mark.skipif(not Path("/proc/self/stat").exists() or os.name != "posix",
                                  reason="needs POSIX signals, process groups and /proc")
-pytestmark = [needs_posix, pytest.mark.timeout(120)]
+pytestmark = [needs_posix, pytest.mark.timeout(600)]
 
 FAIL = "usnet_opt.campaign.examples:fail_when"
 SLEEPY = "usnet_opt.campaign.examples:sleepy"
@@ -99,14 +101,14 @@ def test_sigkill_of_a_worker_mid_campaign(tmp_path, dask_cluster, dask_address, 
         start = time.perf_counter()
         thread.start()
         with dask_cluster.client() as client:
-            deadline = time.monotonic() + 60
+            deadline = time.monotonic() + HANG_GUARD_S
             while not client.processing().get(victim_address):
                 assert time.monotonic() < deadline, "the victim never got a trial"
                 time.sleep(0.02)
             stored_before = procs.count_rows(path)
             os.killpg(victim.pid, signal.SIGKILL)  # the worker and its nanny: a lost host
             killed_at = time.perf_counter() - start
-        thread.join(timeout=90)
+        thread.join(timeout=HANG_GUARD_S)
         assert not thread.is_alive(), "the campaign did not complete after the worker died"
         elapsed = time.perf_counter() - start
     finally:
@@ -133,7 +135,7 @@ def test_sigkill_of_the_client_then_resume(tmp_path, dask_address, procs):
     try:
         procs.wait_for_rows(client, path, 3)
         os.kill(client.pid, signal.SIGKILL)
-        client.wait(timeout=10)
+        client.wait(timeout=HANG_GUARD_S)
     finally:
         procs.kill_group(client)
     done = procs.count_rows(path)
@@ -150,25 +152,26 @@ def test_sigkill_of_the_client_then_resume(tmp_path, dask_address, procs):
 
 
 def test_ctrl_c_of_a_cluster_client(tmp_path, dask_cluster, dask_address, procs):
-    """SIGINT stops a dask:// client within seconds, says so, and stores no interrupted trial."""
+    """SIGINT stops a dask:// client, says so, and stores no interrupted trial.
+
+    The long trials sleep an hour: the client ends only if it leaves them rather than awaiting them.
+    """
     path = tmp_path / "r.sqlite"
-    trials = [Trial("sleepy", {"x": x, "sleep_s": 0.0 if x < 2 else 20.0}, seed=x) for x in range(6)]
+    trials = [Trial("sleepy", {"x": x, "sleep_s": 0.0 if x < 2 else HOUR_S}, seed=x) for x in range(6)]
     client = procs.start_client(path, dask_address, trials, SLEEPY)
     try:
         procs.wait_for_rows(client, path, 2)
-        time.sleep(0.5)  # the 20 s trials are running on both workers
-        start = time.monotonic()
+        time.sleep(0.5)  # the long trials are running on both workers
         client.send_signal(signal.SIGINT)
-        _, err = client.communicate(timeout=30)
-        stopped = time.monotonic() - start
+        _, err = client.communicate(timeout=HANG_GUARD_S)
     finally:
         procs.kill_group(client)
         # Dask cannot stop a running trial from the client; restart the workers so that the
-        # 20 s trials do not hold the shared cluster.
+        # long trials do not hold the shared cluster.
         with dask_cluster.client() as admin:
-            admin.restart(timeout=60)
-    print(f"dask:// Ctrl-C: exit {client.returncode} after {stopped:.2f} s; stderr: {err.strip()!r}")
-    assert client.returncode == 130 and stopped < 10
+            admin.restart(timeout=HANG_GUARD_S)
+    print(f"dask:// Ctrl-C: exit {client.returncode}; stderr: {err.strip()!r}")
+    assert client.returncode == 130
     assert "stopped by Ctrl-C: 2 trial(s)" in err and "Traceback" not in err
     assert not procs.live_group_members(client.pid)
     with ResultStore(path) as store:

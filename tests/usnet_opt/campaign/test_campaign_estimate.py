@@ -72,27 +72,39 @@ def test_each_method_group_is_sampled_and_priced_on_its_own():
     assert json.loads(json.dumps(result.to_dict()))["experiments"][0]["groups"][1]["group"] == "slow"
 
 
+def _readings(*seconds):
+    """A fake clock for timed_trial: the given readings, in turn."""
+    return iter(seconds).__next__
+
+
 def test_timed_trial_caps_a_slow_trial_and_reports_a_failing_one():
-    capped = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 5.0},
-                          "time_limit_s": 0.2}, seed=0)
-    assert capped["status"] == "capped" and 0.2 <= capped["seconds"] < 2.0
+    # The duration is the clock's (read before and after the trial); the limit is a real alarm.
+    capped = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 60.0},
+                          "time_limit_s": 0.2}, seed=0, clock=_readings(10.0, 10.05))
+    assert capped == {"status": "capped", "seconds": 0.2, "error": None}  # never less than the limit
+    late = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 60.0},
+                        "time_limit_s": 0.2}, seed=0, clock=_readings(10.0, 10.5))
+    assert late["status"] == "capped" and late["seconds"] == pytest.approx(0.5)  # nor less than it took
     failed = timed_trial({"function": REGISTRY["fragile"], "parameters": {"x": 1, "fail_on": [1]},
-                          "time_limit_s": None}, seed=0)
-    assert failed["status"] == "failed" and "asked to fail" in failed["error"]
-    ok = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 0.1}, "time_limit_s": 5}, seed=0)
-    assert ok["status"] == "ok" and 0.1 <= ok["seconds"] < 1.0
+                          "time_limit_s": None}, seed=0, clock=_readings(3.0, 3.25))
+    assert failed["status"] == "failed" and "asked to fail" in failed["error"] and failed["seconds"] == 0.25
+    ok = timed_trial({"function": REGISTRY["sleepy"], "parameters": {"x": 1, "sleep_s": 0.0}, "time_limit_s": 5},
+                     seed=0, clock=_readings(0.0, 1.5))
+    assert ok == {"status": "ok", "seconds": 1.5, "error": None}
 
 
 @pytest.mark.parametrize("workers", [1, 2])
 @pytest.mark.timeout(60)
 def test_time_sample_runs_for_real_and_stores_nothing(tmp_path, workers, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    sample = [Trial("sleepy", {"x": 0, "sleep_s": 0.3}, seed=0), Trial("sleepy", {"x": 1, "sleep_s": 30.0}, seed=0),
+    # The quick trial ends 0.9 s before the limit; the slow one would sleep 30 s past it.
+    sample = [Trial("sleepy", {"x": 0, "sleep_s": 0.1}, seed=0), Trial("sleepy", {"x": 1, "sleep_s": 30.0}, seed=0),
               Trial("fragile", {"x": 1, "fail_on": [1]}, seed=0)]
     timings = {t.trial.parameters["x"] if t.trial.experiment == "sleepy" else "f": t
                for t in time_sample(sample, REGISTRY, workers=workers, time_limit_s=1.0, progress=False)}
-    assert timings[0].status == "ok" and 0.3 <= timings[0].seconds < 1.0
-    assert timings[1].status == "capped" and 1.0 <= timings[1].seconds < 3.0
+    # Bounds that hold on any machine: a sleep lasts at least its time, a capped trial counts the limit.
+    assert timings[0].status == "ok" and timings[0].seconds >= 0.1
+    assert timings[1].status == "capped" and timings[1].seconds >= 1.0
     assert timings["f"].status == "failed" and "asked to fail" in timings["f"].error
     assert list(tmp_path.iterdir()) == []  # no store, no file
     with pytest.raises(InvalidParameterError, match="'registry' parameter of time_sample"):

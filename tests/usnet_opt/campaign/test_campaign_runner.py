@@ -26,7 +26,9 @@ from usnet_opt.campaign import (
 )
 from usnet_opt.campaign import examples
 from usnet_opt.errors import InvalidParameterError
-from tests.usnet_opt.campaign.conftest import count_rows, live_group_members, wait_for_rows, wait_group_gone
+from tests.usnet_opt.campaign.conftest import (
+    HANG_GUARD_S, HOUR_S, count_rows, live_group_members, wait_for_rows, wait_group_gone,
+)
 
 SQUARE = "usnet_opt.campaign.examples:square"
 SLEEPY = "usnet_opt.campaign.examples:sleepy"
@@ -276,7 +278,7 @@ def test_sigkill_mid_campaign_resumes_to_the_uninterrupted_records(tmp_path):
     try:
         wait_for_rows(process, path, 3)
         os.kill(process.pid, signal.SIGKILL)
-        process.wait(timeout=10)
+        process.wait(timeout=HANG_GUARD_S)
         # Workers notice their parent is gone and exit instead of lingering.
         assert wait_group_gone(process.pid), live_group_members(process.pid)
     finally:
@@ -300,18 +302,17 @@ def test_sigkill_mid_campaign_resumes_to_the_uninterrupted_records(tmp_path):
 @needs_proc
 def test_ctrl_c_cancels_pending_trials_and_stops_workers(tmp_path):
     path = tmp_path / "interrupted.sqlite"
-    # x = 0, 1 finish at once; every other trial sleeps far longer than the test waits.
-    process = start_campaign(path, 6, [0.0, 0.0, 60.0, 60.0, 60.0, 60.0])
+    # x = 0, 1 finish at once; every other trial sleeps an hour, far past the wait below: that
+    # the client exits at all shows that running trials were stopped, not awaited.
+    process = start_campaign(path, 6, [0.0, 0.0] + [HOUR_S] * 4)
     try:
         wait_for_rows(process, path, 2)
         time.sleep(0.3)  # let the long trials start in both workers
-        started = time.monotonic()
         process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=30)
-        assert time.monotonic() - started < 20  # running trials were stopped, not awaited
+        _, err = process.communicate(timeout=HANG_GUARD_S)
         # Uncaught, the runner's CampaignInterrupted (a KeyboardInterrupt) says what was stored.
         assert process.returncode != 0 and "CampaignInterrupted: stopped by Ctrl-C: 2 trial(s)" in err
-        assert wait_group_gone(process.pid, timeout=5), live_group_members(process.pid)
+        assert wait_group_gone(process.pid), live_group_members(process.pid)
     finally:
         kill_group(process.pid)
     assert integrity(path) == "ok"

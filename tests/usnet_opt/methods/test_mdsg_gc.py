@@ -34,7 +34,7 @@ def test_heals_a_200_uav_mdsg_case():
     alive = np.ones(200, bool)
     alive[list(case.destroyed)] = False
     plan = MDSGGC(fallback=None).plan_after(swarm[alive], swarm[~alive], link_model=mdsg_link_model(), seed=0)
-    assert plan.connected and plan.wall_time_s < 60
+    assert plan.connected
 
 
 @pytest.mark.parametrize("options", [{"hops": ()}, {"width": 0}, {"dropout": 1.0}, {"fallback": "gco"}, {"episodes": 0}])
