@@ -27,9 +27,13 @@ LIGHT_OPTIONS = {
     "gcn2017": {"episodes": 5},
     "crmgcm": {"episodes": 5},
     "crmgcm-glob": {"episodes": 5},
-    "misocp": {"time_limit": 20.0},
-    "nlp": {"time_limit": 20.0},
-    "mst-socp": {"time_limit": 20.0},
+    "demd": {"width": 32, "episodes": 20},
+    "mdsg-gc": {"width": 32, "episodes": 10},
+    # The solvers end by proving these tiny instances; the limit is a guard, so that the same
+    # seed gives the same plan on a loaded machine too.
+    "misocp": {"time_limit": 600.0},
+    "nlp": {"time_limit": 600.0},
+    "mst-socp": {"time_limit": 600.0},
 }
 
 INSTANCES = {
@@ -42,10 +46,8 @@ INSTANCES = {
 
 
 def _method(name: str):
-    try:
-        return get_method(name, **LIGHT_OPTIONS.get(name, {}))
-    except ImportError as exc:  # an optional backend that is not installed here
-        pytest.skip(f"{name}: {exc}")
+    # Every backend is a dependency of the package: a method that does not import is a failure.
+    return get_method(name, **LIGHT_OPTIONS.get(name, {}))
 
 
 @pytest.mark.parametrize("name", available_methods())
