@@ -3,8 +3,10 @@
 The commands are taken from the README's code blocks (``\\`` continuations joined, ``#`` comments
 dropped, the ``usnet-opt`` part of ``... && .venv/bin/usnet-opt ...`` chains kept), in the order
 they appear, and run in one temporary folder, so earlier outputs (``swarm.csv``,
-``remaining.csv``) feed later commands. The long ones (the quick report, ``verify``) run only
-with ``-m slow``; the ``paper`` report is parsed (options and output paths), not run.
+``remaining.csv``) feed later commands. The long ones (the quick report, ``verify``, the
+general-UED simulation with CR-MGCM and the shipped store's meta-training: 8 and 5 s of CPU of the
+default commands' 17 s) run only with ``-m slow``, after the others; the ``paper`` report is
+parsed (options and output paths), not run.
 """
 
 from __future__ import annotations
@@ -19,8 +21,8 @@ from usnet_opt.cli import build_parser, main
 from usnet_opt.commands._common import check_outputs
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-#: Commands that take minutes: run only with ``-m slow``.
-SLOW = ("report --profile quick", "verify")
+#: Commands that take minutes, or more than a few seconds: run only with ``-m slow``.
+SLOW = ("report --profile quick", "verify", "simulate --positions swarm.csv --scenario", "meta-train --mode shared")
 #: Commands far too long for any test run: parsed only.
 PARSED_ONLY = ("report --profile paper",)
 
@@ -95,5 +97,6 @@ def test_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
 
 @pytest.mark.slow
 def test_readme_long_commands_run_as_written(tmp_path, monkeypatch, capsys):
-    _run_in_order({"slow"}, tmp_path, monkeypatch)
+    # With the others, in order: a long one may read what an earlier one wrote (swarm.csv).
+    _run_in_order({"default", "slow"}, tmp_path, monkeypatch)
     assert (tmp_path / "report" / "index.html").is_file() and (tmp_path / "claims.json").is_file()
