@@ -13,6 +13,8 @@ renamed metric, label or setting breaks them.
 from __future__ import annotations
 
 import json
+import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -43,6 +45,8 @@ SCALE_SIZES = {200: 60, 1000: 200}
 #: The gap study's MISOCP must prove its plan (the report's tests read it as proven): it ends when
 #: its gap closes, and this limit is only a guard (a few seconds would race the machine's load).
 MISOCP_TIME_LIMIT = PROOF_TIME_LIMIT
+#: The fixture store's file name in its folder.
+STORE_NAME = "results.sqlite"
 #: The trial that fails: CSDS does not take this option.
 FAILING_OPTIONS = {"no_such_option": 1}
 
@@ -130,17 +134,56 @@ def stored(experiment: str, record, *, seed: int = 0) -> dict:
     return {"experiment": experiment, "status": "ok", "seed": seed, "parameters": {}, "metrics": record.to_dict(), "tags": []}
 
 
-@pytest.fixture(scope="session")
-def fixture_store(tmp_path_factory) -> Path:
-    return build_fixture_store(tmp_path_factory.mktemp("store") / "results.sqlite")
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests that read the fixture store form one xdist group (``--dist loadgroup``, the default
+    addopts): one worker builds the store and the report while the other runs other tests, rather
+    than both building them or one waiting for the other's build."""
+    for item in items:
+        if "fixture_store" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("fixture-store"))
+
+
+def _built_once(request: pytest.FixtureRequest, tmp_path_factory, name: str, build: Callable[[Path], object]) -> Path:
+    """The folder where ``build(folder)`` ran once for the whole test run; returns the folder.
+
+    pytest-xdist's workers share it (its documented recipe for a session fixture built once),
+    should a test of the store run outside its group: the first worker to take the lock builds,
+    the others read what it wrote. Tests only read it (the store is copied before any change).
+    POSIX file locks; without xdist, no lock.
+    """
+    if getattr(request.config, "workerinput", None) is None:  # one process: nobody to share with
+        folder = tmp_path_factory.mktemp(name)
+        build(folder)
+        return folder
+    import fcntl
+
+    root = tmp_path_factory.getbasetemp().parent  # the run's folder, above each worker's own
+    folder, done = root / name, root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.is_file():
+            shutil.rmtree(folder, ignore_errors=True)  # a build that failed half way
+            folder.mkdir()
+            build(folder)
+            done.touch()
+    return folder
 
 
 @pytest.fixture(scope="session")
-def built_report(fixture_store, tmp_path_factory):
+def fixture_store(request, tmp_path_factory) -> Path:
+    """The store of :func:`tiny_trials`, built once for all report tests (and xdist's workers)."""
+    return _built_once(request, tmp_path_factory, "store", lambda folder: build_fixture_store(folder / STORE_NAME)) / STORE_NAME
+
+
+@pytest.fixture(scope="session")
+def built_report(request, fixture_store, tmp_path_factory):
     """The report (HTML and PDF) of the fixture store, built once for all report tests."""
     from reports import build_report
+    from reports.html import ReportPaths
 
-    return build_report(fixture_store, tmp_path_factory.mktemp("report"), profile=PROFILE, pdf=True)
+    folder = _built_once(request, tmp_path_factory, "report",
+                         lambda out: build_report(fixture_store, out, profile=PROFILE, pdf=True))
+    return ReportPaths(folder / "index.html", folder / "report.pdf")
 
 
 @pytest.fixture(scope="session")
