@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from scipy import sparse
@@ -354,6 +354,7 @@ def improved_tree_socp(
     time_limit: float | None = DEFAULT_TIME_BUDGET_S,
     lower_bound: float | None = None,
     solver: str = "CLARABEL",
+    clock: Callable[[], float] = time.perf_counter,
 ) -> SolverResult:
     """Improvement heuristic: start from :func:`mst_socp`, then re-solve on neighbouring trees.
 
@@ -385,6 +386,10 @@ def improved_tree_socp(
     lower_bound : float, optional
         A certified lower bound (computed when omitted).
     solver : str
+    clock : callable, optional
+        The seconds ``time_limit`` and ``wall_time_s`` are read on (``time.perf_counter`` by
+        default; it is read before each candidate tree). A test gives a clock that ticks once
+        per reading, so that the limit comes after a count of candidates on any machine.
 
     Examples
     --------
@@ -392,7 +397,7 @@ def improved_tree_socp(
     >>> result.status.value, round(result.objective, 3), result.info["stopped_by"]
     ('optimal', 80.0, 'optimal')
     """
-    start = time.perf_counter()
+    start = clock()
     positions = _require_positions(positions, "improved_tree_socp")
     max_rounds = check_int(max_rounds, "max_rounds", "improved_tree_socp", minimum=0)
     swaps = check_int(swaps, "swaps", "improved_tree_socp", minimum=0)
@@ -418,7 +423,7 @@ def improved_tree_socp(
         candidates += _swap_candidates(positions, best, swaps=swaps, per_cut=per_cut)
         round_best = best
         for edges in candidates:
-            if time_limit is not None and time.perf_counter() - start > time_limit:
+            if time_limit is not None and clock() - start > time_limit:
                 out_of_time = True
                 break
             key = _tree_key(edges)
@@ -441,7 +446,7 @@ def improved_tree_socp(
             break
     if best.status is Status.OPTIMAL:
         stopped_by = "optimal"
-    best.wall_time_s = time.perf_counter() - start
+    best.wall_time_s = clock() - start
     best.info.update(
         {
             "tree": "improved",

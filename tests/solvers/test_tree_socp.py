@@ -19,7 +19,7 @@ from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, Solve
 from usnet_opt.graph import is_connected, pairwise_distances
 from usnet_opt.swarm import generate_connected_swarm
 
-from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
+from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS, ticking_clock
 from validation import strategies as vs
 
 
@@ -86,9 +86,11 @@ def test_the_heuristic_keeps_to_its_time_budget_and_reports_the_gap():
     unlimited = improved_tree_socp(positions, max_rounds=2, time_limit=None)
     assert unlimited.info["stopped_by"] in {"optimal", "no improvement", "max_rounds"}
     assert unlimited.info["time_limit_s"] is None
-    limited = improved_tree_socp(positions, max_rounds=50, time_limit=0.05)
-    assert limited.info["stopped_by"] == "time_limit"
-    assert limited.info["time_limit_s"] == 0.05
+    # On a clock that ticks once per reading (one before each candidate tree), a limit of 3
+    # ticks leaves time for 3 tree SOCPs on any machine.
+    limited = improved_tree_socp(positions, max_rounds=50, time_limit=3, clock=ticking_clock())
+    assert limited.info["stopped_by"] == "time_limit" and limited.info["extra_socp_solves"] == 3
+    assert limited.info["time_limit_s"] == 3
     assert limited.connected and limited.gap == pytest.approx(relative_gap(limited.objective, limited.lower_bound))
     assert limited.gap > 0.01  # this remnant's bound is not reached, and the result says so
     assert DEFAULT_TIME_BUDGET_S == 10.0

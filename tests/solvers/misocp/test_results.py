@@ -6,7 +6,7 @@ from solvers.misocp import SCIP_STATUS_MAP, solve_misocp
 from solvers.misocp.scip_bridge import solve_status
 from solvers.result import Status
 
-from tests.solvers.conftest import benchmark_instance
+from tests.solvers.conftest import PROOF_TIME_LIMIT, benchmark_instance
 
 pytestmark = pytest.mark.solver
 
@@ -33,7 +33,7 @@ def test_status_map_lists_scip_words_only():
 
 def test_a_priori_bound_and_proven_bound_have_distinct_names():
     positions = benchmark_instance(8, seed=3)
-    result = solve_misocp(positions, time_limit=30, tree_search=0, shortcut=False, workers=1)
+    result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, tree_search=0, shortcut=False, workers=1)
     payload = result.to_dict()
     assert "certified_bound" not in payload and "certified_bound_name" not in payload
     assert payload["lower_bound"] == pytest.approx(result.lower_bound)
@@ -64,7 +64,7 @@ def _check_trace(result):
 @pytest.mark.parametrize("options", [{"tree_search": 0, "shortcut": False, "workers": 1}, {"workers": 1}])
 def test_trace_follows_the_incumbent_and_the_bound(options):
     # SCIP's rounds alone, and the tree search before them: both feed the anytime record.
-    result = solve_misocp(benchmark_instance(8, seed=3), time_limit=30, **options)
+    result = solve_misocp(benchmark_instance(8, seed=3), time_limit=PROOF_TIME_LIMIT, **options)
     _check_trace(result)
     assert result.to_dict()["trace"] == result.info["trace"]
 
