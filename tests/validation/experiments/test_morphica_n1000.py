@@ -43,7 +43,10 @@ def test_a_method_run_stores_the_benchmark_step_hashes_and_the_published_row():
 
 
 def test_a_limit_brackets_the_flown_plan_and_the_report_reads_it():
-    limit = LimitRecord.from_dict(limit_trial({"destroyed": 500, "time_limit": 10.0}, 0))
+    # 500 destroyed, case 0: the heuristic's plan reaches the a-priori bound and the solve stops
+    # there, given the time (a quarter of the limit); with 10 s a loaded machine left it short,
+    # and the tree search, the merges and SCIP then ran on 500 UAVs for 100-540 s.
+    limit = LimitRecord.from_dict(limit_trial({"destroyed": 500, "time_limit": 600.0}, 0))
     assert limit.lower_bound_m <= limit.plan_J_s_m and limit.flown_within_bracket
     assert limit.earliest_benchmark_step == limit.earliest_step - 1
     method = Record.from_dict(method_trial({"method": "cen", "label": "cen", "options": {}, "destroyed": 500}, 0))
