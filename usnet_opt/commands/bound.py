@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from usnet_opt.commands._common import add_command, add_link_model_argument, emit
+from usnet_opt.commands._common import MIN_UAVS, add_command, add_link_model_argument, add_seed_argument, emit
 from usnet_opt.commands._instances import (
     add_instance_set_arguments,
     add_speed_argument,
@@ -47,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--positions", default=None, help="remaining UAVs' positions (CSV x,y,z or .npy)")
     add_instance_set_arguments(parser)
     add_speed_argument(parser)
-    parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
+    add_seed_argument(parser, help="seed of the projection bound's random directions (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_link_model_argument(parser)
     parser.set_defaults(func=run)
@@ -71,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         benchmark, case = found
         positions, link_model = benchmark.remaining(case), benchmark.link_model()
     else:
-        positions, link_model = load_positions(args.positions), link_model_from_name(args.link_model)
+        positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
+        link_model = link_model_from_name(args.link_model)
     start = time.perf_counter()
     report = lower_bounds(positions, link_model=link_model, seed=args.seed)
     payload = {

@@ -10,7 +10,15 @@ import argparse
 import math
 from typing import Any
 
-from usnet_opt.commands._common import add_command, add_link_model_argument, elapsed_progress, emit
+from usnet_opt.commands._common import (
+    MIN_UAVS,
+    add_command,
+    add_link_model_argument,
+    add_seed_argument,
+    elapsed_progress,
+    emit,
+    time_limit_left,
+)
 from usnet_opt.commands._instances import add_speed_argument, check_speed, recovery_bracket_lines
 
 __all__ = ["register", "run"]
@@ -45,9 +53,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--targets", required=True, help="the plan's target of each UAV, same order (CSV x,y,z or .npy)")
     parser.add_argument(
         "--exact-time-limit", type=float, default=None, metavar="S",
-        help="also run the exact MISOCP for S seconds (at most 50 UAVs; skipped beyond)",
+        help="also run the exact MISOCP (at most 50 UAVs; skipped beyond), the whole command within S seconds, "
+        "start-up included",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the projection bound's random directions")
+    add_seed_argument(parser, help="seed of the projection bound's random directions (default: 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar of the exact solve")
     add_speed_argument(parser)
@@ -63,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
     from validation.check import EXACT_MAX_N, check_plan
 
     speed = check_speed(args, "check")
-    positions = load_positions(args.positions)
-    targets = load_positions(args.targets)
+    positions = load_positions(args.positions, min_count=MIN_UAVS, option="--positions")
+    targets = load_positions(args.targets, label="targets file", option="--targets")
     if targets.shape != positions.shape:
         raise InvalidPositionsError(
             option_message("--targets", "check", f"a file of {positions.shape[0]} targets, one per UAV of "
@@ -74,9 +83,10 @@ def run(args: argparse.Namespace) -> int:
     link_model = link_model_from_name(args.link_model)
     # Only a solve that will run gets a bar (the bounds take milliseconds).
     solving = args.exact_time_limit is not None and 2 <= positions.shape[0] <= EXACT_MAX_N
+    # --exact-time-limit is the command's wall time: the MISOCP gets what start-up has left of it.
+    left = time_limit_left(args.exact_time_limit, "--exact-time-limit", "check")
     with elapsed_progress(args.exact_time_limit, description="check (MISOCP)", enabled=solving and not args.no_progress):
-        record = check_plan(positions, targets, link_model=link_model, exact_time_limit=args.exact_time_limit,
-                            seed=args.seed)
+        record = check_plan(positions, targets, link_model=link_model, exact_time_limit=left, seed=args.seed)
     payload, lines = record.to_dict(), _lines(record)
     if speed is not None:
         proven = [record.lower_bound_m] + ([record.exact.lower_bound_m] if record.exact is not None else [])

@@ -19,7 +19,7 @@ from usnet_opt.commands._common import json_default
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``report`` parser (its ``--out`` and ``--store`` are checked before any work starts)."""
-    from usnet_opt.commands._common import OutputPath, add_command
+    from usnet_opt.commands._common import OutputPath, add_command, add_seed_argument
 
     parser = add_command(
         subparsers,
@@ -62,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sample-time-limit", type=float, default=None, metavar="SECONDS",
                         help="with --estimate: stop a sampled trial after this long and count it as a lower bound "
                         "(default: 60)")
-    parser.add_argument("--sample-seed", type=int, default=0, help="with --estimate: the sample's seed (default: 0)")
+    add_seed_argument(parser, option="--sample-seed", help="with --estimate: the sample's seed (default: 0)")
     parser.add_argument("--slice", type=float, default=None, metavar="FRACTION",
                         help="a stratified slice of the profile: of every stratum (trials that differ only in their "
                         "seed), the ceil(FRACTION x n) of lowest seed, so that every figure keeps its points with "
@@ -116,7 +116,6 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.sample_time_limit is not None and not args.sample_time_limit > 0:
         raise InvalidParameterError(option_message("--sample-time-limit", "report", "a number of seconds > 0",
                                                    args.sample_time_limit))
-    check_int_option(args.sample_seed, "--sample-seed", "report", minimum=0)
     if args.compare or args.render_only:
         raise InvalidParameterError(option_message(
             "--estimate", "report", "used without --compare and --render-only (it runs nothing either)", True))
@@ -146,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
     _check_options(args)
     if args.compare:
         return _compare(args)
-    from usnet_opt.campaign import CampaignInterrupted, run_campaign
+    from usnet_opt.campaign import CampaignInterrupted, SchedulerLostError, run_campaign
     from validation.experiments import campaign_trials, check_experiment_names, trial_registry
     from validation.experiments.variants import check_method_labels
 
@@ -183,6 +182,9 @@ def run(args: argparse.Namespace) -> int:
             # What was kept and how to resume; the CLI then says "interrupted" and exits 130.
             print(f"usnet-opt report: {stop}", file=sys.stderr)
             raise
+        except SchedulerLostError as lost:
+            # What was kept, and the command that resumes (the CLI prints it as one line, exit 2).
+            raise SchedulerLostError(lost.address, f"{lost} The command: {_command_line(args)}") from None
         summary["campaign"] = result.to_dict()
     campaign_time = time.perf_counter() - start
     from reports.html import build_report
@@ -203,9 +205,19 @@ def run(args: argparse.Namespace) -> int:
         campaign = summary.get("campaign", {})
         if campaign:
             print(f"trials: {json.dumps(campaign, default=json_default)[:400]}")
+            if campaign.get("n_elsewhere"):
+                print(f"        {campaign['n_elsewhere']} of them were not run here because another run on this store "
+                      "was computing them; it stored them, and this report includes them")
         print(f"report: {summary['html']}" + (f" and {summary['pdf']}" if "pdf" in summary else ""))
         print(f"store:  {store}  (time {summary['total_time_s']:.1f} s)")
     return 0
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """This run's command line, quoted for a shell."""
+    import shlex
+
+    return shlex.join(["usnet-opt", *getattr(args, "argv", ["report"])])
 
 
 def _compare(args: argparse.Namespace) -> int:
