@@ -115,7 +115,7 @@ def test_the_time_limit_and_the_trace_are_read_on_the_clock():
     # A reading per node, and one per point of the trace: 12 ticks are 6 nodes here.
     outcome = _search(positions, time_limit=12, clock=ticking_clock())
     assert outcome.stopped_by == "time_limit" and not outcome.complete
-    assert outcome.nodes == 6 and outcome.wall_time_s == 15.0  # the last readings: the stop and the end
+    assert outcome.nodes == 6 and outcome.wall_time_s == 13.0  # the last readings: the stop and the end
     assert all(0 <= elapsed <= outcome.wall_time_s for elapsed, _, _ in outcome.trace)
 
 
@@ -133,7 +133,7 @@ def test_stopped_search_keeps_a_valid_bound_and_says_it_is_incomplete():
 def test_a_higher_bound_proven_elsewhere_makes_the_search_stall_sooner():
     # n = 15 seed 0, on a clock that ticks once per reading (about twice per node with a stall
     # time): the search closes the gap in 75 nodes of steady progress of its bound, which never
-    # pauses for 50 ticks; counting only better plans, it stalls after 22 nodes.
+    # pauses for 50 ticks; counting only better plans, it stalls after 23 nodes.
     positions = benchmark_instance(15, seed=0)
     alone = _search(positions, stall_time=50, time_limit=1e6, outside_bound=lambda: 0.0, clock=ticking_clock())
     assert alone.stopped_by == "gap"

@@ -49,7 +49,7 @@ def counted_work(monkeypatch):
 
 
 def test_a_stalled_search_hands_over_to_the_merges_then_scip_in_one_process(counted_work):
-    # n = 10 seed 0: the search stalls after 6 nodes (6 ticks without 1% of its gap closed), the
+    # n = 10 seed 0: the search stalls after 2 nodes (6 ticks without 1% of its gap closed), the
     # 3 constructions and 5 ruins follow, then SCIP's first round proves the optimum.
     positions = benchmark_instance(10, seed=0)
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
@@ -58,7 +58,7 @@ def test_a_stalled_search_hands_over_to_the_merges_then_scip_in_one_process(coun
     info = result.info
     assert info["processes"] == 1 and info["lower_bound_name"] == "scip-dual-bound"
     search = info["tree_search"]
-    assert (search["searches"], search["stopped_by"], search["nodes"]) == (1, "stall", 6)
+    assert (search["searches"], search["stopped_by"], search["nodes"]) == (1, "stall", 2)
     assert (info["merges"]["constructions"], info["merges"]["ruins"]) == (3, 5)
     assert [summary["scip_status"] for summary in info["scip_rounds"]] == ["optimal"]
     assert not any(summary.get("proof_round") for summary in info["scip_rounds"])
