@@ -25,6 +25,21 @@ Variants (constructor option ``variant``)
 
 Both variants freeze every UAV once the remaining UAVs are connected (the oracle stop on true
 positions, as in the comparison).
+
+The CEN term (constructor option ``centering``)
+-----------------------------------------------
+``"centroid"`` (default)
+    Unit direction to the (believed) centroid of the remaining UAVs
+    (:func:`cen_directions`).
+``"morphica"``
+    What MORPHICA's benchmark blends in (lytxzt/morphica-swarm-repair at b151586,
+    ``Swarm.take_actions`` mode 1: ``0.2 * centering_fly_v2 + 0.8 * hero``): the direction to
+    the point (c, c, c) of :func:`usnet_opt.methods.cen.morphica_centre` (the flattened-array
+    "centre" of its ``centering_fly_v2``), zero within 1 m of it. Where the published code
+    differs: MORPHICA's HERO module itself is not in the repository's stored files; the HERO
+    term it blends is taken to be the group's published one (``variant="published"``, the
+    same class in the MDSG and Physics-informed-GAIL repositories), so the benchmark's HERO is
+    ``HERO(variant="published", centering="morphica")``. Global information only.
 """
 
 from __future__ import annotations
@@ -38,7 +53,7 @@ from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import adjacency
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Controller, Observation, unit_directions
-from usnet_opt.methods.cen import believed_centroids
+from usnet_opt.methods.cen import Centering, believed_centroids, check_centering, morphica_centering_directions
 
 __all__ = ["HERO", "believed_alive", "cen_directions", "check_variant"]
 
@@ -77,6 +92,21 @@ class HERO(Controller):
         w in [0, 1] (0.8 in the comparison).
     arrival_radius : float
         Distance in metres under which the published HERO direction is zero (0.01 m).
+    centering : {"centroid", "morphica"}
+        The CEN term: the centroid of the remaining UAVs (default) or MORPHICA's benchmark rule
+        (see the module docstring).
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown variant or centering, or a weight or radius out of range.
+
+    Examples
+    --------
+    >>> HERO(centering="morphica").describe()["centering"]
+    'morphica'
+    >>> "centering" in HERO().describe()
+    False
     """
 
     name = "hero"
@@ -87,11 +117,14 @@ class HERO(Controller):
         "published: the initial layout (neighbour graph, positions) and which initial neighbours "
         "the UAV believes destroyed (true I_t, or its IISR under monitoring); fixed: its current "
         "1-hop neighbours' positions and last displacements and the last positions of destroyed "
-        "neighbours; both add the CEN term from global positions or the UAV's own database"
+        "neighbours; both add the CEN term from global positions or the UAV's own database "
+        "(centering morphica: from the true positions of all UAVs)"
     )
 
-    def __init__(self, *, variant: Variant = "published", hero_weight: float = 0.8, arrival_radius: float = 0.01) -> None:
+    def __init__(self, *, variant: Variant = "published", hero_weight: float = 0.8, arrival_radius: float = 0.01,
+                 centering: Centering = "centroid") -> None:
         self.variant = check_variant(variant, "HERO")
+        self.centering = check_centering(centering, "centering", "HERO")
         self.hero_weight = check_in_range(hero_weight, "hero_weight", "HERO", 0.0, 1.0)
         self.arrival_radius = check_positive(arrival_radius, "arrival_radius", "HERO", allow_zero=True)
         self._initial: np.ndarray | None = None
@@ -100,7 +133,9 @@ class HERO(Controller):
         self._last_velocity: np.ndarray | None = None
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "kind": self.kind, "variant": self.variant, "hero_weight": self.hero_weight}
+        description = {"name": self.name, "kind": self.kind, "variant": self.variant, "hero_weight": self.hero_weight}
+        # The default centring keeps the description of before the option existed.
+        return description if self.centering == "centroid" else {**description, "centering": self.centering}
 
     def reset(self, initial_positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> None:
         initial = as_positions(initial_positions, "HERO.reset", name="initial_positions")
@@ -123,7 +158,9 @@ class HERO(Controller):
         if self.variant == "fixed":
             self._record_destructions(observation)
         hero = self._published(observation) if self.variant == "published" else self._fixed(observation)
-        blended = self.hero_weight * hero + (1.0 - self.hero_weight) * cen_directions(observation)
+        centring = (cen_directions(observation) if self.centering == "centroid"
+                    else morphica_centering_directions(observation))
+        blended = self.hero_weight * hero + (1.0 - self.hero_weight) * centring
         alive = observation.alive
         velocity[alive] = blended[alive]
         self._last_velocity = velocity.copy()

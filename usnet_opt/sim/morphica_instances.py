@@ -64,7 +64,7 @@ from usnet_opt._validation import check_int
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DistanceThreshold, LinkModel
-from usnet_opt.sim.instance_sets import InstanceCase
+from usnet_opt.sim.instance_sets import InstanceCase, InstanceSet
 from usnet_opt.sim.shipped_data import checked_package_text, indices_sha256, package_data_text, positions_from_csv_text
 
 __all__ = [
@@ -87,6 +87,8 @@ __all__ = [
     "benchmark_case",
     "morphica_published_table",
     "PUBLISHED_METHODS",
+    "benchmark_step",
+    "benchmark_healed",
 ]
 
 MORPHICA_REPOSITORY = "lytxzt/morphica-swarm-repair"
@@ -394,3 +396,70 @@ def morphica_published_table() -> list[PublishedRow]:
     [(120.5, 0)]
     """
     return list(_published_rows())
+
+
+def _censor_step(setting: BenchmarkSetting | InstanceSet, owner: str) -> int:
+    censor = getattr(setting, "censor_step", None)
+    if isinstance(censor, bool) or not isinstance(censor, (int, np.integer)) or censor < 0:
+        raise InvalidParameterError(parameter_message("setting", owner, "a BenchmarkSetting or InstanceSet",
+                                                      type(setting).__name__))
+    return int(censor)
+
+
+def benchmark_step(steps_to_connect: int | None, setting: BenchmarkSetting | InstanceSet) -> int:
+    """The step MORPHICA's logs record for a run the toolkit's simulator reports ``steps_to_connect`` for.
+
+    Their ``Swarm.solve`` runs ``for step in range(max_steps)``: move every UAV once, count the
+    clusters, ``break`` at one cluster, and return ``step``. The toolkit's simulator counts the
+    moves (``steps_to_connect`` is the first t >= 1 after t moves with one cluster), so a run
+    that reconnects after t moves is logged as t - 1, and one that never does as the last index
+    ``max_steps - 1`` (1,799 at N = 1,000): the benchmark's censoring step. A run that
+    reconnects at the very last move is logged at the same index, and the published table
+    counts both as failures (``tools/build_manuscript_supplement.py``: an event is a logged step
+    below the cutoff; RMST is the mean of the logged steps); :func:`benchmark_healed` says which.
+    A case that is connected at once (``steps_to_connect = 0``) is logged at 0.
+
+    Parameters
+    ----------
+    steps_to_connect : int or None
+        :attr:`usnet_opt.sim.simulator.SimulationResult.steps_to_connect` of a run over the
+        benchmark's horizon (``setting.max_steps`` / ``InstanceSet.horizon``); None when it
+        never reconnected.
+    setting : BenchmarkSetting or InstanceSet
+        Gives the censoring step.
+
+    Returns
+    -------
+    int
+        ``min(max(steps_to_connect - 1, 0), censor_step)``; ``censor_step`` for None.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a negative or non-integer ``steps_to_connect`` or a setting without a censoring step.
+
+    Examples
+    --------
+    >>> setting = benchmark_setting(1000)
+    >>> benchmark_step(1059, setting), benchmark_step(None, setting), benchmark_step(1800, setting)
+    (1058, 1799, 1799)
+    >>> benchmark_step(0, setting), benchmark_step(1, setting)
+    (0, 0)
+    """
+    censor = _censor_step(setting, "benchmark_step")
+    if steps_to_connect is None:
+        return censor
+    steps = check_int(steps_to_connect, "steps_to_connect", "benchmark_step", minimum=0)
+    return min(max(steps - 1, 0), censor)
+
+
+def benchmark_healed(steps_to_connect: int | None, setting: BenchmarkSetting | InstanceSet) -> bool:
+    """Whether the published table counts the run as reconnected: its logged step is below the censoring step.
+
+    Examples
+    --------
+    >>> setting = benchmark_setting(1000)
+    >>> benchmark_healed(1799, setting), benchmark_healed(1800, setting), benchmark_healed(None, setting)
+    (True, False, False)
+    """
+    return benchmark_step(steps_to_connect, setting) < _censor_step(setting, "benchmark_healed")

@@ -69,3 +69,26 @@ def test_bad_options():
         HERO(variant="buggy")
     with pytest.raises(InvalidParameterError, match="hero_weight"):
         HERO(hero_weight=1.5)
+    with pytest.raises(InvalidParameterError, match="centering"):
+        HERO(centering="middle")
+
+
+def test_morphica_centering_swaps_only_the_cen_term():
+    # MORPHICA's HERO is 0.8 HERO + 0.2 centering_fly_v2: the same HERO term, the CEN term towards
+    # (c, c, c) instead of towards the centroid x = 200. Remaining 0, 1, 3, 4: c is the mean of
+    # the flat entries 0, 1, 3, 4 (x0, y0, x1, y1) = (0 + 0 + 100 + 0) / 4 = 25.
+    swarm = line([0, 100, 200, 300, 400])
+    first_step = []
+    for centering in ("centroid", "morphica"):
+        result = simulate(swarm, HERO(centering=centering), destroyed=[2], horizon=1, record_trajectory=True)
+        first_step.append(result.trajectory[1] - result.trajectory[0])
+    offset = np.array([25.0, 25.0, 25.0]) - swarm
+    towards_c = offset / np.linalg.norm(offset, axis=1, keepdims=True)
+    towards_centroid = np.sign(200.0 - swarm[:, :1]) * np.array([[1.0, 0.0, 0.0]])
+    expected = first_step[0] + 0.2 * (towards_c - towards_centroid)
+    expected[2] = 0.0
+    np.testing.assert_allclose(first_step[1], expected, atol=1e-12)
+    # UAV 1 lost its neighbour at x = 200: 0.8 towards it, 0.2 back towards x = 25.
+    np.testing.assert_allclose(first_step[1][1, 0], 0.8 - 0.2 * 75.0 / np.sqrt(75.0**2 + 2 * 25.0**2))
+    assert HERO(centering="morphica").describe()["centering"] == "morphica"
+    assert set(HERO().describe()) == {"name", "kind", "variant", "hero_weight"}

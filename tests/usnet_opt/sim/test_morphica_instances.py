@@ -18,6 +18,8 @@ from usnet_opt.sim.morphica_instances import (
     benchmark_destroyed,
     benchmark_link_model,
     benchmark_setting,
+    benchmark_healed,
+    benchmark_step,
     benchmark_swarm,
     morphica_published_table,
 )
@@ -61,6 +63,14 @@ def test_at_50_destroyed_connected_draws_are_skipped():
     swarm = benchmark_swarm(1000)
     for skipped in (0, 1, 2, 3, 5, 6):
         assert is_connected(np.delete(swarm, benchmark_destroyed(skipped, 50), axis=0), benchmark_link_model())
+
+
+def test_at_100_destroyed_the_cases_are_the_published_audits():
+    # Paper/tables/supplement_audit.json lists, per cell of the N = 1,000 table, the seed indices
+    # of its 50 cases; at D = 100 (draws 5, 8, 18, 30, 31, 38, 43, 49, 55 stay connected):
+    published = [0, 1, 2, 3, 4, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29,
+                 32, 33, 34, 35, 36, 37, 39, 40, 41, 42, 44, 45, 46, 47, 48, 50, 51, 52, 53, 54, 56, 57, 58]
+    assert [case.seed_index for case in benchmark_cases(100)] == published
 
 
 def test_cases_disconnect_and_carry_their_hash():
@@ -117,3 +127,52 @@ def test_a_tampered_swarm_file_is_refused(monkeypatch):
             benchmark_swarm(20)
     finally:
         benchmark._swarm.cache_clear()
+
+
+def _their_loop(swarm, alive, method, max_steps):
+    """MORPHICA's ``Swarm.solve``, written out: move, count the clusters, break at one, return the loop index."""
+    from usnet_opt.graph import number_of_clusters
+    from usnet_opt.methods.base import Observation
+
+    positions = swarm.copy()
+    connected = number_of_clusters(positions[alive], benchmark_link_model()) == 1
+    for step in range(max_steps):
+        observation = Observation(step=step + 1, positions=positions, alive=alive, destroyed_now=np.flatnonzero(~alive),
+                                  connected=connected, link_model=benchmark_link_model(), speed=1.0,
+                                  rng=np.random.default_rng(0))
+        positions = positions + method.velocities(observation) * alive[:, None]
+        connected = number_of_clusters(positions[alive], benchmark_link_model()) == 1
+        if connected:
+            break
+    return step
+
+
+@pytest.mark.parametrize("max_steps", [200, 91, 90, 50])
+def test_benchmark_step_is_the_index_their_loop_returns(max_steps):
+    # Two pairs 300 m apart on a line: CEN closes the gap to 120 m after exactly 90 moves. Their
+    # loop returns 89; with 90 or 50 steps in all it ends at its last index, the censoring step.
+    from usnet_opt.methods.cen import CEN
+    from usnet_opt.sim.simulator import simulate
+
+    swarm = np.array([[0.0, 0, 50], [100.0, 0, 50], [400.0, 0, 50], [500.0, 0, 50], [1000.0, 0, 50]])
+    alive = np.array([True, True, True, True, False])
+    setting = benchmark.BenchmarkSetting(n_uavs=5, area_m=(1000.0, 1000.0, 100.0), max_steps=max_steps)
+    result = simulate(swarm, CEN(), destroyed=[4], horizon=max_steps, link_model=benchmark_link_model())
+    assert result.steps_to_connect == (90 if max_steps >= 90 else None)
+    logged = _their_loop(swarm, alive, CEN(), max_steps)
+    assert benchmark_step(result.steps_to_connect, setting) == logged == min(89, max_steps - 1)
+    # The table counts a run logged at the censoring step as failed, even one that healed there.
+    assert benchmark_healed(result.steps_to_connect, setting) == (max_steps > 90)
+
+
+def test_benchmark_step_conventions_and_bad_input():
+    setting = benchmark_setting(1000)
+    assert [benchmark_step(t, setting) for t in (None, 0, 1, 2, 1799, 1800, 5000)] == [1799, 0, 0, 1, 1798, 1799, 1799]
+    from usnet_opt.sim.instance_sets import instance_set
+
+    assert benchmark_step(None, instance_set("morphica-n1000")) == 1799
+    for bad in (-1, 2.5, "3"):
+        with pytest.raises(InvalidParameterError, match="steps_to_connect"):
+            benchmark_step(bad, setting)
+    with pytest.raises(InvalidParameterError, match="setting"):
+        benchmark_step(10, object())
