@@ -22,7 +22,7 @@ Variants (constructor option ``variant``)
     the remaining UAVs' indices -- the x, y and z coordinates of the first ~N/3 UAVs (destroyed
     ones included, frozen where they died) -- and every UAV flies to the point (c, c, c). On
     MORPHICA's 1,000-UAV swarm c is about 780 m: the rally point lies about 500 m off the
-    area's centre in the plane and about 730 m above the swarm's altitude band. A UAV within
+    area's centre in the plane and about 730 m above the swarm's mean altitude (50 m). A UAV within
     1 m of (c, c, c) stays put (no landing on it). :func:`morphica_centre` computes c;
     :func:`morphica_centering_directions` the directions. Global information only.
 """

@@ -131,6 +131,7 @@ class HERO(Controller):
         self._initial_neighbours: np.ndarray | None = None
         self._targets: np.ndarray | None = None
         self._last_velocity: np.ndarray | None = None
+        self._published_cache: tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
 
     def describe(self) -> dict[str, Any]:
         description = {"name": self.name, "kind": self.kind, "variant": self.variant, "hero_weight": self.hero_weight}
@@ -144,6 +145,7 @@ class HERO(Controller):
         n = initial.shape[0]
         self._targets = np.full((n, 3), np.nan)
         self._last_velocity = np.zeros((n, 3))
+        self._published_cache = None
 
     def velocities(self, observation: Observation) -> np.ndarray:
         if self._initial is None:
@@ -167,15 +169,27 @@ class HERO(Controller):
         return velocity
 
     def _published(self, observation: Observation) -> np.ndarray:
+        has_lost, mean_lost, change = self._published_goals(observation)
+        towards_lost = mean_lost - observation.positions
+        close = np.linalg.norm(towards_lost, axis=1) <= self.arrival_radius
+        direction = np.where(close[:, None], 0.0, unit_directions(towards_lost))
+        return np.where(has_lost[:, None], direction, change)
+
+    def _published_goals(self, observation: Observation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Who lost an initial neighbour, the mean initial position of the lost ones, and the
+        (always zero) synchronisation direction: functions of the initial layout and of who is
+        believed alive only, so they are recomputed only when that belief changes (three
+        (N, N) x (N, 3) products per step otherwise dominate a 1,000-UAV run)."""
+        monitoring = observation.information == "monitoring" and observation.databases is not None
+        key = np.asarray(observation.databases.iisr if monitoring else observation.alive, dtype=bool)
+        if self._published_cache is not None and np.array_equal(self._published_cache[0], key):
+            return self._published_cache[1]
         initial, neighbours = self._initial, self._initial_neighbours
         believed = believed_alive(observation)
         lost = neighbours & ~believed
         kept = neighbours & believed
         lost_count = lost.sum(axis=1)
         mean_lost = (lost.astype(float) @ initial) / np.maximum(lost_count, 1)[:, None]
-        towards_lost = mean_lost - observation.positions
-        close = np.linalg.norm(towards_lost, axis=1) <= self.arrival_radius
-        direction = np.where(close[:, None], 0.0, unit_directions(towards_lost))
         # The published "motion synchronisation": change of the surviving neighbours' mean
         # INITIAL position against the mean initial position of all initial neighbours. For a
         # UAV that lost no neighbour both are the same mean, so this is exactly zero (the bug).
@@ -183,7 +197,9 @@ class HERO(Controller):
         mean_all = (neighbours.astype(float) @ initial) / degree
         mean_kept = (kept.astype(float) @ initial) / np.maximum(kept.sum(axis=1), 1)[:, None]
         change = unit_directions(mean_kept - mean_all)
-        return np.where((lost_count > 0)[:, None], direction, change)
+        goals = (lost_count > 0, mean_lost, change)
+        self._published_cache = (key.copy(), goals)
+        return goals
 
     def _record_destructions(self, observation: Observation) -> None:
         destroyed = np.asarray(observation.destroyed_now, dtype=int)

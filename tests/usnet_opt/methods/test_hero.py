@@ -92,3 +92,23 @@ def test_morphica_centering_swaps_only_the_cen_term():
     np.testing.assert_allclose(first_step[1][1, 0], 0.8 - 0.2 * 75.0 / np.sqrt(75.0**2 + 2 * 25.0**2))
     assert HERO(centering="morphica").describe()["centering"] == "morphica"
     assert set(HERO().describe()) == {"name", "kind", "variant", "hero_weight"}
+
+
+class _UncachedHERO(HERO):
+    """HERO recomputing the published goals at every step (the cache's reference)."""
+
+    def _published_goals(self, observation):
+        self._published_cache = None
+        return super()._published_goals(observation)
+
+
+@pytest.mark.parametrize("information", ["global", "monitoring"])
+def test_cached_published_goals_follow_every_destruction(information):
+    swarm = line([0, 100, 200, 300, 400, 500, 600, 700])
+    scenario = Scenario("two waves", (DestructionEvent(step=0, indices=(2,)), DestructionEvent(step=6, indices=(5,))),
+                        horizon=40)
+    runs = [simulate(swarm, cls(), scenario=scenario, information=information, record_trajectory=True).trajectory
+            for cls in (HERO, _UncachedHERO)]
+    np.testing.assert_array_equal(runs[0], runs[1])
+    # The wave at step 6 turns UAVs 4 and 6 towards where UAV 5 started: the step-6 move differs.
+    assert not np.allclose(runs[0][6] - runs[0][5], runs[0][5] - runs[0][4])
