@@ -30,7 +30,8 @@ median of ``censored_summary`` would say "> T" instead). "inside" says whether t
 RMST falls in the published 95% interval.
 
 Every run is appended as one JSON line to ``--results`` as soon as it ends; a rerun with the same
-file skips the (method, D, case) it holds, so a long run can be stopped and resumed, and raising
+file (or with it among ``--also``, files that are read but never written) skips the (method, D,
+case) it holds, so a long run can be stopped and resumed, and raising
 ``--cases`` adds only the new cases. Cases are visited case number first, D second, so a run cut
 short still covers every D.
 
@@ -94,18 +95,23 @@ def _commit() -> str:
         return "unknown"
 
 
-def _done(path: Path) -> dict[tuple[str, int, int], dict[str, Any]]:
+def _done(paths: list[Path]) -> dict[tuple[str, int, int], dict[str, Any]]:
+    """The records of every file in ``paths`` by (label, D, case); a run held twice must agree."""
     done: dict[tuple[str, int, int], dict[str, Any]] = {}
-    if not path.is_file():
-        return done
-    for line_number, line in enumerate(path.read_text().splitlines(), start=1):
-        if not line.strip():
+    for path in paths:
+        if not path.is_file():
             continue
-        try:
-            record = json.loads(line)
-            done[(record["label"], int(record["destroyed"]), int(record["case"]))] = record
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-            raise SystemExit(f"{path}, line {line_number}: not a result record ({exc!r}).") from exc
+        for line_number, line in enumerate(path.read_text().splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+                key = (record["label"], int(record["destroyed"]), int(record["case"]))
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+                raise SystemExit(f"{path}, line {line_number}: not a result record ({exc!r}).") from exc
+            if key in done and done[key]["steps_to_connect"] != record["steps_to_connect"]:
+                raise SystemExit(f"{path}, line {line_number}: {key} disagrees with an earlier record of it.")
+            done[key] = record
     return done
 
 
@@ -128,9 +134,9 @@ def fly(benchmark: InstanceSet, label: str, destroyed_count: int, case_number: i
     }
 
 
-def run(labels: list[str], counts: list[int], cases: int, results: Path) -> None:
+def run(labels: list[str], counts: list[int], cases: int, results: Path, also: list[Path]) -> None:
     benchmark = instance_set(INSTANCE_SET)
-    done = _done(results)
+    done = _done([results, *also])
     commit = _commit()
     results.parent.mkdir(parents=True, exist_ok=True)
     todo = [(label, count, number) for number in range(cases) for count in counts for label in labels
@@ -150,7 +156,7 @@ def _published() -> dict[tuple[str, int], PublishedRow]:
     return {(row.method, row.destroyed): row for row in morphica_published_table()}
 
 
-def summary_rows(labels: list[str], counts: list[int], results: Path) -> list[dict[str, Any]]:
+def summary_rows(labels: list[str], counts: list[int], results: list[Path]) -> list[dict[str, Any]]:
     """Per label and D: the toolkit's statistics in the published table's convention beside the published row."""
     benchmark = instance_set(INSTANCE_SET)
     censor = benchmark.censor_step
@@ -211,6 +217,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="destroyed counts D (default: the 19 of the benchmark)")
     parser.add_argument("--cases", type=int, default=10, help="cases 0..CASES-1 of each D (at most 50)")
     parser.add_argument("--results", type=Path, default=DEFAULT_RESULTS, help="JSON lines, appended and resumed")
+    parser.add_argument("--also", type=Path, nargs="*", default=[],
+                        help="further result files, read (runs they hold are skipped and summarised), never written")
     parser.add_argument("--summary-only", action="store_true", help="only print the summary of --results")
     parser.add_argument("--json", type=Path, help="also write the summary rows as JSON")
     args = parser.parse_args(argv)
@@ -221,8 +229,8 @@ def main(argv: list[str] | None = None) -> int:
     if not 1 <= args.cases <= 50:
         parser.error(f"--cases must be in [1, 50]; got {args.cases}")
     if not args.summary_only:
-        run(args.methods, args.counts, args.cases, args.results)
-    rows = summary_rows(args.methods, args.counts, args.results)
+        run(args.methods, args.counts, args.cases, args.results, args.also)
+    rows = summary_rows(args.methods, args.counts, [args.results, *args.also])
     print(f"\n{INSTANCE_SET}, commit {_commit()}, {platform.node()}, load {os.getloadavg()[0]:.2f}\n")
     print(markdown(rows))
     if args.json is not None:

@@ -24,7 +24,11 @@ Variants (constructor option ``variant``)
     MORPHICA's 1,000-UAV swarm c is about 780 m: the rally point lies about 500 m off the
     area's centre in the plane and about 730 m above the swarm's mean altitude (50 m). A UAV within
     1 m of (c, c, c) stays put (no landing on it). :func:`morphica_centre` computes c;
-    :func:`morphica_centering_directions` the directions. Global information only.
+    :func:`morphica_centering_directions` the directions. Global information only. Flown by the
+    simulator over the benchmark's horizon, its steps (:func:`usnet_opt.sim.morphica_instances.benchmark_step`)
+    give the published CEN cells (RMST, median, quartiles, failures) exactly at all 19 destroyed
+    counts, all 950 cases flown (benchmarks/RESULTS.md, "MORPHICA fidelity"; a slow test pins
+    D = 950).
 """
 
 from __future__ import annotations

@@ -39,7 +39,10 @@ The CEN term (constructor option ``centering``)
     differs: MORPHICA's HERO module itself is not in the repository's stored files; the HERO
     term it blends is taken to be the group's published one (``variant="published"``, the
     same class in the MDSG and Physics-informed-GAIL repositories), so the benchmark's HERO is
-    ``HERO(variant="published", centering="morphica")``. Global information only.
+    ``HERO(variant="published", centering="morphica")``. Global information only. That
+    assumption is borne out: flown over all 50 cases at D = 50, 100 and 150 (the counts where
+    not every run fails) it gives the published HERO cells exactly (benchmarks/RESULTS.md,
+    "MORPHICA fidelity"; a slow test pins D = 50).
 """
 
 from __future__ import annotations

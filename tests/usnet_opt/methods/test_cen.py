@@ -122,3 +122,13 @@ def test_morphica_variant_refuses_the_monitoring_mechanism():
     swarm = line([0, 100, 400, 500])
     with pytest.raises(InvalidParameterError, match="information"):
         simulate(swarm, CEN(variant="morphica"), horizon=5, information="monitoring")
+
+
+@pytest.mark.slow
+def test_morphica_variant_reproduces_the_published_cell_at_950_destroyed(morphica_cell):
+    # MORPHICA's N = 1,000 table, CEN at D = 950: RMST 1724.0, median 1799.0 [1680.2, 1799.0],
+    # 29/50 failures, in their logged steps (steps_to_connect - 1, censored at 1,799).
+    steps, row = morphica_cell(lambda: CEN(variant="morphica"), "CEN", 950)
+    assert round(steps.mean(), 1) == row.rmst_steps
+    assert int((steps >= 1799).sum()) == row.failures
+    assert tuple(np.round(np.percentile(steps, [25, 50]), 1)) == (row.q1_steps, row.median_steps)

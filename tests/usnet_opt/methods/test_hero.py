@@ -112,3 +112,13 @@ def test_cached_published_goals_follow_every_destruction(information):
     np.testing.assert_array_equal(runs[0], runs[1])
     # The wave at step 6 turns UAVs 4 and 6 towards where UAV 5 started: the step-6 move differs.
     assert not np.allclose(runs[0][6] - runs[0][5], runs[0][5] - runs[0][4])
+
+
+@pytest.mark.slow
+def test_morphica_centering_reproduces_the_published_cell_at_50_destroyed(morphica_cell):
+    # MORPHICA's N = 1,000 table, HERO at D = 50: RMST 869.4, median 34.5 [11.0, 1799.0], 24/50
+    # failures, in their logged steps (steps_to_connect - 1, censored at 1,799).
+    steps, row = morphica_cell(lambda: HERO(centering="morphica"), "HERO", 50)
+    assert round(steps.mean(), 1) == row.rmst_steps
+    assert int((steps >= 1799).sum()) == row.failures
+    assert tuple(np.round(np.percentile(steps, [25, 50, 75]), 1)) == (row.q1_steps, row.median_steps, row.q3_steps)
