@@ -72,4 +72,9 @@ def test_benchmark_options_give_the_area_to_the_methods_that_take_one():
         options = benchmark_options(method, (2250.0, 2250.0, 100.0))
         assert options == {"area": [2250.0, 2250.0, 100.0]}
         get_method(method, **options)  # the method accepts it
-    assert benchmark_options("hero", (2250.0, 2250.0, 100.0)) == {}
+    # CEN and HERO take the benchmark's own rules instead (no area).
+    for method, options in (("cen", {"variant": "morphica"}), ("hero", {"centering": "morphica"})):
+        assert benchmark_options(method, (2250.0, 2250.0, 100.0)) == options
+        described = get_method(method, **options).describe()
+        assert all(described[key] == value for key, value in options.items())
+    assert benchmark_options("gco", (2250.0, 2250.0, 100.0)) == {}
