@@ -2,12 +2,16 @@
 
 Sections (``--section``, repeatable; default: presets):
 
-presets     every GCN preset (fair default, paper, reference-code, and the first two with the
-            shipped meta initialisation) on the same seeded cases: mean J_s on 30 one-off UEDs
-            (10..190 destroyed) against the reference-code preset, the share of degenerate plans,
-            and the median and worst time per plan at n = 190, 110 and 50.
-profile     where one on-line episode's time goes (VRG once; forward, backward, optimiser step and
-            cluster count per episode) for a preset at n = 190.
+default     ``CRMGC()`` as a user gets it: mean J_s on the 30 seeded cases and the time per plan at
+            n = 190, 110, 50 and 10, for whatever checkout ``usnet_opt`` is imported from (run it
+            again with ``PYTHONPATH=OTHER_CHECKOUT`` for the before/after pair).
+presets     every GCN preset (fair, the default, from the shipped meta initialisation and from a
+            random start; paper without and with it; reference-code) on the same seeded cases:
+            mean J_s on 30 one-off UEDs (10..190 destroyed) against the reference-code preset, the
+            share of degenerate plans, and the median and worst time per plan at n = 190, 110 and 50.
+profile     where one on-line episode's time goes (VRG once; forward, loss and cluster count,
+            backward, optimiser step per episode, CPU time) at n = 190, 110, 50 and 10: the autograd
+            loop beside the fused trainer (float32, and the preset's precision where it differs).
 threads     one plan alone, then two plans at once in two processes: the slowdown, under the
             default thread policy and with two torch threads forced.
 
@@ -23,10 +27,17 @@ surrogate   the loss options (faithful, mst, algebraic) x outputs (box, displace
 options     non-default options (sparser VRG, displacement output, mst surrogate) with the fallback on.
 sharing     per-n versus shared versus bucketed meta initialisation: on-line loss curves, J_s,
             storage size.
+authors     side by side with the authors' published CR-MGC (``--authors-code PATH``, a checkout of
+            their repository, run in a subprocess and never imported here): per seeded case at
+            n = 190, 110, 50 and 10 remaining UAVs, both times (wall and CPU), episodes, J_s and
+            connectivity, and the speed-up per n.
 
 Example::
 
     .venv/bin/python benchmarks/bench_crmgc.py --section presets --section threads --json results.json
+    git --git-dir /work/.mirror/OWNER+REPO/repo archive HEAD -- Main_algorithm_GCN Utils.py Configurations.py \
+        | tar -x -C /tmp/authors
+    .venv/bin/python benchmarks/bench_crmgc.py --section authors --authors-code /tmp/authors --timing-cases 3
 """
 
 from __future__ import annotations
@@ -337,23 +348,71 @@ def section_options(args) -> dict:
 PRESETS = {
     "reference-code": {"preset": "reference-code"},
     "fair (default)": {},
-    "paper": {"preset": "paper"},
-    "fair + shipped meta": {"meta_store": "shipped"},
+    "fair, random start": {"meta_store": None},
+    "paper": {"preset": "paper", "meta_store": None},
     "paper + shipped meta": {"preset": "paper", "meta_store": "shipped"},
 }
 
 
-def _timing_cases(count: int) -> dict[int, list]:
-    """``count`` seeded one-off UEDs per n in (190, 110, 50) remaining UAVs (10, 90, 150 destroyed)."""
+#: Remaining UAVs of the timed cases (of 200-UAV swarms).
+TIMING_NS = (190, 110, 50)
+
+
+def _timing_cases(count: int, ns: tuple[int, ...] = TIMING_NS) -> dict[int, list]:
+    """``count`` seeded one-off UEDs of 200-UAV swarms per n remaining UAVs (200 - n destroyed)."""
     from usnet_opt.hyperparameters import one_off_instances
 
-    return {n: one_off_instances([200 - n], count, seed=500) for n in (190, 110, 50)}
+    return {n: one_off_instances([200 - n], count, seed=500) for n in ns}
 
 
 def _degenerate(plan) -> bool:
     """All targets within 10 m of their centroid: the collapse of the printed eta reading."""
     centre = plan.targets.mean(axis=0)
     return bool(np.linalg.norm(plan.targets - centre, axis=1).max() < 10.0)
+
+
+def section_default(args) -> dict:
+    """CR-MGC as a user gets it (``CRMGC()``): mean J_s on the 30 seeded cases and time per plan.
+
+    Runs against whatever ``usnet_opt`` is imported, so the same command under another checkout
+    (``PYTHONPATH=/path/to/checkout``) gives that code's row, on the same cases.
+    """
+    import usnet_opt
+    from usnet_opt.methods.crmgc import CRMGC
+
+    planner = CRMGC()
+    instances = _instances(args.instances, seed=args.case_seed)
+    timing = _timing_cases(args.timing_cases, AUTHORS_NS)
+    planner.plan(instances[0].positions, seed=0)  # warm-up: first-call allocations, store loading
+    js, connected, degenerate, fallback, episodes, cpu_all = [], [], [], [], [], 0.0
+    for i, instance in enumerate(instances):
+        tick = time.process_time()
+        plan = planner.plan(instance.positions, seed=i)
+        cpu_all += time.process_time() - tick
+        js.append(float(plan.max_displacement))
+        connected.append(bool(plan.connected))
+        degenerate.append(_degenerate(plan))
+        fallback.append(bool(plan.info.get("fallback_used")))
+        episodes.append(int(plan.info.get("episodes") or 0))
+    times = {}
+    for n, cases in timing.items():
+        walls, cpus = [], []
+        for r, instance in enumerate(cases):
+            wall, cpu, _ = _toolkit_times(planner, instance.positions, r, args.repeats)
+            walls.append(wall)
+            cpus.append(cpu)
+        times[n] = {"median_wall_s": statistics.median(walls), "worst_wall_s": max(walls),
+                    "median_cpu_s": statistics.median(cpus), "per_case_wall_s": walls, "per_case_cpu_s": cpus}
+    out = {"code": str(Path(usnet_opt.__file__).parent.parent), "mean_J_s_m": float(np.mean(js)), "J_s_m": js,
+           "connected": int(sum(connected)), "degenerate": int(sum(degenerate)), "fallback": int(sum(fallback)),
+           "mean_episodes": float(np.mean(episodes)), "cpu_s_30_cases": cpu_all, "time_per_plan": times}
+    print(f"[default] CRMGC() from {out['code']}: mean J_s {out['mean_J_s_m']:.1f} m on {len(instances)} seeded cases "
+          f"({out['connected']} connected, {out['degenerate']} degenerate, {out['fallback']} GCO fallbacks), "
+          f"mean episodes {out['mean_episodes']:.1f}, CPU {cpu_all:.2f} s for the {len(instances)} plans")
+    for n, row in times.items():
+        print(f"[default]   n = {n:3d}: median {row['median_wall_s']:.3f} s per plan (worst {row['worst_wall_s']:.3f} s), "
+              f"median CPU {row['median_cpu_s']:.3f} s ({args.timing_cases} cases x {args.repeats} plans)")
+    return out
 
 
 def section_presets(args) -> dict:
@@ -396,43 +455,93 @@ def section_presets(args) -> dict:
     return out
 
 
-def section_profile(args) -> dict:
-    """Time of each part of an episode, replaying train_online's loop with timers around each part."""
+#: Remaining UAVs profiled by ``--section profile`` (issue 30's sizes).
+PROFILE_NS = (190, 110, 50, 10)
+
+
+def _profile_autograd(settings, matrix, x, episodes: int) -> dict[str, float]:
+    """Median CPU seconds per part of an episode of the autograd loop (the toolkit before issue 30)."""
     from usnet_opt.gcn.loss import restoration_loss
     from usnet_opt.gcn.model import build_model
-    from usnet_opt.gcn.online import make_optimizer, prepare_propagation
+    from usnet_opt.gcn.online import make_optimizer
+
+    model = build_model(settings, seed=0)
+    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
+    parts: dict[str, list[float]] = {"forward": [], "loss, cluster count": [], "backward": [], "optimiser step": []}
+    for _ in range(episodes):
+        t0 = time.process_time()
+        out = model(x, matrix)
+        t1 = time.process_time()
+        terms = restoration_loss(out, x, tau=settings.tau)
+        t2 = time.process_time()
+        optimizer.zero_grad(set_to_none=True)
+        terms.total.backward()
+        t3 = time.process_time()
+        optimizer.step()
+        t4 = time.process_time()
+        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+            parts[key].append(value)
+    return {key: statistics.median(v) for key, v in parts.items()}
+
+
+def _profile_fused(settings, matrix, x, episodes: int, precision: str) -> dict[str, float]:
+    """Median CPU seconds per part of an episode of the fused trainer (the cluster count is timed
+    on every episode here; on-line planning counts only the iterates that may be kept)."""
+    from usnet_opt.gcn.fused import FusedTrainer
+    from usnet_opt.gcn.loss import count_clusters, max_displacement_gradient
+    from usnet_opt.gcn.model import build_model
+
+    trainer = FusedTrainer(build_model(settings, seed=0), matrix, x, learning_rate=settings.learning_rate,
+                           precision=precision)
+    parts: dict[str, list[float]] = {"forward": [], "loss, cluster count": [], "backward": [], "optimiser step": []}
+    for _ in range(episodes):
+        t0 = time.process_time()
+        targets = trainer.forward()
+        t1 = time.process_time()
+        _, grad = max_displacement_gradient(targets, x)
+        count_clusters(targets.double().numpy())
+        t2 = time.process_time()
+        (last,) = torch.autograd.grad(trainer._targets, trainer._last, grad)
+        trainer._last = None
+        with torch.no_grad():
+            trainer._backward(last)
+        t3 = time.process_time()
+        trainer._update()
+        t4 = time.process_time()
+        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+            parts[key].append(value)
+    return {key: statistics.median(v) for key, v in parts.items()}
+
+
+def section_profile(args) -> dict:
+    """Where an episode's time goes at n = 190, 110, 50, 10: the autograd loop against the fused trainer."""
+    from usnet_opt.gcn.fused import resolve_precision
+    from usnet_opt.gcn.online import prepare_propagation
     from usnet_opt.gcn.presets import gcn_settings
 
     settings = gcn_settings(args.profile_preset)
-    positions = _timing_cases(1)[190][0].positions
     torch.set_num_threads(1)
-    tick = time.perf_counter()
-    matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon, eta_reading=settings.eta_reading)
-    vrg_s = time.perf_counter() - tick
-    model = build_model(settings, seed=0)
-    optimizer = make_optimizer(model.parameters(), settings, settings.learning_rate)
-    x = torch.from_numpy(positions).float()
-    parts = {"forward": [], "loss and cluster count": [], "backward": [], "optimiser step": []}
-    for _ in range(args.profile_episodes):
-        t0 = time.perf_counter()
-        out = model(x, matrix)
-        t1 = time.perf_counter()
-        terms = restoration_loss(out, x, tau=settings.tau)
-        t2 = time.perf_counter()
-        optimizer.zero_grad(set_to_none=True)
-        terms.total.backward()
-        t3 = time.perf_counter()
-        optimizer.step()
-        t4 = time.perf_counter()
-        for key, value in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
-            parts[key].append(value)
-    medians = {key: statistics.median(v) for key, v in parts.items()}
-    total = sum(medians.values())
-    print(f"[profile] preset {settings.name}, n = 190, width {settings.width}, 1 thread: VRG and propagation "
-          f"matrix once {vrg_s * 1e3:.1f} ms; per episode (median of {args.profile_episodes}) {total * 1e3:.2f} ms:")
-    for key, value in medians.items():
-        print(f"[profile]   {key:24s} {value * 1e3:6.2f} ms ({value / total:5.1%})")
-    return {"preset": settings.name, "vrg_s": vrg_s, "per_episode_s": medians, "episodes": args.profile_episodes}
+    out: dict = {"preset": settings.name, "episodes": args.profile_episodes, "per_n": {}}
+    for n, (instance, *_) in _timing_cases(1, PROFILE_NS).items():
+        positions = instance.positions
+        x = torch.from_numpy(positions).float()
+        tick = time.process_time()
+        matrix, _ = prepare_propagation(positions, eta=settings.eta, epsilon=settings.epsilon,
+                                        eta_reading=settings.eta_reading)
+        vrg_s = time.process_time() - tick
+        precision = resolve_precision(settings.precision, n)
+        engines = {"autograd": _profile_autograd(settings, matrix, x, args.profile_episodes),
+                   "fused float32": _profile_fused(settings, matrix, x, args.profile_episodes, "float32")}
+        if precision != "float32":
+            engines[f"fused {precision}"] = _profile_fused(settings, matrix, x, args.profile_episodes, precision)
+        out["per_n"][n] = {"vrg_s": vrg_s, "engines": engines}
+        print(f"[profile] n = {n}, preset {settings.name}, width {settings.width}, 1 thread: VRG and propagation matrix "
+              f"once {vrg_s * 1e3:.1f} ms CPU; per episode, median CPU ms of {args.profile_episodes}:")
+        for engine, parts in engines.items():
+            total = sum(parts.values())
+            cells = ", ".join(f"{key} {value * 1e3:.3f} ({value / total:.0%})" for key, value in parts.items())
+            print(f"[profile]   {engine:15s} {total * 1e3:6.3f} ms: {cells}")
+    return out
 
 
 def _plan_worker(options, positions, threads, seed, queue):  # runs in a spawned process
@@ -477,9 +586,130 @@ def section_threads(args) -> dict:
     return out
 
 
+#: Remaining UAVs of the side-by-side cases (``--section authors``).
+AUTHORS_NS = (190, 110, 50, 10)
+#: The authors' on-line CR-MGC inside their checkout.
+AUTHORS_MODULE = Path("Main_algorithm_GCN") / "CR_MGC.py"
+
+
+def _authors_child(path: str, threads: int) -> None:
+    """Runs in a subprocess: the authors' CR-MGC (random start, as published) on cases read as
+    JSON lines on stdin, one JSON line of results per case on stdout.
+
+    Their ``Configurations.py`` reads the initial swarm from a spreadsheet that the repository
+    does not publish, at import time; the on-line CR-MGC never uses it, so ``pandas.read_excel``
+    is handed a frame of zeros for it. Nothing else of theirs is touched, and their printing goes
+    to a buffer (counted: one "episode" line per training step).
+    """
+    import contextlib
+    import io
+    import os
+    import sys
+
+    import pandas
+
+    os.chdir(path)
+    sys.path.insert(0, path)
+    torch.set_num_threads(threads)
+    pandas.read_excel = lambda *args, **kwargs: pandas.DataFrame(np.zeros((200, 4)))
+    with contextlib.redirect_stdout(io.StringIO()):
+        from Main_algorithm_GCN.CR_MGC import CR_MGC
+    reply = sys.stdout
+    for line in sys.stdin:
+        case = json.loads(line)
+        positions = np.asarray(case["positions"], dtype=float)
+        torch.manual_seed(int(case["seed"]))
+        planner = CR_MGC(use_meta=False)
+        printed = io.StringIO()
+        wall, cpu = time.perf_counter(), time.process_time()
+        with contextlib.redirect_stdout(printed):
+            _, _, targets = planner.cr_gcm(positions, list(range(len(positions))))
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        reply.write(json.dumps({"wall_s": wall, "cpu_s": cpu, "targets": np.asarray(targets, dtype=float).tolist(),
+                                "episodes": printed.getvalue().count("episode ")}) + "\n")
+        reply.flush()
+
+
+def _toolkit_times(planner, positions, seed: int, repeats: int):
+    """(median wall, median CPU, last plan) of ``repeats`` plans of one case."""
+    walls, cpus, plan = [], [], None
+    for _ in range(repeats):
+        cpu = time.process_time()
+        plan = planner.plan(positions, seed=seed)
+        cpus.append(time.process_time() - cpu)
+        walls.append(plan.wall_time_s)
+    return statistics.median(walls), statistics.median(cpus), plan
+
+
+def section_authors(args) -> dict:
+    """CR-MGC (default options) beside the authors' published CR-MGC, case by case, interleaved."""
+    import subprocess
+    import sys
+
+    from usnet_opt.graph import is_connected
+    from usnet_opt.methods.crmgc import CRMGC
+
+    if args.authors_code is None:
+        raise SystemExit("--section authors needs --authors-code PATH (a checkout of the authors' repository).")
+    root = Path(args.authors_code).resolve()
+    if not (root / AUTHORS_MODULE).is_file():
+        raise SystemExit(f"--authors-code must be a checkout holding {AUTHORS_MODULE}. Got {root} instead.")
+    child = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--authors-child", str(root),
+                              "--authors-threads", str(args.authors_threads)],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    planner = CRMGC()
+    cases = _timing_cases(args.timing_cases, AUTHORS_NS)
+    planner.plan(cases[AUTHORS_NS[-1]][0].positions, seed=0)  # warm-up
+    rows = []
+    print(f"[authors] {args.timing_cases} seeded one-off UEDs of 200-UAV swarms per n; toolkit: CRMGC() (default), "
+          f"median of {args.repeats} plans per case, its thread policy; authors: {root}, random start, "
+          f"{args.authors_threads} torch thread(s)")
+    print(f"[authors] {'n':>4s} {'case':>4s} {'authors s':>10s} {'(cpu)':>7s} {'ep':>5s} {'J_s m':>7s} {'conn':>5s} | "
+          f"{'toolkit s':>10s} {'(cpu)':>7s} {'ep':>5s} {'J_s m':>7s} {'conn':>5s} | {'speed-up':>8s} {'(cpu)':>7s}")
+    try:
+        for n, instances in cases.items():
+            for r, instance in enumerate(instances):
+                wall, cpu, plan = _toolkit_times(planner, instance.positions, r, args.repeats)
+                child.stdin.write(json.dumps({"positions": instance.positions.tolist(), "seed": r}) + "\n")
+                child.stdin.flush()
+                theirs = json.loads(child.stdout.readline())
+                targets = np.asarray(theirs["targets"])
+                row = {"n": n, "case": r, "authors_wall_s": theirs["wall_s"], "authors_cpu_s": theirs["cpu_s"],
+                       "authors_episodes": theirs["episodes"],
+                       "authors_J_s_m": float(np.linalg.norm(targets - instance.positions, axis=1).max()),
+                       "authors_connected": bool(is_connected(targets)),
+                       "toolkit_wall_s": wall, "toolkit_cpu_s": cpu, "toolkit_episodes": plan.info.get("episodes"),
+                       "toolkit_J_s_m": float(plan.max_displacement), "toolkit_connected": bool(plan.connected)}
+                rows.append(row)
+                print(f"[authors] {n:4d} {r:4d} {row['authors_wall_s']:10.3f} {row['authors_cpu_s']:7.3f} "
+                      f"{row['authors_episodes']:5d} {row['authors_J_s_m']:7.1f} {str(row['authors_connected']):>5s} | "
+                      f"{wall:10.3f} {cpu:7.3f} {row['toolkit_episodes']:5d} {row['toolkit_J_s_m']:7.1f} "
+                      f"{str(row['toolkit_connected']):>5s} | {theirs['wall_s'] / wall:7.1f}x {theirs['cpu_s'] / cpu:6.1f}x",
+                      flush=True)
+    finally:
+        child.stdin.close()
+        child.wait(timeout=60)
+    summary = {}
+    for n in cases:
+        mine = [r for r in rows if r["n"] == n]
+        entry = {key: statistics.median(r[key] for r in mine)
+                 for key in ("authors_wall_s", "authors_cpu_s", "toolkit_wall_s", "toolkit_cpu_s")}
+        entry["speed_up"] = entry["authors_wall_s"] / entry["toolkit_wall_s"]
+        entry["speed_up_cpu"] = entry["authors_cpu_s"] / entry["toolkit_cpu_s"]
+        summary[n] = entry
+        print(f"[authors] n = {n:3d}: median {entry['authors_wall_s']:.3f} s against {entry['toolkit_wall_s']:.3f} s per plan: "
+              f"{entry['speed_up']:.1f}x (CPU time {entry['speed_up_cpu']:.1f}x)")
+    means = {who: float(np.mean([r[f"{who}_J_s_m"] for r in rows])) for who in ("authors", "toolkit")}
+    print(f"[authors] mean J_s over the {len(rows)} cases: authors {means['authors']:.1f} m "
+          f"({sum(r['authors_connected'] for r in rows)} connected), toolkit {means['toolkit']:.1f} m "
+          f"({sum(r['toolkit_connected'] for r in rows)} connected)")
+    return {"rows": rows, "per_n": summary, "mean_J_s_m": means, "authors_code": str(root)}
+
+
 SECTIONS = {"presets": section_presets, "profile": section_profile, "threads": section_threads,
             "options": section_options, "online": section_online, "widths": section_widths, "meta-time": section_meta_time,
-            "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing}
+            "oneoff": section_oneoff, "surrogate": section_surrogate, "sharing": section_sharing,
+            "authors": section_authors, "default": section_default}
 
 
 def main() -> None:
@@ -490,6 +720,8 @@ def main() -> None:
     parser.add_argument("--profile-preset", default="fair", help="profile: the preset to profile")
     parser.add_argument("--profile-episodes", type=int, default=200, help="profile: episodes timed")
     parser.add_argument("--instances", type=int, default=30)
+    parser.add_argument("--case-seed", type=int, default=0,
+                        help="default: seed of the J_s cases (0: the 30 seeded cases; 1000: the held-out ones)")
     parser.add_argument("--widths", type=int, nargs="+", default=[32, 64, 128, 256, 500])
     parser.add_argument("--meta-widths", type=int, nargs="+", default=[500])
     parser.add_argument("--oneoff-width", type=int, default=None, help="width for oneoff/surrogate/sharing (default: paper preset)")
@@ -497,8 +729,15 @@ def main() -> None:
     parser.add_argument("--surrogate-lrs", type=float, nargs="+", default=[1e-4])
     parser.add_argument("--surrogate-etas", type=float, nargs="+", default=[0.3])
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--authors-code", default=None,
+                        help="authors: a checkout of the authors' repository (never installed or imported otherwise)")
+    parser.add_argument("--authors-threads", type=int, default=1, help="authors: torch threads of the authors' code")
+    parser.add_argument("--authors-child", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--json", default=None, help="also write the results here")
     args = parser.parse_args()
+    if args.authors_child is not None:
+        _authors_child(args.authors_child, args.authors_threads)
+        return
     torch.set_num_threads(args.threads)
     if args.oneoff_width is None:
         from usnet_opt.gcn.presets import DEFAULT_WIDTH

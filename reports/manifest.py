@@ -21,14 +21,15 @@ import json
 import os
 import platform
 from collections import Counter
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 # The destroyed sets' encoding is the records' own (general-UED records store their hash).
-from validation.experiments.profiles import destroyed_sha256
+from usnet_opt.hashing import DESTROYED_ENCODING, POSITIONS_ENCODING, positions_sha256
+from usnet_opt.hashing import indices_sha256 as destroyed_sha256
 
 __all__ = [
     "INSTANCE_KINDS",
@@ -57,30 +58,17 @@ PACKAGES = ("usnet-opt", "numpy", "scipy", "pandas", "pyarrow", "networkx", "tor
 #: (the seeded swarm; a scenario's destructions are drawn during the run) or ``"none"`` (no
 #: swarm: meta-training, the claims ledger); ``"scale"`` and ``"mdsg"`` are rebuilt by their own
 #: experiments' builders (:func:`validation.experiments.scale.scale_instance`,
-#: :func:`validation.experiments.mdsg_logs.mdsg_instance`).
+#: :func:`validation.experiments.mdsg_logs.mdsg_instance`); ``"stored"``: the trial stored its own
+#: instance's hashes in its record (``swarm_sha256``, ``positions_sha256``, ``destroyed_sha256``), so
+#: the report reads them instead of rebuilding the instance.
 INSTANCE_KINDS: dict[str, str] = {
     "fig6": "one-off", "fig7": "one-off", "fig8": "one-off", "fig9": "none", "fig10": "one-off",
     "fig11": "one-off", "fig12": "one-off", "fig15_16": "general", "gaps": "one-off", "scale": "scale",
-    "mdsg": "mdsg", "claims": "none",
+    "mdsg": "mdsg", "morphica": "stored", "limits": "stored", "claims": "none",
 }
 
-_POSITIONS_ENCODING = "sha256 of the C-order bytes of the (n, 3) positions as little-endian float64 ('<f8')"
-_DESTROYED_ENCODING = "sha256 of the bytes of the sorted destroyed indices as little-endian int64 ('<i8')"
-
-
-def positions_sha256(positions: np.ndarray) -> str:
-    """The sha256 (hex) of a positions array.
-
-    Encoding: the array as a C-ordered ``(n, 3)`` array of little-endian float64 (``'<f8'``),
-    its raw bytes, no header or shape.
-
-    Examples
-    --------
-    >>> positions_sha256(np.zeros((0, 3)))
-    'e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855'
-    """
-    array = np.ascontiguousarray(np.asarray(positions, dtype="<f8").reshape(-1, 3))
-    return hashlib.sha256(array.tobytes()).hexdigest()
+_POSITIONS_ENCODING = POSITIONS_ENCODING
+_DESTROYED_ENCODING = DESTROYED_ENCODING
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -174,6 +162,10 @@ def instance_hashes(
             swarm, indices, remaining = _mdsg(int(parameters["destroyed"]), int(seed))
             out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
                        n_destroyed=int(parameters["destroyed"]))
+        elif kind == "stored":
+            recorded = dict(metrics or {})
+            out.update(swarm_sha256=recorded.get("swarm_sha256"), positions_sha256=recorded.get("positions_sha256"),
+                       destroyed_sha256=recorded.get("destroyed_sha256"), n_destroyed=int(parameters["destroyed"]))
         elif kind == "general":
             _, swarm = _swarm(n_uavs, swarm_seed)
             recorded = dict(metrics or {})

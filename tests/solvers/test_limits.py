@@ -8,25 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
-from usnet_opt.links import LinkModel
-from usnet_opt.methods.base import Planner, Proposal
+from usnet_opt.graph import is_connected
+from usnet_opt.methods.base import FixedTargetsPlanner
 from usnet_opt.methods.registry import get_method
 from usnet_opt.sim.instance_sets import instance_set
 from usnet_opt.sim.simulator import simulate
 
 from solvers.limits import certified_limit, recovery_steps
 
-
-class FixedTargets(Planner):
-    """Flies to targets given in advance (the certified plan)."""
-
-    name = "fixed-targets"
-
-    def __init__(self, targets: np.ndarray) -> None:
-        self.fixed = np.asarray(targets, dtype=float)
-
-    def _targets(self, positions: np.ndarray, *, link_model: LinkModel, seed: int | None) -> Proposal:
-        return Proposal(self.fixed.copy(), {})
+from tests.solvers.conftest import ANSWER_TOLERANCE, KNOWN_ANSWERS
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +31,7 @@ def test_flying_the_certified_plan_reconnects_within_its_bracket(small_case):
     bracket = certified_limit(remaining, link_model=benchmark.link_model(), time_limit=20, workers=1)
     earliest, latest = bracket.steps(benchmark.speed_m_per_step)
     assert bracket.lower_bound_m <= bracket.plan_J_s_m and earliest <= latest
-    result = simulate(benchmark.swarm(), FixedTargets(bracket.targets), destroyed=list(case.destroyed), seed=0,
+    result = simulate(benchmark.swarm(), FixedTargetsPlanner(bracket.targets), destroyed=list(case.destroyed), seed=0,
                       horizon=benchmark.horizon, link_model=benchmark.link_model())
     assert result.healed and earliest <= result.steps_to_connect <= latest
     # No method beats the lower end: CEN, flown on the same case, reconnects at or after it.
@@ -84,3 +74,24 @@ def test_recovery_steps_bracket_the_continuous_times(lower, extra, speed):
 def test_bad_inputs_are_refused(call, error):
     with pytest.raises(error):
         call()
+
+
+def test_a_large_remnant_is_bracketed_without_the_misocp(monkeypatch):
+    # The large-swarm path (heuristic, ruins of one region at a time, the tree search's bound),
+    # forced on a known answer: its bracket holds the optimum.
+    import solvers.limits
+
+    monkeypatch.setattr(solvers.limits, "LARGE_SWARM", 3)
+    positions, optimum = KNOWN_ANSWERS["tripod"]
+    bracket = certified_limit(positions, time_limit=10, workers=1)
+    assert bracket.lower_bound_m <= optimum + ANSWER_TOLERANCE <= bracket.plan_J_s_m + 2 * ANSWER_TOLERANCE
+    assert bracket.status == "optimal" and bracket.plan_name.startswith("large/")
+    assert is_connected(bracket.targets)
+
+
+def test_the_star_bound_brackets_a_case_where_the_cut_bound_is_loose():
+    positions, optimum = KNOWN_ANSWERS["tripod"]
+    bracket = certified_limit(positions, time_limit=10, workers=1)
+    assert bracket.lower_bound_name == "stars" and bracket.status == "optimal"
+    assert bracket.plan_J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert bracket.plan_name.startswith("misocp/")

@@ -156,7 +156,11 @@ def test_report_store_and_read_only_folders_are_refused(tmp_path, capsys):
 def test_output_checks_leave_nothing_behind_and_accept_new_folders(tmp_path):
     from usnet_opt.commands._common import check_output_path
 
-    assert check_output_path(tmp_path / "a" / "b" / "x.csv", option="--out", command="swarm") == tmp_path / "a" / "b" / "x.csv"
+    # A file in a missing folder is refused (issue 32); in a folder the command creates, accepted.
+    with pytest.raises(InvalidParameterError, match="its folder .* does not exist"):
+        check_output_path(tmp_path / "a" / "b" / "x.csv", option="--out", command="swarm")
+    assert check_output_path(tmp_path / "a" / "x.csv", option="--store", command="report",
+                             creates=[tmp_path / "a"]) == tmp_path / "a" / "x.csv"
     assert check_output_path(tmp_path / "new", option="--out", command="report", kind="folder") == tmp_path / "new"
     existing = tmp_path / "old.csv"
     existing.write_text("keep")
@@ -175,15 +179,13 @@ def test_a_swarm_too_large_for_memory_is_refused_at_once(tmp_path, capsys):
     assert not (tmp_path / "big.csv").exists() and "generate_connected_swarm" not in err
 
 
-def test_a_swarm_under_a_memory_limit_is_refused_in_a_second(tmp_path):
+def test_a_swarm_under_a_memory_limit_is_refused_on_the_estimate(tmp_path):
     import os
     import resource
-    import time
 
     def limit():  # 3 GB of address space, as `ulimit -v 3000000`
         resource.setrlimit(resource.RLIMIT_AS, (3 * 10**9, 3 * 10**9))
 
-    start = time.perf_counter()
     completed = subprocess.run(
         # The paper's box, not the paper-density default: 100,000 UAVs in 1000 x 1000 x 100 m need 18 GB.
         [sys.executable, "-m", "usnet_opt.cli", "swarm", "--n", "100000", "--box", "1000", "1000", "100",
@@ -191,9 +193,10 @@ def test_a_swarm_under_a_memory_limit_is_refused_in_a_second(tmp_path):
         capture_output=True, text=True, timeout=120, preexec_fn=limit,
         env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"},
     )
+    # Refused on the memory estimate (18 GB named), before any draw: a draw under this limit
+    # would end in a MemoryError and another message.
     assert completed.returncode == 2 and "Traceback" not in completed.stderr
     assert "'--n' option of usnet-opt swarm" in completed.stderr and "18." in completed.stderr
-    assert time.perf_counter() - start < 30
 
 
 def test_running_out_of_memory_is_a_clean_error(tmp_path, capsys, monkeypatch):
@@ -209,8 +212,9 @@ def test_running_out_of_memory_is_a_clean_error(tmp_path, capsys, monkeypatch):
 def test_a_header_only_csv_is_refused(tmp_path, capsys):
     empty = tmp_path / "empty.csv"
     empty.write_text("x,y,z\n")
-    for argv in (["plan", "--method", "cen"], ["simulate", "--method", "cen", "--destroy", "0"], ["bound"]):
-        _refused([*argv, "--positions", str(empty)], capsys, "must hold at least 1 UAV. Got 0 UAVs instead")
+    for argv, fewest in ((["plan", "--method", "cen"], "2 UAVs"), (["simulate", "--method", "cen", "--destroy", "0"], "1 UAV"),
+                         (["bound"], "2 UAVs")):
+        _refused([*argv, "--positions", str(empty)], capsys, f"must hold at least {fewest}. Got 0 UAVs instead")
 
 
 def test_duplicate_and_outside_destroy_indices_are_refused(tmp_path, capsys):

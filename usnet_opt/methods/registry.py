@@ -61,8 +61,8 @@ _CORE: dict[str, str] = {
     "mdsg-gc": "usnet_opt.methods.mdsg_gc:MDSGGC",
     "mdsg-apf": "usnet_opt.methods.mdsg_apf:MDSGAPF",
     "demd": "usnet_opt.methods.demd:DEMD",
-    # The field's N = 1,000 benchmark methods (issue 28).
-    "ml-dagl": "usnet_opt.methods.ml_dagl:MLDAGL",
+    "morphica": "usnet_opt.methods.morphica:MORPHICA",  # MORPHICA's controller (issue 28)
+    "ml-dagl": "usnet_opt.methods.ml_dagl:MLDAGL",  # ML-DAGL's bipartite GCN (issue 28)
 }
 
 _RUNTIME: dict[str, Factory | str] = {}

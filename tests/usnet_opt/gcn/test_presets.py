@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from usnet_opt.errors import InvalidParameterError
@@ -22,7 +23,13 @@ def test_paper_and_reference_differ_where_documented():
 def test_fair_default_keeps_the_papers_settings_but_m():
     fair, paper = gcn_settings(), GCN_PRESETS["paper"]
     assert fair.name == "fair" and fair.episodes == 200
-    assert fair.with_changes(name="paper", episodes=50) == paper
+    # Beyond M: the stop once the connected best has not improved for 100 episodes, and the
+    # hidden products' precision chosen by the swarm's size and the CPU.
+    assert (fair.patience, fair.precision) == (100, "auto")
+    assert (paper.patience, paper.precision) == (None, "float32")
+    assert fair.with_changes(name="paper", episodes=50, patience=None, precision="float32") == paper
+    with pytest.raises(InvalidParameterError, match="precision"):
+        gcn_settings(precision="float16")
 
 
 def test_overrides_and_errors():
@@ -47,3 +54,18 @@ def test_schedule_and_dict():
     assert [ref.meta_lr_at(u) for u in (0, 99, 100, 249, 250, 499)] == [1e-3, 1e-3, 1e-4, 1e-4, 1e-5, 1e-5]
     d = ref.to_dict()
     assert d["box"] == [1000.0, 1000.0, 100.0] and d["meta_lr_schedule"][0] == [0, 1e-3]
+
+
+def test_area_is_stored_as_corners_and_fixed_per_plan():
+    assert gcn_settings().area is None and gcn_settings().to_dict()["area"] is None
+    given = gcn_settings(area=[2250, 2250, 100])
+    assert given.area == ((0.0, 0.0, 0.0), (2250.0, 2250.0, 100.0)) == gcn_settings(area=given.area).area
+    assert given.to_dict()["area"] == [[0.0, 0.0, 0.0], [2250.0, 2250.0, 100.0]]
+    inside = np.array([[5.0, 5.0, 5.0], [995.0, 990.0, 95.0]])
+    assert gcn_settings().for_positions(inside).area == ((0.0, 0.0, 0.0), (1000.0, 1000.0, 100.0))
+    assert given.for_positions(inside) is given  # an explicit area is kept
+    wide = gcn_settings().for_positions(np.array([[-20.0, 5.0, 5.0], [3100.0, 990.0, 95.0]]))
+    assert wide.area == ((-20.0, 0.0, 0.0), (3100.0, 1000.0, 100.0))
+    for bad in ([1000, 1000], [1000, -1, 100], ((0, 0, 0), (0, 10, 10)), "big"):
+        with pytest.raises(InvalidParameterError, match="area"):
+            gcn_settings(area=bad)
