@@ -133,7 +133,7 @@ from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
-from usnet_opt._validation import check_in_range, check_int, check_positive
+from usnet_opt._validation import as_positions, check_in_range, check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.graph import number_of_clusters
 from usnet_opt.links import LinkModel
@@ -227,6 +227,18 @@ class DamageAttentivePropagation:
     tensors; :meth:`dense` gives the K matrices P_k (K, M, M) as a NumPy array, for checks.
     ||A_k||_inf is the centre's degree n + m whenever the centre is linked to every node, so
     each factor is 0.5 / (n + m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import torch
+    >>> propagate = DamageAttentivePropagation(np.array([[[True, False], [False, True]]]))
+    >>> matrices = propagate.dense()
+    >>> matrices.shape, bool(np.allclose(matrices.sum(axis=2), 1.0))  # P = I - f L: rows sum to 1
+    ((1, 5, 5), True)
+    >>> x = torch.arange(10.0).reshape(1, 5, 2)
+    >>> bool(np.allclose(propagate(x).numpy(), matrices[0] @ x[0].numpy()))
+    True
     """
 
     def __init__(self, blocks: np.ndarray) -> None:
@@ -378,6 +390,19 @@ def build_bipartite_gcn(in_features: int, width: int, out_features: int, *, drop
     return BipartiteGCN()
 
 
+def _load_start(network, initial_state: Mapping[str, Any]) -> None:
+    """Load ``initial_state`` into ``network``, or say which tensors do not fit."""
+    expected = "a state dict of this network (OnlineTraining.best_state of the same width and dimension)"
+    if not isinstance(initial_state, Mapping):
+        raise InvalidParameterError(parameter_message("initial_state", "MLDAGL.online_training", expected,
+                                                      type(initial_state).__name__))
+    try:
+        network.load_state_dict(dict(initial_state))
+    except (RuntimeError, TypeError, KeyError) as error:
+        raise InvalidParameterError(parameter_message("initial_state", "MLDAGL.online_training", expected,
+                                                      "tensors that do not fit", because=str(error).splitlines()[0])) from None
+
+
 @dataclass(frozen=True)
 class OnlineTraining:
     """What one on-line training of ML-DAGL gives (:meth:`MLDAGL.online_training`).
@@ -438,6 +463,13 @@ class MLDAGL(TargetController):
     ------
     InvalidParameterError
         For an option out of range (named in the message).
+
+    Examples
+    --------
+    >>> MLDAGL().episodes, MLDAGL().early_stop, MLDAGL(preset="dagl").episodes
+    (200, True, 50)
+    >>> MLDAGL(area=(2250, 2250, 100)).describe()["area"]
+    [2250.0, 2250.0, 100.0]
     """
 
     name: ClassVar[str] = "ml-dagl"
@@ -514,7 +546,35 @@ class MLDAGL(TargetController):
         Returns
         -------
         OnlineTraining
+
+        Raises
+        ------
+        InvalidPositionsError
+            For positions that are not finite (n, 3) arrays.
+        TooFewUAVsError
+            For no remaining UAV.
+        InvalidParameterError
+            For an ``initial_state`` that is not a state dict of this network (other width, other
+            dimension, missing or extra tensors).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from usnet_opt.links import DEFAULT_LINK_MODEL
+        >>> remaining = np.array([[0.0, 0, 50], [100, 0, 50], [300, 0, 50], [400, 0, 50]])
+        >>> method = MLDAGL(width=16, episodes=3, threads=1)
+        >>> first = method.online_training(remaining, np.array([[200.0, 0, 50]]), link_model=DEFAULT_LINK_MODEL, seed=0)
+        >>> first.info["episodes_run"], first.targets.shape, first.info["initialisation"]
+        (3, (4, 3), 'random')
+        >>> again = method.online_training(remaining, np.array([[200.0, 0, 50]]), link_model=DEFAULT_LINK_MODEL,
+        ...                                seed=0, initial_state=first.best_state)
+        >>> again.info["initialisation"]
+        'given'
         """
+        owner = "MLDAGL.online_training"
+        remaining = as_positions(remaining, owner, name="remaining", min_count=1)
+        destroyed = as_positions(np.empty((0, 3)) if destroyed is None or len(destroyed) == 0 else destroyed, owner,
+                                 name="destroyed")
         seed = self.seed if self.seed is not None else (0 if seed is None else int(seed))
         known = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
         axes = active_axes(known)
@@ -546,7 +606,7 @@ class MLDAGL(TargetController):
             torch.manual_seed(seed)
             network = build_bipartite_gcn(axes, self.width, axes, dropout=self.dropout)
             if initial_state is not None:
-                network.load_state_dict(dict(initial_state))
+                _load_start(network, initial_state)
             optimiser = torch.optim.Adam(network.parameters(), lr=self.learning_rate)
             propagate = DamageAttentivePropagation(blocks)
             x = torch.as_tensor(np.broadcast_to(features, (count, *features.shape)).copy(), dtype=torch.float32)

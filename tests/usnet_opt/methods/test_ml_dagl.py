@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.distance import pdist
 
-from usnet_opt.errors import InvalidParameterError
+from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, TooFewUAVsError
 from usnet_opt.graph import is_connected
 from usnet_opt.links import DEFAULT_LINK_MODEL
 from usnet_opt.methods.mdsg_gc import damage_differential_adjacency, gco_propagation
@@ -169,6 +169,31 @@ def test_targets_lie_in_the_output_box(seed, area):
 def test_bad_options_are_refused(options):
     with pytest.raises(InvalidParameterError):
         MLDAGL(**options)
+
+
+@pytest.mark.parametrize("remaining, destroyed, name", [
+    (np.array([[0.0, 0, 50], [np.nan, 0, 50]]), np.zeros((1, 3)), "remaining"),
+    (np.zeros((2, 2)), np.zeros((1, 3)), "remaining"),
+    (np.array([[0.0, 0, 50], [300, 0, 50]]), np.array([[np.inf, 0, 50]]), "destroyed"),
+    (np.array([[0.0, 0, 50], [300, 0, 50]]), np.zeros((1, 4)), "destroyed"),
+])
+def test_bad_positions_are_refused_by_name(remaining, destroyed, name):
+    with pytest.raises(InvalidPositionsError, match=f"'{name}'"):
+        MLDAGL(**LIGHT).online_training(remaining, destroyed, link_model=DEFAULT_LINK_MODEL, seed=0)
+
+
+def test_no_remaining_uav_is_refused_by_name():
+    with pytest.raises(TooFewUAVsError, match="'remaining'"):
+        MLDAGL(**LIGHT).online_training(np.zeros((0, 3)), np.zeros((1, 3)), link_model=DEFAULT_LINK_MODEL, seed=0)
+
+
+def test_a_start_of_another_network_is_refused_by_name():
+    remaining, destroyed = _damaged_swarm(30, 12, 2)
+    trained = MLDAGL(**LIGHT).online_training(remaining, destroyed, link_model=DEFAULT_LINK_MODEL, seed=0)
+    wider = MLDAGL(**{**LIGHT, "width": 32})
+    for start in (trained.best_state, {"layers.0.weight": trained.best_state["layers.0.weight"]}, [1, 2]):
+        with pytest.raises(InvalidParameterError, match="'initial_state'"):
+            wider.online_training(remaining, destroyed, link_model=DEFAULT_LINK_MODEL, seed=0, initial_state=start)
 
 
 def test_presets_set_the_two_copies_defaults():
