@@ -3,16 +3,20 @@ which start (seeded random or pre-trained) gives better plans per second (issue 
 
 Sections (``--section``):
 
-* ``fidelity``: fly ``ml-dagl`` (defaults: the ``benchmark`` preset, MORPHICA's copy of the code)
-  on the first ``--cases`` cases of each ``--destroyed`` count of the ``morphica-N`` instance set
-  with ``usnet_opt.sim.simulator.simulate`` (horizon ``int(0.8 W)``, 1,800 steps at N = 1,000,
-  the destroyed UAVs' last positions known), and print per count the steps to reconnect beside
-  the published RMST [95% CI] and median. The published step is their loop index, censored at
-  1,799; a run is scored here as ``steps_to_connect`` (the first step t with one cluster), or the
-  censor step when it never reconnects, and the median and mean (the RMST of uncensored-at-tau
-  samples is their mean of min(step, tau)) over the cases are printed. One JSON line per case
-  is appended to ``--out`` (resumable: cases already there are skipped), with the plan's J_s,
-  the training steps run, the plan's wall and CPU time and the load average.
+* ``fidelity``: fly ``ml-dagl`` (defaults: the ``benchmark`` preset, MORPHICA's copy of the code;
+  ``--options`` adds constructor options, e.g. the benchmark's area as the experiment
+  ``validation/experiments/morphica_n1000.py`` passes it) on the first ``--cases`` cases of each
+  ``--destroyed`` count of the ``morphica-N`` instance set with ``usnet_opt.sim.simulator.simulate``
+  (horizon ``int(0.8 W)``, 1,800 steps at N = 1,000, the destroyed UAVs' last positions known),
+  seeded by the case number as the experiment is (``--seed`` fixes one seed for every case). A
+  run is logged in the published convention (``benchmark_step``: the toolkit's
+  ``steps_to_connect - 1``, censored at 1,799; ``benchmark_healed``: logged below the censoring
+  step). One JSON line per case is appended to ``--out`` (resumable: cases already there are
+  skipped, so several processes over disjoint counts can share it), with the plan's J_s, the
+  training steps run, the plan's wall and CPU time and the load average before and after. Then
+  per count: RMST with its bootstrap 95% CI (``reports.statistics.censored_summary``, MORPHICA's
+  bootstrap seed), median, quartiles and failures beside the published row, and whether the
+  RMST lies inside the published CI.
 * ``pretraining``: a network pre-trained on-line on ``--train-cases`` draws of the same swarm
   disjoint from the benchmark's cases (seed indices from ``--train-offset`` = 5000 on; the
   benchmark's cases use seed indices up to 324 at N = 200 and 130 at N = 1,000), case after
@@ -25,11 +29,12 @@ Sections (``--section``):
   link graph and the cluster count under the code's rule (float32 Laplacian eigenvalues below
   1e-4): a connected plan the code would count as split.
 
-Example (quote the printed output; the fidelity section at N = 1,000 takes about 2-3 CPU
-minutes per case, several times that in wall time on a busy 2-core machine)::
+Example (quote the printed output; the fidelity section at N = 1,000 takes about 1-2 CPU
+minutes per case, 5-9 times that in wall time on a 2-core machine at load 5-20)::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_ml_dagl.py --section fidelity --n 1000 \\
-        --destroyed 50 200 500 800 950 --cases 3 --out /tmp/ml_dagl_n1000.jsonl
+        --destroyed 50 200 500 800 950 --cases 3 --options '{"threads": 1, "area": [2250, 2250, 100]}' \\
+        --out /tmp/ml_dagl_n1000.jsonl
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_ml_dagl.py --section pretraining --n 200 \\
         --destroyed 20 100 180 --cases 2 --train-cases 6 --weights /tmp/ml_dagl_n200.safetensors \\
         --out /tmp/ml_dagl_pretraining.jsonl
@@ -41,11 +46,19 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+#: The bootstrap seed of the RMST intervals: MORPHICA's, as bench_morphica_fidelity uses it.
+BOOTSTRAP_SEED = 20261009
 
 
 def _load() -> float:
@@ -82,9 +95,10 @@ class _Timed:
 
 
 def fidelity(args: argparse.Namespace) -> None:
+    from reports.statistics import censored_summary
     from usnet_opt.methods.ml_dagl import MLDAGL
     from usnet_opt.sim.instance_sets import instance_set
-    from usnet_opt.sim.morphica_instances import morphica_published_table
+    from usnet_opt.sim.morphica_instances import benchmark_healed, benchmark_step, morphica_published_table
     from usnet_opt.sim.simulator import simulate
 
     benchmark = instance_set(f"morphica-n{args.n}")
@@ -93,47 +107,61 @@ def fidelity(args: argparse.Namespace) -> None:
     key = json.dumps(options, sort_keys=True)
     for count in args.destroyed:
         for number in range(args.cases):
+            # The experiment's seed: the case number, unless --seed fixes one for every case.
+            seed = number if args.seed is None else args.seed
             # Read again before each case, so that runs over other counts can share the file.
             done = {(r["n"], r["destroyed"], r["case"], r["options"], r["seed"]) for r in _records(out)
                     if r["section"] == "fidelity"}
-            if (args.n, count, number, key, args.seed) in done:
+            if (args.n, count, number, key, seed) in done:
                 continue
             case = benchmark.case(count, number)
             timed = _Timed(MLDAGL(**options))
             load_before = _load()
             start = time.perf_counter()
-            result = simulate(benchmark.swarm(), timed.method, destroyed=list(case.destroyed), horizon=benchmark.horizon,
-                              link_model=benchmark.link_model(), seed=args.seed)
+            result = simulate(benchmark.swarm(), benchmark.prepare(timed.method), destroyed=list(case.destroyed),
+                              horizon=benchmark.horizon, link_model=benchmark.link_model(), seed=seed)
             plan = timed.method._plans[0]
             record = {
                 "section": "fidelity", "n": args.n, "destroyed": count, "case": number, "seed_index": case.seed_index,
-                "options": key, "seed": args.seed, "steps_to_connect": result.steps_to_connect,
-                "scored_step": result.steps_to_connect if result.steps_to_connect is not None else benchmark.censor_step,
+                "options": key, "seed": seed, "steps_to_connect": result.steps_to_connect,
+                "benchmark_steps": benchmark_step(result.steps_to_connect, benchmark),
+                "benchmark_healed": benchmark_healed(result.steps_to_connect, benchmark),
                 "plan_js_m": plan.max_displacement, "plan_connected": plan.connected,
                 "plan_wall_s": plan.wall_time_s, "plan_cpu_s": timed.cpu_s[0], "run_wall_s": time.perf_counter() - start,
                 "episodes_run": plan.info.get("episodes_run"), "best_episode": plan.info.get("best_episode"),
-                "hops": plan.info.get("hops"), "fallback_used": plan.info.get("fallback_used"),
-                "load_before": load_before, "load_after": _load(),
+                "best_clusters": plan.info.get("best_clusters"), "hops": plan.info.get("hops"),
+                "fallback_used": plan.info.get("fallback_used"), "load_before": load_before, "load_after": _load(),
             }
             _append(out, record)
             print(json.dumps(record), flush=True)
     published = {row.destroyed: row for row in morphica_published_table() if row.method == "ML-DAGL"}
     rows = [r for r in _records(out) if r["section"] == "fidelity" and r["n"] == args.n and r["options"] == key
-            and r["seed"] == args.seed]
-    print(f"\nML-DAGL at N = {args.n}, options {key}, seed {args.seed}: steps to reconnect (this toolkit) against the "
+            and (args.seed is None or r["seed"] == args.seed)]
+    seeds = "the case number" if args.seed is None else args.seed
+    print(f"\nML-DAGL at N = {args.n}, options {key}, seed {seeds}: steps to reconnect (this toolkit) against the "
           "published table")
-    print("| D | cases | steps per case | mean | median | published RMST [95% CI] | published median [Q1, Q3] |"
-          " plan J_s (m) | plan CPU s (median) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| D | n | logged step per case | RMST [95% CI] | median [Q1, Q3] | failed | published RMST [95% CI] | "
+          "published median [Q1, Q3] | published failed | inside | plan J_s (m) | plan CPU s (median) | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    inside_count = 0
     for count in sorted({r["destroyed"] for r in rows}):
         mine = sorted((r for r in rows if r["destroyed"] == count), key=lambda r: r["case"])
-        steps = [r["scored_step"] for r in mine]
+        steps = np.array([r["benchmark_steps"] for r in mine], dtype=float)
+        stats = censored_summary(steps, [bool(r["benchmark_healed"]) for r in mine], benchmark.censor_step,
+                                 seed=BOOTSTRAP_SEED)
+        low, high = stats.restricted_mean_interval
+        q1, median, q3 = np.percentile(steps, [25, 50, 75])
         row = published.get(count)
+        inside = row is not None and row.rmst_ci_low <= stats.restricted_mean <= row.rmst_ci_high
+        inside_count += inside
         theirs = (f"{row.rmst_steps} [{row.rmst_ci_low}, {row.rmst_ci_high}] | {row.median_steps} "
-                  f"[{row.q1_steps}, {row.q3_steps}]") if row is not None else "- | -"
-        print(f"| {count} | {len(mine)} | {steps} | {statistics.mean(steps):.1f} | {statistics.median(steps):.1f} | "
-              f"{theirs} | {[round(r['plan_js_m'], 1) for r in mine]} | "
-              f"{statistics.median(r['plan_cpu_s'] for r in mine):.1f} |")
+                  f"[{row.q1_steps}, {row.q3_steps}] | {row.failures}/{row.cases}") if row is not None else "- | - | -"
+        loads = [load for r in mine for load in (r["load_before"], r["load_after"])]
+        print(f"| {count} | {stats.n} | {[int(step) for step in steps]} | {stats.restricted_mean:.1f} [{low:.1f}, "
+              f"{high:.1f}] | {median:.1f} [{q1:.1f}, {q3:.1f}] | {stats.failures}/{stats.n} | {theirs} | "
+              f"{'yes' if inside else 'no'} | {[round(r['plan_js_m'], 1) for r in mine]} | "
+              f"{statistics.median(r['plan_cpu_s'] for r in mine):.1f} | {min(loads):.1f}-{max(loads):.1f} |")
+    print(f"\nRMST inside the published 95% CI at {inside_count} of {len({r['destroyed'] for r in rows})} D")
 
 
 def _disjoint_training_cases(benchmark_n: int, counts: list[int], how_many: int, offset: int):
@@ -214,7 +242,8 @@ def pretraining(args: argparse.Namespace) -> None:
                     continue
                 start = time.process_time()
                 with torch_threads(1):
-                    trained = method.online_training(swarm[alive], swarm[~alive], link_model=link_model, seed=args.seed,
+                    trained = method.online_training(swarm[alive], swarm[~alive], link_model=link_model,
+                                                     seed=0 if args.seed is None else args.seed,
                                                      initial_state=initial)
                 cpu = time.process_time() - start
                 js = float(np.linalg.norm(trained.targets - swarm[alive], axis=1).max())
@@ -245,16 +274,18 @@ def eigen_count(args: argparse.Namespace) -> None:
             case = benchmark.case(count, number)
             alive = np.ones(len(swarm), bool)
             alive[list(case.destroyed)] = False
+            seed = number if args.seed is None else args.seed
             plan = MLDAGL(**json.loads(args.options)).plan_after(swarm[alive], swarm[~alive],
-                                                                 link_model=benchmark.link_model(), seed=args.seed)
+                                                                 link_model=benchmark.link_model(), seed=seed)
             matrix = np.asarray(laplacian(np.asarray(adjacency(plan.targets, benchmark.link_model(),
                                                                   representation="dense"), dtype=float)))
             exact = np.linalg.eigvalsh(matrix)
             single = torch.linalg.eigvalsh(torch.as_tensor(matrix, dtype=torch.float32)).numpy()
-            record = {"section": "eigen-count", "n": args.n, "destroyed": count, "case": number, "seed": args.seed,
+            record = {"section": "eigen-count", "n": args.n, "destroyed": count, "case": number, "seed": seed,
                       "plan_js_m": plan.max_displacement, "connected": plan.connected,
                       "algebraic_connectivity": float(exact[1]) if len(exact) > 1 else None,
-                      "code_cluster_count": int(np.sum(single < 1e-4)), "load": _load()}
+                      "code_cluster_count": int(np.sum(single < 1e-4)),
+                      "code_smallest_eigenvalues": [float(value) for value in single[:3]], "load": _load()}
             _append(out, record)
             print(json.dumps(record), flush=True)
 
@@ -265,7 +296,8 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=1000, help="swarm size of the morphica-N instance set")
     parser.add_argument("--destroyed", type=int, nargs="+", default=[50, 200, 500, 800, 950])
     parser.add_argument("--cases", type=int, default=3, help="first cases per destroyed count")
-    parser.add_argument("--seed", type=int, default=0, help="the run's seed (the network's initialisation)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="the run's seed (the network's initialisation); default: the case number, as the experiment")
     parser.add_argument("--options", default='{"threads": 1}', help="MLDAGL options as JSON")
     parser.add_argument("--train-cases", type=int, default=6)
     parser.add_argument("--train-offset", type=int, default=5000)
