@@ -6,6 +6,10 @@ per destruction from ``Swarm.py`` (``algorithm_mode == 8``) with the settings of
 ``Configurations.py``; and the copy in MORPHICA's benchmark (lytxzt/morphica-swarm-repair at
 commit b151586, ``DAGL_Algorithm/`` and, at b688238, ``baselines/dagl/``), which produced the
 published N = 1,000 table (:func:`usnet_opt.sim.morphica_instances.morphica_published_table`).
+Of MORPHICA's copy only ``DAGL_Framework.py`` and ``Damage_Attention.py`` could be read; its
+``Bipartite_GCN.py`` could not, so the network follows ML-DAGL's (at 0aa6369). How close the
+toolkit comes to the published table is measured in ``benchmarks/RESULTS.md`` ("ML-DAGL
+fidelity").
 
 The method (one plan per destruction, then straight flight)
 -----------------------------------------------------------
