@@ -283,6 +283,28 @@ def restricted_mean(times: Iterable[Any], healed: Iterable[Any], horizon: float)
     return float(np.sum(heights * np.diff(edges)))
 
 
+def _restricted_means(times: np.ndarray, events: np.ndarray, horizon: float) -> np.ndarray:
+    """:func:`restricted_mean` of every row at once: ``times`` and ``events`` of shape (..., n),
+    already censored at ``horizon`` (:func:`_censored_arrays`).
+
+    Sorted by time with the healings before the censorings at a tie, the i-th run of a row
+    (0-based) has n - i runs at risk, so the Kaplan-Meier curve after it is the running product
+    of ``1 - event_i / (n - i)``: at a time with d healings among r at risk the d factors
+    telescope to (r - d) / r, the estimate :func:`kaplan_meier` computes time by time. The
+    restricted mean is the area under that step function up to the horizon. The bootstrap of
+    :func:`censored_summary` evaluates its 2,000 resamples in one call of this instead of 2,000
+    Python-level Kaplan-Meier loops.
+    """
+    order = np.lexsort((~events, times), axis=-1)
+    ordered_times = np.take_along_axis(times, order, axis=-1)
+    ordered_events = np.take_along_axis(events, order, axis=-1)
+    n = times.shape[-1]
+    at_risk = np.arange(n, 0, -1, dtype=float)
+    survival = np.cumprod(1.0 - ordered_events / at_risk, axis=-1)
+    ends = np.concatenate([ordered_times[..., 1:], np.full(times.shape[:-1] + (1,), float(horizon))], axis=-1)
+    return ordered_times[..., 0] + np.sum(survival * (ends - ordered_times), axis=-1)
+
+
 def capped_mean(times: Iterable[Any], healed: Iterable[Any], horizon: float) -> float:
     """The paper's convention: the plain mean with a run that did not heal counted as T.
 
@@ -306,6 +328,7 @@ def bootstrap_interval(
     n_resamples: int = 2000,
     confidence: float = 0.95,
     seed: int = 0,
+    vectorized: bool = False,
 ) -> tuple[float, float]:
     """A percentile-bootstrap confidence interval of ``statistic`` (:func:`scipy.stats.bootstrap`).
 
@@ -320,6 +343,10 @@ def bootstrap_interval(
     confidence : float, default 0.95
     seed : int, default 0
         Seed of the resampling: the same data give the same interval.
+    vectorized : bool, default False
+        ``statistic`` takes samples of shape (..., n) and an ``axis=-1`` keyword and returns one
+        value per row: all resamples are then evaluated in one call (the same resamples, so the
+        same interval as the one-by-one evaluation, up to rounding).
 
     Returns
     -------
@@ -343,19 +370,19 @@ def bootstrap_interval(
                                                       [len(s) for s in samples]))
     if n < 2:
         return math.nan, math.nan
-    whole = float(statistic(*samples))
+    whole = float(statistic(*samples, axis=-1) if vectorized else statistic(*samples))
     # scipy's percentile interval warns on a degenerate bootstrap distribution; the answer is
     # then exact, so give it without the warning.
     if all(np.all(s == s[0]) for s in samples):
         return whole, whole
     result = stats.bootstrap(
         samples,
-        lambda *resampled: float(statistic(*resampled)),
+        statistic if vectorized else (lambda *resampled: float(statistic(*resampled))),
         n_resamples=n_resamples,
         confidence_level=confidence,
         method="percentile",
         paired=True,
-        vectorized=False,
+        vectorized=vectorized,
         rng=np.random.default_rng(seed),
     )
     low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
@@ -556,8 +583,8 @@ def censored_summary(times: Iterable[Any], healed: Iterable[Any], horizon: float
     n = len(t)
     failures = int(n - np.count_nonzero(event))
     flags = event.astype(float)
-    interval = bootstrap_interval((t, flags), lambda tt, ff: restricted_mean(tt, ff > 0.5, horizon),
-                                  n_resamples=n_resamples, confidence=confidence, seed=seed)
+    interval = bootstrap_interval((t, flags), lambda tt, ff, axis=-1: _restricted_means(tt, ff > 0.5, horizon),
+                                  n_resamples=n_resamples, confidence=confidence, seed=seed, vectorized=True)
     median, q1, q3 = median_iqr(t, event, horizon)
     return CensoredSummary(
         n=n,

@@ -127,3 +127,24 @@ def test_intervals_contain_their_estimates(runs, horizon):
     assert low <= s.failures / s.n <= high
     low, high = s.restricted_mean_interval
     assert low - 1e-9 <= s.restricted_mean <= high + 1e-9 or np.isnan(low)
+
+
+@settings(deadline=None, max_examples=60, derandomize=True)
+@given(st.lists(_runs, min_size=1, max_size=6).filter(lambda rows: len({len(r) for r in rows}) == 1), st.integers(1, 450))
+def test_the_batched_restricted_mean_is_the_kaplan_meier_one_row_by_row(rows, horizon):
+    # Ties between healings and censorings, runs past the horizon: each row as restricted_mean has it.
+    cleaned = [S._censored_arrays(*zip(*row), horizon) for row in rows]
+    times = np.stack([t for t, _ in cleaned])
+    events = np.stack([e for _, e in cleaned])
+    expected = [S.restricted_mean(t, e, horizon) for t, e in cleaned]
+    assert S._restricted_means(times, events, horizon) == pytest.approx(expected, rel=1e-12, abs=1e-9)
+
+
+def test_the_summary_interval_is_the_one_resample_at_a_time_bootstrap():
+    # The summary evaluates its resamples in one batch; the interval is the one a per-resample
+    # evaluation of restricted_mean gives on the same resamples.
+    times = [12, 40, None, 7, 7, 300, None, 55, 90, 18]
+    healed = [t is not None for t in times]
+    t, event = S._censored_arrays(times, healed, 450)
+    one_by_one = S.bootstrap_interval((t, event.astype(float)), lambda tt, ff: S.restricted_mean(tt, ff > 0.5, 450), seed=5)
+    assert S.censored_summary(times, healed, 450, seed=5).restricted_mean_interval == pytest.approx(one_by_one, rel=1e-12)
