@@ -15,7 +15,7 @@ import base64
 import datetime as _dt
 import os
 import platform
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,7 @@ from reports import figures as _figures
 from reports import tables as _tables
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
-__all__ = ["ReportPaths", "SECTION_TITLES", "build_report", "render_html", "collect_report"]
+__all__ = ["ReportPaths", "SECTION_TITLES", "build_report", "render_html", "collect_report", "report_steps"]
 
 #: Section anchors and titles, in page order (tests and the table of contents use them).
 SECTION_TITLES: dict[str, str] = {
@@ -79,6 +79,71 @@ class ReportPaths(dict):
     def as_dict(self) -> dict[str, str | None]:
         """The paths as strings (JSON-ready)."""
         return {"html": str(self.html), "pdf": None if self.pdf is None else str(self.pdf)}
+
+
+#: ``progress(step, done, total)``: called by :func:`build_report` as each step of the rendering ends.
+ProgressCallback = Callable[[str, int, int], None]
+
+
+def report_steps(*, only: Sequence[str] | None = None, pdf: bool = False) -> list[str]:
+    """The steps of :func:`build_report`, in the order it reports them to its ``progress`` callback.
+
+    One step per figure (its key), then the solver-benchmark view's figures and tables, the scale
+    section, the result tables, the MDSG and MORPHICA sections, the per-instance data and
+    manifest, the HTML page and, with ``pdf``, the PDF.
+
+    Parameters
+    ----------
+    only : sequence of str, optional
+        Experiment names, as :func:`build_report` takes them.
+    pdf : bool, optional
+        Whether the PDF is printed.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``only`` names an unknown experiment.
+
+    Examples
+    --------
+    >>> steps = report_steps(pdf=True)
+    >>> steps[0], steps[-3:]
+    ('records', ['data', 'html', 'pdf'])
+    >>> report_steps(only=["fig6"])
+    ['records', 'fig6', 'benchmark tables', 'tables', 'mdsg', 'morphica', 'data', 'html']
+    """
+    from reports import benchmark_figures
+    from validation.experiments import check_experiment_names
+
+    chosen = check_experiment_names(only, "report_steps")
+    steps = ["records", *(spec.key for spec in _shown_figures(_figures.FIGURES, chosen)),
+             *(spec.key for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen)), "benchmark tables"]
+    if chosen is None or "scale" in chosen:
+        steps.append("scale")
+    return [*steps, "tables", "mdsg", "morphica", "data", "html", *(["pdf"] if pdf else [])]
+
+
+def _shown_figures(specs: Sequence[Any], chosen: Sequence[str] | None) -> list[Any]:
+    """The figure specs the page shows: all, or those reading one of the ``chosen`` experiments."""
+    return [spec for spec in specs if chosen is None or set(spec.experiments) & set(chosen)]
+
+
+class _Ticker:
+    """Counts the rendering's steps and passes each to the caller's callback (if any)."""
+
+    def __init__(self, callback: ProgressCallback | None, total: int) -> None:
+        self.callback = callback
+        self.total = total
+        self.done = 0
+
+    def __call__(self, step: str) -> None:
+        self.done += 1
+        if self.callback is not None:
+            self.callback(step, self.done, self.total)
 
 
 def _check_profile(profile: str | None) -> None:
@@ -226,6 +291,7 @@ def collect_report(
     profile: str | None,
     title: str | None = None,
     only: Sequence[str] | None = None,
+    tick: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Read the store and compute everything the template shows (a JSON-ready dict).
 
@@ -242,6 +308,8 @@ def collect_report(
     only : sequence of str, optional
         Only these experiments (e.g. ``["fig11", "claims"]``): other records are not read and
         figures of other experiments are left out of the page (the summary says so).
+    tick : callable, optional
+        ``tick(step)`` as each step of :func:`report_steps` up to ``"morphica"`` ends.
 
     Returns
     -------
@@ -260,6 +328,7 @@ def collect_report(
 
     _check_profile(profile)
     chosen = check_experiment_names(only, "build_report")
+    tick = tick or (lambda step: None)
     path = Path(store_path)
     if not path.is_file():
         raise DataFileError(f"The result store {str(path)!r} does not exist; run the campaign first.")
@@ -268,6 +337,7 @@ def collect_report(
         planned = None if profile is None else {name: set(keys) for name, keys in store.plan(profile).items()}
         earlier = {} if profile is None else {name: set(keys) for name, keys in store.plan(profile, current=False).items()}
     store_text = str(path.resolve())
+    tick("records")
     if chosen is not None:
         everything = [r for r in everything if r["experiment"] in chosen]
         planned = None if planned is None else {name: keys for name, keys in planned.items() if name in chosen}
@@ -276,11 +346,15 @@ def collect_report(
     ok = [r for r in records if r.get("status") == "ok"]
     failed = [r for r in records if r.get("status") == "failed"]
     specs = {spec.name: spec for spec in EXPERIMENTS}
-    shown = [spec for spec in _figures.FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
-    entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
+    entries = []
+    for spec in _shown_figures(_figures.FIGURES, chosen):
+        entries.append(_figure_entry(spec, ok, failed, specs, store_text))
+        tick(spec.key)
     by_key = {entry["key"]: entry for entry in entries}
-    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen)
+    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen, tick)
     scale = _scale_context(ok, failed, specs, store_text, chosen)
+    if chosen is None or "scale" in chosen:
+        tick("scale")
 
     stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
@@ -328,6 +402,20 @@ def collect_report(
             # wrapped onto three lines and stretched the 36-row table over four printed pages.
             gap_rows["lower_bound_name"] = gap_rows["lower_bound_name"].str.replace(" (proven bound: ", " (", regex=False)
 
+    tables = {
+        "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
+        "js_censored": _table(_tables.js_censored_table(ok)),
+        "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
+        "jc": _table(jc),
+        "online": _table(online),
+        "gaps_summary": _table(gaps_summary),
+        "gap_rows": _table(gap_rows),
+    }
+    tick("tables")
+    mdsg = _mdsg_context(ok)
+    tick("mdsg")
+    morphica = _morphica_context(ok)
+    tick("morphica")
     return {
         "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
         "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -354,21 +442,13 @@ def collect_report(
         "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
         "gap_figure": by_key.get("gap-study"),
         "timing_figure": by_key.get("fig17"),
-        "tables": {
-            "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
-            "js_censored": _table(_tables.js_censored_table(ok)),
-            "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
-            "jc": _table(jc),
-            "online": _table(online),
-            "gaps_summary": _table(gaps_summary),
-            "gap_rows": _table(gap_rows),
-        },
+        "tables": tables,
         "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
         "variants": _variant_table(),
         "benchmark": benchmark,
         "scale": scale,
-        "mdsg": _mdsg_context(ok),
-        "morphica": _morphica_context(ok),
+        "mdsg": mdsg,
+        "morphica": morphica,
     }
 
 
@@ -455,11 +535,15 @@ def _morphica_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
-                       store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
-    """The "Solver-benchmark view" section: its figures and tables (issue 19)."""
+                       store_path: str, chosen: Sequence[str] | None, tick: Callable[[str], None]) -> dict[str, Any]:
+    """The "Solver-benchmark view" section: its figures and tables (issue 19); ``tick`` after each figure and
+    after the tables."""
     from reports import benchmark_figures, benchmark_tables
 
-    shown = [spec for spec in benchmark_figures.BENCHMARK_FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
+    figures = []
+    for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen):
+        figures.append(_figure_entry(spec, ok, failed, specs, store_path))
+        tick(spec.key)
     builders = {
         "gaps": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "gaps")),
         "one_off": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "fig11")),
@@ -473,8 +557,9 @@ def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping
             tables[name], errors[name] = _table(build()), None
         except Exception as exc:  # noqa: BLE001 - shown in the report
             tables[name], errors[name] = None, f"{type(exc).__name__}: {exc}"
+    tick("benchmark tables")
     return {
-        "figures": [_figure_entry(spec, ok, failed, specs, store_path) for spec in shown],
+        "figures": figures,
         "tables": tables,
         "errors": errors,
         "shift_s": benchmark_tables.SGM_SHIFT_S,
@@ -518,6 +603,7 @@ def build_report(
     title: str | None = None,
     only: Sequence[str] | None = None,
     pdf: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> ReportPaths:
     """Render the campaign report from a result store.
 
@@ -537,8 +623,10 @@ def build_report(
     only : sequence of str, optional
         Render only these experiments (see :func:`collect_report`).
     pdf : bool, optional
-        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default False; the CLI
-        prints the PDF itself).
+        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default False).
+    progress : callable, optional
+        ``progress(step, done, total)``, called as each step of :func:`report_steps` ends (``done``
+        counts from 1 to ``total``); ``usnet-opt report`` draws its rendering bar with it.
 
     Returns
     -------
@@ -558,7 +646,8 @@ def build_report(
     >>> paths["html"].name, paths.pdf.name  # doctest: +SKIP
     ('index.html', 'report.pdf')
     """
-    context = collect_report(store_path, profile=profile, title=title, only=only)
+    tick = _Ticker(progress, len(report_steps(only=only, pdf=pdf)))
+    context = collect_report(store_path, profile=profile, title=title, only=only, tick=tick)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "index.html"
@@ -566,10 +655,13 @@ def build_report(
     from reports.manifest import write_report_data
 
     context["data"] = write_report_data(store_path, out, profile=profile, only=only)
+    tick("data")
     html_path.write_text(render_html(context), encoding="utf-8")
+    tick("html")
     pdf_path = None
     if pdf:
         from reports.pdf import build_pdf
 
         pdf_path = build_pdf(html_path, out / "report.pdf")
+        tick("pdf")
     return ReportPaths(html=html_path, pdf=pdf_path)

@@ -101,9 +101,21 @@ def failing_trial() -> Trial:
     return experiment_spec("fig11").trial(parameters, 0)
 
 
+def _second_scenario(trials: list[Trial]) -> list[Trial]:
+    """The general-UED trials of :data:`GENERAL` on scenarios the quick profile does not run (it runs
+    general-01 alone): its trials of the same labels, on those scenarios, so that the figures and
+    tables over scenarios have more than one."""
+    quick = {t.parameters["scenario"] for t in trials if t.experiment == "fig15_16"}
+    return [Trial(t.experiment, {**t.parameters, "scenario": scenario}, seed=t.seed, version=t.version)
+            for t in trials if t.experiment == "fig15_16" and t.parameters["scenario"] == "general-01"
+            for (scenario, information), labels in GENERAL.items()
+            if scenario not in quick and t.parameters["information"] == information and t.parameters["label"] in labels]
+
+
 def tiny_trials() -> list[Trial]:
     """The quick profile's trials at the tests' size, and the failing one."""
-    return [t for t in (_shrunk(trial) for trial in campaign_trials(PROFILE)) if t is not None] + [failing_trial()]
+    shrunk = [t for t in (_shrunk(trial) for trial in campaign_trials(PROFILE)) if t is not None]
+    return shrunk + _second_scenario(shrunk) + [failing_trial()]
 
 
 def build_fixture_store(path: Path) -> Path:
@@ -137,11 +149,21 @@ def fixture_store(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def built_report(fixture_store, tmp_path_factory):
-    """The report (HTML and PDF) of the fixture store, built once for all report tests."""
+def report_build(fixture_store, tmp_path_factory):
+    """The report (HTML and PDF) of the fixture store, built once for all report tests, and the
+    calls ``(step, done, total)`` its progress callback received."""
     from reports import build_report
 
-    return build_report(fixture_store, tmp_path_factory.mktemp("report"), profile=PROFILE, pdf=True)
+    calls: list[tuple[str, int, int]] = []
+    paths = build_report(fixture_store, tmp_path_factory.mktemp("report"), profile=PROFILE, pdf=True,
+                         progress=lambda *call: calls.append(call))
+    return paths, calls
+
+
+@pytest.fixture(scope="session")
+def built_report(report_build):
+    """The report (HTML and PDF) of the fixture store."""
+    return report_build[0]
 
 
 @pytest.fixture(scope="session")

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from reports import figures, tables
 from reports.evidence import raw_evidence, readable_evidence
-from reports.html import SECTION_TITLES, build_report, collect_report
+from reports.html import SECTION_TITLES, build_report, collect_report, report_steps
 from usnet_opt.campaign import ResultStore, Trial
 from usnet_opt.errors import DataFileError, InvalidParameterError
 from validation.experiments import EXPERIMENTS, RecordSchemaError, experiment_names, experiment_spec
@@ -114,6 +114,23 @@ def test_report_files_written(built_report):
     assert built_report.as_dict()["html"] == str(built_report.html)
     # the CLI reads it as a dict
     assert isinstance(built_report, dict) and built_report["html"] == built_report.html
+
+
+def test_the_rendering_reports_each_step_once_in_order(report_build):
+    paths, calls = report_build
+    steps = report_steps(pdf=True)
+    # one call per step, counted from 1 to the total the first call announced, the PDF last
+    assert [step for step, _, _ in calls] == steps
+    assert [done for _, done, _ in calls] == list(range(1, len(steps) + 1))
+    assert {total for _, _, total in calls} == {len(steps)}
+    # a step per figure of the page and per section, the PDF written by the time its step is reported
+    assert {spec.key for spec in figures.FIGURES} | {"benchmark tables", "scale", "tables", "mdsg", "morphica"} <= set(steps)
+    assert steps[-3:] == ["data", "html", "pdf"] and paths.pdf.is_file()
+    # --only leaves out the other experiments' figures; without the PDF there is no PDF step
+    assert report_steps(only=["fig11"]) == ["records", "fig11", "fig17", "profiles-one-off", "benchmark tables", "tables",
+                                            "mdsg", "morphica", "data", "html"]
+    with pytest.raises(InvalidParameterError, match="'only' parameter of report_steps"):
+        report_steps(only=["nosuch"])
 
 
 def test_html_parses_and_is_well_nested(page):

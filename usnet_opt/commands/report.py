@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Run every experiment of the profile that the store does not hold yet (Figs. 6-17, the optimality-gap "
             "study and the claims ledger), then render a self-contained index.html and report.pdf from the store. "
-            "A progress bar on stderr counts the trials (--no-progress hides it)."
+            "Progress bars on stderr count the trials and the rendering's steps (--no-progress hides them)."
         ),
         examples=[
             "usnet-opt report --profile quick --out report",
@@ -76,7 +76,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "unless --only says otherwise, as a run of its own tag PROFILE[methods: ...]")
     parser.add_argument("--retry-failed", action="store_true", help="run trials again that the store holds as failed")
     parser.add_argument("--no-pdf", action="store_true", help="write only the HTML report")
-    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bars (campaign and rendering)")
     parser.add_argument("--render-only", action="store_true", help="do not run anything: render what the store holds")
     parser.add_argument("--compare", nargs=2, default=None, metavar=("STORE_A", "STORE_B"),
                         help="run nothing: compare store B with the baseline store A per experiment and metric (Wilcoxon "
@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     store = Path(args.store) if args.store else out / "results.sqlite"
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), _cpu_seconds()
     summary: dict[str, object] = {"profile": args.profile, "tag": tag, "store": str(store), "out": str(out)}
     if not args.render_only:
         # The profile tags the run: trials both profiles plan are stored once and read by both.
@@ -186,17 +186,12 @@ def run(args: argparse.Namespace) -> int:
             # What was kept, and the command that resumes (the CLI prints it as one line, exit 2).
             raise SchedulerLostError(lost.address, f"{lost} The command: {_command_line(args)}") from None
         summary["campaign"] = result.to_dict()
-    campaign_time = time.perf_counter() - start
-    from reports.html import build_report
-
-    paths = build_report(store, out, profile=tag, only=args.only)
-    html_path = Path(paths["html"]) if isinstance(paths, dict) else Path(paths)
-    summary["html"] = str(html_path)
-    if not args.no_pdf:
-        from reports.pdf import build_pdf
-
-        summary["pdf"] = str(build_pdf(html_path, out / "report.pdf"))
-    summary["campaign_time_s"] = campaign_time
+    campaign_end, campaign_end_cpu = time.perf_counter(), _cpu_seconds()
+    summary.update(_render(args, store, out, tag))
+    summary["campaign_time_s"] = campaign_end - start
+    summary["campaign_cpu_s"] = campaign_end_cpu - start_cpu
+    summary["render_time_s"] = time.perf_counter() - campaign_end
+    summary["render_cpu_s"] = _cpu_seconds() - campaign_end_cpu
     summary["total_time_s"] = time.perf_counter() - start
     if args.json:
         json.dump(summary, sys.stdout, default=json_default)
@@ -208,6 +203,40 @@ def run(args: argparse.Namespace) -> int:
         print(f"report: {summary['html']}" + (f" and {summary['pdf']}" if "pdf" in summary else ""))
         print(f"store:  {store}  (time {summary['total_time_s']:.1f} s)")
     return 0
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its children that have ended (the local campaign's worker
+    processes; a Dask cluster's workers are not counted)."""
+    try:
+        import resource
+    except ImportError:  # not POSIX: this process only
+        return time.process_time()
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def _render(args: argparse.Namespace, store: Path, out: Path, tag: str) -> dict[str, str]:
+    """The HTML (and PDF) of the store, with a bar on stderr counting the rendering's steps: one per
+    figure and section, the data, the page and the PDF (``--no-progress`` hides it)."""
+    from reports.html import build_report, report_steps
+    from usnet_opt.commands._common import step_progress
+
+    pdf = not args.no_pdf
+    bar = step_progress(len(report_steps(only=args.only, pdf=pdf)), description="report", unit="step",
+                        enabled=not args.no_progress)
+
+    def advance(step: str, done: int, total: int) -> None:
+        if bar is not None:
+            bar.set_postfix_str(step, refresh=False)
+            bar.update(1)
+
+    try:
+        paths = build_report(store, out, profile=tag, only=args.only, pdf=pdf, progress=advance)
+    finally:
+        if bar is not None:
+            bar.close()
+    return {"html": str(paths.html), **({"pdf": str(paths.pdf)} if paths.pdf is not None else {})}
 
 
 def _command_line(args: argparse.Namespace) -> str:
