@@ -65,6 +65,7 @@ def _small_one_off(seed: int) -> dict[str, list[dict[str, Any]]]:
     "destroyed UAVs.",
     "Simulate CR-MGC (under the paper's settings with meta parameters, the authors' code's and the fair default) "
     "and the five other algorithms on seeded one-off UEDs and compare the mean steps to reconnect.",
+    quick=False,
 )
 def _fig11(seed: int) -> ClaimOutcome:
     campaign = _small_one_off(seed)
@@ -107,6 +108,7 @@ def _fig11(seed: int) -> ClaimOutcome:
     "CR-MGC's on-line time per step is of the same magnitude as HERO, CEN and SIDR and much smaller than CSDS and GCN-2017.",
     "Measure each method's decision time per disconnected step and CR-MGC's planning time (under the paper's "
     "settings with meta parameters, the authors' code's and the fair default) in the small one-off campaign.",
+    quick=False,
 )
 def _fig17(seed: int) -> ClaimOutcome:
     campaign = _small_one_off(seed)

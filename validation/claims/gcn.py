@@ -168,6 +168,7 @@ _SHARING_REPS = 2
     "tested; meta-train one shared initialisation (n drawn from 2..200 per episode) and per-n initialisations with "
     "the same number of episodes each, train on-line from each on seeded one-off UEDs and compare J_s (the largest "
     "displacement of the GCN output).",
+    quick=False,
 )
 def _one_network(seed: int) -> ClaimOutcome:
     from usnet_opt.gcn.meta import meta_train

@@ -66,8 +66,9 @@ class ClaimOutcome:
 class Claim:
     """One checkable statement of the paper.
 
-    ``quick`` is False for a check that takes minutes (flights of a 1,000-UAV benchmark): the
-    quick profile's campaign leaves it out, the paper profile and ``usnet-opt verify`` run it.
+    ``quick`` is False for a check that takes more than a few CPU seconds (flights of the
+    1,000-UAV benchmark, a small campaign or meta-training of its own: 10 s to minutes): the quick
+    profile's campaign leaves it out, the paper profile and ``usnet-opt verify`` run it.
     """
 
     id: str

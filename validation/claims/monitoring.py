@@ -139,6 +139,7 @@ def _centre_bound(seed: int) -> ClaimOutcome:
     "Run CR-MGCM and CR-MGCM_glob on general UED 1 (seed 0) and compare J_c, with CR-MGC under the paper's settings "
     "(Algorithm 3 as printed and the published comparison's mechanism) and the authors' code's (the published "
     "mechanism).",
+    quick=False,
 )
 def _jc_ratio(seed: int) -> ClaimOutcome:
     from validation.experiments.general_ued import general_ued_trial

@@ -21,6 +21,7 @@ __all__: list[str] = []
     "Compare CR-MGC's J_s (under the paper's settings with meta parameters, the authors' code's and the fair "
     "default) with the certified optimum of the exact MISOCP (SCIP) and the best lower bound on seeded small "
     "instances.",
+    quick=False,
 )
 def _crmgc_minimises(seed: int) -> ClaimOutcome:
     from usnet_opt.methods.registry import get_method

@@ -2,7 +2,7 @@
 
 A claim's check is the same in every profile (its size is the check's own, stated in its
 ``size_note``), so both profiles plan the same trials and the store runs each once; the quick
-profile leaves out the checks that take minutes (``Claim.quick``).
+profile leaves out the checks that take more than a few CPU seconds (``Claim.quick``).
 """
 
 from __future__ import annotations

@@ -2,9 +2,11 @@
 
 Each trial runs one method (CR-MGCM / CR-MGCM_glob under three settings, the paper's other
 algorithms) through one shipped general-UED scenario, with global information or the monitoring
-mechanism: quick 3 scenarios x 2 x 8, paper 10 x 2 x 8 (in the quick profile the paper-settings
-labels take about 34 s, the published labels, planning with the ``reference-code`` preset,
-about 105 s). The records hold the cluster trace
+mechanism: quick 1 scenario (general-01, the paper's Figs. 13-14) x 2 x 8, paper 10 x 2 x 8. On
+general-01 (CPU seconds on one core of a loaded 2-core machine) CR-MGCM under the toolkit's
+default takes 8 s with monitoring and 6 s with global information, under the paper's settings
+2 s and 1 s, and the published variant, planning with the ``reference-code`` preset, 9 s and
+10 s: CR-MGCM replans at each destruction (11 plans with monitoring). The records hold the cluster trace
 (Figs. 13-14), J_c (Figs. 15-16), the on-line time (Fig. 17) and the destruction events as
 applied, so a figure marks them from the record alone.
 """

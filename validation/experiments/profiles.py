@@ -2,9 +2,16 @@
 
 Two profiles:
 
-* ``quick``: small sizes and a few seeds, finishing in minutes on a 2-core machine;
-* ``paper``: the paper's sizes (200 UAVs, 100 repetitions per destruction count, all ten
-  general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps).
+* ``quick``: a smoke-sized reproduction, the README's first run: every experiment, figure and
+  report section, each drawn from real records of a few seeds, at sizes that cost seconds, so
+  that the campaign and its report take about two minutes on 2 quiet cores. Every method runs
+  under its own settings (the GCN presets keep their widths and episodes), on fewer instances:
+  2 seeds per destroyed count of Fig. 11, the paper's Fig. 13-14 scenario (general-01) alone for
+  Figs. 13-16, GCN-2017 with 25 on-line steps, the MISOCP of the gap study within 5 s, and the
+  claims whose checks take seconds (``Claim.quick``). Its numbers show that everything runs and
+  what the report holds; they are not the paper's statistics;
+* ``paper``: reproduces the paper: its sizes (200 UAVs, 100 repetitions per destruction count,
+  all ten general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps) and every claim.
 
 Profiles differ only in sizes, and a profile is not a parameter of any trial: a trial both
 profiles plan (the same destroyed count, seed and options) has one key and runs once; the store
@@ -110,14 +117,16 @@ _SIZES = {
         hyper_reps=3,
         oneoff_counts=(10, 50, 100, 150, 190),
         oneoff_reps=2,
-        scenarios=("general-01", "general-02", "general-03"),
-        gcn2017={"episodes": 100},
+        # The paper's Fig. 13-14 scenario; CR-MGCM replans at each of its destructions (11 plans,
+        # 2-10 CPU s per label), so each further scenario would add about 40 CPU s.
+        scenarios=("general-01",),
+        gcn2017={"episodes": 25},
         meta_ns=(20, 100),
         meta_episodes={"paper": 30, "reference-code": 30},
         online_reps=2,
         gap_counts=(180, 185, 190),
         gap_reps=2,
-        misocp_time_limit=20.0,
+        misocp_time_limit=5.0,
     ),
     "paper": Sizes(
         hyper_counts=(10, 50, 100, 150),

@@ -142,7 +142,7 @@ def labelled(profile: str, label: str) -> tuple[str, dict[str, Any]]:
     >>> labelled("quick", "crmgc-paper")
     ('crmgc', {'preset': 'paper', 'meta_store': 'shipped'})
     >>> labelled("quick", "gcn2017")
-    ('gcn2017', {'episodes': 100})
+    ('gcn2017', {'episodes': 25})
     """
     variant = METHOD_VARIANTS.get(label)
     if variant is None:

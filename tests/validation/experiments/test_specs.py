@@ -52,10 +52,10 @@ def test_no_trial_is_keyed_by_its_profile():
     paper_keys = {trial.key for trial in paper}
     shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
     # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
-    # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the scale sizes
-    # at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits' time limits
-    # differ), every claim
-    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
+    # (general-01) wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the
+    # scale sizes at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits'
+    # time limits differ), every claim of the quick profile
+    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 14, "scale": 6, "mdsg": 8,
                       "morphica": 4, "claims": len(claim_ids(quick_only=True))}
 
 
@@ -118,8 +118,13 @@ def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
     quick_claims = len(claim_ids(quick_only=True))
-    assert quick_claims < claims  # the N = 1,000 benchmark's claims run in the paper profile only
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
+    # The checks that take more than a few CPU seconds run in the paper profile only: the N = 1,000
+    # benchmark's three, and the five with a campaign or meta-training of their own.
+    assert claims - quick_claims == 8
+    assert set(claim_ids()) - set(claim_ids(quick_only=True)) >= {
+        "fig11-crmgc-fastest", "fig17-online-time", "jc-ratio-98", "crmgc-minimises-js", "one-network-for-every-n"}
+    # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone.
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 16, "gaps": 6,
                       "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
@@ -196,7 +201,7 @@ def test_general_trials_run_crmgcm_under_three_settings():
         "crmgcm", "crmgcm-paper", "crmgcm-published"}
     assert {label for (information, label) in labels if information == "global" and "crmgcm" in label} == {
         "crmgcm-glob", "crmgcm-glob-paper", "crmgcm-glob-published"}
-    assert set(labels.values()) == {3}  # every scenario
+    assert set(labels.values()) == {1}  # the quick profile's one scenario
     for trial in general:
         p = trial.parameters
         ghost = p.get("monitoring_options") == {"ghost_relays": True}
@@ -226,10 +231,10 @@ def test_a_method_restricted_campaign_runs_the_comparisons_for_those_methods_onl
 
     trials = campaign_trials("quick", methods=["hero", "crmgc-paper"])
     counts = Counter(trial.experiment for trial in trials)
-    # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 3 scenarios x 2 information
+    # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 1 scenario x 2 information
     # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP;
     # the N = 1,000 benchmark: one case at 2 destroyed counts per label (its limits are not a method).
-    assert counts == {"fig11": 20, "fig15_16": 12, "gaps": 6, "fig12": 1, "morphica": 4}
+    assert counts == {"fig11": 20, "fig15_16": 4, "gaps": 6, "fig12": 1, "morphica": 4}
     assert {t.parameters["label"] for t in trials if t.experiment == "fig11"} == {"hero", "crmgc-paper"}
     (fig12,) = [t for t in trials if t.experiment == "fig12"]
     assert set(fig12.parameters["methods"]) == {"hero", "crmgc-paper"} and fig12.parameters["trajectory_method"] == "hero"
