@@ -40,6 +40,16 @@ not rest on them:
 not converged from a random start (the meta initialisation is what the paper relies on, see
 :mod:`usnet_opt.gcn.meta`), so ``fair`` trains 200 episodes. ``paper`` keeps M = 50.
 
+Speed at the same quality (issue 30). ``fair`` also stops once its kept iterate is connected and
+has not improved for 100 episodes (``patience``: late improvements after plateaus of 60-100
+episodes are common, a patience of 60 lost 8 to 15 m of mean J_s), and multiplies its hidden
+layers in bfloat16 from 100 UAVs on where the CPU does so in hardware (``precision="auto"``,
+:mod:`usnet_opt.gcn.fused`); CR-MGC starts it from the shipped meta initialisation wherever that
+applies (``CRMGC(meta_store="auto")``). Measured by ``benchmarks/bench_crmgc.py --section default``
+on its 30 seeded one-off cases: a mean J_s of 322.3 m in 169.5 episodes on average, against
+325.6 m in 200 before (random start, float32, no patience). With the meta start, 150 episodes
+gave 325.9 m, hence M stays 200. ``paper`` and ``reference-code`` keep float32 and no patience.
+
 Settings neither source fixes take the code's values in every preset: weights and biases uniform in
 +-1/sqrt(fan_out), output 0.5 box (tanh + 1), dropout 0, tau = 1000.
 
@@ -117,7 +127,13 @@ class GCNSettings:
     lr_drop_to : float or None
     warmup_steps, max_bad_steps : int
     patience : int or None
-        Stop once the best faithful loss has not improved for this many episodes (None: never).
+        Stop once the kept iterate is connected and has not improved for this many episodes
+        (None: never).
+    precision : {"auto", "float32", "bfloat16"}
+        Precision of the hidden layers' products in on-line training
+        (:mod:`usnet_opt.gcn.fused`); weights, optimiser, first and last layer stay float32.
+        ``"auto"``: bfloat16 from :data:`usnet_opt.gcn.fused.BFLOAT16_MIN_ROWS` UAVs on CPUs that
+        multiply bfloat16 in hardware, float32 otherwise.
     meta_episodes : int
         U0, support/query pairs per n.
     meta_update : {"gradient", "adam-delta"}
@@ -153,6 +169,7 @@ class GCNSettings:
     warmup_steps: int = 50
     max_bad_steps: int = 4
     patience: int | None = None
+    precision: Literal["auto", "float32", "bfloat16"] = "float32"
     meta_episodes: int = 400
     meta_update: Literal["gradient", "adam-delta"] = "gradient"
     meta_learning_rate: float = 1e-4
@@ -182,6 +199,7 @@ class GCNSettings:
             "optimizer": (self.optimizer, ("adam", "sgd")),
             "meta_update": (self.meta_update, ("gradient", "adam-delta")),
             "surrogate": (self.surrogate, (None, "mst", "algebraic")),
+            "precision": (self.precision, ("auto", "float32", "bfloat16")),
         }
         for key, (value, allowed) in choices.items():
             if value not in allowed:
@@ -239,7 +257,7 @@ class GCNSettings:
 
 
 GCN_PRESETS: dict[str, GCNSettings] = {
-    "fair": GCNSettings(),
+    "fair": GCNSettings(patience=100, precision="auto"),
     "paper": GCNSettings(name="paper", episodes=50),
     "reference-code": GCNSettings(
         name="reference-code",
