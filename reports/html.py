@@ -420,6 +420,7 @@ def collect_report(
         "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
         "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "profile": profile or "all",
+        "profile_note": _profile_note(profile),
         "store": store_text,
         "sections": SECTION_TITLES,
         "summary": {
@@ -450,6 +451,17 @@ def collect_report(
         "mdsg": mdsg,
         "morphica": morphica,
     }
+
+
+def _profile_note(profile: str | None) -> dict[str, Any] | None:
+    """For a run of the quick profile (any of its tags), what it runs smaller than the paper profile
+    and the claims it leaves out, for the banner atop the page; None for any other tag."""
+    from validation.experiments.claims import claims_left_out
+    from validation.experiments.profiles import profile_of_tag, quick_size_notes
+
+    if profile_of_tag(profile) != "quick":
+        return None
+    return {"sizes": quick_size_notes(), "claims_left_out": claims_left_out("quick")}
 
 
 def _section_image(figure: Any) -> dict[str, Any]:

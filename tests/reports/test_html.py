@@ -241,6 +241,25 @@ def test_summary_opens_with_verdict_counts_and_findings(page, ok_records):
     assert f'id="claim-{findings[0]}"' in text  # the finding links to its ledger row
 
 
+def test_a_quick_report_says_it_is_smoke_sized_and_what_it_left_out(page, fixture_store):
+    from validation.claims import claim_ids
+    from validation.experiments.profiles import quick_size_notes, sizes
+
+    text, _ = page
+    header, _, rest = text.partition('<nav class="toc"')
+    assert 'id="quick-profile-note"' in header and "not the paper's statistics" in header
+    note = header.split('id="quick-profile-note"')[1]
+    # every size the profile shrinks, from the profiles' own sizes, and every claim it does not run
+    assert all(str(escape(line)) in note for line in quick_size_notes())
+    assert f"{sizes('quick').hyper_reps} seeds per destroyed count (paper profile: {sizes('paper').hyper_reps})" in note
+    left_out = [claim_id for claim_id in claim_ids() if claim_id not in claim_ids(quick_only=True)]
+    assert left_out and f"{len(left_out)} of its checks" in note and all(claim_id in note for claim_id in left_out)
+    # a run of another tag of the quick profile says it too; the paper profile and no profile do not
+    assert collect_report(fixture_store, profile="quick [methods: hero]")["profile_note"]["claims_left_out"] == left_out
+    assert collect_report(fixture_store, profile="paper")["profile_note"] is None
+    assert collect_report(fixture_store, profile=None)["profile_note"] is None
+
+
 def test_fig9_claim_and_figure_state_one_trend(ok_records, monkeypatch):
     """The ledger's fig9-meta-loss and Fig. 9's text compute the query-loss trend alike: fed the
     fixture's stored curves, the claim reports the tenths Fig. 9 states for the same n."""

@@ -37,6 +37,7 @@ _FIG10_M = 50
     "For the instance's n, take meta parameters (shipped, or meta-trained here) and pre-trained ones under the "
     "paper's settings and the authors' code's, and record the on-line loss for M = 50 from meta, pre-trained and "
     "random parameters.",
+    quick=False,
 )
 def _fig10(seed: int) -> ClaimOutcome:
     from usnet_opt.gcn.meta import meta_train, online_curves, pretrain

@@ -14,7 +14,7 @@ from usnet_opt.campaign import Trial
 from validation.experiments.base import ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import check_profile
 
-__all__ = ["Record", "SPECS", "build_trials", "claim_trial"]
+__all__ = ["Record", "SPECS", "build_trials", "claim_trial", "claims_left_out"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,23 @@ def build_trials(profile: str) -> list[Trial]:
 
     check_profile(profile)
     return [SPECS[0].trial({"id": claim_id}, 0) for claim_id in claim_ids(quick_only=profile == "quick")]
+
+
+def claims_left_out(profile: str) -> list[str]:
+    """The ids of the ledger's claims that ``profile`` does not run (the quick profile leaves out the
+    checks that take more than a few CPU seconds; the paper profile runs every claim).
+
+    Examples
+    --------
+    >>> claims_left_out("paper")
+    []
+    >>> "fig11-crmgc-fastest" in claims_left_out("quick")
+    True
+    """
+    from validation.claims import claim_ids
+
+    planned = {trial.parameters["id"] for trial in build_trials(profile)}
+    return [claim_id for claim_id in claim_ids() if claim_id not in planned]
 
 
 def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:

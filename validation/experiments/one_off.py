@@ -3,12 +3,13 @@
 Each trial flies one method (under one label: CR-MGC under its four settings, the paper's other
 five algorithms, our reference planners GCO and MST-SOCP, and the field's newer methods of
 :data:`~validation.experiments.variants.FIELD_LABELS`) after one destruction of ``destroyed``
-UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100, of which MDSG-GC and DEMD run the
-first 10 seeds only (:attr:`~validation.experiments.profiles.Sizes.oneoff_reps_by_label`: they
-train a GCN per instance; 23,180 trials). The records give
-J_s in steps and metres (Fig. 11) and the on-line time per step (Fig. 17). Of the quick
-profile's time, the CR-MGC variants take about a minute (measured trial by trial on a busy
-2-core machine: ``crmgc-reference-code`` +40 s, ``crmgc-meta`` +14 s, ``crmgc-paper`` +6 s).
+UAVs: quick 12 labels x 5 counts x 2 seeds, of which ``crmgc-reference-code`` runs the first seed
+only (115 trials), paper 14 x 19 x 100, of which MDSG-GC and DEMD run the first 10 seeds only
+(:attr:`~validation.experiments.profiles.Sizes.oneoff_reps_by_label`: they train a GCN per
+instance; 23,180 trials). The records give J_s in steps and metres (Fig. 11) and the on-line time
+per step (Fig. 17). Of the quick profile's 42 CPU seconds (measured trial by trial on a busy 2-core
+machine), ``crmgc-reference-code`` (up to 1000 on-line episodes at width 500) took 2.2 s a trial,
+``crmgc`` and ``crmgc-meta`` 0.4 s, the others 0.06-0.3 s.
 """
 
 from __future__ import annotations

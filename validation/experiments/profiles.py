@@ -6,7 +6,8 @@ Two profiles:
   report section, each drawn from real records of a few seeds, at sizes that cost seconds, so
   that the campaign and its report take about two minutes on 2 quiet cores. Every method runs
   under its own settings (the GCN presets keep their widths and episodes), on fewer instances:
-  2 seeds per destroyed count of Fig. 11, the paper's Fig. 13-14 scenario (general-01) alone for
+  2 seeds per destroyed count of Fig. 11 (1 for the authors' code's CR-MGC setting, which trains
+  on-line for up to 1000 episodes), the paper's Fig. 13-14 scenario (general-01) alone for
   Figs. 13-16, GCN-2017 with 25 on-line steps, the MISOCP of the gap study within 5 s, and the
   claims whose checks take seconds (``Claim.quick``). Its numbers show that everything runs and
   what the report holds; they are not the paper's statistics;
@@ -35,6 +36,8 @@ __all__ = [
     "PROFILES",
     "Sizes",
     "check_profile",
+    "profile_of_tag",
+    "quick_size_notes",
     "sizes",
     "swarm_parameters",
     "initial_swarm",
@@ -78,11 +81,12 @@ class Sizes:
 
     Notes
     -----
-    The two reductions concern the field's learned methods only (MDSG-GC and DEMD train a GCN on
+    In the paper profile the two reductions concern the field's learned methods only (MDSG-GC and DEMD train a GCN on
     every instance: 12 s and 3 s per trial on one core, where the paper's methods take 0.1-0.8 s).
     At the paper's 100 repetitions they alone would take 11.4 of the paper profile's 15 CPU-hours
     (``usnet-opt report --profile paper --estimate``); at 10 repetitions and 10 cases per count
-    they take 1.5, and every method of the paper keeps the paper's sizes.
+    they take 1.5, and every method of the paper keeps the paper's sizes. The quick profile runs
+    the authors' code's CR-MGC setting (``crmgc-reference-code``) on one seed per count of Fig. 11.
     """
 
     hyper_counts: tuple[int, ...]
@@ -107,6 +111,8 @@ class Sizes:
         --------
         >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("mdsg-gc")
         (100, 10)
+        >>> sizes("quick").oneoff_reps_of("crmgc"), sizes("quick").oneoff_reps_of("crmgc-reference-code")
+        (2, 1)
         """
         return min(self.oneoff_reps, self.oneoff_reps_by_label.get(label, self.oneoff_reps))
 
@@ -127,6 +133,10 @@ _SIZES = {
         gap_counts=(180, 185, 190),
         gap_reps=2,
         misocp_time_limit=5.0,
+        # The authors' code's setting trains on-line for up to 1000 episodes at width 500 (2 CPU s
+        # a trial, as much as the other eleven labels' trials at one count together): its first
+        # seed at each count, which every other label runs too.
+        oneoff_reps_by_label={"crmgc-reference-code": 1},
     ),
     "paper": Sizes(
         hyper_counts=(10, 50, 100, 150),
@@ -170,6 +180,67 @@ def sizes(profile: str) -> Sizes:
     (10, 50, 100, 150, 190)
     """
     return _SIZES[check_profile(profile, "sizes")]
+
+
+def profile_of_tag(tag: str | None) -> str | None:
+    """The profile a store tag runs (``"quick [methods: hero]"`` and ``"paper [slice 0.25]"`` run
+    ``"quick"`` and ``"paper"``), or None for a tag of no profile.
+
+    Examples
+    --------
+    >>> profile_of_tag("quick [methods: hero, cen]"), profile_of_tag("paper"), profile_of_tag("mine")
+    ('quick', 'paper', None)
+    """
+    if not isinstance(tag, str):
+        return None
+    profile = tag.split(" [", 1)[0]
+    return profile if profile in PROFILES else None
+
+
+def _counts(values: tuple[int, ...]) -> str:
+    return f"{len(values)} destroyed counts ({', '.join(str(v) for v in values)})"
+
+
+def _fewer(chosen: Sizes) -> str:
+    """The labels of the one-off sweep that run fewer seeds, as a parenthesis (or nothing)."""
+    fewer = ", ".join(f"{label} {chosen.oneoff_reps_of(label)}" for label in chosen.oneoff_reps_by_label)
+    return f" ({fewer})" if fewer else ""
+
+
+def quick_size_notes() -> list[str]:
+    """Where the quick profile is smaller than the paper profile, one line per experiment, read from
+    the two profiles' :class:`Sizes` (the report prints them, so that quick numbers are never read
+    as the paper's statistics).
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> quick_size_notes()[0]
+    'Figs. 6-8: 3 seeds per destroyed count (paper profile: 100).'
+    """
+    quick, paper = sizes("quick"), sizes("paper")
+    gcn2017 = quick.gcn2017.get("episodes")
+    return [
+        f"Figs. 6-8: {quick.hyper_reps} seeds per destroyed count (paper profile: {paper.hyper_reps}).",
+        f"Fig. 9: mGCNs for n = {', '.join(map(str, quick.meta_ns))}, meta-trained "
+        + ", ".join(f"{episodes} episodes ({preset})" for preset, episodes in quick.meta_episodes.items())
+        + f" (paper profile: n = {', '.join(map(str, paper.meta_ns))}, "
+        + ", ".join(f"{episodes} ({preset})" for preset, episodes in paper.meta_episodes.items()) + ").",
+        f"Fig. 10: {quick.online_reps} instances per setting (paper profile: {paper.online_reps}).",
+        f"Figs. 11 and 17: {_counts(quick.oneoff_counts)} x {quick.oneoff_reps} seeds{_fewer(quick)} (paper profile: "
+        f"{len(paper.oneoff_counts)} counts x {paper.oneoff_reps} seeds{_fewer(paper)}).",
+        f"Figs. 13-16: scenario {', '.join(quick.scenarios)} (paper profile: {len(paper.scenarios)} scenarios)"
+        + (f"; GCN-2017 with {gcn2017} on-line steps in every experiment (paper profile: its default)"
+           if gcn2017 else "") + ".",
+        f"Optimality gaps: {_counts(quick.gap_counts)} x {quick.gap_reps} seeds, the MISOCP within "
+        f"{quick.misocp_time_limit:g} s (paper profile: {len(paper.gap_counts)} counts x {paper.gap_reps} seeds, "
+        f"{paper.misocp_time_limit:g} s).",
+        "Scale, MDSG, MORPHICA and the N = 1,000 limits: a few of their cases (the summary's table gives the trials "
+        "planned).",
+    ]
 
 
 def swarm_parameters() -> dict[str, Any]:

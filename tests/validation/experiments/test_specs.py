@@ -55,7 +55,7 @@ def test_no_trial_is_keyed_by_its_profile():
     # (general-01) wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the
     # scale sizes at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits'
     # time limits differ), every claim of the quick profile
-    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 14, "scale": 6, "mdsg": 8,
+    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 105, "fig15_16": 14, "scale": 6, "mdsg": 8,
                       "morphica": 4, "claims": len(claim_ids(quick_only=True))}
 
 
@@ -119,13 +119,17 @@ def test_quick_profile_counts():
     claims = len(claim_ids())
     quick_claims = len(claim_ids(quick_only=True))
     # The checks that take more than a few CPU seconds run in the paper profile only: the N = 1,000
-    # benchmark's three, and the five with a campaign or meta-training of their own.
-    assert claims - quick_claims == 8
+    # benchmark's three, and the six with a campaign or meta-training of their own.
+    assert claims - quick_claims == 9
     assert set(claim_ids()) - set(claim_ids(quick_only=True)) >= {
-        "fig11-crmgc-fastest", "fig17-online-time", "jc-ratio-98", "crmgc-minimises-js", "one-network-for-every-n"}
-    # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone.
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 16, "gaps": 6,
+        "fig11-crmgc-fastest", "fig17-online-time", "jc-ratio-98", "crmgc-minimises-js", "one-network-for-every-n",
+        "fig10-meta-initialisation"}
+    # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone; Fig. 11's 12 labels at 2
+    # seeds per count but the authors' code's CR-MGC setting at its first seed.
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 11 * 5 * 2 + 5, "fig12": 1, "fig15_16": 16, "gaps": 6,
                       "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
+    reference = [t for t in campaign_trials("quick", only=["fig11"]) if t.parameters["label"] == "crmgc-reference-code"]
+    assert sorted((t.parameters["destroyed"], t.seed) for t in reference) == [(k, 0) for k in (10, 50, 100, 150, 190)]
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
@@ -175,7 +179,8 @@ def test_every_variant_builds(tmp_path):
 def test_one_off_trials_per_label():
     fig11 = campaign_trials("quick", only=["fig11"])
     by_label = Counter(trial.parameters["label"] for trial in fig11)
-    assert set(by_label) == _ONE_OFF and set(by_label.values()) == {10}
+    # 5 counts x 2 seeds, the authors' code's CR-MGC setting at 1 seed (sizes("quick").oneoff_reps_by_label)
+    assert set(by_label) == _ONE_OFF and by_label == {label: 5 if label == "crmgc-reference-code" else 10 for label in _ONE_OFF}
     for trial in fig11:
         label = trial.parameters["label"]
         variant = METHOD_VARIANTS.get(label)
