@@ -257,3 +257,19 @@ def test_unknown_or_malformed_method_lists_are_refused():
         campaign_trials("quick", methods=["cen", "nosuch"])
     with pytest.raises(InvalidParameterError, match="non-empty list"):
         campaign_trials("quick", methods="cen")
+
+
+def test_the_quick_notes_give_both_profiles_sizes_and_a_tag_names_its_profile():
+    from validation.experiments.claims import claims_left_out
+    from validation.experiments.profiles import profile_of_tag, quick_size_notes
+
+    notes = quick_size_notes()
+    # one line per group of experiments; each sized one gives the paper profile's size beside the quick one
+    assert len(notes) == 7 and all("(paper profile: " in line for line in notes[:-1])
+    (one_off,) = [line for line in notes if line.startswith("Figs. 11 and 17")]
+    assert "x 2 seeds (crmgc-reference-code 1)" in one_off and "19 counts x 100 seeds (mdsg-gc 10, demd 10)" in one_off
+    assert "MISOCP within 5 s" in notes[5] and "60 s" in notes[5]
+    assert claims_left_out("paper") == [] and set(claims_left_out("quick")) == set(claim_ids()) - set(claim_ids(quick_only=True))
+    assert [profile_of_tag(tag) for tag in ("quick", "quick [methods: hero] [slice 0.5]", "paper [slice 0.25]")] == [
+        "quick", "quick", "paper"]
+    assert [profile_of_tag(tag) for tag in ("quickly", "mine [methods: hero]", "", None, 3)] == [None] * 5
