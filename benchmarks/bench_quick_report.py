@@ -10,6 +10,11 @@ README's install command first makes a fresh virtual environment in the clone
 without it the job runs with this interpreter (``python -m usnet_opt.cli``) from the clone.
 ``--rerun`` runs the job a second time on the same store (every trial reused: rendering only).
 
+``--per-trial`` instead runs every trial of the quick campaign one after the other in this
+process (no store, no report) and prints the CPU seconds (``time.process_time()``) per experiment
+and label: what the campaign's CPU time is made of. The trials share this process's imports and
+caches, so the first trial of each kind carries them; ``--only`` restricts it to some experiments.
+
 Load averages are printed before and after each run and go into the table: wall times on a
 shared machine are only as good as its load; CPU seconds are the better measure there. The
 column "quiet estimate s" is what the CPU seconds imply on idle cores: the campaign's CPU
@@ -20,6 +25,7 @@ profile's target: campaign and rendering in at most 2 minutes of wall time on 2 
 
 Usage: python benchmarks/bench_quick_report.py [--install] [--rerun] [--workers N] [--keep]
        [--json PATH]
+       python benchmarks/bench_quick_report.py --per-trial [--only NAME ...] [--json PATH]
 """
 
 from __future__ import annotations
@@ -86,6 +92,38 @@ def job_row(label: str, summary: dict, wall: float, cpu: float, workers: int) ->
     }
 
 
+def per_trial_cpu(only: list[str] | None) -> list[dict]:
+    """Every quick trial (of ``only``) run in this process: one row per (experiment, label) with its
+    trials, CPU and wall seconds, and failed trials; the largest CPU first."""
+    from collections import defaultdict
+
+    from usnet_opt.campaign.executors import execute_trial, limit_threads
+    from validation.experiments import campaign_trials, trial_registry
+
+    limit_threads()
+    registry = trial_registry()
+    totals: dict[tuple[str, str], list[float]] = defaultdict(lambda: [0, 0.0, 0.0, 0])
+    for trial in campaign_trials("quick", only=only):
+        cpu, start = time.process_time(), time.perf_counter()
+        outcome = execute_trial(registry[trial.experiment], {"key": trial.key, "parameters": trial.parameters, "seed": trial.seed})
+        parameters = trial.parameters
+        total = totals[(trial.experiment, str(parameters.get("label", parameters.get("id", "-"))))]
+        total[0] += 1
+        total[1] += time.process_time() - cpu
+        total[2] += time.perf_counter() - start
+        total[3] += outcome["status"] != "ok"
+    rows = [{"experiment": experiment, "label": label, "trials": int(n), "CPU s": round(cpu, 2), "wall s": round(wall, 1),
+             "failed": int(failed)} for (experiment, label), (n, cpu, wall, failed) in totals.items()]
+    return sorted(rows, key=lambda row: -row["CPU s"])
+
+
+def print_table(rows: list[dict]) -> None:
+    columns = list(rows[0])
+    print("\n| " + " | ".join(columns) + " |\n|" + "---|" * len(columns))
+    for row in rows:
+        print("| " + " | ".join(str(row[c]) for c in columns) + " |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--install", action="store_true", help="time the README's install in a fresh venv first")
@@ -93,7 +131,24 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None, help="--workers of the job (default: the CPUs)")
     parser.add_argument("--keep", action="store_true", help="keep the temporary folder (its path is printed)")
     parser.add_argument("--json", default=None, help="write the rows and conditions here")
+    parser.add_argument("--per-trial", action="store_true", help="CPU seconds per experiment and label, in-process")
+    parser.add_argument("--only", action="append", default=None, help="with --per-trial: only this experiment")
     args = parser.parse_args()
+    if args.per_trial:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+        print(f"commit {commit}, {platform.machine()}, {os.cpu_count()} CPUs, load before: {_load()}")
+        rows = per_trial_cpu(args.only)
+        by_experiment: dict[str, float] = {}
+        for row in rows:
+            by_experiment[row["experiment"]] = by_experiment.get(row["experiment"], 0.0) + row["CPU s"]
+        print_table(rows)
+        print_table([{"experiment": name, "CPU s": round(cpu, 1)} for name, cpu in
+                     sorted(by_experiment.items(), key=lambda item: -item[1])])
+        print(f"\n{sum(row['trials'] for row in rows)} trials, {sum(by_experiment.values()):.1f} CPU s in all; "
+              f"load after: {_load()}")
+        if args.json:
+            Path(args.json).write_text(json.dumps({"commit": commit, "per_trial": rows, "load_after": _load()}, indent=2))
+        return
 
     folder = Path(tempfile.mkdtemp(prefix="bench-quick-report-"))
     clone = folder / "usnet-opt"
@@ -124,10 +179,7 @@ def main() -> None:
             fail(f"the report ({label})", done)
         rows.append(job_row(label, json.loads(done.stdout.strip().splitlines()[-1]), wall, cpu, workers))
         print(f"{label}: {rows[-1]} (load {_load()})")
-    columns = list(rows[0])
-    print("\n| " + " | ".join(columns) + " |\n|" + "---|" * len(columns))
-    for row in rows:
-        print("| " + " | ".join(str(row[c]) for c in columns) + " |")
+    print_table(rows)
     print(f"\nload after: {_load()}")
     if args.json:
         Path(args.json).write_text(json.dumps({"commit": commit, "install": install, "rows": rows,
