@@ -3,7 +3,7 @@
 The paper claims CR-MGC minimises J_s (problem P1) but reports no optimality gap. Each trial
 plans one seeded one-off UED with CEN, GCO, CR-MGC under its four settings, GCN-2017, MST-SOCP
 and the MISOCP, and rates each plan against the best certified lower bound
-(:func:`validation.gaps.gap_rows`): quick 3 counts x 2 seeds (10-20 RUAVs), paper 5 x 10.
+(:func:`validation.gaps.gap_rows`): quick 3 counts x 1 seed (10-20 RUAVs), paper 5 x 10.
 """
 
 from __future__ import annotations

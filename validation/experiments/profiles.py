@@ -8,8 +8,8 @@ Two profiles:
   under its own settings (the GCN presets keep their widths and episodes), on fewer instances:
   2 seeds per destroyed count of Fig. 11 (1 for the authors' code's CR-MGC setting, which trains
   on-line for up to 1000 episodes), the paper's Fig. 13-14 scenario (general-01) alone for
-  Figs. 13-16, GCN-2017 with 25 on-line steps, the MISOCP of the gap study within 5 s, and the
-  claims whose checks take seconds (``Claim.quick``). Its numbers show that everything runs and
+  Figs. 13-16, GCN-2017 with 25 on-line steps, one seed per count of the gap study with its MISOCP
+  within 5 s, and the claims whose checks take seconds (``Claim.quick``). Its numbers show that everything runs and
   what the report holds; they are not the paper's statistics;
 * ``paper``: reproduces the paper: its sizes (200 UAVs, 100 repetitions per destruction count,
   all ten general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps) and every claim.
@@ -131,7 +131,8 @@ _SIZES = {
         meta_episodes={"paper": 30, "reference-code": 30},
         online_reps=2,
         gap_counts=(180, 185, 190),
-        gap_reps=2,
+        # One seed per count: each trial plans with nine planners and the MISOCP (up to its 5 s).
+        gap_reps=1,
         misocp_time_limit=5.0,
         # The authors' code's setting trains on-line for up to 1000 episodes at width 500 (2 CPU s
         # a trial, as much as the other eleven labels' trials at one count together): its first
@@ -201,6 +202,10 @@ def _counts(values: tuple[int, ...]) -> str:
     return f"{len(values)} destroyed counts ({', '.join(str(v) for v in values)})"
 
 
+def _seeds(count: int) -> str:
+    return f"{count} seed" + ("" if count == 1 else "s")
+
+
 def _fewer(chosen: Sizes) -> str:
     """The labels of the one-off sweep that run fewer seeds, as a parenthesis (or nothing)."""
     fewer = ", ".join(f"{label} {chosen.oneoff_reps_of(label)}" for label in chosen.oneoff_reps_by_label)
@@ -230,13 +235,13 @@ def quick_size_notes() -> list[str]:
         + f" (paper profile: n = {', '.join(map(str, paper.meta_ns))}, "
         + ", ".join(f"{episodes} ({preset})" for preset, episodes in paper.meta_episodes.items()) + ").",
         f"Fig. 10: {quick.online_reps} instances per setting (paper profile: {paper.online_reps}).",
-        f"Figs. 11 and 17: {_counts(quick.oneoff_counts)} x {quick.oneoff_reps} seeds{_fewer(quick)} (paper profile: "
-        f"{len(paper.oneoff_counts)} counts x {paper.oneoff_reps} seeds{_fewer(paper)}).",
+        f"Figs. 11 and 17: {_counts(quick.oneoff_counts)} x {_seeds(quick.oneoff_reps)}{_fewer(quick)} (paper profile: "
+        f"{len(paper.oneoff_counts)} counts x {_seeds(paper.oneoff_reps)}{_fewer(paper)}).",
         f"Figs. 13-16: scenario {', '.join(quick.scenarios)} (paper profile: {len(paper.scenarios)} scenarios)"
         + (f"; GCN-2017 with {gcn2017} on-line steps in every experiment (paper profile: its default)"
            if gcn2017 else "") + ".",
-        f"Optimality gaps: {_counts(quick.gap_counts)} x {quick.gap_reps} seeds, the MISOCP within "
-        f"{quick.misocp_time_limit:g} s (paper profile: {len(paper.gap_counts)} counts x {paper.gap_reps} seeds, "
+        f"Optimality gaps: {_counts(quick.gap_counts)} x {_seeds(quick.gap_reps)}, the MISOCP within "
+        f"{quick.misocp_time_limit:g} s (paper profile: {len(paper.gap_counts)} counts x {_seeds(paper.gap_reps)}, "
         f"{paper.misocp_time_limit:g} s).",
         "Scale, MDSG, MORPHICA and the N = 1,000 limits: a few of their cases (the summary's table gives the trials "
         "planned).",

@@ -126,7 +126,7 @@ def test_quick_profile_counts():
         "fig10-meta-initialisation"}
     # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone; Fig. 11's 12 labels at 2
     # seeds per count but the authors' code's CR-MGC setting at its first seed.
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 11 * 5 * 2 + 5, "fig12": 1, "fig15_16": 16, "gaps": 6,
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 11 * 5 * 2 + 5, "fig12": 1, "fig15_16": 16, "gaps": 3,
                       "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
     reference = [t for t in campaign_trials("quick", only=["fig11"]) if t.parameters["label"] == "crmgc-reference-code"]
     assert sorted((t.parameters["destroyed"], t.seed) for t in reference) == [(k, 0) for k in (10, 50, 100, 150, 190)]
@@ -240,7 +240,7 @@ def test_a_method_restricted_campaign_runs_the_comparisons_for_those_methods_onl
     # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 1 scenario x 2 information
     # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP;
     # the N = 1,000 benchmark: one case at 2 destroyed counts per label (its limits are not a method).
-    assert counts == {"fig11": 20, "fig15_16": 4, "gaps": 6, "fig12": 1, "morphica": 4}
+    assert counts == {"fig11": 20, "fig15_16": 4, "gaps": 3, "fig12": 1, "morphica": 4}
     assert {t.parameters["label"] for t in trials if t.experiment == "fig11"} == {"hero", "crmgc-paper"}
     (fig12,) = [t for t in trials if t.experiment == "fig12"]
     assert set(fig12.parameters["methods"]) == {"hero", "crmgc-paper"} and fig12.parameters["trajectory_method"] == "hero"
@@ -268,7 +268,7 @@ def test_the_quick_notes_give_both_profiles_sizes_and_a_tag_names_its_profile():
     assert len(notes) == 7 and all("(paper profile: " in line for line in notes[:-1])
     (one_off,) = [line for line in notes if line.startswith("Figs. 11 and 17")]
     assert "x 2 seeds (crmgc-reference-code 1)" in one_off and "19 counts x 100 seeds (mdsg-gc 10, demd 10)" in one_off
-    assert "MISOCP within 5 s" in notes[5] and "60 s" in notes[5]
+    assert "x 1 seed, the MISOCP within 5 s" in notes[5] and "5 counts x 10 seeds, 60 s" in notes[5]
     assert claims_left_out("paper") == [] and set(claims_left_out("quick")) == set(claim_ids()) - set(claim_ids(quick_only=True))
     assert [profile_of_tag(tag) for tag in ("quick", "quick [methods: hero] [slice 0.5]", "paper [slice 0.25]")] == [
         "quick", "quick", "paper"]
