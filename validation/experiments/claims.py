@@ -75,6 +75,21 @@ def claims_left_out(profile: str) -> list[str]:
     """The ids of the ledger's claims that ``profile`` does not run (the quick profile leaves out the
     checks that take more than a few CPU seconds; the paper profile runs every claim).
 
+    Parameters
+    ----------
+    profile : str
+        One of :data:`~validation.experiments.profiles.PROFILES`.
+
+    Returns
+    -------
+    list of str
+        Claim ids, in the ledger's order.
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown profile.
+
     Examples
     --------
     >>> claims_left_out("paper")
@@ -84,7 +99,7 @@ def claims_left_out(profile: str) -> list[str]:
     """
     from validation.claims import claim_ids
 
-    planned = {trial.parameters["id"] for trial in build_trials(profile)}
+    planned = {trial.parameters["id"] for trial in build_trials(check_profile(profile, "claims_left_out"))}
     return [claim_id for claim_id in claim_ids() if claim_id not in planned]
 
 

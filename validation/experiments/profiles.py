@@ -187,6 +187,16 @@ def profile_of_tag(tag: str | None) -> str | None:
     """The profile a store tag runs (``"quick [methods: hero]"`` and ``"paper [slice 0.25]"`` run
     ``"quick"`` and ``"paper"``), or None for a tag of no profile.
 
+    Parameters
+    ----------
+    tag : str or None
+        A run's tag in the store (:func:`usnet_opt.campaign.slicing.slice_tag` adds a slice's).
+
+    Returns
+    -------
+    str or None
+        One of :data:`PROFILES`, or None.
+
     Examples
     --------
     >>> profile_of_tag("quick [methods: hero, cen]"), profile_of_tag("paper"), profile_of_tag("mine")

@@ -270,6 +270,8 @@ def test_the_quick_notes_give_both_profiles_sizes_and_a_tag_names_its_profile():
     assert "x 2 seeds (crmgc-reference-code 1)" in one_off and "19 counts x 100 seeds (mdsg-gc 10, demd 10)" in one_off
     assert "x 1 seed, the MISOCP within 5 s" in notes[5] and "5 counts x 10 seeds, 60 s" in notes[5]
     assert claims_left_out("paper") == [] and set(claims_left_out("quick")) == set(claim_ids()) - set(claim_ids(quick_only=True))
+    with pytest.raises(InvalidParameterError, match="'profile' parameter of claims_left_out"):
+        claims_left_out("smoke")
     assert [profile_of_tag(tag) for tag in ("quick", "quick [methods: hero] [slice 0.5]", "paper [slice 0.25]")] == [
         "quick", "quick", "paper"]
     assert [profile_of_tag(tag) for tag in ("quickly", "mine [methods: hero]", "", None, 3)] == [None] * 5
