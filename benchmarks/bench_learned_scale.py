@@ -16,8 +16,13 @@ scale       For every N of ``--sizes`` and every method of ``--methods``: ``--ca
             until connected (``plan_with``).
 quality     Mean J_s and the median time per plan of ``--methods`` on the same seeded 200-UAV cases
             as the one-off sweep (Fig. 11's swarm, seed 0; destroyed counts of ``--counts``,
-            trial seeds 0 .. ``--seeds`` - 1), in this process. ``--json`` stores the run,
+            trial seeds ``--first-seed`` onwards, ``--seeds`` of them), in this process. ``--json`` stores the run,
             ``--baseline FILE`` prints each method's change against a stored run (same cases).
+propagation MDSG-GC's propagation of one k-hop damage-differential graph (one UED destroying half
+            of the swarm at each N of ``--sizes``, k = 1..10, width 128 and 512), forward and
+            backward: the dense (N', N') product, the two dense blocks and the sparse CSR product of
+            :class:`usnet_opt.methods.mdsg_gc.DamageDifferentialPropagation`, with the share of
+            remaining-destroyed pairs each graph links (what ``SPARSE_BLOCK_SHARE`` is chosen from).
 monitoring  CR-MGCM with the monitoring mechanism for the 450 steps of a shipped general-UED
             scenario at ``--monitoring-size`` UAVs, destruction counts scaled by N / 200.
 
@@ -45,7 +50,7 @@ METHODS = {
     "crmgc-reference-code": ("crmgc", {"preset": "reference-code"}),
     "gcn2017": ("gcn2017", {}),
     "mdsg-gc": ("mdsg-gc", {}),
-    "mdsg-gc-published": ("mdsg-gc", {"width": 512}),
+    "mdsg-gc-published": ("mdsg-gc", {"width": 512, "learning_rate": 1e-4}),
     "demd": ("demd", {}),
     "gco": ("gco", {}),
     "cen": ("cen", {}),
@@ -198,20 +203,20 @@ def section_scale(args) -> list[dict[str, Any]]:
     return rows
 
 
-def quality_cases(counts: list[int], seeds: int):
+def quality_cases(counts: list[int], seeds: int, first_seed: int = 0):
     """(destroyed count, trial seed, swarm, destroyed indices) of the one-off sweep's instances."""
     from validation.experiments.profiles import one_off_instance, swarm_parameters
 
     out = []
     for count in counts:
-        for seed in range(seeds):
+        for seed in range(first_seed, first_seed + seeds):
             swarm, destroyed, _ = one_off_instance({**swarm_parameters(), "destroyed": count}, seed)
             out.append((count, seed, swarm, destroyed))
     return out
 
 
 def section_quality(args) -> dict[str, Any]:
-    cases = quality_cases(args.counts, args.seeds)
+    cases = quality_cases(args.counts, args.seeds, args.first_seed)
     baseline = {}
     if args.baseline:
         with open(args.baseline) as handle:
@@ -220,7 +225,7 @@ def section_quality(args) -> dict[str, Any]:
     print(f"{'method':22s} {'cases':>5s} {'mean J_s m':>10s} {'connected':>9s} {'median CPU s':>12s} "
           f"{'median wall s':>13s}  against the baseline")
     for label in args.methods:
-        method = _method(label)
+        method = _method(label, args.options)
         rows = []
         for count, seed, swarm, destroyed in cases:
             wall = time.perf_counter()
@@ -248,6 +253,49 @@ def section_quality(args) -> dict[str, Any]:
     return out
 
 
+def _cpu_ms(work, repeats: int = 3) -> float:
+    work()
+    start = time.process_time()
+    for _ in range(repeats):
+        work()
+    return (time.process_time() - start) / repeats * 1e3
+
+
+def section_propagation(args) -> list[dict[str, Any]]:
+    import numpy as np
+    import torch
+
+    from usnet_opt.area import swarm_area
+    from usnet_opt.links import DEFAULT_LINK_MODEL
+    from usnet_opt.methods._mdsg_common import hop_counts
+    from usnet_opt.methods.mdsg_gc import DamageDifferentialPropagation
+    from usnet_opt.sim.ued import destroy_breaking
+
+    rows = []
+    print(f"{'N':>5s} {'k':>3s} {'width':>5s} {'linked share':>12s} {'dense ms':>9s} {'blocks ms':>9s} {'sparse ms':>9s}")
+    for n_total in args.sizes:
+        swarm = _swarm(n_total)
+        destroyed = destroy_breaking(swarm, n_total // 2, seed=0)
+        alive = np.ones(n_total, bool)
+        alive[destroyed] = False
+        nodes = np.vstack([swarm[alive], swarm[~alive], np.asarray(swarm_area(swarm).centre)[None, :]])
+        n = int(alive.sum())
+        reach = hop_counts(nodes, DEFAULT_LINK_MODEL)[:n, n:-1]
+        for k in range(1, 11):
+            blocks = DamageDifferentialPropagation(reach, (k,), sparse_share=0.0, dtype=torch.float32)
+            sparse = DamageDifferentialPropagation(reach, (k,), sparse_share=1.0, dtype=torch.float32)
+            dense = torch.as_tensor(blocks.dense_matrices(), dtype=torch.float32)
+            for width in (128, 512):
+                y = torch.randn(1, len(nodes), width, requires_grad=True)
+                times = {name: _cpu_ms(lambda apply=apply: apply(y).sum().backward())
+                         for name, apply in (("dense", lambda v: dense @ v), ("blocks", blocks), ("sparse", sparse))}
+                share = float((reach <= k).mean())
+                rows.append({"N": n_total, "k": k, "width": width, "share": share, **times})
+                print(f"{n_total:5d} {k:3d} {width:5d} {share:12.3f} {times['dense']:9.2f} {times['blocks']:9.2f} "
+                      f"{times['sparse']:9.2f}", flush=True)
+    return rows
+
+
 def section_monitoring(args) -> list[dict[str, Any]]:
     rows = []
     for n in args.monitoring_sizes:
@@ -271,7 +319,7 @@ def _ints(text: str) -> list[int]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--section", action="append", choices=("scale", "quality", "monitoring"),
+    parser.add_argument("--section", action="append", choices=("scale", "quality", "propagation", "monitoring"),
                         help="what to run (repeatable; default: scale)")
     parser.add_argument("--sizes", default="200,1000,2000", help="swarm sizes N before the UED (comma separated)")
     parser.add_argument("--cases", type=int, default=3, help="seeded UEDs per N and method (scale)")
@@ -279,7 +327,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--methods", default=None, help=f"labels, from {','.join(METHODS)}")
     parser.add_argument("--counts", default="10,50,100,150,190", help="destroyed counts of the quality cases")
     parser.add_argument("--seeds", type=int, default=4, help="trial seeds per destroyed count (quality)")
+    parser.add_argument("--first-seed", type=int, default=0, help="first trial seed of the quality cases")
     parser.add_argument("--baseline", default=None, help="a --json file of an earlier quality run to compare with")
+    parser.add_argument("--options", type=json.loads, default={},
+                        help="constructor options (JSON) added to every method of the quality section")
     parser.add_argument("--monitoring-sizes", default="1000,2000", help="N of the CR-MGCM runs (monitoring)")
     parser.add_argument("--monitoring-horizon", type=int, default=None, help="steps of the CR-MGCM run (scenario's: 450)")
     parser.add_argument("--scenario", default="general-01", help="shipped general-UED scenario of the CR-MGCM run")
@@ -304,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     results: dict[str, Any] = {"load_before": os.getloadavg()[0], "argv": sys.argv[1:]}
     for section in sections:
-        results[section] = {"scale": section_scale, "quality": section_quality,
+        results[section] = {"scale": section_scale, "quality": section_quality, "propagation": section_propagation,
                             "monitoring": section_monitoring}[section](args)
     results["load_after"] = os.getloadavg()[0]
     print(f"machine load average (1 min) before/after: {results['load_before']:.2f} / {results['load_after']:.2f} "

@@ -16,6 +16,12 @@ parameters Gamma_n in two steps:
   persists across the episodes of one n (an assumption: the published code does not make it
   unambiguous), with the learning-rate schedule 1e-3 / 1e-4 / 1e-5 at episodes 0 / 100 / 250.
 
+The box of the topologies is the settings' ``box``, the network's frame: the paper's area. The
+frame does not change with the swarm: on-line, a planner maps each swarm's area onto it
+(:mod:`usnet_opt.area`), so meta parameters trained in the paper's area serve a swarm of any
+size, and the shipped store (n = 2..200, drawn in the paper's area) stays as it is. For a swarm
+inside the paper's area the map is the identity, exactly the setting the store was trained in.
+
 :func:`meta_train` trains one n, or a shared initialisation for several n at once (each episode
 then draws its n from the given list; the GCN's parameters do not depend on n).
 :func:`meta_train_range` runs n = n_min..n_max into a :class:`~usnet_opt.gcn.store.MetaStore`,

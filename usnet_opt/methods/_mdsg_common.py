@@ -25,7 +25,8 @@ from usnet_opt.graph import adjacency, is_connected
 from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Controller, Observation, Plan, checked_plan, unit_directions
 
-__all__ = ["active_axes", "hop_counts", "shrink_to_connect", "TargetController", "build_deep_gcn", "check_fallback"]
+__all__ = ["active_axes", "hop_counts", "shrink_to_connect", "TargetController", "build_deep_gcn", "check_fallback",
+           "check_threads", "torch_threads"]
 
 
 def active_axes(positions: np.ndarray) -> int:
@@ -39,18 +40,36 @@ def hop_counts(positions: np.ndarray, link_model: LinkModel) -> np.ndarray:
     return csgraph.shortest_path(matrix, directed=False, unweighted=True)
 
 
+def check_threads(value: Any, owner: str) -> int | str | None:
+    """``value`` if it is ``"auto"``, None or an int >= 1, else InvalidParameterError."""
+    if value is None or value == "auto" or (isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+                                            and value >= 1):
+        return value if value is None or value == "auto" else int(value)
+    raise InvalidParameterError(parameter_message("threads", owner, "'auto', None or an int >= 1", value))
+
+
 @contextmanager
-def torch_threads(count: int | None) -> Iterator[None]:
-    """torch's intra-op threads set to ``count`` for the block and restored after (None: left as they are)."""
+def torch_threads(count: int | str | None, *, rows: int = 0, width: int = 0) -> Iterator[None]:
+    """torch's intra-op threads set to ``count`` for the block and restored after (None: left as they are).
+
+    ``"auto"`` is CR-MGC's measured policy (:func:`usnet_opt.methods.crmgc.online_threads`) for
+    ``rows`` node rows (every graph of a batch counted) at ``width`` hidden columns: one thread up
+    to 200 x 512 hidden activations, torch's setting beyond (campaign workers cap it at one).
+    """
     import torch
 
+    from usnet_opt.methods.crmgc import online_threads
+
     previous = torch.get_num_threads()
-    if count is not None:
-        torch.set_num_threads(count)
+    if count == "auto":
+        count = online_threads(rows, width, available=previous)
+    if count is not None and count != previous:
+        torch.set_num_threads(int(count))
     try:
         yield
     finally:
-        torch.set_num_threads(previous)
+        if torch.get_num_threads() != previous:
+            torch.set_num_threads(previous)
 
 
 def shrink_to_connect(positions: np.ndarray, link_model: LinkModel, *, iterations: int = 40) -> np.ndarray:
@@ -153,14 +172,19 @@ def build_deep_gcn(in_features: int, width: int, out_features: int, *, layers: i
 
     Layer q computes ``P (H W_q) + b_q`` with weights and biases uniform in +-1/sqrt(fan_out)
     (the code's ``reset_parameters``), ReLU between layers and dropout after the 1st, 3rd and
-    5th layer. ``forward(x, propagations)`` takes x (B, N, F) and one propagation matrix per
-    layer, each (B, N_q, N_q) or (N_q, N_q); ``keep`` rows are kept after the first layer when
-    the first propagation runs over a larger node set (DEMD).
+    5th layer. ``forward(x, propagate, first=None)`` takes x (..., N, F) and the propagation P
+    as a tensor (multiplied with ``@``) or as a callable Y -> P Y; ``first`` is the first layer's
+    own P the same way, or ``"done"`` when x already is P X: the input is the same at every
+    training step, so its product is computed once per plan and the first layer is x W_1 + b_1
+    (P (X W_1) = (P X) W_1).
     """
     import math
 
     import torch
     from torch import nn
+
+    def apply(propagation, y):
+        return propagation(y) if callable(propagation) else propagation @ y
 
     class _Layer(nn.Module):
         def __init__(self, fan_in: int, fan_out: int) -> None:
@@ -175,7 +199,9 @@ def build_deep_gcn(in_features: int, width: int, out_features: int, *, layers: i
             nn.init.uniform_(self.bias, -bound, bound)
 
         def forward(self, x, propagation):
-            return propagation @ (x @ self.weight) + self.bias
+            if isinstance(propagation, str):
+                return x @ self.weight + self.bias
+            return apply(propagation, x @ self.weight) + self.bias
 
     class DeepGCN(nn.Module):
         def __init__(self) -> None:
@@ -184,11 +210,11 @@ def build_deep_gcn(in_features: int, width: int, out_features: int, *, layers: i
             self.layers = nn.ModuleList(_Layer(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
             self.dropout = dropout
 
-        def forward(self, x, propagation, *, first=None, keep: int | None = None):
+        def forward(self, x, propagation, *, first=None):
+            if isinstance(first, str) and first != "done":
+                raise InvalidParameterError(parameter_message("first", "DeepGCN.forward", "a propagation or 'done'", first))
             for index, layer in enumerate(self.layers):
                 x = layer(x, first if (index == 0 and first is not None) else propagation)
-                if index == 0 and keep is not None:
-                    x = x[..., :keep, :]
                 if index < len(self.layers) - 1:
                     x = torch.relu(x)
                     if index in (0, 2, 4) and self.dropout > 0:

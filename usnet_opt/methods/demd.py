@@ -76,16 +76,21 @@ from usnet_opt.methods._mdsg_common import (
     build_deep_gcn,
     check_fallback,
     check_hops,
+    check_threads,
     hop_counts,
     torch_threads,
 )
 from usnet_opt.methods.mdsg_gc import gco_propagation
 
-__all__ = ["DEMD", "khop_adjacency"]
+__all__ = ["DEMD", "khop_adjacency", "khop_propagation"]
 
 
-def khop_adjacency(remaining: np.ndarray, destroyed: np.ndarray, *, hops: int, link_model: LinkModel) -> np.ndarray:
+def khop_adjacency(remaining: np.ndarray, destroyed: np.ndarray, *, hops: int, link_model: LinkModel,
+                   reach: np.ndarray | None = None) -> np.ndarray:
     """A_k (n, n): remaining UAVs within ``hops`` hops on the link graph of all UAVs.
+
+    ``reach``: the hop counts (n, n) between the remaining UAVs on that graph, when several k share
+    them (:func:`~usnet_opt.methods._mdsg_common.hop_counts` of all UAVs, remaining first).
 
     Examples
     --------
@@ -96,11 +101,41 @@ def khop_adjacency(remaining: np.ndarray, destroyed: np.ndarray, *, hops: int, l
     [[0, 1], [1, 0]]
     """
     n = len(remaining)
-    everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
-    reach = hop_counts(everything, link_model)[:n, :n]
+    if reach is None:
+        everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
+        reach = hop_counts(everything, link_model)[:n, :n]
     a = ((reach >= 1) & (reach <= hops)).astype(float)
     np.fill_diagonal(a, 0.0)
     return a
+
+
+def khop_propagation(a: np.ndarray, factor: float, *, representation: str = "auto"):
+    """I - (factor / ||A||_inf) L of a k-hop adjacency as a torch matrix: dense up to
+    :data:`usnet_opt.gcn.layers.SPARSE_PROPAGATION_MIN_N` UAVs (the paper's sizes, as
+    :func:`~usnet_opt.methods.mdsg_gc.gco_propagation` builds it), a CSR tensor beyond, where a
+    k-hop graph of a large swarm links a few percent of the pairs (3% at k = 4 and 1,000 remaining
+    UAVs of a 2,000-UAV swarm).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.array([[0, 1.0], [1.0, 0]])
+    >>> khop_propagation(a, 0.5, representation="sparse").to_dense().tolist()
+    [[0.5, 0.5], [0.5, 0.5]]
+    """
+    import torch
+    from scipy import sparse
+
+    from usnet_opt.gcn.layers import to_torch_matrix, use_sparse_propagation
+
+    if not use_sparse_propagation(len(a), representation, owner="khop_propagation"):
+        return torch.as_tensor(gco_propagation(a, factor), dtype=torch.float32)
+    csr = sparse.csr_matrix(a)
+    degree = np.asarray(csr.sum(axis=1)).ravel()
+    norm = float(degree.max()) if len(degree) else 0.0
+    step = factor / norm if norm > 0 else 0.0
+    matrix = sparse.identity(len(a), format="csr") - step * (sparse.diags(degree) - csr)
+    return to_torch_matrix(matrix.tocsr(), dtype=torch.float32)
 
 
 class DEMD(TargetController):
@@ -120,8 +155,10 @@ class DEMD(TargetController):
     fallback : {"shrink", None}
     seed : int, optional
         Fixes the initialisation and dropout; otherwise the run's seed is used.
-    threads : int, optional
-        torch intra-op threads while training (restored after); None leaves torch's setting.
+    threads : int, "auto" or None
+        torch intra-op threads while training (restored after). ``"auto"`` (the default) is
+        CR-MGC's measured policy (:func:`usnet_opt.methods.crmgc.online_threads`) for n rows at
+        ``width``; None leaves torch's setting; an int forces it.
     area : None, 3 side lengths or 2 corners
         The swarm's area (:mod:`usnet_opt.area`): the network reads the positions mapped from it
         onto the paper's area and its outputs are mapped back. None: derived from the remaining
@@ -136,7 +173,7 @@ class DEMD(TargetController):
 
     def __init__(self, *, hops: Sequence[int] = (4,), width: int = 512, layers: int = 8, dropout: float = 0.1,
                  learning_rate: float = 1e-4, episodes: int = 300, penalty: float = 1000.0,
-                 fallback: str | None = "shrink", seed: int | None = None, threads: int | None = 1,
+                 fallback: str | None = "shrink", seed: int | None = None, threads: int | str | None = "auto",
                  area: Any = None) -> None:
         owner = "DEMD"
         self.area = check_area(area, owner)
@@ -149,7 +186,7 @@ class DEMD(TargetController):
         self.penalty = check_positive(penalty, "penalty", owner, allow_zero=True)
         self.fallback = check_fallback(fallback, owner)
         self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
-        self.threads = None if threads is None else check_int(threads, "threads", owner, minimum=1)
+        self.threads = check_threads(threads, owner)
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
@@ -157,14 +194,14 @@ class DEMD(TargetController):
                 "episodes": self.episodes, "penalty": self.penalty, "fallback": self.fallback, "seed": self.seed,
                 "area": None if self.area is None else [list(corner) for corner in self.area]}
 
-    def _train(self, remaining: np.ndarray, destroyed: np.ndarray, hops: int, axes: int, link_model: LinkModel,
-               seed: int, area: Area):
+    def _train(self, remaining: np.ndarray, reach: np.ndarray, first_input: np.ndarray, hops: int, axes: int,
+               link_model: LinkModel, seed: int, area: Area):
         import torch
 
+        from usnet_opt.gcn.layers import propagate
+
         n = len(remaining)
-        a = khop_adjacency(remaining, destroyed, hops=hops, link_model=link_model)
-        everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
-        a_fixed = np.asarray(adjacency(everything, link_model, representation="dense"), dtype=float)
+        a = khop_adjacency(remaining, np.empty((0, 3)), hops=hops, link_model=link_model, reach=reach)
         degree = a.sum(axis=0)
         weights = degree / degree.sum() if degree.sum() > 0 else np.full(n, 1.0 / n)
         box_centre = 0.5 * (remaining[:, :axes].max(axis=0) + remaining[:, :axes].min(axis=0))
@@ -174,10 +211,9 @@ class DEMD(TargetController):
             torch.manual_seed(seed)
             network = build_deep_gcn(axes, self.width, axes, layers=self.layers, dropout=self.dropout)
             optimiser = torch.optim.Adam(network.parameters(), lr=self.learning_rate)
-            p = torch.as_tensor(gco_propagation(a, 0.99), dtype=torch.float32)
-            first = torch.as_tensor(a_fixed, dtype=torch.float32)
-            # The network reads and writes metres of the paper's area (the identity inside it).
-            x = torch.as_tensor((everything[:, :axes] - lower) * scale, dtype=torch.float32)
+            matrix = khop_propagation(a, 0.99)
+            p = matrix if matrix.layout == torch.strided else (lambda y: propagate(matrix, y))
+            x = torch.as_tensor(first_input, dtype=torch.float32)
             area_lower = torch.as_tensor(lower, dtype=torch.float32)
             metres_per_unit = torch.as_tensor(1.0 / scale, dtype=torch.float32)
             start = torch.as_tensor(remaining[:, :axes], dtype=torch.float32)
@@ -186,7 +222,7 @@ class DEMD(TargetController):
             best = (np.inf, remaining[:, :axes].copy(), -1, False)
             stalled = 0
             for step in range(self.episodes):
-                out = area_lower + network(x, p, first=first, keep=n) * metres_per_unit
+                out = area_lower + network(x, p, first="done") * metres_per_unit
                 loss = (out - start).norm(dim=1).max() + ((out * w).sum(dim=0) - b).norm()
                 positions = remaining.copy()
                 positions[:, :axes] = out.detach().numpy()
@@ -210,11 +246,20 @@ class DEMD(TargetController):
         everything = np.vstack([remaining, destroyed]) if len(destroyed) else remaining
         axes = active_axes(everything)
         area = swarm_area(everything, self.area, owner="DEMD")
+        n = len(remaining)
+        # What every k and every training step share, computed once: the hop counts, and the first
+        # layer's diffusion of every UAV's position (the network reads and writes metres of the
+        # paper's area: the identity inside it) into the remaining UAVs' rows, A_f X, whose
+        # product with the first weights is the code's A_f (X W_1).
+        reach = hop_counts(everything, link_model)[:n, :n]
+        framed = (everything[:, :axes] - np.asarray(area.lower)[:axes]) * np.asarray(area.frame_scale())[:axes]
+        links = adjacency(everything, link_model, representation="sparse")
+        first_input = np.asarray(links[:n] @ framed)
         chosen = None
-        with torch_threads(self.threads):
+        with torch_threads(self.threads, rows=n, width=self.width):
             for k in self.hops:
-                (value, targets, step, connected), ran = self._train(remaining, destroyed, k, axes, link_model, seed,
-                                                                     area)
+                (value, targets, step, connected), ran = self._train(remaining, reach, first_input, k, axes,
+                                                                     link_model, seed, area)
                 displacement = float(np.linalg.norm(targets - remaining[:, :axes], axis=1).max())
                 key = (not connected, displacement)
                 if chosen is None or key < chosen[0]:

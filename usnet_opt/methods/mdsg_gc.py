@@ -29,9 +29,11 @@ setting                       default here             published
 ``hops`` (batch of k)         1..10                    1..10 (``MDSG_GC_batch``); the paper and
                                                        ``MDSG_GC.py``: one k = 3 (k = 4..6 in
                                                        its adaptive variant)
-``width``, ``layers``         512, 8                   512, 8
+``width``, ``layers``         128, 8                   512, 8
 ``dropout``                   0.1                      0.1
-``learning_rate``             1e-4                     1e-4 (batch); 1e-3 (``MDSG_GC.py``)
+``learning_rate``             1e-3                     1e-4 (batch, from the pre-trained
+                                                       network); 1e-3 (``MDSG_GC.py``, from
+                                                       scratch)
 ``episodes``                  50                       50 (batch) from a pre-trained network
                                                        ``Pretrained_model/model.pt``; up to
                                                        1000 from scratch (``MDSG_GC.py``)
@@ -53,6 +55,14 @@ Differences of this implementation, and why:
 
 * no pre-trained network: ``Pretrained_model/model.pt`` is a pickled torch model, which the
   toolkit does not load; training starts from the code's random initialisation (seeded);
+* width 128 at learning rate 1e-3 (``MDSG_GC.py``'s rate for a network trained from scratch)
+  instead of the batch's 512 at 1e-4, which was fine-tuning a pre-trained network. A step at
+  width 512 costs about 25 GFLOP at 200 UAVs (the ten graphs' 2,010 rows times 512 x 512 weights,
+  forward and backward), so a plan took 11.6-14.4 s; on the same 20 seeded one-off UEDs of
+  200-UAV swarms (``benchmarks/bench_learned_scale.py --section quality``) the mean J_s was
+  355.5 m at 512 and 1e-4, 459.6 m at 128 and 1e-4, 393.0 m at 256 and 1e-4, 376.2 m at 64 and
+  1e-3 and 335.4 m at 128 and 1e-3, at about a seventh of the time. ``width=512,
+  learning_rate=1e-4`` is the published batch;
 * inputs are raw metres as in the code (``normalise_inputs=False``); dividing them by the area
   (True) was measured worse: on the MDSG swarm, first cases at 50 and 150 destroyed, J_s 573 and
   513 m normalised against 198 and 341 m raw, both connected after 50 steps;
@@ -71,8 +81,11 @@ Differences of this implementation, and why:
   towards their centroid just enough to connect (connected by construction) and the plan says
   ``fallback_used``; ``fallback=None`` flies the network's best iterate as the code does.
 
-Time: about 0.3 s per training step on one core at 200 UAVs (ten k of 201 nodes, width 512),
-so a plan takes about 15-20 s at the defaults.
+Cost. The ten graphs are one batch of every product. Each P_k is applied from its structure
+(:class:`DamageDifferentialPropagation`: the remaining-destroyed block and the centre node,
+half the dense product's work or less, as a sparse product for the graphs that link few pairs),
+the first layer's P_k X is computed once per plan, and the hop counts once for the batch.
+Measured times are in ``benchmarks/RESULTS.md`` (section ``bench_learned_scale``).
 
 Information used: global positions of the remaining UAVs and last positions of the destroyed
 ones. When none is known (``usnet-opt plan`` is handed the remaining UAVs only) the graph has
@@ -81,6 +94,7 @@ the remaining UAVs and the centre node only.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
@@ -95,11 +109,13 @@ from usnet_opt.methods._mdsg_common import (
     build_deep_gcn,
     check_fallback,
     check_hops,
+    check_threads,
     hop_counts,
     torch_threads,
 )
 
-__all__ = ["MDSGGC", "damage_differential_adjacency", "gco_propagation"]
+__all__ = ["MDSGGC", "SPARSE_BLOCK_SHARE", "DamageDifferentialPropagation", "damage_differential_adjacency",
+           "gco_propagation"]
 
 
 def damage_differential_adjacency(remaining: np.ndarray, destroyed: np.ndarray, centre: np.ndarray, *,
@@ -145,6 +161,152 @@ def gco_propagation(a: np.ndarray, factor: float) -> np.ndarray:
     return np.eye(len(a)) - (factor / norm if norm > 0 else 0.0) * laplacian
 
 
+#: A k-hop graph whose remaining-to-destroyed block links at most this share of the pairs is
+#: propagated with a sparse CSR product, a denser one with dense products of its two blocks.
+#: Measured (``benchmarks/bench_learned_scale.py --section propagation``, forward and backward,
+#: one thread): at 2,000 UAVs the CSR product took 1.8-8.8 ms against the blocks' 14-15 ms (the
+#: dense matrix's 26 ms) at width 128 for shares of 0.4-15%; at 200 UAVs every form takes
+#: 0.3-0.6 ms at width 128 and the CSR product falls behind beyond about 35% at width 512.
+SPARSE_BLOCK_SHARE = 0.2
+
+
+@lru_cache(maxsize=1)
+def _constant_sparse_product():
+    """An autograd function B Y for a constant sparse B with its transpose at hand: the gradient
+    is B^T G (torch's own sparse backward also differentiates B, a constant here). Built once,
+    on first use (torch is imported lazily)."""
+    import torch
+
+    class ConstantSparseProduct(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx, matrix, transpose, value):  # type: ignore[override]
+            ctx.transpose = transpose
+            return torch.sparse.mm(matrix, value)
+
+        @staticmethod
+        def backward(ctx, grad):  # type: ignore[override]
+            return None, None, torch.sparse.mm(ctx.transpose, grad.contiguous())
+
+    return ConstantSparseProduct
+
+
+class DamageDifferentialPropagation:
+    """P_k Y for a batch of k-hop damage-differential graphs, without their (N', N') matrices.
+
+    With the node order of :func:`damage_differential_adjacency` (n remaining, m destroyed, the
+    centre), A_k has one n x m block B_k (remaining i, destroyed j within k hops) and the centre's
+    row and column of ones, so with c_k = factor / ||A_k||_inf and the degrees d,
+
+        (P_k Y)_r = (1 - c_k d_r) Y_r + c_k (B_k Y_d + y_c)
+        (P_k Y)_d = (1 - c_k d_d) Y_d + c_k (B_k^T Y_r + y_c)
+        (P_k Y)_c = (1 - c_k (n + m)) y_c + c_k (sum of every other row),
+
+    the operator of :func:`gco_propagation` on the adjacency, at a fraction of the dense product's
+    cost: a dense B_k is multiplied as two blocks (2 n m instead of (n + m + 1)^2 per column), a
+    sparse one (at most :data:`SPARSE_BLOCK_SHARE` of its pairs linked, the small k of a large
+    swarm) as CSR matrices. The batch is kept in the order :attr:`hops` (the dense graphs first).
+
+    Parameters
+    ----------
+    reach : array (n, m)
+        Hop counts from each remaining UAV to each destroyed one (``inf``: unreachable).
+    hops : sequence of int
+        The k of the batch.
+    factor : float
+        0.5 in the code (``K = 0.5 / ||A||_inf``).
+    sparse_share : float
+        :data:`SPARSE_BLOCK_SHARE` by default; 0 makes every graph dense, 1 every one sparse.
+
+    Examples
+    --------
+    >>> import numpy as np, torch
+    >>> reach = np.array([[1.0, 3.0], [2.0, np.inf]])
+    >>> batch = DamageDifferentialPropagation(reach, (1, 2))
+    >>> y = torch.randn(2, 5, 4, dtype=torch.float64)
+    >>> dense = torch.as_tensor(batch.dense_matrices())
+    >>> bool(torch.allclose(batch(y), dense @ y))
+    True
+    """
+
+    def __init__(self, reach: np.ndarray, hops, *, factor: float = 0.5, sparse_share: float = SPARSE_BLOCK_SHARE,
+                 dtype=None) -> None:
+        import torch
+        from scipy import sparse
+
+        dtype = torch.float64 if dtype is None else dtype
+        n, m = reach.shape
+        blocks = {k: reach <= k for k in hops}
+        share = {k: float(block.mean()) if block.size else 0.0 for k, block in blocks.items()}
+        dense = [k for k in hops if share[k] > sparse_share or m == 0]
+        sparse_ks = [k for k in hops if k not in dense]
+        self.hops, self.n, self.m, self.dense_count = tuple(dense + sparse_ks), n, m, len(dense)
+        self.factor = float(factor)
+        ordered = np.stack([blocks[k] for k in self.hops]).astype(float)
+        row_degree = ordered.sum(axis=2) + 1.0
+        column_degree = ordered.sum(axis=1) + 1.0
+        norms = np.maximum(float(n + m), np.maximum(row_degree.max(axis=1, initial=0.0),
+                                                    column_degree.max(axis=1, initial=0.0)))
+        c = factor / norms
+        self.c = torch.as_tensor(c[:, None, None], dtype=dtype)
+        self.diagonal = torch.as_tensor(np.concatenate(
+            [1.0 - c[:, None] * row_degree, 1.0 - c[:, None] * column_degree, (1.0 - c * (n + m))[:, None]],
+            axis=1)[:, :, None], dtype=dtype)
+        self._blocks = ordered
+        # c_k is folded into the blocks: one scaling less per product.
+        scaled = ordered[:len(dense)] * c[:len(dense), None, None]
+        self.dense_blocks = torch.as_tensor(scaled, dtype=dtype)
+        self.dense_blocks_transposed = torch.as_tensor(np.ascontiguousarray(scaled.transpose(0, 2, 1)), dtype=dtype)
+        self.sparse_blocks = None
+        if sparse_ks:
+            diagonal = sparse.block_diag([sparse.csr_matrix(blocks[k] * c[len(dense) + i])
+                                          for i, k in enumerate(sparse_ks)], format="csr")
+            self.sparse_blocks = (_csr_tensor(diagonal, dtype), _csr_tensor(diagonal.T.tocsr(), dtype))
+
+    def dense_matrices(self) -> np.ndarray:
+        """P_k (len(hops), N', N') as dense arrays, in batch order (for checks)."""
+        out = []
+        for block in self._blocks:
+            a = np.zeros((self.n + self.m + 1,) * 2)
+            a[:self.n, self.n:self.n + self.m] = block
+            a[self.n:self.n + self.m, :self.n] = block.T
+            a[-1, :-1] = a[:-1, -1] = 1.0
+            out.append(gco_propagation(a, self.factor))
+        return np.stack(out) if out else np.zeros((0, self.n + self.m + 1, self.n + self.m + 1))
+
+    def __call__(self, y):
+        import torch
+
+        n, m, dense = self.n, self.m, self.dense_count
+        remaining, destroyed = y[:, :n], y[:, n:n + m]
+        to_remaining = [torch.bmm(self.dense_blocks, destroyed[:dense])] if dense else []
+        to_destroyed = [torch.bmm(self.dense_blocks_transposed, remaining[:dense])] if dense else []
+        if self.sparse_blocks is not None:
+            block, transpose = self.sparse_blocks
+            count, width = y.shape[0] - dense, y.shape[2]
+            product = _constant_sparse_product().apply
+            to_remaining.append(product(block, transpose, destroyed[dense:].reshape(count * m, width))
+                                .reshape(count, n, width))
+            to_destroyed.append(product(transpose, block, remaining[dense:].reshape(count * n, width))
+                                .reshape(count, m, width))
+        centre = self.c * y[:, n + m:]
+        others = self.c * y[:, :n + m].sum(dim=1, keepdim=True)
+        linked = torch.cat([torch.cat(to_remaining) + centre, torch.cat(to_destroyed) + centre, others], dim=1)
+        return torch.addcmul(linked, self.diagonal, y)
+
+
+def _csr_tensor(matrix, dtype):
+    import warnings
+
+    import torch
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta state")
+        # int32 indices: torch's CPU kernel multiplies faster with them (usnet_opt.gcn.layers).
+        return torch.sparse_csr_tensor(torch.from_numpy(matrix.indptr.astype(np.int32)),
+                                       torch.from_numpy(matrix.indices.astype(np.int32)),
+                                       torch.from_numpy(matrix.data).to(dtype), matrix.shape, check_invariants=True)
+
+
 class MDSGGC(TargetController):
     """MDSG-GC: train a GCN on the k-hop damage-differential graphs, fly its best output.
 
@@ -164,8 +326,10 @@ class MDSGGC(TargetController):
     fallback : {"shrink", None}
     seed : int, optional
         Fixes the initialisation and dropout; otherwise the run's seed is used.
-    threads : int, optional
-        torch intra-op threads while training (restored after); None leaves torch's setting.
+    threads : int, "auto" or None
+        torch intra-op threads while training (restored after). ``"auto"`` (the default) is
+        CR-MGC's measured policy (:func:`usnet_opt.methods.crmgc.online_threads`) for the batch's
+        rows (every graph's nodes) at ``width``; None leaves torch's setting; an int forces it.
     area : None, 3 side lengths or 2 corners
         The swarm's area (:mod:`usnet_opt.area`): the centre node lies at its centre, the inputs
         are mapped from it onto the paper's area and the outputs back. None: derived from the
@@ -178,10 +342,10 @@ class MDSGGC(TargetController):
     display_order = 71
     information_used: ClassVar[str] = "global positions of the remaining UAVs and last positions of the destroyed UAVs"
 
-    def __init__(self, *, hops: Sequence[int] = tuple(range(1, 11)), width: int = 512, layers: int = 8,
-                 dropout: float = 0.1, learning_rate: float = 1e-4, episodes: int = 50, penalty: float = 5000.0,
+    def __init__(self, *, hops: Sequence[int] = tuple(range(1, 11)), width: int = 128, layers: int = 8,
+                 dropout: float = 0.1, learning_rate: float = 1e-3, episodes: int = 50, penalty: float = 5000.0,
                  normalise_inputs: bool = False, fallback: str | None = "shrink", seed: int | None = None,
-                 threads: int | None = 1, area: Any = None) -> None:
+                 threads: int | str | None = "auto", area: Any = None) -> None:
         owner = "MDSGGC"
         self.area = check_area(area, owner)
         self.hops = check_hops(hops, owner)
@@ -194,7 +358,7 @@ class MDSGGC(TargetController):
         self.normalise_inputs = bool(normalise_inputs)
         self.fallback = check_fallback(fallback, owner)
         self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
-        self.threads = None if threads is None else check_int(threads, "threads", owner, minimum=1)
+        self.threads = check_threads(threads, owner)
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
@@ -218,36 +382,36 @@ class MDSGGC(TargetController):
         frame = np.asarray(PAPER_AREA_M)[:axes]
         n = len(remaining)
         nodes = np.vstack([remaining, destroyed, centre[None, :]])
-        # One hop-count matrix serves every k of the batch.
-        reach = hop_counts(nodes, link_model)
-        propagations = np.stack([
-            gco_propagation(damage_differential_adjacency(remaining, destroyed, centre, hops=k, link_model=link_model,
-                                                          reach=reach), 0.5)
-            for k in self.hops
-        ])
+        # One hop-count matrix serves every k of the batch; the propagations are built from it once
+        # and serve every layer of every training step.
+        reach = hop_counts(nodes, link_model)[:n, n:n + len(destroyed)]
+        propagate = DamageDifferentialPropagation(reach, self.hops, dtype=torch.float32)
+        hops = propagate.hops
         # The network reads the nodes in the paper's area (the identity for a swarm inside it).
         framed = (nodes[:, :axes] - lower) * (frame / sides)
         features = framed / frame if self.normalise_inputs else framed
-        with torch_threads(self.threads):
+        with torch_threads(self.threads, rows=len(hops) * len(nodes), width=self.width):
             with torch.random.fork_rng(devices=[]):
                 torch.manual_seed(seed)
                 network = build_deep_gcn(axes, self.width, axes, layers=self.layers, dropout=self.dropout)
                 optimiser = torch.optim.Adam(network.parameters(), lr=self.learning_rate)
-                p = torch.as_tensor(propagations, dtype=torch.float32)
-                x = torch.as_tensor(np.broadcast_to(features, (len(self.hops), *features.shape)).copy(), dtype=torch.float32)
+                x = torch.as_tensor(np.broadcast_to(features, (len(hops), *features.shape)).copy(), dtype=torch.float32)
+                # The input is the same at every step: its first propagation is done once.
+                propagated = propagate(x)
                 start = torch.as_tensor(remaining[:, :axes], dtype=torch.float32)
                 area_lower = torch.as_tensor(lower, dtype=torch.float32)
                 half_area = torch.as_tensor(0.5 * sides, dtype=torch.float32)
-                best_loss, best_targets, best_k, best_step = np.inf, remaining[:, :axes].copy(), self.hops[0], -1
+                best_loss, best_targets, best_k, best_step = np.inf, remaining[:, :axes].copy(), hops[0], -1
                 for step in range(self.episodes):
-                    out = area_lower + half_area * (torch.tanh(network(x, p)[:, :n, :]) + 1.0)
+                    out = area_lower + half_area * (torch.tanh(network(propagated, propagate, first="done")[:, :n, :]) + 1.0)
                     moved = out - start
                     losses = moved.norm(dim=2).max(dim=1).values + moved.abs().sum(dim=2).sum(dim=1) / n
                     candidates = out.detach().numpy().astype(float)
-                    for index, k in enumerate(self.hops):
+                    values = losses.detach().numpy()
+                    for index, k in enumerate(hops):
                         positions = remaining.copy()
                         positions[:, :axes] = candidates[index]
-                        value = self.penalty * (number_of_clusters(positions, link_model) - 1) + float(losses[index].detach())
+                        value = self.penalty * (number_of_clusters(positions, link_model) - 1) + float(values[index])
                         if value < best_loss:
                             best_loss, best_targets, best_k, best_step = value, candidates[index], k, step
                     optimiser.zero_grad()

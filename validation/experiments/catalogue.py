@@ -7,22 +7,22 @@ profile:
 * ``fig7``, ``fig8`` (:mod:`~validation.experiments.gco_sweep`): 12 and 400 each;
 * ``fig9`` (:mod:`~validation.experiments.meta_learning`): 4 and 12;
 * ``fig10`` (:mod:`~validation.experiments.online_curves`): 4 and 20;
-* ``fig11`` (:mod:`~validation.experiments.one_off`): 120 and 23,180 (MDSG-GC and DEMD on 10 of the
-  100 seeds per count);
+* ``fig11`` (:mod:`~validation.experiments.one_off`): 120 and 24,890 (DEMD on 10 of the 100 seeds
+  per count);
 * ``fig12`` (:mod:`~validation.experiments.single_destruction`): 1 and 1;
 * ``fig15_16`` (:mod:`~validation.experiments.general_ued`): 48 and 160;
 * ``gaps`` (:mod:`~validation.experiments.gap_study`): 6 and 50;
 * ``scale`` (:mod:`~validation.experiments.scale`): 6 and 30;
-* ``mdsg`` (:mod:`~validation.experiments.mdsg_logs`): 8 and 6,750 (the MDSG instances, MDSG-GC and
-  DEMD on 10 cases per count; quick runs the four methods whose plans take a second or two on two
-  cases);
+* ``mdsg`` (:mod:`~validation.experiments.mdsg_logs`): 8 and 7,470 (the MDSG instances, DEMD on 10
+  cases per count; quick runs the four methods whose plans take a second or two on two cases);
 * ``claims`` (:mod:`~validation.experiments.claims`): one per claim in both.
 
 A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, the scale sizes
 at seed 0, the MDSG slice, every claim)
 has one key: the store runs it once and tags it with each profile that plans it. The quick
-profile runs in about 4 minutes on a 2-core machine; the paper profile's 31,424 trials in an
-estimated 2.6 hours on 2 workers (``usnet-opt report --profile paper --estimate --workers 2``).
+profile runs in about 4 minutes on a 2-core machine; the paper profile's 33,854 trials in an
+estimated 2.6 hours on 2 workers before MDSG-GC ran its 100 seeds again (31,424 trials then;
+``usnet-opt report --profile paper --estimate --workers 2``).
 """
 
 from __future__ import annotations

@@ -110,7 +110,9 @@ SPECS = (
                    # Version 8: the MISOCP runs randomized merges and a proof round when its tree
                    # search stalls (issue 12), so its plans and bounds change. Version 9: SCIP's
                    # MPEC heuristic is off and SCIP's process reports its bounds to the search.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="9"),
+                   # Version 10: MDSG-GC trains at width 128 and learning rate 1e-3, DEMD diffuses
+                   # its first layer once per plan (issue 30): the paper profile's rows of the two change.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="10"),
 )
 
 

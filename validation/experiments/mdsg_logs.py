@@ -14,9 +14,9 @@ Labels: ``crmgc-paper`` and ``crmgc-reference-code`` (CR-MGC under the paper's a
 authors' code's settings, :mod:`validation.experiments.variants`), ``hero``, ``sidr``, ``cen``,
 ``gcn2017`` (the paper profile's options) and the three MDSG methods ``mdsg-gc``, ``mdsg-apf``,
 ``demd``. The paper profile runs every case of every destroyed count (9 labels x 19 counts,
-17-50 cases each), except MDSG-GC and DEMD, which train a GCN on each case (12 s and 3 s per
-trial on one core) and run the first 10 cases of each count
-(:attr:`~validation.experiments.profiles.Sizes.mdsg_cases_by_label`): 6,750 trials. The
+17-50 cases each), except DEMD, which trains a GCN of width 512 on each case (4-6 s per trial on
+one core) and runs the first 10 cases of each count
+(:attr:`~validation.experiments.profiles.Sizes.mdsg_cases_by_label`): 7,470 trials. The
 report compares every label with the logs' steps of the same cases. The quick profile plans
 none of the GCN methods: one trial of one alone takes longer than the 20 s such a slice may add.
 """
@@ -116,7 +116,9 @@ SPECS = (
                    "The MDSG repository's logs (commit 4e66ff9): MDSG-GC reconnects fastest at every destroyed count, "
                    "ahead of MDSG-APF, DEMD and CR-MGC; HERO and SIDR often never reconnect at 500 steps.",
                    # Version 2: the logs' numbers of the case stored with it (the report reads only the store).
-                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="2"),
+                   # Version 3: MDSG-GC trains at width 128 and learning rate 1e-3 with structured
+                   # propagation, DEMD diffuses its first layer once per plan (issue 30): their plans change.
+                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="3"),
 )
 
 

@@ -3,9 +3,9 @@
 Each trial flies one method (under one label: CR-MGC under its four settings, the paper's other
 five algorithms, our reference planners GCO and MST-SOCP, and the field's newer methods of
 :data:`~validation.experiments.variants.FIELD_LABELS`) after one destruction of ``destroyed``
-UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100, of which MDSG-GC and DEMD run the
-first 10 seeds only (:attr:`~validation.experiments.profiles.Sizes.oneoff_reps_by_label`: they
-train a GCN per instance; 23,180 trials). The records give
+UAVs: quick 12 labels x 5 counts x 2 seeds, paper 14 x 19 x 100, of which DEMD runs the first 10
+seeds only (:attr:`~validation.experiments.profiles.Sizes.oneoff_reps_by_label`: it trains a GCN
+of width 512 per instance; 24,890 trials). The records give
 J_s in steps and metres (Fig. 11) and the on-line time per step (Fig. 17). Of the quick
 profile's time, the CR-MGC variants take about a minute (measured trial by trial on a busy
 2-core machine: ``crmgc-reference-code`` +40 s, ``crmgc-meta`` +14 s, ``crmgc-paper`` +6 s).
@@ -97,8 +97,11 @@ SPECS = (
                    # Version 3: labelled trials; CR-MGC also with the shipped meta initialisation,
                    # under the paper's settings and under the authors' code's. Version 4: the record
                    # names its horizon and meta store. Version 5: the instance's certified lower
-                   # bound, for the performance profiles of the solver-benchmark view.
-                   "validation.experiments.one_off:one_off_trial", Record, version="5"),
+                   # bound, for the performance profiles of the solver-benchmark view. Version 6:
+                   # MDSG-GC trains at width 128 and learning rate 1e-3 with structured propagation,
+                   # DEMD diffuses its first layer once per plan (issue 30), so their plans change;
+                   # the learned methods' area from the swarm leaves every other plan as it was.
+                   "validation.experiments.one_off:one_off_trial", Record, version="6"),
 )
 
 

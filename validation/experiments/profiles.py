@@ -72,11 +72,15 @@ class Sizes:
 
     Notes
     -----
-    The two reductions concern the field's learned methods only (MDSG-GC and DEMD train a GCN on
-    every instance: 12 s and 3 s per trial on one core, where the paper's methods take 0.1-0.8 s).
-    At the paper's 100 repetitions they alone would take 11.4 of the paper profile's 15 CPU-hours
-    (``usnet-opt report --profile paper --estimate``); at 10 repetitions and 10 cases per count
-    they take 1.5, and every method of the paper keeps the paper's sizes.
+    The two reductions concern DEMD only, the one field method left that trains a GCN of width
+    512 on every instance (4-6 s per trial on one core, where the paper's methods take 0.1-0.8 s;
+    its 300 steps cost the same at any destroyed count). MDSG-GC ran on 10 seeds too while a
+    trial took 12-14 s; at width 128 it takes about 2 s (issue 30,
+    ``benchmarks/bench_learned_scale.py --section quality``) and runs the paper's 100 seeds and
+    every case of the MDSG logs again: 2,810 trials at about 2 s of training each (about 1.6
+    CPU-hours by that figure), where its 380 trials at 12-14 s came to about 1.4. DEMD at the
+    paper's sizes would add 2,430 trials of 4-6 s (about 3.4 CPU-hours by the same reckoning);
+    ``usnet-opt report --profile paper --estimate`` prices the profile as it stands.
     """
 
     hyper_counts: tuple[int, ...]
@@ -99,7 +103,7 @@ class Sizes:
 
         Examples
         --------
-        >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("mdsg-gc")
+        >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("demd")
         (100, 10)
         """
         return min(self.oneoff_reps, self.oneoff_reps_by_label.get(label, self.oneoff_reps))
@@ -134,8 +138,8 @@ _SIZES = {
         gap_counts=(150, 170, 180, 185, 190),
         gap_reps=10,
         misocp_time_limit=60.0,
-        oneoff_reps_by_label={"mdsg-gc": 10, "demd": 10},
-        mdsg_cases_by_label={"mdsg-gc": 10, "demd": 10},
+        oneoff_reps_by_label={"demd": 10},
+        mdsg_cases_by_label={"demd": 10},
     ),
 }
 

@@ -14,9 +14,9 @@ def test_trials_cover_every_label_and_case_in_paper_and_a_cheap_slice_in_quick()
     cases = {}
     for trial in trials:
         cases.setdefault(trial.parameters["label"], []).append(trial.seed)
-    assert len(cases) == 9 and {len(found) for label, found in cases.items() if label not in ("mdsg-gc", "demd")} == {17}
-    # The two GCN-per-case methods run the first 10 cases, which every other label runs too.
-    assert cases["mdsg-gc"] == cases["demd"] == cases["cen"][:10] and len(trials) == 7 * 17 + 2 * 10
+    assert len(cases) == 9 and {len(found) for label, found in cases.items() if label != "demd"} == {17}
+    # DEMD (a width-512 GCN per case) runs the first 10 cases, which every other label runs too.
+    assert cases["demd"] == cases["cen"][:10] and len(trials) == 8 * 17 + 10
 
 
 def test_a_real_trial_matches_its_logged_convention_and_feeds_the_table():

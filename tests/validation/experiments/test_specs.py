@@ -68,10 +68,10 @@ def test_profiles_differ_in_size_and_keys_are_distinct():
     seeds = {}
     for trial in fig11:
         seeds.setdefault((trial.parameters["label"], trial.parameters["destroyed"]), []).append(trial.seed)
-    # The paper's methods keep the paper's 100 repetitions; the field's GCN-per-instance methods
-    # run the first 10 seeds of each count, the instances every other label runs too.
-    assert {len(found) for (label, _), found in seeds.items() if label not in ("mdsg-gc", "demd")} == {100}
-    assert {tuple(found) for (label, _), found in seeds.items() if label in ("mdsg-gc", "demd")} == {tuple(range(10))}
+    # The paper's methods and MDSG-GC keep the paper's 100 repetitions; DEMD (a width-512 GCN per
+    # instance) runs the first 10 seeds of each count, the instances every other label runs too.
+    assert {len(found) for (label, _), found in seeds.items() if label != "demd"} == {100}
+    assert {tuple(found) for (label, _), found in seeds.items() if label == "demd"} == {tuple(range(10))}
     assert {t.parameters["scenario"] for t in paper if t.experiment == "fig15_16"} == {f"general-{i:02d}" for i in range(1, 11)}
 
 
@@ -118,9 +118,9 @@ def test_quick_profile_counts():
     assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
                       "scale": 3 * 2, "mdsg": 4 * 2, "claims": claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
-    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
+    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 13 * 19 * 100 + 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
-                     "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "claims": claims}
+                     "mdsg": 8 * (17 + 43 + 17 * 50) + 19 * 10, "claims": claims}
     assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": claims}
 
 
@@ -129,9 +129,10 @@ def test_changed_records_are_versioned():
     # bumped with each record that changed shape (fig6-8: destroyed count; fig10: a missing
     # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace,
     # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
-    # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "5", "fig12": "3",
-                        "fig15_16": "5", "gaps": "9", "scale": "1", "mdsg": "2", "claims": "4"}
+    # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP; fig11,
+    # gaps, mdsg: MDSG-GC's and DEMD's plans of issue 30)
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "4", "fig11": "6", "fig12": "3",
+                        "fig15_16": "5", "gaps": "10", "scale": "1", "mdsg": "3", "claims": "4"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
