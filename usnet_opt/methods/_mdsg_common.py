@@ -26,7 +26,7 @@ from usnet_opt.links import LinkModel
 from usnet_opt.methods.base import Controller, Observation, Plan, checked_plan, unit_directions
 
 __all__ = ["active_axes", "hop_counts", "shrink_to_connect", "TargetController", "build_deep_gcn", "check_fallback",
-           "check_threads", "torch_threads"]
+           "check_threads", "prepare_torch", "torch_threads"]
 
 
 def active_axes(positions: np.ndarray) -> int:
@@ -38,6 +38,14 @@ def hop_counts(positions: np.ndarray, link_model: LinkModel) -> np.ndarray:
     """Hop distances (N, N) on the link graph of ``positions``; ``inf`` between components."""
     matrix = csr_matrix(adjacency(positions, link_model, representation="sparse"))
     return csgraph.shortest_path(matrix, directed=False, unweighted=True)
+
+
+def prepare_torch() -> None:
+    """Import torch and what its first optimiser step loads (``torch._dynamo``, about a second of
+    CPU time), once per process: called by the GCN methods' constructors, so that a plan's time
+    measures planning (as importing :mod:`usnet_opt.gcn.online` does for CR-MGC)."""
+    import torch  # noqa: F401
+    import torch._dynamo  # noqa: F401
 
 
 def check_threads(value: Any, owner: str) -> int | str | None:

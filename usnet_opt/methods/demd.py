@@ -36,9 +36,17 @@ setting                default here         published
 ``fallback``           ``"shrink"``         none
 =====================  ===================  =====================================================
 
-Why fewer episodes and one k by default: at 200 UAVs a step takes about 0.05 s on one core, so
-the code's budget (up to 1000 steps for each of five k) is several minutes per plan; one k and
-300 steps keep a plan to about 15 s. ``DEMD(hops=range(4, 9), episodes=1000)`` is the logged
+Why fewer episodes and one k by default: at 200 UAVs a step takes 0.01-0.02 s on one core, so
+the code's budget (up to 1000 steps for each of five k) is minutes per plan; one k and at most
+300 steps keep a plan to 4-6 s (median CPU time of 20 seeded 200-UAV cases on a busy machine).
+The code's width 512 is kept: at width 256 and learning rate 1e-3 a plan takes about a fourth
+of the time, but its mean J_s was 457.5 and 468.3 m against 456.7 and 457.9 m on two sets of
+20 seeded one-off UEDs (``benchmarks/bench_learned_scale.py --section quality``, trial seeds
+0-3 and 4-7), and 468.6 m against 456.7 m at width 128 and 1e-3. The hop counts, the first
+layer's diffusion A_f X and the propagation are computed once per plan, and beyond
+:data:`usnet_opt.gcn.layers.SPARSE_PROPAGATION_MIN_N` remaining UAVs the k-hop propagation is a
+CSR product (:func:`khop_propagation`): a plan of 20 steps at 2,000 UAVs (1,000 destroyed) took
+3.2 s of CPU time against 6.7 s before. ``DEMD(hops=range(4, 9), episodes=1000)`` is the logged
 budget. With several k, the k chosen is the one with the smallest largest displacement among
 the connected iterates (the code takes the smallest displacement even when disconnected, which
 can fly a plan that never connects).
@@ -78,6 +86,7 @@ from usnet_opt.methods._mdsg_common import (
     check_hops,
     check_threads,
     hop_counts,
+    prepare_torch,
     torch_threads,
 )
 from usnet_opt.methods.mdsg_gc import gco_propagation
@@ -187,6 +196,7 @@ class DEMD(TargetController):
         self.fallback = check_fallback(fallback, owner)
         self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
         self.threads = check_threads(threads, owner)
+        prepare_torch()
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,

@@ -10,7 +10,8 @@ their last positions and one centre node at the area's centre ((500, 500) in 2-D
 in 3-D, in the paper's area; see ``area`` below). Remaining UAV i and destroyed UAV j are linked when j is within k hops of i on the link
 graph of all n + m + 1 positions; every node is linked to the centre; remaining UAVs are not
 linked to each other (hence the code's "bipartite" GCN). For each k of a batch (k = 1..10) the
-propagation is P_k = I - (0.5 / ||A_k||_inf) L_k. An 8-layer GCN (width 512, ReLU, dropout 0.1
+propagation is P_k = I - (0.5 / ||A_k||_inf) L_k. An 8-layer GCN (width 512 in the code, 128 here,
+see below; ReLU, dropout 0.1
 after layers 1, 3 and 5, dropout on in every pass) maps the node positions to 0.5 area
 (tanh(z) + 1) and the rows of the remaining UAVs are their targets. All k of the batch share the
 network; training minimises, per k,
@@ -58,11 +59,13 @@ Differences of this implementation, and why:
 * width 128 at learning rate 1e-3 (``MDSG_GC.py``'s rate for a network trained from scratch)
   instead of the batch's 512 at 1e-4, which was fine-tuning a pre-trained network. A step at
   width 512 costs about 25 GFLOP at 200 UAVs (the ten graphs' 2,010 rows times 512 x 512 weights,
-  forward and backward), so a plan took 11.6-14.4 s; on the same 20 seeded one-off UEDs of
-  200-UAV swarms (``benchmarks/bench_learned_scale.py --section quality``) the mean J_s was
+  forward and backward), so a plan took 11.6 s (issue 30) to 14.4 s (median CPU time on a busy
+  machine). On 20 seeded one-off UEDs of the one-off sweep's 200-UAV swarm
+  (``benchmarks/bench_learned_scale.py --section quality``, trial seeds 0-3) the mean J_s was
   355.5 m at 512 and 1e-4, 459.6 m at 128 and 1e-4, 393.0 m at 256 and 1e-4, 376.2 m at 64 and
-  1e-3 and 335.4 m at 128 and 1e-3, at about a seventh of the time. ``width=512,
-  learning_rate=1e-4`` is the published batch;
+  1e-3 and 335.4 m at 128 and 1e-3 (331.1 m with this module's products; 330.1 m on 20 further
+  cases, trial seeds 4-7), at about a seventh of the time, every plan connected.
+  ``width=512, learning_rate=1e-4`` is the published batch;
 * inputs are raw metres as in the code (``normalise_inputs=False``); dividing them by the area
   (True) was measured worse: on the MDSG swarm, first cases at 50 and 150 destroyed, J_s 573 and
   513 m normalised against 198 and 341 m raw, both connected after 50 steps;
@@ -111,6 +114,7 @@ from usnet_opt.methods._mdsg_common import (
     check_hops,
     check_threads,
     hop_counts,
+    prepare_torch,
     torch_threads,
 )
 
@@ -359,6 +363,7 @@ class MDSGGC(TargetController):
         self.fallback = check_fallback(fallback, owner)
         self.seed = None if seed is None else check_int(seed, "seed", owner, minimum=0)
         self.threads = check_threads(threads, owner)
+        prepare_torch()
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "kind": self.kind, "hops": list(self.hops), "width": self.width,
