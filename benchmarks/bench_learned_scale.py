@@ -347,6 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     args.sizes, args.counts, args.monitoring_sizes = _ints(args.sizes), _ints(args.counts), _ints(args.monitoring_sizes)
     args.methods = ([m.strip() for m in args.methods.split(",") if m.strip()] if args.methods
                     else list(DEFAULT_SCALE_METHODS))
+    if args.baseline is not None and not os.path.isfile(args.baseline):
+        parser.error(f"--baseline must be a JSON file of an earlier quality run. Got {args.baseline!r} instead.")
     unknown = sorted(set(args.methods) - set(METHODS))
     if unknown:
         parser.error(f"--methods must be among {','.join(METHODS)}. Got {','.join(unknown)} instead.")
