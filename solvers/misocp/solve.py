@@ -26,51 +26,15 @@
    random seed of SCIP's (``proof_race``; without it, it raises the bound from below). The
    first proof to finish ends both. Alone, SCIP's rounds follow the merges and ruins.
 
-Why step 4. On the hard instances of ``benchmarks/bench_exact.py`` (n = 20 seed 94; n = 30 seeds
-28, 29, 30, 85, 90; n = 50 seed 77: none proven in 60 s before) the tree search stalls within
-seconds far below the optimum, the local search's plan can be 10% above it (seed 90: 131.06
-against 118.51 m) and SCIP's bisection from below ends on a round it cannot finish. With step 4,
-60 s proved 6 of the 7 (one run each; seed 28 ended at 0.72%); without it, none. What did not
-help there: an aspiration level for the tree search (search only below tau, tau bisected: seed
-90's bound 103.3 m after 120 s, against 102.6 m after 165 s without), stars of 3 components
-(:mod:`solvers.tree_search`), contracting the swarm towards a UAV or the centroid as a start
-(plans 3-64% worse than the local search's), and SCIP's pseudo-cost branching instead of strong
-branching (seed 90's round t <= 119: 33 nodes instead of 15 in 30 s, and still no plan).
-
-Why SCIP's reports (issue 12, 60 s, one run each). On n = 20 seed 94 the search's bound crept
-up by 1% every few seconds (124 to 128 m) while SCIP's rounds had proven 146.6 m, so the search
-never stalled, the merges never ran and the optimal plan (150.52 m, which the merges find in
-0.1 s) was never found. With the reports the search stalls 6 s after SCIP's bound passes its
-own: proven in 33.4 s. Together with SCIP's MPEC heuristic off
-(:data:`solvers.misocp.scip_bridge.SCIP_DEFAULTS`), the proofs of n = 30 seeds 29, 30, 85 took
-17.9, 22.7, 23.0 s (27.9-49.6 s before, with 120 s), n = 50 seed 77 13.6 s (26.7 s) and n = 20
-seeds 9, 12 19.9 and 6.4 s (59.1 and 57.0 s).
-
-Why the ruins and the race (issue 12). Two things were left on the hard instances. (1) The
-merges' best plan was not optimal on n = 30 seeds 28, 29 and 90 (0.35-0.7% above the optimum),
-and the proof round cannot prove a plan that is not optimal; the ruins of
-:func:`solvers.merge_heuristic.ruin_and_recreate` reach the optimum within a few seconds on
-them (measured there). (2) SCIP's time to a proof varies several-fold with its random seed:
-proof rounds started on the optimum and run alone (the other core busy) took, over
-``randomization/randomseedshift`` 0-7, on n = 20 seed 94 19.6, 27.9, > 40, 31.2, > 40, 8.7,
-4.1 and 9.4 s, and on n = 30 seed 90 36.8, 6.5, 6.7, 7.4, 15.1, 16.7, 13.4 and 11.8 s;
-the bisection from below, which the race replaces once the proof round starts, rarely closes
-those gaps. Whole 60 s solves of 11 hard instances (n = 20 seeds 9, 11, 20, 94; n = 30 seeds
-26, 28, 29, 30, 85, 90; the gap study's n = 50 instance, 150 destroyed, seed 9), one run each:
-with the ruins alone, 9 proven (n = 30 seed 90 ended at 0.1% and n = 20 seed 94 at 1.3%); with
-the ruins and the race, all 11, in 22.9-47.4 s.
-
-Restarts of the proof round (``proof_restarts``, issue 12; off by default). SCIP often finds the
-better plan inside the proof round and then spends most of it closing the gap under a model
-built on the old plan. Proof rounds alone (one process, 60 s, the other core busy): n = 30
-seed 90 from the merges' 119.18 m took 25.3-33.5 s, and 11.8 s with restarts (found 118.51 m,
-restarted, proven); n = 30 seed 28 from 121.79 m timed out at 60 s, and took 50.0 s with
-restarts; seed 29 took 16.8 s against 12.7 s. But a whole benchmark run with them
-(``benchmarks/bench_exact.py --sizes 20 30 50 --instances 100``, rows in
-``benchmarks/results/bench_exact-2026-12-21-v3-restarts.jsonl``) proved 99, 99 and 100 of 100:
-n = 30 seed 28 ended at 0.85% with the optimal plan found, and n = 20 seed 94 at 0.53%, where
-the plan is optimal from the start and nothing restarts (SCIP's path differs from run to run
-there). Two runs without them proved 100, 100 and 100, so they stay an option.
+Why step 4, SCIP's reports, the ruins and the race. On the hard instances of
+``benchmarks/bench_exact.py`` the tree search stalls within seconds far below the optimum, the
+local search's plan can be well above it, and SCIP's bisection from below ends on a round it
+cannot finish; a plan that is not optimal cannot be proven. The merges and ruins find the
+optimal plan, SCIP's reports make the search stall (and hand over) once SCIP's bound has passed
+its own, and SCIP's time to a proof varies several-fold with its random seed, so two proof
+rounds with different seeds race. ``proof_restarts`` is off by default: faster on some hard
+instances alone, it proved fewer of a whole benchmark run. The measurements behind each choice
+are in ``benchmarks/RESULTS.md`` ("The MISOCP's hard instances").
 
 The best plan that passes the exact connectivity re-check is returned with the highest proven
 lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dual-bound"``,
@@ -79,19 +43,14 @@ lower bound; ``info["lower_bound_name"]`` says which part proved it (``"scip-dua
 
 The time limit is a promise (issue 32): the call returns within ``time_limit`` plus 10% of it
 or 0.5 s, whichever is larger (``_slack_s``), with the best certified plan and bound so far and
-status ``time_limit``. Before, 50 UAVs took 5.05 s at a limit of 0.001 s, 2.58 s at 1 s and
-4.77 s at 3 s (load 2.4): SCIP's process was started whatever the time left, though its
-start-up alone takes 0.6-1.3 s (:data:`solvers.misocp.parallel.SCIP_PROCESS_START_S`), and the
-parent waited up to 5 s past the deadline for its answer; a round's model was built (0.25 s at
-n = 50, 1 s at n = 110, load 16) before SCIP's time limit started; and the root node of the
-tree search alone took 0.3-0.9 s. Now SCIP's process starts only when twice its start-up is
-left; the parent asks it to end its round at the deadline and waits at most half the slack for
-its answer, then keeps what it reported on the way; a round is built only when its timed (or
-estimated) build leaves SCIP time, and SCIP gets what is left once it is built; and the forest
-oracle of the search and the merges refuses solves past the deadline plus half the slack, the
-search then keeping the best plan it solved and the bound it started from. What no part
-can shorten is the first plan: the tree SOCP of the improved heuristic (0.1-0.9 s, cvxpy's first
-compilation in a fresh process) is always solved. ``benchmarks/bench_time_limits.py`` measures
+status ``time_limit``. So SCIP's process starts only when twice its start-up
+(:data:`solvers.misocp.parallel.SCIP_PROCESS_START_S`) is left; the parent asks it to end its
+round at the deadline and waits at most half the slack for its answer, then keeps what it
+reported on the way; a round is built only when its timed (or estimated) build leaves SCIP time,
+and SCIP gets what is left once it is built; and the forest oracle of the search and the merges
+refuses solves past the deadline plus half the slack, the search then keeping the best plan it
+solved and the bound it started from. What no part can shorten is the first plan, the tree SOCP
+of the improved heuristic, which is always solved. ``benchmarks/bench_time_limits.py`` measures
 the command's wall time in fresh processes (``benchmarks/RESULTS.md``).
 
 Anytime record. ``info["trace"]`` lists ``[elapsed_s, incumbent_m, bound_m]`` events: seconds
