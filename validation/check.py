@@ -37,7 +37,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 __all__ = ["EXACT_MAX_N", "GAP_DEFINITION", "MissingLink", "ExactCheck", "PlanCheck", "check_plan"]
 
 #: The largest swarm for which ``exact_time_limit`` runs the MISOCP (beyond it, even a proven
-#: bound within minutes is rare on a small machine; the README's "Exact solutions" section).
+#: bound within minutes is rare on a small machine: docs/exact-solver.md, benchmarks/RESULTS.md).
 EXACT_MAX_N = 50
 
 #: How every gap of this module is defined (the one of :func:`solvers.result.relative_gap`).

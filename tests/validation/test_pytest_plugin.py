@@ -1,6 +1,6 @@
 """The pytest plugin (``validation.pytest_plugin``) run with pytester on good, broken and lying
-planners, the README's example, a user's own tests through the ``usnet_method`` fixture, and bad
-command lines."""
+planners, the example of docs/testing-your-planner.md, a user's own tests through the
+``usnet_method`` fixture, and bad command lines."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from validation.pytest_plugin import MethodUnderTest, resolve_method
 
 pytest_plugins = ["pytester"]
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+GUIDE = Path(__file__).resolve().parents[2] / "docs" / "testing-your-planner.md"
 
 #: One test per check and fixed instance, one per bad input, the empty swarm and two properties.
 SUITE_SIZE = 7 * len(INSTANCES) + len(BAD_INPUTS) + 3
@@ -72,9 +72,9 @@ def planners(pytester: pytest.Pytester) -> pytest.Pytester:
     return pytester
 
 
-def _readme_example() -> tuple[str, list[str]]:
-    """The README's example planner and the pytest arguments of its command."""
-    section = README.read_text().split("## Testing your own planner", 1)[1]
+def _guide_example() -> tuple[str, list[str]]:
+    """The guide's example planner and the pytest arguments of its command."""
+    section = GUIDE.read_text()
     code = re.search(r"```python\n(.*?)```", section, flags=re.S).group(1)
     command = re.search(r"```bash\n(.*?)```", section, flags=re.S).group(1)
     words = shlex.split(command, comments=True)
@@ -92,8 +92,8 @@ def test_a_good_planner_passes_every_check(planners):
     result.stdout.fnmatch_lines(["usnet-opt conformance suite: planners:TreePlanner options={} profile=usnet-ci*"])
 
 
-def test_the_readme_example_passes_under_both_import_modes(pytester):
-    code, arguments = _readme_example()
+def test_the_guide_example_passes_under_both_import_modes(pytester):
+    code, arguments = _guide_example()
     module = arguments[arguments.index("--usnet-method") + 1].split(":")[0]
     pytester.makepyfile(**{module: code})
     pytester.syspathinsert()
@@ -153,7 +153,7 @@ def test_a_slow_plan_fails_the_time_budget(planners):
 
 
 def test_own_tests_use_the_fixture_and_the_suite(planners):
-    code, _ = _readme_example()
+    code, _ = _guide_example()
     planners.makepyfile(my_planner=code)
     planners.makeconftest(
         """

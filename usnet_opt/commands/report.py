@@ -48,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--executor", default="local",
         help="'local' (process pool, default), 'in-process', 'dask-local' (a Dask LocalCluster) or 'dask://HOST:PORT' "
-        "(a running Dask scheduler: see the README's 'Campaigns on a Dask cluster')",
+        "(a running Dask scheduler: see docs/campaigns.md, 'Dask clusters')",
     )
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes (default: the CPUs available); with --estimate, the worker count of "
