@@ -207,8 +207,10 @@ SPECS = (
                    "MORPHICA's published table (lytxzt/morphica-swarm-repair, Paper/tables/main_n1000.csv): RMST over the "
                    "950 cases MORPHICA 226.9 steps (0 failed), ML-DAGL 485.1 (1), DEMD 920.4 (170), CEN 950.4 (137), "
                    "CR-MGC 1,172.8 (347), SIDR 1,661.8 (864), HERO 1,725.7 (911).",
-                   # Version 2: CR-MGC's on-line training of issue 30 changes its plans.
-                   "validation.experiments.morphica_n1000:method_trial", Record, version="2"),
+                   # Version 2: CR-MGC's on-line training of issue 30 changes its plans. Version 3:
+                   # DEMD's once-per-plan diffusion (issue 30) changes its plans, CEN and HERO fly
+                   # the benchmark's rules (BENCHMARK_VARIANTS).
+                   "validation.experiments.morphica_n1000:method_trial", Record, version="3"),
     ExperimentSpec("limits", "(ours)", "The physical limit of the N = 1,000 benchmark: certified recovery-step brackets",
                    "Not reported by the field: how far any method is from the best possible recovery time.",
                    "validation.experiments.morphica_n1000:limit_trial", LimitRecord, version="1"),
