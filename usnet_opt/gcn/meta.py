@@ -117,6 +117,7 @@ GUARDS = (None, "connected")
 
 __all__ = [
     "GUARDS",
+    "MAX_META_N",
     "random_disconnected_topology",
     "MetaTrainingResult",
     "meta_train",
@@ -124,6 +125,12 @@ __all__ = [
     "meta_train_range",
     "online_curves",
 ]
+
+
+#: The largest n meta-training accepts: the largest swarm the toolkit plans for (its scale
+#: benchmark's 10,000 UAVs). Every n up to n_max is trained, so a typo such as 100000000 would
+#: otherwise start a run that never ends in practice.
+MAX_META_N = 10_000
 
 
 def random_disconnected_topology(
@@ -432,6 +439,9 @@ def meta_train_range(
     guard = _check_guard(guard, "meta_train_range")
     n_min = check_int(n_min, "n_min", "meta_train_range", minimum=2)
     n_max = check_int(n_max, "n_max", "meta_train_range", minimum=n_min)
+    if n_max > MAX_META_N:
+        raise InvalidParameterError(parameter_message("n_max", "meta_train_range",
+                                                      f"an integer in [{n_min}, {MAX_META_N:,}]", n_max))
     episodes = settings.meta_episodes if episodes is None else check_int(episodes, "episodes", "meta_train_range", minimum=1)
     if mode == "per-n":
         jobs = [(f"n{n:03d}", [n]) for n in range(n_min, n_max + 1)]

@@ -57,3 +57,11 @@ def test_meta_train_command_rejects_a_bad_schedule(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["meta-train", "--out", str(tmp_path / "x"), "--meta-lr-schedule", "5:1e-3"])
     assert "--meta-lr-schedule" in capsys.readouterr().err
+
+
+def test_meta_train_command_refuses_an_n_max_beyond_the_largest_swarm(tmp_path, capsys):
+    # Every n up to --n-max is trained: 100000000 would start a run that never ends in practice.
+    status = main(["meta-train", "--n-min", "2", "--n-max", "100000000", "--episodes", "1", "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert status == 2 and "--n-max" in err and "10,000" in err and "100000000" in err
+    assert not (tmp_path / "m").exists()
