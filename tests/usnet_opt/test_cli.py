@@ -38,8 +38,8 @@ def test_swarm_then_simulate_json(tmp_path, capsys):
     )
     payload = json.loads(captured.out)
     assert status == 0
-    assert payload["healed"] is True and payload["J_s_steps"] > 0 and payload["clusters_at_end"] == 1
-    assert {"J_s_m", "wall_time_s", "steps_to_connect"} <= set(payload)
+    assert payload["healed"] is True and payload["steps_to_connect"] > 0 and payload["clusters_at_end"] == 1
+    assert {"displacement_at_connection_m", "wall_time_s", "steps_to_connect"} <= set(payload)
 
 
 def test_simulate_scenario_prints_jc(tmp_path, capsys):

@@ -28,7 +28,7 @@ from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidPar
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
 from usnet_opt.swarm import POSITIONS_SUFFIXES
 
-__all__ = ["register", "run"]
+__all__ = ["COMMAND_KEYS", "json_keys", "register", "run"]
 
 #: UAVs a destruction must leave for a restoration to mean anything.
 _MIN_REMAINING = 2
@@ -81,6 +81,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_link_model_argument(parser)
     parser.set_defaults(func=run, outputs=(OutputPath("--out-remaining", suffixes=POSITIONS_SUFFIXES),))
+    parser.epilog = _json_keys_help() + "\n\n" + parser.epilog
+
+
+#: What each key of ``simulate --json`` holds beyond :data:`usnet_opt.sim.simulator.RESULT_KEYS`.
+COMMAND_KEYS: dict[str, str] = {
+    "scenario": "the general UED's name (null for a one-off UED)",
+    "link_model": "the link model, as usnet_opt.links describes it",
+    "out_remaining": "with --out-remaining: the file the surviving UAVs' positions were written to",
+    "instance": "with --instance-set: the case (instance set, destroyed count, case, seed index) and benchmark_step, the "
+                "step the benchmark's own code logs for this run (its convention: MORPHICA's is steps_to_connect - 1, "
+                "the MDSG logs' is steps_to_connect), censored at the benchmark's last step",
+}
+
+
+def json_keys() -> dict[str, str]:
+    """Every key ``usnet-opt simulate --json`` may print, with what it holds (units, convention)."""
+    from usnet_opt.sim.simulator import DEPRECATED_KEYS, RESULT_KEYS
+
+    return {**RESULT_KEYS, **COMMAND_KEYS, **{key: f"deprecated: use {use}" for key, use in DEPRECATED_KEYS.items()}}
+
+
+def _json_keys_help() -> str:
+    """The "JSON keys" part of ``--help``: each key, then what it holds, wrapped and indented."""
+    import textwrap
+
+    lines = ["JSON keys (--json):"]
+    for key, meaning in json_keys().items():
+        lines.extend(textwrap.wrap(f"{key}: {meaning}", 98, initial_indent="  ", subsequent_indent="      "))
+    return "\n".join(lines)
 
 
 def _read_indices(path: str, n: int) -> list[int]:
@@ -286,12 +315,17 @@ def run(args: argparse.Namespace) -> int:
             f"method:              {result.method}",
             f"destroyed:           {len(result.events[0][1]) if result.events else 0} of {n}",
             f"healed:              {'yes' if result.healed else 'NO'}",
-            f"J_s (steps):         {result.steps_to_connect if result.healed else 'not healed'}",
-            f"J_s (max displ.):    {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'}",
+            f"steps to connect:    {result.steps_to_connect if result.healed else 'not healed'} (J_s in steps: the first "
+            "step after the moves with one cluster)",
+            f"J_s as flown:        {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'} (the farthest "
+            "UAV from its start at that step)",
             f"steps simulated:     {result.horizon}",
             f"clusters at end:     {int(result.clusters_per_step[-1])}",
             f"wall time:           {result.wall_time_s:.3f} s",
         ]
+        if payload["plan_max_displacement_m"] is not None:
+            lines.insert(5, f"plan's J_s:          {payload['plan_max_displacement_m']:.3f} m (its farthest target; the "
+                            "swarm may connect before the UAVs reach their targets)")
         if found is not None:
             lines.insert(1, f"instance:            {benchmark.name}, {case.destroyed_count} destroyed, case {case.case} "
                             f"(seed index {case.seed_index})")

@@ -1,6 +1,9 @@
 """The time-stepped simulator of Sec. II-C: UEDs at their steps, methods called as their kind
-requires, clusters recorded per step; J_s for one-off UEDs and J_c (eq. optimization) for
+requires, clusters recorded per step; J_s for one-off UEDs and J_c (eq. (11)) for
 general ones.
+
+J_s in steps is ``steps_to_connect``, the toolkit's one convention; :attr:`SimulationResult.script_js`
+gives the published one-off script's count (one less) for comparisons with its tables.
 
 Time convention: step 0 is the layout right after a one-off UED (destruction "at t = 0"); each
 step t = 1..T first applies the events scheduled at t, updates the monitoring databases when
@@ -24,7 +27,50 @@ from usnet_opt.methods.base import Controller, Observation, Planner, PlannerCont
 from usnet_opt.params import MotionParameters
 from usnet_opt.sim.ued import DestructionEvent, Scenario
 
-__all__ = ["SimulationResult", "simulate", "as_controller"]
+__all__ = ["SimulationResult", "simulate", "as_controller", "RESULT_KEYS", "DEPRECATED_KEYS"]
+
+#: What each key of :meth:`SimulationResult.to_dict` holds (``usnet-opt simulate --json``
+#: prints these; its ``--help`` lists them from here).
+RESULT_KEYS: dict[str, str] = {
+    "method": "the method's registered name",
+    "healed": "one-off UED: the remaining UAVs formed one cluster within the horizon; general UED: one cluster at the end",
+    "steps_to_connect": "one-off J_s in time steps: the first step, counted after the UAVs' moves, at which the remaining "
+                        "UAVs form one cluster (0: the destruction left them connected; null: not healed within the "
+                        "horizon, or a general UED)",
+    "displacement_at_connection_m": "one-off J_s in metres as flown: the largest distance [m] any remaining UAV is from "
+                                    "its start at that step (null when not healed); at most steps_to_connect x the speed "
+                                    "(1 m per step) and, for a planner flown straight to its one plan, at most "
+                                    "plan_max_displacement_m: the swarm may connect before the UAVs reach their targets",
+    "plan_max_displacement_m": "a planner's first plan: its J_s [m], the farthest target from its UAV's start (null for "
+                               "a controller, which keeps no plan); the plans themselves are in method_info.plans",
+    "J_c": "connected time-step ratio (1/T) sum_t 1{C_t = 1} over t = 1..T, eq. (11)",
+    "steps_connected": "time steps t in 1..T with one cluster",
+    "longest_disconnected_stretch": "the longest run of consecutive time steps with more than one cluster",
+    "clusters_at_end": "clusters of the remaining UAVs at step T",
+    "remaining_at_end": "UAVs remaining at step T",
+    "horizon": "T, the time steps simulated",
+    "wall_time_s": "wall time of the whole run [s]",
+    "information": "what the UAVs knew: 'global' (true positions) or 'monitoring' (the monitoring mechanism's databases)",
+    "seed": "the run's seed",
+    "speed_clipped_steps": "time steps at which the method asked for more than the speed limit and was clipped to it",
+    "decision_time_total_s": "the method's decision time summed over all steps [s]",
+    "online_time_per_step_s": "the method's mean decision time over the disconnected steps [s] (Fig. 17)",
+    "events": "the destructions as applied: [{step, destroyed: [UAV indices]}]",
+    "clusters_per_step": "C_t for t = 0..T (0 when no UAV remains)",
+    "method_info": "facts the method gathered: a planner's plans (each with its max_displacement_m, the plan's J_s [m]), "
+                   "a controller's own counters",
+    "deprecated_keys": "keys kept for older readers, each with the key that replaces it",
+}
+
+#: Keys :meth:`SimulationResult.to_dict` still writes for older readers, and what replaces each.
+DEPRECATED_KEYS: dict[str, str] = {
+    "J_s_steps": "steps_to_connect (the same number; J_s_steps will be removed)",
+    "J_s_m": "displacement_at_connection_m (the same distance; J_s_m will be removed)",
+}
+
+#: Decimal places of the distances in :meth:`SimulationResult.to_dict` (micrometres: the
+#: floating-point noise of summed steps, 215.00000000000966 m, is not a measurement).
+_DISTANCE_DECIMALS = 6
 
 
 @dataclass
@@ -117,14 +163,17 @@ class SimulationResult:
         return max(self.steps_to_connect - 1, 0)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (without the trajectory)."""
+        """JSON-ready summary (without the trajectory): the keys of :data:`RESULT_KEYS`, and the
+        deprecated aliases of :data:`DEPRECATED_KEYS`."""
+        flown = None if self.max_displacement is None else round(float(self.max_displacement), _DISTANCE_DECIMALS)
+        plans = self.method_info.get("plans") or []
+        planned = plans[0].get("max_displacement_m") if plans and isinstance(plans[0], dict) else None
         return {
             "method": self.method,
             "healed": bool(self.healed),
             "steps_to_connect": self.steps_to_connect,
-            "J_s_steps": self.steps_to_connect,
-            "J_s_m": self.max_displacement,
-            "J_s_script": self.script_js,
+            "displacement_at_connection_m": flown,
+            "plan_max_displacement_m": None if planned is None else round(float(planned), _DISTANCE_DECIMALS),
             "J_c": float(self.J_c),
             "steps_connected": self.steps_connected,
             "longest_disconnected_stretch": self.longest_disconnected_stretch,
@@ -140,6 +189,9 @@ class SimulationResult:
             "events": [{"step": step, "destroyed": indices} for step, indices in self.events],
             "clusters_per_step": self.clusters_per_step.astype(int).tolist(),
             "method_info": self.method_info,
+            "J_s_steps": self.steps_to_connect,
+            "J_s_m": flown,
+            "deprecated_keys": dict(DEPRECATED_KEYS),
         }
 
     def to_pandas(self):

@@ -49,7 +49,9 @@ def test_not_healed_when_the_horizon_is_too_short():
     result = simulate(_line(0, 300), CEN(), horizon=50)
     assert not result.healed and result.steps_to_connect is None and result.max_displacement is None
     assert result.J_c == 0.0 and result.script_js == 50
-    assert result.to_dict()["J_s_steps"] is None
+    summary = result.to_dict()
+    assert summary["steps_to_connect"] is None and summary["displacement_at_connection_m"] is None
+    assert summary["J_s_steps"] is None and "J_s_steps" in summary["deprecated_keys"]  # the old alias, marked
 
 
 def test_connected_destruction_gives_zero_js():
