@@ -1,4 +1,4 @@
-"""Check a plan made anywhere against problem P1 (eq. optimization_single), with certificates.
+"""Check a plan made anywhere against problem P1 (eq. (10)), with certificates.
 
 A plan is a target position x_i for each remaining UAV p_i. :func:`check_plan` re-checks it the
 way the toolkit checks its own planners, and says how good it is:
@@ -220,7 +220,7 @@ def check_plan(
     exact_time_limit: float | None = None,
     seed: int | None = 0,
 ) -> PlanCheck:
-    """Re-check a plan of problem P1 (eq. optimization_single) and certify how good it is.
+    """Re-check a plan of problem P1 (eq. (10)) and certify how good it is.
 
     Parameters
     ----------

@@ -167,7 +167,7 @@ def linear_coefficient(f0: float, f1: float, target: float) -> float:
     """The t with (1 - t) f0 + t f1 = target, for f linear in t with f(0) = f0 and f(1) = f1.
 
     Used to express the authors' code's virtual distance in the eta of either reading of
-    eq. (d_range), both of which are linear in eta.
+    eq. (15), both of which are linear in eta.
 
     Examples
     --------

@@ -687,7 +687,7 @@ def check_moves_towards_centre(
 
 
 # --------------------------------------------------------------------------------------------
-# k* of Sec. III-A (eq. q*)
+# k* of Sec. III-A (eq. (20))
 # --------------------------------------------------------------------------------------------
 
 
@@ -702,7 +702,7 @@ def check_k_star(
 ) -> PropertyVerdict:
     """Existence of k* (Sec. III-A): the GCO iteration reaches a connected configuration.
 
-    ``eta_reading`` is the reading of eq. (d_range) (:func:`usnet_opt.graph.virtual_distance`).
+    ``eta_reading`` is the reading of eq. (15) (:func:`usnet_opt.graph.virtual_distance`).
 
     ``holds`` is that :func:`usnet_opt.gco.iterate_to_connected` found k*. The details also say
     whether that agrees with the theory: when the iteration converges for this X (see

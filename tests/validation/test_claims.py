@@ -35,6 +35,18 @@ def test_every_required_claim_is_in_the_ledger():
         assert claim.source and claim.statement and claim.check
 
 
+def test_claims_cite_equations_by_number_not_by_latex_label():
+    """The report prints each claim's source, statement and check: "eq. (equ:center)" or "eq. CL"
+    (the paper source's labels) mean nothing to a reader; the paper numbers its equations."""
+    import re
+
+    label = re.compile(r"\(equ:|\beqs?\.\s*\(?[A-Za-z_*]")
+    for claim in CLAIMS.values():
+        for text in (claim.source, claim.statement, claim.check):
+            assert not label.search(text), (claim.id, text)
+    assert CLAIMS["centre-bound"].source == "Sec. IV-C, eq. (34)"
+
+
 def test_link_range_evidence_matches_the_channel_maths():
     record = run_claim("link-range-120m")
     assert record["status"] == "ok" and record["verdict"] == "holds with correction"

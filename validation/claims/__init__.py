@@ -10,8 +10,8 @@ module                                          the paper
 :mod:`~validation.claims.system_model`          Sec. II-A and V (link range, channel), Sec. II-B
                                                 (clusters), Algorithm 1 and Fig. 6 (Sec. V-A)
 :mod:`~validation.claims.gco`                   Sec. III-A, Propositions 1-2, Appendices B-C
-:mod:`~validation.claims.hyperparameters`       Sec. V-B, Figs. 7-8, the reading of eq. (d_range)
-:mod:`~validation.claims.monitoring`            Sec. IV-C (eq. equ:center), Sec. V-E (Figs. 15-16)
+:mod:`~validation.claims.hyperparameters`       Sec. V-B, Figs. 7-8, the reading of eq. (15)
+:mod:`~validation.claims.monitoring`            Sec. IV-C (eq. (34)), Sec. V-E (Figs. 15-16)
 :mod:`~validation.claims.gcn`                   Sec. III-B and Algorithm 2: the loss, one network
 :mod:`~validation.claims.meta_learning`         Sec. V-C, Figs. 9-10
 :mod:`~validation.claims.comparisons`           Sec. V-D (Fig. 11) and V-F (Fig. 17), the baselines

@@ -88,8 +88,8 @@ def _fig11(seed: int) -> ClaimOutcome:
         }
     verdict, corrected = settings_outcome(
         by_setting,
-        "At this size the fastest baseline per destroyed count is "
-        + ", ".join(f"{k}: {fastest_baseline[k]} ({baselines[fastest_baseline[k]][k]:.0f} steps)" for k in _SMALL_COUNTS)
+        "At this size the fastest baseline per destroyed count (mean steps to connect) is "
+        + ", ".join(f"{k}: {fastest_baseline[k]} ({baselines[fastest_baseline[k]][k]:.1f} steps)" for k in _SMALL_COUNTS)
         + "; CR-MGC's means per setting are in the evidence.",
     )
     return ClaimOutcome(

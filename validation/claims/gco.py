@@ -25,7 +25,7 @@ def _adversarial_graphs() -> dict[str, np.ndarray]:
 
 
 def _vrgs(seed: int, eta_reading: str = "swapped"):
-    """VRGs at the paper's eta* = 0.3 of seeded UEDs, under the settled reading of eq. (d_range)."""
+    """VRGs at the paper's eta* = 0.3 of seeded UEDs, under the settled reading of eq. (15)."""
     from usnet_opt.graph import virtual_graph
 
     return [
@@ -67,10 +67,10 @@ def _proposition_1(seed: int) -> ClaimOutcome:
         "0 < H < 2 / lambda_max(L_v) in the 2-norm; at H = 1/||A_v||_inf it is only non-expansive for regular "
         "bipartite graphs (two nodes, even cycles, K_m,m: factor exactly 1). In the appendix's metric (the largest "
         "row 1-norm) the factor is exactly 1 on every VRG with a UAV of degree below n/2, which is the case on the "
-        "VRGs of real UEDs at eta* = 0.3 under the settled reading of eq. (d_range); only the nearly complete VRGs "
+        "VRGs of real UEDs at eta* = 0.3 under the settled reading of eq. (15); only the nearly complete VRGs "
         "of the printed reading give a factor below 1 there. In the 2-norm the factor is below 1 on all of them.",
         size_note="6 adversarial graphs and 4 VRGs of seeded UEDs (50 and 150 destroyed), eta = 0.3 under both "
-        "readings of eq. (d_range).",
+        "readings of eq. (15).",
     )
 
 
@@ -168,7 +168,7 @@ def _proposition_2(seed: int) -> ClaimOutcome:
 
 @register_claim(
     "k-star-exists",
-    "Sec. III-A (eq. q*)",
+    "Sec. III-A (eq. (20))",
     "There must exist a k* at which X^{k*} makes the RUAV graph a CCN.",
     "Iterate the GCO to k* on seeded UEDs (eta = 0.3, epsilon = 1) and on the two-node counterexample.",
 )

@@ -1,4 +1,4 @@
-"""Checks of the GCO's hyperparameters (Sec. V-B, Figs. 7-8): the reading of eq. (d_range) and
+"""Checks of the GCO's hyperparameters (Sec. V-B, Figs. 7-8): the reading of eq. (15) and
 the choice eta* = 0.3, epsilon* = 1, from the sweeps of :mod:`usnet_opt.hyperparameters`."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ _CODE_D_MIN_SHARE = 0.25
 
 def _sweep(parameter: str, seed: int, eta_reading: str):
     """Fig. 7 (``parameter="eta"``, epsilon = 1) or Fig. 8 (``"epsilon"``, eta = 0.3) under
-    ``eta_reading`` of eq. (d_range), from :mod:`usnet_opt.hyperparameters`, cached per seed."""
+    ``eta_reading`` of eq. (15), from :mod:`usnet_opt.hyperparameters`, cached per seed."""
     from usnet_opt.hyperparameters import epsilon_study, eta_study
 
     key = f"{parameter}-sweep-{seed}-{eta_reading}"
@@ -74,7 +74,7 @@ def _eta_curve_facts(study) -> dict[str, Any]:
 
 
 def _code_eta(seed: int) -> dict[str, float]:
-    """The eta of each reading of eq. (d_range) that gives the authors' code's d_v on a seeded UED."""
+    """The eta of each reading of eq. (15) that gives the authors' code's d_v on a seeded UED."""
     from usnet_opt.graph import max_virtual_distance, min_virtual_distance, virtual_distance
     from validation.claim_helpers import linear_coefficient
 
@@ -102,10 +102,10 @@ _SWEEP_SIZE = (
 
 @register_claim(
     "eta-reading",
-    "Sec. V-B (text on Fig. 7), eq. (d_range), Fig. 7",
-    "With d_v = eta d_min + (1 - eta) d_max (eq. d_range as printed), the average k* drops as eta grows, while the "
+    "Sec. V-B (text on Fig. 7), eq. (15), Fig. 7",
+    "With d_v = eta d_min + (1 - eta) d_max (eq. (15) as printed), the average k* drops as eta grows, while the "
     "average L_max slightly decreases for eta <= 0.3 and continuously increases for eta > 0.3.",
-    "Run the Fig. 7 sweep under both readings of eq. (d_range), as printed and with eta and 1 - eta swapped "
+    "Run the Fig. 7 sweep under both readings of eq. (15), as printed and with eta and 1 - eta swapped "
     "(d_v = (1 - eta) d_min + eta d_max), and test the text's trends on each: the Spearman correlation of mean k* "
     "with eta, and of mean L_max with eta beyond 0.3; express the authors' code's d_v in each reading's eta.",
 )
@@ -137,7 +137,7 @@ def _eta_reading(seed: int) -> ClaimOutcome:
     elif matches["swapped"]:
         verdict = "holds with correction"
         corrected = (
-            f"Sec. V-B's trends hold only for eq. (d_range) with eta and 1 - eta swapped, d_v = (1 - eta) d_min + "
+            f"Sec. V-B's trends hold only for eq. (15) with eta and 1 - eta swapped, d_v = (1 - eta) d_min + "
             f"eta d_max: then k* drops with eta (Spearman rho = {s['spearman_k_star_vs_eta']:.2f}) and L_max grows "
             f"beyond 0.3 (rho = {s['spearman_L_max_vs_eta_beyond_0.3']:.2f}). As printed, k* grows with eta "
             f"(rho = {p['spearman_k_star_vs_eta']:+.2f}) and L_max falls until eta = {p['eta_minimising_mean_L_max']}. "
@@ -151,7 +151,7 @@ def _eta_reading(seed: int) -> ClaimOutcome:
         )
     else:
         verdict = "not reproducible"
-        corrected = "Neither reading of eq. (d_range) reproduces both trends of Sec. V-B at this size; see the curves."
+        corrected = "Neither reading of eq. (15) reproduces both trends of Sec. V-B at this size; see the curves."
     return ClaimOutcome(verdict, evidence, corrected, size_note=_SWEEP_SIZE + " Both readings.")
 
 
@@ -160,7 +160,7 @@ def _eta_reading(seed: int) -> ClaimOutcome:
     "Sec. V-B, Figs. 7-8",
     "k* drops as eta grows while L_max decreases slightly up to eta = 0.3 and grows beyond; with eta = 0.3, k* drops "
     "and L_max grows with epsilon: eta* = 0.3 and epsilon* = 1 balance both.",
-    "Run the Fig. 7 and Fig. 8 sweeps at a small size under the settled reading of eq. (d_range) (swapped: "
+    "Run the Fig. 7 and Fig. 8 sweeps at a small size under the settled reading of eq. (15) (swapped: "
     "d_v = (1 - eta) d_min + eta d_max, see claim eta-reading) and compare the shapes of the mean curves.",
 )
 def _eta_epsilon(seed: int) -> ClaimOutcome:
@@ -204,7 +204,7 @@ def _eta_epsilon(seed: int) -> ClaimOutcome:
         at_best, at_03 = k_star[_ETA_VALUES.index(best_eta)], k_star[_ETA_VALUES.index(0.3)]
         verdict = "holds with correction"
         corrected = (
-            f"Under the settled reading of eq. (d_range) (d_v = (1 - eta) d_min + eta d_max) every trend of Sec. V-B "
+            f"Under the settled reading of eq. (15) (d_v = (1 - eta) d_min + eta d_max) every trend of Sec. V-B "
             f"holds, but the mean L_max is smallest at eta = {best_eta}, not at 0.3: eta* = 0.3 accepts an L_max "
             f"{100 * (eta_facts['L_max_at_0.3_over_minimum'] - 1):.0f}% above that minimum for fewer GCO iterations "
             f"(mean k* {at_03:.1f} against {at_best:.1f}). With eta = 0.3, k* drops and L_max grows with epsilon, so "
@@ -213,5 +213,5 @@ def _eta_epsilon(seed: int) -> ClaimOutcome:
     else:
         verdict = "not reproducible"
         failed = [name for name, ok in trends.items() if not ok]
-        corrected = f"Under the settled reading of eq. (d_range) these trends of Sec. V-B do not hold at this size: {failed}."
-    return ClaimOutcome(verdict, evidence, corrected, size_note=_SWEEP_SIZE + f" Reading of eq. (d_range): {reading}.")
+        corrected = f"Under the settled reading of eq. (15) these trends of Sec. V-B do not hold at this size: {failed}."
+    return ClaimOutcome(verdict, evidence, corrected, size_note=_SWEEP_SIZE + f" Reading of eq. (15): {reading}.")

@@ -1,4 +1,4 @@
-"""Checks of the monitoring mechanism: the bound on the incomplete centre (Sec. IV-C, eq. equ:center)
+"""Checks of the monitoring mechanism: the bound on the incomplete centre (Sec. IV-C, eq. (34))
 and what monitoring costs CR-MGCM against global information (Sec. V-E, Figs. 15-16)."""
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def _monitoring_run(seed: int):
 
 @register_claim(
     "centre-bound",
-    "Sec. IV-C, eq. (equ:center)",
+    "Sec. IV-C, eq. (34)",
     "The distance between the incomplete centre (from a UAV's database) and the complete centre is at most b1 + b2, "
     "and I_t is a subset of every IISR.",
     "Run CEN with the monitoring mechanism under a small general UED and evaluate varpi, b1, b2 and the subset "

@@ -1,4 +1,4 @@
-"""Checks of the system model: the link budget and the channel (Sec. II-A, Sec. V after eq. CL),
+"""Checks of the system model: the link budget and the channel (Sec. II-A, Sec. V after eq. (6)),
 the RUAV graph's clusters (Sec. II-B), Algorithm 1's d_min and the VRG at d_min (Sec. V-A, Fig. 6)."""
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ __all__: list[str] = []
 
 @register_claim(
     "link-range-120m",
-    "Sec. V, the CLEC with Table II (after eq. CL)",
+    "Sec. V, the CLEC with Table II (after eq. (6))",
     "With Table II's values the CLEC reduces to 10 log10(96 l) <= 40.62, so two UAVs link iff l <= 120 m.",
-    "Evaluate eq. (CL) exactly (overflow-safe) and find its range by root finding, with the small-scale term "
+    "Evaluate eq. (6) exactly (overflow-safe) and find its range by root finding, with the small-scale term "
     "dropped, in the standard Rician form, and as printed.",
 )
 def _link_range(seed: int) -> ClaimOutcome:
@@ -50,7 +50,7 @@ def _link_range(seed: int) -> ClaimOutcome:
 
 @register_claim(
     "small-scale-negligible",
-    "Sec. V (the '≈' after eq. CL), eq. (cl_4)",
+    "Sec. V (the '≈' after eq. (6)), eq. (4)",
     "The small-scale fading term of the CLEC is negligible, so the CLEC is approximately the path-loss condition.",
     "Evaluate the small-scale term on 0..200 m in log space, as printed (I0(2 K l)) and in the standard Rician "
     "form (I0(l rho / sigma_0^2)).",

@@ -1,7 +1,7 @@
 """Figs. 7 and 8: the GCO's k* and L_max versus one hyper-parameter, the other held fixed.
 
 Fig. 7 sweeps eta at epsilon = 1, Fig. 8 sweeps epsilon at eta = 0.3, each on seeded one-off
-UEDs (quick 4 destroyed counts x 3 seeds, paper 4 x 100). The virtual distance is eq. (d_range)
+UEDs (quick 4 destroyed counts x 3 seeds, paper 4 x 100). The virtual distance is eq. (15)
 in the settled (swapped) reading unless a trial names ``eta_reading``. Both experiments store
 the same :class:`Record`; ``swept`` says which parameter its grid is.
 """
@@ -41,7 +41,7 @@ class Record(ExperimentRecord):
     reason : tuple of str
         Why the iteration stopped ("connected", "max_iterations", "diverged", ...).
     eta_reading : {"swapped", "printed"}
-        The reading of eq. (d_range).
+        The reading of eq. (15).
     """
 
     schema_name = "gco_sweep.Record"
@@ -61,7 +61,7 @@ _FUNCTIONS = "validation.experiments.gco_sweep"
 SPECS = (
     ExperimentSpec("fig7", "Fig. 7", "GCO: k* and L_max versus eta (epsilon = 1)",
                    "k* drops as eta grows; L_max decreases slightly up to eta = 0.3 and grows beyond: eta* = 0.3.",
-                   # Version 3: eq. (d_range) in the settled (swapped) reading. Version 4: one record
+                   # Version 3: eq. (15) in the settled (swapped) reading. Version 4: one record
                    # for both sweeps, naming its destroyed count.
                    f"{_FUNCTIONS}:gco_eta_trial", Record, version="4"),
     ExperimentSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)",

@@ -1,7 +1,7 @@
 """Fig. 9: the meta-learning loss of the mGCNs, under the paper's and the authors' code's settings.
 
 Per n of the profile's ``meta_ns`` one mGCN is meta-trained under the paper's update (preset
-``paper``, the plain gradient step of eqs. (support_set_update) and (query_set_update)) and under
+``paper``, the plain gradient step of eqs. (27) and (28)) and under
 the code's (preset ``reference-code``, its Adam-delta update): quick 2 x 2 (30 episodes each),
 paper 2 x 6 (400 and 500 episodes, the paper's and the code's U0).
 """

@@ -109,7 +109,7 @@ class Record(ExperimentRecord):
 
 
 SPECS = (
-    ExperimentSpec("scale", "Scale (ours)", "The one-off path from 200 to 10,000 UAVs",
+    ExperimentSpec("scale", "Scale (ours)", "The one-off path from 200 UAVs to 2,000 (quick) or 10,000 (paper)",
                    "The paper stops at 200 UAVs; it makes no claim at larger sizes.",
                    "validation.experiments.scale:scale_trial", Record, version="1"),
 )
