@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SETTING_KEYS", "UNIT_SUFFIXES", "readable_evidence", "raw_evidence", "split_unit", "value_text"]
+__all__ = ["SETTING_KEYS", "UNIT_SUFFIXES", "counted", "number_text", "readable_evidence", "raw_evidence", "split_unit",
+           "value_text"]
 
 #: Key suffixes that carry a unit, longest first (``_steps`` before ``_s``).
 UNIT_SUFFIXES: tuple[tuple[str, str], ...] = (("_steps", "steps"), ("_db", "dB"), ("_m", "m"), ("_s", "s"))
@@ -40,8 +41,8 @@ _MAX_ROWS = 10
 _MAX_ITEM_COLUMNS = 3
 #: Numbers of a list shown in full; a longer list is summarised.
 _MAX_LIST = 6
-#: Characters of one table cell at most: the table sits in one column of the ledger.
-_MAX_CELL = 48
+#: Characters of one table cell at most (the raw JSON keeps the whole value).
+_MAX_CELL = 80
 
 
 def split_unit(key: str) -> tuple[str, str | None]:
@@ -89,15 +90,17 @@ def value_text(value: Any, unit: str | None = None) -> str:
     'yes'
     >>> value_text([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], "m")
     '8 values, 1 .. 8 m (first 1, last 8)'
+    >>> value_text([]), value_text(None)
+    ('none', 'none')
     """
-    if value is None:
-        return "none"
+    if value is None or (isinstance(value, (Sequence, Mapping)) and not isinstance(value, str) and not value):
+        return "none"  # an empty list or dict reads as a word, not as "[]"
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, (int, np.integer)):
         text = str(int(value))
     elif isinstance(value, (float, np.floating)):
-        text = _number(float(value))
+        text = number_text(float(value))
     elif isinstance(value, str):
         return value
     elif isinstance(value, Sequence):
@@ -109,11 +112,33 @@ def value_text(value: Any, unit: str | None = None) -> str:
     return f"{text} {unit}" if unit else text
 
 
-def _number(value: float) -> str:
+def counted(count: int, noun: str) -> str:
+    """``count`` and ``noun``, plural unless it is one: the report says "1 destroyed count", never
+    "1 destroyed counts".
+
+    Examples
+    --------
+    >>> counted(1, "destroyed count"), counted(3, "instance")
+    ('1 destroyed count', '3 instances')
+    """
+    return f"{count} {noun}" + ("" if count == 1 else "s")
+
+
+def number_text(value: float) -> str:
+    """A number as the report prints it: 4 significant digits, whole numbers from 1,000 to
+    999,999 (never ``1.648e+04``), 3 significant digits in e-notation beyond.
+
+    Examples
+    --------
+    >>> number_text(114.7361), number_text(16480.2), number_text(2.5e-05), number_text(3.2e7)
+    ('114.7', '16480', '2.5e-05', '3.2e+07')
+    """
     if value != value:
         return "NaN"
-    if value == 0 or 1e-3 <= abs(value) < 1e5:
+    if value == 0 or 1e-3 <= abs(value) < 1e3:
         return f"{value:.4g}"
+    if 1e3 <= abs(value) < 1e6:
+        return f"{value:.0f}"
     return f"{value:.3g}"
 
 
@@ -123,8 +148,8 @@ def _list_text(values: list[Any], unit: str | None) -> str:
             return "[" + ", ".join(value_text(v) for v in values) + "]" + (f" {unit}" if unit else "")
         numbers = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
         if len(numbers) == len(values):
-            return (f"{len(values)} values, {_number(min(numbers))} .. {_number(max(numbers))}" + (f" {unit}" if unit else "")
-                    + f" (first {_number(numbers[0])}, last {_number(numbers[-1])})")
+            return (f"{len(values)} values, {number_text(min(numbers))} .. {number_text(max(numbers))}"
+                    + (f" {unit}" if unit else "") + f" (first {number_text(numbers[0])}, last {number_text(numbers[-1])})")
         return f"{len(values)} items: " + ", ".join(value_text(v) for v in values[:_MAX_LIST]) + ", ..."
     return f"{len(values)} items (see the raw JSON)"
 
@@ -229,7 +254,7 @@ def _cases_table(title: str, items: list[Mapping[str, Any]]) -> dict[str, Any]:
         values = [leaves.get(label) for leaves in raw]
         numbers = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
         if numbers and len(numbers) == len(values):
-            rows.append([label, _number(min(numbers)), _number(float(np.median(numbers))), _number(max(numbers))])
+            rows.append([label, *(number_text(v) for v in (min(numbers), float(np.median(numbers)), max(numbers)))])
         else:
             distinct = list(dict.fromkeys(value_text(v) for v in values))
             rows.append([label, distinct[0] if len(distinct) == 1 else f"{len(distinct)} distinct", "", ""])
@@ -274,8 +299,8 @@ def readable_evidence(evidence: Any) -> list[dict[str, Any]]:
     for key, value in evidence.items():
         name, unit = split_unit(key)
         title = name + (f" [{unit}]" if unit else "")
-        if _scalar(value) or (isinstance(value, Sequence) and not isinstance(value, str)
-                              and all(_scalar(v) for v in value)):
+        if _scalar(value) or (isinstance(value, (Sequence, Mapping)) and not value) or (
+                isinstance(value, Sequence) and not isinstance(value, str) and all(_scalar(v) for v in value)):
             bullet(f"{name}: {value_text(value, unit)}")
         elif _per_setting(value):
             blocks.append(_setting_table(title, value))

@@ -123,6 +123,8 @@ def comparison_note(table: pd.DataFrame) -> list[str]:
     is large, the likely reason."""
     if table.empty:
         return []
+    from reports.evidence import counted
+
     lines = []
     for label, frame in table.groupby("label", sort=True):
         method = frame["log_method"].iloc[0]
@@ -130,7 +132,9 @@ def comparison_note(table: pd.DataFrame) -> list[str]:
         theirs = float(frame["logs_capped_mean"].mean())
         relative = difference / theirs if theirs > 0 else math.nan
         text = (f"{label}: toolkit {frame['toolkit_capped_mean'].mean():.1f} steps against {theirs:.1f} logged on the same "
-                f"cases ({difference:+.1f} steps, {100 * relative:+.0f}%) over {len(frame)} destroyed counts")
+                f"cases ({difference:+.1f} steps, {100 * relative:+.0f}%) "
+                + (f"over {counted(len(frame), 'destroyed count')}" if len(frame) != 1
+                   else f"at {int(frame['destroyed'].iloc[0])} destroyed"))
         if abs(difference) >= 10 and abs(relative) > 0.25:
             text += f"; likely reason: {LIKELY_REASONS.get(method, 'unknown')}"
         lines.append(text + ".")

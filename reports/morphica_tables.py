@@ -171,6 +171,7 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
     published 95% interval, and by how much it differs where it does not."""
     if table.empty:
         return []
+    from reports.evidence import counted
     from reports.figures import method_label
 
     lines = []
@@ -179,13 +180,13 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
         compared = frame[frame["within_ci"].notna()]
         if compared.empty:
             lines.append(f"{name}: no published row to compare with (RMST {frame['rmst'].mean():.1f} steps on average "
-                         f"over {len(frame)} destroyed counts).")
+                         f"over {counted(len(frame), 'destroyed count')}).")
             continue
         inside = int(compared["within_ci"].astype(bool).sum())
         outside = compared[~compared["within_ci"].astype(bool)]
         method = compared["published_method"].iloc[0]
         text = (f"{name} (published as {method}): the toolkit's RMST lies inside the published 95% interval at {inside} of "
-                f"{len(compared)} destroyed counts")
+                f"{counted(len(compared), 'destroyed count')}")
         if len(outside):
             difference = (outside["rmst"] - outside["published_rmst"]).to_numpy()
             worst = outside.iloc[int(np.argmax(np.abs(difference)))]

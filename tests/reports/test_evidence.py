@@ -92,7 +92,7 @@ def test_setting_facts_shrink_to_the_preset_and_long_cells_are_cut():
     (table,) = readable_evidence({"settings": {"paper": facts, "fair": {**facts, "preset": "fair"}}})
     assert table["rows"] == [["preset", "paper", "fair"]]
     (table,) = readable_evidence({"settings": {"paper": {"source": "x" * 100}}})
-    assert table["rows"][0][1] == "x" * 45 + "..."
+    assert table["rows"][0][1] == "x" * 77 + "..."
 
 
 def test_none_and_strings():
@@ -105,3 +105,9 @@ def test_raw_evidence_is_the_whole_json():
     evidence = {"b": {"nested": [1, 2, {"deep": None}]}, "a": 1.5}
     assert json.loads(raw_evidence(evidence)) == evidence
     assert raw_evidence(evidence).index('"a"') < raw_evidence(evidence).index('"b"')  # keys sorted
+
+
+def test_numbers_and_empty_values_read_as_words():
+    # "1.648e+04" broke across a narrow cell; "failures: []" is Python, not English (issue 32)
+    bullets = _bullets(readable_evidence({"ratio": 16480.2, "failures": [], "counts": {}, "tiny": 2.5e-5, "big": 3.2e7}))
+    assert bullets == ["ratio: 16480", "failures: none", "counts: none", "tiny: 2.5e-05", "big: 3.2e+07"]

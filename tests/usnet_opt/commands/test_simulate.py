@@ -41,7 +41,8 @@ def _run(argv, capsys):
 def test_json_keys_say_what_they_hold(gco_run, capsys):
     payload = json.loads(_run([*gco_run, "--json"], capsys))
     assert "J_s_script" not in payload  # the published script's count is not the toolkit's
-    steps, flown, planned = payload["steps_to_connect"], payload["displacement_at_connection_m"], payload["plan_max_displacement_m"]
+    steps, flown = payload["steps_to_connect"], payload["displacement_at_connection_m"]
+    planned = payload["plan_max_displacement_m"]
     # J_s as flown: at most the steps at the speed, at most the plan's farthest target (the swarm
     # connects on the way), and a measurement in micrometres, not float noise
     assert 0 < flown <= steps * MotionParameters().speed_m_per_step + 1e-6
