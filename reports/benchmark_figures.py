@@ -54,8 +54,9 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
+from reports.evidence import counted
 from reports.figures import FigureSpec, _color, _fmt, _method_order, _new_figure, method_label
 from reports.records import number, read_rows
 from reports.statistics import performance_profile, performance_ratios
@@ -235,12 +236,40 @@ def profile_curves(ratios_by_method: Mapping[str, np.ndarray]) -> tuple[np.ndarr
     return taus, performance_profile(ratios_by_method, taus)
 
 
-def _log_axis(ax: Any) -> None:
-    """A log x axis labelled at 1, 2 and 5 per decade in plain numbers (the default's minor
-    labels overlap on short ranges)."""
+#: Labels along one log axis at most: a panel a third of the page wide holds about this many.
+_MAX_LOG_LABELS = 6
+
+
+def _log_tick_text(value: float, _position: Any = None) -> str:
+    """A log axis' tick label: plain numbers, powers of ten beyond 10^4 and below 10^-3 as 10^k.
+
+    Examples
+    --------
+    >>> _log_tick_text(20.0), _log_tick_text(1e5), _log_tick_text(0.5)
+    ('20', '$10^{5}$', '0.5')
+    """
+    if value <= 0:
+        return ""
+    exponent = math.log10(value)
+    if (value >= 1e4 or value < 1e-3) and abs(exponent - round(exponent)) < 1e-9:
+        return f"$10^{{{round(exponent)}}}$"
+    return f"{value:g}"
+
+
+def _log_axis(ax: Any, low: float, high: float) -> None:
+    """A log x axis from ``low`` to ``high`` labelled in plain numbers, with no more labels than
+    fit: 1, 2 and 5 per decade on a short range, 1 and 3 or the decades alone on longer ones,
+    evenly spaced ticks on a range under half a decade (where a log axis has no decade tick)."""
     ax.set_xscale("log")
-    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+    ax.set_xlim(low, high)
+    decades = math.log10(high / low) if high > low > 0 else 0.0
+    if decades < 0.5:
+        locator: Any = MaxNLocator(nbins=4)
+    else:
+        subs = next((s for s in ((1.0, 2.0, 5.0), (1.0, 3.0), (1.0,)) if decades * len(s) < _MAX_LOG_LABELS), (1.0,))
+        locator = LogLocator(subs=subs, numticks=_MAX_LOG_LABELS + 1)
+    ax.xaxis.set_major_locator(locator)
+    ax.xaxis.set_major_formatter(FuncFormatter(_log_tick_text))
     ax.xaxis.set_minor_formatter(NullFormatter())
 
 
@@ -258,8 +287,7 @@ def _draw_profiles(axes: Sequence[Any], instances: Mapping[tuple, Mapping[str, B
                     label=method_label(method))
             if method not in drawn:
                 drawn.append(method)
-        _log_axis(ax)
-        ax.set_xlim(1.0, taus[-1])
+        _log_axis(ax, 1.0, float(taus[-1]))
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel(f"tau: {xlabel}\n(tau from 1 to {_fmt(float(taus[-1]))})", fontsize=8)
         ax.grid(alpha=0.3, which="major")
@@ -301,7 +329,7 @@ def _profiles_measure(records: Iterable[Mapping[str, Any]], experiment: str) -> 
         within = float(np.mean(bound[method] <= 1.05))
         wins = float(np.mean(best[method] <= 1.0))
         parts.append(f"{method_label(method)} {100 * within:.0f}% / {100 * wins:.0f}%")
-    return (f"Over {len(instances)} instances, share within 5% of the certified bound / share best known: "
+    return (f"Over {counted(len(instances), 'instance')}, share within 5% of the certified bound / share best known: "
             + ", ".join(parts) + ".")
 
 
@@ -416,8 +444,7 @@ def figure_anytime(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax.step(np.maximum(times, start), series, where="post", color=_color("", index), linewidth=1.3,
                     label=f"{name} ({'PD' if ax is ax_gap else 'P'} = {integral:.3g} s)")
     for ax, ylabel in ((ax_gap, "relative gap (U - L) / U"), (ax_primal, "primal gap (U - U*) / U")):
-        _log_axis(ax)
-        ax.set_xlim(start, end * 1.05)
+        _log_axis(ax, start, end * 1.05)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("time since the solve started [s]")
         ax.set_ylabel(ylabel)

@@ -42,6 +42,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter, SymmetricalLogLocator
 
+from reports.evidence import counted
 from reports.records import Row, finite_mean, js_steps, number, read_rows
 from reports.statistics import CensoredSummary, bootstrap_interval, censored_summary
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
@@ -612,14 +613,9 @@ def _fig11_table(rows: Sequence[Row]) -> dict[str, dict[int, list[Row]]]:
 
 
 def _time_to_heal(record: Any) -> float | None:
-    """J_s in steps of a healed one-off run (the published script's convention, steps to
-    connect - 1); None for a run that did not heal (censored at its horizon)."""
-    if not record.healed:
-        return None
-    value = number(record.J_s_script)
-    if value is None and number(record.steps_to_connect) is not None:
-        value = float(record.steps_to_connect) - 1.0
-    return value
+    """J_s in steps of a healed one-off run, the toolkit's ``steps_to_connect``; None for a run
+    that did not heal (censored at its horizon)."""
+    return number(record.steps_to_connect) if record.healed else None
 
 
 def js_censored(records: Iterable[Any]) -> CensoredSummary:
@@ -666,8 +662,9 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     """Fig. 11: J_s versus the number of destroyed UAVs per method, with 95% intervals.
 
     Left, J_s in time steps: the restricted mean up to the horizon T (runs that did not heal are
-    censored at T) with its percentile-bootstrap 95% interval; "k/n" next to a point counts the
-    runs that did not heal. Right, J_s in metres (the largest displacement at the moment of
+    censored at T) with its percentile-bootstrap 95% interval; a hollow marker says some runs did
+    not heal (their k/n is in :func:`reports.tables.js_censored_table`; text on the plot would
+    cover the curves). Right, J_s in metres (the largest displacement at the moment of
     connection): the mean over healed runs with its bootstrap 95% interval. Methods are shifted
     slightly apart on the x axis so their intervals do not cover each other. GCO and MST-SOCP
     are ours, drawn dashed as reference lines.
@@ -694,12 +691,13 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax_steps.plot(x, means, label=label, **style)
         ax_steps.errorbar(x, means, yerr=_interval_errors(means, intervals), fmt="none", ecolor=style["color"],
                           elinewidth=0.9, capsize=2, alpha=0.8)
-        for xi, summary in zip(x, chosen):
-            if summary.failures:  # censored runs, stated where they sit
-                # Upright above the point: methods sit close together along x.
-                ax_steps.annotate(f"{summary.failures}/{summary.n}", (xi, summary.restricted_mean), xytext=(0, 4),
-                                  textcoords="offset points", fontsize=5.5, color=style["color"], rotation=90,
-                                  ha="center", va="bottom")
+        # A point with runs not healed is drawn hollow; its k/n is in the censored table, not on
+        # the plot, where methods sit close together and any text would cover a curve.
+        censored = [i for i, summary in enumerate(chosen) if summary.failures]
+        if censored:
+            ax_steps.plot(x[censored], [means[i] for i in censored], linestyle="none", marker=style.get("marker") or "o",
+                          markersize=5, markerfacecolor="white", markeredgecolor=style["color"], markeredgewidth=1.1,
+                          label="_nolegend_")
         metres = [[v for v in (number(row.record.max_displacement_m) for row in table[method][k]) if v is not None]
                   for k in counts]
         m_mean = [float(np.mean(m)) if m else np.nan for m in metres]
@@ -708,12 +706,13 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax_m.errorbar(x, m_mean, yerr=_interval_errors(m_mean, m_ci), fmt="none", ecolor=style["color"],
                       elinewidth=0.9, capsize=2, alpha=0.8)
     horizons = {s.horizon for by_k in summaries.values() for s in by_k.values() if s.failures}
-    for horizon in sorted(horizons):  # the restriction: no mean can exceed T
-        ax_steps.axhline(horizon, color="0.35", linestyle=":", linewidth=1)
-        ax_steps.annotate(f"T = {horizon:g} (restricted to T)", (0.01, horizon), xycoords=("axes fraction", "data"),
-                          xytext=(0, -3), textcoords="offset points", fontsize=7, color="0.35", va="top")
+    for horizon in sorted(horizons):  # the restriction: no mean can exceed T; named in the legend, off the curves
+        ax_steps.axhline(horizon, color="0.35", linestyle=":", linewidth=1, label=f"T = {horizon:g} (means restricted to T)")
+    if horizons:
+        ax_steps.plot([], [], linestyle="none", marker="o", markerfacecolor="white", markeredgecolor="0.35",
+                      label="hollow: some runs not healed (k/n in the table)")
     if plotted:  # explicit limits: the horizon line must not stretch the log axis down to 0
-        ax_steps.set_ylim(max(0.8 * min(plotted), 0.0), 1.4 * max([*plotted, *horizons]))  # room for the k/n marks
+        ax_steps.set_ylim(max(0.8 * min(plotted), 0.0), 1.15 * max([*plotted, *horizons]))
     every_count = sorted({k for by_k in table.values() for k in by_k})
     for ax in (ax_steps, ax_m):  # ticks at the counts run, not at the shifted positions
         ax.set_xticks(every_count)
@@ -745,7 +744,7 @@ def _lowest_at(mine: Mapping[int, float], others: Mapping[str, Mapping[int, floa
     tied = f"tied at {', '.join(map(str, ties))}" if ties else ""
     if not losses:
         return "lowest at every count" + (f" ({tied})" if tied else "")
-    return (f"lowest at {len(shared) - len(losses)} of {len(shared)} counts (not at {', '.join(map(str, losses))}"
+    return (f"lowest at {len(shared) - len(losses)} of {counted(len(shared), 'count')} (not at {', '.join(map(str, losses))}"
             + (f"; {tied}" if tied else "") + ")")
 
 
@@ -864,7 +863,8 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax_b.scatter(frame[:, 0], frame[:, 1], s=8, color=(0.12, 0.47, 0.71, float(shade)), edgecolors="none",
                          label=f"k = {k}", zorder=2)
         ax_b.legend(fontsize=6, loc="best")
-    ax_b.set_title(f"(b) GCO iterates ($k^*$ = {record.gco_k_star})", fontsize=9)
+    k_star = "not reached" if record.gco_k_star is None else record.gco_k_star
+    ax_b.set_title(f"(b) GCO iterates ($k^*$ = {k_star})", fontsize=9)
     targets = record.targets
     method = record.trajectory_method
     if targets is not None and len(remaining):
@@ -916,7 +916,8 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
     method = record.trajectory_method
     steps = {name: t.steps_to_connect for name, t in traces.items()}
     healed = {name: s for name, s in steps.items() if s is not None}
-    text = f"{record.clusters_at_start} clusters after the UED; GCO k* = {record.gco_k_star}; "
+    k_star = "not reached (no connected iterate)" if record.gco_k_star is None else record.gco_k_star
+    text = f"{record.clusters_at_start} clusters after the UED; GCO k* = {k_star}; "
     trace = traces.get(method)
     if trace is None:
         text += f"{method_label(method)} did not run"
@@ -1267,7 +1268,8 @@ def measure_gaps(records: Iterable[Mapping[str, Any]]) -> str:
             instances += 1
             best_by[str(row.record.rows[0].best_known_by)] += 1
     best = ", ".join(f"{method_label(p)} {c}" for p, c in sorted(best_by.items(), key=lambda item: -item[1]))
-    return f"Median J_s / bound: {', '.join(medians)}; best known plan of the {instances} instances found by: {best}."
+    return (f"Median J_s / bound: {', '.join(medians)}; best known plan of the {counted(instances, 'instance')} found "
+            f"by: {best}.")
 
 
 # -- the catalogue -----------------------------------------------------------------------------
@@ -1310,10 +1312,10 @@ FIGURES: tuple[FigureSpec, ...] = (
                "Mean number of clusters of the VRG with d_v = 120 + c (d_min - 120), d_min from Algorithm 1, one line per "
                "destroyed count (log scale). Dotted: c = 1; dashed: one cluster."),
     FigureSpec("fig7", "Fig. 7", "GCO: k* and L_max versus eta (epsilon = 1)", ("fig7",), "fig7", figure_7, measure_7,
-               "The virtual distance is eq. (d_range) in its swapped reading, d_v = (1 - eta) d_min + eta d_max, the one "
+               "The virtual distance is eq. (15) in its swapped reading, d_v = (1 - eta) d_min + eta d_max, the one "
                "under which Sec. V-B's trends hold (the printed reading mirrors these curves about eta = 0.5; the claims "
                "ledger's eta-reading entry runs both). Means of k* and L_max are taken over converged runs only (a run "
-               "that hit the iteration bound or diverged has k* = L_max = None); the right panel gives the share of "
+               "that hit the iteration bound or diverged has neither k* nor L_max); the right panel gives the share of "
                "runs that did not converge."),
     FigureSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)", ("fig8",), "fig8", figure_8, measure_8,
                "As Fig. 7. Values of epsilon at which some run diverged are shaded red (crosses in the right panel); the "
@@ -1328,11 +1330,12 @@ FIGURES: tuple[FigureSpec, ...] = (
                "settings (up to 1000 episodes with its early stop, so curves end where the runs stopped), meta parameters "
                "trained in the trial. The pre-trained start is trained in the trial under both."),
     FigureSpec("fig11", "Fig. 11", "J_s versus the number of destroyed UAVs", ("fig11",), "fig11", figure_11, measure_11,
-               "Left: J_s in time steps in the published script's convention (steps to connect - 1), symmetric log scale. A "
+               "Left: J_s in time steps (steps to connect, the report's one convention), symmetric log scale. A "
                f"run that did not heal within the horizon T = {DEFAULT_HORIZON_STEPS} is censored at T, not given T as its "
                "value: each point is the restricted mean up to T (the area under the Kaplan-Meier curve of runs not yet "
                "healed, i.e. the mean of min(J_s, T)) with its percentile-bootstrap 95% interval (2000 resamples, seed 0), "
-               "and \"k/n\" beside a point counts the runs not healed. With every run censored at T this restricted mean is "
+               "and a hollow marker says some runs did not heal (their count k/n is in the censored J_s table). With every "
+               "run censored at T this restricted mean is "
                f"numerically the paper's capped mean (not healed counted as T = {DEFAULT_HORIZON_STEPS}, the paper's "
                "convention), which the J_s table keeps as a labelled column with the medians and failure intervals. "
                "Right: J_s in metres (largest displacement when the network reconnects), mean over healed runs only with "

@@ -88,7 +88,8 @@ def finite_mean(values: Iterable[Any]) -> float | None:
 
 
 def js_steps(record: Any) -> float:
-    """J_s in steps of a one-off record in the published script's convention (steps to connect
-    - 1); a run that did not heal counts as its horizon T."""
-    value = number(record.J_s_script)
+    """J_s in steps of a one-off record, the toolkit's ``steps_to_connect`` (the first step after
+    the moves at which the remaining UAVs are one cluster); a run that did not heal counts as its
+    horizon T (the paper's capped convention)."""
+    value = number(record.steps_to_connect) if record.healed else None
     return float(record.horizon) if value is None else value

@@ -17,11 +17,12 @@ from typing import Any
 
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter, NullLocator
 
 from reports.figures import FigureSpec, _new_figure
 from reports.records import read_rows
 
-__all__ = ["STAGES", "scale_medians", "scale_table", "figure_scale", "measure_scale", "SCALE_FIGURE"]
+__all__ = ["STAGES", "scale_medians", "scale_sizes", "scale_table", "figure_scale", "measure_scale", "SCALE_FIGURE"]
 
 #: Stage field of the record -> its name in the figure and table.
 STAGES: dict[str, str] = {
@@ -58,6 +59,21 @@ def scale_medians(records: Iterable[Mapping[str, Any]]) -> dict[float, list[dict
             }
         )
     return out
+
+
+def scale_sizes(records: Iterable[Mapping[str, Any]]) -> str:
+    """The swarm sizes the stored scale records cover, for the section's text: ``"200 to 2,000
+    UAVs"`` (``"200 UAVs"`` for one size, ``""`` for none).
+
+    Examples
+    --------
+    >>> scale_sizes([])
+    ''
+    """
+    sizes = sorted({row.record.n_uavs for row in read_rows(records, "scale")})
+    if not sizes:
+        return ""
+    return f"{sizes[0]:,} UAVs" if len(sizes) == 1 else f"{sizes[0]:,} to {sizes[-1]:,} UAVs"
 
 
 def _slope(previous: Mapping[str, Any] | None, row: Mapping[str, Any], stage: str) -> float | None:
@@ -97,7 +113,7 @@ def figure_scale(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     medians = scale_medians(records)
     if not medians:
         return None
-    figure, axes = _new_figure(1, len(medians), width=4.4 * len(medians) + 0.6, height=3.6)
+    figure, axes = _new_figure(1, len(medians), width=4.4 * len(medians) + 0.6, height=4.0)
     for ax, (fraction, by_size) in zip(axes[0], medians.items()):
         sizes = [row["n"] for row in by_size]
         for stage, name in STAGES.items():
@@ -113,11 +129,18 @@ def figure_scale(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         ax.axhline(budget, color="#d62728", linestyle="-.", linewidth=0.8, alpha=0.6)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # Ticks at the sizes run, in plain numbers: the log axis' own minor labels (2x10^2,
+        # 3x10^2, ...) collide over a decade or less.
+        ax.set_xticks(sizes, [f"{n:,}" for n in sizes])
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("UAVs in the swarm, n")
         ax.set_ylabel("median wall time [s]")
         ax.set_title(f"{fraction:.0%} destroyed", fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, loc="upper left")
+    # One legend below the panels: inside one it covers the guides' and the stages' first points.
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4), fontsize=7, frameon=False)
     return figure
 
 
@@ -141,7 +164,8 @@ def measure_scale(records: Iterable[Mapping[str, Any]]) -> str:
 
 
 SCALE_FIGURE = FigureSpec(
-    "scale-times", "Scale (ours)", "The one-off path from 200 to 10,000 UAVs", ("scale",), "scale", figure_scale, measure_scale,
+    "scale-times", "Scale (ours)", "The one-off path's time against the swarm size", ("scale",), "scale", figure_scale,
+    measure_scale,
     "Median wall time over the seeds of each stage of the one-off path against the swarm size n (log-log), for half and "
     "nine tenths of the swarm destroyed: drawing the connected swarm at the paper's density, the certified bounds, the "
     "mst-socp plan (its own bound, the tree SOCP and the re-check), the plan check, and the improvement heuristic, "

@@ -23,8 +23,9 @@ def _fig11_groups(records) -> dict[tuple[str, int], list]:
 
 
 def _direct(group) -> statistics.CensoredSummary:
-    # Straight from the records: J_s_script of healed runs, the rest censored at their horizon.
-    times = [r.J_s_script if r.healed else None for r in group]
+    # Straight from the records: steps to connect of healed runs (the report's one convention),
+    # the rest censored at their horizon.
+    times = [r.steps_to_connect if r.healed else None for r in group]
     return statistics.censored_summary(times, [r.healed for r in group], min(r.horizon for r in group), seed=0)
 
 
@@ -42,7 +43,7 @@ def test_js_summary_columns_agree_with_the_records(ok_records):
         # pandas stores "> T" (None) as NaN.
         assert row["median_J_s_steps"] == direct.median or (direct.median is None and np.isnan(row["median_J_s_steps"]))
         # The paper's capped mean: not healed counted as T; equal to the restricted mean at a fixed T.
-        capped = np.mean([r.J_s_script if r.healed else r.horizon for r in group])
+        capped = np.mean([r.steps_to_connect if r.healed else r.horizon for r in group])
         assert row["mean_J_s_steps"] == pytest.approx(capped) == pytest.approx(direct.capped_mean)
         assert row["restricted_mean_J_s_steps"] <= row["horizon"]
 
@@ -81,10 +82,13 @@ def test_figure_11_draws_restricted_means_with_intervals(ok_records):
     for (label, destroyed), group in groups.items():
         shown = lines[figures._plot_label(label) + (" (reference)" if label in figures.REFERENCE_METHODS else "")]
         assert shown.get_ydata()[0] == pytest.approx(_direct(group).restricted_mean)
-    # Every group with runs not healed is marked "k/n"; none other is.
-    marks = sorted(text.get_text() for text in ax_steps.texts if "/" in text.get_text())
-    expected = sorted(f"{d.failures}/{d.n}" for d in map(_direct, groups.values()) if d.failures)
-    assert marks == expected
+    # Every group with runs not healed is marked by a hollow marker on its point; none other is.
+    # No text sits on the plot (its k/n is in the censored table), so none covers a curve.
+    hollow = sorted(round(float(y), 6) for line in ax_steps.get_lines() if line.get_markerfacecolor() == "white"
+                    and line.get_label() == "_nolegend_" for y in line.get_ydata())
+    expected = sorted(round(d.restricted_mean, 6) for d in map(_direct, groups.values()) if d.failures)
+    assert hollow == expected and expected
+    assert not ax_steps.texts
     assert "restricted mean" in ax_steps.get_ylabel()
 
 
