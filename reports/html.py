@@ -15,18 +15,21 @@ import base64
 import datetime as _dt
 import os
 import platform
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from markupsafe import Markup, escape
 
 from reports import figures as _figures
 from reports import tables as _tables
+from reports.evidence import number_text
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
-__all__ = ["ReportPaths", "SECTION_TITLES", "build_report", "render_html", "collect_report"]
+__all__ = ["ReportPaths", "SECTION_TITLES", "breakable", "build_report", "render_html", "collect_report"]
 
 #: Section anchors and titles, in page order (tests and the table of contents use them).
 SECTION_TITLES: dict[str, str] = {
@@ -37,7 +40,7 @@ SECTION_TITLES: dict[str, str] = {
     "gaps": "Optimality gaps",
     "benchmark": "Solver-benchmark view",
     "timings": "Timings",
-    "scale": "Scale: 200 to 10,000 UAVs",
+    "scale": "Scale: beyond the paper's 200 UAVs",
     "failed": "Failed trials",
     "data": "Data",
     "provenance": "Provenance",
@@ -93,11 +96,7 @@ def _cell(value: Any) -> str:
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, float):
-        if value == 0:
-            return "0"
-        if abs(value) >= 1e5 or abs(value) < 1e-3:
-            return f"{value:.3e}"
-        return f"{value:.4g}"
+        return number_text(value)
     return str(value)
 
 
@@ -350,7 +349,7 @@ def collect_report(
         "claims": [dict(row) for row in claims.to_dict(orient="records")],
         "verdicts": list(_tables.VERDICTS),
         "verdict_counts": verdict_counts,
-        "findings": _tables.key_findings(claims),
+        "claim_summary": _tables.claims_summary(claims),
         "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
         "gap_figure": by_key.get("gap-study"),
         "timing_figure": by_key.get("fig17"),
@@ -358,7 +357,9 @@ def collect_report(
             "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
             "js_censored": _table(_tables.js_censored_table(ok)),
             "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
-            "jc": _table(jc),
+            # Two tables of one frame: fourteen columns do not fit a printed page.
+            "jc": _table(jc.drop(columns=list(_tables.RECONNECT_COLUMNS), errors="ignore")),
+            "reconnect": _table(jc[[c for c in ("method", "information", *_tables.RECONNECT_COLUMNS) if c in jc]]),
             "online": _table(online),
             "gaps_summary": _table(gaps_summary),
             "gap_rows": _table(gap_rows),
@@ -487,12 +488,32 @@ def _scale_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str
     from reports import scale_figures
 
     if chosen is not None and "scale" not in chosen:
-        return {"figure": None, "table": None, "error": None}
+        return {"figure": None, "table": None, "error": None, "sizes": ""}
     try:
-        table, error = _table(scale_figures.scale_table(ok)), None
+        table, error, sizes = _table(scale_figures.scale_table(ok)), None, scale_figures.scale_sizes(ok)
     except Exception as exc:  # noqa: BLE001 - shown in the report
-        table, error = None, f"{type(exc).__name__}: {exc}"
-    return {"figure": _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path), "table": table, "error": error}
+        table, error, sizes = None, f"{type(exc).__name__}: {exc}", ""
+    figure = _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path)
+    return {"figure": figure, "table": table, "error": error, "sizes": sizes}
+
+
+#: Characters after which a long name (a path, a dotted or snake_case identifier) may wrap.
+_NAME_BREAKS = re.compile(r"([_./:,=])(?=\w)")
+
+
+def breakable(text: Any) -> Markup:
+    """``text`` escaped, with a line-break opportunity (``<wbr>``) after each ``_ . / : , =``
+    inside it: a path or identifier then wraps at its parts instead of running out of its
+    table cell or breaking mid-word.
+
+    Examples
+    --------
+    >>> str(breakable("validation.experiments:one_off_trial"))
+    'validation.<wbr>experiments:<wbr>one_<wbr>off_<wbr>trial'
+    >>> str(breakable("<b>"))
+    '&lt;b&gt;'
+    """
+    return Markup(_NAME_BREAKS.sub(r"\1<wbr>", str(escape(str(text)))))
 
 
 def render_html(context: Mapping[str, Any]) -> str:
@@ -507,6 +528,7 @@ def render_html(context: Mapping[str, Any]) -> str:
         lstrip_blocks=True,
     )
     environment.filters["verdict_class"] = lambda verdict: "v-" + "-".join(str(verdict).lower().split())
+    environment.filters["breakable"] = breakable
     return environment.get_template(_TEMPLATE).render(**context)
 
 

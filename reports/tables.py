@@ -40,9 +40,11 @@ __all__ = [
     "claims_table",
     "FINDING_PRIORITY",
     "verdict_counts",
-    "key_findings",
+    "claims_summary",
+    "SUMMARY_EVIDENCE_CHARS",
     "failed_trials",
     "provenance",
+    "RECONNECT_COLUMNS",
     "format_seeds",
 ]
 
@@ -59,9 +61,9 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         Columns ``method, destroyed, runs, healed, failures, failure_low, failure_high,
         restricted_mean_J_s_steps, restricted_mean_low, restricted_mean_high,
         median_J_s_steps, q1_J_s_steps, q3_J_s_steps, horizon, mean_J_s_steps, min_J_s_steps,
-        max_J_s_steps, mean_J_s_m``. J_s in steps is the published script's convention (steps to
-        connect - 1). A run that did not heal within the horizon T is censored at T
-        (:func:`reports.figures.js_censored`): ``failures`` k of ``runs`` with the Wilson 95%
+        max_J_s_steps, mean_J_s_m``. J_s in steps is the toolkit's ``steps_to_connect`` (the first
+        step after the moves at which the swarm is one cluster). A run that did not heal within
+        the horizon T is censored at T (:func:`reports.figures.js_censored`): ``failures`` k of ``runs`` with the Wilson 95%
         interval ``failure_low, failure_high`` of k/n; the restricted mean up to T with its
         bootstrap 95% interval; the Kaplan-Meier median and quartiles (None: "> T").
         ``mean_J_s_steps`` is the paper's capped mean (a run that did not heal counted as T, by
@@ -213,18 +215,19 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
                 }
             )
     return pd.DataFrame(out, columns=["method", "information", "scenarios", "mean_J_c", "median_J_c", "min_J_c",
-                                      "max_J_c", "mean_steps_connected", *_RECONNECT])
+                                      "max_J_c", "mean_steps_connected", *RECONNECT_COLUMNS])
 
 
 #: The time-to-reconnect columns of :func:`jc_summary`, in the order of :func:`_censored_cells`.
-_RECONNECT = ("disconnections", "not reconnected k/n [Wilson 95%]", "restricted mean time to reconnect [bootstrap 95%]",
-              "median time to reconnect [IQR]", "capped mean time to reconnect (not reconnected = T', the paper's convention)")
+RECONNECT_COLUMNS = ("disconnections", "not reconnected k/n [Wilson 95%]",
+                     "restricted mean time to reconnect [bootstrap 95%]", "median time to reconnect [IQR]",
+                     "capped mean time to reconnect (not reconnected = T', the paper's convention)")
 
 
 def _reconnect_cells(summary: Any) -> dict[str, Any]:
     if summary is None:
-        return {_RECONNECT[0]: 0, **{column: "\u2013" for column in _RECONNECT[1:]}}
-    return {_RECONNECT[0]: summary.n, **dict(zip(_RECONNECT[1:], _censored_cells(summary).values()))}
+        return {RECONNECT_COLUMNS[0]: 0, **{column: "\u2013" for column in RECONNECT_COLUMNS[1:]}}
+    return {RECONNECT_COLUMNS[0]: summary.n, **dict(zip(RECONNECT_COLUMNS[1:], _censored_cells(summary).values()))}
 
 
 def online_times(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
@@ -315,7 +318,7 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         size_note``, sorted by id; ``evidence`` is the readable form
         (:func:`reports.evidence.readable_evidence`: bullets and small tables with units) and
         ``evidence_json`` the raw evidence as indented JSON; ``finding`` is what the check
-        found in one sentence (:func:`key_findings`).
+        found in one sentence (:func:`claims_summary`).
     """
     claims = [
         {
@@ -343,7 +346,7 @@ def claims_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
 #: Claims on the paper's headline results, most important first: the method's objective
 #: (J_s against the optimum), its comparison with the baselines (Fig. 11), its cost (Fig. 17),
 #: the monitoring mechanism (J_c ratio, centre bound), then the theory and the meta-learning.
-#: :func:`key_findings` breaks ties between claims of one verdict by this order.
+#: :func:`claims_summary` breaks ties between claims of one verdict by this order.
 FINDING_PRIORITY = (
     "crmgc-minimises-js",
     "fig11-crmgc-fastest",
@@ -354,7 +357,7 @@ FINDING_PRIORITY = (
     "fig9-meta-loss",
     "fig10-meta-initialisation",
 )
-#: Verdicts in the order a reader needs to hear of them first (:func:`key_findings`).
+#: Verdicts in the order a reader needs to hear of them first (:func:`claims_summary`).
 _SEVERITY = ("fails", "not reproducible", "holds with correction", "not checkable", "holds")
 
 
@@ -367,10 +370,11 @@ def verdict_counts(claims: pd.DataFrame) -> dict[str, int]:
     return {verdict: int((claims["verdict"] == verdict).sum()) for verdict in [*VERDICTS, *(v for v in found if v not in VERDICTS)]}
 
 
-def key_findings(claims: pd.DataFrame, count: int = 3) -> list[dict[str, str]]:
-    """The ``count`` findings of the ledger a reader should see first.
+def claims_summary(claims: pd.DataFrame) -> list[dict[str, str]]:
+    """The report's opening table: every claim of :func:`claims_table` with its verdict and one
+    line of evidence, the claims a reader should see first at the top.
 
-    Chosen deterministically: by verdict, failures first (fails, not reproducible, holds with
+    Ordered deterministically: by verdict, failures first (fails, not reproducible, holds with
     correction, not checkable, holds), then by :data:`FINDING_PRIORITY` (the paper's headline
     results first), then by id. A stated discrepancy is not comparable across claims (steps,
     metres, ratios), so the order is fixed rather than computed from the evidence.
@@ -378,8 +382,9 @@ def key_findings(claims: pd.DataFrame, count: int = 3) -> list[dict[str, str]]:
     Returns
     -------
     list of dict
-        ``{"id", "verdict", "statement", "text"}``: the claim's first sentence and what the
-        check found (the ``finding`` column of :func:`claims_table`).
+        ``{"id", "source", "verdict", "evidence"}``: ``evidence`` is the ``finding`` column of
+        :func:`claims_table` (what the check found), cut at a word to about one printed line
+        (:data:`SUMMARY_EVIDENCE_CHARS`); the claim's section gives it whole.
     """
     if claims.empty:
         return []
@@ -390,22 +395,43 @@ def key_findings(claims: pd.DataFrame, count: int = 3) -> list[dict[str, str]]:
         severity = _SEVERITY.index(verdict) if verdict in _SEVERITY else len(_SEVERITY)
         return severity, priority.get(row["id"], len(priority)), _natural_key(row["id"])
 
-    rows = sorted(claims.to_dict(orient="records"), key=order)[:count]
-    return [{"id": row["id"], "verdict": row["verdict"], "statement": _first_sentence(row["statement"]),
-             "text": row["finding"]} for row in rows]
+    rows = sorted(claims.to_dict(orient="records"), key=order)
+    return [{"id": row["id"], "source": row["source"], "verdict": row["verdict"],
+             "evidence": _shortened(row["finding"], SUMMARY_EVIDENCE_CHARS)} for row in rows]
+
+
+#: Characters of a summary row's evidence at most: about one line of the printed table.
+SUMMARY_EVIDENCE_CHARS = 120
+
+
+def _shortened(text: str, limit: int) -> str:
+    """``text`` cut at the last space before ``limit`` characters, with an ellipsis."""
+    if len(text) <= limit:
+        return text
+    cut = text[: limit - 1].rsplit(" ", 1)[0].rstrip(" ,;:")
+    return cut + "\u2026"
 
 
 def _finding(claim: Any) -> str:
     """What a check found, in one sentence: the corrected statement's first sentence after the
     per-setting verdict sentence that opens it (:func:`validation.claims.settings.settings_outcome`
-    writes "It holds under ... (setting: verdict; ...)." first; the verdict badge says as much)."""
+    writes "It holds under ... (setting: verdict; ...)." first; the verdict badge says as much).
+    A claim that holds as stated has no corrected statement: its first evidence bullets say what
+    was measured."""
     import re
 
     text = claim.corrected_statement or ""
     opening = re.match(r"It holds [^()]*\(.*?\)\.\s+(?=[A-Z])", text, flags=re.S)
     if opening:
         text = text[opening.end():]
-    return _first_sentence(text) if text else "It holds as stated."
+    if text:
+        return _first_sentence(text)
+    bullets = [item for block in readable_evidence(claim.evidence) if block["kind"] == "bullets" for item in block["items"]]
+    return "Holds as stated: " + "; ".join(bullets[:_FINDING_BULLETS]) + "." if bullets else "It holds as stated."
+
+
+#: Evidence bullets quoted for a claim that holds as stated.
+_FINDING_BULLETS = 3
 
 
 #: Abbreviations whose period does not end a sentence ("Sec. V-B", "Fig. 9").

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from markupsafe import escape
+from html import unescape
 from matplotlib.figure import Figure
 
 from reports import figures, tables
@@ -127,7 +128,8 @@ def test_every_section_title_present(page):
     for anchor, title in SECTION_TITLES.items():
         assert anchor in parser.ids
         assert title in parser.h2
-    assert parser.h2[0] == "Contents"
+    # The summary opens the page; the contents follow it.
+    assert parser.h2[:2] == [SECTION_TITLES["summary"], "Contents"]
 
 
 def test_every_figure_inlined_as_png(page):
@@ -156,7 +158,7 @@ def test_no_external_urls(page):
 
 def test_summary_counts_planned_and_versions(page, fixture_records):
     text, _ = page
-    summary = _section(text, "summary")
+    summary = _section(text, "summary").replace("<wbr>", "")  # the store's path may wrap at its parts
     ok = sum(r["status"] == "ok" for r in fixture_records)
     assert f"<strong>{ok} ok</strong>" in summary and "<strong>1 failed</strong>" in summary
     # the planned count is the one the run stored: every planned trial ran, none is missing
@@ -180,16 +182,20 @@ def test_claims_ledger_verdicts_coloured(page, ok_records):
     assert len({claim.verdict for claim in ledger}) >= 3  # the fixture's claims differ in verdict
     for claim in ledger:
         css = "v-" + "-".join(claim.verdict.split())
-        assert f"<td>{claim.id}</td>" in claims
-        assert f'<span class="verdict {css}">{claim.verdict}</span>' in claims
+        # each claim in its own section, headed by its id and verdict
+        article = re.search(rf'<article class="claim" id="claim-{re.escape(claim.id)}">(.*?)</article>', claims,
+                            re.S).group(1)
+        assert f'<h3>{claim.id} <span class="verdict {css}">{claim.verdict}</span></h3>' in article
+        assert str(escape(claim.source)) in article and str(escape(claim.statement)) in article
         if claim.corrected_statement:
-            assert str(escape(claim.corrected_statement)) in claims
+            assert str(escape(claim.corrected_statement)) in article
         if claim.size_note:
-            assert str(escape(claim.size_note)) in claims
-        # the readable evidence in the row, the raw JSON behind a details element
+            assert str(escape(claim.size_note)) in article
+        # the readable evidence in its section, the raw JSON behind a details element
         first = readable_evidence(claim.evidence)[0]
-        assert str(escape(first["items"][0] if first["kind"] == "bullets" else first["title"])) in claims
-        assert f'<details class="raw-evidence"><summary>raw JSON</summary><pre>{escape(raw_evidence(claim.evidence))}</pre>' in claims
+        assert str(escape(first["items"][0] if first["kind"] == "bullets" else first["title"])) in article
+        raw = f'<details class="raw-evidence"><summary>raw JSON</summary><pre>{escape(raw_evidence(claim.evidence))}</pre>'
+        assert raw in article
     for verdict in tables.VERDICTS:  # every verdict has its colour, stored or not
         assert ".v-" + "-".join(verdict.split()) in text
 
@@ -205,7 +211,7 @@ def test_raw_evidence_in_the_print_appendix(page, ok_records):
     assert ".print-only { display: none; }" in css and "details.raw-evidence { display: none; }" in css
 
 
-def test_summary_opens_with_verdict_counts_and_findings(page, ok_records):
+def test_summary_opens_with_verdict_counts_and_a_row_per_claim(page, ok_records):
     text, _ = page
     summary = _section(text, "summary")
     ledger = _typed(ok_records, "claims")
@@ -214,14 +220,24 @@ def test_summary_opens_with_verdict_counts_and_findings(page, ok_records):
     assert f"Of the {len(ledger)} claims of the paper checked" in opening
     for verdict, count in counts.items():
         assert f'<span class="verdict v-{"-".join(verdict.split())}">{verdict}: {count}</span>' in opening
-    findings = re.findall(r'<li><a href="#claim-([\w.-]+)">', opening)
-    assert len(findings) == min(3, len(ledger))
-    # failures first: no finding has a milder verdict than a claim left out
+    # the page opens with the table: nothing but the title and the verdict counts before it
+    assert text.index('<table class="claim-summary">') < text.index('<nav class="toc"') < text.index('<section id="claims">')
+    body = re.search(r'<table class="claim-summary">.*?<tbody>(.*?)</tbody>', opening, re.S).group(1)
+    rows = re.findall(r'<tr><td class="claim-id"><a href="#claim-([\w.-]+)">\1</a></td>\s*<td><span class="verdict '
+                      r'v-[\w-]+">([^<]+)</span></td>\s*<td>(.*?)</td></tr>', body, re.S)
+    assert sorted(claim_id for claim_id, _, _ in rows) == sorted(claim.id for claim in ledger)
+    # failures first: verdicts never get more severe down the table
     severity = ("fails", "not reproducible", "holds with correction", "not checkable", "holds")
-    chosen = {claim.id: severity.index(claim.verdict) for claim in ledger if claim.id in findings}
-    left = [severity.index(claim.verdict) for claim in ledger if claim.id not in findings]
-    assert not left or max(chosen.values()) <= min(left)
-    assert f'id="claim-{findings[0]}"' in text  # the finding links to its ledger row
+    order = [severity.index(verdict) for _, verdict, _ in rows]
+    assert order == sorted(order)
+    by_id = {claim.id: claim for claim in ledger}
+    for claim_id, verdict, evidence in rows:
+        assert verdict == by_id[claim_id].verdict and f'id="claim-{claim_id}"' in text  # links to its section
+        # one line of evidence, the long form in the claim's section
+        assert 0 < len(unescape(evidence)) <= tables.SUMMARY_EVIDENCE_CHARS and "<" not in evidence
+        claim = by_id[claim_id]
+        if claim.corrected_statement:
+            assert unescape(evidence).rstrip("\u2026") in claim.corrected_statement
 
 
 def test_fig9_claim_and_figure_state_one_trend(ok_records, monkeypatch):
@@ -263,7 +279,9 @@ def _lowest_verdict(js: dict[str, dict[int, float]], label: str) -> str:
     if not losses:
         return f"{figures.method_label(label)}: lowest at every count"
     shown = len(js[label])
-    return f"{figures.method_label(label)}: lowest at {shown - len(losses)} of {shown} counts (not at {', '.join(map(str, losses))}"
+    counts = "count" if shown == 1 else "counts"
+    return (f"{figures.method_label(label)}: lowest at {shown - len(losses)} of {shown} {counts} "
+            f"(not at {', '.join(map(str, losses))}")
 
 
 def test_paper_and_measured_notes(page, ok_records):
@@ -285,7 +303,8 @@ def test_paper_and_measured_notes(page, ok_records):
     # Fig. 11's verdict per CR-MGC setting, recomputed from the records
     js: dict[str, dict[int, list[float]]] = {}
     for record in _typed(ok_records, "fig11"):
-        js.setdefault(record.label, {}).setdefault(record.destroyed, []).append(float(record.J_s_script))
+        steps = record.steps_to_connect if record.healed else record.horizon
+        js.setdefault(record.label, {}).setdefault(record.destroyed, []).append(float(steps))
     means = {label: {k: float(np.mean(v)) for k, v in by_k.items()} for label, by_k in js.items()}
     for label in ("crmgc", "crmgc-meta", "crmgc-paper", "crmgc-reference-code"):
         assert str(escape(_lowest_verdict(means, label))) in text, label
@@ -341,7 +360,7 @@ def test_js_summary_counts_unhealed_as_horizon(ok_records, fixture_records):
     frame = tables.js_summary([stored("fig11", healed, seed=0), stored("fig11", unhealed, seed=1)])
     row = frame.iloc[0]
     assert (row["method"], row["destroyed"], row["runs"], row["healed"]) == (healed.label, healed.destroyed, 2, 1)
-    assert row["mean_J_s_steps"] == pytest.approx((healed.horizon + healed.J_s_script) / 2)
+    assert row["mean_J_s_steps"] == pytest.approx((healed.horizon + healed.steps_to_connect) / 2)
     assert row["mean_J_s_m"] == pytest.approx(healed.max_displacement_m)  # healed runs only
     # the failed csds trial is not a run
     frame = tables.js_summary(fixture_records)
@@ -439,7 +458,7 @@ def test_only_renders_the_chosen_experiments(fixture_store, fixture_records, tmp
     shown = {spec.key for spec in figures.FIGURES if spec.key in parser.ids}
     assert shown == {"fig11", "fig17"}  # Fig. 17 reads the Fig. 11 records
     claim = _typed(fixture_records, "claims")[0]
-    assert "only fig11, claims" in text and f"<td>{claim.id}</td>" in text
+    assert "only fig11, claims" in text and f'<article class="claim" id="claim-{claim.id}">' in text
     assert str(escape(_failed(fixture_records)["error"])) in _section(text, "failed")
     with pytest.raises(InvalidParameterError):
         collect_report(fixture_store, profile="quick", only="fig11")

@@ -43,7 +43,8 @@ def test_page_numbers_in_margin(pdf):
 
 def test_table_of_contents_points_at_the_right_pages(pdf):
     _, pages = pdf
-    toc = pages[0]
+    # The contents follow the summary's table, on the first or second page.
+    (toc,) = [text for text in pages[:2] if re.search(r"^Contents\s*$", text, flags=re.M)]
     checked = 0
     for title in SECTION_TITLES.values():
         match = re.search(rf"{re.escape(title)}[ .]*?(\d+)\s*$", toc, flags=re.M)
