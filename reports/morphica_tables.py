@@ -73,7 +73,10 @@ def morphica_comparison(records: Sequence[Mapping[str, Any]], *, seed: int = 0) 
     for (label, destroyed), items in sorted(grouped.items()):
         items.sort(key=lambda r: r.case)
         censor = items[0].censor_step
-        summary = censored_summary([r.benchmark_steps for r in items], [r.healed for r in items], censor, seed=seed)
+        # The published table counts a run logged at the censoring step as failed, also one that
+        # reconnected on its very last move (usnet_opt.sim.morphica_instances.benchmark_healed).
+        summary = censored_summary([r.benchmark_steps for r in items], [r.benchmark_steps < censor for r in items],
+                                   censor, seed=seed)
         low, high = summary.restricted_mean_interval
         published = items[0]
         has_published = published.published_rmst_steps is not None

@@ -42,19 +42,20 @@ was fast on all; the mixture was.
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from scipy.spatial.distance import pdist, squareform
+from scipy.spatial import cKDTree
 
 from usnet_opt._validation import check_int, check_positive
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from solvers.tree_search import ForestOracle, forest_components, improve_on_mst
 
-__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "RUINS"]
+__all__ = ["MergeOutcome", "randomized_merges", "ruin_and_recreate", "RUINS", "LOCAL_REGION"]
 
 
 @dataclass
@@ -69,56 +70,128 @@ class MergeOutcome:
     improvements: list[tuple[float, float]]
 
 
+class _Components:
+    """Union-find over the UAVs with the forced links of each component, for one construction.
+
+    Each merge gives the merged component a new identity, so a price stamped with the two
+    identities it was computed for is known to be current exactly while both are still roots.
+    """
+
+    def __init__(self, n: int, forced: tuple[tuple[int, int], ...]) -> None:
+        labels, edges_of = forest_components(n, forced)
+        self.parent = np.asarray(labels, dtype=int).copy()
+        self.edges: dict[int, list[tuple[int, int]]] = {int(label): [] for label in np.unique(labels)}
+        for label, edges in edges_of.items():
+            self.edges[int(label)] = list(edges)
+        self.next_label = int(labels.max()) + 1 if n else 0
+
+    def root(self, uav: int) -> int:
+        # The labels are flat after every merge (each UAV points at its component), so one lookup.
+        return int(self.parent[uav])
+
+    def merge(self, pair: tuple[int, int]) -> int:
+        """Join the components of ``pair``'s ends with that link; the new component's label."""
+        a, b = self.root(pair[0]), self.root(pair[1])
+        label = self.next_label
+        self.next_label += 1
+        self.parent[(self.parent == a) | (self.parent == b)] = label
+        self.edges[label] = self.edges.pop(a) + self.edges.pop(b) + [pair]
+        return label
+
+
 def _construct(
     oracle: ForestOracle,
     pairs: list[tuple[int, int]],
+    keys: np.ndarray,
     cap: float,
     rng: np.random.Generator,
     choices: int,
     kept: list[tuple[int, int]] | None = None,
+    deadline: float = math.inf,
 ) -> list[tuple[int, int]] | None:
     """One randomized construction from the forest ``kept`` (none: single UAVs): a spanning tree,
-    or None when no merge below ``cap`` was left."""
-    n = oracle.positions.shape[0]
-    forced: tuple[tuple[int, int], ...] = tuple(sorted(kept or ()))
-    labels, edges_of = forest_components(n, forced)
+    or None when no merge below ``cap`` was left or the ``deadline`` (perf_counter) passed.
 
-    # A merge's price only grows as its components grow (f is monotone), so a pair priced at or
-    # above the cap is dropped for good, and after a merge only the pairs touching the merged
-    # component are priced again.
-    prices = {pair: value for pair in pairs
-              if labels[pair[0]] != labels[pair[1]] and (value := oracle.merged_bound(edges_of, labels, pair)) < cap}
-    while len(forced) < n - 1:
-        if not prices:
+    Prices are computed lazily. A merge's price only grows as its components grow (f is
+    monotone), and it is at least max(f(C), f(D), key), the pair's ``keys`` entry a lower bound
+    on its price alone ((d - R) / 2 for two free UAVs d apart: they need d - R of motion between
+    them; :func:`_pair_keys`). So every pair enters a heap with that key,
+    and a pair's SOCP is solved only when it reaches the top with a key that is not its price
+    for the current components; the ``choices`` cheapest current prices are then the top of
+    the heap, and a pick among them is the pick of pricing every pair after every merge (up to
+    ties). A pair priced at or above ``cap`` is dropped for good.
+    """
+    n = oracle.positions.shape[0]
+    components = _Components(n, tuple(sorted(kept or ())))
+    own = {label: oracle.bound(tuple(sorted(edges)))[0] if edges else 0.0 for label, edges in components.edges.items()}
+    heap: list[tuple[float, tuple[int, int], tuple[int, int] | None]] = []
+    for pair, gap in zip(pairs, np.asarray(keys, dtype=float).tolist()):
+        a, b = components.root(pair[0]), components.root(pair[1])
+        if a != b:
+            key = max(gap, own[a], own[b])
+            if key < cap:
+                heap.append((key, pair, None))
+    heapq.heapify(heap)
+    merges = 0
+    while merges < n - 1 - len(kept or ()):
+        if time.perf_counter() >= deadline:
             return None
-        offers = sorted((value, pair) for pair, value in prices.items())
-        _, pick = offers[int(rng.integers(min(choices, len(offers))))]
-        forced = tuple(sorted(forced + (pick,)))
-        labels, edges_of = forest_components(n, forced)
-        merged = labels[pick[0]]
-        kept = {}
-        for pair, value in prices.items():
-            a, b = labels[pair[0]], labels[pair[1]]
+        offers: list[tuple[float, tuple[int, int], tuple[int, int]]] = []
+        while heap and len(offers) < choices:
+            key, pair, stamp = heapq.heappop(heap)
+            a, b = components.root(pair[0]), components.root(pair[1])
             if a == b:
                 continue
-            if a == merged or b == merged:
-                value = oracle.merged_bound(edges_of, labels, pair)
-                if value >= cap:
-                    continue
-            kept[pair] = value
-        prices = kept
-    return list(forced)
+            if stamp == (a, b):
+                offers.append((key, pair, stamp))
+                continue
+            edges = components.edges
+            value = oracle.bound(tuple(sorted(edges[a] + edges[b] + [pair])))[0]
+            if value < cap:
+                heapq.heappush(heap, (value, pair, (a, b)))
+        if not offers:
+            return None
+        pick = int(rng.integers(len(offers)))
+        for index, offer in enumerate(offers):
+            if index != pick:
+                heapq.heappush(heap, offer)
+        pair = offers[pick][1]
+        label = components.merge(pair)
+        own[label] = offers[pick][0]
+        merges += 1
+    return sorted(edge for edges in components.edges.values() for edge in edges)
 
 
 def _candidate_pairs(
-    distance: np.ndarray, link_range: float, upper: float
+    positions: np.ndarray, link_range: float, upper: float
 ) -> tuple[list[tuple[int, int]], list[tuple[float, tuple[int, int]]]]:
     """The pairs a plan below ``upper`` may link, shortest first, and as ``improve_on_mst``'s (value, pair) list."""
     # A link longer than R + 2 J_s needs a larger J_s: the pairs shrink as the incumbent falls.
-    rows, cols = np.nonzero(np.triu(distance <= link_range + 2.0 * upper, k=1))
-    order = np.argsort(distance[rows, cols], kind="stable")
-    pairs = [(int(rows[k]), int(cols[k])) for k in order]
+    found = cKDTree(positions).query_pairs((link_range + 2.0 * upper) * (1.0 + 1e-9), output_type="ndarray")
+    found = np.sort(found.reshape(-1, 2), axis=1)
+    lengths = np.linalg.norm(positions[found[:, 0]] - positions[found[:, 1]], axis=1)
+    order = np.lexsort((found[:, 1], found[:, 0], lengths))
+    pairs = [(int(i), int(j)) for i, j in found[order].tolist()]
     return pairs, [(0.0, pair) for pair in pairs]
+
+
+def _pair_keys(oracle: ForestOracle, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """A lower bound on each pair's price alone: (d - R) / 2 between two free UAVs, ||p_i - a_j|| - R
+    from a free UAV i to a held one j (i alone closes the gap), 0 or infinity between two held
+    ones (linked at their anchors or never)."""
+    if not pairs:
+        return np.zeros(0)
+    ends = np.asarray(pairs, dtype=int)
+    if oracle.fixed is None:
+        lengths = np.linalg.norm(oracle.positions[ends[:, 0]] - oracle.positions[ends[:, 1]], axis=1)
+        return np.maximum((lengths - oracle.link_range) / 2.0, 0.0)
+    held = oracle.fixed[ends]
+    start = np.where(held[..., None], oracle.anchors[ends], oracle.positions[ends])
+    gap = np.linalg.norm(start[:, 0] - start[:, 1], axis=1) - oracle.link_range
+    free = (~held).sum(axis=1)
+    keys = np.where(free == 2, gap / 2.0, np.where(free == 1, gap, np.where(gap <= oracle.plan_range - oracle.link_range,
+                                                                              0.0, np.inf)))
+    return np.maximum(keys, 0.0)
 
 
 def _checked_budget(
@@ -203,7 +276,6 @@ def randomized_merges(
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     positions = oracle.positions
-    distance = squareform(pdist(positions))
     best, best_positions, best_tree = float(upper), None, None
     constructions = abandoned = 0
     improvements: list[tuple[float, float]] = []
@@ -211,10 +283,10 @@ def randomized_merges(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_constructions, constructions):
         if best != pairs_for:
-            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
-            pairs_for = best
+            pairs, crossing = _candidate_pairs(positions, oracle.link_range, best)
+            keys, pairs_for = _pair_keys(oracle, pairs), best
         constructions += 1
-        tree = _construct(oracle, pairs, best, rng, choices)
+        tree = _construct(oracle, pairs, keys, best, rng, choices, deadline=start + seconds)
         if tree is None:
             abandoned += 1
             continue
@@ -275,6 +347,7 @@ def ruin_and_recreate(
     max_iterations: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None = None,
+    region: int | None = None,
 ) -> MergeOutcome:
     """Large-neighbourhood search from a plan: ruin a few of its tree's links, merge again (module doc).
 
@@ -300,6 +373,9 @@ def ruin_and_recreate(
         Polled between steps; True ends them.
     on_improvement : callable, optional
         Called with (J_s, positions, tree) of each better plan, as it is found.
+    region : int, optional
+        Ruin one region of this many UAVs at a time, the rest of the plan held
+        (:func:`_local_ruins`; >= 2); by default the whole tree's links are drawn from.
 
     Returns
     -------
@@ -333,9 +409,12 @@ def ruin_and_recreate(
     inside = all(0 <= i < j < n for i, j in tree)
     if not inside or len(tree) != n - 1 or np.unique(forest_components(n, tuple(sorted(tree)))[0]).size != 1:
         raise InvalidParameterError(parameter_message("tree", owner, f"a spanning tree of the {n} UAVs", tree))
+    if region is not None:
+        return _local_ruins(oracle, objective, targets, tree, seconds, seed, choices,
+                            check_int(region, "region", owner, minimum=2), patience, max_iterations, should_stop,
+                            on_improvement)
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
-    distance = squareform(pdist(positions))
     best, best_targets, best_tree = float(objective), targets, tree
     steps = abandoned = 0
     improvements: list[tuple[float, float]] = []
@@ -343,10 +422,12 @@ def ruin_and_recreate(
     pairs_for = math.nan
     while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
         if best != pairs_for:
-            pairs, crossing = _candidate_pairs(distance, oracle.link_range, best)
-            pairs_for = best
+            pairs, crossing = _candidate_pairs(positions, oracle.link_range, best)
+            keys, pairs_for = _pair_keys(oracle, pairs), best
         steps += 1
-        candidate = _construct(oracle, pairs, best, rng, choices, _ruined(best_tree, positions, best_targets, rng))
+        candidate = _construct(oracle, pairs, keys, best, rng, choices,
+                               _ruined(best_tree, positions, best_targets, rng),
+                               deadline=start + seconds)
         if candidate is None:
             abandoned += 1
             continue
@@ -357,6 +438,128 @@ def ruin_and_recreate(
             improvements.append((time.perf_counter() - start, best))
             if on_improvement is not None:
                 on_improvement(best, best_targets, best_tree)
+    if not improvements:
+        return MergeOutcome(None, None, None, steps, abandoned, improvements)
+    return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)
+
+
+#: UAVs in one region of the local ruins (:func:`ruin_and_recreate` with ``region``) (the nearest ones, at the plan, to a UAV drawn with
+#: the binding weights): its SOCPs stay this small at any swarm size.
+LOCAL_REGION = 48
+
+
+def _region_pairs(oracle: ForestOracle, region: np.ndarray, upper: float) -> list[tuple[int, int]]:
+    """The pairs a region's construction may use, shortest first: from a region UAV to any UAV whose
+    start (its position if free, its anchor if held) is within R + 2 ``upper``, and between two
+    held UAVs near the region already within the plan's range of each other at their anchors."""
+    start = np.where(oracle.fixed[:, None], oracle.anchors, oracle.positions)
+    reach = oracle.link_range + 2.0 * upper
+    near = cKDTree(start).query_ball_point(oracle.positions[region], reach * (1.0 + 1e-9))
+    found = {(min(i, j), max(i, j)) for i, js in zip(region.tolist(), near) for j in js if i != j}
+    # Held UAVs linked at their anchors join their parts of the plan at no cost; only those near
+    # the region can matter to its merges.
+    held = np.flatnonzero(oracle.fixed)
+    close = held[np.linalg.norm(start[held] - start[region].mean(axis=0), axis=1) <= 2.0 * reach]
+    if close.size > 1:
+        for i, j in cKDTree(start[close]).query_pairs(oracle.plan_range, output_type="ndarray").tolist():
+            found.add((min(int(close[i]), int(close[j])), max(int(close[i]), int(close[j]))))
+    ends = np.array(sorted(found), dtype=int).reshape(-1, 2)
+    order = np.lexsort((ends[:, 1], ends[:, 0], np.linalg.norm(start[ends[:, 0]] - start[ends[:, 1]], axis=1)))
+    return [(int(i), int(j)) for i, j in ends[order].tolist()]
+
+
+def _local_ruins(
+    oracle: ForestOracle,
+    objective: float,
+    targets: np.ndarray,
+    tree: list[tuple[int, int]],
+    seconds: float,
+    seed: int,
+    choices: int,
+    region: int,
+    patience: float | None,
+    max_iterations: int | None,
+    should_stop: Callable[[], bool] | None,
+    on_improvement: Callable[[float, np.ndarray, list[tuple[int, int]]], None] | None,
+) -> MergeOutcome:
+    """Ruins of one region of a plan at a time, the rest of the plan held: incumbents at hundreds of UAVs.
+
+    Each step draws a UAV with the binding weights of the ruins (a UAV 2% less displaced than the
+    most displaced weighs e times less), frees the ``region`` UAVs nearest to it at the plan,
+    removes the links between them nearest to it (as many as the ``spatial`` ruin of
+    :data:`RUINS` removes) and merges the forest again as :func:`ruin_and_recreate` does, with
+    every other UAV held at its planned position (an anchored
+    :class:`solvers.tree_search.ForestOracle`: the SOCPs have the region's UAVs as their only
+    variables, whatever the swarm's size). The new region plan replaces the old one
+    when the largest displacement inside the region falls; J_s falls once every region that
+    holds a most displaced UAV has, and each such plan is then re-planned on its whole tree with
+    every UAV free (which never makes it worse) and reported.
+
+    Why. The ruins of the whole tree solve SOCPs over every UAV of the components they merge, a
+    second and more per step at 1,000 UAVs. Measured (issue 29, seed 0, from the improved
+    tree-SOCP plan, one core's process time, the machine shared): the 90%-destroyed swarm of
+    10,000 UAVs (1,000 left, 224 m apart) 253.0 -> 190.1 m in 20 s (the cut bound is 180.2 m);
+    of 2,000 UAVs (200 left) 244.9 -> 185.0 m in 9.5 s (the merges and the whole tree's ruins:
+    183.5 m after 41 s); 900 of the N = 1,000 benchmark destroyed, case 1 (100 left), 164.5 m in
+    12 s against 169.0 m for the whole tree's ruins. With 50 left (950 destroyed, case 0), where
+    a region is nearly the whole swarm, the whole tree's ruins are better (296.7 against 340.9 m
+    in 11 s), so the exact solve uses these from 2 regions' worth of UAVs up.
+
+    The arguments are those of :func:`ruin_and_recreate`, checked there; ``region`` UAVs are freed
+    per step. ``constructions`` counts the steps, ``abandoned`` those whose merges ran out below the
+    region's largest displacement.
+    """
+    positions = oracle.positions
+    n = positions.shape[0]
+    start = time.perf_counter()
+    deadline = start + seconds
+    rng = np.random.default_rng(seed)
+    best, best_targets, best_tree = float(objective), targets.copy(), tree
+    steps = abandoned = 0
+    improvements: list[tuple[float, float]] = []
+    last_found = start
+    size = min(region, n)
+    while _go_on(start, seconds, should_stop, patience, last_found, max_iterations, steps):
+        steps += 1
+        displacement = np.linalg.norm(best_targets - positions, axis=1)
+        weights = np.exp((displacement - displacement.max()) / (_BINDING_TEMPERATURE * max(float(displacement.max()), 1e-12)))
+        centre = int(rng.choice(n, p=weights / weights.sum()))
+        members = np.sort(cKDTree(best_targets).query(best_targets[centre], k=size)[1].reshape(-1))
+        inside = np.zeros(n, dtype=bool)
+        inside[members] = True
+        ceiling = float(displacement[members].max())
+        local = ForestOracle(positions, oracle.link_range, anchors=best_targets, fixed=~inside)
+        # The spatial ruin inside the region: the links nearest to the drawn UAV whose both ends
+        # are free go; the region's other links stay as constraints of its SOCPs.
+        ends = np.asarray(best_tree, dtype=int)
+        within = np.flatnonzero(inside[ends[:, 0]] & inside[ends[:, 1]])
+        low, high = RUINS["spatial"]
+        midpoints = 0.5 * (best_targets[ends[within, 0]] + best_targets[ends[within, 1]])
+        count = min(int(rng.integers(low, high + 1)), within.size)
+        gone = set(within[np.argsort(np.linalg.norm(midpoints - best_targets[centre], axis=1), kind="stable")[:count]].tolist())
+        kept = [link for index, link in enumerate(best_tree) if index not in gone]
+        pairs = _region_pairs(local, members, ceiling)
+        candidate = _construct(local, pairs, _pair_keys(local, pairs), ceiling, rng, choices, kept, deadline=deadline)
+        if candidate is None:
+            abandoned += 1
+            continue
+        _, planned = local.plan(candidate)
+        if float(np.linalg.norm(planned[members] - positions[members], axis=1).max()) >= ceiling * (1.0 - 1e-9):
+            continue
+        best_targets, best_tree = planned, candidate
+        value = float(np.linalg.norm(best_targets - positions, axis=1).max())
+        if value >= best * (1.0 - 1e-9):
+            best = min(best, value)  # another region still holds the largest displacement
+            continue
+        # Every UAV free on the new tree: the held plan is one of its solutions, so no worse.
+        whole, replanned = oracle.plan(candidate)
+        if whole < value:
+            value, best_targets = whole, replanned
+        best = value
+        last_found = time.perf_counter()
+        improvements.append((last_found - start, best))
+        if on_improvement is not None:
+            on_improvement(best, best_targets, best_tree)
     if not improvements:
         return MergeOutcome(None, None, None, steps, abandoned, improvements)
     return MergeOutcome(best, best_targets, best_tree, steps, abandoned, improvements)

@@ -112,8 +112,7 @@ class GCN(nn.Module):
             layer.reset_parameters(self.generator)
 
     def forward(self, positions: torch.Tensor, propagation: torch.Tensor) -> torch.Tensor:
-        mapped = self.area is not None
-        x = (positions - self.area_lower) * self.frame_scale if mapped else positions
+        x = self.input_map(positions)
         last = len(self.layers) - 1
         for q, layer in enumerate(self.layers):
             x = layer(x, propagation)
@@ -123,13 +122,27 @@ class GCN(nn.Module):
                     keep = 1.0 - self.dropout
                     mask = torch.rand(x.shape, generator=self.generator, dtype=x.dtype) < keep
                     x = x * mask / keep
+        return self.output_map(x, positions)
+
+    def input_map(self, positions: torch.Tensor) -> torch.Tensor:
+        """The first layer's input: ``positions`` (n, 3) in the frame (the area's map, if any).
+
+        With :meth:`output_map`, the one place that defines how positions enter and leave the
+        network; :mod:`usnet_opt.gcn.fused` trains through both, so a new map needs no change there.
+        """
+        return (positions - self.area_lower) * self.frame_scale if self.area is not None else positions
+
+    def output_map(self, last: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+        """Targets (n, 3) in metres of the area from the last layer's output ``last`` (n, 3) and
+        the input ``positions`` (differentiable in ``last``)."""
+        mapped = self.area is not None
         if self.output == "box":
             if mapped:
-                return self.area_lower + self.half_area * (torch.tanh(x) + 1.0)
-            return self.half_box * (torch.tanh(x) + 1.0)
+                return self.area_lower + self.half_area * (torch.tanh(last) + 1.0)
+            return self.half_box * (torch.tanh(last) + 1.0)
         if mapped:
-            return positions + self.displacement_scale * x / self.frame_scale
-        return positions + self.displacement_scale * x
+            return positions + self.displacement_scale * last / self.frame_scale
+        return positions + self.displacement_scale * last
 
 
 def build_model(settings, *, seed: int | None = 0, dtype: torch.dtype = torch.float32) -> GCN:

@@ -17,7 +17,7 @@ steps, the first 50 disconnecting draws of each D = 50, 100, ..., 950):
 
 Labels: ``morphica``, ``ml-dagl``, ``cen``, ``hero``, ``sidr``, ``crmgc`` (the toolkit's
 default) and ``crmgc-paper`` (the paper's settings), ``demd`` (:data:`LABELS`); methods that
-read an area get the benchmark's (:func:`benchmark_options`). The ``paper``
+read an area get the benchmark's, and CEN and HERO the benchmark's rules (:func:`benchmark_options`). The ``paper``
 profile runs every case for every label (19 x 50 x 8 method trials and 950 limits); ``quick``
 runs one case at two destroyed counts for the methods whose runs take seconds.
 
@@ -38,6 +38,7 @@ from validation.experiments.variants import labelled
 __all__ = [
     "INSTANCE_SET",
     "LABELS",
+    "BENCHMARK_VARIANTS",
     "PUBLISHED_NAMES",
     "Record",
     "LimitRecord",
@@ -206,7 +207,8 @@ SPECS = (
                    "MORPHICA's published table (lytxzt/morphica-swarm-repair, Paper/tables/main_n1000.csv): RMST over the "
                    "950 cases MORPHICA 226.9 steps (0 failed), ML-DAGL 485.1 (1), DEMD 920.4 (170), CEN 950.4 (137), "
                    "CR-MGC 1,172.8 (347), SIDR 1,661.8 (864), HERO 1,725.7 (911).",
-                   "validation.experiments.morphica_n1000:method_trial", Record, version="1"),
+                   # Version 2: CR-MGC's on-line training of issue 30 changes its plans.
+                   "validation.experiments.morphica_n1000:method_trial", Record, version="2"),
     ExperimentSpec("limits", "(ours)", "The physical limit of the N = 1,000 benchmark: certified recovery-step brackets",
                    "Not reported by the field: how far any method is from the best possible recovery time.",
                    "validation.experiments.morphica_n1000:limit_trial", LimitRecord, version="1"),
@@ -217,18 +219,29 @@ SPECS = (
 #: networks' frame (:mod:`usnet_opt.area`), SIDR rallies at its centre, MORPHICA retracts towards it.
 AREA_METHODS = frozenset({"morphica", "ml-dagl", "sidr", "crmgc", "gcn2017", "mdsg-gc", "demd"})
 
+#: The rules the benchmark's own baselines follow where they differ from the toolkit's defaults:
+#: its CEN flies to (c, c, c) and its HERO blends that CEN term in (``CEN(variant="morphica")``,
+#: ``HERO(centering="morphica")``; benchmarks/RESULTS.md, "MORPHICA fidelity": CEN reproduces all 19
+#: published cells exactly with them, the toolkit's centroid rule does not).
+BENCHMARK_VARIANTS: dict[str, dict[str, Any]] = {"cen": {"variant": "morphica"}, "hero": {"centering": "morphica"}}
+
 
 def benchmark_options(method: str, area_m: tuple[float, float, float]) -> dict[str, Any]:
-    """The options that put a method in the benchmark's area (MORPHICA's ``config_space_range``).
+    """The options that put a method in the benchmark's area and under the benchmark's rules.
 
     Examples
     --------
     >>> benchmark_options("sidr", (2250.0, 2250.0, 100.0))
     {'area': [2250.0, 2250.0, 100.0]}
     >>> benchmark_options("cen", (2250.0, 2250.0, 100.0))
+    {'variant': 'morphica'}
+    >>> benchmark_options("gco", (2250.0, 2250.0, 100.0))
     {}
     """
-    return {"area": [float(side) for side in area_m]} if method in AREA_METHODS else {}
+    options = dict(BENCHMARK_VARIANTS.get(method, {}))
+    if method in AREA_METHODS:
+        options["area"] = [float(side) for side in area_m]
+    return options
 
 
 def build_trials(profile: str, methods: tuple[str, ...] | None = None, *, counts: tuple[int, ...] | None = None,
