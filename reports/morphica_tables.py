@@ -74,7 +74,8 @@ def morphica_comparison(records: Sequence[Mapping[str, Any]], *, seed: int = 0) 
         items.sort(key=lambda r: r.case)
         censor = items[0].censor_step
         # The published table counts a run logged at the censoring step as failed, also one that
-        # reconnected on its very last move (usnet_opt.sim.morphica_instances.benchmark_healed).
+        # reconnected on its very last move (benchmark_healed of the toolkit's MORPHICA instances,
+        # a module the report does not import: it reads stored records only).
         summary = censored_summary([r.benchmark_steps for r in items], [r.benchmark_steps < censor for r in items],
                                    censor, seed=seed)
         low, high = summary.restricted_mean_interval
