@@ -116,6 +116,17 @@ def counted(count: int, noun: str) -> str:
     """``count`` and ``noun``, plural unless it is one: the report says "1 destroyed count", never
     "1 destroyed counts".
 
+    Parameters
+    ----------
+    count : int
+        How many.
+    noun : str
+        The singular, made plural by an "s" (every noun the report counts takes one).
+
+    Returns
+    -------
+    str
+
     Examples
     --------
     >>> counted(1, "destroyed count"), counted(3, "instance")
@@ -126,7 +137,17 @@ def counted(count: int, noun: str) -> str:
 
 def number_text(value: float) -> str:
     """A number as the report prints it: 4 significant digits, whole numbers from 1,000 to
-    999,999 (never ``1.648e+04``), 3 significant digits in e-notation beyond.
+    999,999 (never ``1.648e+04``, which a narrow cell breaks at its sign), 3 significant digits in
+    e-notation beyond.
+
+    Parameters
+    ----------
+    value : float
+        Any float; NaN reads ``"NaN"``.
+
+    Returns
+    -------
+    str
 
     Examples
     --------
@@ -214,7 +235,7 @@ def _flatten(value: Any) -> list[tuple[str, str]]:
 def _table(title: str, columns: list[str], rows: list[list[str]]) -> dict[str, Any]:
     note = None
     if len(rows) > _MAX_ROWS:
-        note = f"{len(rows) - _MAX_ROWS} more rows in the raw JSON"
+        note = f"{counted(len(rows) - _MAX_ROWS, 'more row')} in the raw JSON"
         rows = rows[:_MAX_ROWS]
     return {"kind": "table", "title": title, "columns": columns, "rows": rows, "note": note}
 

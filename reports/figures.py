@@ -289,7 +289,7 @@ def figure_6(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         cs = sorted(table[destroyed])
         runs = len(table[destroyed][cs[0]])
         ax.plot(cs, [np.mean(table[destroyed][c]) for c in cs], marker="o", markersize=3.5,
-                color=_color("", index), label=f"{destroyed} destroyed ({runs} runs)")
+                color=_color("", index), label=f"{destroyed} destroyed ({counted(runs, 'run')})")
     ax.axvline(1.0, color="0.4", linestyle=":", linewidth=1)
     ax.axhline(1.0, color="0.4", linestyle="--", linewidth=0.8)
     ax.set_xlabel(r"$c$   ($d_v = 120 + c\,(d_{min} - 120)$)")
@@ -387,7 +387,7 @@ def _gco_sweep_measure(records: Iterable[Mapping[str, Any]], experiment: str, sy
         f"Over all destroyed counts, mean k* goes from {_fmt(k_mean[grid[0]])} ({symbol} = {grid[0]:g}) to "
         f"{_fmt(k_mean[grid[-1]])} ({symbol} = {grid[-1]:g}); mean L_max is smallest at {symbol} = "
         f"{'n/a' if best is None else f'{best:g}'} ({_fmt(l_mean.get(best))} m); "
-        f"{failed} of {total} runs did not converge"
+        f"{failed} of {counted(total, 'run')} did not converge"
     )
     if failed:
         worst = max(grid, key=lambda g: not_converged[g])
@@ -769,12 +769,12 @@ def _meta_effect(rows: Sequence[Row], label: str = "crmgc-meta", other: str = "c
     faster = sum(a < b for a, b in steps)
     slower = sum(a > b for a, b in steps)
     mean_a, mean_b = float(np.mean([a for a, _ in steps])), float(np.mean([b for _, b in steps]))
-    text = (f"{method_label(label)} against {method_label(other)} on the same {len(pairs)} cases: mean J_s "
+    text = (f"{method_label(label)} against {method_label(other)} on the same {counted(len(pairs), 'case')}: mean J_s "
             f"{_fmt(mean_a)} versus {_fmt(mean_b)} steps ({_relative(mean_a, mean_b)}); faster in {faster}, slower in "
-            f"{slower}, equal in {len(steps) - faster - slower} cases")
+            f"{slower}, equal in {counted(len(steps) - faster - slower, 'case')}")
     if metres:
         m_a, m_b = float(np.mean([a for a, _ in metres])), float(np.mean([b for _, b in metres]))
-        text += f"; {_fmt(m_a)} versus {_fmt(m_b)} m over the {len(metres)} cases both healed ({_relative(m_a, m_b)})"
+        text += f"; {_fmt(m_a)} versus {_fmt(m_b)} m over the {counted(len(metres), 'case')} both healed ({_relative(m_a, m_b)})"
     return text
 
 
@@ -832,7 +832,7 @@ def measure_11(records: Iterable[Mapping[str, Any]]) -> str:
     if random_starts:
         text += random_starts[0].upper() + random_starts[1:] + ". "
     not_healed = sum(1 for row in rows if not row.record.healed)
-    text += (f"{not_healed} of {len(rows)} runs did not heal within the horizon (censored at T; the paper's capped "
+    text += (f"{not_healed} of {counted(len(rows), 'run')} did not heal within the horizon (censored at T; the paper's capped "
              "mean counts them as T, which with every run censored at T gives the same mean).")
     return text
 
@@ -1138,7 +1138,7 @@ def measure_15_16(records: Iterable[Mapping[str, Any]]) -> str:
             ratio = "undefined (J_c^G = 0)" if value is None else (
                 f"{100 * value:.1f}%, {'within' if close_to_paper_ratio(value) else 'not within'} "
                 f"{100 * JC_RATIO_TOLERANCE:.0f} points of the paper's {100 * PAPER_JC_RATIO:.1f}%")
-            ratios.append(f"= {m:.3f} / {g:.3f} = {ratio} ({setting_label(setting)}, {len(mon)} scenarios)")
+            ratios.append(f"= {m:.3f} / {g:.3f} = {ratio} ({setting_label(setting)}, {counted(len(mon), 'scenario')})")
     reconnect = []
     rows = _general_rows(records)
     for information in ("global", "monitoring"):

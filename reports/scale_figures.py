@@ -54,7 +54,7 @@ def scale_medians(records: Iterable[Mapping[str, Any]]) -> dict[float, list[dict
                 "plan_gap": statistics.median(plan_gaps),
                 "heuristic_gap": statistics.median(r.heuristic_gap for r in found),
                 "heuristic_budget_s": max(r.heuristic_time_limit_s for r in found),
-                "stopped_by": ", ".join(sorted({r.heuristic_stopped_by for r in found})),
+                "stopped_by": ", ".join(sorted({r.heuristic_stopped_by.replace("_", " ") for r in found})),  # "time limit"
                 "all_connected": all(r.plan_connected and r.verified_connected and r.heuristic_connected for r in found),
             }
         )
@@ -64,6 +64,15 @@ def scale_medians(records: Iterable[Mapping[str, Any]]) -> dict[float, list[dict
 def scale_sizes(records: Iterable[Mapping[str, Any]]) -> str:
     """The swarm sizes the stored scale records cover, for the section's text: ``"200 to 2,000
     UAVs"`` (``"200 UAVs"`` for one size, ``""`` for none).
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Store records; those of the experiment "scale" count.
+
+    Returns
+    -------
+    str
 
     Examples
     --------

@@ -99,6 +99,15 @@ def test_scale_figure_at_the_quick_sizes(ok_records):
     assert scale_figures.scale_sizes(records) == "200 to 2,000 UAVs"
 
 
+def test_scale_table_says_in_words_why_the_heuristic_stopped(ok_records):
+    # "time_limit" showed the solver's status string
+    records = [stored("scale", replace(r, heuristic_stopped_by="time_limit"), seed=index)
+               for index, r in enumerate(_typed(ok_records, "scale"))]
+    table = scale_figures.scale_table(records)
+    assert set(table["heuristic stopped by"]) == {"time limit"}
+    assert "(time limit)" in scale_figures.measure_scale(records)
+
+
 def test_scale_section_names_the_sizes_it_holds(fixture_store, ok_records):
     # The section's title promised 200 to 10,000 UAVs over data that stopped at 2,000.
     assert "10,000" not in SECTION_TITLES["scale"] and "10,000" not in scale_figures.SCALE_FIGURE.title

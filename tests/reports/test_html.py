@@ -299,7 +299,8 @@ def test_paper_and_measured_notes(page, ok_records):
         scenarios = sum(r.label == "crmgcm" + suffix and r.information == "monitoring" for r in general)
         within = "within" if abs(mon / glob - 0.311 / 0.317) <= 0.05 else "not within"
         ratio = f"{100 * mon / glob:.1f}%, {within} 5 points of the paper&#39;s 98.1%" if glob > 0 else "undefined (J_c^G = 0)"
-        assert f"= {mon:.3f} / {glob:.3f} = {ratio} ({setting}, {scenarios} scenarios)" in text
+        counted = f"{scenarios} scenario" + ("" if scenarios == 1 else "s")
+        assert f"= {mon:.3f} / {glob:.3f} = {ratio} ({setting}, {counted})" in text
     # Fig. 11's verdict per CR-MGC setting, recomputed from the records
     js: dict[str, dict[int, list[float]]] = {}
     for record in _typed(ok_records, "fig11"):

@@ -77,7 +77,7 @@ def test_general_figures_per_setting(ok_records):
     assert {"CR-MGCM (authors' code)", "CR-MGCM$_{glob}$ (authors' code)"} <= set(_ticks(figures.figure_15_16(ok_records)))
     text = figures.measure_15_16(ok_records)
     assert "J_c(CR-MGCM) / J_c^G(CR-MGCM_glob) = " in text
-    assert "(toolkit default, 1 scenarios), = " in text and text.endswith("(authors' code, 1 scenarios).")
+    assert "(toolkit default, 1 scenario), = " in text and text.endswith("(authors' code, 1 scenario).")
 
 
 def test_figure_17_bars_per_setting(ok_records):
@@ -147,7 +147,7 @@ def test_a_meta_label_that_started_at_random_is_said(ok_records):
     text = figures.measure_11(records)
     assert "Runs with a meta store that found no meta parameters for their n and started at random: CR-MGC (meta) 1 of 2." in text
     assert "CR-MGC (meta) against CR-MGC on the same 2 cases: mean J_s 55 versus 65 steps (lower by 15%); faster in 1, slower in 0, " \
-           "equal in 1 cases" in text
+           "equal in 1 case; " in text
 
 
 def test_a_method_says_how_reports_show_it():
