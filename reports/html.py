@@ -506,6 +506,16 @@ def breakable(text: Any) -> Markup:
     inside it: a path or identifier then wraps at its parts instead of running out of its
     table cell or breaking mid-word.
 
+    Parameters
+    ----------
+    text : Any
+        Shown as ``str(text)``.
+
+    Returns
+    -------
+    markupsafe.Markup
+        Escaped HTML; the template's ``breakable`` filter.
+
     Examples
     --------
     >>> str(breakable("validation.experiments:one_off_trial"))

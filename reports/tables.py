@@ -379,6 +379,11 @@ def claims_summary(claims: pd.DataFrame) -> list[dict[str, str]]:
     results first), then by id. A stated discrepancy is not comparable across claims (steps,
     metres, ratios), so the order is fixed rather than computed from the evidence.
 
+    Parameters
+    ----------
+    claims : pandas.DataFrame
+        :func:`claims_table`'s frame (its ``id``, ``source``, ``verdict`` and ``finding`` columns).
+
     Returns
     -------
     list of dict

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CellLine", "split_tokens", "overflowing_cells", "overflowing_tables", "render_print_layout",
+__all__ = ["CellLine", "split_tokens", "overflowing_cells", "overflowing_tables", "pages_holding", "render_print_layout",
            "overlapping_texts", "points_under_legends", "texts_outside", "texts_over_lines", "figure_texts"]
 
 #: Characters after which a line may break inside a word (hyphens, dashes, slashes).
@@ -143,6 +143,19 @@ def overflowing_tables(document: Any) -> list[str]:
                 if end > right + _TOLERANCE_PX:
                     header = next((t.text for t in box.descendants() if isinstance(t, boxes.TextBox)), "")
                     found.append(f"page {number}: table of {header[:30]!r} (+{end - right:.1f} px)")
+    return found
+
+
+def pages_holding(document: Any, tag: str, css_class: str) -> list[int]:
+    """The printed pages (from 1) on which an element ``<tag class="css_class">`` has a box: one
+    page for an element that fits where it starts, more for one split across pages."""
+    found = []
+    for number, page in enumerate(document.pages, start=1):
+        for box in page._page_box.descendants():
+            element = getattr(box, "element", None)
+            if element is not None and element.tag == tag and css_class in (element.get("class") or "").split():
+                found.append(number)
+                break
     return found
 
 

@@ -70,6 +70,20 @@ def test_js_censored_table_cells(ok_records):
         assert cell.startswith("> ")
 
 
+
+def test_the_ledger_and_fig11_count_steps_alike(ok_records):
+    """One step convention (issue 32): the Fig. 11 claim's mean steps of a method's runs equal the
+    report's J_s table on the same runs (the summary said HERO 18 where the table said 16.5)."""
+    from validation.claims.comparisons import _mean_js
+
+    runs = [r["metrics"] for r in ok_records if r["experiment"] == "fig11" and r["metrics"]["label"] == r["metrics"]["method"]]
+    claimed = _mean_js(runs)
+    frame = tables.js_summary(ok_records).set_index(["method", "destroyed"])
+    compared = [(method, k) for method, by_k in claimed.items() for k in by_k]
+    assert len(compared) >= 5
+    for method, k in compared:
+        assert frame.loc[(method, k), "mean_J_s_steps"] == pytest.approx(claimed[method][k]), (method, k)
+
 def test_figure_11_draws_restricted_means_with_intervals(ok_records):
     figure = figures.figure_11(ok_records)
     ax_steps = figure.axes[0]

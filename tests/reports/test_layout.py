@@ -10,9 +10,13 @@ from __future__ import annotations
 import re
 from html.parser import HTMLParser
 
+import pandas as pd
 import pytest
 
-from tests.reports.layout import overflowing_cells, overflowing_tables, render_print_layout, split_tokens
+from markupsafe import escape
+
+from reports import tables
+from tests.reports.layout import overflowing_cells, overflowing_tables, pages_holding, render_print_layout, split_tokens
 
 #: Raw values and LaTeX labels that must never reach a reader: Python's None / [] / {}, NaN,
 #: the paper source's equation labels ("(equ:center)", "eq. CL", "eq. (d_range)").
@@ -116,6 +120,40 @@ def test_one_step_convention_stated_once(html):
 
 
 def test_counts_of_one_read_in_the_singular(html):
-    # "over 1 destroyed counts" (the MDSG notes), "at 0 of 1 counts" (Fig. 11), "Over 1 instances"
+    # "over 1 destroyed counts" (the MDSG notes), "at 0 of 1 counts" (Fig. 11), "Over 1 instances",
+    # "over the 1 cases both healed" (the meta effect), "1 scenarios" (Fig. 15), "1 more rows"
     text = _reader_text(html)
-    assert re.findall(r"\b1 (?:destroyed )?(?:counts|instances)\b", text) == []
+    plural = r"\b1 (?:more |destroyed )?(?:counts|instances|cases|runs|scenarios|rows)\b"
+    assert [text[max(m.start() - 30, 0): m.end()] for m in re.finditer(plural, text)] == []
+
+
+def _every_claim_summarised() -> str:
+    """The summary table's rows for every claim the ledger registers, each with the longest badge
+    and an evidence line cut at its limit, as the template writes them."""
+    import validation.claims  # noqa: F401 - registers the claims
+    from validation.claims.ledger import claim_ids
+
+    finding = ("At this size the fastest baseline per destroyed count (mean steps to connect) is 10: hero (17.5 steps), "
+               "100: cen (120.5 steps), 190: cen (300.5 steps).")
+    frame = pd.DataFrame([{"id": claim_id, "source": "Sec. V-D, Fig. 11", "verdict": "holds with correction",
+                           "finding": finding} for claim_id in claim_ids()])
+    rows = tables.claims_summary(frame)
+    assert len(rows) == len(claim_ids()) > 20 and all(row["evidence"].endswith("\u2026") for row in rows)
+    return "".join(f'<tr><td class="claim-id"><a href="#claim-{row["id"]}">{row["id"]}</a></td>'
+                   f'<td><span class="verdict v-holds-with-correction">{row["verdict"]}</span></td>'
+                   f'<td>{escape(row["evidence"])}</td></tr>' for row in rows)
+
+
+def test_the_summary_table_is_on_the_first_page_with_every_claim(html, printed, tmp_path):
+    """The report opens with a one-screen summary: with a row for each of the ledger's claims
+    (the fixture store has five), the table still ends on page 1."""
+    assert pages_holding(printed, "table", "claim-summary") == [1]
+    # The page's opening (the report's stylesheet, title and summary section) with every claim's row.
+    body = re.search(r'<table class="claim-summary">.*?<tbody>(.*?)</tbody>', html, re.S)
+    end = html.index("</section>", body.end()) + len("</section>")
+    page = tmp_path / "index.html"
+    page.write_text(html[:body.start(1)] + _every_claim_summarised() + html[body.end(1):end] + "</body></html>",
+                    encoding="utf-8")
+    opening = render_print_layout(page)
+    assert pages_holding(opening, "table", "claim-summary") == [1]
+    assert split_tokens(opening) == [] and overflowing_cells(opening) == []  # the longest id fits its column
