@@ -23,8 +23,9 @@ def _fig11_groups(records) -> dict[tuple[str, int], list]:
 
 
 def _direct(group) -> statistics.CensoredSummary:
-    # Straight from the records: J_s_script of healed runs, the rest censored at their horizon.
-    times = [r.J_s_script if r.healed else None for r in group]
+    # Straight from the records: steps to connect of healed runs (the report's one convention),
+    # the rest censored at their horizon.
+    times = [r.steps_to_connect if r.healed else None for r in group]
     return statistics.censored_summary(times, [r.healed for r in group], min(r.horizon for r in group), seed=0)
 
 
@@ -42,7 +43,7 @@ def test_js_summary_columns_agree_with_the_records(ok_records):
         # pandas stores "> T" (None) as NaN.
         assert row["median_J_s_steps"] == direct.median or (direct.median is None and np.isnan(row["median_J_s_steps"]))
         # The paper's capped mean: not healed counted as T; equal to the restricted mean at a fixed T.
-        capped = np.mean([r.J_s_script if r.healed else r.horizon for r in group])
+        capped = np.mean([r.steps_to_connect if r.healed else r.horizon for r in group])
         assert row["mean_J_s_steps"] == pytest.approx(capped) == pytest.approx(direct.capped_mean)
         assert row["restricted_mean_J_s_steps"] <= row["horizon"]
 
@@ -69,6 +70,20 @@ def test_js_censored_table_cells(ok_records):
         assert cell.startswith("> ")
 
 
+
+def test_the_ledger_and_fig11_count_steps_alike(ok_records):
+    """One step convention (issue 32): the Fig. 11 claim's mean steps of a method's runs equal the
+    report's J_s table on the same runs (the summary said HERO 18 where the table said 16.5)."""
+    from validation.claims.comparisons import _mean_js
+
+    runs = [r["metrics"] for r in ok_records if r["experiment"] == "fig11" and r["metrics"]["label"] == r["metrics"]["method"]]
+    claimed = _mean_js(runs)
+    frame = tables.js_summary(ok_records).set_index(["method", "destroyed"])
+    compared = [(method, k) for method, by_k in claimed.items() for k in by_k]
+    assert len(compared) >= 5
+    for method, k in compared:
+        assert frame.loc[(method, k), "mean_J_s_steps"] == pytest.approx(claimed[method][k]), (method, k)
+
 def test_figure_11_draws_restricted_means_with_intervals(ok_records):
     figure = figures.figure_11(ok_records)
     ax_steps = figure.axes[0]
@@ -81,10 +96,13 @@ def test_figure_11_draws_restricted_means_with_intervals(ok_records):
     for (label, destroyed), group in groups.items():
         shown = lines[figures._plot_label(label) + (" (reference)" if label in figures.REFERENCE_METHODS else "")]
         assert shown.get_ydata()[0] == pytest.approx(_direct(group).restricted_mean)
-    # Every group with runs not healed is marked "k/n"; none other is.
-    marks = sorted(text.get_text() for text in ax_steps.texts if "/" in text.get_text())
-    expected = sorted(f"{d.failures}/{d.n}" for d in map(_direct, groups.values()) if d.failures)
-    assert marks == expected
+    # Every group with runs not healed is marked by a hollow marker on its point; none other is.
+    # No text sits on the plot (its k/n is in the censored table), so none covers a curve.
+    hollow = sorted(round(float(y), 6) for line in ax_steps.get_lines() if line.get_markerfacecolor() == "white"
+                    and line.get_label() == "_nolegend_" for y in line.get_ydata())
+    expected = sorted(round(d.restricted_mean, 6) for d in map(_direct, groups.values()) if d.failures)
+    assert hollow == expected and expected
+    assert not ax_steps.texts
     assert "restricted mean" in ax_steps.get_ylabel()
 
 
