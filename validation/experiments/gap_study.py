@@ -111,7 +111,9 @@ SPECS = (
                    # search stalls (issue 12), so its plans and bounds change. Version 9: SCIP's
                    # MPEC heuristic is off and SCIP's process reports its bounds to the search.
                    # Version 10: CR-MGC's on-line training of issue 30 changes its plans.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="10"),
+                   # Version 11: MDSG-GC trains at width 128 and learning rate 1e-3, DEMD diffuses
+                   # its first layer once per plan (issue 30): the paper profile's rows of the two change.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="11"),
 )
 
 

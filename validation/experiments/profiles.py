@@ -6,11 +6,10 @@ Two profiles:
   report section, each drawn from real records of a few seeds, at sizes that cost seconds, so
   that the campaign and its report take about two minutes on 2 quiet cores. Every method runs
   under its own settings (the GCN presets keep their widths and episodes), on fewer instances:
-  2 seeds per destroyed count of Fig. 11 (1 for the authors' code's CR-MGC setting, which trains
-  on-line for up to 1000 episodes), the paper's Fig. 13-14 scenario (general-01) alone for
+  2 seeds per destroyed count of Fig. 11, the paper's Fig. 13-14 scenario (general-01) alone for
   Figs. 13-16, GCN-2017 with 25 on-line steps, one seed per count of the gap study with its MISOCP
-  within 5 s, and the claims whose checks take seconds (``Claim.quick``). Its numbers show that everything runs and
-  what the report holds; they are not the paper's statistics;
+  within 5 s, and the claims whose checks take seconds (``Claim.quick``). Its numbers show that
+  everything runs and what the report holds; they are not the paper's statistics;
 * ``paper``: reproduces the paper: its sizes (200 UAVs, 100 repetitions per destruction count,
   all ten general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps) and every claim.
 
@@ -81,12 +80,15 @@ class Sizes:
 
     Notes
     -----
-    In the paper profile the two reductions concern the field's learned methods only (MDSG-GC and DEMD train a GCN on
-    every instance: 12 s and 3 s per trial on one core, where the paper's methods take 0.1-0.8 s).
-    At the paper's 100 repetitions they alone would take 11.4 of the paper profile's 15 CPU-hours
-    (``usnet-opt report --profile paper --estimate``); at 10 repetitions and 10 cases per count
-    they take 1.5, and every method of the paper keeps the paper's sizes. The quick profile runs
-    the authors' code's CR-MGC setting (``crmgc-reference-code``) on one seed per count of Fig. 11.
+    The two reductions concern DEMD only, the one field method left that trains a GCN of width
+    512 on every instance (4-6 s per trial on one core, where the paper's methods take 0.1-0.8 s;
+    its 300 steps cost the same at any destroyed count). MDSG-GC ran on 10 seeds too while a
+    trial took 12-14 s; at width 128 it takes about 2 s (issue 30,
+    ``benchmarks/bench_learned_scale.py --section quality``) and runs the paper's 100 seeds and
+    every case of the MDSG logs again: 2,810 trials at about 2 s of training each (about 1.6
+    CPU-hours by that figure), where its 380 trials at 12-14 s came to about 1.4. DEMD at the
+    paper's sizes would add 2,430 trials of 4-6 s (about 3.4 CPU-hours by the same reckoning);
+    ``usnet-opt report --profile paper --estimate`` prices the profile as it stands.
     """
 
     hyper_counts: tuple[int, ...]
@@ -109,10 +111,8 @@ class Sizes:
 
         Examples
         --------
-        >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("mdsg-gc")
+        >>> sizes("paper").oneoff_reps_of("cen"), sizes("paper").oneoff_reps_of("demd")
         (100, 10)
-        >>> sizes("quick").oneoff_reps_of("crmgc"), sizes("quick").oneoff_reps_of("crmgc-reference-code")
-        (2, 1)
         """
         return min(self.oneoff_reps, self.oneoff_reps_by_label.get(label, self.oneoff_reps))
 
@@ -134,10 +134,6 @@ _SIZES = {
         # One seed per count: each trial plans with nine planners and the MISOCP (up to its 5 s).
         gap_reps=1,
         misocp_time_limit=5.0,
-        # The authors' code's setting trains on-line for up to 1000 episodes at width 500 (2 CPU s
-        # a trial, as much as the other eleven labels' trials at one count together): its first
-        # seed at each count, which every other label runs too.
-        oneoff_reps_by_label={"crmgc-reference-code": 1},
     ),
     "paper": Sizes(
         hyper_counts=(10, 50, 100, 150),
@@ -153,8 +149,8 @@ _SIZES = {
         gap_counts=(150, 170, 180, 185, 190),
         gap_reps=10,
         misocp_time_limit=60.0,
-        oneoff_reps_by_label={"mdsg-gc": 10, "demd": 10},
-        mdsg_cases_by_label={"mdsg-gc": 10, "demd": 10},
+        oneoff_reps_by_label={"demd": 10},
+        mdsg_cases_by_label={"demd": 10},
     ),
 }
 
