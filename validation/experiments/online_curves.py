@@ -2,7 +2,7 @@
 
 One seeded one-off UED of 100 UAVs per instance, under the paper's settings (meta parameters from
 the shipped store, M = 50) and the authors' code's (meta-trained in the trial, up to 1000
-episodes with the code's early stop): quick 2 x 2 instances, paper 2 x 10.
+episodes with the code's early stop): quick 2 x 1 instance, paper 2 x 10.
 """
 
 from __future__ import annotations

@@ -6,10 +6,11 @@ Two profiles:
   report section, each drawn from real records of a few seeds, at sizes that cost seconds, so
   that the campaign and its report take about two minutes on 2 quiet cores. Every method runs
   under its own settings (the GCN presets keep their widths and episodes), on fewer instances:
-  2 seeds per destroyed count of Fig. 11, the paper's Fig. 13-14 scenario (general-01) alone for
-  Figs. 13-16, GCN-2017 with 25 on-line steps, one seed per count of the gap study with its MISOCP
-  within 5 s, and the claims whose checks take seconds (``Claim.quick``). Its numbers show that
-  everything runs and what the report holds; they are not the paper's statistics;
+  one instance per GCN setting of Fig. 10, 2 seeds per destroyed count of Fig. 11, the paper's
+  Fig. 13-14 scenario (general-01) alone for Figs. 13-16, GCN-2017 with 25 on-line steps, one
+  seed per count of the gap study with its MISOCP within 5 s, and the claims whose checks take
+  seconds (``Claim.quick``). Its numbers show that everything runs and what the report holds;
+  they are not the paper's statistics;
 * ``paper``: reproduces the paper: its sizes (200 UAVs, 100 repetitions per destruction count,
   all ten general UEDs, M = 50 on-line episodes, GCN-2017 with its 1000 steps) and every claim.
 
@@ -129,7 +130,9 @@ _SIZES = {
         gcn2017={"episodes": 25},
         meta_ns=(20, 100),
         meta_episodes={"paper": 30, "reference-code": 30},
-        online_reps=2,
+        # One instance per GCN setting: the authors' code's meta-trains, pre-trains and trains three
+        # curves of up to 1000 on-line episodes at width 500 in the trial (8 CPU s).
+        online_reps=1,
         gap_counts=(180, 185, 190),
         # One seed per count: each trial plans with nine planners and the MISOCP (up to its 5 s).
         gap_reps=1,
@@ -208,8 +211,12 @@ def _counts(values: tuple[int, ...]) -> str:
     return f"{len(values)} destroyed counts ({', '.join(str(v) for v in values)})"
 
 
+def _count(count: int, noun: str) -> str:
+    return f"{count} {noun}" + ("" if count == 1 else "s")
+
+
 def _seeds(count: int) -> str:
-    return f"{count} seed" + ("" if count == 1 else "s")
+    return _count(count, "seed")
 
 
 def _fewer(chosen: Sizes) -> str:
@@ -240,7 +247,7 @@ def quick_size_notes() -> list[str]:
         + ", ".join(f"{episodes} episodes ({preset})" for preset, episodes in quick.meta_episodes.items())
         + f" (paper profile: n = {', '.join(map(str, paper.meta_ns))}, "
         + ", ".join(f"{episodes} ({preset})" for preset, episodes in paper.meta_episodes.items()) + ").",
-        f"Fig. 10: {quick.online_reps} instances per setting (paper profile: {paper.online_reps}).",
+        f"Fig. 10: {_count(quick.online_reps, 'instance')} per setting (paper profile: {paper.online_reps}).",
         f"Figs. 11 and 17: {_counts(quick.oneoff_counts)} x {_seeds(quick.oneoff_reps)}{_fewer(quick)} (paper profile: "
         f"{len(paper.oneoff_counts)} counts x {_seeds(paper.oneoff_reps)}{_fewer(paper)}).",
         f"Figs. 13-16: scenario {', '.join(quick.scenarios)} (paper profile: {len(paper.scenarios)} scenarios)"

@@ -125,7 +125,7 @@ def test_quick_profile_counts():
         "fig11-crmgc-fastest", "fig17-online-time", "jc-ratio-98", "crmgc-minimises-js", "one-network-for-every-n",
         "fig10-meta-initialisation"}
     # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone.
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 16, "gaps": 3,
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 2, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 16, "gaps": 3,
                       "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
     assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 13 * 19 * 100 + 19 * 10,
@@ -266,6 +266,7 @@ def test_the_quick_notes_give_both_profiles_sizes_and_a_tag_names_its_profile():
     assert len(notes) == 7 and all("(paper profile: " in line for line in notes[:-1])
     (one_off,) = [line for line in notes if line.startswith("Figs. 11 and 17")]
     assert "x 2 seeds (paper profile: 19 counts x 100 seeds (demd 10))" in one_off
+    assert notes[2] == "Fig. 10: 1 instance per setting (paper profile: 10)."
     assert "x 1 seed, the MISOCP within 5 s" in notes[5] and "5 counts x 10 seeds, 60 s" in notes[5]
     assert claims_left_out("paper") == [] and set(claims_left_out("quick")) == set(claim_ids()) - set(claim_ids(quick_only=True))
     with pytest.raises(InvalidParameterError, match="'profile' parameter of claims_left_out"):
