@@ -35,6 +35,23 @@ def test_every_required_claim_is_in_the_ledger():
         assert claim.source and claim.statement and claim.check
 
 
+def test_the_ledger_lists_claims_as_their_modules_declare_them():
+    # Each check module's claims form one run, in the module's own order, the modules in the
+    # paper's order of validation.claims' imports: no second list of ids to keep in step.
+    import inspect
+
+    order = ["system_model", "gco", "hyperparameters", "monitoring", "gcn", "meta_learning", "comparisons",
+             "optimality", "benchmark_n1000"]
+    modules = [inspect.getmodule(claim.function).__name__.rsplit(".", 1)[1] for claim in CLAIMS.values()]
+    runs = [module for index, module in enumerate(modules) if index == 0 or modules[index - 1] != module]
+    assert runs == order
+    for name in order:
+        module = getattr(claims, name)
+        declared = [claim_id for claim_id, claim in CLAIMS.items() if claim.function.__module__ == module.__name__]
+        lines = [inspect.getsourcelines(CLAIMS[claim_id].function)[1] for claim_id in declared]
+        assert lines == sorted(lines), name
+
+
 def test_claims_cite_equations_by_number_not_by_latex_label():
     """The report prints each claim's source, statement and check: "eq. (equ:center)" or "eq. CL"
     (the paper source's labels) mean nothing to a reader; the paper numbers its equations."""

@@ -31,48 +31,19 @@ Use :func:`run_ledger` (or ``usnet-opt verify``); a check that raises is recorde
 
 from __future__ import annotations
 
-# Importing a check module registers its claims.
-from validation.claims import (  # noqa: F401
-    benchmark_n1000,
-    comparisons,
-    gcn,
-    gco,
-    hyperparameters,
-    meta_learning,
-    monitoring,
-    optimality,
-    system_model,
-)
-from validation.claims.ledger import CLAIMS, VERDICTS, Claim, ClaimOutcome, claim_ids, order_claims, run_claim, run_ledger
+# Importing a check module registers its claims, in the order it declares them; the ledger
+# (``usnet-opt verify`` and the reports) lists them in that order, the modules in the paper's.
+# isort: off
+from validation.claims import system_model  # noqa: F401  (Sec. II, Algorithm 1, Fig. 6)
+from validation.claims import gco  # noqa: F401  (Sec. III-A, Propositions 1-2)
+from validation.claims import hyperparameters  # noqa: F401  (Sec. V-B, Figs. 7-8)
+from validation.claims import monitoring  # noqa: F401  (Sec. IV-C, V-E)
+from validation.claims import gcn  # noqa: F401  (Sec. III-B, Algorithm 2)
+from validation.claims import meta_learning  # noqa: F401  (Sec. V-C, Figs. 9-10)
+from validation.claims import comparisons  # noqa: F401  (Sec. V-D, V-F)
+from validation.claims import optimality  # noqa: F401  (P1 against the exact MISOCP)
+from validation.claims import benchmark_n1000  # noqa: F401  (the field's N = 1,000 benchmark)
+# isort: on
+from validation.claims.ledger import CLAIMS, VERDICTS, Claim, ClaimOutcome, claim_ids, run_claim, run_ledger
 
 __all__ = ["VERDICTS", "Claim", "ClaimOutcome", "CLAIMS", "claim_ids", "run_claim", "run_ledger"]
-
-#: The ledger's order (``usnet-opt verify`` and the reports list claims in it); it interleaves
-#: the modules above. Every registered claim must be named once.
-_LEDGER_ORDER = (
-    "link-range-120m",  # system_model
-    "small-scale-negligible",  # system_model
-    "algorithm-1-minimal",  # system_model
-    "eigen-count-equals-clusters",  # system_model
-    "proposition-1-contraction",  # gco
-    "proposition-1-fixed-point",  # gco
-    "epsilon-range",  # gco
-    "eta-reading",  # hyperparameters
-    "eta-epsilon-choice",  # hyperparameters
-    "proposition-2",  # gco
-    "k-star-exists",  # gco
-    "centre-bound",  # monitoring
-    "cluster-term-zero-gradient",  # gcn
-    "one-network-for-every-n",  # gcn
-    "fig11-crmgc-fastest",  # comparisons
-    "fig17-online-time",  # comparisons
-    "fig10-meta-initialisation",  # meta_learning
-    "fig9-meta-loss",  # meta_learning
-    "jc-ratio-98",  # monitoring
-    "crmgc-minimises-js",  # optimality
-    "fig6-vrg-connects-at-c1",  # system_model
-    "n1000-morphica-never-fails",  # benchmark_n1000
-    "n1000-crmgc-fails-a-third",  # benchmark_n1000
-    "n1000-best-method-near-the-limit",  # benchmark_n1000
-)
-order_claims(_LEDGER_ORDER)

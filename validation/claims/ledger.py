@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 from usnet_opt.json_ready import to_json_ready
 
@@ -26,7 +26,6 @@ __all__ = [
     "ClaimOutcome",
     "CLAIMS",
     "register_claim",
-    "order_claims",
     "claim_ids",
     "run_claim",
     "run_ledger",
@@ -78,7 +77,7 @@ class Claim:
     quick: bool = True
 
 
-#: Every claim, by id, in the ledger's order (:func:`order_claims`).
+#: Every claim, by id, in the order the check modules declare them (:mod:`validation.claims`).
 CLAIMS: dict[str, Claim] = {}
 
 
@@ -91,15 +90,6 @@ def register_claim(id: str, source: str, statement: str, check: str, *, quick: b
         return function
 
     return register
-
-
-def order_claims(ids: Sequence[str]) -> None:
-    """Put :data:`CLAIMS` in the order ``ids``, in place; ``ids`` must name every registered claim once."""
-    if sorted(ids) != sorted(CLAIMS):
-        missing, unknown = sorted(set(CLAIMS) - set(ids)), sorted(set(ids) - set(CLAIMS))
-        raise RuntimeError(f"the ledger's order must name every registered claim once: missing {missing}, unknown {unknown}")
-    claims = [CLAIMS.pop(claim_id) for claim_id in ids]
-    CLAIMS.update((claim.id, claim) for claim in claims)
 
 
 def claim_ids(*, quick_only: bool = False) -> list[str]:
