@@ -235,7 +235,8 @@ def collect_report(
     profile : str or None
         Only the trials of this profile's current plan (the store's tag of the runs,
         :meth:`usnet_opt.campaign.ResultStore.records`), whose planned counts the summary
-        shows. None uses every record, without planned counts.
+        shows. None uses every record of each experiment's current version (a record an
+        older version wrote is stale: its experiment has changed since), without planned counts.
     title : str, optional
         Page title.
     only : sequence of str, optional
@@ -266,6 +267,10 @@ def collect_report(
         everything = store.records(status=None)
         planned = None if profile is None else {name: set(keys) for name, keys in store.plan(profile).items()}
         earlier = {} if profile is None else {name: set(keys) for name, keys in store.plan(profile, current=False).items()}
+    if profile is None:
+        # Without a plan to pick them, stale records would sit beside current ones in one table.
+        current = {spec.name: spec.version for spec in EXPERIMENTS}
+        everything = [r for r in everything if current.get(r["experiment"]) == r.get("version")]
     store_text = str(path.resolve())
     if chosen is not None:
         everything = [r for r in everything if r["experiment"] in chosen]
@@ -563,7 +568,7 @@ def build_report(
     profile : str or None
         The campaign profile (``"quick"`` or ``"paper"``) whose trials are reported: those its
         latest runs planned (see :func:`collect_report`); other stored trials are left out and
-        counted in the summary. None reports every record.
+        counted in the summary. None reports every record of each experiment's current version.
     title : str, optional
         Page title.
     only : sequence of str, optional

@@ -426,6 +426,20 @@ def test_empty_store_renders_empty_sections(tmp_path):
     assert "No trial failed." in text and 'The store holds no records of the experiment "claims"' in text
 
 
+def test_every_record_means_every_current_record(ok_records, tmp_path):
+    """Without a profile's plan the report reads every record, but not one an older version of
+    its experiment wrote: stale and current runs never share a table."""
+    path = tmp_path / "versions.sqlite"
+    first, second = [r for r in ok_records if r["experiment"] == "fig6"][:2]
+    current = Trial("fig6", first["parameters"], seed=first["seed"], version=first["version"])
+    stale = Trial("fig6", second["parameters"], seed=second["seed"], version=first["version"] + "-old")
+    with ResultStore(path) as store:
+        store.begin_run([current, stale], tag="quick")
+        store.write(current, outcome(first["metrics"]))
+        store.write(stale, outcome(second["metrics"]))
+    assert collect_report(path, profile=None, only=["fig6"])["summary"]["ok"] == 1
+
+
 def test_profiles_are_tags_of_one_stored_trial(ok_records, tmp_path):
     """A trial both profiles plan is stored once and reported under both; a trial of an earlier
     plan is counted as not in the plan and not used."""
