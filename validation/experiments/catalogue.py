@@ -23,7 +23,7 @@ profile:
 A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, the scale sizes
 at seed 0, the MDSG slice, every claim)
 has one key: the store runs it once and tags it with each profile that plans it. The quick
-profile plans 260 trials and the paper profile 42,407;
+profile plans 217 trials and the paper profile 42,407;
 ``usnet-opt report --profile paper --estimate --workers 2`` prices either on the machine at hand.
 """
 
