@@ -6,19 +6,20 @@ profile:
 * ``fig6`` (:mod:`~validation.experiments.virtual_clusters`): 12 and 400;
 * ``fig7``, ``fig8`` (:mod:`~validation.experiments.gco_sweep`): 12 and 400 each;
 * ``fig9`` (:mod:`~validation.experiments.meta_learning`): 4 and 12;
-* ``fig10`` (:mod:`~validation.experiments.online_curves`): 4 and 20;
+* ``fig10`` (:mod:`~validation.experiments.online_curves`): 2 and 20;
 * ``fig11`` (:mod:`~validation.experiments.one_off`): 120 and 24,890 (DEMD on 10 of the 100 seeds
   per count);
 * ``fig12`` (:mod:`~validation.experiments.single_destruction`): 1 and 1;
-* ``fig15_16`` (:mod:`~validation.experiments.general_ued`): 48 and 160;
-* ``gaps`` (:mod:`~validation.experiments.gap_study`): 6 and 50;
+* ``fig15_16`` (:mod:`~validation.experiments.general_ued`): 16 and 160;
+* ``gaps`` (:mod:`~validation.experiments.gap_study`): 3 and 50;
 * ``scale`` (:mod:`~validation.experiments.scale`): 6 and 30;
 * ``mdsg`` (:mod:`~validation.experiments.mdsg_logs`): 8 and 7,470 (the MDSG instances, DEMD on 10
   cases per count; quick runs the four methods whose plans take a second or two on two cases);
 * ``morphica``, ``limits`` (:mod:`~validation.experiments.morphica_n1000`): MORPHICA's N = 1,000
-  benchmark, 2 and 2 trials in quick (CEN and MORPHICA on one case at 500 and 900 destroyed, and
+  benchmark, 4 and 2 trials in quick (CEN and MORPHICA on one case at 500 and 900 destroyed, and
   their limits), 7,600 and 950 in paper (every case for every label, and every case's limit);
-* ``claims`` (:mod:`~validation.experiments.claims`): one per claim in both.
+* ``claims`` (:mod:`~validation.experiments.claims`): one per claim (quick leaves out the claims that
+  take minutes).
 
 A trial both profiles plan (Figs. 6-8 at seeds 0-2, most of Figs. 11 and 13-16, the scale sizes
 at seed 0, the MDSG slice, every claim)
