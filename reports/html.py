@@ -15,18 +15,21 @@ import base64
 import datetime as _dt
 import os
 import platform
-from collections.abc import Mapping, Sequence
+import re
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from markupsafe import Markup, escape
 
 from reports import figures as _figures
 from reports import tables as _tables
+from reports.evidence import number_text
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
-__all__ = ["ReportPaths", "SECTION_TITLES", "build_report", "render_html", "collect_report"]
+__all__ = ["ReportPaths", "SECTION_TITLES", "breakable", "build_report", "render_html", "collect_report", "report_steps"]
 
 #: Section anchors and titles, in page order (tests and the table of contents use them).
 SECTION_TITLES: dict[str, str] = {
@@ -37,7 +40,7 @@ SECTION_TITLES: dict[str, str] = {
     "gaps": "Optimality gaps",
     "benchmark": "Solver-benchmark view",
     "timings": "Timings",
-    "scale": "Scale: 200 to 10,000 UAVs",
+    "scale": "Scale: beyond the paper's 200 UAVs",
     "failed": "Failed trials",
     "data": "Data",
     "provenance": "Provenance",
@@ -81,6 +84,71 @@ class ReportPaths(dict):
         return {"html": str(self.html), "pdf": None if self.pdf is None else str(self.pdf)}
 
 
+#: ``progress(step, done, total)``: called by :func:`build_report` as each step of the rendering ends.
+ProgressCallback = Callable[[str, int, int], None]
+
+
+def report_steps(*, only: Sequence[str] | None = None, pdf: bool = False) -> list[str]:
+    """The steps of :func:`build_report`, in the order it reports them to its ``progress`` callback.
+
+    One step per figure (its key), then the solver-benchmark view's figures and tables, the scale
+    section, the result tables, the MDSG and MORPHICA sections, the per-instance data and
+    manifest, the HTML page and, with ``pdf``, the PDF.
+
+    Parameters
+    ----------
+    only : sequence of str, optional
+        Experiment names, as :func:`build_report` takes them.
+    pdf : bool, optional
+        Whether the PDF is printed.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``only`` names an unknown experiment.
+
+    Examples
+    --------
+    >>> steps = report_steps(pdf=True)
+    >>> steps[0], steps[-3:]
+    ('records', ['data', 'html', 'pdf'])
+    >>> report_steps(only=["fig6"])
+    ['records', 'fig6', 'benchmark tables', 'tables', 'mdsg', 'morphica', 'data', 'html']
+    """
+    from reports import benchmark_figures
+    from validation.experiments import check_experiment_names
+
+    chosen = check_experiment_names(only, "report_steps")
+    steps = ["records", *(spec.key for spec in _shown_figures(_figures.FIGURES, chosen)),
+             *(spec.key for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen)), "benchmark tables"]
+    if chosen is None or "scale" in chosen:
+        steps.append("scale")
+    return [*steps, "tables", "mdsg", "morphica", "data", "html", *(["pdf"] if pdf else [])]
+
+
+def _shown_figures(specs: Sequence[Any], chosen: Sequence[str] | None) -> list[Any]:
+    """The figure specs the page shows: all, or those reading one of the ``chosen`` experiments."""
+    return [spec for spec in specs if chosen is None or set(spec.experiments) & set(chosen)]
+
+
+class _Ticker:
+    """Counts the rendering's steps and passes each to the caller's callback (if any)."""
+
+    def __init__(self, callback: ProgressCallback | None, total: int) -> None:
+        self.callback = callback
+        self.total = total
+        self.done = 0
+
+    def __call__(self, step: str) -> None:
+        self.done += 1
+        if self.callback is not None:
+            self.callback(step, self.done, self.total)
+
+
 def _check_profile(profile: str | None) -> None:
     if profile is not None and (not isinstance(profile, str) or not profile):
         raise InvalidParameterError(parameter_message("profile", "build_report", "a profile name or None", profile))
@@ -93,11 +161,7 @@ def _cell(value: Any) -> str:
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, float):
-        if value == 0:
-            return "0"
-        if abs(value) >= 1e5 or abs(value) < 1e-3:
-            return f"{value:.3e}"
-        return f"{value:.4g}"
+        return number_text(value)
     return str(value)
 
 
@@ -226,6 +290,7 @@ def collect_report(
     profile: str | None,
     title: str | None = None,
     only: Sequence[str] | None = None,
+    tick: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Read the store and compute everything the template shows (a JSON-ready dict).
 
@@ -236,12 +301,15 @@ def collect_report(
     profile : str or None
         Only the trials of this profile's current plan (the store's tag of the runs,
         :meth:`usnet_opt.campaign.ResultStore.records`), whose planned counts the summary
-        shows. None uses every record, without planned counts.
+        shows. None uses every record of each experiment's current version (a record an
+        older version wrote is stale: its experiment has changed since), without planned counts.
     title : str, optional
         Page title.
     only : sequence of str, optional
         Only these experiments (e.g. ``["fig11", "claims"]``): other records are not read and
         figures of other experiments are left out of the page (the summary says so).
+    tick : callable, optional
+        ``tick(step)`` as each step of :func:`report_steps` up to ``"morphica"`` ends.
 
     Returns
     -------
@@ -260,6 +328,7 @@ def collect_report(
 
     _check_profile(profile)
     chosen = check_experiment_names(only, "build_report")
+    tick = tick or (lambda step: None)
     path = Path(store_path)
     if not path.is_file():
         raise DataFileError(f"The result store {str(path)!r} does not exist; run the campaign first.")
@@ -267,7 +336,12 @@ def collect_report(
         everything = store.records(status=None)
         planned = None if profile is None else {name: set(keys) for name, keys in store.plan(profile).items()}
         earlier = {} if profile is None else {name: set(keys) for name, keys in store.plan(profile, current=False).items()}
+    if profile is None:
+        # Without a plan to pick them, stale records would sit beside current ones in one table.
+        current = {spec.name: spec.version for spec in EXPERIMENTS}
+        everything = [r for r in everything if current.get(r["experiment"]) == r.get("version")]
     store_text = str(path.resolve())
+    tick("records")
     if chosen is not None:
         everything = [r for r in everything if r["experiment"] in chosen]
         planned = None if planned is None else {name: keys for name, keys in planned.items() if name in chosen}
@@ -276,11 +350,15 @@ def collect_report(
     ok = [r for r in records if r.get("status") == "ok"]
     failed = [r for r in records if r.get("status") == "failed"]
     specs = {spec.name: spec for spec in EXPERIMENTS}
-    shown = [spec for spec in _figures.FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
-    entries = [_figure_entry(spec, ok, failed, specs, store_text) for spec in shown]
+    entries = []
+    for spec in _shown_figures(_figures.FIGURES, chosen):
+        entries.append(_figure_entry(spec, ok, failed, specs, store_text))
+        tick(spec.key)
     by_key = {entry["key"]: entry for entry in entries}
-    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen)
+    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen, tick)
     scale = _scale_context(ok, failed, specs, store_text, chosen)
+    if chosen is None or "scale" in chosen:
+        tick("scale")
 
     stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
@@ -328,10 +406,27 @@ def collect_report(
             # wrapped onto three lines and stretched the 36-row table over four printed pages.
             gap_rows["lower_bound_name"] = gap_rows["lower_bound_name"].str.replace(" (proven bound: ", " (", regex=False)
 
+    tables = {
+        "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
+        "js_censored": _table(_tables.js_censored_table(ok)),
+        "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
+        # Two tables of one frame: fourteen columns do not fit a printed page.
+        "jc": _table(jc.drop(columns=list(_tables.RECONNECT_COLUMNS), errors="ignore")),
+        "reconnect": _table(jc[[c for c in ("method", "information", *_tables.RECONNECT_COLUMNS) if c in jc]]),
+        "online": _table(online),
+        "gaps_summary": _table(gaps_summary),
+        "gap_rows": _table(gap_rows),
+    }
+    tick("tables")
+    mdsg = _mdsg_context(ok)
+    tick("mdsg")
+    morphica = _morphica_context(ok)
+    tick("morphica")
     return {
         "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
         "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "profile": profile or "all",
+        "profile_note": _profile_note(profile),
         "store": store_text,
         "sections": SECTION_TITLES,
         "summary": {
@@ -350,26 +445,29 @@ def collect_report(
         "claims": [dict(row) for row in claims.to_dict(orient="records")],
         "verdicts": list(_tables.VERDICTS),
         "verdict_counts": verdict_counts,
-        "findings": _tables.key_findings(claims),
+        "claim_summary": _tables.claims_summary(claims),
         "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
         "gap_figure": by_key.get("gap-study"),
         "timing_figure": by_key.get("fig17"),
-        "tables": {
-            "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
-            "js_censored": _table(_tables.js_censored_table(ok)),
-            "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
-            "jc": _table(jc),
-            "online": _table(online),
-            "gaps_summary": _table(gaps_summary),
-            "gap_rows": _table(gap_rows),
-        },
+        "tables": tables,
         "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
         "variants": _variant_table(),
         "benchmark": benchmark,
         "scale": scale,
-        "mdsg": _mdsg_context(ok),
-        "morphica": _morphica_context(ok),
+        "mdsg": mdsg,
+        "morphica": morphica,
     }
+
+
+def _profile_note(profile: str | None) -> dict[str, Any] | None:
+    """For a run of the quick profile (any of its tags), what it runs smaller than the paper profile
+    and the claims it leaves out, for the banner atop the page; None for any other tag."""
+    from validation.experiments.claims import claims_left_out
+    from validation.experiments.profiles import profile_of_tag, quick_size_notes
+
+    if profile_of_tag(profile) != "quick":
+        return None
+    return {"sizes": quick_size_notes(), "claims_left_out": claims_left_out("quick")}
 
 
 def _section_image(figure: Any) -> dict[str, Any]:
@@ -455,11 +553,15 @@ def _morphica_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
-                       store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
-    """The "Solver-benchmark view" section: its figures and tables (issue 19)."""
+                       store_path: str, chosen: Sequence[str] | None, tick: Callable[[str], None]) -> dict[str, Any]:
+    """The "Solver-benchmark view" section: its figures and tables (issue 19); ``tick`` after each figure and
+    after the tables."""
     from reports import benchmark_figures, benchmark_tables
 
-    shown = [spec for spec in benchmark_figures.BENCHMARK_FIGURES if chosen is None or set(spec.experiments) & set(chosen)]
+    figures = []
+    for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen):
+        figures.append(_figure_entry(spec, ok, failed, specs, store_path))
+        tick(spec.key)
     builders = {
         "gaps": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "gaps")),
         "one_off": lambda: benchmark_tables.benchmark_summary_text(benchmark_tables.benchmark_summary(ok, "fig11")),
@@ -473,8 +575,9 @@ def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping
             tables[name], errors[name] = _table(build()), None
         except Exception as exc:  # noqa: BLE001 - shown in the report
             tables[name], errors[name] = None, f"{type(exc).__name__}: {exc}"
+    tick("benchmark tables")
     return {
-        "figures": [_figure_entry(spec, ok, failed, specs, store_path) for spec in shown],
+        "figures": figures,
         "tables": tables,
         "errors": errors,
         "shift_s": benchmark_tables.SGM_SHIFT_S,
@@ -487,12 +590,42 @@ def _scale_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str
     from reports import scale_figures
 
     if chosen is not None and "scale" not in chosen:
-        return {"figure": None, "table": None, "error": None}
+        return {"figure": None, "table": None, "error": None, "sizes": ""}
     try:
-        table, error = _table(scale_figures.scale_table(ok)), None
+        table, error, sizes = _table(scale_figures.scale_table(ok)), None, scale_figures.scale_sizes(ok)
     except Exception as exc:  # noqa: BLE001 - shown in the report
-        table, error = None, f"{type(exc).__name__}: {exc}"
-    return {"figure": _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path), "table": table, "error": error}
+        table, error, sizes = None, f"{type(exc).__name__}: {exc}", ""
+    figure = _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path)
+    return {"figure": figure, "table": table, "error": error, "sizes": sizes}
+
+
+#: Characters after which a long name (a path, a dotted or snake_case identifier) may wrap.
+_NAME_BREAKS = re.compile(r"([_./:,=])(?=\w)")
+
+
+def breakable(text: Any) -> Markup:
+    """``text`` escaped, with a line-break opportunity (``<wbr>``) after each ``_ . / : , =``
+    inside it: a path or identifier then wraps at its parts instead of running out of its
+    table cell or breaking mid-word.
+
+    Parameters
+    ----------
+    text : Any
+        Shown as ``str(text)``.
+
+    Returns
+    -------
+    markupsafe.Markup
+        Escaped HTML; the template's ``breakable`` filter.
+
+    Examples
+    --------
+    >>> str(breakable("validation.experiments:one_off_trial"))
+    'validation.<wbr>experiments:<wbr>one_<wbr>off_<wbr>trial'
+    >>> str(breakable("<b>"))
+    '&lt;b&gt;'
+    """
+    return Markup(_NAME_BREAKS.sub(r"\1<wbr>", str(escape(str(text)))))
 
 
 def render_html(context: Mapping[str, Any]) -> str:
@@ -507,6 +640,7 @@ def render_html(context: Mapping[str, Any]) -> str:
         lstrip_blocks=True,
     )
     environment.filters["verdict_class"] = lambda verdict: "v-" + "-".join(str(verdict).lower().split())
+    environment.filters["breakable"] = breakable
     return environment.get_template(_TEMPLATE).render(**context)
 
 
@@ -518,6 +652,7 @@ def build_report(
     title: str | None = None,
     only: Sequence[str] | None = None,
     pdf: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> ReportPaths:
     """Render the campaign report from a result store.
 
@@ -531,14 +666,16 @@ def build_report(
     profile : str or None
         The campaign profile (``"quick"`` or ``"paper"``) whose trials are reported: those its
         latest runs planned (see :func:`collect_report`); other stored trials are left out and
-        counted in the summary. None reports every record.
+        counted in the summary. None reports every record of each experiment's current version.
     title : str, optional
         Page title.
     only : sequence of str, optional
         Render only these experiments (see :func:`collect_report`).
     pdf : bool, optional
-        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default False; the CLI
-        prints the PDF itself).
+        Also write ``report.pdf`` with :func:`reports.pdf.build_pdf` (default False).
+    progress : callable, optional
+        ``progress(step, done, total)``, called as each step of :func:`report_steps` ends (``done``
+        counts from 1 to ``total``); ``usnet-opt report`` draws its rendering bar with it.
 
     Returns
     -------
@@ -558,7 +695,8 @@ def build_report(
     >>> paths["html"].name, paths.pdf.name  # doctest: +SKIP
     ('index.html', 'report.pdf')
     """
-    context = collect_report(store_path, profile=profile, title=title, only=only)
+    tick = _Ticker(progress, len(report_steps(only=only, pdf=pdf)))
+    context = collect_report(store_path, profile=profile, title=title, only=only, tick=tick)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     html_path = out / "index.html"
@@ -566,10 +704,13 @@ def build_report(
     from reports.manifest import write_report_data
 
     context["data"] = write_report_data(store_path, out, profile=profile, only=only)
+    tick("data")
     html_path.write_text(render_html(context), encoding="utf-8")
+    tick("html")
     pdf_path = None
     if pdf:
         from reports.pdf import build_pdf
 
         pdf_path = build_pdf(html_path, out / "report.pdf")
+        tick("pdf")
     return ReportPaths(html=html_path, pdf=pdf_path)

@@ -110,9 +110,21 @@ def failing_trial() -> Trial:
     return experiment_spec("fig11").trial(parameters, 0)
 
 
+def _second_scenario(trials: list[Trial]) -> list[Trial]:
+    """The general-UED trials of :data:`GENERAL` on scenarios the quick profile does not run (it runs
+    general-01 alone): its trials of the same labels, on those scenarios, so that the figures and
+    tables over scenarios have more than one."""
+    quick = {t.parameters["scenario"] for t in trials if t.experiment == "fig15_16"}
+    return [Trial(t.experiment, {**t.parameters, "scenario": scenario}, seed=t.seed, version=t.version)
+            for t in trials if t.experiment == "fig15_16" and t.parameters["scenario"] == "general-01"
+            for (scenario, information), labels in GENERAL.items()
+            if scenario not in quick and t.parameters["information"] == information and t.parameters["label"] in labels]
+
+
 def tiny_trials() -> list[Trial]:
     """The quick profile's trials at the tests' size, and the failing one."""
-    return [t for t in (_shrunk(trial) for trial in campaign_trials(PROFILE)) if t is not None] + [failing_trial()]
+    shrunk = [t for t in (_shrunk(trial) for trial in campaign_trials(PROFILE)) if t is not None]
+    return shrunk + _second_scenario(shrunk) + [failing_trial()]
 
 
 def build_fixture_store(path: Path) -> Path:
@@ -181,15 +193,31 @@ def fixture_store(request, tmp_path_factory) -> Path:
     return _built_once(request, tmp_path_factory, "store", lambda folder: build_fixture_store(folder / STORE_NAME)) / STORE_NAME
 
 
-@pytest.fixture(scope="session")
-def built_report(request, fixture_store, tmp_path_factory):
-    """The report (HTML and PDF) of the fixture store, built once for all report tests."""
+def _build_report_and_its_steps(fixture_store: Path, out: Path) -> None:
+    """The report of the fixture store in ``out``, and in ``out/progress.json`` the calls
+    ``(step, done, total)`` its progress callback received (the workers that did not build it read them)."""
     from reports import build_report
+
+    calls: list[tuple[str, int, int]] = []
+    build_report(fixture_store, out, profile=PROFILE, pdf=True, progress=lambda *call: calls.append(call))
+    (out / "progress.json").write_text(json.dumps(calls), encoding="utf-8")
+
+
+@pytest.fixture(scope="session")
+def report_build(request, fixture_store, tmp_path_factory):
+    """The report (HTML and PDF) of the fixture store, built once for all report tests, and the
+    calls ``(step, done, total)`` its progress callback received."""
     from reports.html import ReportPaths
 
-    folder = _built_once(request, tmp_path_factory, "report",
-                         lambda out: build_report(fixture_store, out, profile=PROFILE, pdf=True))
-    return ReportPaths(folder / "index.html", folder / "report.pdf")
+    folder = _built_once(request, tmp_path_factory, "report", lambda out: _build_report_and_its_steps(fixture_store, out))
+    calls = [tuple(call) for call in json.loads((folder / "progress.json").read_text(encoding="utf-8"))]
+    return ReportPaths(folder / "index.html", folder / "report.pdf"), calls
+
+
+@pytest.fixture(scope="session")
+def built_report(report_build):
+    """The report (HTML and PDF) of the fixture store."""
+    return report_build[0]
 
 
 @pytest.fixture(scope="session")

@@ -16,6 +16,12 @@ parameters Gamma_n in two steps:
   persists across the episodes of one n (an assumption: the published code does not make it
   unambiguous), with the learning-rate schedule 1e-3 / 1e-4 / 1e-5 at episodes 0 / 100 / 250.
 
+The box of the topologies is the settings' ``box``, the network's frame: the paper's area. The
+frame does not change with the swarm: on-line, a planner maps each swarm's area onto it
+(:mod:`usnet_opt.area`), so meta parameters trained in the paper's area serve a swarm of any
+size, and the shipped store (n = 2..200, drawn in the paper's area) stays as it is. For a swarm
+inside the paper's area the map is the identity, exactly the setting the store was trained in.
+
 :func:`meta_train` trains one n, or a shared initialisation for several n at once (each episode
 then draws its n from the given list; the GCN's parameters do not depend on n).
 :func:`meta_train_range` runs n = n_min..n_max into a :class:`~usnet_opt.gcn.store.MetaStore`,
@@ -111,6 +117,7 @@ GUARDS = (None, "connected")
 
 __all__ = [
     "GUARDS",
+    "MAX_META_N",
     "random_disconnected_topology",
     "MetaTrainingResult",
     "meta_train",
@@ -118,6 +125,12 @@ __all__ = [
     "meta_train_range",
     "online_curves",
 ]
+
+
+#: The largest n meta-training accepts: the largest swarm the toolkit plans for (its scale
+#: benchmark's 10,000 UAVs). Every n up to n_max is trained, so a typo such as 100000000 would
+#: otherwise start a run that never ends in practice.
+MAX_META_N = 10_000
 
 
 def random_disconnected_topology(
@@ -426,6 +439,9 @@ def meta_train_range(
     guard = _check_guard(guard, "meta_train_range")
     n_min = check_int(n_min, "n_min", "meta_train_range", minimum=2)
     n_max = check_int(n_max, "n_max", "meta_train_range", minimum=n_min)
+    if n_max > MAX_META_N:
+        raise InvalidParameterError(parameter_message("n_max", "meta_train_range",
+                                                      f"an integer in [{n_min}, {MAX_META_N:,}]", n_max))
     episodes = settings.meta_episodes if episodes is None else check_int(episodes, "episodes", "meta_train_range", minimum=1)
     if mode == "per-n":
         jobs = [(f"n{n:03d}", [n]) for n in range(n_min, n_max + 1)]

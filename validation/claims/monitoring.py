@@ -1,4 +1,4 @@
-"""Checks of the monitoring mechanism: the bound on the incomplete centre (Sec. IV-C, eq. equ:center)
+"""Checks of the monitoring mechanism: the bound on the incomplete centre (Sec. IV-C, eq. (34))
 and what monitoring costs CR-MGCM against global information (Sec. V-E, Figs. 15-16)."""
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def _monitoring_run(seed: int):
 
 @register_claim(
     "centre-bound",
-    "Sec. IV-C, eq. (equ:center)",
+    "Sec. IV-C, eq. (34)",
     "The distance between the incomplete centre (from a UAV's database) and the complete centre is at most b1 + b2, "
     "and I_t is a subset of every IISR.",
     "Run CEN with the monitoring mechanism under a small general UED and evaluate varpi, b1, b2 and the subset "
@@ -139,6 +139,7 @@ def _centre_bound(seed: int) -> ClaimOutcome:
     "Run CR-MGCM and CR-MGCM_glob on general UED 1 (seed 0) and compare J_c, with CR-MGC under the paper's settings "
     "(Algorithm 3 as printed and the published comparison's mechanism) and the authors' code's (the published "
     "mechanism).",
+    quick=False,
 )
 def _jc_ratio(seed: int) -> ClaimOutcome:
     from validation.experiments.general_ued import general_ued_trial

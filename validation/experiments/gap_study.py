@@ -3,7 +3,7 @@
 The paper claims CR-MGC minimises J_s (problem P1) but reports no optimality gap. Each trial
 plans one seeded one-off UED with CEN, GCO, CR-MGC under its four settings, GCN-2017, MST-SOCP
 and the MISOCP, and rates each plan against the best certified lower bound
-(:func:`validation.gaps.gap_rows`): quick 3 counts x 2 seeds (10-20 RUAVs), paper 5 x 10.
+(:func:`validation.gaps.gap_rows`): quick 3 counts x 1 seed (10-20 RUAVs), paper 5 x 10.
 """
 
 from __future__ import annotations
@@ -111,7 +111,9 @@ SPECS = (
                    # search stalls (issue 12), so its plans and bounds change. Version 9: SCIP's
                    # MPEC heuristic is off and SCIP's process reports its bounds to the search.
                    # Version 10: CR-MGC's on-line training of issue 30 changes its plans.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="10"),
+                   # Version 11: MDSG-GC trains at width 128 and learning rate 1e-3, DEMD diffuses
+                   # its first layer once per plan (issue 30): the paper profile's rows of the two change.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="11"),
 )
 
 

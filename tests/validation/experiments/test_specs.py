@@ -52,10 +52,10 @@ def test_no_trial_is_keyed_by_its_profile():
     paper_keys = {trial.key for trial in paper}
     shared = Counter(trial.experiment for trial in quick if trial.key in paper_keys)
     # the seeds the profiles share at the same sizes: Figs. 6-8 at seeds 0-2, Fig. 11 and Figs. 13-16
-    # wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the scale sizes
-    # at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits' time limits
-    # differ), every claim
-    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 42, "scale": 6, "mdsg": 8,
+    # (general-01) wherever the options agree (GCN-2017 runs fewer steps in the quick profile), the
+    # scale sizes at seed 0, the MDSG slice, CEN's and MORPHICA's two N = 1,000 cases (the limits'
+    # time limits differ), every claim of the quick profile
+    assert shared == {"fig6": 12, "fig7": 12, "fig8": 12, "fig11": 110, "fig15_16": 14, "scale": 6, "mdsg": 8,
                       "morphica": 4, "claims": len(claim_ids(quick_only=True))}
 
 
@@ -70,10 +70,10 @@ def test_profiles_differ_in_size_and_keys_are_distinct():
     seeds = {}
     for trial in fig11:
         seeds.setdefault((trial.parameters["label"], trial.parameters["destroyed"]), []).append(trial.seed)
-    # The paper's methods keep the paper's 100 repetitions; the field's GCN-per-instance methods
-    # run the first 10 seeds of each count, the instances every other label runs too.
-    assert {len(found) for (label, _), found in seeds.items() if label not in ("mdsg-gc", "demd")} == {100}
-    assert {tuple(found) for (label, _), found in seeds.items() if label in ("mdsg-gc", "demd")} == {tuple(range(10))}
+    # The paper's methods and MDSG-GC keep the paper's 100 repetitions; DEMD (a width-512 GCN per
+    # instance) runs the first 10 seeds of each count, the instances every other label runs too.
+    assert {len(found) for (label, _), found in seeds.items() if label != "demd"} == {100}
+    assert {tuple(found) for (label, _), found in seeds.items() if label == "demd"} == {tuple(range(10))}
     assert {t.parameters["scenario"] for t in paper if t.experiment == "fig15_16"} == {f"general-{i:02d}" for i in range(1, 11)}
 
 
@@ -118,13 +118,19 @@ def test_quick_profile_counts():
     counts = Counter(trial.experiment for trial in campaign_trials("quick"))
     claims = len(claim_ids())
     quick_claims = len(claim_ids(quick_only=True))
-    assert quick_claims < claims  # the N = 1,000 benchmark's claims run in the paper profile only
-    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 4, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 48, "gaps": 6,
+    # The checks that take more than a few CPU seconds run in the paper profile only: the N = 1,000
+    # benchmark's three, and the six with a campaign or meta-training of their own.
+    assert claims - quick_claims == 9
+    assert set(claim_ids()) - set(claim_ids(quick_only=True)) >= {
+        "fig11-crmgc-fastest", "fig17-online-time", "jc-ratio-98", "crmgc-minimises-js", "one-network-for-every-n",
+        "fig10-meta-initialisation"}
+    # Quick: 16 general-UED labels on the paper's Fig. 13-14 scenario alone.
+    assert counts == {"fig6": 12, "fig7": 12, "fig8": 12, "fig9": 4, "fig10": 2, "fig11": 12 * 5 * 2, "fig12": 1, "fig15_16": 16, "gaps": 3,
                       "scale": 3 * 2, "mdsg": 4 * 2, "morphica": 2 * 2, "limits": 2, "claims": quick_claims}
     paper = Counter(trial.experiment for trial in campaign_trials("paper"))
-    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 12 * 19 * 100 + 2 * 19 * 10,
+    assert paper == {"fig6": 400, "fig7": 400, "fig8": 400, "fig9": 12, "fig10": 20, "fig11": 13 * 19 * 100 + 19 * 10,
                      "fig12": 1, "fig15_16": 10 * 2 * 8, "gaps": 50, "scale": 5 * 2 * 3,
-                     "mdsg": 7 * (17 + 43 + 17 * 50) + 2 * 19 * 10, "morphica": 8 * 19 * 50, "limits": 19 * 50,
+                     "mdsg": 8 * (17 + 43 + 17 * 50) + 19 * 10, "morphica": 8 * 19 * 50, "limits": 19 * 50,
                      "claims": claims}
     assert Counter(t.experiment for t in campaign_trials("quick", only=["fig12", "claims"])) == {"fig12": 1, "claims": quick_claims}
 
@@ -135,9 +141,10 @@ def test_changed_records_are_versioned():
     # start is None; fig11: horizon, meta store, bound; fig15_16: events, horizon; gaps: typed rows, trace,
     # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
     # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP; fig10,
-    # fig11, fig12, fig15_16, gaps, mdsg, morphica, claims: CR-MGC's on-line training of issue 30)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "6", "fig12": "4",
-                        "fig15_16": "6", "gaps": "10", "scale": "1", "mdsg": "3", "morphica": "2", "limits": "1",
+    # fig11, fig12, fig15_16, gaps, mdsg, morphica, claims: CR-MGC's on-line training of issue 30;
+    # fig11, gaps, mdsg, morphica again: MDSG-GC's and DEMD's plans of issue 30)
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "7", "fig12": "4",
+                        "fig15_16": "6", "gaps": "11", "scale": "1", "mdsg": "4", "morphica": "3", "limits": "1",
                         "claims": "5"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
@@ -170,6 +177,7 @@ def test_every_variant_builds(tmp_path):
 def test_one_off_trials_per_label():
     fig11 = campaign_trials("quick", only=["fig11"])
     by_label = Counter(trial.parameters["label"] for trial in fig11)
+    # 5 counts x 2 seeds for every label: the benchmark view compares methods on the instances all ran
     assert set(by_label) == _ONE_OFF and set(by_label.values()) == {10}
     for trial in fig11:
         label = trial.parameters["label"]
@@ -197,7 +205,7 @@ def test_general_trials_run_crmgcm_under_three_settings():
         "crmgcm", "crmgcm-paper", "crmgcm-published"}
     assert {label for (information, label) in labels if information == "global" and "crmgcm" in label} == {
         "crmgcm-glob", "crmgcm-glob-paper", "crmgcm-glob-published"}
-    assert set(labels.values()) == {3}  # every scenario
+    assert set(labels.values()) == {1}  # the quick profile's one scenario
     for trial in general:
         p = trial.parameters
         ghost = p.get("monitoring_options") == {"ghost_relays": True}
@@ -227,10 +235,10 @@ def test_a_method_restricted_campaign_runs_the_comparisons_for_those_methods_onl
 
     trials = campaign_trials("quick", methods=["hero", "crmgc-paper"])
     counts = Counter(trial.experiment for trial in trials)
-    # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 3 scenarios x 2 information
+    # fig11: 5 destroyed counts x 2 repetitions per label; fig15_16: 1 scenario x 2 information
     # models per label (CR-MGC, a planner, is flown as a controller); the gap study keeps the MISOCP;
     # the N = 1,000 benchmark: one case at 2 destroyed counts per label (its limits are not a method).
-    assert counts == {"fig11": 20, "fig15_16": 12, "gaps": 6, "fig12": 1, "morphica": 4}
+    assert counts == {"fig11": 20, "fig15_16": 4, "gaps": 3, "fig12": 1, "morphica": 4}
     assert {t.parameters["label"] for t in trials if t.experiment == "fig11"} == {"hero", "crmgc-paper"}
     (fig12,) = [t for t in trials if t.experiment == "fig12"]
     assert set(fig12.parameters["methods"]) == {"hero", "crmgc-paper"} and fig12.parameters["trajectory_method"] == "hero"
@@ -247,3 +255,22 @@ def test_unknown_or_malformed_method_lists_are_refused():
         campaign_trials("quick", methods=["cen", "nosuch"])
     with pytest.raises(InvalidParameterError, match="non-empty list"):
         campaign_trials("quick", methods="cen")
+
+
+def test_the_quick_notes_give_both_profiles_sizes_and_a_tag_names_its_profile():
+    from validation.experiments.claims import claims_left_out
+    from validation.experiments.profiles import profile_of_tag, quick_size_notes
+
+    notes = quick_size_notes()
+    # one line per group of experiments; each sized one gives the paper profile's size beside the quick one
+    assert len(notes) == 7 and all("(paper profile: " in line for line in notes[:-1])
+    (one_off,) = [line for line in notes if line.startswith("Figs. 11 and 17")]
+    assert "x 2 seeds (paper profile: 19 counts x 100 seeds (demd 10))" in one_off
+    assert notes[2] == "Fig. 10: 1 instance per setting (paper profile: 10)."
+    assert "x 1 seed, the MISOCP within 5 s" in notes[5] and "5 counts x 10 seeds, 60 s" in notes[5]
+    assert claims_left_out("paper") == [] and set(claims_left_out("quick")) == set(claim_ids()) - set(claim_ids(quick_only=True))
+    with pytest.raises(InvalidParameterError, match="'profile' parameter of claims_left_out"):
+        claims_left_out("smoke")
+    assert [profile_of_tag(tag) for tag in ("quick", "quick [methods: hero] [slice 0.5]", "paper [slice 0.25]")] == [
+        "quick", "quick", "paper"]
+    assert [profile_of_tag(tag) for tag in ("quickly", "mine [methods: hero]", "", None, 3)] == [None] * 5
