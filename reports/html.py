@@ -511,7 +511,8 @@ def _morphica_display(table: pd.DataFrame) -> pd.DataFrame:
     """The comparison table as a reader sees it: one cell per quantity with its interval."""
     rows = []
     for row in table.sort_values(["label", "destroyed"]).itertuples(index=False):
-        inside = {True: "yes", False: "no"}.get(row.within_ci, "")
+        has_published = row.published_rmst == row.published_rmst  # NaN without a published row
+        inside = {True: "yes", False: "no"}.get(row.within_ci, "too few cases" if has_published else "")
         ratio = "" if not np.isfinite(row.over_limit_low) else (
             f"{row.over_limit_low:.1f}" + ("" if not np.isfinite(row.over_limit_high) or
                                            abs(row.over_limit_high - row.over_limit_low) < 0.05

@@ -30,7 +30,7 @@ import pandas as pd
 
 from reports.statistics import censored_summary
 
-__all__ = ["morphica_comparison", "limit_summary", "reproduction_notes", "best_over_limit", "LIKELY_REASONS"]
+__all__ = ["morphica_comparison", "limit_summary", "reproduction_notes", "best_over_limit", "LIKELY_REASONS", "MIN_CASES_TO_COMPARE"]
 
 
 def _records(records: Sequence[Mapping[str, Any]], experiment: str) -> list[Any]:
@@ -100,8 +100,9 @@ def morphica_comparison(records: Sequence[Mapping[str, Any]], *, seed: int = 0) 
             "published_high": published.published_rmst_ci_high if has_published else math.nan,
             "published_median": published.published_median_steps if has_published else math.nan,
             "published_failures": (f"{published.published_failures}/{published.published_cases}" if has_published else None),
+            # A handful of cases says little about a 50-case mean: no verdict below MIN_CASES_TO_COMPARE.
             "within_ci": (bool(published.published_rmst_ci_low <= rmst <= published.published_rmst_ci_high)
-                          if has_published else None),
+                          if has_published and summary.n >= MIN_CASES_TO_COMPARE else None),
             "limit_cases": len(matched),
             "limit_low": limit_low,
             "limit_high": limit_high,
@@ -170,6 +171,12 @@ LIKELY_REASONS: dict[str, str] = {
 }
 
 
+#: The fewest cases of one destroyed count whose RMST is judged against the published 95% interval
+#: (of 50 cases): below it the sampling spread of a few cases decides the verdict (CEN, which
+#: reproduces the table exactly, has first-five-case means 0.77-1.26 times its 50-case means).
+MIN_CASES_TO_COMPARE = 10
+
+
 def reproduction_notes(table: pd.DataFrame) -> list[str]:
     """One sentence per label: on how many destroyed counts the toolkit's RMST falls inside the
     published 95% interval, and by how much it differs where it does not."""
@@ -182,6 +189,12 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
     for label, frame in table.groupby("label", sort=True):
         name = method_label(str(label))
         compared = frame[frame["within_ci"].notna()]
+        published = frame[frame["published_rmst"].notna()]
+        if compared.empty and not published.empty:
+            lines.append(f"{name} (published as {published['published_method'].iloc[0]}): too few cases to compare with "
+                         f"the published interval (at most {int(frame['cases'].max())} per destroyed count, "
+                         f"{MIN_CASES_TO_COMPARE} needed).")
+            continue
         if compared.empty:
             lines.append(f"{name}: no published row to compare with (RMST {frame['rmst'].mean():.1f} steps on average "
                          f"over {counted(len(frame), 'destroyed count')}).")
@@ -190,7 +203,7 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
         outside = compared[~compared["within_ci"].astype(bool)]
         method = compared["published_method"].iloc[0]
         text = (f"{name} (published as {method}): the toolkit's RMST lies inside the published 95% interval at {inside} of "
-                f"{counted(len(compared), 'destroyed count')}")
+                f"{counted(len(compared), 'destroyed count')} with at least {MIN_CASES_TO_COMPARE} cases")
         if len(outside):
             difference = (outside["rmst"] - outside["published_rmst"]).to_numpy()
             worst = outside.iloc[int(np.argmax(np.abs(difference)))]

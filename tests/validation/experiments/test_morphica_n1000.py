@@ -57,12 +57,17 @@ def test_a_limit_brackets_the_flown_plan_and_the_report_reads_it():
     assert row["limit_cases"] == 1 and row["limit_low"] == limit.earliest_benchmark_step
     assert row["rmst"] == method.benchmark_steps  # one healed run: its own step
     assert row["over_limit_low"] == pytest.approx(method.benchmark_steps / limit.latest_benchmark_step)
-    # The published CEN row at D = 500: RMST 918.0 [828.5, 1016.7].
-    assert row["within_ci"] is (828.5 <= row["rmst"] <= 1016.7)
+    # One case is too few to judge against the published 50-case interval.
+    assert row["within_ci"] is None
     summary = limit_summary(stored).to_dict(orient="records")[0]
     assert summary["cases"] == 1 and summary["flown_inside"] == "1/1"
     assert best_over_limit(table)["best_label"].tolist() == ["cen"]
-    assert reproduction_notes(table)[0].startswith("CEN (published as CEN): the toolkit's RMST lies inside")
+    assert reproduction_notes(table)[0].startswith("CEN (published as CEN): too few cases to compare")
+    # Ten cases get a verdict: the published CEN row at D = 500 is RMST 918.0 [828.5, 1016.7].
+    ten = [{**stored[1], "metrics": {**method.to_dict(), "case": case}} for case in range(10)]
+    (row,) = morphica_comparison(ten).to_dict(orient="records")
+    assert row["cases"] == 10 and row["within_ci"] is (828.5 <= method.benchmark_steps <= 1016.7)
+    assert reproduction_notes(morphica_comparison(ten))[0].startswith("CEN (published as CEN): the toolkit's RMST lies inside")
 
 
 def test_benchmark_options_give_the_area_to_the_methods_that_take_one():
