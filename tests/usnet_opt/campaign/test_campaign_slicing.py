@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import pytest
 from hypothesis import given, settings
@@ -60,7 +61,8 @@ def square_catalogue(monkeypatch):
     trials = [Trial("square", {"x": x}, seed=s) for x in range(3) for s in range(8)]
     monkeypatch.setattr(experiments, "campaign_trials", lambda profile, only=None, methods=None: list(trials))
     monkeypatch.setattr(experiments, "trial_registry", lambda: dict(REGISTRY))
-    monkeypatch.setattr("reports.html.build_report", lambda store, out, profile=None, only=None: {"html": str(out / "index.html")})
+    monkeypatch.setattr("reports.html.build_report",
+                        lambda store, out, profile=None, only=None, **rendering: SimpleNamespace(html=out / "index.html", pdf=None))
     return trials
 
 

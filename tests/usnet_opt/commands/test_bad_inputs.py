@@ -188,7 +188,7 @@ def test_an_unknown_option_of_a_method_speaks_of_the_method(triangle, capsys):
     _refused(["plan", "--positions", triangle, "--method", "hero", "--option", "speed_up=2"], capsys,
              "method 'hero' has no option 'speed_up'")
     _refused(["plan", "--positions", triangle, "--method", "cen", "--option", "x=1"], capsys,
-             "method 'cen' takes no options")
+             "method 'cen' has no option 'x'")
 
 
 def test_gco_reconnects_two_uavs_5_km_apart_at_once(tmp_path, capsys):
