@@ -132,8 +132,11 @@ def test_misocp_trace_and_its_integrals(ok_records):
     upper, lower = trace[np.maximum(index, 0), 1], trace[np.maximum(index, 0), 2]
     gap = np.where(index >= 0, (upper - lower) / upper, 1.0)
     primal = np.where(index >= 0, (upper - curve.best_known_m) / upper, 1.0)
-    assert curve.gap_integral == pytest.approx(gap.mean() * curve.horizon_s, rel=1e-3)
-    assert curve.primal_integral == pytest.approx(primal.mean() * curve.horizon_s, rel=1e-3)
+    # The grid misplaces each event by at most one cell, each costing at most the cell's width
+    # (the step functions lie in [0, 1]): a trace of many events needs that much slack.
+    slack = (len(trace) + 1) * curve.horizon_s / 200000
+    assert curve.gap_integral == pytest.approx(gap.mean() * curve.horizon_s, abs=slack)
+    assert curve.primal_integral == pytest.approx(primal.mean() * curve.horizon_s, abs=slack)
     assert 0.0 < curve.primal_integral <= curve.gap_integral <= curve.horizon_s
     table = bt.anytime_table(ok_records)
     assert table["primal_integral_s"].tolist() == [curve.primal_integral] and table["closed_s"].iloc[0] <= curve.horizon_s
