@@ -242,11 +242,9 @@ def _reach_lists(positions: np.ndarray, radius: float) -> tuple[np.ndarray, np.n
     n = positions.shape[0]
     pairs = cKDTree(positions).query_pairs(radius * (1.0 + 1e-9) + 1e-9, output_type="ndarray").reshape(-1, 2)
     ends = np.concatenate([pairs, pairs[:, ::-1]])
-    order = np.lexsort((ends[:, 1], ends[:, 0]))
-    ends = ends[order]
-    start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(ends[:, 0], minlength=n), out=start[1:])
-    return start, ends[:, 1]
+    graph = sparse.csr_matrix((np.ones(len(ends), dtype=np.int8), (ends[:, 0], ends[:, 1])), shape=(n, n))
+    graph.sort_indices()
+    return graph.indptr.astype(np.int64), graph.indices.astype(np.int64)
 
 
 def _largest_star(centre: np.ndarray, others: np.ndarray, tau: float, reach: float) -> int:
