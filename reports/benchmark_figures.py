@@ -33,8 +33,8 @@ last event at or before t); before the first event there is no plan. Then
   last values hold): smaller is better, T (the limit) is the worst.
 
 Figures follow :mod:`reports.figures`: :class:`~matplotlib.figure.Figure` objects on the Agg
-canvas, methods named, coloured and ordered by :func:`reports.figures.method_label`,
-``_color`` and ``_method_order``, records read as typed records only.
+canvas, methods named, coloured and ordered by :func:`reports.styles.method_label`,
+``method_colour`` and ``method_order``, records read as typed records only.
 
 References
 ----------
@@ -57,7 +57,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from reports.evidence import counted
-from reports.figures import FigureSpec, _color, _fmt, _method_order, _new_figure, method_label
+from reports.figure_spec import FigureSpec
+from reports.styles import format_value, method_colour, method_label, method_order, new_figure
 from reports.records import number, read_rows
 from reports.statistics import performance_profile, performance_ratios
 from solvers.result import OPTIMALITY_GAP
@@ -181,7 +182,7 @@ def profile_ratios(instances: Mapping[tuple, Mapping[str, BenchmarkEntry]], kind
     if kind not in PROFILE_KINDS:
         raise ValueError(f"The 'kind' parameter of profile_ratios must be one of {sorted(PROFILE_KINDS)}. Got {kind!r} instead.")
     keys = sorted(instances, key=lambda key: (key[0], -1 if key[1] is None else key[1]))
-    methods = _method_order({name for entries in instances.values() for name in entries})
+    methods = method_order({name for entries in instances.values() for name in entries})
     empty = BenchmarkEntry(None, None, None, False, None)
 
     def entry(key: tuple, method: str) -> BenchmarkEntry:
@@ -283,13 +284,13 @@ def _draw_profiles(axes: Sequence[Any], instances: Mapping[tuple, Mapping[str, B
             continue
         taus, rho = profile_curves(ratios)
         for index, method in enumerate(ratios):
-            ax.step(taus, rho[method], where="post", color=_color(method, index), linewidth=1.4,
+            ax.step(taus, rho[method], where="post", color=method_colour(method, index), linewidth=1.4,
                     label=method_label(method))
             if method not in drawn:
                 drawn.append(method)
         _log_axis(ax, 1.0, float(taus[-1]))
         ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel(f"tau: {xlabel}\n(tau from 1 to {_fmt(float(taus[-1]))})", fontsize=8)
+        ax.set_xlabel(f"tau: {xlabel}\n(tau from 1 to {format_value(float(taus[-1]))})", fontsize=8)
         ax.grid(alpha=0.3, which="major")
     axes[0].set_ylabel(r"share of instances, ratio $\leq$ tau")
     return drawn
@@ -299,7 +300,7 @@ def _profiles_figure(records: Iterable[Mapping[str, Any]], experiment: str) -> F
     instances = benchmark_instances(records, experiment)
     if not instances:
         return None
-    figure, axes = _new_figure(1, 3, width=9.6, height=3.9)
+    figure, axes = new_figure(1, 3, width=9.6, height=3.9)
     _draw_profiles(list(axes[0]), instances)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     figure.legend(handles, labels, loc="outside lower center", ncol=min(5, max(1, len(labels))), fontsize=7, frameon=False)
@@ -432,7 +433,7 @@ def figure_anytime(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     curves = anytime_curves(records)
     if not curves:
         return None
-    figure, axes = _new_figure(1, 2, width=9.6, height=3.6)
+    figure, axes = new_figure(1, 2, width=9.6, height=3.6)
     ax_gap, ax_primal = axes[0]
     start = max(1e-3, 0.5 * min(float(c.times[0]) for c in curves if c.times[0] > 0) if any(c.times[0] > 0 for c in curves) else 1e-3)
     end = max(c.horizon_s for c in curves)
@@ -441,7 +442,7 @@ def figure_anytime(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         name = f"{curve.destroyed} destroyed, seed {curve.seed}"
         for ax, values, integral in ((ax_gap, curve.gap, curve.gap_integral), (ax_primal, curve.primal_gap, curve.primal_integral)):
             series = np.concatenate(([1.0], values, [values[-1]]))
-            ax.step(np.maximum(times, start), series, where="post", color=_color("", index), linewidth=1.3,
+            ax.step(np.maximum(times, start), series, where="post", color=method_colour("", index), linewidth=1.3,
                     label=f"{name} ({'PD' if ax is ax_gap else 'P'} = {integral:.3g} s)")
     for ax, ylabel in ((ax_gap, "relative gap (U - L) / U"), (ax_primal, "primal gap (U - U*) / U")):
         _log_axis(ax, start, end * 1.05)
@@ -464,7 +465,7 @@ def measure_anytime(records: Iterable[Mapping[str, Any]]) -> str:
         closed = curve.first_time_within(1e-4)
         parts.append(f"{curve.destroyed} destroyed, seed {curve.seed}: P = {curve.primal_integral:.3g} s, "
                      f"PD = {curve.gap_integral:.3g} s of T = {curve.horizon_s:g} s, "
-                     + (f"gap closed at {closed:.3g} s" if closed is not None else f"final gap {_fmt(float(curve.gap[-1]))}"))
+                     + (f"gap closed at {closed:.3g} s" if closed is not None else f"final gap {format_value(float(curve.gap[-1]))}"))
     return "; ".join(parts) + "."
 
 

@@ -28,7 +28,7 @@ from typing import Any
 import pandas as pd
 
 from reports.benchmark_figures import anytime_curves, benchmark_instances
-from reports.figures import _method_order, method_label
+from reports.styles import method_label, method_order
 from reports.statistics import shifted_geometric_mean, wilson_interval
 from solvers.result import OPTIMALITY_GAP, relative_gap
 
@@ -65,7 +65,7 @@ def benchmark_summary(records: Iterable[Mapping[str, Any]], experiment: str) -> 
     instances = benchmark_instances(records, experiment)
     if not instances:
         return pd.DataFrame()
-    methods = _method_order({name for entries in instances.values() for name in entries})
+    methods = method_order({name for entries in instances.values() for name in entries})
     n = len(instances)
     out = []
     for method in methods:

@@ -27,6 +27,8 @@ from markupsafe import Markup, escape
 from reports import figures as _figures
 from reports import tables as _tables
 from reports.evidence import number_text
+from reports.figure_spec import FigureSpec
+from reports.styles import figure_png, method_label
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
 __all__ = ["ReportPaths", "SECTION_TITLES", "breakable", "build_report", "render_html", "collect_report", "report_steps"]
@@ -211,7 +213,7 @@ def _label_methods(frame: pd.DataFrame, column: str) -> pd.DataFrame:
     if frame.empty or column not in frame:
         return frame
     frame = frame.copy()
-    frame[column] = [_figures.method_label(str(v)) for v in frame[column]]
+    frame[column] = [method_label(str(v)) for v in frame[column]]
     return frame
 
 
@@ -240,7 +242,7 @@ def _variant_table() -> dict[str, Any] | None:
     frame = pd.DataFrame(
         [
             {
-                "name in figures and tables": _figures.method_label(label),
+                "name in figures and tables": method_label(label),
                 "trial label": label,
                 "method": variant.method,
                 "options": dump(variant.options, "defaults (GCN preset fair, random initialisation)"),
@@ -252,7 +254,7 @@ def _variant_table() -> dict[str, Any] | None:
     return _table(frame)
 
 
-def _figure_entry(spec: _figures.FigureSpec, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
+def _figure_entry(spec: FigureSpec, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
                   specs: Mapping[str, Any], store_path: str) -> dict[str, Any]:
     used = [r for r in ok if r.get("experiment") in spec.experiments]
     failures = [r for r in failed if r.get("experiment") in spec.experiments]
@@ -274,7 +276,7 @@ def _figure_entry(spec: _figures.FigureSpec, ok: Sequence[Mapping[str, Any]], fa
     try:
         figure = spec.draw(used)
         if figure is not None:
-            entry["image"] = base64.b64encode(_figures.figure_png(figure)).decode("ascii")
+            entry["image"] = base64.b64encode(figure_png(figure)).decode("ascii")
             # Printed at its own size relative to the widest figure, so fonts match across figures.
             entry["width_pct"] = round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)
         entry["measured"] = spec.measure(used) if used else "No records stored for this figure."
@@ -475,7 +477,7 @@ def _section_image(figure: Any) -> dict[str, Any]:
     relative to the widest figure, as every other figure is ({} without a figure)."""
     if figure is None:
         return {}
-    return {"image": base64.b64encode(_figures.figure_png(figure)).decode("ascii"),
+    return {"image": base64.b64encode(figure_png(figure)).decode("ascii"),
             "width_pct": round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)}
 
 
@@ -518,7 +520,7 @@ def _morphica_display(table: pd.DataFrame) -> pd.DataFrame:
                                            abs(row.over_limit_high - row.over_limit_low) < 0.05
                                            else f"-{row.over_limit_high:.1f}"))
         rows.append({
-            "method": _figures.method_label(str(row.label)), "D": int(row.destroyed), "cases": int(row.cases),
+            "method": method_label(str(row.label)), "D": int(row.destroyed), "cases": int(row.cases),
             "RMST [95% CI]": _interval_text(row.rmst, row.rmst_low, row.rmst_high),
             "median": "" if not np.isfinite(row.median) else f"{row.median:.0f}", "failures": row.failures,
             "published RMST [95% CI]": _interval_text(row.published_rmst, row.published_low, row.published_high),
@@ -543,7 +545,7 @@ def _morphica_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             context["table"] = _table(_morphica_display(table))
             context["notes"] = morphica_tables.reproduction_notes(table)
             best = morphica_tables.best_over_limit(table)
-            best["best_label"] = [_figures.method_label(str(v)) for v in best["best_label"]]
+            best["best_label"] = [method_label(str(v)) for v in best["best_label"]]
             context["best"] = _table(best)
         if not limits.empty:
             context["limits"] = _table(limits)

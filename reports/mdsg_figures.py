@@ -30,7 +30,7 @@ def mdsg_figure(table: pd.DataFrame) -> Figure | None:
     """
     if table is None or table.empty:
         return None
-    from reports.figures import _color as method_colour, method_label
+    from reports.styles import method_colour, method_label
 
     methods = sorted(table["log_method"].unique())
     columns = min(4, len(methods))

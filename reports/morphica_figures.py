@@ -31,7 +31,7 @@ def morphica_figure(table: pd.DataFrame, limits: pd.DataFrame) -> Figure | None:
     """
     if (table is None or table.empty) and (limits is None or limits.empty):
         return None
-    from reports.figures import _color as method_colour, method_label
+    from reports.styles import method_colour, method_label
 
     figure = Figure(figsize=(7.4, 4.2), constrained_layout=True)
     ax = figure.subplots()

@@ -183,7 +183,7 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
     if table.empty:
         return []
     from reports.evidence import counted
-    from reports.figures import method_label
+    from reports.styles import method_label
 
     lines = []
     for label, frame in table.groupby("label", sort=True):

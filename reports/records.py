@@ -14,9 +14,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from validation.experiments import ExperimentRecord, record_type
 
-__all__ = ["Row", "read_rows", "number", "finite_mean", "js_steps"]
+__all__ = ["Row", "read_rows", "number", "finite_mean", "js_steps", "series"]
 
 
 @dataclass(frozen=True)
@@ -93,3 +95,8 @@ def js_steps(record: Any) -> float:
     horizon T (the paper's capped convention)."""
     value = number(record.steps_to_connect) if record.healed else None
     return float(record.horizon) if value is None else value
+
+
+def series(values: Iterable[Any] | None) -> np.ndarray:
+    """A stored list of numbers as floats, None (or anything not finite) as NaN (a gap in a line)."""
+    return np.array([np.nan if number(v) is None else float(v) for v in values or ()], dtype=float)

@@ -19,7 +19,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, NullLocator
 
-from reports.figures import FigureSpec, _new_figure
+from reports.figure_spec import FigureSpec
+from reports.styles import new_figure
 from reports.records import read_rows
 
 __all__ = ["STAGES", "scale_medians", "scale_sizes", "scale_table", "figure_scale", "measure_scale", "SCALE_FIGURE"]
@@ -122,7 +123,7 @@ def figure_scale(records: Iterable[Mapping[str, Any]]) -> Figure | None:
     medians = scale_medians(records)
     if not medians:
         return None
-    figure, axes = _new_figure(1, len(medians), width=4.4 * len(medians) + 0.6, height=4.0)
+    figure, axes = new_figure(1, len(medians), width=4.4 * len(medians) + 0.6, height=4.0)
     for ax, (fraction, by_size) in zip(axes[0], medians.items()):
         sizes = [row["n"] for row in by_size]
         for stage, name in STAGES.items():

@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from reports.evidence import raw_evidence, readable_evidence
-from reports.figures import _method_order, js_censored, method_label, reconnection_censored
+from reports.censoring import js_censored, reconnection_censored
+from reports.styles import method_label, method_order
 from reports.records import js_steps, number, read_rows
 from usnet_opt.errors import InvalidParameterError, parameter_message
 
@@ -63,7 +64,7 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         median_J_s_steps, q1_J_s_steps, q3_J_s_steps, horizon, mean_J_s_steps, min_J_s_steps,
         max_J_s_steps, mean_J_s_m``. J_s in steps is the toolkit's ``steps_to_connect`` (the first
         step after the moves at which the swarm is one cluster). A run that did not heal within
-        the horizon T is censored at T (:func:`reports.figures.js_censored`): ``failures`` k of ``runs`` with the Wilson 95%
+        the horizon T is censored at T (:func:`reports.censoring.js_censored`): ``failures`` k of ``runs`` with the Wilson 95%
         interval ``failure_low, failure_high`` of k/n; the restricted mean up to T with its
         bootstrap 95% interval; the Kaplan-Meier median and quartiles (None: "> T").
         ``mean_J_s_steps`` is the paper's capped mean (a run that did not heal counted as T, by
@@ -75,7 +76,7 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     for row in read_rows(records, "fig11"):
         table.setdefault((row.record.label, row.record.destroyed), []).append(row.record)
     out = []
-    for method in _method_order({m for m, _ in table}):
+    for method in method_order({m for m, _ in table}):
         for destroyed in sorted(k for m, k in table if m == method):
             rows = table[(method, destroyed)]
             steps = [js_steps(row) for row in rows]
@@ -138,7 +139,7 @@ def js_censored_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     groups: dict[tuple[int, str], list] = {}
     for row in read_rows(records, "fig11"):
         groups.setdefault((row.record.destroyed, row.record.label), []).append(row.record)
-    order = {m: i for i, m in enumerate(_method_order({m for _, m in groups}))}
+    order = {m: i for i, m in enumerate(method_order({m for _, m in groups}))}
     out = []
     for destroyed, method in sorted(groups, key=lambda key: (key[0], order[key[1]])):
         summary = js_censored(groups[(destroyed, method)])
@@ -172,7 +173,7 @@ def js_summary_wide(records: Iterable[Mapping[str, Any]], *, unit: str = "steps"
     else:
         cells = ["\u2013" if mean is None or mean != mean else f"{mean:.1f}" for mean in frame["mean_J_s_m"]]
     wide = frame.assign(cell=cells).pivot(index="destroyed", columns="method", values="cell")
-    wide = wide[[m for m in _method_order(wide.columns)]]
+    wide = wide[[m for m in method_order(wide.columns)]]
     wide.columns = [method_label(m) for m in wide.columns]
     return wide.reset_index()
 
@@ -186,7 +187,7 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         ``method, information, scenarios, mean_J_c, median_J_c, min_J_c, max_J_c,
         mean_steps_connected``; J_c is J_c^G for ``information == "global"``. Then the times to
         reconnect after each destruction that disconnected the swarm
-        (:func:`reports.figures.reconnection_episodes`, censored at the next destruction or at
+        (:func:`reports.censoring.reconnection_episodes`, censored at the next destruction or at
         T, restricted to the longest window T'): ``disconnections`` and text cells of the
         episodes not reconnected k/n [Wilson 95%], the restricted mean up to T' [bootstrap 95%],
         the Kaplan-Meier median [IQR] and the capped mean (not reconnected counted as T', the
@@ -197,7 +198,7 @@ def jc_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         groups.setdefault((row.record.information, row.record.label), []).append(row.record)
     out = []
     for information in ("global", "monitoring", *sorted({i for i, _ in groups} - {"global", "monitoring"})):
-        for method in _method_order({m for i, m in groups if i == information}):
+        for method in method_order({m for i, m in groups if i == information}):
             rows = groups[(information, method)]
             values = [v for v in (number(row.J_c) for row in rows) if v is not None]
             connected = [v for v in (number(row.steps_connected) for row in rows) if v is not None]
@@ -247,7 +248,7 @@ def online_times(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         groups: dict[str, list] = {}
         for row in read_rows(records, experiment):
             groups.setdefault(row.record.label, []).append(row.record)
-        for method in _method_order(groups):
+        for method in method_order(groups):
             rows = groups[method]
 
             def values(name: str) -> list[float]:
@@ -300,7 +301,7 @@ def gap_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     if frame.empty:
         return pd.DataFrame()
     summary = summarise_gaps(frame)
-    order = {name: i for i, name in enumerate(_method_order(summary["planner"]))}
+    order = {name: i for i, name in enumerate(method_order(summary["planner"]))}
     return summary.sort_values("planner", key=lambda s: s.map(order)).reset_index(drop=True)
 
 
