@@ -3,7 +3,14 @@
 * :mod:`reports.records` -- the store's records read as each experiment's typed ``Record``;
 * :mod:`reports.figures` -- the paper's figures (matplotlib, Agg canvas), one function per
   figure taking store records and returning a Figure (None without records), and a one-line
-  measured summary per figure;
+  measured summary per figure; the figures live in one module per section
+  (:mod:`reports.gco_figures`, :mod:`reports.gcn_figures`, :mod:`reports.one_off_figures`,
+  :mod:`reports.single_destruction_figures`, :mod:`reports.general_figures`,
+  :mod:`reports.timing_figures`, :mod:`reports.gap_figures`, and the sections' own
+  ``scale_figures``, ``mdsg_figures``, ``morphica_figures``), drawn in :mod:`reports.styles` and
+  with the censored statistics of :mod:`reports.censoring`; each experiment's declaration
+  (:class:`validation.experiments.base.Experiment`) names its figures, result tables
+  (:mod:`reports.result_tables`) and section, which :mod:`reports.figure_spec` resolves;
 * :mod:`reports.tables` -- pandas tables (J_s, J_c, timings, optimality gaps, claims ledger,
   failed trials, provenance);
 * :mod:`reports.html` -- :func:`build_report`: one self-contained ``index.html`` (figures

@@ -24,14 +24,13 @@ their public names.
 
 from __future__ import annotations
 
+from typing import Any
+
 from reports.censoring import js_censored, reconnection_censored, reconnection_episodes
-from reports.figure_spec import FigureSpec
-from reports.gap_figures import FIGURE_GAPS, figure_gaps, measure_gaps
-from reports.gcn_figures import FIGURE_9, FIGURE_10, figure_9, figure_10, measure_9, measure_10
+from reports.figure_spec import FigureSpec, report_figures
+from reports.gap_figures import figure_gaps, measure_gaps
+from reports.gcn_figures import figure_9, figure_10, measure_9, measure_10
 from reports.gco_figures import (
-    FIGURE_6,
-    FIGURE_7,
-    FIGURE_8,
     figure_6,
     figure_7,
     figure_8,
@@ -39,10 +38,10 @@ from reports.gco_figures import (
     measure_7,
     measure_8,
 )
-from reports.general_figures import FIGURE_13_14, FIGURE_15_16, figure_13_14, figure_15_16, measure_13_14, measure_15_16
-from reports.one_off_figures import FIGURE_11, figure_11, measure_11
+from reports.general_figures import figure_13_14, figure_15_16, measure_13_14, measure_15_16
+from reports.one_off_figures import figure_11, measure_11
 from reports.records import series as _series
-from reports.single_destruction_figures import FIGURE_12, figure_12, measure_12
+from reports.single_destruction_figures import figure_12, measure_12
 from reports.styles import (
     DEFAULT_SETTING_LABEL,
     FIELD_METHODS,
@@ -61,11 +60,12 @@ from reports.styles import method_line as _line
 from reports.styles import method_order as _method_order
 from reports.styles import new_figure as _new_figure
 from reports.styles import plot_label as _plot_label
-from reports.timing_figures import FIGURE_17, figure_17, measure_17
+from reports.timing_figures import figure_17, measure_17
 
 __all__ = [
     "FigureSpec",
     "FIGURES",
+    "report_figures",
     "FIELD_METHODS",
     "REFERENCE_METHODS",
     "VARIANT_COLOURS",
@@ -106,7 +106,10 @@ __all__ = [
 #: use them), kept as aliases of the public ones.
 _PRIVATE_ALIASES = (_series, _fmt, _color, _line, _method_order, _new_figure, _plot_label, _style)
 
-FIGURES: tuple[FigureSpec, ...] = (
-    FIGURE_6, FIGURE_7, FIGURE_8, FIGURE_9, FIGURE_10, FIGURE_11, FIGURE_12, FIGURE_13_14, FIGURE_15_16, FIGURE_17,
-    FIGURE_GAPS,
-)
+
+
+def __getattr__(name: str) -> Any:
+    # FIGURES follows the experiments' declarations (each names its figures), in the report's order.
+    if name == "FIGURES":
+        return report_figures()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

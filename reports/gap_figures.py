@@ -9,7 +9,6 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
-
 from matplotlib.figure import Figure
 
 from reports.evidence import counted

@@ -9,7 +9,6 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
 from matplotlib.figure import Figure
 
 from reports.records import Row, read_rows, series
@@ -23,7 +22,7 @@ from reports.styles import (
     split_label,
 )
 from reports.gco_figures import sorted_keys
-from validation.claims.meta_learning import loss_trend
+from validation.experiments.meta_learning import loss_trend
 from reports.figure_spec import FigureSpec
 
 __all__ = [
@@ -96,7 +95,7 @@ def figure_9(records: Iterable[Mapping[str, Any]]) -> Figure | None:
 def measure_9(records: Iterable[Mapping[str, Any]]) -> str:
     """One line per setting: the query-loss trend of each stored mGCN and of their mean, as the
     mean of the first and of the last tenth of the episodes
-    (:func:`validation.claims.meta_learning.loss_trend`, the computation of the ledger's
+    (:func:`validation.experiments.meta_learning.loss_trend`, the computation of the ledger's
     fig9-meta-loss, which meta-trains its own mGCN at n = 100)."""
     groups = _by_setting(read_rows(records, "fig9"))
     if not groups:

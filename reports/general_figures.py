@@ -9,7 +9,6 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
 from matplotlib.figure import Figure
 
 from reports.censoring import reconnection_censored
@@ -26,7 +25,7 @@ from reports.styles import (
     plot_label,
     setting_label,
 )
-from validation.claims.monitoring import JC_RATIO_TOLERANCE, PAPER_JC_RATIO, close_to_paper_ratio, jc_ratio
+from validation.experiments.general_ued import JC_RATIO_TOLERANCE, PAPER_JC_RATIO, close_to_paper_ratio, jc_ratio
 from reports.figure_spec import FigureSpec
 
 __all__ = [

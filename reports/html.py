@@ -11,7 +11,6 @@ references no external URL. :func:`reports.pdf.build_pdf` prints the same page t
 
 from __future__ import annotations
 
-import base64
 import datetime as _dt
 import os
 import platform
@@ -20,21 +19,24 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from markupsafe import Markup, escape
 
-from reports import figures as _figures
 from reports import tables as _tables
-from reports.evidence import number_text
-from reports.figure_spec import FigureSpec
-from reports.styles import figure_png, method_label
+from reports.figure_spec import declared, report_figures, report_tables
+from reports.page import display_table as _table
+from reports.page import figure_entry as _figure_entry
+from reports.page import label_methods as _label_methods
+from reports.styles import method_label
 from usnet_opt.errors import DataFileError, InvalidParameterError, parameter_message
 
-__all__ = ["ReportPaths", "SECTION_TITLES", "breakable", "build_report", "render_html", "collect_report", "report_steps"]
+__all__ = ["REPORT_SECTIONS", "ReportPaths", "SECTION_TITLES", "breakable", "build_report", "collect_report",
+           "experiment_sections", "render_html", "report_steps", "section_titles"]
 
-#: Section anchors and titles, in page order (tests and the table of contents use them).
-SECTION_TITLES: dict[str, str] = {
+#: The report's own sections (those that are no one experiment's), in page order; each experiment
+#: with a section of its own declares it (:attr:`validation.experiments.base.Experiment.section`),
+#: and :func:`section_titles` places it after the section it names.
+REPORT_SECTIONS: dict[str, str] = {
     "summary": "Summary",
     "claims": "Claims ledger",
     "figures": "Paper figures",
@@ -42,20 +44,51 @@ SECTION_TITLES: dict[str, str] = {
     "gaps": "Optimality gaps",
     "benchmark": "Solver-benchmark view",
     "timings": "Timings",
-    "scale": "Scale: beyond the paper's 200 UAVs",
     "failed": "Failed trials",
     "data": "Data",
     "provenance": "Provenance",
-    "mdsg": "Against the MDSG logs",
-    "morphica": "Against MORPHICA's N = 1,000 table",
 }
+
+
+def experiment_sections() -> list[Any]:
+    """The sections the experiments declare (:class:`validation.experiments.base.ReportSection`),
+    in the experiments' order. Every one has its place on the page; its context builder decides
+    what it shows when ``only`` leaves its experiment out."""
+    from validation.experiments import declarations
+
+    return [declaration.section for declaration in declarations() if declaration.section is not None]
+
+
+def section_titles() -> dict[str, str]:
+    """Section anchors and titles, in page order: :data:`REPORT_SECTIONS` with each experiment's
+    section after the one it names (tests and the table of contents use them).
+
+    Examples
+    --------
+    >>> list(section_titles())[6:8], list(section_titles())[-2:]
+    (['timings', 'scale'], ['mdsg', 'morphica'])
+    """
+    titles: dict[str, str] = {}
+    sections = experiment_sections()
+    for anchor, title in REPORT_SECTIONS.items():
+        titles[anchor] = title
+        for section in sections:
+            if section.after == anchor:
+                titles[section.key] = section.title
+    return titles
+
+
+def __getattr__(name: str) -> Any:
+    # SECTION_TITLES follows the experiments' declarations (and register_experiment).
+    if name == "SECTION_TITLES":
+        return section_titles()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 _TEMPLATE = "report.html.j2"
 _TEMPLATES = Path(__file__).with_name("templates")
 #: Figures shown in their own sections rather than under "Paper figures".
 _SECTION_FIGURES = {"gap-study": "gaps", "fig17": "timings"}
-#: Width [in] of the widest figure, printed across the full text width.
-_WIDEST_FIGURE_IN = 9.6
 
 
 class ReportPaths(dict):
@@ -93,9 +126,10 @@ ProgressCallback = Callable[[str, int, int], None]
 def report_steps(*, only: Sequence[str] | None = None, pdf: bool = False) -> list[str]:
     """The steps of :func:`build_report`, in the order it reports them to its ``progress`` callback.
 
-    One step per figure (its key), then the solver-benchmark view's figures and tables, the scale
-    section, the result tables, the MDSG and MORPHICA sections, the per-instance data and
-    manifest, the HTML page and, with ``pdf``, the PDF.
+    One step per figure (its key), then the solver-benchmark view's figures and tables, the
+    experiments' sections placed before the failed trials (the scale section), the result tables,
+    the experiments' sections placed after the provenance (MDSG, MORPHICA), the per-instance data
+    and manifest, the HTML page and, with ``pdf``, the PDF.
 
     Parameters
     ----------
@@ -119,17 +153,35 @@ def report_steps(*, only: Sequence[str] | None = None, pdf: bool = False) -> lis
     >>> steps[0], steps[-3:]
     ('records', ['data', 'html', 'pdf'])
     >>> report_steps(only=["fig6"])
-    ['records', 'fig6', 'benchmark tables', 'tables', 'mdsg', 'morphica', 'data', 'html']
+    ['records', 'fig6', 'benchmark tables', 'scale', 'tables', 'mdsg', 'morphica', 'data', 'html']
     """
     from reports import benchmark_figures
     from validation.experiments import check_experiment_names
 
     chosen = check_experiment_names(only, "report_steps")
-    steps = ["records", *(spec.key for spec in _shown_figures(_figures.FIGURES, chosen)),
-             *(spec.key for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen)), "benchmark tables"]
-    if chosen is None or "scale" in chosen:
-        steps.append("scale")
-    return [*steps, "tables", "mdsg", "morphica", "data", "html", *(["pdf"] if pdf else [])]
+    early, late = _split_sections(experiment_sections())
+    return ["records", *(spec.key for spec in report_figures(chosen)),
+            *(spec.key for spec in _shown_figures(benchmark_figures.BENCHMARK_FIGURES, chosen)), "benchmark tables",
+            *(section.key for section in early), "tables", *(section.key for section in late), "data", "html",
+            *(["pdf"] if pdf else [])]
+
+
+def _split_sections(sections: Sequence[Any]) -> tuple[list[Any], list[Any]]:
+    """The experiments' sections built before the result tables (placed before the failed trials)
+    and after them (placed after the provenance), as the steps of :func:`report_steps` run."""
+    late_anchors = {"failed", "data", "provenance"}
+    return ([section for section in sections if section.after not in late_anchors],
+            [section for section in sections if section.after in late_anchors])
+
+
+def _section_context(section: Any, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
+                     specs: Mapping[str, Any], store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
+    """The context of an experiment's section, from its declared builder; a builder that raises
+    gives its section's error, as a figure does."""
+    try:
+        return dict(declared(section.context)(ok, failed=failed, specs=specs, store_path=store_path, chosen=chosen))
+    except Exception as exc:  # noqa: BLE001 - shown in the report
+        return {"error": f"{type(exc).__name__}: {exc}"}
 
 
 def _shown_figures(specs: Sequence[Any], chosen: Sequence[str] | None) -> list[Any]:
@@ -154,67 +206,6 @@ class _Ticker:
 def _check_profile(profile: str | None) -> None:
     if profile is not None and (not isinstance(profile, str) or not profile):
         raise InvalidParameterError(parameter_message("profile", "build_report", "a profile name or None", profile))
-
-
-def _cell(value: Any) -> str:
-    """Display text of one table cell; None / NaN become an en dash."""
-    if value is None or (isinstance(value, float) and value != value):
-        return "\u2013"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return number_text(value)
-    return str(value)
-
-
-#: Readable column headers (they must be able to wrap in a printed table).
-_COLUMN_LABELS = {
-    "n_remaining": "RUAVs",
-    "J_s_m": "J_s [m]",
-    "median_J_s_m": "median J_s [m]",
-    "connected_share": "connected share",
-    "median_ratio_to_bound": "median J_s / bound",
-    "worst_ratio_to_bound": "worst J_s / bound",
-    "ratio_to_bound": "J_s / bound",
-    "median_gap_to_best": "median gap to best (fraction)",
-    "worst_gap_to_best": "worst gap to best (fraction)",
-    "gap_to_best": "gap to best (fraction)",
-    "median_wall_time_s": "median wall time [s]",
-    "wall_time_s": "wall time [s]",
-    "lower_bound": "lower bound [m]",
-    "lower_bound_name": "bound from",
-    "mean_J_c": "mean J_c",
-    "median_J_c": "median J_c",
-    "min_J_c": "min J_c",
-    "max_J_c": "max J_c",
-    "mean_steps_connected": "mean steps connected",
-    "mean_online_time_per_step_s": "mean on-line time per step [s]",
-    "median_online_time_per_step_s": "median on-line time per step [s]",
-    "mean_plan_time_s": "mean planning time [s]",
-    "mean_first_decision_time_s": "mean first decision time [s]",
-}
-
-
-def _column_label(name: str) -> str:
-    return _COLUMN_LABELS.get(name, name.replace("_", " ") if not name.startswith(("J_", "mean_J_")) else name)
-
-
-def _table(frame: pd.DataFrame, *, labels: Mapping[str, str] | None = None) -> dict[str, Any] | None:
-    """A DataFrame as ``{"columns": [...], "rows": [[...]]}`` of display strings (None if empty)."""
-    if frame is None or frame.empty:
-        return None
-    labels = labels or {}
-    columns = [labels.get(str(c), _column_label(str(c))) for c in frame.columns]
-    rows = [[_cell(value) for value in row] for row in frame.itertuples(index=False, name=None)]
-    return {"columns": columns, "rows": rows}
-
-
-def _label_methods(frame: pd.DataFrame, column: str) -> pd.DataFrame:
-    if frame.empty or column not in frame:
-        return frame
-    frame = frame.copy()
-    frame[column] = [method_label(str(v)) for v in frame[column]]
-    return frame
 
 
 def _versions() -> dict[str, str]:
@@ -254,38 +245,6 @@ def _variant_table() -> dict[str, Any] | None:
     return _table(frame)
 
 
-def _figure_entry(spec: FigureSpec, ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]],
-                  specs: Mapping[str, Any], store_path: str) -> dict[str, Any]:
-    used = [r for r in ok if r.get("experiment") in spec.experiments]
-    failures = [r for r in failed if r.get("experiment") in spec.experiments]
-    entry: dict[str, Any] = {
-        "key": spec.key,
-        "label": spec.label,
-        "title": spec.title,
-        "caption": spec.caption,
-        "paper_says": getattr(specs.get(spec.spec_name), "paper_says", None) or "(no experiment spec for this figure)",
-        "experiments": ", ".join(spec.experiments),
-        "records": len(used),
-        "failed": len(failures),
-        "provenance": _tables.provenance(used, store_path=store_path),
-        "image": None,
-        "width_pct": 100.0,
-        "error": None,
-    }
-    # A figure that cannot be drawn is reported with its error, never silently left out.
-    try:
-        figure = spec.draw(used)
-        if figure is not None:
-            entry["image"] = base64.b64encode(figure_png(figure)).decode("ascii")
-            # Printed at its own size relative to the widest figure, so fonts match across figures.
-            entry["width_pct"] = round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)
-        entry["measured"] = spec.measure(used) if used else "No records stored for this figure."
-    except Exception as exc:  # noqa: BLE001 - shown in the report
-        entry["error"] = f"{type(exc).__name__}: {exc}"
-        entry["measured"] = "The figure could not be drawn from the stored records."
-    return entry
-
-
 def collect_report(
     store_path: str | os.PathLike[str],
     *,
@@ -311,7 +270,7 @@ def collect_report(
         Only these experiments (e.g. ``["fig11", "claims"]``): other records are not read and
         figures of other experiments are left out of the page (the summary says so).
     tick : callable, optional
-        ``tick(step)`` as each step of :func:`report_steps` up to ``"morphica"`` ends.
+        ``tick(step)`` as each step of :func:`report_steps` up to the last experiment section ends.
 
     Returns
     -------
@@ -325,13 +284,103 @@ def collect_report(
     InvalidParameterError
         If ``only`` names an unknown experiment.
     """
-    from usnet_opt.campaign import ResultStore
     from validation.experiments import EXPERIMENTS, check_experiment_names
 
     _check_profile(profile)
     chosen = check_experiment_names(only, "build_report")
     tick = tick or (lambda step: None)
     path = Path(store_path)
+    everything, planned, earlier = _read_store(path, profile, chosen)
+    store_text = str(path.resolve())
+    tick("records")
+    records = everything if profile is None else [r for r in everything if profile in r["tags"]]
+    other_profiles = len(everything) - len(records)
+    ok = [r for r in records if r.get("status") == "ok"]
+    failed = [r for r in records if r.get("status") == "failed"]
+    specs = {spec.name: spec for spec in EXPERIMENTS}
+    entries = []
+    for spec in report_figures(chosen):
+        entries.append(_figure_entry(spec, ok, failed, specs, store_text))
+        tick(spec.key)
+    by_key = {entry["key"]: entry for entry in entries}
+    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen, tick)
+    early, late = _split_sections(experiment_sections())
+    built: dict[str, dict[str, Any]] = {}
+    for section in early:
+        built[section.key] = _section_context(section, ok, failed, specs, store_text, chosen)
+        tick(section.key)
+
+    counts = _trial_counts(records, everything, planned, earlier, specs)
+    claims = _tables.claims_table(ok)
+    verdict_counts = _tables.verdict_counts(claims)
+    failed_frame = _tables.failed_trials(failed)
+    overall = _tables.provenance(records, store_path=store_text)
+
+    online = _label_methods(_tables.online_times(ok), "method")
+    gaps_summary = _label_methods(_tables.gap_summary(ok), "planner")
+    result_tables = _result_tables(ok)
+    tables = {
+        **{entry["key"]: entry["table"] for entry in result_tables},
+        "online": _table(online),
+        "gaps_summary": _table(gaps_summary),
+        "gap_rows": _table(_gap_rows(ok)),
+    }
+    tick("tables")
+    for section in late:
+        built[section.key] = _section_context(section, ok, failed, specs, store_text, chosen)
+        tick(section.key)
+    return {
+        "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
+        "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "profile": profile or "all",
+        "profile_note": _profile_note(profile),
+        "store": store_text,
+        "sections": section_titles(),
+        "experiment_sections": [{"key": section.key, "template": section.template, "after": section.after}
+                                for section in (*early, *late)],
+        "summary": {
+            "total": len(records),
+            "ok": len(ok),
+            "failed": len(failed),
+            "other_profiles": other_profiles,
+            "only": None if chosen is None else ", ".join(chosen),
+            "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
+            "missing": None if planned is None else sum(row["missing"] for row in counts),
+            "counts": counts,
+            "provenance": overall,
+            "versions": _versions(),
+            "host": platform.node(),
+        },
+        "claims": [dict(row) for row in claims.to_dict(orient="records")],
+        "verdicts": list(_tables.VERDICTS),
+        "verdict_counts": verdict_counts,
+        "claim_summary": _tables.claims_summary(claims),
+        "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
+        "gap_figure": by_key.get("gap-study"),
+        "timing_figure": by_key.get("fig17"),
+        "tables": tables,
+        "result_tables": result_tables,
+        "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
+        "variants": _variant_table(),
+        "benchmark": benchmark,
+        # Each experiment's section under its own key (the name its template reads).
+        **built,
+    }
+
+
+def _read_store(path: Path, profile: str | None, chosen: Sequence[str] | None
+                ) -> tuple[list[dict[str, Any]], dict[str, set[str]] | None, dict[str, set[str]]]:
+    """The store's records of the chosen experiments (of their current versions when no profile picks
+    them), the profile's latest plan and its earlier plans (keys per experiment).
+
+    Raises
+    ------
+    DataFileError
+        If ``path`` does not exist or is not a result store.
+    """
+    from usnet_opt.campaign import ResultStore
+    from validation.experiments import EXPERIMENTS
+
     if not path.is_file():
         raise DataFileError(f"The result store {str(path)!r} does not exist; run the campaign first.")
     with ResultStore(path) as store:
@@ -342,26 +391,18 @@ def collect_report(
         # Without a plan to pick them, stale records would sit beside current ones in one table.
         current = {spec.name: spec.version for spec in EXPERIMENTS}
         everything = [r for r in everything if current.get(r["experiment"]) == r.get("version")]
-    store_text = str(path.resolve())
-    tick("records")
     if chosen is not None:
         everything = [r for r in everything if r["experiment"] in chosen]
         planned = None if planned is None else {name: keys for name, keys in planned.items() if name in chosen}
-    records = everything if profile is None else [r for r in everything if profile in r["tags"]]
-    other_profiles = len(everything) - len(records)
+    return everything, planned, earlier
+
+
+def _trial_counts(records: Sequence[Mapping[str, Any]], everything: Sequence[Mapping[str, Any]],
+                  planned: Mapping[str, set[str]] | None, earlier: Mapping[str, set[str]],
+                  specs: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The summary's row per experiment: ok, failed, planned, missing and unplanned trials."""
     ok = [r for r in records if r.get("status") == "ok"]
     failed = [r for r in records if r.get("status") == "failed"]
-    specs = {spec.name: spec for spec in EXPERIMENTS}
-    entries = []
-    for spec in _shown_figures(_figures.FIGURES, chosen):
-        entries.append(_figure_entry(spec, ok, failed, specs, store_text))
-        tick(spec.key)
-    by_key = {entry["key"]: entry for entry in entries}
-    benchmark = _benchmark_context(ok, failed, specs, store_text, chosen, tick)
-    scale = _scale_context(ok, failed, specs, store_text, chosen)
-    if chosen is None or "scale" in chosen:
-        tick("scale")
-
     stored_keys = {r["key"] for r in everything}
     experiments = sorted({r["experiment"] for r in records} | set(planned or {}), key=_tables._natural_key)
     counts = []
@@ -384,14 +425,11 @@ def collect_report(
                 "unplanned": "\u2013" if expected is None else len((earlier.get(name, set()) - expected) & stored_keys),
             }
         )
-    claims = _tables.claims_table(ok)
-    verdict_counts = _tables.verdict_counts(claims)
-    failed_frame = _tables.failed_trials(failed)
-    overall = _tables.provenance(records, store_path=store_text)
+    return counts
 
-    jc = _label_methods(_tables.jc_summary(ok), "method")
-    online = _label_methods(_tables.online_times(ok), "method")
-    gaps_summary = _label_methods(_tables.gap_summary(ok), "planner")
+
+def _gap_rows(ok: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
+    """The gap study's rows as the page shows them: a planner's error with its status, methods named."""
     gap_rows = _tables.gap_frame(ok)
     if not gap_rows.empty:
         gap_rows = gap_rows.copy()
@@ -407,58 +445,23 @@ def collect_report(
             # "misocp (proven bound: tree-search)" -> "misocp (tree-search)": the one cell that
             # wrapped onto three lines and stretched the 36-row table over four printed pages.
             gap_rows["lower_bound_name"] = gap_rows["lower_bound_name"].str.replace(" (proven bound: ", " (", regex=False)
+    return gap_rows
 
-    tables = {
-        "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
-        "js_censored": _table(_tables.js_censored_table(ok)),
-        "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
-        # Two tables of one frame: fourteen columns do not fit a printed page.
-        "jc": _table(jc.drop(columns=list(_tables.RECONNECT_COLUMNS), errors="ignore")),
-        "reconnect": _table(jc[[c for c in ("method", "information", *_tables.RECONNECT_COLUMNS) if c in jc]]),
-        "online": _table(online),
-        "gaps_summary": _table(gaps_summary),
-        "gap_rows": _table(gap_rows),
-    }
-    tick("tables")
-    mdsg = _mdsg_context(ok)
-    tick("mdsg")
-    morphica = _morphica_context(ok)
-    tick("morphica")
-    return {
-        "title": title or f"usnet-opt reproduction report ({profile or 'all profiles'})",
-        "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "profile": profile or "all",
-        "profile_note": _profile_note(profile),
-        "store": store_text,
-        "sections": SECTION_TITLES,
-        "summary": {
-            "total": len(records),
-            "ok": len(ok),
-            "failed": len(failed),
-            "other_profiles": other_profiles,
-            "only": None if chosen is None else ", ".join(chosen),
-            "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
-            "missing": None if planned is None else sum(row["missing"] for row in counts),
-            "counts": counts,
-            "provenance": overall,
-            "versions": _versions(),
-            "host": platform.node(),
-        },
-        "claims": [dict(row) for row in claims.to_dict(orient="records")],
-        "verdicts": list(_tables.VERDICTS),
-        "verdict_counts": verdict_counts,
-        "claim_summary": _tables.claims_summary(claims),
-        "figures": [entry for entry in entries if entry["key"] not in _SECTION_FIGURES],
-        "gap_figure": by_key.get("gap-study"),
-        "timing_figure": by_key.get("fig17"),
-        "tables": tables,
-        "failed": [dict(row) for row in failed_frame.to_dict(orient="records")],
-        "variants": _variant_table(),
-        "benchmark": benchmark,
-        "scale": scale,
-        "mdsg": mdsg,
-        "morphica": morphica,
-    }
+
+def _result_tables(ok: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """The experiments' declared result tables (:func:`reports.figure_spec.report_tables`) as the
+    page shows them."""
+    result_tables = []
+    for spec in report_tables():
+        entry = {"key": spec.key, "title": spec.title, "caption": spec.caption, "empty": spec.empty, "table": None,
+                 "error": None}
+        # A table that cannot be built shows its error, as a figure does.
+        try:
+            entry["table"] = _table(spec.build(ok), labels=spec.labels)
+        except Exception as exc:  # noqa: BLE001 - shown in the report
+            entry["error"] = f"{type(exc).__name__}: {exc}"
+        result_tables.append(entry)
+    return result_tables
 
 
 def _profile_note(profile: str | None) -> dict[str, Any] | None:
@@ -470,89 +473,6 @@ def _profile_note(profile: str | None) -> dict[str, Any] | None:
     if profile_of_tag(profile) != "quick":
         return None
     return {"sizes": quick_size_notes(), "claims_left_out": claims_left_out("quick")}
-
-
-def _section_image(figure: Any) -> dict[str, Any]:
-    """A section's figure as the template shows it: the PNG inlined, and its width printed at its own size
-    relative to the widest figure, as every other figure is ({} without a figure)."""
-    if figure is None:
-        return {}
-    return {"image": base64.b64encode(figure_png(figure)).decode("ascii"),
-            "width_pct": round(min(100.0, 100.0 * figure.get_figwidth() / _WIDEST_FIGURE_IN), 1)}
-
-
-def _mdsg_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The "Against the MDSG logs" section (issue 15): its figure, table and notes."""
-    from reports import mdsg_figures, mdsg_tables
-    from validation.experiments.mdsg_logs import inconsistent_log_rows, logs_provenance
-
-    context: dict[str, Any] = {"provenance": logs_provenance(), "table": None, "image": None, "width_pct": 100.0,
-                               "notes": [], "error": None, "inconsistent": inconsistent_log_rows()}
-    try:
-        table = mdsg_tables.mdsg_comparison(ok)
-        if not table.empty:
-            shown = _label_methods(table.drop(columns=["log_method"]), "label")
-            context["table"] = _table(shown)
-            context["notes"] = mdsg_tables.comparison_note(table)
-            context.update(_section_image(mdsg_figures.mdsg_figure(table)))
-    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
-        context["error"] = f"{type(exc).__name__}: {exc}"
-    return context
-
-
-def _interval_text(centre: float, low: float, high: float) -> str:
-    """``"centre [low, high]"``; the centre alone where the interval is undefined (fewer than two runs)."""
-    if not np.isfinite(centre):
-        return ""
-    if not (np.isfinite(low) and np.isfinite(high)):
-        return f"{centre:.1f}"
-    return f"{centre:.1f} [{low:.1f}, {high:.1f}]"
-
-
-def _morphica_display(table: pd.DataFrame) -> pd.DataFrame:
-    """The comparison table as a reader sees it: one cell per quantity with its interval."""
-    rows = []
-    for row in table.sort_values(["label", "destroyed"]).itertuples(index=False):
-        has_published = row.published_rmst == row.published_rmst  # NaN without a published row
-        inside = {True: "yes", False: "no"}.get(row.within_ci, "too few cases" if has_published else "")
-        ratio = "" if not np.isfinite(row.over_limit_low) else (
-            f"{row.over_limit_low:.1f}" + ("" if not np.isfinite(row.over_limit_high) or
-                                           abs(row.over_limit_high - row.over_limit_low) < 0.05
-                                           else f"-{row.over_limit_high:.1f}"))
-        rows.append({
-            "method": method_label(str(row.label)), "D": int(row.destroyed), "cases": int(row.cases),
-            "RMST [95% CI]": _interval_text(row.rmst, row.rmst_low, row.rmst_high),
-            "median": "" if not np.isfinite(row.median) else f"{row.median:.0f}", "failures": row.failures,
-            "published RMST [95% CI]": _interval_text(row.published_rmst, row.published_low, row.published_high),
-            "published median": "" if not np.isfinite(row.published_median) else f"{row.published_median:.0f}",
-            "published failures": row.published_failures or "", "inside CI": inside,
-            "limit (steps)": "" if not np.isfinite(row.limit_low) else f"{row.limit_low:.1f}-{row.limit_high:.1f}",
-            "RMST / limit": ratio,
-        })
-    return pd.DataFrame(rows)
-
-
-def _morphica_context(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The "Against MORPHICA's N = 1,000 table" section (issue 28): figure, tables, notes."""
-    from reports import morphica_figures, morphica_tables
-
-    context: dict[str, Any] = {"table": None, "limits": None, "best": None, "image": None, "width_pct": 100.0,
-                               "notes": [], "error": None}
-    try:
-        table = morphica_tables.morphica_comparison(ok)
-        limits = morphica_tables.limit_summary(ok)
-        if not table.empty:
-            context["table"] = _table(_morphica_display(table))
-            context["notes"] = morphica_tables.reproduction_notes(table)
-            best = morphica_tables.best_over_limit(table)
-            best["best_label"] = [method_label(str(v)) for v in best["best_label"]]
-            context["best"] = _table(best)
-        if not limits.empty:
-            context["limits"] = _table(limits)
-        context.update(_section_image(morphica_figures.morphica_figure(table, limits)))
-    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
-        context["error"] = f"{type(exc).__name__}: {exc}"
-    return context
 
 
 def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
@@ -585,21 +505,6 @@ def _benchmark_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping
         "errors": errors,
         "shift_s": benchmark_tables.SGM_SHIFT_S,
     }
-
-
-def _scale_context(ok: Sequence[Mapping[str, Any]], failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
-                   store_path: str, chosen: Sequence[str] | None) -> dict[str, Any]:
-    """The "Scale" section: the one-off path's time against n and its table (issue 13)."""
-    from reports import scale_figures
-
-    if chosen is not None and "scale" not in chosen:
-        return {"figure": None, "table": None, "error": None, "sizes": ""}
-    try:
-        table, error, sizes = _table(scale_figures.scale_table(ok)), None, scale_figures.scale_sizes(ok)
-    except Exception as exc:  # noqa: BLE001 - shown in the report
-        table, error, sizes = None, f"{type(exc).__name__}: {exc}", ""
-    figure = _figure_entry(scale_figures.SCALE_FIGURE, ok, failed, specs, store_path)
-    return {"figure": figure, "table": table, "error": error, "sizes": sizes}
 
 
 #: Characters after which a long name (a path, a dotted or snake_case identifier) may wrap.

@@ -22,15 +22,34 @@ import pandas as pd
 
 from validation.experiments import record_type
 
-__all__ = ["INSTANCE_FOLDER", "ITEM_FIELDS", "instance_frame", "write_instance_tables"]
+__all__ = ["INSTANCE_FOLDER", "ITEM_FIELDS", "instance_frame", "item_fields", "write_instance_tables"]
 
 #: The folder, next to ``index.html``, that holds the per-instance tables.
 INSTANCE_FOLDER = "instances"
 
-#: Experiments whose records hold one item per planner or method: ``{experiment: (field,
-#: column)}``; each item becomes a row, named in ``column`` (a tuple of records carries the name
-#: in that field itself, a mapping by its key).
-ITEM_FIELDS: dict[str, tuple[str, str]] = {"gaps": ("rows", "planner"), "fig12": ("traces", "label")}
+
+
+def item_fields() -> dict[str, tuple[str, str]]:
+    """Experiments whose records hold one item per planner or method, as their declarations say
+    (:attr:`validation.experiments.base.Experiment.items`): ``{experiment: (field, column)}``;
+    each item becomes a row, named in ``column`` (a tuple of records carries the name in that
+    field itself, a mapping by its key).
+
+    Examples
+    --------
+    >>> item_fields()["gaps"]
+    ('rows', 'planner')
+    """
+    from validation.experiments import declarations
+
+    return {name: declaration.items for declaration in declarations() if declaration.items for name in declaration.names}
+
+
+def __getattr__(name: str) -> Any:
+    # ITEM_FIELDS follows the experiments' declarations (and register_experiment).
+    if name == "ITEM_FIELDS":
+        return item_fields()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _is_scalar(value: Any) -> bool:
@@ -50,7 +69,7 @@ def _cells(fields: Mapping[str, Any], *, containers: bool) -> dict[str, Any]:
 
 
 def _items(experiment: str, record: Mapping[str, Any]) -> list[dict[str, Any]]:
-    field, column = ITEM_FIELDS[experiment]
+    field, column = item_fields()[experiment]
     items = record[field]
     if isinstance(items, Mapping):
         return [{column: name, **_cells(item, containers=True)} for name, item in items.items()]
@@ -71,7 +90,7 @@ def instance_frame(records: Iterable[Mapping[str, Any]], experiment: str) -> pd.
     Returns
     -------
     pandas.DataFrame
-        One row per trial (per item for the experiments of :data:`ITEM_FIELDS`): ``key``,
+        One row per trial (per item for the experiments of :func:`item_fields`): ``key``,
         ``seed``, the record's fields, ``parameters`` (JSON text). Empty (no columns) without
         records.
 
@@ -86,6 +105,7 @@ def instance_frame(records: Iterable[Mapping[str, Any]], experiment: str) -> pd.
     True
     """
     kind = record_type(experiment)
+    items = item_fields().get(experiment)
     rows: list[dict[str, Any]] = []
     for stored in records:
         if stored.get("experiment") != experiment or stored.get("status", "ok") != "ok":
@@ -94,9 +114,9 @@ def instance_frame(records: Iterable[Mapping[str, Any]], experiment: str) -> pd.
         record = kind.from_dict(stored["metrics"]).to_dict()
         head = {"key": stored.get("key"), "seed": stored.get("seed")}
         parameters = json.dumps(stored.get("parameters", {}), sort_keys=True)
-        if experiment in ITEM_FIELDS:
+        if items is not None:
             # The instance's scalars repeat on each item's row; its big arrays (positions) do not.
-            instance = _cells({k: v for k, v in record.items() if k != ITEM_FIELDS[experiment][0]}, containers=False)
+            instance = _cells({k: v for k, v in record.items() if k != items[0]}, containers=False)
             rows.extend({**head, **item, **instance, "parameters": parameters} for item in _items(experiment, record))
         else:
             rows.append({**head, **_cells(record, containers=True), "parameters": parameters})

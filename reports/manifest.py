@@ -7,15 +7,15 @@ and returns what the page shows of them (the links, the manifest's sha256).
 ``manifest.json`` holds the profile (the store's tag of the run), the git commits and package
 versions of the trials (from their records) and of the report, the machine that rendered it and
 the hosts that ran the trials, the store's path, the sha256 of every data file, and one entry
-per trial: its experiment, key, seed, status and the sha256 of its instance (see
-:func:`instance_hashes` for what is hashed and how). It is written with sorted keys and no
+per trial: its experiment, key, seed, status and the sha256 of its instance, which the trial
+stored in its record (see :func:`instance_hashes` for what is hashed and how; the report
+rebuilds no instance). It is written with sorted keys and no
 timestamp, so rendering the same store on the same machine writes the same bytes, and the hash
 printed in the report names the whole provenance.
 """
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import os
@@ -25,9 +25,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-# The destroyed sets' encoding is the records' own (general-UED records store their hash).
+# The encodings the trials hash their instances with (validation.experiments.base.InstanceHashes).
 from usnet_opt.hashing import DESTROYED_ENCODING, POSITIONS_ENCODING, positions_sha256
 from usnet_opt.hashing import indices_sha256 as destroyed_sha256
 
@@ -40,6 +38,7 @@ __all__ = [
     "destroyed_sha256",
     "file_sha256",
     "instance_hashes",
+    "instance_kinds",
     "positions_sha256",
     "write_manifest",
     "write_report_data",
@@ -53,22 +52,31 @@ MANIFEST_VERSION = 1
 PACKAGES = ("usnet-opt", "numpy", "scipy", "pandas", "pyarrow", "networkx", "torch", "cvxpy", "clarabel",
             "pyscipopt", "casadi", "matplotlib", "jinja2", "weasyprint")
 
-#: How each experiment builds its instance: ``"one-off"`` (the seeded swarm and the seeded
-#: breaking UED of :func:`validation.experiments.profiles.one_off_instance`), ``"general"``
-#: (the seeded swarm; a scenario's destructions are drawn during the run) or ``"none"`` (no
-#: swarm: meta-training, the claims ledger); ``"scale"`` and ``"mdsg"`` are rebuilt by their own
-#: experiments' builders (:func:`validation.experiments.scale.scale_instance`,
-#: :func:`validation.experiments.mdsg_logs.mdsg_instance`); ``"stored"``: the trial stored its own
-#: instance's hashes in its record (``swarm_sha256``, ``positions_sha256``, ``destroyed_sha256``), so
-#: the report reads them instead of rebuilding the instance.
-INSTANCE_KINDS: dict[str, str] = {
-    "fig6": "one-off", "fig7": "one-off", "fig8": "one-off", "fig9": "none", "fig10": "one-off",
-    "fig11": "one-off", "fig12": "one-off", "fig15_16": "general", "gaps": "one-off", "scale": "scale",
-    "mdsg": "mdsg", "morphica": "stored", "limits": "stored", "claims": "none",
-}
-
 _POSITIONS_ENCODING = POSITIONS_ENCODING
 _DESTROYED_ENCODING = DESTROYED_ENCODING
+_HASH_FIELDS = ("swarm_sha256", "positions_sha256", "destroyed_sha256")
+
+
+def instance_kinds() -> dict[str, str]:
+    """How each experiment builds its instance, as its declaration says
+    (:attr:`validation.experiments.base.Experiment.instance_kind`, one of
+    :data:`validation.experiments.base.INSTANCE_KIND_CHOICES`).
+
+    Examples
+    --------
+    >>> instance_kinds()["fig11"], instance_kinds()["claims"]
+    ('one-off', 'none')
+    """
+    from validation.experiments import declarations
+
+    return {name: declaration.instance_kind for declaration in declarations() for name in declaration.names}
+
+
+def __getattr__(name: str) -> Any:
+    # INSTANCE_KINDS follows the experiments' declarations (and register_experiment).
+    if name == "INSTANCE_KINDS":
+        return instance_kinds()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -80,52 +88,28 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return digest.hexdigest()
 
 
-@functools.lru_cache(maxsize=64)
-def _swarm(n_uavs: int, swarm_seed: int) -> tuple[np.ndarray, str]:
-    from validation.experiments.profiles import initial_swarm
-
-    swarm = initial_swarm({"n_uavs": n_uavs, "swarm_seed": swarm_seed})
-    return swarm, positions_sha256(swarm)
-
-
-@functools.lru_cache(maxsize=4096)
-def _one_off(n_uavs: int, swarm_seed: int, destroyed: int, seed: int) -> tuple[str, str, str]:
-    # Keyed by what one_off_instance reads, so the labels of one instance share the work.
-    from validation.experiments.profiles import one_off_instance
-
-    swarm, indices, remaining = one_off_instance({"n_uavs": n_uavs, "swarm_seed": swarm_seed, "destroyed": destroyed}, seed)
-    return positions_sha256(swarm), positions_sha256(remaining), destroyed_sha256(indices)
-
-
-@functools.lru_cache(maxsize=64)
-def _scale(n_uavs: int, destroyed_fraction: float, seed: int) -> tuple[str, str, str]:
-    from validation.experiments.scale import scale_instance
-
-    swarm, indices, remaining = scale_instance(n_uavs, destroyed_fraction, seed)
-    return positions_sha256(swarm), destroyed_sha256(indices), positions_sha256(remaining)
-
-
-@functools.lru_cache(maxsize=4096)
-def _mdsg(destroyed: int, case: int) -> tuple[str, str, str]:
-    from validation.experiments.mdsg_logs import mdsg_instance
-
-    found, swarm, remaining = mdsg_instance(destroyed, case)
-    return positions_sha256(swarm), destroyed_sha256(found.destroyed), positions_sha256(remaining)
-
-
 def instance_hashes(
     experiment: str, parameters: Mapping[str, Any], seed: int, metrics: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
-    """The hashes of a trial's instance, recomputed with the experiment's own instance builder.
+    """The hashes of a trial's instance, as the trial stored them in its record.
+
+    The trial that built the instance hashed it
+    (:class:`validation.experiments.base.InstanceHashes`, the record's ``instance``); the report
+    reads the hashes and never rebuilds an instance. The N = 1,000 benchmark's records
+    (``morphica``, ``limits``) store the same hashes as fields of their own.
 
     Parameters
     ----------
     experiment : str
-        The trial's experiment (a key of :data:`INSTANCE_KINDS`; others give kind ``"unknown"``).
+        The trial's experiment (:func:`instance_kinds` names its kind; an unknown one gives
+        ``"unknown"``).
     parameters : mapping
-        The trial's parameters (``n_uavs``, ``swarm_seed``, ``destroyed`` where it has them).
+        The trial's parameters (``destroyed`` counts the destroyed UAVs of a record that stores
+        no count of its own).
     seed : int
-        The trial's seed (it draws the destruction).
+        The trial's seed (unused: the record holds the hashes of its instance).
+    metrics : mapping, optional
+        The trial's stored record (None for a failed trial).
 
     Returns
     -------
@@ -133,47 +117,31 @@ def instance_hashes(
         ``kind``; ``swarm_sha256``: the initial swarm (:func:`positions_sha256`);
         ``positions_sha256``: the positions the trial's method starts from (the remaining UAVs
         after a one-off UED; the whole swarm for a general UED); ``destroyed_sha256``: the
-        destroyed set (:func:`destroyed_sha256`; for a general UED, whose destructions are drawn
-        during the run, the union of the UAVs its events destroyed, as the trial's record stores
-        it in ``metrics``); ``n_destroyed``; and ``error`` when the instance could not be
-        rebuilt (every hash None then). Experiments without a swarm give None hashes.
+        destroyed set (:func:`destroyed_sha256`; for a general UED the UAVs its events destroyed);
+        ``n_destroyed``. Every hash is None for an experiment without a swarm, and for a trial
+        that stored none (a failed trial: ``error`` says so).
 
     Examples
     --------
     >>> instance_hashes("claims", {}, 0)["positions_sha256"] is None
     True
+    >>> instance_hashes("fig11", {"destroyed": 2}, 0, {"instance": {"swarm_sha256": "a", "positions_sha256": "b",
+    ...                                                             "destroyed_sha256": "c", "n_destroyed": 2}})["swarm_sha256"]
+    'a'
     """
-    from usnet_opt.errors import UsnetError
-
-    kind = INSTANCE_KINDS.get(experiment, "unknown")
+    kind = instance_kinds().get(experiment, "unknown")
     out: dict[str, Any] = {"kind": kind, "swarm_sha256": None, "positions_sha256": None, "destroyed_sha256": None,
                            "n_destroyed": None}
-    n_uavs, swarm_seed = int(parameters.get("n_uavs", 200)), int(parameters.get("swarm_seed", 0))
-    try:
-        if kind == "one-off":
-            destroyed = int(parameters["destroyed"])
-            swarm, remaining, indices = _one_off(n_uavs, swarm_seed, destroyed, int(seed))
-            out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices, n_destroyed=destroyed)
-        elif kind == "scale":
-            swarm, indices, remaining = _scale(int(parameters["n_uavs"]), float(parameters["destroyed_fraction"]), int(seed))
-            out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
-                       n_destroyed=int(round(float(parameters["destroyed_fraction"]) * int(parameters["n_uavs"]))))
-        elif kind == "mdsg":
-            swarm, indices, remaining = _mdsg(int(parameters["destroyed"]), int(seed))
-            out.update(swarm_sha256=swarm, positions_sha256=remaining, destroyed_sha256=indices,
-                       n_destroyed=int(parameters["destroyed"]))
-        elif kind == "stored":
-            recorded = dict(metrics or {})
-            out.update(swarm_sha256=recorded.get("swarm_sha256"), positions_sha256=recorded.get("positions_sha256"),
-                       destroyed_sha256=recorded.get("destroyed_sha256"), n_destroyed=int(parameters["destroyed"]))
-        elif kind == "general":
-            _, swarm = _swarm(n_uavs, swarm_seed)
-            recorded = dict(metrics or {})
-            out.update(swarm_sha256=swarm, positions_sha256=swarm, destroyed_sha256=recorded.get("destroyed_sha256"),
-                       n_destroyed=sum(count for _, count in recorded.get("events", ())) if "events" in recorded else None)
-    except (UsnetError, KeyError, TypeError, ValueError) as exc:
-        # A trial whose instance cannot be rebuilt (it failed for that reason) is listed, not dropped.
-        out["error"] = f"{type(exc).__name__}: {exc}"
+    if kind == "none":
+        return out
+    recorded = dict(metrics or {})
+    stored = recorded.get("instance") if isinstance(recorded.get("instance"), Mapping) else recorded
+    if not all(isinstance(stored.get(name), str) for name in _HASH_FIELDS):
+        # A failed trial stored no record; it is listed, not dropped.
+        out["error"] = "The trial stored no hashes of its instance (it failed, or its record predates them)."
+        return out
+    count = stored.get("n_destroyed", parameters.get("destroyed"))
+    out.update({name: stored[name] for name in _HASH_FIELDS}, n_destroyed=None if count is None else int(count))
     return out
 
 

@@ -25,7 +25,7 @@ import pandas as pd
 
 from reports.statistics import capped_mean, median_iqr, restricted_mean
 
-__all__ = ["LOG_CAP", "mdsg_comparison", "largest_differences", "comparison_note"]
+__all__ = ["LOG_CAP", "mdsg_comparison", "largest_differences", "comparison_note", "mdsg_context"]
 
 #: The logs' value for a run that never reconnected (the last step of a 500-step run).
 LOG_CAP = 499
@@ -139,3 +139,24 @@ def comparison_note(table: pd.DataFrame) -> list[str]:
             text += f"; likely reason: {LIKELY_REASONS.get(method, 'unknown')}"
         lines.append(text + ".")
     return lines
+
+
+def mdsg_context(ok: Sequence[Mapping[str, Any]], **_: Any) -> dict[str, Any]:
+    """The "Against the MDSG logs" section (issue 15): its figure, table and notes, from the store's
+    ok records (the section's context builder, :attr:`validation.experiments.base.ReportSection.context`)."""
+    from reports import mdsg_figures
+    from reports.page import display_table, label_methods, section_image
+    from validation.experiments.mdsg_logs import inconsistent_log_rows, logs_provenance
+
+    context: dict[str, Any] = {"provenance": logs_provenance(), "table": None, "image": None, "width_pct": 100.0,
+                               "notes": [], "error": None, "inconsistent": inconsistent_log_rows()}
+    try:
+        table = mdsg_comparison(ok)
+        if not table.empty:
+            shown = label_methods(table.drop(columns=["log_method"]), "label")
+            context["table"] = display_table(shown)
+            context["notes"] = comparison_note(table)
+            context.update(section_image(mdsg_figures.mdsg_figure(table)))
+    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
+        context["error"] = f"{type(exc).__name__}: {exc}"
+    return context

@@ -29,8 +29,10 @@ import numpy as np
 import pandas as pd
 
 from reports.statistics import censored_summary
+from reports.styles import method_label
 
-__all__ = ["morphica_comparison", "limit_summary", "reproduction_notes", "best_over_limit", "LIKELY_REASONS", "MIN_CASES_TO_COMPARE"]
+__all__ = ["morphica_comparison", "limit_summary", "reproduction_notes", "best_over_limit", "morphica_context", "LIKELY_REASONS",
+           "MIN_CASES_TO_COMPARE"]
 
 
 def _records(records: Sequence[Mapping[str, Any]], experiment: str) -> list[Any]:
@@ -183,8 +185,6 @@ def reproduction_notes(table: pd.DataFrame) -> list[str]:
     if table.empty:
         return []
     from reports.evidence import counted
-    from reports.styles import method_label
-
     lines = []
     for label, frame in table.groupby("label", sort=True):
         name = method_label(str(label))
@@ -231,3 +231,61 @@ def best_over_limit(table: pd.DataFrame) -> pd.DataFrame:
                      "limit_low": best["limit_low"], "limit_high": best["limit_high"],
                      "over_limit_low": best["over_limit_low"], "over_limit_high": best["over_limit_high"]})
     return pd.DataFrame(rows)
+
+
+def _interval_text(centre: float, low: float, high: float) -> str:
+    """``"centre [low, high]"``; the centre alone where the interval is undefined (fewer than two runs)."""
+    if not np.isfinite(centre):
+        return ""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return f"{centre:.1f}"
+    return f"{centre:.1f} [{low:.1f}, {high:.1f}]"
+
+
+def _morphica_display(table: pd.DataFrame) -> pd.DataFrame:
+    """The comparison table as a reader sees it: one cell per quantity with its interval."""
+    rows = []
+    for row in table.sort_values(["label", "destroyed"]).itertuples(index=False):
+        has_published = row.published_rmst == row.published_rmst  # NaN without a published row
+        inside = {True: "yes", False: "no"}.get(row.within_ci, "too few cases" if has_published else "")
+        ratio = "" if not np.isfinite(row.over_limit_low) else (
+            f"{row.over_limit_low:.1f}" + ("" if not np.isfinite(row.over_limit_high) or
+                                           abs(row.over_limit_high - row.over_limit_low) < 0.05
+                                           else f"-{row.over_limit_high:.1f}"))
+        rows.append({
+            "method": method_label(str(row.label)), "D": int(row.destroyed), "cases": int(row.cases),
+            "RMST [95% CI]": _interval_text(row.rmst, row.rmst_low, row.rmst_high),
+            "median": "" if not np.isfinite(row.median) else f"{row.median:.0f}", "failures": row.failures,
+            "published RMST [95% CI]": _interval_text(row.published_rmst, row.published_low, row.published_high),
+            "published median": "" if not np.isfinite(row.published_median) else f"{row.published_median:.0f}",
+            "published failures": row.published_failures or "", "inside CI": inside,
+            "limit (steps)": "" if not np.isfinite(row.limit_low) else f"{row.limit_low:.1f}-{row.limit_high:.1f}",
+            "RMST / limit": ratio,
+        })
+    return pd.DataFrame(rows)
+
+
+def morphica_context(ok: Sequence[Mapping[str, Any]], **_: Any) -> dict[str, Any]:
+    """The "Against MORPHICA's N = 1,000 table" section (issue 28): figure, tables, notes, from the
+    store's ok records (the section's context builder,
+    :attr:`validation.experiments.base.ReportSection.context`)."""
+    from reports import morphica_figures
+    from reports.page import display_table, section_image
+
+    context: dict[str, Any] = {"table": None, "limits": None, "best": None, "image": None, "width_pct": 100.0,
+                               "notes": [], "error": None}
+    try:
+        table = morphica_comparison(ok)
+        limits = limit_summary(ok)
+        if not table.empty:
+            context["table"] = display_table(_morphica_display(table))
+            context["notes"] = reproduction_notes(table)
+            best = best_over_limit(table)
+            best["best_label"] = [method_label(str(v)) for v in best["best_label"]]
+            context["best"] = display_table(best)
+        if not limits.empty:
+            context["limits"] = display_table(limits)
+        context.update(section_image(morphica_figures.morphica_figure(table, limits)))
+    except Exception as exc:  # noqa: BLE001 - shown in the report, as a figure's error is
+        context["error"] = f"{type(exc).__name__}: {exc}"
+    return context

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import pandas as pd
@@ -20,10 +20,11 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, NullLocator
 
 from reports.figure_spec import FigureSpec
-from reports.styles import new_figure
 from reports.records import read_rows
+from reports.styles import new_figure
 
-__all__ = ["STAGES", "scale_medians", "scale_sizes", "scale_table", "figure_scale", "measure_scale", "SCALE_FIGURE"]
+__all__ = ["STAGES", "scale_medians", "scale_sizes", "scale_table", "scale_context", "figure_scale", "measure_scale",
+           "SCALE_FIGURE"]
 
 #: Stage field of the record -> its name in the figure and table.
 STAGES: dict[str, str] = {
@@ -183,3 +184,20 @@ SCALE_FIGURE = FigureSpec(
     "quadratic growth). Times were measured inside campaign workers, with whatever else the machine ran; "
     "benchmarks/bench_scale.py measures them in fresh processes with their peak memory.",
 )
+
+
+def scale_context(ok: Sequence[Mapping[str, Any]], *, failed: Sequence[Mapping[str, Any]], specs: Mapping[str, Any],
+                  store_path: str, chosen: Sequence[str] | None, **_: Any) -> dict[str, Any]:
+    """The "Scale" section: the one-off path's time against n and its table (issue 13), from the
+    store's records (the section's context builder,
+    :attr:`validation.experiments.base.ReportSection.context`)."""
+    from reports.page import display_table, figure_entry
+
+    if chosen is not None and "scale" not in chosen:
+        return {"figure": None, "table": None, "error": None, "sizes": ""}
+    try:
+        table, error, sizes = display_table(scale_table(ok)), None, scale_sizes(ok)
+    except Exception as exc:  # noqa: BLE001 - shown in the report
+        table, error, sizes = None, f"{type(exc).__name__}: {exc}", ""
+    figure = figure_entry(SCALE_FIGURE, ok, failed, specs, store_path)
+    return {"figure": figure, "table": table, "error": error, "sizes": sizes}

@@ -21,9 +21,15 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from validation.experiments.variants import (
+    DEFAULT_SETTING_NAME,
+    FIELD_METHODS,
+    REFERENCE_LABELS,
+    SETTING_NAMES,
+)
 
 __all__ = [
     "DEFAULT_SETTING_LABEL",
@@ -66,28 +72,12 @@ def _is_method(name: str) -> bool:
     return name in available_methods()
 
 
-#: What the setting suffix of a trial label adds to its method's display name: a label is the
-#: registered method's name (the toolkit's default), or ``NAME-SETTING`` for one of these settings
-#: (``validation.experiments.variants.METHOD_VARIANTS`` gives each label its options).
-VARIANT_LABELS = {
-    "meta": "meta",
-    "paper": "paper settings",
-    "reference-code": "authors' code settings",
-    "published": "authors' code",
-}
-
-
-#: Display name of a bare method name's setting, where a text names the setting itself.
-DEFAULT_SETTING_LABEL = "toolkit default"
-
-
-#: Methods drawn as dashed reference lines in Fig. 11 (ours, not compared in the paper).
-REFERENCE_METHODS = ("gco", "mst-socp")
-
-
-#: The field's newer methods (issue 15): compared with CR-MGC apart from the paper's own five.
-FIELD_METHODS = ("mdsg-gc", "mdsg-apf", "demd")
-
+#: The method groups and the settings' names are the experiments' own
+#: (:mod:`validation.experiments.variants`, one place): what a setting suffix adds to a method's
+#: display name, our reference planners (dashed lines in Fig. 11) and the field's newer methods.
+VARIANT_LABELS = SETTING_NAMES
+DEFAULT_SETTING_LABEL = DEFAULT_SETTING_NAME
+REFERENCE_METHODS = REFERENCE_LABELS
 
 SETTING_ORDER = (None, "meta", "paper", "reference-code", "published")
 
@@ -125,7 +115,7 @@ def split_label(name: str) -> tuple[str, str | None]:
     Examples
     --------
     >>> split_label("crmgc-reference-code")
-    ("crmgc", 'reference-code')
+    ('crmgc', 'reference-code')
     >>> split_label("crmgcm-glob")
     ('crmgcm-glob', None)
     """

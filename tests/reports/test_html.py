@@ -128,8 +128,8 @@ def test_the_rendering_reports_each_step_once_in_order(report_build):
     assert {spec.key for spec in figures.FIGURES} | {"benchmark tables", "scale", "tables", "mdsg", "morphica"} <= set(steps)
     assert steps[-3:] == ["data", "html", "pdf"] and paths.pdf.is_file()
     # --only leaves out the other experiments' figures; without the PDF there is no PDF step
-    assert report_steps(only=["fig11"]) == ["records", "fig11", "fig17", "profiles-one-off", "benchmark tables", "tables",
-                                            "mdsg", "morphica", "data", "html"]
+    assert report_steps(only=["fig11"]) == ["records", "fig11", "fig17", "profiles-one-off", "benchmark tables", "scale",
+                                            "tables", "mdsg", "morphica", "data", "html"]
     with pytest.raises(InvalidParameterError, match="'only' parameter of report_steps"):
         report_steps(only=["nosuch"])
 
@@ -540,10 +540,13 @@ def test_figures_13_14_mark_the_destruction_events_of_the_records(ok_records):
 
 
 def test_reports_read_only_the_store():
-    """No module of the report runs a simulation or re-plans the campaign."""
+    """No module of the report runs a simulation, re-plans the campaign, rebuilds an instance (the
+    trials stored their instances' hashes) or imports the claims ledger."""
     sources = {path.name: path.read_text(encoding="utf-8") for path in Path(figures.__file__).parent.glob("*.py")}
     for name, source in sources.items():
-        for forbidden in ("usnet_opt.sim", "campaign_trials", "build_trials", "scenario_by_name"):
+        for forbidden in ("usnet_opt.sim", "campaign_trials", "build_trials", "scenario_by_name", "one_off_instance",
+                          "initial_swarm", "scale_instance", "mdsg_instance", "from validation.claims",
+                          "import validation.claims"):
             assert forbidden not in source, (name, forbidden)
 
 

@@ -102,18 +102,41 @@ def test_every_experiment_has_an_instance_kind():
     assert set(INSTANCE_KINDS.values()) <= {"one-off", "general", "scale", "mdsg", "stored", "none"}
 
 
-def test_scale_and_mdsg_instances_hash_what_their_trials_flew():
+def test_the_manifest_reads_the_hashes_its_trials_stored_and_rebuilds_no_instance(fixture_records):
+    """Every ok trial of an experiment with a swarm stored its instance's hashes; the manifest gives
+    those, and a record without them (a failed trial) is listed with the reason, not rebuilt."""
+    import reports.manifest as manifest
+
+    kinds = manifest.instance_kinds()
+    for record in (r for r in fixture_records if r["status"] == "ok"):
+        entry = instance_hashes(record["experiment"], record["parameters"], record["seed"], record["metrics"])
+        if kinds[record["experiment"]] == "none":
+            assert entry["swarm_sha256"] is None
+            continue
+        stored = record["metrics"].get("instance") or record["metrics"]
+        assert [entry[name] for name in ("swarm_sha256", "positions_sha256", "destroyed_sha256")] == [
+            stored["swarm_sha256"], stored["positions_sha256"], stored["destroyed_sha256"]], record["experiment"]
+    failed = instance_hashes("fig11", {"destroyed": 10}, 0, None)
+    assert failed["swarm_sha256"] is None and "stored no hashes" in failed["error"]
+    source = open(manifest.__file__, encoding="utf-8").read()
+    for builder in ("one_off_instance", "initial_swarm", "scale_instance", "mdsg_instance"):
+        assert builder not in source
+
+
+def test_scale_and_mdsg_trials_hash_the_instances_they_flew():
     from usnet_opt.sim.mdsg_instances import mdsg_cases
+    from validation.experiments.base import InstanceHashes
+    from validation.experiments.mdsg_logs import mdsg_instance
     from validation.experiments.scale import scale_instance
 
     swarm, lost, remaining = scale_instance(300, 0.9, 4)
-    hashes = instance_hashes("scale", {"n_uavs": 300, "destroyed_fraction": 0.9}, 4)
-    assert hashes == {"kind": "scale", "swarm_sha256": positions_sha256(swarm), "positions_sha256": positions_sha256(remaining),
-                      "destroyed_sha256": destroyed_sha256(lost), "n_destroyed": 270}
+    hashes = InstanceHashes.of(swarm, lost, remaining)
+    assert (hashes.swarm_sha256, hashes.positions_sha256, hashes.destroyed_sha256, hashes.n_destroyed) == (
+        positions_sha256(swarm), positions_sha256(remaining), destroyed_sha256(lost), 270)
     case = mdsg_cases(10)[0]
-    hashes = instance_hashes("mdsg", {"destroyed": 10}, case.case)
-    assert hashes["kind"] == "mdsg" and hashes["n_destroyed"] == 10
-    assert hashes["destroyed_sha256"] == case.destroyed_sha256 == destroyed_sha256(case.destroyed)
+    found, swarm, remaining = mdsg_instance(10, case.case)
+    hashes = InstanceHashes.of(swarm, found.destroyed, remaining)
+    assert hashes.n_destroyed == 10 and hashes.destroyed_sha256 == case.destroyed_sha256 == destroyed_sha256(case.destroyed)
 
 
 def test_encodings():

@@ -3,56 +3,14 @@ and what monitoring costs CR-MGCM against global information (Sec. V-E, Figs. 15
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from validation.claims.ledger import ClaimOutcome, register_claim
 from validation.claims.settings import SETTING_LABELS, crmgc_options, settings_outcome
+# The ratio is the fig15_16 experiment's reading of its records, shared with the report's Figs. 15-16.
+from validation.experiments.general_ued import JC_RATIO_TOLERANCE, PAPER_JC_RATIO, close_to_paper_ratio, jc_ratio
 
 __all__ = ["PAPER_JC_RATIO", "JC_RATIO_TOLERANCE", "jc_ratio", "close_to_paper_ratio"]
-
-#: The paper's J_c(CR-MGCM) / J_c^G(CR-MGCM_glob), Sec. V-E: 0.311 / 0.317.
-PAPER_JC_RATIO = 0.311 / 0.317
-#: How far a measured ratio may be from :data:`PAPER_JC_RATIO` and still reproduce it.
-JC_RATIO_TOLERANCE = 0.05
-
-
-def jc_ratio(monitored: Sequence[float], global_: Sequence[float]) -> float | None:
-    """J_c of CR-MGCM over J_c^G of CR-MGCM_glob: the ratio of their means over the same scenarios.
-
-    The ledger's jc-ratio-98 passes its one scenario; Figs. 15-16 pass every stored scenario.
-    The paper's 98.11% is a ratio of means (0.311 / 0.317), hence not a mean of ratios here.
-
-    Parameters
-    ----------
-    monitored : sequence of float
-        J_c of CR-MGCM (monitoring mechanism), one per scenario.
-    global_ : sequence of float
-        J_c^G of CR-MGCM_glob (global information), one per scenario.
-
-    Returns
-    -------
-    float or None
-        None when either is empty or the mean J_c^G is 0 (the ratio is undefined).
-
-    Examples
-    --------
-    >>> jc_ratio([0.311], [0.317]) == PAPER_JC_RATIO
-    True
-    >>> jc_ratio([0.1, 0.3], [0.0, 0.0]) is None
-    True
-    """
-    if not len(monitored) or not len(global_):
-        return None
-    denominator = float(np.mean(global_))
-    return float(np.mean(monitored)) / denominator if denominator > 0 else None
-
-
-def close_to_paper_ratio(ratio: float | None) -> bool:
-    """Whether a ratio of :func:`jc_ratio` is within :data:`JC_RATIO_TOLERANCE` of the paper's."""
-    return ratio is not None and abs(ratio - PAPER_JC_RATIO) <= JC_RATIO_TOLERANCE
-
 
 def _monitoring_run(seed: int):
     from usnet_opt.sim.ued import DestructionEvent, Scenario

@@ -1,7 +1,9 @@
 """The paper's experiments (Sec. V), the optimality-gap study and the claims ledger, as campaigns.
 
 One experiment, one module: each holds its trial builder ``build_trials(profile)``, its trial
-function and the frozen ``Record`` its trials store (:mod:`validation.experiments.base`).
+function, the frozen ``Record`` its trials store, and the ``EXPERIMENT`` that declares all of it
+with its report figures, section and instance kind (:mod:`validation.experiments.base`). The
+catalogue finds the modules itself: adding an experiment is adding its module (and its test).
 
 * :mod:`~validation.experiments.virtual_clusters` -- Fig. 6;
 * :mod:`~validation.experiments.gco_sweep` -- Figs. 7 and 8;
@@ -19,10 +21,23 @@ compared and the settings of CR-MGC and CR-MGCM). :mod:`~validation.experiments.
 every experiment and builds a profile's campaign.
 """
 
-from validation.experiments.base import ExperimentRecord, ExperimentSpec, RecordSchemaError
+from typing import Any
+
+from validation.experiments.base import (
+    Experiment,
+    ExperimentRecord,
+    ExperimentSpec,
+    InstanceHashes,
+    RecordSchemaError,
+    ReportSection,
+)
 from validation.experiments.catalogue import (
-    EXPERIMENTS,
     campaign_trials,
+    comparison_experiments,
+    declaration_of,
+    declarations,
+    register_experiment,
+    unregister_experiment,
     check_experiment_names,
     experiment_names,
     experiment_spec,
@@ -37,14 +52,32 @@ __all__ = [
     "EXPERIMENTS",
     "METHOD_VARIANTS",
     "PROFILES",
+    "Experiment",
     "ExperimentRecord",
     "ExperimentSpec",
+    "InstanceHashes",
     "MethodVariant",
     "RecordSchemaError",
+    "ReportSection",
     "campaign_trials",
     "check_experiment_names",
+    "comparison_experiments",
+    "declaration_of",
+    "declarations",
     "experiment_names",
     "experiment_spec",
     "record_type",
+    "register_experiment",
+    "unregister_experiment",
     "trial_registry",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # Every experiment's spec, in the report's order; computed when read, so that it follows
+    # register_experiment.
+    if name == "EXPERIMENTS":
+        from validation.experiments import catalogue
+
+        return catalogue.EXPERIMENTS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,7 +1,12 @@
 """Every experiment of the report, and the campaign of a profile.
 
-The experiments, in the report's order, with their trial counts in the quick and the paper
-profile:
+Nothing here lists the experiments: :func:`declarations` finds every module of this package
+that declares an ``EXPERIMENT`` (:class:`~validation.experiments.base.Experiment`), and
+:func:`register_experiment` adds one declared elsewhere (a plug-in, a test); the declarations'
+``order`` is the report's. Adding an experiment is adding its module (and its test).
+
+The experiments today, in the report's order, with their trial counts in the quick and the
+paper profile:
 
 * ``fig6`` (:mod:`~validation.experiments.virtual_clusters`): 12 and 400;
 * ``fig7``, ``fig8`` (:mod:`~validation.experiments.gco_sweep`): 12 and 400 each;
@@ -30,31 +35,24 @@ profile plans 217 trials and the paper profile 42,407;
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
 from collections.abc import Iterable, Sequence
-from types import ModuleType
+from typing import Any
 
 from usnet_opt.campaign import Trial
 from usnet_opt.errors import InvalidParameterError, argument_message
-from validation.experiments import (
-    claims,
-    gap_study,
-    gco_sweep,
-    general_ued,
-    mdsg_logs,
-    meta_learning,
-    morphica_n1000,
-    one_off,
-    online_curves,
-    scale,
-    single_destruction,
-    virtual_clusters,
-)
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import check_profile
-from validation.experiments.variants import COMPARISON_EXPERIMENTS, check_method_labels
+from validation.experiments.variants import check_method_labels
 
 __all__ = [
     "EXPERIMENTS",
+    "declarations",
+    "declaration_of",
+    "comparison_experiments",
+    "register_experiment",
+    "unregister_experiment",
     "experiment_names",
     "experiment_spec",
     "record_type",
@@ -63,19 +61,112 @@ __all__ = [
     "trial_registry",
 ]
 
-_MODULES: tuple[ModuleType, ...] = (
-    virtual_clusters, gco_sweep, meta_learning, online_curves, one_off, single_destruction, general_ued, gap_study, scale,
-    mdsg_logs, morphica_n1000, claims,
-)
+#: Declarations added from outside the package (a plug-in, a test), by :func:`register_experiment`.
+_REGISTERED: list[Experiment] = []
 
-#: Every experiment's spec, in the report's order.
-EXPERIMENTS: tuple[ExperimentSpec, ...] = tuple(spec for module in _MODULES for spec in module.SPECS)
-_BY_NAME = {spec.name: spec for spec in EXPERIMENTS}
+
+def _package_declarations() -> list[Experiment]:
+    """The ``EXPERIMENT`` of every module of this package that has one (imported once, cached by
+    Python's module cache); nothing lists them."""
+    import validation.experiments as package
+
+    found = []
+    for info in pkgutil.iter_modules(package.__path__):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{package.__name__}.{info.name}")
+        declaration = getattr(module, "EXPERIMENT", None)
+        if isinstance(declaration, Experiment):
+            found.append(declaration)
+    return found
+
+
+_PACKAGE: list[Experiment] | None = None
+
+
+def declarations() -> tuple[Experiment, ...]:
+    """Every experiment's declaration (the package's modules' and the registered ones), in the
+    report's order (:attr:`Experiment.order`)."""
+    global _PACKAGE
+    if _PACKAGE is None:
+        _PACKAGE = _package_declarations()
+    return tuple(sorted((*_PACKAGE, *_REGISTERED), key=lambda declaration: declaration.order))
+
+
+def register_experiment(declaration: Experiment) -> Experiment:
+    """Add an experiment declared outside this package (a plug-in, a test) to the catalogue: its
+    trials join every profile's campaign, and the report, the manifest and the per-instance tables
+    show its records as they show the package's own.
+
+    Parameters
+    ----------
+    declaration : Experiment
+
+    Returns
+    -------
+    Experiment
+        ``declaration``, so that a module can write ``EXPERIMENT = register_experiment(Experiment(...))``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``declaration`` is not an :class:`Experiment` or one of its names is already taken.
+    """
+    if not isinstance(declaration, Experiment):
+        raise InvalidParameterError(argument_message("declaration", "register_experiment", "an Experiment", declaration))
+    taken = sorted(set(declaration.names) & {name for known in declarations() for name in known.names})
+    if taken and declaration not in _REGISTERED:
+        raise InvalidParameterError(
+            argument_message("declaration", "register_experiment", "an experiment whose names are not taken", taken)
+        )
+    if declaration not in _REGISTERED:
+        _REGISTERED.append(declaration)
+    return declaration
+
+
+def unregister_experiment(declaration: Experiment) -> None:
+    """Take a declaration that :func:`register_experiment` added out of the catalogue again (a no-op
+    for one it did not add)."""
+    if declaration in _REGISTERED:
+        _REGISTERED.remove(declaration)
+
+
+def _specs() -> tuple[ExperimentSpec, ...]:
+    return tuple(spec for declaration in declarations() for spec in declaration.specs)
+
+
+def _by_name() -> dict[str, ExperimentSpec]:
+    return {spec.name: spec for spec in _specs()}
+
+
+def __getattr__(name: str) -> Any:
+    # EXPERIMENTS follows the registrations, so it is computed when read.
+    if name == "EXPERIMENTS":
+        return _specs()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def declaration_of(name: str) -> Experiment:
+    """The declaration of the module that runs experiment ``name`` (checked)."""
+    check_experiment_names([name], "declaration_of")
+    return next(declaration for declaration in declarations() if name in declaration.names)
+
+
+def comparison_experiments() -> tuple[str, ...]:
+    """The experiments that compare methods (``Experiment.compares_methods``), which
+    ``campaign_trials(methods=...)`` restricts.
+
+    Examples
+    --------
+    >>> comparison_experiments()
+    ('fig11', 'fig12', 'fig15_16', 'gaps', 'morphica')
+    """
+    return tuple(name for declaration in declarations() for name in declaration.comparisons)
 
 
 def experiment_names() -> list[str]:
     """The experiments' names, in the report's order (the values ``usnet-opt report --only`` takes)."""
-    return list(_BY_NAME)
+    return list(_by_name())
 
 
 def check_experiment_names(
@@ -106,7 +197,8 @@ def check_experiment_names(
     if isinstance(names, str):
         raise InvalidParameterError(argument_message(parameter, owner, "a list of experiment names", names))
     chosen = list(names)
-    unknown = [name for name in chosen if name not in _BY_NAME]
+    known = _by_name()
+    unknown = [name for name in chosen if name not in known]
     if unknown:
         raise InvalidParameterError(argument_message(parameter, owner, f"experiment names from {experiment_names()}", unknown))
     return chosen
@@ -115,7 +207,7 @@ def check_experiment_names(
 def experiment_spec(name: str) -> ExperimentSpec:
     """The spec of one experiment (checked)."""
     check_experiment_names([name], "experiment_spec")
-    return _BY_NAME[name]
+    return _by_name()[name]
 
 
 def record_type(name: str) -> type[ExperimentRecord]:
@@ -135,7 +227,7 @@ def campaign_trials(
         Experiment names (:func:`experiment_names`).
     methods : sequence of str, optional
         Compare these methods only: registered names (an installed package's too) or variant
-        labels. The comparisons (:data:`~validation.experiments.variants.COMPARISON_EXPERIMENTS`)
+        labels. The comparisons (:func:`comparison_experiments`)
         run them alone (the gap study beside the MISOCP that certifies it), and the other
         experiments, which compare no methods, are left out unless ``only`` names them.
 
@@ -152,16 +244,15 @@ def campaign_trials(
     chosen = check_experiment_names(only)
     labels = check_method_labels(methods)
     if labels is not None and chosen is None:
-        chosen = list(COMPARISON_EXPERIMENTS)
+        chosen = list(comparison_experiments())
     trials = []
-    for module in _MODULES:
-        names = {spec.name for spec in module.SPECS}
-        if chosen is None or names & set(chosen):
-            built = module.build_trials(profile, labels) if names & set(COMPARISON_EXPERIMENTS) and labels else module.build_trials(profile)
+    for declaration in declarations():
+        if chosen is None or set(declaration.names) & set(chosen):
+            built = declaration.trials(profile, labels)
             trials.extend(trial for trial in built if chosen is None or trial.experiment in chosen)
     return trials
 
 
 def trial_registry() -> dict[str, str]:
     """Experiment name -> trial function path, for :func:`usnet_opt.campaign.run_campaign`."""
-    return {spec.name: spec.function for spec in EXPERIMENTS}
+    return {spec.name: spec.function for spec in _specs()}

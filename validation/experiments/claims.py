@@ -11,10 +11,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import check_profile
 
-__all__ = ["Record", "SPECS", "build_trials", "claim_trial", "claims_left_out"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "build_trials", "claim_trial", "claims_left_out"]
 
 
 @dataclass(frozen=True)
@@ -129,3 +129,12 @@ def claim_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     if record["status"] != "ok":
         raise RuntimeError(f"claim check {parameters['id']} crashed: {record.get('error')}\n{record.get('traceback', '')}")
     return Record.from_dict(record).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=120,
+    instance_kind="none",
+)

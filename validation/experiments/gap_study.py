@@ -13,11 +13,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
 from validation.experiments.variants import CRMGC_LABELS, FIELD_LABELS, options_by_label
 
-__all__ = ["GapRow", "Record", "SPECS", "build_trials", "optimality_gap_trial"]
+__all__ = ["EXPERIMENT", "GapRow", "Record", "SPECS", "build_trials", "optimality_gap_trial"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,9 @@ class Record(ExperimentRecord):
     rows : tuple of GapRow
         One row per planner, in the order planned.
     time_s : float
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "gap_study.Record"
@@ -97,6 +100,7 @@ class Record(ExperimentRecord):
     n_remaining: int
     rows: tuple[GapRow, ...]
     time_s: float
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -113,7 +117,8 @@ SPECS = (
                    # Version 10: CR-MGC's on-line training of issue 30 changes its plans.
                    # Version 11: MDSG-GC trains at width 128 and learning rate 1e-3, DEMD diffuses
                    # its first layer once per plan (issue 30): the paper profile's rows of the two change.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="11"),
+                   # Version 12: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="12"),
 )
 
 
@@ -154,6 +159,7 @@ def optimality_gap_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any
     rows = gap_rows(remaining, parameters["planners"], seed=seed, method_names=parameters.get("method_names"),
                     destroyed_positions=swarm[destroyed])
     return Record(
+        instance=InstanceHashes.of(swarm, destroyed, remaining),
         destroyed=int(parameters["destroyed"]),
         n_remaining=int(remaining.shape[0]),
         rows=tuple(_row(row) for row in rows),
@@ -181,3 +187,15 @@ def _row(row: dict[str, Any]) -> GapRow:
         time_limit_s=row.get("time_limit_s"),
         trace=None if row.get("trace") is None else tuple(tuple(float(v) for v in event) for event in row["trace"]),
     )
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=80,
+    instance_kind="one-off",
+    figures=("reports.gap_figures:FIGURE_GAPS",),
+    compares_methods=True,
+    items=("rows", "planner"),
+)

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
 
-__all__ = ["Record", "SPECS", "build_trials", "gco_eta_trial", "gco_epsilon_trial"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "build_trials", "gco_eta_trial", "gco_epsilon_trial"]
 
 _EPSILONS = (0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5, 1.75, 2.0, 2.5)
 
@@ -42,6 +42,9 @@ class Record(ExperimentRecord):
         Why the iteration stopped ("connected", "max_iterations", "diverged", ...).
     eta_reading : {"swapped", "printed"}
         The reading of eq. (15).
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "gco_sweep.Record"
@@ -55,6 +58,7 @@ class Record(ExperimentRecord):
     L_max_m: tuple[float | None, ...]
     reason: tuple[str, ...]
     eta_reading: str
+    instance: InstanceHashes | None = None
 
 
 _FUNCTIONS = "validation.experiments.gco_sweep"
@@ -63,10 +67,12 @@ SPECS = (
                    "k* drops as eta grows; L_max decreases slightly up to eta = 0.3 and grows beyond: eta* = 0.3.",
                    # Version 3: eq. (15) in the settled (swapped) reading. Version 4: one record
                    # for both sweeps, naming its destroyed count.
-                   f"{_FUNCTIONS}:gco_eta_trial", Record, version="4"),
+                   # Version 5: the record stores the hashes of its instance, which the report's manifest reads.
+                   f"{_FUNCTIONS}:gco_eta_trial", Record, version="5"),
     ExperimentSpec("fig8", "Fig. 8", "GCO: k* and L_max versus epsilon (eta = 0.3)",
                    "For epsilon in [0, 1.5] k* drops and L_max grows; beyond 1.5 the GCO diverges: epsilon* = 1.",
-                   f"{_FUNCTIONS}:gco_epsilon_trial", Record, version="4"),
+                   # Version 5: the record stores the hashes of its instance, which the report's manifest reads.
+                   f"{_FUNCTIONS}:gco_epsilon_trial", Record, version="5"),
 )
 
 
@@ -89,13 +95,14 @@ def _sweep(parameters: dict[str, Any], seed: int, swept: str, grid: list[float],
     from usnet_opt.hyperparameters import gco_sweep
     from usnet_opt.params import DEFAULT_ETA_READING
 
-    _, _, remaining = one_off_instance(parameters, seed)
+    swarm, lost, remaining = one_off_instance(parameters, seed)
     eta_reading = str(parameters.get("eta_reading", DEFAULT_ETA_READING))
     fixed = [held] * len(grid)
     etas, epsilons = (grid, fixed) if swept == "eta" else (fixed, grid)
     results = gco_sweep(remaining, etas, epsilons, max_iterations=int(parameters.get("max_iterations", 2000)),
                         eta_reading=eta_reading)
     return Record(
+        instance=InstanceHashes.of(swarm, lost, remaining),
         destroyed=int(parameters["destroyed"]),
         n_remaining=int(len(remaining)),
         swept=swept,
@@ -144,3 +151,13 @@ def gco_epsilon_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         A :class:`Record` with ``swept = "epsilon"``, as a dict.
     """
     return _sweep(parameters, seed, "epsilon", [float(v) for v in parameters["epsilon_values"]], float(parameters.get("eta", 0.3)))
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=20,
+    instance_kind="one-off",
+    figures=("reports.gco_figures:FIGURE_7", "reports.gco_figures:FIGURE_8"),
+)

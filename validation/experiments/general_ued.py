@@ -13,15 +13,19 @@ applied, so a figure marks them from the record alone.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import destroyed_sha256, initial_swarm, sizes, swarm_parameters
 from validation.experiments.variants import CRMGCM_SETTINGS, GENERAL_METHODS, METHOD_VARIANTS, labelled
 
-__all__ = ["Record", "SPECS", "build_trials", "general_ued_trial"]
+__all__ = ["EXPERIMENT", "JC_RATIO_TOLERANCE", "PAPER_JC_RATIO", "Record", "SPECS", "build_trials", "close_to_paper_ratio",
+           "general_ued_trial", "jc_ratio"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,9 @@ class Record(ExperimentRecord):
     online_time_per_step_s, wall_time_s : float
     method_info : dict
         Method-specific facts of the run (replans, planner runs, ...), without the plans.
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "general_ued.Record"
@@ -75,6 +82,7 @@ class Record(ExperimentRecord):
     online_time_per_step_s: float
     wall_time_s: float
     method_info: dict[str, Any]
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -87,7 +95,8 @@ SPECS = (
                    # destroyed UAVs. Version 6: CR-MGCM's planner is issue 30's CR-MGC (fused
                    # trainer, the default's shipped meta start, patience, bfloat16); the plan reuse
                    # of unchanged views leaves the N = 200 runs as they are (checked run by run).
-                   "validation.experiments.general_ued:general_ued_trial", Record, version="6"),
+                   # Version 7: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.general_ued:general_ued_trial", Record, version="7"),
 )
 
 
@@ -147,8 +156,9 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     options = dict(parameters.get("options", {}))
     scenario = scenario_by_name(parameters["scenario"])
     horizon = parameters.get("horizon")
+    swarm = initial_swarm(parameters)
     result = simulate(
-        initial_swarm(parameters),
+        swarm,
         get_method(parameters["method"], **options),
         scenario=scenario,
         seed=seed,
@@ -157,7 +167,9 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         monitoring_options=parameters.get("monitoring_options"),
     )
     method = str(parameters["method"])
+    lost = [int(i) for _, indices in result.events for i in indices]
     return Record(
+        instance=InstanceHashes.of(swarm, lost, swarm),
         method=method,
         label=str(parameters.get("label", method)),
         variant=str(options.get("variant", "paper")),
@@ -167,7 +179,7 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         information=str(result.information),
         horizon=int(result.horizon),
         events=tuple((int(step), len(indices)) for step, indices in result.events),
-        destroyed_sha256=destroyed_sha256([int(i) for _, indices in result.events for i in indices]),
+        destroyed_sha256=destroyed_sha256(lost),
         J_c=float(result.J_c),
         steps_connected=int(result.steps_connected),
         longest_disconnected_stretch=int(result.longest_disconnected_stretch),
@@ -176,3 +188,58 @@ def general_ued_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         wall_time_s=float(result.wall_time_s),
         method_info={k: v for k, v in result.method_info.items() if k != "plans"},
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=70,
+    instance_kind="general",
+    figures=("reports.general_figures:FIGURE_13_14", "reports.general_figures:FIGURE_15_16",
+             "reports.timing_figures:FIGURE_17"),
+    tables=("reports.result_tables:JC_TABLE", "reports.result_tables:RECONNECT_TABLE"),
+    compares_methods=True,
+)
+
+
+#: The paper's J_c(CR-MGCM) / J_c^G(CR-MGCM_glob), Sec. V-E: 0.311 / 0.317.
+PAPER_JC_RATIO = 0.311 / 0.317
+#: How far a measured ratio may be from :data:`PAPER_JC_RATIO` and still reproduce it.
+JC_RATIO_TOLERANCE = 0.05
+
+
+def jc_ratio(monitored: Sequence[float], global_: Sequence[float]) -> float | None:
+    """J_c of CR-MGCM over J_c^G of CR-MGCM_glob: the ratio of their means over the same scenarios.
+
+    The ledger's jc-ratio-98 passes its one scenario; Figs. 15-16 pass every stored scenario.
+    The paper's 98.11% is a ratio of means (0.311 / 0.317), hence not a mean of ratios here.
+
+    Parameters
+    ----------
+    monitored : sequence of float
+        J_c of CR-MGCM (monitoring mechanism), one per scenario.
+    global_ : sequence of float
+        J_c^G of CR-MGCM_glob (global information), one per scenario.
+
+    Returns
+    -------
+    float or None
+        None when either is empty or the mean J_c^G is 0 (the ratio is undefined).
+
+    Examples
+    --------
+    >>> jc_ratio([0.311], [0.317]) == PAPER_JC_RATIO
+    True
+    >>> jc_ratio([0.1, 0.3], [0.0, 0.0]) is None
+    True
+    """
+    if not len(monitored) or not len(global_):
+        return None
+    denominator = float(np.mean(global_))
+    return float(np.mean(monitored)) / denominator if denominator > 0 else None
+
+
+def close_to_paper_ratio(ratio: float | None) -> bool:
+    """Whether a ratio of :func:`jc_ratio` is within :data:`JC_RATIO_TOLERANCE` of the paper's."""
+    return ratio is not None and abs(ratio - PAPER_JC_RATIO) <= JC_RATIO_TOLERANCE

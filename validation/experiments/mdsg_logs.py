@@ -27,11 +27,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes, ReportSection
 from validation.experiments.profiles import check_profile, sizes
 from validation.experiments.variants import labelled
 
-__all__ = ["Record", "SPECS", "MDSG_LABELS", "LOG_NAMES", "build_trials", "mdsg_trial", "logged_step"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "MDSG_LABELS", "LOG_NAMES", "build_trials", "mdsg_trial", "logged_step"]
 
 #: The labels compared with the logs, and the logs' method name of each.
 LOG_NAMES: dict[str, str] = {
@@ -86,6 +86,9 @@ class Record(ExperimentRecord):
     log_mean_all_cases : float or None
         The mean of the logs' steps of ``log_method`` over all their cases of this destroyed count.
         Both come from the shipped logs, so that the report reads the comparison from the store.
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "mdsg_logs.Record"
@@ -109,6 +112,7 @@ class Record(ExperimentRecord):
     wall_time_s: float
     log_steps_same_case: int | None
     log_mean_all_cases: float | None
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -119,7 +123,8 @@ SPECS = (
                    # Version 3: CR-MGC's and GCN-2017's on-line training runs the fused trainer (issue 30).
                    # Version 4: MDSG-GC trains at width 128 and learning rate 1e-3 with structured
                    # propagation, DEMD diffuses its first layer once per plan (issue 30): their plans change.
-                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="4"),
+                   # Version 5: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="5"),
 )
 
 
@@ -254,6 +259,7 @@ def mdsg_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
     # The logs list their steps in the order of their cases (usnet_opt.sim.mdsg_instances.mdsg_cases).
     by_case = dict(zip((c.case for c in mdsg_cases(count)), logged[0].steps)) if logged else {}
     return Record(
+        instance=InstanceHashes.of(swarm, case.destroyed, remaining),
         method=str(parameters["method"]),
         label=label,
         log_method=log_method,
@@ -274,3 +280,14 @@ def mdsg_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         log_steps_same_case=by_case.get(case.case),
         log_mean_all_cases=float(logged[0].steps_mean) if logged else None,
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=100,
+    instance_kind="mdsg",
+    section=ReportSection("mdsg", "Against the MDSG logs", "reports.mdsg_tables:mdsg_context",
+                          "mdsg_section.html.j2"),
+)

@@ -8,15 +8,19 @@ paper 2 x 6 (400 and 500 episodes, the paper's and the code's U0).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from usnet_opt.errors import InvalidParameterError, parameter_message
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec
 from validation.experiments.profiles import sizes
 from validation.experiments.variants import GCN_SETTING_LABELS, crmgc_label, gcn_setting
 
-__all__ = ["Record", "SPECS", "build_trials", "meta_training_trial"]
+__all__ = ["EXPERIMENT", "LossTrend", "Record", "SPECS", "build_trials", "loss_trend", "meta_training_trial"]
 
 
 @dataclass(frozen=True)
@@ -102,3 +106,77 @@ def meta_training_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
         query_loss=tuple(float(v) for v in result.query_losses),
         time_s=float(result.time_s),
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=30,
+    instance_kind="none",
+    figures=("reports.gcn_figures:FIGURE_9",),
+)
+
+
+@dataclass(frozen=True)
+class LossTrend:
+    """The trend of a loss curve: the mean of its first and of its last tenth of episodes.
+
+    Attributes
+    ----------
+    first, last : float
+        Mean loss over the first and over the last ``window`` episodes.
+    window : int
+        Episodes averaged at each end (a tenth of ``episodes``, at least one).
+    episodes : int
+        Length of the curve.
+    """
+
+    first: float
+    last: float
+    window: int
+    episodes: int
+
+    @property
+    def decreasing(self) -> bool:
+        """Whether the last tenth's mean is below the first's."""
+        return self.last < self.first
+
+    @property
+    def ratio(self) -> float:
+        """``last / first`` (the paper's Fig. 9: about 500 / 1000 = 0.5); NaN when ``first`` is 0."""
+        return self.last / self.first if self.first else float("nan")
+
+
+def loss_trend(losses: Sequence[float]) -> LossTrend:
+    """The trend of a meta-learning loss curve, as the ledger's fig9 claim and Fig. 9 state it.
+
+    Single episodes are noisy (the query set is redrawn every episode), so the first and the
+    last episode can say "rising" of a curve whose tenths fall; both the claim and the figure's
+    text compare the means of the first and the last tenth.
+
+    Parameters
+    ----------
+    losses : sequence of float
+        Loss per meta episode (NaN entries are ignored).
+
+    Returns
+    -------
+    LossTrend
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``losses`` is empty.
+
+    Examples
+    --------
+    >>> trend = loss_trend([1000.0] * 10 + [700.0] * 80 + [500.0] * 10)
+    >>> trend.first, trend.last, trend.window, trend.decreasing
+    (1000.0, 500.0, 10, True)
+    """
+    values = np.asarray(losses, dtype=float)
+    if values.size == 0:
+        raise InvalidParameterError(parameter_message("losses", "loss_trend", "a non-empty loss curve", list(losses)))
+    window = max(values.size // 10, 1)
+    return LossTrend(float(np.nanmean(values[:window])), float(np.nanmean(values[-window:])), window, int(values.size))

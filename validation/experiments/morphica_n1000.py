@@ -31,11 +31,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, ReportSection
 from validation.experiments.profiles import check_profile
 from validation.experiments.variants import labelled
 
-__all__ = [
+__all__ = ["EXPERIMENT", 
     "INSTANCE_SET",
     "LABELS",
     "BENCHMARK_VARIANTS",
@@ -416,3 +416,15 @@ def limit_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         flown_benchmark_steps=benchmark_step(flown.steps_to_connect, setting),
         flown_within_bracket=bool(within),
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=110,
+    instance_kind="stored",
+    section=ReportSection("morphica", "Against MORPHICA's N = 1,000 table",
+                          "reports.morphica_tables:morphica_context", "morphica_section.html.j2"),
+    compares_methods=("morphica",),
+)

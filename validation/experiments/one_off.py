@@ -20,11 +20,11 @@ from typing import Any
 
 from usnet_opt.campaign import Trial
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
-from validation.experiments.variants import FIELD_LABELS, ONE_OFF_LABELS, labelled
+from validation.experiments.variants import FIELD_LABELS, ONE_OFF_LABELS, REFERENCE_LABELS, labelled
 
-__all__ = ["Record", "SPECS", "build_trials", "one_off_trial", "first_plan_facts"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "build_trials", "one_off_trial", "first_plan_facts"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,9 @@ class Record(ExperimentRecord):
         (:func:`solvers.bounds.best_lower_bound`), so that a report can rate each J_s against it.
     lower_bound_name : str
         Which bound gave it.
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "one_off.Record"
@@ -90,6 +93,7 @@ class Record(ExperimentRecord):
     clusters_at_start: int
     lower_bound_m: float
     lower_bound_name: str
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -105,7 +109,8 @@ SPECS = (
                    # MDSG-GC trains at width 128 and learning rate 1e-3 with structured propagation,
                    # DEMD diffuses its first layer once per plan (issue 30), so their plans change;
                    # the learned methods' area from the swarm leaves every other plan as it was.
-                   "validation.experiments.one_off:one_off_trial", Record, version="7"),
+                   # Version 8: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.one_off:one_off_trial", Record, version="8"),
 )
 
 
@@ -115,7 +120,7 @@ def build_trials(profile: str, methods: tuple[str, ...] | None = None) -> list[T
     repetition of the profile."""
     chosen = sizes(profile)
     trials = []
-    for label in methods or (*ONE_OFF_LABELS, "gco", "mst-socp", *FIELD_LABELS[profile]):
+    for label in methods or (*ONE_OFF_LABELS, *REFERENCE_LABELS, *FIELD_LABELS[profile]):
         method, options = labelled(profile, label)
         for k in chosen.oneoff_counts:
             for rep in range(chosen.oneoff_reps_of(label)):
@@ -153,6 +158,7 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
                       horizon=int(parameters.get("horizon", DEFAULT_HORIZON_STEPS)))
     first_plan = first_plan_facts(result.method_info)
     return Record(
+        instance=InstanceHashes.of(swarm, destroyed, remaining),
         method=str(parameters["method"]),
         label=str(parameters.get("label", parameters["method"])),
         preset=first_plan.get("preset"),
@@ -196,3 +202,16 @@ def first_plan_facts(method_info: dict[str, Any]) -> dict[str, Any]:
         "wall_time_s": plan["wall_time_s"],
         **{name: info.get(name) for name in ("preset", "initialisation", "fallback_used", "gcn_connected")},
     }
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=50,
+    instance_kind="one-off",
+    figures=("reports.one_off_figures:FIGURE_11",),
+    tables=("reports.result_tables:JS_TABLE", "reports.result_tables:JS_CENSORED_TABLE",
+            "reports.result_tables:JS_METRE_TABLE"),
+    compares_methods=True,
+)

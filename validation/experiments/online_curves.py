@@ -11,11 +11,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
 from validation.experiments.variants import GCN_SETTING_LABELS, crmgc_label, gcn_setting
 
-__all__ = ["Record", "SPECS", "build_trials", "online_curves_trial"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "build_trials", "online_curves_trial"]
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,9 @@ class Record(ExperimentRecord):
         where there was no such start (a store without parameters for this n).
     episode : tuple of int
         The episode numbers.
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "online_curves.Record"
@@ -51,6 +54,7 @@ class Record(ExperimentRecord):
     pretrained: tuple[float, ...] | None
     random: tuple[float, ...]
     episode: tuple[int, ...]
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -59,7 +63,8 @@ SPECS = (
                    # Version 3: the paper's settings start from the shipped meta parameters; the
                    # authors' code's settings beside them. Version 4: a missing start is None.
                    # Version 5: the curves come from the fused trainer (issue 30; rounding only).
-                   "validation.experiments.online_curves:online_curves_trial", Record, version="5"),
+                   # Version 6: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.online_curves:online_curves_trial", Record, version="6"),
 )
 
 
@@ -108,7 +113,7 @@ def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
     from usnet_opt.gcn.presets import gcn_settings
 
     settings = gcn_settings(parameters.get("preset", "fair"), **parameters.get("gcn", {}))
-    _, _, remaining = one_off_instance(parameters, seed)
+    swarm, lost, remaining = one_off_instance(parameters, seed)
     n = remaining.shape[0]
     episodes = int(parameters["meta_episodes"])
     store = parameters.get("meta_store")
@@ -136,6 +141,7 @@ def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
         return None if curves.get(name) is None else tuple(float(v) for v in curves[name])
 
     return Record(
+        instance=InstanceHashes.of(swarm, lost, remaining),
         label=str(parameters.get("label", crmgc_label(settings.name))),
         preset=settings.name,
         meta_source=meta_source,
@@ -146,3 +152,13 @@ def online_curves_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]
         random=curve("random"),
         episode=tuple(int(v) for v in curves["episode"]),
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=40,
+    instance_kind="one-off",
+    figures=("reports.gcn_figures:FIGURE_10",),
+)

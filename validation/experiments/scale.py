@@ -28,10 +28,10 @@ import numpy as np
 
 from usnet_opt.campaign import Trial
 from usnet_opt.errors import InvalidParameterError, parameter_message
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes, ReportSection
 from validation.experiments.profiles import check_profile
 
-__all__ = ["Record", "SPECS", "SCALE_SIZES", "SCALE_FRACTIONS", "build_trials", "scale_trial", "scale_instance",
+__all__ = ["EXPERIMENT", "Record", "SPECS", "SCALE_SIZES", "SCALE_FRACTIONS", "build_trials", "scale_trial", "scale_instance",
            "measure_one_off_at_scale"]
 
 #: Swarm sizes of each profile (the paper stops at 200; the largest public peer reports 2,000).
@@ -81,6 +81,9 @@ class Record(ExperimentRecord):
     heuristic_stopped_by : str
         "optimal", "no improvement", "max_rounds", "time_limit" or "already connected".
     heuristic_connected : bool
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "scale.Record"
@@ -106,12 +109,14 @@ class Record(ExperimentRecord):
     heuristic_gap: float
     heuristic_stopped_by: str
     heuristic_connected: bool
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
     ExperimentSpec("scale", "Scale (ours)", "The one-off path from 200 UAVs to 2,000 (quick) or 10,000 (paper)",
                    "The paper stops at 200 UAVs; it makes no claim at larger sizes.",
-                   "validation.experiments.scale:scale_trial", Record, version="1"),
+                   # Version 2: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.scale:scale_trial", Record, version="2"),
 )
 
 
@@ -219,6 +224,7 @@ def measure_one_off_at_scale(
     verify_s = time.perf_counter() - start
     heuristic = improved_tree_socp(remaining, lower_bound=bound.value, time_limit=heuristic_time_limit_s)
     return Record(
+        instance=InstanceHashes.of(swarm, lost, remaining),
         n_uavs=n_uavs,
         destroyed_fraction=destroyed_fraction,
         destroyed=int(lost.size),
@@ -242,3 +248,14 @@ def measure_one_off_at_scale(
         heuristic_stopped_by=str(heuristic.info.get("stopped_by", "already connected")),
         heuristic_connected=bool(heuristic.connected),
     )
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=90,
+    instance_kind="scale",
+    section=ReportSection("scale", "Scale: beyond the paper's 200 UAVs", "reports.scale_figures:scale_context",
+                          "scale_section.html.j2", after="timings"),
+)

@@ -14,12 +14,12 @@ import numpy as np
 
 from usnet_opt.campaign import Trial
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.one_off import first_plan_facts
 from validation.experiments.profiles import one_off_instance, swarm_parameters
 from validation.experiments.variants import ONE_OFF_LABELS, options_by_label
 
-__all__ = ["Record", "Trace", "SPECS", "build_trials", "single_destruction_trial"]
+__all__ = ["EXPERIMENT", "Record", "Trace", "SPECS", "build_trials", "single_destruction_trial"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,9 @@ class Record(ExperimentRecord):
         Its targets (None when it made no plan).
     traces : dict of str to Trace
         Every method's run, by label.
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "single_destruction.Record"
@@ -82,6 +85,7 @@ class Record(ExperimentRecord):
     trajectory_method: str
     targets: tuple[tuple[float, float, float], ...] | None
     traces: dict[str, Trace]
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
@@ -90,7 +94,8 @@ SPECS = (
                    "it connects first.",
                    # Version 3: methods keyed by label, with the CR-MGC variants of Fig. 11.
                    # Version 4: CR-MGC's on-line training of issue 30 changes its plans.
-                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="4"),
+                   # Version 5: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="5"),
 )
 
 
@@ -152,6 +157,7 @@ def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str,
         if label == shown and first_plan:
             targets = get_method(name, **options).plan(remaining, seed=seed).targets
     return Record(
+        instance=InstanceHashes.of(swarm, destroyed, remaining),
         remaining=_points(remaining),
         labels=tuple(int(v) for v in labels),
         clusters_at_start=int(count),
@@ -167,3 +173,15 @@ def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str,
 def _points(positions: np.ndarray) -> tuple[tuple[float, float, float], ...]:
     # Millimetres are plenty for a drawing, and keep the stored record small.
     return tuple((float(x), float(y), float(z)) for x, y, z in np.asarray(positions, dtype=float).round(3))
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=60,
+    instance_kind="one-off",
+    figures=("reports.single_destruction_figures:FIGURE_12",),
+    compares_methods=True,
+    items=("traces", "label"),
+)

@@ -36,6 +36,10 @@ __all__ = [
     "GCN_SETTING_LABELS",
     "ONE_OFF_LABELS",
     "FIELD_LABELS",
+    "FIELD_METHODS",
+    "REFERENCE_LABELS",
+    "SETTING_NAMES",
+    "DEFAULT_SETTING_NAME",
     "SHIPPED_META_STORE",
     "labelled",
     "method_options",
@@ -46,8 +50,6 @@ __all__ = [
     "COMPARISON_EXPERIMENTS",
 ]
 
-#: The experiments that compare methods, which ``campaign_trials(methods=...)`` restricts.
-COMPARISON_EXPERIMENTS = ("fig11", "fig12", "fig15_16", "gaps", "morphica")
 
 #: The six algorithms of the paper's comparisons, for one-off UEDs (Fig. 11) ...
 COMPARED_METHODS = ("crmgc", "gcn2017", "hero", "sidr", "csds", "cen")
@@ -68,7 +70,7 @@ class MethodVariant:
     ----------
     label : str
         The trial label: ``method`` itself for the toolkit's default, else ``method-SETTING``
-        (``reports.figures.VARIANT_LABELS`` names each setting).
+        (:data:`SETTING_NAMES` names each setting).
     method : str
         The registered method (``usnet_opt.methods.registry``).
     options : dict
@@ -123,10 +125,26 @@ CRMGCM_SETTINGS = ("default", "paper", "published")
 GCN_SETTING_LABELS = ("crmgc-paper", "crmgc-reference-code")
 #: The labels of the one-off comparisons: the paper's six with CR-MGC under every setting.
 ONE_OFF_LABELS = (*CRMGC_LABELS, *COMPARED_METHODS[1:])
+#: Our reference planners in the one-off sweep (Fig. 11), not compared in the paper: the report
+#: draws them as dashed reference lines.
+REFERENCE_LABELS = ("gco", "mst-socp")
+#: The field's newer methods (issue 15), compared with CR-MGC apart from the paper's own five.
+FIELD_METHODS = ("mdsg-gc", "mdsg-apf", "demd")
+#: What the setting suffix of a label adds to its method's display name (the report's "CR-MGC
+#: (paper settings)"): a label is the registered method's name (the toolkit's default), or
+#: ``NAME-SETTING`` for one of these settings.
+SETTING_NAMES = {
+    "meta": "meta",
+    "paper": "paper settings",
+    "reference-code": "authors' code settings",
+    "published": "authors' code",
+}
+#: The display name of a bare method name's setting, where a text names the setting itself.
+DEFAULT_SETTING_NAME = "toolkit default"
 #: The field's newer methods (issue 15) in the one-off sweep and the gap study of each profile:
 #: all three in the paper profile; in the quick one only MDSG-APF, whose flight takes a fraction
 #: of a second (a plan of MDSG-GC or DEMD trains a GCN for 5-30 s).
-FIELD_LABELS: dict[str, tuple[str, ...]] = {"quick": ("mdsg-apf",), "paper": ("mdsg-gc", "mdsg-apf", "demd")}
+FIELD_LABELS: dict[str, tuple[str, ...]] = {"quick": ("mdsg-apf",), "paper": FIELD_METHODS}
 
 
 def method_options(profile: str, method: str) -> dict[str, Any]:
@@ -215,3 +233,17 @@ def check_method_labels(labels: Any, owner: str = "campaign_trials", *, paramete
     if unknown:
         raise InvalidParameterError(argument_message(parameter, owner, f"method names or labels from {known}", unknown))
     return chosen
+
+
+def __getattr__(name: str) -> Any:
+    # The experiments that compare methods are declared by their modules now
+    # (``Experiment.compares_methods``); the old constant reads them, with a warning.
+    if name == "COMPARISON_EXPERIMENTS":
+        import warnings
+
+        from validation.experiments.catalogue import comparison_experiments
+
+        warnings.warn("COMPARISON_EXPERIMENTS is deprecated: use validation.experiments.catalogue.comparison_experiments()",
+                      DeprecationWarning, stacklevel=2)
+        return comparison_experiments()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

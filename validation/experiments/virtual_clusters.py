@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from usnet_opt.campaign import Trial
-from validation.experiments.base import ExperimentRecord, ExperimentSpec
+from validation.experiments.base import Experiment, ExperimentRecord, ExperimentSpec, InstanceHashes
 from validation.experiments.profiles import one_off_instance, sizes, swarm_parameters
 
-__all__ = ["Record", "SPECS", "build_trials", "virtual_clusters_trial"]
+__all__ = ["EXPERIMENT", "Record", "SPECS", "build_trials", "virtual_clusters_trial"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,9 @@ class Record(ExperimentRecord):
         Clusters of the VRG at each c.
     d_min_m : float
         d_min of Algorithm 1 [m].
+    instance : InstanceHashes
+        The hashes of the instance the trial built (:class:`~validation.experiments.base.InstanceHashes`),
+        which the report's manifest reads instead of rebuilding it.
     """
 
     schema_name = "virtual_clusters.Record"
@@ -42,13 +45,15 @@ class Record(ExperimentRecord):
     c_values: tuple[float, ...]
     clusters: tuple[int, ...]
     d_min_m: float
+    instance: InstanceHashes | None = None
 
 
 SPECS = (
     ExperimentSpec("fig6", "Fig. 6", "Clusters of the virtual graph versus c",
                    "The VRG has more than one cluster for c < 1 and forms a CCN exactly at c = 1 (d_v = d_min).",
                    # Version 3: the record names its destroyed count.
-                   "validation.experiments.virtual_clusters:virtual_clusters_trial", Record, version="3"),
+                   # Version 4: the record stores the hashes of its instance, which the report's manifest reads.
+                   "validation.experiments.virtual_clusters:virtual_clusters_trial", Record, version="4"),
 )
 
 
@@ -83,7 +88,7 @@ def virtual_clusters_trial(parameters: dict[str, Any], seed: int) -> dict[str, A
     from usnet_opt.links import DistanceThreshold
     from usnet_opt.params import PAPER_LINK_RANGE_M
 
-    _, _, remaining = one_off_instance(parameters, seed)
+    swarm, lost, remaining = one_off_instance(parameters, seed)
     d_min = min_virtual_distance(remaining)
     link_range = float(parameters.get("link_range", PAPER_LINK_RANGE_M))
     clusters = []
@@ -91,9 +96,20 @@ def virtual_clusters_trial(parameters: dict[str, Any], seed: int) -> dict[str, A
         d_v = link_range + float(c) * (d_min - link_range)
         clusters.append(int(number_of_clusters(remaining, DistanceThreshold(max(d_v, 1e-9)))))
     return Record(
+        instance=InstanceHashes.of(swarm, lost, remaining),
         destroyed=int(parameters["destroyed"]),
         n_remaining=int(len(remaining)),
         c_values=tuple(float(c) for c in parameters["c_values"]),
         clusters=tuple(clusters),
         d_min_m=float(d_min),
     ).to_dict()
+
+
+#: The experiment's declaration: what the catalogue, the report and the manifest read of it.
+EXPERIMENT = Experiment(
+    SPECS,
+    build_trials,
+    order=10,
+    instance_kind="one-off",
+    figures=("reports.gco_figures:FIGURE_6",),
+)

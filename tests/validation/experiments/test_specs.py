@@ -142,9 +142,10 @@ def test_changed_records_are_versioned():
     # controllers flown with the destruction known, the MISOCP's merges and proof round, SCIP's
     # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP; fig10,
     # fig11, fig12, fig15_16, gaps, mdsg, morphica, claims: CR-MGC's on-line training of issue 30;
-    # fig11, gaps, mdsg, morphica again: MDSG-GC's and DEMD's plans of issue 30)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "7", "fig12": "4",
-                        "fig15_16": "6", "gaps": "11", "scale": "1", "mdsg": "4", "morphica": "3", "limits": "1",
+    # fig11, gaps, mdsg, morphica again: MDSG-GC's and DEMD's plans of issue 30; every experiment
+    # with a swarm but morphica and limits, which had them: the instance's hashes of issue 31)
+    assert versions == {"fig6": "4", "fig7": "5", "fig8": "5", "fig9": "3", "fig10": "6", "fig11": "8", "fig12": "5",
+                        "fig15_16": "7", "gaps": "12", "scale": "2", "mdsg": "5", "morphica": "3", "limits": "1",
                         "claims": "5"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
