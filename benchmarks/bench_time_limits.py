@@ -1,7 +1,8 @@
 """Does ``usnet-opt plan --method misocp --time-limit T`` keep its promise (issue 32)?
 
 The promise: the command's wall time, process start-up included, is at most T plus 10% of T or
-0.5 s, whichever is larger. Each run is a fresh process (``python -m usnet_opt.cli plan ...``),
+0.5 s, whichever is larger. A limit below the command's minimum (1 s) is refused with exit 2
+before any solve; its row says so and times the refusal. Each run is a fresh process (``python -m usnet_opt.cli plan ...``),
 timed from before it is started until it has exited, on seeded instances as in
 ``bench_exact.py``: for seed s the swarm is ``generate_connected_swarm(200, seed=s)`` and
 ``200 - n`` UAVs chosen by ``numpy.random.default_rng(s).choice(200, 200 - n, replace=False)``
@@ -51,6 +52,11 @@ def run_once(cli: list[str], positions: Path, limit: float) -> dict:
     start = time.perf_counter()
     done = subprocess.run(argv, capture_output=True, text=True, env=environment, check=False)
     wall = time.perf_counter() - start
+    if done.returncode == 2 and "--time-limit" in done.stderr:
+        # A limit below the command's minimum is refused before any work (issue 32): that is a
+        # kept promise too, if the refusal itself is prompt.
+        return {"limit_s": limit, "wall_s": wall, "promised_s": promised_s(limit), "kept": wall <= promised_s(limit),
+                "before_solve_s": None, "solve_s": None, "status": "refused (exit 2)", "gap": None}
     if done.returncode not in (0, 1):
         raise RuntimeError(f"{shlex.join(argv)} exited {done.returncode}:\n{done.stderr[-2000:]}")
     payload = json.loads(done.stdout.strip().splitlines()[-1])
@@ -102,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
                         rows.append(row)
                         before = "n/a" if row["before_solve_s"] is None else f"{row['before_solve_s']:.2f}"
                         gap = "n/a" if row["gap"] is None else f"{row['gap']:.2e}"
+                        solve = "n/a" if row["solve_s"] is None else f"{row['solve_s']:.2f}"
                         print(f"| {n} | {seed} | {limit:g} | {row['wall_s']:.2f} | {row['promised_s']:.2f} | "
-                              f"{'yes' if row['kept'] else 'NO'} | {before} | {row['solve_s']:.2f} | "
+                              f"{'yes' if row['kept'] else 'NO'} | {before} | {solve} | "
                               f"{row['status']} | {gap} |", flush=True)
                         if args.json is not None:
                             with args.json.open("a") as handle:

@@ -19,7 +19,6 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from scipy import optimize, special
 
 from usnet_opt.errors import InvalidParameterError, parameter_message
 from usnet_opt.params import ChannelParameters
@@ -80,6 +79,10 @@ def small_scale_term_log(
         argument = 2.0 * params.rice_factor * distance
     else:
         argument = distance * np.sqrt(rho2) / sigma2
+    # SciPy's special functions and root finders cost about a second of start-up on this
+    # project's machine, and only the fading link models need them: imported where they are used.
+    from scipy import special
+
     with np.errstate(divide="ignore"):
         return (
             np.log(distance / sigma2)
@@ -176,5 +179,7 @@ def clec_link_range(
         # brentq needs finite values of opposite sign; clip the overflowed side.
         result = float(clec_margin_db(value, params, form=form))
         return max(result, -1e6)
+
+    from scipy import optimize
 
     return float(optimize.brentq(margin, low, high, xtol=1e-12, rtol=1e-12))

@@ -81,10 +81,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from usnet_opt.commands._common import check_outputs, check_seeds, reworded_for_args
+    from usnet_opt.commands._common import check_outputs, check_seeds, check_time_limits, reworded_for_args
 
     try:
         check_seeds(args)
+        check_time_limits(args)
         check_outputs(args)  # before any work: an unwritable output fails at once
         return int(args.func(args) or 0)
     except UsnetError as exc:

@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from usnet_opt._validation import COORDINATE_LIMIT_M, COORDINATE_LIMIT_TEXT, as_positions, check_int
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, parameter_message
@@ -252,6 +251,10 @@ def _joined(n: int, box: tuple[float, float, float], link_model: LinkModel, rng:
     in_giant = labels == int(np.argmax(np.bincount(labels)))
     giant = positions[in_giant]
     movers = np.flatnonzero(~in_giant)
+    # SciPy's spatial package is half a second of every command's start-up (the parsers import
+    # this module for its constants): imported where it is used.
+    from scipy.spatial import cKDTree
+
     anchors = giant[cKDTree(giant).query(positions[movers])[1]]
     sides = np.asarray(box, dtype=float)
     reach = float(link_model.range)

@@ -37,6 +37,8 @@ __all__ = [
     "COMMAND_CLOCK",
     "seconds_since_start",
     "time_limit_left",
+    "check_time_limits",
+    "MIN_TIME_LIMIT_S",
     "OutputPath",
     "check_output_path",
     "check_outputs",
@@ -141,6 +143,14 @@ _IMPORTED_AT = time.monotonic()
 #: its first certified plan (with status ``time_limit``).
 MIN_SOLVE_S = 1e-3
 
+#: The least ``--time-limit`` a command accepts. The promise is the command's wall time, start-up
+#: included, within 10% or 0.5 s; the interpreter, the imports of NumPy, SciPy and cvxpy and the
+#: first certified plan (the tree SOCP every solver method starts from) take 1.0-1.5 s on this
+#: project's 2-core machine before any limit can be obeyed, so a shorter limit could only be
+#: broken (``benchmarks/bench_time_limits.py``). The Python API, which has no start-up to count,
+#: takes any positive limit.
+MIN_TIME_LIMIT_S = 1.0
+
 #: What a command keeps of its time limit for after the solve: the re-check and the output
 #: (the console script then exits without the interpreter's teardown, usnet_opt.cli.console).
 END_RESERVE_S = 0.2
@@ -190,6 +200,34 @@ def seconds_since_start() -> float:
     return COMMAND_CLOCK.elapsed()
 
 
+#: The commands' wall-clock limits, checked by :func:`check_time_limits` before any work.
+_TIME_LIMIT_OPTIONS = ("--time-limit", "--exact-time-limit")
+
+
+def check_time_limits(args: argparse.Namespace) -> None:
+    """Refuse a command's time limit that no run can keep, before anything is read or imported
+    (:func:`time_limit_left` says why), so that the refusal itself is prompt.
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming the option, as :func:`time_limit_left`.
+    """
+    for option in _TIME_LIMIT_OPTIONS:
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        if value is not None:
+            _check_time_limit(value, option, args.command)
+
+
+def _check_time_limit(value: float, option: str, command: str) -> None:
+    if not (math.isfinite(value) and value >= MIN_TIME_LIMIT_S):
+        raise InvalidParameterError(option_message(
+            option, command, f"a finite number of seconds >= {MIN_TIME_LIMIT_S:g}", value,
+            because=f"the limit counts the whole command, and its start-up and first certified plan take about "
+                    f"{MIN_TIME_LIMIT_S:g} s",
+        ))
+
+
 def time_limit_left(value: float | None, option: str, command: str) -> float | None:
     """The seconds left now of a command's time limit (``--time-limit``), which counts from the
     command's start (:func:`seconds_since_start`): the promise is the command's wall time,
@@ -197,6 +235,7 @@ def time_limit_left(value: float | None, option: str, command: str) -> float | N
     :data:`END_RESERVE_S`.
 
     Returns None for no limit, and at least :data:`MIN_SOLVE_S`.
+    A limit below :data:`MIN_TIME_LIMIT_S` is refused: no command can keep it.
 
     Raises
     ------
@@ -205,8 +244,7 @@ def time_limit_left(value: float | None, option: str, command: str) -> float | N
     """
     if value is None:
         return None
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameterError(option_message(option, command, "a finite number > 0", value))
+    _check_time_limit(value, option, command)
     return max(value - seconds_since_start() - END_RESERVE_S, MIN_SOLVE_S)
 
 

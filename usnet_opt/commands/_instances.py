@@ -14,16 +14,22 @@ from typing import Any
 
 from usnet_opt.errors import InvalidParameterError, option_message
 
-__all__ = ["add_instance_set_arguments", "instance_case", "add_speed_argument", "check_speed", "recovery_bracket_lines"]
+__all__ = ["INSTANCE_SET_NAMES", "add_instance_set_arguments", "instance_case", "add_speed_argument", "check_speed", "recovery_bracket_lines"]
+
+
+#: The names of :data:`usnet_opt.sim.instance_sets.INSTANCE_SETS` (a test keeps them equal). The
+#: parsers name them without importing the simulator, whose SciPy imports would cost every
+#: command, ``--help`` and a refused option included, about a second of start-up.
+INSTANCE_SET_NAMES: tuple[str, ...] = (
+    "mdsg", "morphica-n100", "morphica-n1000", "morphica-n20", "morphica-n200", "morphica-n50", "morphica-n500",
+)
 
 
 def add_instance_set_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--instance-set``, ``--destroyed`` and ``--case``."""
-    from usnet_opt.sim.instance_sets import INSTANCE_SETS
-
     group = parser.add_argument_group("a case of a peer's benchmark (instead of --positions)")
     group.add_argument("--instance-set", metavar="NAME", default=None,
-                       help=f"an instance set: {', '.join(sorted(INSTANCE_SETS))}")
+                       help=f"an instance set: {', '.join(INSTANCE_SET_NAMES)}")
     group.add_argument("--destroyed", type=int, metavar="D", default=None,
                        help="with --instance-set: the destroyed count of the case (e.g. 500)")
     group.add_argument("--case", type=int, metavar="K", default=None,

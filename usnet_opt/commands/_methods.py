@@ -37,7 +37,8 @@ def add_method_arguments(parser: argparse.ArgumentParser, *, default: str | None
     )
     parser.add_argument("--time-limit", type=float, default=None, metavar="S",
                         help="time limit in seconds of a solver method (mst-socp, misocp, nlp); for plan, of the "
-                        "whole command, start-up included: the solver returns its best certified plan by then")
+                        "whole command, start-up included (so at least 1): the solver returns its best certified "
+                        "plan by then")
 
 
 def _key(pair: str) -> str:

@@ -110,7 +110,7 @@ def test_bad_input_exits_2_without_a_traceback(remaining, tmp_path, capsys):
     nan.write_text("x,y,z\n0,0,0\n1,nan,0\n2,2,2\n")
     _refused(["check", "--positions", remaining, "--targets", str(nan)], capsys, "Line 3", "finite")
     _refused(["check", "--positions", remaining, "--targets", remaining, "--exact-time-limit", "-1"], capsys,
-             "'--exact-time-limit' option of usnet-opt check", "> 0")
+             "'--exact-time-limit' option of usnet-opt check", ">= 1")
     _refused(["check", "--positions", remaining, "--targets", remaining, "--link-model", "wifi"], capsys, "'--link-model'")
     assert load_positions(remaining).shape == (3, 3)  # nothing was written over
 

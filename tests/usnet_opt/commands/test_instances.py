@@ -68,3 +68,18 @@ def test_check_prints_the_bracket_and_refuses_a_bad_speed(capsys, tmp_path):
     status, captured = _run(["check", "--positions", str(tmp_path / "p.csv"), "--targets", str(tmp_path / "t.csv"),
                              "--speed", "nan"], capsys)
     assert status == 2 and "--speed" in captured.err
+
+
+def test_the_parsers_name_every_instance_set_without_importing_the_instance_sets():
+    # The parsers list the names from a constant, so that --help and a refused option do not
+    # pay the instance sets' imports; the constant must stay the registry's names.
+    import subprocess
+    import sys
+
+    from usnet_opt.commands._instances import INSTANCE_SET_NAMES
+    from usnet_opt.sim.instance_sets import INSTANCE_SETS
+
+    assert INSTANCE_SET_NAMES == tuple(sorted(INSTANCE_SETS))
+    script = "import sys\nfrom usnet_opt.cli import build_parser\nbuild_parser()\nprint('usnet_opt.sim.instance_sets' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "False"

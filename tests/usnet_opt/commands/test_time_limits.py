@@ -29,9 +29,18 @@ def test_the_solver_gets_what_the_start_up_left(monkeypatch):
     # A limit spent before the solve leaves the least time: the solver still returns its first plan.
     assert common.time_limit_left(1.0, "--time-limit", "plan") == common.MIN_SOLVE_S
     assert common.time_limit_left(None, "--time-limit", "plan") is None
-    for bad in (0.0, -1.0, float("nan"), float("inf")):
-        with pytest.raises(InvalidParameterError, match=r"The '--time-limit' option of usnet-opt plan must be a finite"):
+    for bad in (0.0, -1.0, float("nan"), float("inf"), 0.001, 0.999):
+        with pytest.raises(InvalidParameterError, match=r"The '--time-limit' option of usnet-opt plan must be a finite "
+                                                        r"number of seconds >= 1\. Got"):
             common.time_limit_left(bad, "--time-limit", "plan")
+
+
+def test_a_limit_no_command_can_keep_is_refused_before_any_solve(two, capsys):
+    # Start-up and the first certified plan take about a second: a shorter promise could only be broken.
+    assert main(["plan", "--positions", two, "--method", "misocp", "--time-limit", "0.001", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "The '--time-limit' option of usnet-opt plan must be a finite number of seconds >= 1. Got 0.001" in err
+    assert "start-up" in err and "Traceback" not in err
 
 
 def test_the_clock_counts_from_main_in_python_and_from_the_process_for_the_console_script(monkeypatch):
@@ -73,7 +82,7 @@ def test_check_passes_the_time_left_down_to_the_exact_solve(two, monkeypatch, ca
 
 def test_a_bad_exact_time_limit_names_the_option(two, capsys):
     assert main(["check", "--positions", two, "--targets", two, "--exact-time-limit", "inf"]) == 2
-    assert "The '--exact-time-limit' option of usnet-opt check must be a finite number > 0" in capsys.readouterr().err
+    assert "The '--exact-time-limit' option of usnet-opt check must be a finite number of seconds >= 1" in capsys.readouterr().err
 
 
 def test_the_console_script_flushes_its_output_and_runs_the_exit_handlers(two, tmp_path):
