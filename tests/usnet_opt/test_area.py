@@ -21,7 +21,9 @@ from usnet_opt.swarm import generate_connected_swarm, paper_density_box
 BRIEF = {
     "crmgc": {"episodes": 50, "fallback": None},
     "gcn2017": {"episodes": 50},
-    "mdsg-gc": {"width": 64, "episodes": 10, "learning_rate": 1e-3, "hops": (1, 2, 3), "fallback": None},
+    # MDSG-GC narrow and brief: the output box, not the plan's quality, is what these tests check
+    # (DEMD at width 16 does collapse: median pairwise 66 m).
+    "mdsg-gc": {"width": 16, "episodes": 4, "learning_rate": 1e-3, "hops": (1, 2), "fallback": None},
     "demd": {"width": 64, "episodes": 100, "learning_rate": 1e-3, "fallback": None},
 }
 

@@ -323,8 +323,13 @@ def test_verdict_by_setting_is_recorded_and_validated(monkeypatch):
     assert record["status"] == "crashed" and "kind of" in record["error"]
 
 
-def test_fig9_is_judged_under_the_paper_and_the_reference_code():
+@pytest.mark.parametrize("size", [pytest.param((100, 40), marks=pytest.mark.slow), (20, 5)], ids=["claim", "small"])
+def test_fig9_is_judged_under_the_paper_and_the_reference_code(size, monkeypatch):
+    from validation.claims import meta_learning
+
+    monkeypatch.setattr(meta_learning, "FIG9_SIZE", size)
     record = run_claim("fig9-meta-loss")
+    assert record["evidence"]["n"] == size[0]
     assert record["status"] == "ok", record.get("traceback")
     by_setting = record["verdict_by_setting"]
     assert set(by_setting) == {"paper", "reference-code"}

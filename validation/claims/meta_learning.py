@@ -170,6 +170,11 @@ def loss_trend(losses: Sequence[float]) -> LossTrend:
     return LossTrend(float(np.nanmean(values[:window])), float(np.nanmean(values[-window:])), window, int(values.size))
 
 
+#: The claim's size: one mGCN of n = 100 UAVs meta-trained for 40 episodes per setting (the tests
+#: run the same check at a smaller size).
+FIG9_SIZE = (100, 40)
+
+
 @register_claim(
     "fig9-meta-loss",
     "Sec. V-C, Fig. 9",
@@ -181,7 +186,7 @@ def _fig9(seed: int) -> ClaimOutcome:
     from usnet_opt.gcn.presets import gcn_settings
     from validation.experiments.meta_learning import meta_training_trial
 
-    n, episodes = 100, 40
+    n, episodes = FIG9_SIZE
     blocks, by_setting = {}, {}
     for setting in ("paper", "reference-code"):
         record = meta_training_trial({"preset": SETTING_PRESETS[setting], "n": n, "episodes": episodes}, seed)
