@@ -236,7 +236,7 @@ def thread_report(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         "solver_processes": value of USNET_OPT_SOLVER_PROCESSES or None, "sigint_ignored": bool}``
         (whether the process ignores Ctrl-C, as the campaign's own workers do).
     """
-    from usnet_opt.campaign.executors import _THREAD_VARIABLES
+    from usnet_opt.campaign.executors.trial_execution import _THREAD_VARIABLES
 
     torch_threads = None
     if parameters.get("torch", True):
