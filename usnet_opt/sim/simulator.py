@@ -283,151 +283,223 @@ def simulate(
     """
     start = time.perf_counter()
     positions = as_positions(initial_positions, "simulate").copy()
-    n_total = positions.shape[0]
-    if isinstance(method, str):
-        from usnet_opt.methods.registry import get_method
-
-        method = get_method(method, **(method_options or {}))
-    if information not in ("global", "monitoring"):
-        raise InvalidParameterError(parameter_message("information", "simulate", "'global' or 'monitoring'", information))
-    controller = as_controller(method, arrival_tolerance=motion.arrival_tolerance_m)
+    controller = _controller_for(method, method_options, information, motion)
     horizon = check_int(
         horizon if horizon is not None else (scenario.horizon if scenario is not None else motion.horizon_steps),
         "horizon",
         "simulate",
         minimum=1,
     )
-    rng = np.random.default_rng(seed)
-    alive = np.ones(n_total, dtype=bool)
-    events: list[tuple[int, list[int]]] = []
-
-    if destroyed is not None:
-        indices = np.unique(np.asarray(destroyed, dtype=int))
-        if indices.size and (indices.min() < 0 or indices.max() >= n_total):
-            raise InvalidParameterError(
-                parameter_message("destroyed", "simulate", f"indices in [0, {n_total - 1}]", indices.tolist())
-            )
-        alive[indices] = False
-        events.append((0, indices.tolist()))
-
-    def apply_events(step: int) -> np.ndarray:
-        if scenario is None:
-            return np.zeros(0, dtype=int)
-        hit: list[np.ndarray] = []
-        for event in scenario.events_at(step):
-            chosen = event.choose(positions, alive, rng)
-            alive[chosen] = False
-            hit.append(chosen)
-        if not hit:
-            return np.zeros(0, dtype=int)
-        indices = np.unique(np.concatenate(hit))
-        events.append((step, indices.tolist()))
-        return indices
-
-    apply_events(0)
-    controller.reset(positions.copy(), link_model=link_model, seed=seed)
-    databases = None
-    if information == "monitoring":
-        from usnet_opt.sim.monitoring import MonitoringState
-
-        databases = MonitoringState(positions.copy(), link_model=link_model, **(monitoring_options or {}))
-        initially_destroyed = np.flatnonzero(~alive)
-        databases.update(positions, alive, initially_destroyed)
-
-    def count_clusters() -> int:
-        remaining = positions[alive]
-        return number_of_clusters(remaining, link_model) if remaining.shape[0] else 0
-
-    clusters = np.zeros(horizon + 1, dtype=int)
-    remaining = np.zeros(horizon + 1, dtype=int)
-    clusters[0] = count_clusters()
-    remaining[0] = int(alive.sum())
-    trajectory = np.empty((horizon + 1, n_total, 3)) if record_trajectory else None
-    if trajectory is not None:
-        trajectory[0] = positions
-    origin = positions.copy()
+    swarm = _Swarm(positions, np.ones(positions.shape[0], dtype=bool), link_model, scenario, np.random.default_rng(seed))
+    swarm.destroy_at_start(destroyed)
+    swarm.apply_events(0)
+    controller.reset(swarm.positions.copy(), link_model=link_model, seed=seed)
+    databases = _monitoring_databases(information, swarm, monitoring_options)
     # J_s belongs to one-off UEDs; under a general UED "healed" means connected at the end.
-    one_off = scenario is None
-    steps_to_connect: int | None = 0 if (one_off and clusters[0] == 1) else None
-    max_displacement: float | None = 0.0 if (one_off and clusters[0] == 1) else None
-    clipped_steps = 0
-    speed_limit = motion.speed_m_per_step * (1.0 + 1e-9)
-    current_clusters = clusters[0]
+    trace = _Trace.start(swarm, horizon, one_off=scenario is None, record_trajectory=record_trajectory)
+    current_clusters = trace.clusters[0]
     # Controllers learn of the t = 0 destructions (one-off and scheduled) at their first step.
-    pending_destroyed = np.flatnonzero(~alive)
-    decision_times: list[float] = []
+    pending_destroyed = np.flatnonzero(~swarm.alive)
 
     for step in range(1, horizon + 1):
-        destroyed_now = apply_events(step)
+        destroyed_now = swarm.apply_events(step)
         if destroyed_now.size:
-            current_clusters = count_clusters()
+            current_clusters = swarm.count_clusters()
         # At step 1 nobody has moved since the update at t = 0, but destructions scheduled at
         # step 1 must still be noticed (eq. id_3).
         if databases is not None and (step > 1 or destroyed_now.size):
-            databases.update(positions, alive, destroyed_now)
+            databases.update(swarm.positions, swarm.alive, destroyed_now)
         observation = Observation(
             step=step,
-            positions=positions,
-            alive=alive.copy(),
+            positions=swarm.positions,
+            alive=swarm.alive.copy(),
             destroyed_now=pending_destroyed if step == 1 else destroyed_now,
             connected=current_clusters == 1,
             link_model=link_model,
             speed=motion.speed_m_per_step,
-            rng=rng,
+            rng=swarm.rng,
             information=information,
             databases=databases,
         )
         decision_start = time.perf_counter()
         velocity = np.asarray(controller.velocities(observation), dtype=float)
-        decision_times.append(time.perf_counter() - decision_start)
-        if velocity.shape != positions.shape or not np.all(np.isfinite(velocity[alive])):
-            raise InvalidParameterError(
-                f"The velocities of method {controller.name!r} must be finite with shape {positions.shape}. "
-                f"Got shape {velocity.shape} (finite: {bool(np.all(np.isfinite(velocity)))}) at step {step} instead."
-            )
-        velocity[~alive] = 0.0
-        speeds = np.linalg.norm(velocity, axis=1)
-        too_fast = speeds > speed_limit
-        if too_fast.any():
-            clipped_steps += 1
-            velocity[too_fast] *= (motion.speed_m_per_step / speeds[too_fast])[:, None]
-        moved = bool(np.any(speeds > 0))
+        trace.decision_times.append(time.perf_counter() - decision_start)
+        velocity, clipped, moved = _limited_velocity(velocity, swarm, motion, controller.name, step)
+        trace.clipped_steps += clipped
         if moved:
-            positions = positions + velocity
-            current_clusters = count_clusters()
-        clusters[step] = current_clusters
-        remaining[step] = int(alive.sum())
-        if trajectory is not None:
-            trajectory[step] = positions
-        if steps_to_connect is None and current_clusters == 1 and one_off:
-            steps_to_connect = step
-            max_displacement = float(np.linalg.norm(positions[alive] - origin[alive], axis=1).max())
+            swarm.positions = swarm.positions + velocity
+            current_clusters = swarm.count_clusters()
+        trace.record(step, swarm, current_clusters)
         if progress is not None:
             progress(1)
+    return trace.result(controller, swarm, information=information, seed=seed, started=start)
 
-    connected_ratio = float(np.count_nonzero(clusters[1:] == 1)) / horizon
-    method_info = {}
-    if isinstance(controller, PlannerController):
-        method_info["plans"] = [plan.to_dict() for plan in controller.plans]
-    elif hasattr(controller, "run_info"):
-        method_info = dict(controller.run_info())
-    return SimulationResult(
-        method=controller.name,
-        clusters_per_step=clusters,
-        remaining_per_step=remaining,
-        healed=steps_to_connect is not None if one_off else bool(clusters[-1] == 1),
-        steps_to_connect=steps_to_connect,
-        max_displacement=max_displacement,
-        J_c=connected_ratio,
-        horizon=horizon,
-        wall_time_s=time.perf_counter() - start,
-        alive=alive,
-        events=events,
-        trajectory=trajectory,
-        speed_clipped_steps=clipped_steps,
-        information=information,
-        seed=seed,
-        method_info=method_info,
-        decision_time_s=np.asarray(decision_times),
-    )
 
+def _controller_for(
+    method: Controller | Planner | str, method_options: dict[str, Any] | None, information: str, motion: MotionParameters
+) -> Controller:
+    """The controller :func:`simulate` runs: a registered name instantiated, a planner flown."""
+    if isinstance(method, str):
+        from usnet_opt.methods.registry import get_method
+
+        method = get_method(method, **(method_options or {}))
+    if information not in ("global", "monitoring"):
+        raise InvalidParameterError(parameter_message("information", "simulate", "'global' or 'monitoring'", information))
+    return as_controller(method, arrival_tolerance=motion.arrival_tolerance_m)
+
+
+def _monitoring_databases(information: str, swarm: _Swarm, monitoring_options: dict[str, Any] | None) -> Any:
+    """The monitoring mechanism's databases, updated for the t = 0 destructions (None with
+    ``information="global"``)."""
+    if information != "monitoring":
+        return None
+    from usnet_opt.sim.monitoring import MonitoringState
+
+    databases = MonitoringState(swarm.positions.copy(), link_model=swarm.link_model, **(monitoring_options or {}))
+    initially_destroyed = np.flatnonzero(~swarm.alive)
+    databases.update(swarm.positions, swarm.alive, initially_destroyed)
+    return databases
+
+
+def _limited_velocity(
+    velocity: np.ndarray, swarm: _Swarm, motion: MotionParameters, name: str, step: int
+) -> tuple[np.ndarray, bool, bool]:
+    """A method's velocities checked, zero for destroyed UAVs and clipped to the speed v_0.
+
+    Returns the velocities, whether any was clipped, and whether any UAV moves.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the velocities do not have the positions' shape or are not finite for a remaining UAV.
+    """
+    shape = swarm.positions.shape
+    if velocity.shape != shape or not np.all(np.isfinite(velocity[swarm.alive])):
+        raise InvalidParameterError(
+            f"The velocities of method {name!r} must be finite with shape {shape}. "
+            f"Got shape {velocity.shape} (finite: {bool(np.all(np.isfinite(velocity)))}) at step {step} instead."
+        )
+    velocity[~swarm.alive] = 0.0
+    speeds = np.linalg.norm(velocity, axis=1)
+    too_fast = speeds > motion.speed_m_per_step * (1.0 + 1e-9)
+    clipped = bool(too_fast.any())
+    if clipped:
+        velocity[too_fast] *= (motion.speed_m_per_step / speeds[too_fast])[:, None]
+    return velocity, clipped, bool(np.any(speeds > 0))
+
+
+@dataclass
+class _Swarm:
+    """The true swarm during a run: positions, which UAVs remain, and the destructions so far."""
+
+    positions: np.ndarray
+    alive: np.ndarray
+    link_model: LinkModel
+    scenario: Scenario | None
+    rng: np.random.Generator
+    events: list[tuple[int, list[int]]] = field(default_factory=list)
+
+    def destroy_at_start(self, destroyed: Sequence[int] | np.ndarray | None) -> None:
+        """Apply a one-off UED at t = 0 (nothing when ``destroyed`` is None)."""
+        if destroyed is None:
+            return
+        n_total = self.positions.shape[0]
+        indices = np.unique(np.asarray(destroyed, dtype=int))
+        if indices.size and (indices.min() < 0 or indices.max() >= n_total):
+            raise InvalidParameterError(
+                parameter_message("destroyed", "simulate", f"indices in [0, {n_total - 1}]", indices.tolist())
+            )
+        self.alive[indices] = False
+        self.events.append((0, indices.tolist()))
+
+    def apply_events(self, step: int) -> np.ndarray:
+        """Destroy what the scenario schedules at ``step``; the UAVs destroyed now, sorted."""
+        if self.scenario is None:
+            return np.zeros(0, dtype=int)
+        hit: list[np.ndarray] = []
+        for event in self.scenario.events_at(step):
+            chosen = event.choose(self.positions, self.alive, self.rng)
+            self.alive[chosen] = False
+            hit.append(chosen)
+        if not hit:
+            return np.zeros(0, dtype=int)
+        indices = np.unique(np.concatenate(hit))
+        self.events.append((step, indices.tolist()))
+        return indices
+
+    def count_clusters(self) -> int:
+        """C_t: clusters of the remaining UAVs on their true positions (0 when none remains)."""
+        remaining = self.positions[self.alive]
+        return number_of_clusters(remaining, self.link_model) if remaining.shape[0] else 0
+
+
+@dataclass
+class _Trace:
+    """What :func:`simulate` records per step, and the one-off J_s once the swarm connects."""
+
+    clusters: np.ndarray
+    remaining: np.ndarray
+    trajectory: np.ndarray | None
+    origin: np.ndarray
+    one_off: bool
+    steps_to_connect: int | None
+    max_displacement: float | None
+    clipped_steps: int = 0
+    decision_times: list[float] = field(default_factory=list)
+
+    @classmethod
+    def start(cls, swarm: _Swarm, horizon: int, *, one_off: bool, record_trajectory: bool) -> _Trace:
+        """The trace at step 0, right after the t = 0 destructions."""
+        n_total = swarm.positions.shape[0]
+        clusters = np.zeros(horizon + 1, dtype=int)
+        remaining = np.zeros(horizon + 1, dtype=int)
+        clusters[0] = swarm.count_clusters()
+        remaining[0] = int(swarm.alive.sum())
+        trajectory = np.empty((horizon + 1, n_total, 3)) if record_trajectory else None
+        if trajectory is not None:
+            trajectory[0] = swarm.positions
+        connected_at_once = one_off and clusters[0] == 1
+        return cls(clusters, remaining, trajectory, swarm.positions.copy(), one_off,
+                   0 if connected_at_once else None, 0.0 if connected_at_once else None)
+
+    def record(self, step: int, swarm: _Swarm, current_clusters: int) -> None:
+        """Step ``step``'s clusters, remaining UAVs and positions; J_s at the first connection."""
+        self.clusters[step] = current_clusters
+        self.remaining[step] = int(swarm.alive.sum())
+        if self.trajectory is not None:
+            self.trajectory[step] = swarm.positions
+        if self.steps_to_connect is None and current_clusters == 1 and self.one_off:
+            self.steps_to_connect = step
+            alive = swarm.alive
+            self.max_displacement = float(np.linalg.norm(swarm.positions[alive] - self.origin[alive], axis=1).max())
+
+    def result(
+        self, controller: Controller, swarm: _Swarm, *, information: str, seed: int | None, started: float
+    ) -> SimulationResult:
+        """The run's :class:`SimulationResult`, with the facts the method gathered (``started``:
+        the run's ``time.perf_counter()`` at its start)."""
+        horizon = self.clusters.size - 1
+        method_info = {}
+        if isinstance(controller, PlannerController):
+            method_info["plans"] = [plan.to_dict() for plan in controller.plans]
+        elif hasattr(controller, "run_info"):
+            method_info = dict(controller.run_info())
+        return SimulationResult(
+            method=controller.name,
+            clusters_per_step=self.clusters,
+            remaining_per_step=self.remaining,
+            healed=self.steps_to_connect is not None if self.one_off else bool(self.clusters[-1] == 1),
+            steps_to_connect=self.steps_to_connect,
+            max_displacement=self.max_displacement,
+            J_c=float(np.count_nonzero(self.clusters[1:] == 1)) / horizon,
+            horizon=horizon,
+            wall_time_s=time.perf_counter() - started,
+            alive=swarm.alive,
+            events=swarm.events,
+            trajectory=self.trajectory,
+            speed_clipped_steps=self.clipped_steps,
+            information=information,
+            seed=seed,
+            method_info=method_info,
+            decision_time_s=np.asarray(self.decision_times),
+        )
