@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +28,10 @@ from usnet_opt.commands._methods import add_method_arguments, method_from_args
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, option_message
 from usnet_opt.params import DEFAULT_HORIZON_STEPS
 from usnet_opt.swarm import POSITIONS_SUFFIXES
+
+if TYPE_CHECKING:  # the command imports the simulator only when it runs
+    from usnet_opt.sim.simulator import SimulationResult
+    from usnet_opt.sim.ued import Scenario
 
 __all__ = ["COMMAND_KEYS", "json_keys", "register", "run"]
 
@@ -311,37 +316,50 @@ def run(args: argparse.Namespace) -> int:
     if found is not None:
         payload["instance"] = {**case.to_dict(), "benchmark_step": _benchmark_step(benchmark, result.steps_to_connect)}
     if scenario is None:
-        lines = [
-            f"method:              {result.method}",
-            f"destroyed:           {len(result.events[0][1]) if result.events else 0} of {n}",
-            f"healed:              {'yes' if result.healed else 'NO'}",
-            f"steps to connect:    {result.steps_to_connect if result.healed else 'not healed'} (J_s in steps: the first "
-            "step after the moves with one cluster)",
-            f"J_s as flown:        {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'} (the farthest "
-            "UAV from its start at that step)",
-            f"steps simulated:     {result.horizon}",
-            f"clusters at end:     {int(result.clusters_per_step[-1])}",
-            f"wall time:           {result.wall_time_s:.3f} s",
-        ]
-        if payload["plan_max_displacement_m"] is not None:
-            lines.insert(5, f"plan's J_s:          {payload['plan_max_displacement_m']:.3f} m (its farthest target; the "
-                            "swarm may connect before the UAVs reach their targets)")
-        if found is not None:
-            lines.insert(1, f"instance:            {benchmark.name}, {case.destroyed_count} destroyed, case {case.case} "
-                            f"(seed index {case.seed_index})")
-            lines.insert(5, f"benchmark's step:    {payload['instance']['benchmark_step']} (its own convention, "
-                            f"censored at {benchmark.censor_step})")
-        if args.out_remaining:
-            lines.append(f"remaining UAVs ({n - len(destroyed)}) written to {args.out_remaining}")
+        lines = _one_off_lines(result, payload, args, n, destroyed, found)
     else:
-        lines = [
-            f"method:                  {result.method} ({result.information} information)",
-            f"scenario:                {scenario.name} ({len(result.events)} destruction events)",
-            f"J_c:                     {result.J_c:.4f}",
-            f"steps connected:         {result.steps_connected} of {result.horizon}",
-            f"longest disconnected:    {result.longest_disconnected_stretch} steps",
-            f"clusters at end:         {int(result.clusters_per_step[-1])}",
-            f"wall time:               {result.wall_time_s:.3f} s",
-        ]
+        lines = _general_lines(result, scenario)
     emit(payload, as_json=args.json, lines=lines)
     return 0
+
+
+def _one_off_lines(result: SimulationResult, payload: dict[str, Any], args: argparse.Namespace, n: int,
+                   destroyed: np.ndarray | None, found: tuple[Any, Any] | None) -> list[str]:
+    """The text report of a one-off UED: J_s in steps and metres, the plan's, the instance's."""
+    lines = [
+        f"method:              {result.method}",
+        f"destroyed:           {len(result.events[0][1]) if result.events else 0} of {n}",
+        f"healed:              {'yes' if result.healed else 'NO'}",
+        f"steps to connect:    {result.steps_to_connect if result.healed else 'not healed'} (J_s in steps: the first "
+        "step after the moves with one cluster)",
+        f"J_s as flown:        {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'} (the farthest "
+        "UAV from its start at that step)",
+        f"steps simulated:     {result.horizon}",
+        f"clusters at end:     {int(result.clusters_per_step[-1])}",
+        f"wall time:           {result.wall_time_s:.3f} s",
+    ]
+    if payload["plan_max_displacement_m"] is not None:
+        lines.insert(5, f"plan's J_s:          {payload['plan_max_displacement_m']:.3f} m (its farthest target; the "
+                        "swarm may connect before the UAVs reach their targets)")
+    if found is not None:
+        benchmark, case = found
+        lines.insert(1, f"instance:            {benchmark.name}, {case.destroyed_count} destroyed, case {case.case} "
+                        f"(seed index {case.seed_index})")
+        lines.insert(5, f"benchmark's step:    {payload['instance']['benchmark_step']} (its own convention, "
+                        f"censored at {benchmark.censor_step})")
+    if args.out_remaining:
+        lines.append(f"remaining UAVs ({n - len(destroyed)}) written to {args.out_remaining}")
+    return lines
+
+
+def _general_lines(result: SimulationResult, scenario: Scenario) -> list[str]:
+    """The text report of a general UED: J_c and the disconnected stretches."""
+    return [
+        f"method:                  {result.method} ({result.information} information)",
+        f"scenario:                {scenario.name} ({len(result.events)} destruction events)",
+        f"J_c:                     {result.J_c:.4f}",
+        f"steps connected:         {result.steps_connected} of {result.horizon}",
+        f"longest disconnected:    {result.longest_disconnected_stretch} steps",
+        f"clusters at end:         {int(result.clusters_per_step[-1])}",
+        f"wall time:               {result.wall_time_s:.3f} s",
+    ]

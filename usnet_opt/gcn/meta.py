@@ -296,43 +296,12 @@ def meta_train(
         y, p_y = _instance(n_u, rng, settings, link_model)
         z, p_z = _instance(n_u, rng, settings, link_model)
         if settings.meta_update == "gradient":
-            alpha = settings.meta_learning_rate
-            pi = {k: v.clone().requires_grad_(True) for k, v in meta.items()}
-            support = _loss(pi, model, y, p_y, settings, link_model)
-            grads = torch.autograd.grad(support.total, list(pi.values()), allow_unused=True)
-            pi_dd = {
-                k: (v - alpha * g if g is not None else v).detach().requires_grad_(True)
-                for (k, v), g in zip(pi.items(), grads)
-            }
-            query = _loss(pi_dd, model, z, p_z, settings, link_model)
-            grads = torch.autograd.grad(query.total, list(pi_dd.values()), allow_unused=True)
-            steps = {
-                k: (alpha * g if g is not None else torch.zeros_like(v)) for (k, v), g in zip(pi_dd.items(), grads)
-            }
-            accept = guard is None or _query_output_connected(
-                {k: (v - steps[k]).detach() for k, v in pi_dd.items()}, model, z, p_z, link_model
-            )
-            if accept:
-                meta = {k: (v - steps[k]).detach() for k, v in meta.items()}
+            meta, support, query, accept = _gradient_episode(meta, model, (y, p_y), (z, p_z), settings, link_model, guard)
         else:
             assert temp is not None and optimizer is not None
-            for group in optimizer.param_groups:
-                group["lr"] = settings.meta_lr_at(u)
-            with torch.no_grad():
-                for name, p in temp.named_parameters():
-                    p.copy_(meta[name])
-            support = _loss(dict(temp.named_parameters()), temp, y, p_y, settings, link_model)
-            optimizer.zero_grad(set_to_none=True)
-            support.total.backward()
-            optimizer.step()
-            before = {name: p.detach().clone() for name, p in temp.named_parameters()}
-            query = _loss(dict(temp.named_parameters()), temp, z, p_z, settings, link_model)
-            optimizer.zero_grad(set_to_none=True)
-            query.total.backward()
-            optimizer.step()
-            accept = guard is None or _query_output_connected(dict(temp.named_parameters()), temp, z, p_z, link_model)
-            if accept:
-                meta = {name: meta[name] + (p.detach() - before[name]) for name, p in temp.named_parameters()}
+            meta, support, query, accept = _adam_delta_episode(
+                meta, temp, optimizer, u, (y, p_y), (z, p_z), settings, link_model, guard
+            )
         result.accepted.append(bool(accept))
         result.support_losses.append(support.faithful)
         result.query_losses.append(query.faithful)
@@ -343,6 +312,61 @@ def meta_train(
     result.state = {k: v.detach().clone() for k, v in model.state_dict().items()}
     result.time_s = time.perf_counter() - start
     return result
+
+
+def _gradient_episode(meta, model, support_set, query_set, settings, link_model, guard):
+    """One episode of the printed update (eqs. support_set_update and query_set_update).
+
+    Returns the new Gamma, the support and query losses, and whether the episode was accepted
+    (always, without a guard).
+    """
+    (y, p_y), (z, p_z) = support_set, query_set
+    alpha = settings.meta_learning_rate
+    pi = {k: v.clone().requires_grad_(True) for k, v in meta.items()}
+    support = _loss(pi, model, y, p_y, settings, link_model)
+    grads = torch.autograd.grad(support.total, list(pi.values()), allow_unused=True)
+    pi_dd = {
+        k: (v - alpha * g if g is not None else v).detach().requires_grad_(True)
+        for (k, v), g in zip(pi.items(), grads)
+    }
+    query = _loss(pi_dd, model, z, p_z, settings, link_model)
+    grads = torch.autograd.grad(query.total, list(pi_dd.values()), allow_unused=True)
+    steps = {
+        k: (alpha * g if g is not None else torch.zeros_like(v)) for (k, v), g in zip(pi_dd.items(), grads)
+    }
+    accept = guard is None or _query_output_connected(
+        {k: (v - steps[k]).detach() for k, v in pi_dd.items()}, model, z, p_z, link_model
+    )
+    if accept:
+        meta = {k: (v - steps[k]).detach() for k, v in meta.items()}
+    return meta, support, query, accept
+
+
+def _adam_delta_episode(meta, temp, optimizer, episode, support_set, query_set, settings, link_model, guard):
+    """One episode of the code's update: Adam steps on a temporary network started at Gamma, the
+    query step's change added to Gamma.
+
+    Returns the new Gamma, the support and query losses, and whether the episode was accepted.
+    """
+    (y, p_y), (z, p_z) = support_set, query_set
+    for group in optimizer.param_groups:
+        group["lr"] = settings.meta_lr_at(episode)
+    with torch.no_grad():
+        for name, p in temp.named_parameters():
+            p.copy_(meta[name])
+    support = _loss(dict(temp.named_parameters()), temp, y, p_y, settings, link_model)
+    optimizer.zero_grad(set_to_none=True)
+    support.total.backward()
+    optimizer.step()
+    before = {name: p.detach().clone() for name, p in temp.named_parameters()}
+    query = _loss(dict(temp.named_parameters()), temp, z, p_z, settings, link_model)
+    optimizer.zero_grad(set_to_none=True)
+    query.total.backward()
+    optimizer.step()
+    accept = guard is None or _query_output_connected(dict(temp.named_parameters()), temp, z, p_z, link_model)
+    if accept:
+        meta = {name: meta[name] + (p.detach() - before[name]) for name, p in temp.named_parameters()}
+    return meta, support, query, accept
 
 
 def pretrain(
