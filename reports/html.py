@@ -310,11 +310,9 @@ def collect_report(
         built[section.key] = _section_context(section, ok, failed, specs, store_text, chosen)
         tick(section.key)
 
-    counts = _trial_counts(records, everything, planned, earlier, specs)
     claims = _tables.claims_table(ok)
     verdict_counts = _tables.verdict_counts(claims)
     failed_frame = _tables.failed_trials(failed)
-    overall = _tables.provenance(records, store_path=store_text)
 
     online = _label_methods(_tables.online_times(ok), "method")
     gaps_summary = _label_methods(_tables.gap_summary(ok), "planner")
@@ -338,19 +336,8 @@ def collect_report(
         "sections": section_titles(),
         "experiment_sections": [{"key": section.key, "template": section.template, "after": section.after}
                                 for section in (*early, *late)],
-        "summary": {
-            "total": len(records),
-            "ok": len(ok),
-            "failed": len(failed),
-            "other_profiles": other_profiles,
-            "only": None if chosen is None else ", ".join(chosen),
-            "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
-            "missing": None if planned is None else sum(row["missing"] for row in counts),
-            "counts": counts,
-            "provenance": overall,
-            "versions": _versions(),
-            "host": platform.node(),
-        },
+        "summary": _summary(records, other_profiles, chosen, planned,
+                            _trial_counts(records, everything, planned, earlier, specs), store_text),
         "claims": [dict(row) for row in claims.to_dict(orient="records")],
         "verdicts": list(_tables.VERDICTS),
         "verdict_counts": verdict_counts,
@@ -395,6 +382,25 @@ def _read_store(path: Path, profile: str | None, chosen: Sequence[str] | None
         everything = [r for r in everything if r["experiment"] in chosen]
         planned = None if planned is None else {name: keys for name, keys in planned.items() if name in chosen}
     return everything, planned, earlier
+
+
+def _summary(records: Sequence[Mapping[str, Any]], other_profiles: int, chosen: Sequence[str] | None,
+             planned: Mapping[str, set[str]] | None, counts: list[dict[str, Any]], store_text: str) -> dict[str, Any]:
+    """The summary section's numbers: trials ok, failed, planned and missing, per experiment too,
+    and the provenance of all of them."""
+    return {
+        "total": len(records),
+        "ok": sum(1 for r in records if r.get("status") == "ok"),
+        "failed": sum(1 for r in records if r.get("status") == "failed"),
+        "other_profiles": other_profiles,
+        "only": None if chosen is None else ", ".join(chosen),
+        "planned": None if planned is None else sum(len(keys) for keys in planned.values()),
+        "missing": None if planned is None else sum(row["missing"] for row in counts),
+        "counts": counts,
+        "provenance": _tables.provenance(records, store_path=store_text),
+        "versions": _versions(),
+        "host": platform.node(),
+    }
 
 
 def _trial_counts(records: Sequence[Mapping[str, Any]], everything: Sequence[Mapping[str, Any]],

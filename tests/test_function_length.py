@@ -32,8 +32,6 @@ ALLOWED_LONG = {
     "solvers/nlp.py::solve_nlp",
     "solvers/nlp.py::solve_minlp",
     "solvers/tree_search.py::tree_branch_and_bound",
-    # reports/ (branch experiments: an experiment is one module, the report discovers it)
-    "reports/html.py::collect_report",
     # validation/claims/ (no branch owns it in this round; the lead assigns the split)
     "validation/claims/gcn.py::_one_network",
 }

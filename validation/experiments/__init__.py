@@ -33,16 +33,16 @@ from validation.experiments.base import (
 )
 from validation.experiments.catalogue import (
     campaign_trials,
+    check_experiment_names,
     comparison_experiments,
     declaration_of,
     declarations,
-    register_experiment,
-    unregister_experiment,
-    check_experiment_names,
     experiment_names,
     experiment_spec,
     record_type,
+    register_experiment,
     trial_registry,
+    unregister_experiment,
 )
 from validation.experiments.profiles import PROFILES
 from validation.experiments.variants import COMPARED_METHODS, METHOD_VARIANTS, MethodVariant
@@ -50,13 +50,13 @@ from validation.experiments.variants import COMPARED_METHODS, METHOD_VARIANTS, M
 __all__ = [
     "COMPARED_METHODS",
     "EXPERIMENTS",
-    "METHOD_VARIANTS",
-    "PROFILES",
     "Experiment",
     "ExperimentRecord",
     "ExperimentSpec",
     "InstanceHashes",
+    "METHOD_VARIANTS",
     "MethodVariant",
+    "PROFILES",
     "RecordSchemaError",
     "ReportSection",
     "campaign_trials",
@@ -68,8 +68,8 @@ __all__ = [
     "experiment_spec",
     "record_type",
     "register_experiment",
-    "unregister_experiment",
     "trial_registry",
+    "unregister_experiment",
 ]
 
 
