@@ -21,6 +21,10 @@ Bounds
     (issue 29): 800 destroyed, case 2, 81.8 -> 104.1 m; 900 destroyed, case 2, 90.7 -> 101.5 m;
     the 90%-destroyed 2,000-UAV swarm of seed 0, 133.3 -> 149.6 m; nothing on dense remnants,
     where its first check (the stars around the UAVs' own positions) passes at once.
+``relays``
+    a region of UAVs far from the rest needs relays, and only its own UAVs nearer the rest can be
+    them (:func:`solvers.relay_bounds.relay_bound`); it holds every line bound of a 1-Lipschitz
+    map, the projection's among them, over the regions it tries.
 
 A nearest-neighbour bound ((D_i - R) / 2 for the distance D_i of a point to its nearest other
 point) also holds but is dominated by ``mst-bottleneck``: the nearest-neighbour edge of every
@@ -41,6 +45,8 @@ from usnet_opt._validation import as_positions, check_int, check_positive
 from usnet_opt.errors import TooFewUAVsError, parameter_message
 from usnet_opt.graph import is_connected, minimum_spanning_tree_edges
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+
+from solvers.relay_bounds import relay_bound
 
 __all__ = [
     "mst_bottleneck_bound",
@@ -523,10 +529,11 @@ def lower_bounds(
         return BoundReport(0.0, "connected", {"connected": 0.0})
     mst = mst_bottleneck_bound(positions, link_range=link_range)
     projection, direction = projection_bound(positions, link_range=link_range, seed=seed)
-    # The stars start where the other two end: they only add what those do not prove (a tie
+    relays, _ = relay_bound(positions, link_range=link_range)
+    # The stars start where the others end: they only add what those do not prove (a tie
     # keeps the earlier name).
-    stars = star_bound(positions, link_range=link_range, lower=max(mst, projection))
-    bounds = {"mst-bottleneck": mst, "projection": projection, "stars": stars}
+    stars = star_bound(positions, link_range=link_range, lower=max(mst, projection, relays))
+    bounds = {"mst-bottleneck": mst, "projection": projection, "relays": relays, "stars": stars}
     name = max(bounds, key=lambda key: bounds[key])
     return BoundReport(bounds[name], name, bounds, {"projection_direction": direction.tolist()})
 

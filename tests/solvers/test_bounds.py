@@ -68,7 +68,7 @@ def test_best_bound_reports_its_source_and_zero_when_connected():
     assert value == pytest.approx(40.0) and name in ("mst-bottleneck", "projection")
     assert best_lower_bound(KNOWN_ANSWERS["connected"][0]) == (0.0, "connected")
     report = lower_bounds(KNOWN_ANSWERS["three-collinear"][0], link_model=DistanceThreshold(120))
-    assert set(report.bounds) == {"mst-bottleneck", "projection", "stars"}
+    assert set(report.bounds) == {"mst-bottleneck", "projection", "relays", "stars"}
     assert report.value == max(report.bounds.values())
 
 
