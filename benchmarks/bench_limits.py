@@ -19,6 +19,10 @@ and after), and a rerun with the same file skips the (label, instance, time limi
 holds: a long run can be stopped and resumed without losing a solve. The plan of every solve is
 re-checked for connectivity here, with the core graph code, before its row is written.
 
+Every row also holds the a-priori bounds of :func:`solvers.bounds.lower_bounds` of the code at
+``--code``, computed in the same process before the solve and timed apart (CPU and wall seconds):
+``--bounds`` prints them beside the final bound, the plan and the gap of every solve.
+
 Output, per label, instance set and D: the solves, those proven (gap <= 1e-4), within 1% and
 within 5%, the median and worst time, the worst gap, and which bound and which plan closed
 them; then, with two labels, Dolan-More performance profiles of the time to a proof (an
@@ -33,6 +37,13 @@ The lead's full run (a quiet machine, about 16 h for the 950 cases per label)::
     git archive 8401851 | (mkdir -p /tmp/main-8401851 && tar -x -C /tmp/main-8401851)
     .venv/bin/python benchmarks/bench_limits.py --time-limit 60 --workers 2 --label main-8401851 \\
         --code /tmp/main-8401851 --results benchmarks/results/bench_limits-full.jsonl --plot limits.png
+
+The bounds of issue 29 against main (the first 10 cases at 800, 900 and 950 destroyed)::
+
+    .venv/bin/python benchmarks/bench_limits.py --destroyed 800 900 950 --cases 10 --scale-seeds 0 \\
+        --time-limit 20 --label relays --results limits-bounds.jsonl
+    .venv/bin/python benchmarks/bench_limits.py --destroyed 800 900 950 --cases 10 --scale-seeds 0 \\
+        --time-limit 20 --label main --code /tmp/main --results limits-bounds.jsonl --bounds
 
 A sample (the first 3 cases of the hard counts, and the scale set)::
 
@@ -72,17 +83,24 @@ import json, sys, time
 sys.path.insert(0, sys.argv[1])
 import numpy as np
 import solvers.limits
+from solvers.bounds import lower_bounds
 from solvers.limits import certified_limit
 from usnet_opt.links import DistanceThreshold
 
 if __name__ == "__main__":
     positions = np.load(sys.argv[2])
     link_range, time_limit, workers, seed = float(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5]), int(sys.argv[6])
+    # The a-priori bounds alone, timed apart (certified_limit computes them again, inside its limit).
+    cpu, wall = time.process_time(), time.perf_counter()
+    report = lower_bounds(positions, link_model=DistanceThreshold(link_range), seed=seed)
+    a_priori = {"a_priori_bound_m": report.value, "a_priori_bound_name": report.name, "a_priori_bounds": report.bounds,
+                "a_priori_cpu_s": time.process_time() - cpu, "a_priori_wall_s": time.perf_counter() - wall}
     cpu = time.process_time()
     bracket = certified_limit(positions, link_model=DistanceThreshold(link_range), time_limit=time_limit, seed=seed,
                               workers=workers)
     row = bracket.to_dict()
     row["cpu_s_main_process"] = time.process_time() - cpu
+    row.update(a_priori)
     row["module"] = solvers.limits.__file__
     np.save(sys.argv[7], bracket.targets)
     print("ROW " + json.dumps(row))
@@ -184,6 +202,20 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def bound_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Per instance and label: the a-priori bound (which one, its CPU seconds), the final bound, the plan, the gap."""
+    lines = [f"{'label':<16}{'set':<16}{'D':>5}{'case':>5}{'a priori':>10}  {'(by)':<16}{'cpu s':>7}{'bound':>9}"
+             f"{'plan':>9}{'gap':>9}{'wall s':>8}{'cpu s':>7}{'load':>6}"]
+    for row in sorted(rows, key=lambda r: (r["set"], r["destroyed"], r["case"], r["label"])):
+        if row.get("a_priori_bound_m") is None:
+            continue
+        lines.append(f"{row['label']:<16}{row['set']:<16}{row['destroyed']:>5}{row['case']:>5}"
+                     f"{row['a_priori_bound_m']:>10.1f}  {row['a_priori_bound_name']:<16}{row['a_priori_cpu_s']:>7.2f}"
+                     f"{row['lower_bound_m']:>9.1f}{row['plan_J_s_m']:>9.1f}{_gap(row):>9.1%}{row['time_s']:>8.1f}"
+                     f"{row['cpu_s_main_process']:>7.1f}{row['load_before']:>6.1f}")
+    return lines
+
+
 def totals_lines(rows: list[dict[str, Any]]) -> list[str]:
     """Per label and set: the shares within each band (the issue's targets are read off these)."""
     lines = []
@@ -228,6 +260,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--results", type=Path, default=None, help="JSON-lines file of every solve (appended; resumes)")
     parser.add_argument("--plot", type=Path, default=None, help="write the performance profiles to this PNG")
     parser.add_argument("--summary-only", action="store_true", help="solve nothing: summarise --results")
+    parser.add_argument("--bounds", action="store_true",
+                        help="also print every solve's a-priori bound, final bound, plan and gap (rows that have them)")
     args = parser.parse_args(argv)
     if args.time_limit <= 0 or args.workers < 1 or args.cases < 0 or args.scale_seeds < 0:
         parser.error("--time-limit must be > 0, --workers >= 1, --cases and --scale-seeds >= 0")
@@ -254,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
     if not rows:
         print("no solves to summarise")
         return 0
+    if args.bounds:
+        print("\n".join(bound_lines(rows)))
     print("\n".join(summary_lines(rows)))
     print("\n".join(totals_lines(rows)))
     if args.plot is not None:
