@@ -17,14 +17,13 @@ range (:func:`region_relay_bound`)::
 
 k = 1 is the cut bound of the cut (W, L); for three UAVs on a line at spacing D, W the two
 farther from the first, it is D - R, the optimum. :func:`relay_bound` takes the best over the
-regions made of a UAV and its nearest neighbours (the reduction in :func:`region_relay_bound`'s
-notes shows that every bound of this kind, over any 1-Lipschitz map to a line, is one of a
-region's).
+regions made of a UAV and its nearest neighbours, and over their complements (the reduction in
+:func:`region_relay_bound`'s notes shows that the line bound of any 1-Lipschitz map, the
+projection's among them, is at most some region's).
 
-Measured (issue 29, the N = 1,000 benchmark, the a-priori bounds of :mod:`solvers.bounds`
-before it): 950 destroyed, case 0, 161.2 -> 197.7 m (SCIP's MISOCP proved 178.8 m in 60 s);
-case 3, 271.6 -> 319.8 m; 900 destroyed, case 3, 117.5 -> 151.6 m; in 0.2 s of one core at 100
-UAVs. See ``benchmarks/RESULTS.md`` for the table.
+On the N = 1,000 benchmark's first 950-destroyed case it raises the a-priori bound from 161.2 to
+197.7 m (SCIP's MISOCP had proved 178.8 m in 60 s), in 0.01 s of one core; the table of the
+first 10 cases at 800, 900 and 950 destroyed is in ``benchmarks/RESULTS.md`` (issue 29).
 """
 
 from __future__ import annotations
@@ -109,11 +108,14 @@ def region_relay_bound(positions: np.ndarray, region: np.ndarray, *, link_range:
     with r_b are not counted, so this holds for every k in the sorted order). Hence
     k R >= D - 2t, t >= (r_(k) - k R) / 2; when D - 2t <= 0 this holds too, as k R > 0.
 
-    Every 1-Lipschitz map to a line gives such a bound (the projection bound is the map
-    y -> u . y), and every one is at most a region's: for a pair a, b of the line's argument
-    with phi(p_a) <= phi(p_b), the region of the UAVs with phi(p_c) > phi(p_a) has
-    r_c >= phi(p_c) - phi(p_a) (Lipschitz), which puts b no lower and no UAV that was outside
-    (phi(p_a), phi(p_b)) inside it.
+    Every 1-Lipschitz map phi to a line gives a bound, line_optimum(phi(p)) (the projection
+    bound's proof, with phi for the projection), and each is at most a region's: its term for a
+    pair a, b with q = phi(p), q_a <= q_b, is (q_b - q_a - (j - i) R) / 2 with at least the
+    UAVs with q_a < q_c < q_b between the positions i and j of the sorted order. Take W the UAVs
+    with q_c > q_a; then r_c >= q_c - q_a (Lipschitz), so the UAVs of W with r_c < q_b - q_a all
+    have q_a < q_c < q_b, and with k one more than their number, r_(k) >= q_b - q_a (b itself
+    has r_b >= q_b - q_a) and k <= j - i: the region's term (r_(k) - k R) / 2 is at least the
+    pair's.
 
     Examples
     --------
@@ -206,8 +208,8 @@ def relay_bound(positions: np.ndarray, *, link_range: float,
     link_range : float
         R.
     region_size : int
-        For every UAV b and every j < min(region_size, n) + 1, with N_j(b) the set of b and its
-        j - 1 nearest neighbours, the regions W = N_j(b) and (up to :data:`RESTS_UP_TO` UAVs)
+        For every UAV b and every j = 1 .. min(region_size, n - 1), with N_j(b) the set of b and
+        its j - 1 nearest neighbours, the regions W = N_j(b) and (up to :data:`RESTS_UP_TO` UAVs)
         W = all but N_j(b) are tried (>= 1).
 
     Returns

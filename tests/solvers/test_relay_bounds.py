@@ -92,14 +92,19 @@ def test_the_regions_hold_every_line_map(positions):
         assert line_optimum(distances, link_range=R) >= region_relay_bound(positions, region, link_range=R) - 1e-9
 
 
-def test_the_search_finds_the_best_region_of_small_swarms():
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        positions = np.column_stack([rng.uniform(0, 1500, 7), rng.uniform(0, 1500, 7), rng.uniform(0, 60, 7)])
-        best = max(region_relay_bound(positions, region, link_range=R) for region in _regions(7))
-        value, region = relay_bound(positions, link_range=R)
-        assert value <= best + 1e-9
-        assert value == pytest.approx(region_relay_bound(positions, region, link_range=R))
+@pytest.mark.parametrize("n, region_size", [(7, 32), (12, 4), (30, 6)])
+def test_the_search_finds_the_best_of_its_regions(n, region_size):
+    """The vectorised search against every region it means to try, each evaluated from scratch."""
+    rng = np.random.default_rng(n)
+    positions = np.column_stack([rng.uniform(0, 400 * np.sqrt(n), n), rng.uniform(0, 400 * np.sqrt(n), n),
+                                 rng.uniform(0, 60, n)])
+    nearest = np.argsort(np.linalg.norm(positions[:, None] - positions[None], axis=2), axis=1)
+    tried = [nearest[b, :j] for b in range(n) for j in range(1, min(region_size, n - 1) + 1)]
+    tried += [np.setdiff1d(np.arange(n), region) for region in tried]
+    best = max(region_relay_bound(positions, region, link_range=R) for region in tried)
+    value, region = relay_bound(positions, link_range=R, region_size=region_size)
+    assert value == pytest.approx(best, abs=1e-9)
+    assert value == region_relay_bound(positions, region, link_range=R)
 
 
 @pytest.mark.parametrize("seed, optimum", [(1, 189.18169), (9, 252.96613), (10, 244.32876)])
