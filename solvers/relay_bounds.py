@@ -43,9 +43,10 @@ __all__ = ["region_relay_bound", "relay_bound", "DEFAULT_REGION_SIZE", "RESTS_UP
 DEFAULT_REGION_SIZE = 32
 
 #: The regions "all but a UAV and its nearest" are tried up to this many UAVs (their search
-#: costs n^2 region_size distances: 2.2 s of one core at 950 UAVs, 0.05 s at 200); above it the
-#: remnant is dense enough that the cut bound decides (every case of the N = 1,000 benchmark
-#: with more UAVs left, D <= 550, is proven by the a-priori bounds and the first plan).
+#: costs n^2 region_size distances: 2.2 s of one core at 950 UAVs, 0.05 s at 200); from there
+#: up the remnants of the benchmarks are dense enough that the cut bound decides (the same
+#: threshold as :data:`solvers.limits.LARGE_SWARM`, whose note gives the N = 1,000 benchmark's
+#: cases with more UAVs left as proven by the a-priori bounds and the first plan).
 RESTS_UP_TO = 400
 
 

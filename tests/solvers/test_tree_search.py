@@ -112,10 +112,11 @@ def test_a_shared_oracle_gives_the_same_answer_and_keeps_its_solves():
 
 def test_the_time_limit_and_the_trace_are_read_on_the_clock():
     positions = benchmark_instance(15, seed=0)
-    # A reading per node, and one per point of the trace: 12 ticks are 6 nodes here.
+    # A reading per node, and one per point of the trace: 12 ticks are 8 nodes here (from the
+    # relay bound's 119.7 m, the a-priori bound since issue 29, the bound does not rise in them).
     outcome = _search(positions, time_limit=12, clock=ticking_clock())
     assert outcome.stopped_by == "time_limit" and not outcome.complete
-    assert outcome.nodes == 6 and outcome.wall_time_s == 13.0  # the last readings: the stop and the end
+    assert outcome.nodes == 8 and outcome.wall_time_s == 13.0  # the last readings: the stop and the end
     assert all(0 <= elapsed <= outcome.wall_time_s for elapsed, _, _ in outcome.trace)
 
 
