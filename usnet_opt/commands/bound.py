@@ -32,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="best certified lower bound on the optimal J_s of problem P1, and which bound gave it",
         description=(
             "Read the remaining UAVs' positions and print the best certified lower bound on the optimal "
-            "largest displacement J_s (problem P1): the MST-bottleneck cut bound, the projection bound, or 0 "
+            "largest displacement J_s (problem P1): the MST-bottleneck cut bound, the projection bound, the relay "
+            "bound, the star bound, or 0 "
             "when the swarm is already connected. With --speed V it also prints the bracket on the best possible "
             "recovery step: no method reconnects before ceil(bound / V) steps, and the improved MST-SOCP plan "
             "(at most 5 s, re-checked connected) flown straight reconnects by ceil(J_s / V). --instance-set NAME "

@@ -6,7 +6,8 @@ them uniformly at random (one-off UED), and times four stages of the path a user
 
 * **generate**: :func:`scale_instance` (:func:`usnet_opt.swarm.generate_connected_swarm` and the
   destruction's draw);
-* **bound**: :func:`solvers.bounds.lower_bounds` (MST bottleneck and projection bounds);
+* **bound**: :func:`solvers.bounds.lower_bounds` (the MST bottleneck, projection, relay
+  and star bounds);
 * **plan**: the ``mst-socp`` planner through the method interface (its own bound, the tree SOCP on
   Clarabel and the core's re-check of the plan, as ``usnet-opt plan --method mst-socp``);
 * **verify**: :func:`validation.check.check_plan` on the plan (connectivity re-checked, J_s, the
