@@ -159,8 +159,8 @@ def _large_limit(positions: np.ndarray, link_model: LinkModel, deadline: float, 
     link_range = float(link_model.range)
     heuristic = starting_plan(positions, link_model=link_model, lower_bound=bound,
                               time_limit=max(0.1 * (deadline - time.perf_counter()), 1e-3))
-    objective, targets, source = float(heuristic.objective), np.asarray(heuristic.positions), "tree-socp heuristic"
-    tree = [tuple(int(v) for v in edge) for edge in heuristic.info["edges"]]
+    objective, targets, source = float(heuristic.J_s_m), np.asarray(heuristic.targets), "tree-socp heuristic"
+    tree = [tuple(int(v) for v in edge) for edge in heuristic.details.edges]
     if relative_gap(objective, bound) <= 1e-4:
         return objective, targets, source, bound, None
     helper = None
@@ -271,13 +271,13 @@ def certified_limit(
     if workers is not None:
         fields["workers"] = workers
     result = solve_misocp(positions, link_model=link_model, options=resolve_options(None, fields))
-    if result.positions is None:
+    if result.targets is None:
         raise SolverError(f"certified_limit: the exact solve returned no plan (status {result.status}).")
-    if str(result.status) in ("optimal", "time_limit", "feasible") and math.isfinite(result.lower_bound) \
-            and result.lower_bound > bound:
-        bound, bound_name = float(result.lower_bound), str(result.info.get("lower_bound_name") or "misocp")
-    return _bracket(positions, np.asarray(result.positions, dtype=float), link_model, bound, bound_name,
-                    f"misocp/{result.info.get('plan_source') or 'tree-socp heuristic'}", start)
+    if result.certifies and result.lower_bound_m > bound:
+        bound, bound_name = float(result.lower_bound_m), str(result.lower_bound_name or "misocp")
+    plan_source = getattr(result.details, "plan_source", None) or "tree-socp heuristic"
+    return _bracket(positions, np.asarray(result.targets, dtype=float), link_model, bound, bound_name,
+                    f"misocp/{plan_source}", start)
 
 
 def _bracket(positions: np.ndarray, targets: np.ndarray, link_model: LinkModel, bound: float, bound_name: str,

@@ -52,7 +52,7 @@ from usnet_opt.links import DEFAULT_LINK_MODEL, CLECLink, DistanceThreshold, Lin
 from usnet_opt.params import ChannelParameters
 
 from solvers.output_capture import captured_descriptor, read_text
-from solvers.result import SolverResult, Status, finalize
+from solvers.result import MinlpDetails, NlpDetails, SolverResult, Status, finalize
 from solvers.tree_socp import check_edges, connected_result, improved_tree_socp, shrunk_range, solve_tree_socp
 
 __all__ = ["log_i0", "clec_log_margin", "solve_nlp", "solve_minlp", "CLEC_SAFETY_DB"]
@@ -216,28 +216,81 @@ def solve_nlp(
     casadi = _require_solver("ipopt")
     if is_connected(positions, link_model):
         return connected_result(positions, link_model=link_model, formulation="nlp", start=begin)
-    n = positions.shape[0]
     from solvers.bounds import best_lower_bound
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model)
-    # The starting plan keeps the links within a range where the NLP's constraints (including
-    # the CLEC safety margin) hold strictly, so IPOPT starts feasible.
+    edges, start = _nlp_start(positions, link_model, edges, start, bound)
+    problem, lower, upper, condition = _nlp_problem(casadi, positions, edges, link_model)
+    options: dict[str, Any] = {
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": max_iterations,
+        "ipopt.tol": tolerance,
+        "ipopt.file_print_level": 5,
+    }
+    if time_limit is not None:
+        options["ipopt.max_wall_time"] = max(time_limit - (time.perf_counter() - begin), 1e-2)
+    x0 = np.concatenate([start.ravel(order="F"), [float(np.sum((start - positions) ** 2, axis=1).max())]])
+    values, stats, log = _run_ipopt(casadi, problem, options, x0=x0, lbg=np.concatenate(lower),
+                                    ubg=np.concatenate(upper), variables=3 * positions.shape[0] + 1)
+    ipopt_status = str(stats.get("return_status", "unknown"))
+    plan, status, source = _nlp_answer(positions, values, start, ipopt_status, link_model)
+    return finalize(
+        positions,
+        plan,
+        link_model=link_model,
+        status=status,
+        lower_bound=bound,
+        wall_time_s=time.perf_counter() - begin,
+        solver="IPOPT",
+        formulation="nlp",
+        log=log,
+        local_optimum=True,
+        lower_bound_name=bound_name,
+        details=NlpDetails(
+            ipopt_status=ipopt_status,
+            iterations=int(stats.get("iter_count", -1)),
+            link_condition=condition,
+            plan_source=source,
+            start_J_s_m=float(np.linalg.norm(start - positions, axis=1).max()),
+            edges=edges.tolist(),
+            note="IPOPT's answer is a local optimum of the fixed-topology NLP",
+        ),
+    )
+
+
+def _nlp_start(positions: np.ndarray, link_model: LinkModel, edges: np.ndarray | None, start: np.ndarray | None,
+               bound: float) -> tuple[np.ndarray, np.ndarray]:
+    """The NLP's topology and starting point: the given ones, else the tree-SOCP plan's.
+
+    The starting plan keeps the links within a range where the NLP's constraints (including the
+    CLEC safety margin) hold strictly, so IPOPT starts feasible.
+    """
+    n = positions.shape[0]
     start_model: LinkModel = link_model
     if isinstance(link_model, CLECLink):
         reach = _path_loss_distance(link_model.channel.link_budget_db - 2.0 * CLEC_SAFETY_DB, link_model.channel)
         start_model = DistanceThreshold(min(reach, link_model.range))
     if edges is None:
         base = improved_tree_socp(positions, link_model=start_model, lower_bound=bound)
-        edges = np.asarray(base.info["edges"], dtype=int)
+        edges = np.asarray(base.details.edges, dtype=int)
     else:
         edges = check_edges(edges, n, "solve_nlp")
         base = solve_tree_socp(positions, edges, link_model=start_model, lower_bound=bound)
     if start is None:
-        start = base.positions
+        start = base.targets
     start = as_positions(start, "solve_nlp", name="start")
     if start.shape != positions.shape:
         raise InvalidParameterError(parameter_message("start", "solve_nlp", f"of shape {positions.shape}", start.shape))
+    return edges, start
 
+
+def _nlp_problem(casadi: Any, positions: np.ndarray, edges: np.ndarray,
+                 link_model: LinkModel) -> tuple[dict[str, Any], list[np.ndarray], list[np.ndarray], str]:
+    """CasADi's NLP: min s with ||x_i - p_i||^2 <= s and the link condition on ``edges``;
+    the constraints' bounds and the link condition in words."""
+    n = positions.shape[0]
     x = casadi.SX.sym("x", n, 3)
     s = casadi.SX.sym("s")
     displacement = casadi.sum2((x - casadi.DM(positions)) ** 2) - s  # <= 0
@@ -265,36 +318,34 @@ def solve_nlp(
         upper.append(np.zeros(len(edges)))
         condition = f"distance <= {radius!r} m (shrunk range of {link_model.range} m)"
     variables = casadi.vertcat(casadi.reshape(x, -1, 1), s)
-    problem = {"x": variables, "f": s, "g": casadi.vertcat(*constraints)}
+    return {"x": variables, "f": s, "g": casadi.vertcat(*constraints)}, lower, upper, condition
+
+
+def _run_ipopt(casadi: Any, problem: dict[str, Any], options: dict[str, Any], *, x0: np.ndarray, lbg: np.ndarray,
+               ubg: np.ndarray, variables: int) -> tuple[np.ndarray, dict[str, Any], str]:
+    """IPOPT on ``problem`` (positions free, s >= 0): its variables' values, its stats and its log."""
     with tempfile.TemporaryDirectory() as folder:
         log_path = os.path.join(folder, "ipopt.log")
-        options: dict[str, Any] = {
-            "print_time": False,
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": max_iterations,
-            "ipopt.tol": tolerance,
-            "ipopt.output_file": log_path,
-            "ipopt.file_print_level": 5,
-        }
-        if time_limit is not None:
-            options["ipopt.max_wall_time"] = max(time_limit - (time.perf_counter() - begin), 1e-2)
-        solver = casadi.nlpsol("p1_nlp", "ipopt", problem, options)
-        x0 = np.concatenate([start.ravel(order="F"), [float(np.sum((start - positions) ** 2, axis=1).max())]])
+        solver = casadi.nlpsol("p1_nlp", "ipopt", problem, {**options, "ipopt.output_file": log_path})
         try:
             answer = solver(
                 x0=x0,
-                lbg=np.concatenate(lower),
-                ubg=np.concatenate(upper),
-                lbx=np.r_[-np.inf * np.ones(3 * n), 0.0],
-                ubx=np.inf * np.ones(3 * n + 1),
+                lbg=lbg,
+                ubg=ubg,
+                lbx=np.r_[-np.inf * np.ones(variables - 1), 0.0],
+                ubx=np.inf * np.ones(variables),
             )
         except RuntimeError as exc:
             raise SolverError(f"IPOPT failed on the P1 NLP: {exc}") from exc
         stats = solver.stats()
         log = read_text(log_path)
-    ipopt_status = str(stats.get("return_status", "unknown"))
-    values = np.asarray(answer["x"]).ravel()
+    return np.asarray(answer["x"]).ravel(), stats, log
+
+
+def _nlp_answer(positions: np.ndarray, values: np.ndarray, start: np.ndarray, ipopt_status: str,
+                link_model: LinkModel) -> tuple[np.ndarray, Status, str]:
+    """The better of IPOPT's point and the start that passes the re-check, its status and source."""
+    n = positions.shape[0]
     targets = values[: 3 * n].reshape((n, 3), order="F")
     candidates = []
     if np.all(np.isfinite(targets)) and is_connected(targets, link_model):
@@ -306,28 +357,7 @@ def solve_nlp(
     if chosen[2] == "start" and status in (Status.INFEASIBLE, Status.ERROR):
         # IPOPT failed, but the (re-checked) starting plan is a valid answer.
         status = Status.FEASIBLE
-    return finalize(
-        positions,
-        chosen[1],
-        link_model=link_model,
-        status=status,
-        lower_bound=bound,
-        wall_time_s=time.perf_counter() - begin,
-        solver="IPOPT",
-        formulation="nlp",
-        log=log,
-        local_optimum=True,
-        info={
-            "ipopt_status": ipopt_status,
-            "iterations": int(stats.get("iter_count", -1)),
-            "link_condition": condition,
-            "plan_source": chosen[2],
-            "start_objective": float(np.linalg.norm(start - positions, axis=1).max()),
-            "lower_bound_name": bound_name,
-            "edges": edges.tolist(),
-            "note": "IPOPT's answer is a local optimum of the fixed-topology NLP",
-        },
-    )
+    return chosen[1], status, chosen[2]
 
 
 #: Bonmin's ``return_status`` (upper-cased) onto the shared status, with every word naming a
@@ -393,16 +423,73 @@ def solve_minlp(
     if is_connected(positions, link_model):
         return connected_result(positions, link_model=link_model, formulation="minlp", start=begin)
     from solvers.bounds import best_lower_bound
-    from solvers.misocp import candidate_pairs, tree_flow_values
+    from solvers.misocp import candidate_pairs
 
     bound, bound_name = best_lower_bound(positions, link_model=link_model)
     heuristic = improved_tree_socp(positions, link_model=link_model, lower_bound=bound)
-    upper = heuristic.objective * (1.0 + 1e-7) + 1e-7
-    radius = 0.5 * (shrunk_range(link_model.range) + link_model.range)
+    upper = heuristic.J_s_m * (1.0 + 1e-7) + 1e-7
     pairs, distances = candidate_pairs(positions, link_range=link_model.range, upper_bound=upper)
-    m = len(pairs)
-    big_m = (distances + 2.0 * upper) ** 2 - radius**2 + 1e-6
+    model = _minlp_model(casadi, positions, link_model, pairs, distances, bound=bound, upper=upper)
+    options: dict[str, Any] = {
+        "discrete": model.pop("discrete"),
+        "print_time": False,
+        "bonmin.algorithm": "B-BB",
+        "bonmin.bb_log_level": 0,
+        "bonmin.nlp_log_level": 0,
+    }
+    if time_limit is not None:
+        options["bonmin.time_limit"] = max(time_limit - (time.perf_counter() - begin), 1e-2)
+    try:
+        solver = casadi.nlpsol("p1_minlp", "bonmin", model.pop("problem"), options)
+    except RuntimeError as exc:
+        raise SolverUnavailableError(f"Bonmin could not be created through CasADi: {exc}") from exc
+    x0 = _minlp_start(positions, pairs, heuristic, upper)
+    with tempfile.TemporaryDirectory() as folder:
+        log_path = os.path.join(folder, "bonmin.log")
+        try:
+            with captured_descriptor(1, log_path):
+                answer = solver(x0=x0, **model)
+        except RuntimeError as exc:
+            raise SolverError(f"Bonmin failed on the P1 MINLP: {exc}") from exc
+        log = read_text(log_path)
+    stats = solver.stats()
+    bonmin_status = str(stats.get("return_status", "unknown"))
+    values = np.asarray(answer["x"]).ravel()
+    targets = values[: 3 * n].reshape((n, 3), order="F")
+    chosen_pairs = pairs[values[3 * n + 1 : 3 * n + 1 + len(pairs)] > 0.5]
+    candidates = [(heuristic.J_s_m, heuristic.targets, "tree-socp heuristic")]
+    if np.all(np.isfinite(targets)) and is_connected(targets, link_model):
+        candidates.append((float(np.linalg.norm(targets - positions, axis=1).max()), targets, "bonmin"))
+    _, plan, source = min(candidates, key=lambda item: item[0])
+    status = _bonmin_status(bonmin_status, plan_from_bonmin=source == "bonmin")
+    return finalize(
+        positions,
+        plan,
+        link_model=link_model,
+        status=status,
+        lower_bound=bound,
+        wall_time_s=time.perf_counter() - begin,
+        solver="BONMIN",
+        formulation="minlp",
+        log=log or f"bonmin return_status={bonmin_status}",
+        lower_bound_name=bound_name,
+        details=MinlpDetails(
+            bonmin_status=bonmin_status,
+            plan_source=source,
+            bonmin_tree=chosen_pairs.tolist(),
+            note="Bonmin B-BB is exact for this convex MINLP but exposes no dual bound; the bound is certified by solvers.bounds",
+        ),
+    )
 
+
+def _minlp_model(casadi: Any, positions: np.ndarray, link_model: LinkModel, pairs: np.ndarray, distances: np.ndarray,
+                 *, bound: float, upper: float) -> dict[str, Any]:
+    """The convex MINLP of the module doc: big-M links on the candidate ``pairs`` and a
+    single-commodity flow; CasADi's problem, the bounds of its constraints and variables, and
+    which variables are discrete."""
+    n, m = positions.shape[0], len(pairs)
+    radius = 0.5 * (shrunk_range(link_model.range) + link_model.range)
+    big_m = (distances + 2.0 * upper) ** 2 - radius**2 + 1e-6
     x = casadi.SX.sym("x", n, 3)
     s = casadi.SX.sym("s")
     y = casadi.SX.sym("y", m)
@@ -418,69 +505,29 @@ def solve_minlp(
         balance.append(net - ((n - 1.0) if node == 0 else -1.0))
     capacity = f - (n - 1.0) * casadi.vertcat(y, y)
     g = casadi.vertcat(displacement, links, casadi.vertcat(*balance), capacity, casadi.sum1(y) - (n - 1.0))
-    lbg = np.concatenate([-np.inf * np.ones(n), -np.inf * np.ones(m), np.zeros(n), -np.inf * np.ones(2 * m), [0.0]])
-    ubg = np.concatenate([np.zeros(n), np.zeros(m), np.zeros(n), np.zeros(2 * m), [0.0]])
     variables = casadi.vertcat(casadi.reshape(x, -1, 1), s, y, f)
-    lbx = np.concatenate([-np.inf * np.ones(3 * n), [bound**2], np.zeros(m), np.zeros(2 * m)])
-    ubx = np.concatenate([np.inf * np.ones(3 * n), [upper**2], np.ones(m), np.inf * np.ones(2 * m)])
-    discrete = [False] * (3 * n + 1) + [True] * m + [False] * (2 * m)
-    options: dict[str, Any] = {
-        "discrete": discrete,
-        "print_time": False,
-        "bonmin.algorithm": "B-BB",
-        "bonmin.bb_log_level": 0,
-        "bonmin.nlp_log_level": 0,
+    return {
+        "problem": {"x": variables, "f": s, "g": g},
+        "discrete": [False] * (3 * n + 1) + [True] * m + [False] * (2 * m),
+        "lbg": np.concatenate([-np.inf * np.ones(n), -np.inf * np.ones(m), np.zeros(n), -np.inf * np.ones(2 * m), [0.0]]),
+        "ubg": np.concatenate([np.zeros(n), np.zeros(m), np.zeros(n), np.zeros(2 * m), [0.0]]),
+        "lbx": np.concatenate([-np.inf * np.ones(3 * n), [bound**2], np.zeros(m), np.zeros(2 * m)]),
+        "ubx": np.concatenate([np.inf * np.ones(3 * n), [upper**2], np.ones(m), np.inf * np.ones(2 * m)]),
     }
-    if time_limit is not None:
-        options["bonmin.time_limit"] = max(time_limit - (time.perf_counter() - begin), 1e-2)
-    try:
-        solver = casadi.nlpsol("p1_minlp", "bonmin", {"x": variables, "f": s, "g": g}, options)
-    except RuntimeError as exc:
-        raise SolverUnavailableError(f"Bonmin could not be created through CasADi: {exc}") from exc
-    # Start from the heuristic plan and its tree (y and flows), a feasible point of the MINLP.
-    start_values = tree_flow_values(pairs, np.asarray(heuristic.info["edges"]), n)
+
+
+def _minlp_start(positions: np.ndarray, pairs: np.ndarray, heuristic: SolverResult, upper: float) -> np.ndarray:
+    """The heuristic plan and its tree (y and flows) as a feasible point of the MINLP."""
+    from solvers.misocp import tree_flow_values
+
+    n, m = positions.shape[0], len(pairs)
+    start_values = tree_flow_values(pairs, np.asarray(heuristic.details.edges), n)
     y0, f0 = (np.zeros(m), np.zeros(2 * m)) if start_values is None else start_values[:2]
-    x0 = np.concatenate(
+    return np.concatenate(
         [
-            heuristic.positions.ravel(order="F"),
-            [min(float(np.sum((heuristic.positions - positions) ** 2, axis=1).max()), upper**2)],
+            heuristic.targets.ravel(order="F"),
+            [min(float(np.sum((heuristic.targets - positions) ** 2, axis=1).max()), upper**2)],
             y0,
             f0,
         ]
-    )
-    with tempfile.TemporaryDirectory() as folder:
-        log_path = os.path.join(folder, "bonmin.log")
-        try:
-            with captured_descriptor(1, log_path):
-                answer = solver(x0=x0, lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
-        except RuntimeError as exc:
-            raise SolverError(f"Bonmin failed on the P1 MINLP: {exc}") from exc
-        log = read_text(log_path)
-    stats = solver.stats()
-    bonmin_status = str(stats.get("return_status", "unknown"))
-    values = np.asarray(answer["x"]).ravel()
-    targets = values[: 3 * n].reshape((n, 3), order="F")
-    chosen_pairs = pairs[values[3 * n + 1 : 3 * n + 1 + m] > 0.5]
-    candidates = [(heuristic.objective, heuristic.positions, "tree-socp heuristic")]
-    if np.all(np.isfinite(targets)) and is_connected(targets, link_model):
-        candidates.append((float(np.linalg.norm(targets - positions, axis=1).max()), targets, "bonmin"))
-    objective, plan, source = min(candidates, key=lambda item: item[0])
-    status = _bonmin_status(bonmin_status, plan_from_bonmin=source == "bonmin")
-    return finalize(
-        positions,
-        plan,
-        link_model=link_model,
-        status=status,
-        lower_bound=bound,
-        wall_time_s=time.perf_counter() - begin,
-        solver="BONMIN",
-        formulation="minlp",
-        log=log or f"bonmin return_status={bonmin_status}",
-        info={
-            "bonmin_status": bonmin_status,
-            "plan_source": source,
-            "lower_bound_name": bound_name,
-            "bonmin_tree": chosen_pairs.tolist(),
-            "note": "Bonmin B-BB is exact for this convex MINLP but exposes no dual bound; the bound is certified by solvers.bounds",
-        },
     )

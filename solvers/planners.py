@@ -32,9 +32,9 @@ __all__ = ["MSTSOCPPlanner", "MISOCPPlanner", "NLPPlanner"]
 
 
 def _proposal(result: SolverResult, name: str) -> Proposal:
-    if result.positions is None:
+    if result.targets is None:
         raise SolverError(f"The {name} planner produced no plan (status {result.status.value}): {result.log[-500:]}")
-    return Proposal(result.positions, {}, result.outcome())
+    return Proposal(result.targets, {}, result)
 
 
 class MSTSOCPPlanner(Planner):

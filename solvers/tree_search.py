@@ -502,6 +502,248 @@ def improve_on_mst(
     return objective, targets, tree
 
 
+@dataclass
+class _Search:
+    """The state of one :func:`tree_branch_and_bound`: the incumbent, the proven bound, the open nodes.
+
+    ``dropped_floor`` is the smallest bound of a node dropped for being within the gap of the
+    incumbent (not above it): every tree lies in an open node, a dropped node or a pruned one
+    (bound >= incumbent), so the least of the three is a lower bound on the optimum.
+    """
+
+    gap_limit: float
+    link_range: float
+    start: float
+    best: float
+    best_positions: np.ndarray
+    best_tree: list[tuple[int, int]]
+    global_lower: float
+    heap: list[_Node]
+    counter: "itertools.count[int]"
+    trace: list[tuple[float, float, float]]
+    last_best: float
+    last_lower: float
+    last_progress: float
+    improvements: list[tuple[float, float]] = field(default_factory=list)
+    dropped_floor: float = math.inf
+    nodes: int = 0
+
+    def target(self) -> float:
+        """Trees at or above it are not sought: they are within the gap of the incumbent."""
+        return self.best / (1.0 + self.gap_limit)
+
+    def allowed_limit(self) -> float:
+        """A link longer than R + 2 * best needs J_s > best."""
+        return self.link_range + 2.0 * self.best
+
+    def drop(self, bound: float) -> None:
+        """A node (or child) of this bound is dropped within the gap: it stays in the certificate."""
+        self.dropped_floor = min(self.dropped_floor, bound)
+
+
+@dataclass
+class _NodeForest:
+    """A node's forced forest after propagation: its components and the links that may join them."""
+
+    forced: tuple[tuple[int, int], ...]
+    labels: np.ndarray
+    forced_edges: dict[int, list[tuple[int, int]]]
+    forest_bound: float
+    roots: list[int]
+    crossing: list[tuple[float, tuple[int, int]]]
+
+
+def _checked_search_arguments(positions: np.ndarray, link_range: float, time_limit: float, gap_limit: float,
+                              node_limit: int | None, stall_time: float | None, upper_positions: np.ndarray,
+                              upper_objective: float) -> tuple:
+    """The arguments of :func:`tree_branch_and_bound`, validated (its Raises)."""
+    owner = "tree_branch_and_bound"
+    positions = as_positions(positions, owner)
+    n = positions.shape[0]
+    if n < 2:
+        raise TooFewUAVsError(parameter_message("positions", owner, "at least 2 UAVs", f"{n} UAVs"))
+    link_range = check_positive(link_range, "link_range", owner)
+    time_limit = check_positive(time_limit, "time_limit", owner)
+    gap_limit = check_in_range(gap_limit, "gap_limit", owner, 0.0, 1.0)
+    if node_limit is not None:
+        node_limit = check_int(node_limit, "node_limit", owner, minimum=1)
+    if stall_time is not None:
+        stall_time = check_positive(stall_time, "stall_time", owner)
+    upper_positions = as_positions(upper_positions, owner)
+    if upper_positions.shape != positions.shape:
+        raise InvalidParameterError(
+            parameter_message("upper_positions", owner, f"an array of shape {positions.shape}", upper_positions.shape)
+        )
+    upper_objective = float(upper_objective)
+    if not math.isfinite(upper_objective) or upper_objective < 0:
+        raise InvalidParameterError(parameter_message("upper_objective", owner, "a finite J_s >= 0", upper_objective))
+    return positions, link_range, time_limit, gap_limit, node_limit, stall_time, upper_positions, upper_objective
+
+
+def _search_oracle(oracle: ForestOracle | None, positions: np.ndarray, link_range: float) -> ForestOracle:
+    if oracle is None:
+        return ForestOracle(positions, link_range)
+    if oracle.link_range != link_range or not np.array_equal(oracle.positions, positions):
+        raise InvalidParameterError(parameter_message("oracle", "tree_branch_and_bound",
+                                                      "a ForestOracle of these positions and link_range",
+                                                      "one of other positions or another range"))
+    return oracle
+
+
+def _pairs_by_length(positions: np.ndarray) -> tuple[list[tuple[int, int]], np.ndarray]:
+    """Every pair i < j, shortest first (stable), and their lengths."""
+    n = positions.shape[0]
+    distance = squareform(pdist(positions))
+    pairs = np.dstack(np.triu_indices(n, k=1))[0]
+    lengths = distance[pairs[:, 0], pairs[:, 1]]
+    order = np.argsort(lengths, kind="stable")
+    return [tuple(int(v) for v in pair) for pair in pairs[order]], lengths[order]
+
+
+def _stop_reason(search: _Search, clock: Callable[[], float], deadline: float, node_limit: int | None,
+                 stall_time: float | None, should_stop: Callable[[], bool] | None,
+                 outside_bound: Callable[[], float] | None) -> str | None:
+    """Before each node: why the search stops now (None: go on); the proven bound, the progress
+    and the trace are brought up to date on the way."""
+    if clock() >= deadline:
+        return "time_limit"
+    if node_limit is not None and search.nodes >= node_limit:
+        return "node_limit"
+    if should_stop is not None and should_stop():
+        return "requested"
+    # Any bound once proven stays proven.
+    proven = max(search.global_lower, min(search.heap[0].bound, search.dropped_floor, search.best))
+    # Progress: the gap shrank by 1% of itself (tiny creeping steps on a plateau do not count);
+    # below a higher bound proven elsewhere, only a better incumbent counts.
+    best = search.best
+    if outside_bound is not None and outside_bound() > proven:
+        if best < search.last_best and relative_gap(best, search.last_lower) <= 0.99 * relative_gap(search.last_best, search.last_lower):
+            search.last_best, search.last_progress = best, clock()
+    elif relative_gap(best, proven) <= 0.99 * relative_gap(search.last_best, search.last_lower):
+        search.last_best, search.last_lower, search.last_progress = best, proven, clock()
+    search.global_lower = proven
+    if best < search.trace[-1][1] or proven > search.trace[-1][2] * (1.0 + _TRACE_STEP):
+        search.trace.append((clock() - search.start, best, proven))
+    if relative_gap(best, search.global_lower) <= search.gap_limit:
+        return "gap"
+    if stall_time is not None and clock() - search.last_progress >= stall_time:
+        return "stall"
+    return None
+
+
+def _propagated(search: _Search, oracle: ForestOracle, node: _Node, pairs: list[tuple[int, int]],
+                lengths: np.ndarray) -> _NodeForest | None:
+    """The node's forest after propagation, or None when its forest alone reaches the target.
+
+    Links whose merged bound reaches the target are useless; a link that is the only way left
+    between two parts of the component graph (a bridge) is in every remaining tree, so it is
+    forced. Repeat until nothing changes.
+    """
+    n = oracle.positions.shape[0]
+    forced = node.forced
+    target = search.target()
+    while True:
+        labels, forced_edges = forest_components(n, forced)
+        forest_bound = max((oracle.bound(tuple(sorted(e)))[0] for e in forced_edges.values()), default=0.0)
+        if forest_bound >= target:
+            if forest_bound < search.best:
+                search.drop(max(forest_bound, target))
+            return None
+        limit = search.allowed_limit()
+        roots = sorted(set(int(v) for v in labels))
+        crossing = []
+        for pair, length in zip(pairs, lengths):
+            if length > limit:
+                break
+            if labels[pair[0]] == labels[pair[1]] or pair in node.excluded:
+                continue
+            value = max(forest_bound, oracle.merged_bound(forced_edges, labels, pair))
+            if value >= target:
+                if value < search.best:
+                    search.drop(value)
+                continue
+            crossing.append((value, pair))
+        bridges = _bridges(labels, crossing) if len(roots) > 1 else []
+        if not bridges:
+            return _NodeForest(forced, labels, forced_edges, forest_bound, roots, crossing)
+        forced = tuple(sorted(forced + tuple(bridges)))
+
+
+def _plan_in_node(search: _Search, oracle: ForestOracle, positions: np.ndarray, forest: _NodeForest,
+                  clock: Callable[[], float]) -> None:
+    """A plan on a tree of the node (Kruskal, then re-planned on its MSTs); kept when better."""
+    tree = _complete(oracle, positions, forest.forced, forest.forced_edges, forest.crossing)
+    if tree is None:
+        return
+    objective, targets, tree = improve_on_mst(oracle, positions, forest.forced, tree, forest.crossing)
+    if objective < search.best:
+        search.best, search.best_positions, search.best_tree = objective, targets, tree
+        search.improvements.append((clock() - search.start, search.best))
+
+
+def _branch(search: _Search, node: _Node, forest: _NodeForest, bound: float, bottleneck: float, side: np.ndarray) -> None:
+    """Children of the node, one per link of the chosen cut, each with its own first crossing link.
+
+    Every tree of the node crosses the cut. Of the bottleneck cut and the cuts around single
+    components, the one that leaves the fewest children below the incumbent (then the one with
+    the larger smallest bound); only cuts at the bottleneck can raise the bound where it is lowest.
+    """
+    labels, crossing, best = forest.labels, forest.crossing, search.best
+    cuts = [[(value, pair) for value, pair in crossing if side[labels[pair[0]]] != side[labels[pair[1]]]]]
+    around: dict[int, list[tuple[float, tuple[int, int]]]] = {}
+    for value, pair in crossing:
+        around.setdefault(int(labels[pair[0]]), []).append((value, pair))
+        around.setdefault(int(labels[pair[1]]), []).append((value, pair))
+    cuts += list(around.values())
+
+    def score(options: list[tuple[float, tuple[int, int]]]) -> tuple[int, int, float]:
+        # Children whose own bound is no higher than the node's keep the search at this
+        # bound; the fewer of them the better (then the fewer children at all).
+        flat = sum(value <= bound * (1.0 + 1e-9) for value, _ in options)
+        return (flat, sum(value < best for value, _ in options), -min(value for value, _ in options))
+
+    tight = [options for options in cuts if min(value for value, _ in options) >= bottleneck - 1e-9 * (1.0 + bottleneck)]
+    options = sorted(min(tight or cuts, key=score))
+    excluded = set(node.excluded)
+    target = search.target()
+    for value, pair in options:
+        child_bound = max(bound, value)
+        if child_bound >= best:
+            break
+        if child_bound >= target:
+            search.drop(child_bound)
+        else:
+            heapq.heappush(search.heap, _Node(child_bound, -len(forest.forced) - 1, next(search.counter),
+                                              tuple(sorted(forest.forced + (pair,))), frozenset(excluded)))
+        excluded.add(pair)
+
+
+def _expand(search: _Search, oracle: ForestOracle, positions: np.ndarray, node: _Node, pairs: list[tuple[int, int]],
+            lengths: np.ndarray, star_solves: int, clock: Callable[[], float]) -> None:
+    """One node: propagate its forest, bound it, plan on one of its trees, branch on a cut."""
+    forest = _propagated(search, oracle, node, pairs, lengths)
+    if forest is None:
+        return
+    cut = _bottleneck_cut(forest.roots, forest.labels, forest.crossing)
+    if cut is None:
+        return  # the allowed links cannot join the components: no tree in this node
+    bottleneck, side = cut
+    bound = max(node.bound, forest.forest_bound, bottleneck)
+    if star_solves and bound < search.target():
+        bound = max(bound, _star_bound(oracle, forest.forced_edges, forest.labels, forest.roots, forest.crossing,
+                                       bound, search.best, star_solves))
+    _plan_in_node(search, oracle, positions, forest, clock)
+    if bound >= search.best:
+        return
+    if bound >= search.target() or len(forest.roots) == 1:
+        # Within the gap; or the forced links span every UAV: the node holds one tree, planned
+        # above, and nothing is left to branch on. Its bound (range R) stays in the certificate:
+        # below its plan (range R') by more than the gap only when J_s is tiny.
+        search.drop(bound)
+        return
+    _branch(search, node, forest, bound, bottleneck, side)
+
+
 def tree_branch_and_bound(
     positions: np.ndarray,
     *,
@@ -571,203 +813,54 @@ def tree_branch_and_bound(
         ``trace`` follows the incumbent and the bound over the search (its anytime record).
     """
     start = clock()
-    owner = "tree_branch_and_bound"
-    positions = as_positions(positions, owner)
-    n = positions.shape[0]
-    if n < 2:
-        raise TooFewUAVsError(parameter_message("positions", owner, "at least 2 UAVs", f"{n} UAVs"))
-    link_range = check_positive(link_range, "link_range", owner)
-    time_limit = check_positive(time_limit, "time_limit", owner)
-    gap_limit = check_in_range(gap_limit, "gap_limit", owner, 0.0, 1.0)
-    if node_limit is not None:
-        node_limit = check_int(node_limit, "node_limit", owner, minimum=1)
-    if stall_time is not None:
-        stall_time = check_positive(stall_time, "stall_time", owner)
-    upper_positions = as_positions(upper_positions, owner)
-    if upper_positions.shape != positions.shape:
-        raise InvalidParameterError(
-            parameter_message("upper_positions", owner, f"an array of shape {positions.shape}", upper_positions.shape)
-        )
-    upper_objective = float(upper_objective)
-    if not math.isfinite(upper_objective) or upper_objective < 0:
-        raise InvalidParameterError(parameter_message("upper_objective", owner, "a finite J_s >= 0", upper_objective))
+    (positions, link_range, time_limit, gap_limit, node_limit, stall_time, upper_positions,
+     upper_objective) = _checked_search_arguments(positions, link_range, time_limit, gap_limit, node_limit,
+                                                  stall_time, upper_positions, upper_objective)
     deadline = start + time_limit
-    if oracle is None:
-        oracle = ForestOracle(positions, link_range)
-    elif oracle.link_range != link_range or not np.array_equal(oracle.positions, positions):
-        raise InvalidParameterError(parameter_message("oracle", owner, "a ForestOracle of these positions and link_range",
-                                                      "one of other positions or another range"))
-    distance = squareform(pdist(positions))
-    best = float(upper_objective)
-    best_positions = np.asarray(upper_positions, dtype=float)
-    best_tree = list(upper_tree or [])
-    improvements: list[tuple[float, float]] = []
-    trace: list[tuple[float, float, float]] = [(0.0, best, float(lower_bound))]
+    oracle = _search_oracle(oracle, positions, link_range)
+    best, lower = float(upper_objective), float(lower_bound)
     counter = itertools.count()
-    heap: list[_Node] = [_Node(float(lower_bound), 0, next(counter), (), frozenset())]
-    global_lower = float(lower_bound)
-    # Smallest bound of a node dropped for being within the gap of the incumbent (not above it).
-    dropped_floor = math.inf
-    last_best, last_lower, last_progress = best, global_lower, start
-    nodes = 0
+    search = _Search(
+        gap_limit=gap_limit, link_range=link_range, start=start, best=best,
+        best_positions=np.asarray(upper_positions, dtype=float), best_tree=list(upper_tree or []),
+        global_lower=lower, heap=[_Node(lower, 0, next(counter), (), frozenset())], counter=counter,
+        trace=[(0.0, best, lower)], last_best=best, last_lower=lower, last_progress=start,
+    )
+    pairs, lengths = _pairs_by_length(positions)
     stopped_by = "exhausted"
-    pairs_by_length = np.dstack(np.triu_indices(n, k=1))[0]
-    pair_lengths = distance[pairs_by_length[:, 0], pairs_by_length[:, 1]]
-    order = np.argsort(pair_lengths, kind="stable")
-    pairs_by_length = [tuple(int(v) for v in pair) for pair in pairs_by_length[order]]
-    pair_lengths = pair_lengths[order]
-
-    def target_of(incumbent: float) -> float:
-        # Trees at or above it are not sought: they are within the gap of the incumbent.
-        return incumbent / (1.0 + gap_limit)
-
-    def allowed_limit() -> float:
-        # A link longer than R + 2 * best needs J_s > best.
-        return link_range + 2.0 * best
-
-    while heap:
-        if clock() >= deadline:
-            stopped_by = "time_limit"
+    while search.heap:
+        reason = _stop_reason(search, clock, deadline, node_limit, stall_time, should_stop, outside_bound)
+        if reason is not None:
+            stopped_by = reason
             break
-        if node_limit is not None and nodes >= node_limit:
-            stopped_by = "node_limit"
-            break
-        if should_stop is not None and should_stop():
-            stopped_by = "requested"
-            break
-        # Every tree lies in an open node, a dropped node or a pruned one (f >= best), so this
-        # minimum is a lower bound on the optimum; any bound once proven stays proven.
-        proven = max(global_lower, min(heap[0].bound, dropped_floor, best))
-        # Progress: the gap shrank by 1% of itself (tiny creeping steps on a plateau do not count);
-        # below a higher bound proven elsewhere, only a better incumbent counts.
-        if outside_bound is not None and outside_bound() > proven:
-            if best < last_best and relative_gap(best, last_lower) <= 0.99 * relative_gap(last_best, last_lower):
-                last_best, last_progress = best, clock()
-        elif relative_gap(best, proven) <= 0.99 * relative_gap(last_best, last_lower):
-            last_best, last_lower, last_progress = best, proven, clock()
-        global_lower = proven
-        if best < trace[-1][1] or proven > trace[-1][2] * (1.0 + _TRACE_STEP):
-            trace.append((clock() - start, best, proven))
-        if relative_gap(best, global_lower) <= gap_limit:
-            stopped_by = "gap"
-            break
-        if stall_time is not None and clock() - last_progress >= stall_time:
-            stopped_by = "stall"
-            break
-        node = heapq.heappop(heap)
-        if node.bound >= best:
+        node = heapq.heappop(search.heap)
+        if node.bound >= search.best:
             continue
-        if node.bound >= target_of(best):
-            dropped_floor = min(dropped_floor, node.bound)
+        if node.bound >= search.target():
+            search.drop(node.bound)
             continue
-        nodes += 1
-        forced = node.forced
-        # Propagation: links whose merged bound reaches the target are useless; a link that is
-        # the only way left between two parts of the component graph (a bridge) is in every
-        # remaining tree, so it is forced. Repeat until nothing changes.
-        target = target_of(best)
-        feasible = True
-        while True:
-            labels, forced_edges = forest_components(n, forced)
-            forest_bound = max((oracle.bound(tuple(sorted(e)))[0] for e in forced_edges.values()), default=0.0)
-            if forest_bound >= target:
-                feasible = False
-                dropped_floor = min(dropped_floor, max(forest_bound, target)) if forest_bound < best else dropped_floor
-                break
-            limit = allowed_limit()
-            roots = sorted(set(int(v) for v in labels))
-            crossing = []
-            for pair, length in zip(pairs_by_length, pair_lengths):
-                if length > limit:
-                    break
-                if labels[pair[0]] == labels[pair[1]] or pair in node.excluded:
-                    continue
-                value = max(forest_bound, oracle.merged_bound(forced_edges, labels, pair))
-                if value >= target:
-                    if value < best:
-                        dropped_floor = min(dropped_floor, value)
-                    continue
-                crossing.append((value, pair))
-            bridges = _bridges(labels, crossing) if len(roots) > 1 else []
-            if not bridges:
-                break
-            forced = tuple(sorted(forced + tuple(bridges)))
-        if not feasible:
-            continue
-        cut = _bottleneck_cut(roots, labels, crossing)
-        if cut is None:
-            continue  # the allowed links cannot join the components: no tree in this node
-        bottleneck, side = cut
-        bound = max(node.bound, forest_bound, bottleneck)
-        if star_solves and bound < target:
-            bound = max(bound, _star_bound(oracle, forced_edges, labels, roots, crossing, bound, best, star_solves))
+        search.nodes += 1
+        _expand(search, oracle, positions, node, pairs, lengths, star_solves, clock)
+    return _outcome(search, oracle, clock, stopped_by)
 
-        tree = _complete(oracle, positions, forced, forced_edges, crossing)
-        if tree is not None:
-            objective, targets, tree = improve_on_mst(oracle, positions, forced, tree, crossing)
-            if objective < best:
-                best, best_positions, best_tree = objective, targets, tree
-                improvements.append((clock() - start, best))
 
-        target = target_of(best)
-        if bound >= best:
-            continue
-        if bound >= target:
-            dropped_floor = min(dropped_floor, bound)
-            continue
-        if len(roots) == 1:
-            # The forced links span every UAV: the node holds one tree, planned above, and
-            # nothing is left to branch on. Its bound (range R) stays in the certificate: below
-            # its plan (range R') by more than the gap only when J_s is tiny.
-            dropped_floor = min(dropped_floor, bound)
-            continue
-        # Branch on the bottleneck cut: every tree of the node crosses it, each child with its
-        # own first crossing link (in increasing order of merged bound).
-        # Of the bottleneck cut and the cuts around single components, the one that leaves the
-        # fewest children below the incumbent (then the one with the larger smallest bound).
-        cuts = [[(value, pair) for value, pair in crossing if side[labels[pair[0]]] != side[labels[pair[1]]]]]
-        around: dict[int, list[tuple[float, tuple[int, int]]]] = {}
-        for value, pair in crossing:
-            around.setdefault(int(labels[pair[0]]), []).append((value, pair))
-            around.setdefault(int(labels[pair[1]]), []).append((value, pair))
-        cuts += list(around.values())
-
-        def score(options: list[tuple[float, tuple[int, int]]]) -> tuple[int, int, float]:
-            # Children whose own bound is no higher than the node's keep the search at this
-            # bound; the fewer of them the better (then the fewer children at all).
-            flat = sum(value <= bound * (1.0 + 1e-9) for value, _ in options)
-            return (flat, sum(value < best for value, _ in options), -min(value for value, _ in options))
-
-        # Only cuts at the bottleneck can raise the bound where it is lowest.
-        tight = [options for options in cuts if min(value for value, _ in options) >= bottleneck - 1e-9 * (1.0 + bottleneck)]
-        options = sorted(min(tight or cuts, key=score))
-        excluded = set(node.excluded)
-        for value, pair in options:
-            child_bound = max(bound, value)
-            if child_bound >= best:
-                break
-            if child_bound >= target:
-                dropped_floor = min(dropped_floor, child_bound)
-            else:
-                heapq.heappush(
-                    heap,
-                    _Node(child_bound, -len(forced) - 1, next(counter), tuple(sorted(forced + (pair,))), frozenset(excluded)),
-                )
-            excluded.add(pair)
-    open_floor = heap[0].bound if heap else math.inf
-    global_lower = max(global_lower, min(open_floor, dropped_floor, best))
-    wall_time_s = clock() - start
-    trace.append((wall_time_s, best, min(global_lower, best)))
+def _outcome(search: _Search, oracle: ForestOracle, clock: Callable[[], float], stopped_by: str) -> TreeSearchOutcome:
+    """The search's answer: the incumbent, the bound of what is left open or dropped, the counts."""
+    best = search.best
+    open_floor = search.heap[0].bound if search.heap else math.inf
+    global_lower = max(search.global_lower, min(open_floor, search.dropped_floor, best))
+    wall_time_s = clock() - search.start
+    search.trace.append((wall_time_s, best, min(global_lower, best)))
     return TreeSearchOutcome(
         objective=best,
-        positions=best_positions,
-        tree=best_tree,
+        positions=search.best_positions,
+        tree=search.best_tree,
         lower_bound=min(global_lower, best),
-        complete=relative_gap(best, global_lower) <= gap_limit,
+        complete=relative_gap(best, global_lower) <= search.gap_limit,
         stopped_by=stopped_by,
-        nodes=nodes,
+        nodes=search.nodes,
         oracle_solves=oracle.solves,
         wall_time_s=wall_time_s,
-        improvements=improvements,
-        trace=trace,
+        improvements=search.improvements,
+        trace=search.trace,
     )

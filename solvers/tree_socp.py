@@ -18,6 +18,7 @@ re-check with the core graph code, at a cost of at most about 1e-4 m on J_s at R
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from typing import Any, Callable
@@ -33,7 +34,7 @@ from usnet_opt.errors import parameter_message
 from usnet_opt.graph import is_connected, minimum_spanning_tree_edges
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
 
-from solvers.result import SolverResult, Status, finalize
+from solvers.result import DETAILS_BY_FORMULATION, SolverResult, Status, TreeSocpDetails, finalize
 
 __all__ = [
     "shrunk_range",
@@ -144,7 +145,8 @@ def connected_result(positions: np.ndarray, *, link_model: LinkModel, formulatio
         solver="none",
         formulation=formulation,
         log="already connected: no UAV needs to move",
-        info={"lower_bound_name": "connected"},
+        lower_bound_name="connected",
+        details=DETAILS_BY_FORMULATION[formulation](),
     )
 
 
@@ -232,12 +234,12 @@ def solve_tree_socp(
         formulation="tree-socp",
         log=f"{solver}: status={problem.status} iterations={problem.solver_stats.num_iters} "
         f"solve_time={problem.solver_stats.solve_time}",
-        info={
-            "lower_bound_name": bound_name,
-            "solver_status": problem.status,
-            "edges": edges.tolist(),
-            "edge_duals": None if duals is None else duals.tolist(),
-        },
+        lower_bound_name=bound_name,
+        details=TreeSocpDetails(
+            solver_status=problem.status,
+            edges=edges.tolist(),
+            edge_duals=None if duals is None else duals.tolist(),
+        ),
     )
 
 
@@ -266,7 +268,7 @@ def mst_socp(
     Examples
     --------
     >>> result = mst_socp(np.array([[0, 0, 0], [200.0, 0, 0]]))
-    >>> result.status.value, round(result.objective, 3)
+    >>> result.status.value, round(result.J_s_m, 3)
     ('optimal', 40.0)
     """
     start = time.perf_counter()
@@ -275,9 +277,8 @@ def mst_socp(
         return connected_result(positions, link_model=link_model, formulation="tree-socp", start=start)
     edges, _ = minimum_spanning_tree_edges(positions)
     result = solve_tree_socp(positions, edges, link_model=link_model, lower_bound=lower_bound, solver=solver)
-    result.wall_time_s = time.perf_counter() - start
-    result.info["tree"] = "mst"
-    return result
+    details = dataclasses.replace(result.details, tree="mst") if result.details is not None else None
+    return result.replace(wall_time_s=time.perf_counter() - start, details=details)
 
 
 def _tree_key(edges: np.ndarray) -> frozenset:
@@ -317,8 +318,8 @@ def _swap_candidates(
     ``per_cut`` closest crossing pairs, measured at the planned positions and at the current
     ones.
     """
-    edges = np.asarray(plan.info["edges"], dtype=int)
-    duals = plan.info.get("edge_duals")
+    edges = np.asarray(plan.details.edges, dtype=int)
+    duals = plan.details.edge_duals
     if duals is None or len(edges) == 0:
         return []
     n = positions.shape[0]
@@ -334,7 +335,7 @@ def _swap_candidates(
         right = np.flatnonzero(side != side[edges[index, 0]])
         chosen: set[tuple[int, int]] = set()
         removed = tuple(sorted(edges[index].tolist()))
-        for anchor in (plan.positions, positions):
+        for anchor in (plan.targets, positions):
             for pair in closest_crossing_pairs(anchor, left, right, per_cut + 1):
                 if pair != removed:
                     chosen.add(pair)
@@ -367,7 +368,7 @@ def improved_tree_socp(
     a round without improvement, when the certified lower bound is reached, or at
     ``time_limit`` seconds (checked between solves, so one solve may overrun it). The result
     is never worse than :func:`mst_socp`; its ``gap`` is the relative gap reached to the
-    certified bound, and ``info["stopped_by"]`` says why the search ended (``"optimal"``,
+    certified bound, and ``details.stopped_by`` says why the search ended (``"optimal"``,
     ``"no improvement"``, ``"max_rounds"`` or ``"time_limit"``).
 
     Parameters
@@ -394,7 +395,7 @@ def improved_tree_socp(
     Examples
     --------
     >>> result = improved_tree_socp(np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0.0]]), time_limit=5)
-    >>> result.status.value, round(result.objective, 3), result.info["stopped_by"]
+    >>> result.status.value, round(result.J_s_m, 3), result.details.stopped_by
     ('optimal', 80.0, 'optimal')
     """
     start = clock()
@@ -408,18 +409,18 @@ def improved_tree_socp(
         return connected_result(positions, link_model=link_model, formulation="tree-socp", start=start)
     bound, bound_name = _lower_bound(positions, link_model, lower_bound)
     best = mst_socp(positions, link_model=link_model, lower_bound=bound, solver=solver)
-    if best.positions is None or not best.connected:
+    if best.targets is None or not best.connected:
         return best
-    first_objective = best.objective
-    seen = {_tree_key(np.asarray(best.info["edges"]))}
+    first_objective = best.J_s_m
+    seen = {_tree_key(np.asarray(best.details.edges))}
     rounds = solves = 0
     out_of_time = False
     stopped_by = "max_rounds"
     for rounds in range(1, max_rounds + 1):
         if best.status is Status.OPTIMAL:
             break
-        candidates = [minimum_spanning_tree_edges(best.positions)[0]]
-        candidates.append(minimum_spanning_tree_edges(0.5 * (best.positions + positions))[0])
+        candidates = [minimum_spanning_tree_edges(best.targets)[0]]
+        candidates.append(minimum_spanning_tree_edges(0.5 * (best.targets + positions))[0])
         candidates += _swap_candidates(positions, best, swaps=swaps, per_cut=per_cut)
         round_best = best
         for edges in candidates:
@@ -432,7 +433,7 @@ def improved_tree_socp(
             seen.add(key)
             candidate = solve_tree_socp(positions, edges, link_model=link_model, lower_bound=bound, solver=solver)
             solves += 1
-            if candidate.connected and candidate.objective < round_best.objective * (1.0 - 1e-9):
+            if candidate.connected and candidate.J_s_m < round_best.J_s_m * (1.0 - 1e-9):
                 round_best = candidate
                 if first_improvement:
                     break
@@ -446,17 +447,14 @@ def improved_tree_socp(
             break
     if best.status is Status.OPTIMAL:
         stopped_by = "optimal"
-    best.wall_time_s = clock() - start
-    best.info.update(
-        {
-            "tree": "improved",
-            "lower_bound_name": bound_name,
-            "stopped_by": stopped_by,
-            "time_limit_s": time_limit,
-            "rounds": rounds,
-            "extra_socp_solves": solves,
-            "mst_objective": first_objective,
-            "improvement": (first_objective - best.objective) / first_objective if first_objective > 0 else 0.0,
-        }
+    details = dataclasses.replace(
+        best.details,
+        tree="improved",
+        stopped_by=stopped_by,
+        time_limit_s=time_limit,
+        rounds=rounds,
+        extra_socp_solves=solves,
+        mst_J_s_m=first_objective,
+        improvement=(first_objective - best.J_s_m) / first_objective if first_objective > 0 else 0.0,
     )
-    return best
+    return best.replace(wall_time_s=clock() - start, lower_bound_name=bound_name, details=details)

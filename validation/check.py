@@ -397,11 +397,11 @@ def _exact_check(positions: np.ndarray, link_model: LinkModel, time_limit: float
     return ExactCheck(
         time_limit_s=float(time_limit),
         status=result.status.value,
-        objective_m=float(result.objective),
-        lower_bound_m=float(result.lower_bound),
-        lower_bound_name=result.info.get("lower_bound_name"),
+        objective_m=float(result.J_s_m),
+        lower_bound_m=float(result.lower_bound_m),
+        lower_bound_name=result.lower_bound_name,
         solver_gap=float(result.gap),
-        plan_gap=None if j_s is None else _gap(j_s, result.lower_bound),
+        plan_gap=None if j_s is None else _gap(j_s, result.lower_bound_m),
         wall_time_s=float(result.wall_time_s),
     )
 

@@ -24,7 +24,7 @@ Examples
 --------
 >>> import numpy as np
 >>> result = solve_misocp(np.array([[0, 0, 0], [200, 0, 0], [400, 0, 0.0]]), options=MisocpOptions(time_limit=10))
->>> result.status.value, round(result.objective, 3), result.lower_bound <= result.objective
+>>> result.status.value, round(result.J_s_m, 3), result.lower_bound_m <= result.J_s_m
 ('optimal', 80.0, True)
 """
 

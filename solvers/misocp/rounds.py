@@ -54,8 +54,8 @@ BUILD_S_PER_N2 = 5e-5
 #: would get less before the deadline is not started (the time limit is a promise).
 MIN_ROUND_SOLVE_S = 0.1
 
-#: A plan found by a round: (J_s, targets, where it came from).
-Plan = tuple[float, np.ndarray, str]
+#: A plan found by a round: (J_s, targets, where it came from); not a :class:`usnet_opt.methods.base.Plan`.
+RoundPlan = tuple[float, np.ndarray, str]
 
 
 @dataclass
@@ -210,7 +210,7 @@ def _attach_plugins(conic: ConicModel, data: dict[str, Any], setting: RoundSetti
         attach_forest_propagator(conic.model, y_vars, data["pairs"], setting.oracle, threshold)
 
 
-def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: RoundSetting) -> list[Plan]:
+def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: RoundSetting) -> list[RoundPlan]:
     """SCIP's best plan and its tree re-solved by the tree SOCP, those that are connected."""
     model = conic.model
     if model.getNSols() == 0:
@@ -225,7 +225,7 @@ def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: Ro
         inverse_data=conic.inverse_data,
     )
     positions, link_model = setting.positions, setting.link_model
-    plans: list[Plan] = []
+    plans: list[RoundPlan] = []
     if is_connected(raw, link_model):
         plans.append((float(np.linalg.norm(raw - positions, axis=1).max()), raw, "scip"))
     try:
@@ -233,7 +233,7 @@ def _plans_of(conic: ConicModel, problem: Any, data: dict[str, Any], setting: Ro
     except Exception:  # a broken incumbent tree must not lose the raw plan
         return plans
     if polished.connected:
-        plans.append((polished.objective, polished.positions, "scip polished by tree-socp"))
+        plans.append((polished.J_s_m, polished.targets, "scip polished by tree-socp"))
     return plans
 
 
@@ -255,7 +255,7 @@ class _Rounds:
         self.lower = lower
         self.rounds: list[dict[str, Any]] = []
         self.logs: list[str] = []
-        self.plans: list[Plan] = []
+        self.plans: list[RoundPlan] = []
         self.scip_gap = math.nan
         # The anytime record: (wall-clock time, best connected J_s, proven bound) after each
         # round. Wall-clock, because the rounds may run in another process, whose

@@ -34,7 +34,7 @@ def test_disconnected_plan_is_reported_infeasible_whatever_the_solver_said():
     result = _finalize(np.array([[0.0, 0, 0], [200.0, 0, 0]]), Status.OPTIMAL)
     assert result.status is Status.INFEASIBLE
     assert not result.connected
-    assert result.info["status_before_recheck"] == "optimal"
+    assert result.status_before_recheck is Status.OPTIMAL
 
 
 def test_feasible_plan_with_closed_gap_is_promoted_but_time_limit_is_not():
@@ -44,15 +44,15 @@ def test_feasible_plan_with_closed_gap_is_promoted_but_time_limit_is_not():
     assert _finalize(targets, Status.TIME_LIMIT, lower_bound=40.0).status is Status.TIME_LIMIT
     result = _finalize(targets, Status.FEASIBLE, lower_bound=40.0 * (1 - 0.5 * OPTIMALITY_GAP))
     assert result.status is Status.OPTIMAL
-    assert result.objective == pytest.approx(40.0)
+    assert result.J_s_m == pytest.approx(40.0)
 
 
 def test_missing_plan_is_an_error_and_to_dict_is_json_safe():
     import json
 
     result = _finalize(None, Status.FEASIBLE)
-    assert result.status is Status.ERROR and result.positions is None
+    assert result.status is Status.ERROR and result.targets is None
     payload = result.to_dict()
     json.dumps(payload, allow_nan=False)
-    assert payload["objective"] is None and payload["gap"] is None
+    assert payload["J_s_m"] is None and payload["gap"] is None
     assert isinstance(result, SolverResult)

@@ -85,7 +85,7 @@ def test_the_heuristic_keeps_to_its_time_budget_and_reports_the_gap():
     positions = swarm[keep]
     unlimited = improved_tree_socp(positions, max_rounds=2, time_limit=None)
     assert unlimited.info["stopped_by"] in {"optimal", "no improvement", "max_rounds"}
-    assert unlimited.info["time_limit_s"] is None
+    assert unlimited.details.time_limit_s is None
     # On a clock that ticks once per reading (one before each candidate tree), a limit of 3
     # ticks leaves time for 3 tree SOCPs on any machine.
     limited = improved_tree_socp(positions, max_rounds=50, time_limit=3, clock=ticking_clock())

@@ -15,13 +15,12 @@ either kind). Every plan is re-checked for connectivity by the core graph code
 
 A :class:`Plan` keeps three things apart: the core's own facts (targets, re-checked connectivity,
 J_s, the planner's wall time), the method's facts (``info``) and, for the optimisation
-formulations, the solver's typed account (:class:`SolverOutcome`), so that no layer can overwrite
-another's numbers.
+formulations, the solver's typed account (:class:`~usnet_opt.methods.solver_result.SolverResult`),
+so that no layer can overwrite another's numbers.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -34,11 +33,13 @@ from usnet_opt.errors import InvalidPositionsError
 from usnet_opt.graph import is_connected
 from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+from usnet_opt.methods.solver_result import SolverResult, Status, warn_renamed
 
 __all__ = [
     "Plan",
     "Proposal",
-    "SolverOutcome",
+    "SolverResult",
+    "Status",
     "MethodStyle",
     "PLAN_FIELDS",
     "Observation",
@@ -52,89 +53,6 @@ __all__ = [
 ]
 
 InformationModel = Literal["global", "monitoring"]
-
-
-def _float_or_nan(value: Any, default: float) -> float:
-    return default if value is None else float(value)
-
-
-@dataclass(frozen=True)
-class SolverOutcome:
-    """A solver's own account of a plan of problem P1 (the optimisation formulations only).
-
-    The core cannot import ``solvers`` (see the architecture note), so the solvers hand their
-    result to a plan in this typed form (``solvers.result.SolverResult.outcome``).
-
-    Attributes
-    ----------
-    status : str
-        One of ``optimal``, ``feasible``, ``time_limit``, ``infeasible``, ``error``.
-    objective_m : float
-        J_s of the solver's plan in metres (recomputed from the plan, ``nan`` without one).
-    lower_bound_m : float
-        The best lower bound on the optimal J_s that the solver proved (metres).
-    lower_bound_name : str or None
-        Which argument proved ``lower_bound_m`` (e.g. ``"scip-dual-bound"``).
-    gap : float
-        Relative gap between ``objective_m`` and ``lower_bound_m`` (``inf`` when unknown).
-    solver : str
-        The backend (``"CLARABEL"``, ``"SCIP"``, ``"IPOPT"``, ...).
-    formulation : str
-        ``"tree-socp"``, ``"misocp"``, ``"nlp"`` or ``"minlp"``.
-    wall_time_s : float
-        The solver's own time (the plan's ``wall_time_s`` is the planner's, which includes it).
-    local_optimum : bool
-        True when the plan is only a local optimum (IPOPT).
-    details : mapping
-        Formulation-specific, JSON-ready facts (rounds, SCIP's status, tree kind, ...).
-    """
-
-    status: str
-    objective_m: float
-    lower_bound_m: float
-    gap: float
-    solver: str
-    formulation: str
-    wall_time_s: float
-    lower_bound_name: str | None = None
-    local_optimum: bool = False
-    details: Mapping[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (non-finite numbers become ``None``)."""
-        return {
-            "status": self.status,
-            "objective_m": to_json_ready(self.objective_m),
-            "lower_bound_m": to_json_ready(self.lower_bound_m),
-            "lower_bound_name": self.lower_bound_name,
-            "gap": to_json_ready(self.gap),
-            "solver": self.solver,
-            "formulation": self.formulation,
-            "wall_time_s": float(self.wall_time_s),
-            "local_optimum": bool(self.local_optimum),
-            "details": to_json_ready(dict(self.details)),
-        }
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "SolverOutcome":
-        """Inverse of :meth:`to_dict` (``None`` numbers read back as ``nan``/``inf``)."""
-        return cls(
-            status=str(data["status"]),
-            objective_m=_float_or_nan(data.get("objective_m"), math.nan),
-            lower_bound_m=_float_or_nan(data.get("lower_bound_m"), math.nan),
-            lower_bound_name=data.get("lower_bound_name"),
-            gap=_float_or_nan(data.get("gap"), math.inf),
-            solver=str(data["solver"]),
-            formulation=str(data["formulation"]),
-            wall_time_s=float(data["wall_time_s"]),
-            local_optimum=bool(data.get("local_optimum", False)),
-            details=dict(data.get("details") or {}),
-        )
-
-    @property
-    def certifies(self) -> bool:
-        """Whether ``lower_bound_m`` is a proof (the solve ended without an error)."""
-        return self.status in ("optimal", "feasible", "time_limit") and math.isfinite(self.lower_bound_m)
 
 
 #: The keys :meth:`Plan.to_dict` writes itself; a method's ``info`` may not use them.
@@ -159,8 +77,9 @@ class Plan:
     method : str
     info : dict
         Method-specific facts (k*, whether a fallback was used, ...), JSON-ready.
-    solver : SolverOutcome or None
-        The solver's typed account, for the optimisation formulations.
+    solver : SolverResult or None
+        The solver's typed account, for the optimisation formulations
+        (:mod:`usnet_opt.methods.solver_result`).
 
     Examples
     --------
@@ -180,7 +99,7 @@ class Plan:
     wall_time_s: float
     method: str
     info: dict[str, Any] = field(default_factory=dict)
-    solver: SolverOutcome | None = None
+    solver: SolverResult | None = None
 
     def to_dict(self, *, include_targets: bool = False) -> dict[str, Any]:
         """JSON-ready summary: the core's facts, the method's ``info`` (never overwriting the
@@ -210,7 +129,7 @@ class Plan:
             wall_time_s=float(data["wall_time_s"]),
             method=str(data["method"]),
             info=dict(data.get("info") or {}),
-            solver=SolverOutcome.from_dict(solver) if solver is not None else None,
+            solver=SolverResult.from_dict(solver) if solver is not None else None,
         )
 
 
@@ -220,7 +139,7 @@ class Proposal(NamedTuple):
 
     targets: np.ndarray
     info: dict[str, Any] = {}
-    solver: SolverOutcome | None = None
+    solver: SolverResult | None = None
 
 
 def checked_plan(
@@ -231,7 +150,7 @@ def checked_plan(
     link_model: LinkModel,
     wall_time_s: float,
     info: dict[str, Any] | None = None,
-    solver: SolverOutcome | None = None,
+    solver: SolverResult | None = None,
 ) -> Plan:
     """Build a :class:`Plan`, re-checking connectivity of ``targets`` with the core graph code.
 
@@ -245,7 +164,7 @@ def checked_plan(
     wall_time_s : float
     info : dict, optional
         The method's facts (:attr:`Plan.info`); keys of :data:`PLAN_FIELDS` are refused.
-    solver : SolverOutcome, optional
+    solver : SolverResult, optional
 
     Raises
     ------
@@ -534,3 +453,11 @@ class PlannerController(Controller):
         step = np.where(distance > observation.speed, unit_directions(offset) * observation.speed, offset)
         velocity[alive] = np.where(moving[:, None], step, 0.0)
         return velocity
+
+
+def __getattr__(name: str) -> Any:
+    # The last release's name of the solver's account (issue 31): one result type now.
+    if name == "SolverOutcome":
+        warn_renamed("usnet_opt.methods.base.SolverOutcome", "usnet_opt.methods.solver_result.SolverResult")
+        return SolverResult
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

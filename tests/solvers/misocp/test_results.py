@@ -36,11 +36,12 @@ def test_a_priori_bound_and_proven_bound_have_distinct_names():
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, tree_search=0, shortcut=False, workers=1)
     payload = result.to_dict()
     assert "certified_bound" not in payload and "certified_bound_name" not in payload
-    assert payload["lower_bound"] == pytest.approx(result.lower_bound)
-    assert payload["a_priori_bound"] <= payload["lower_bound"] + 1e-9
-    assert payload["a_priori_bound_name"] and payload["lower_bound_name"] == "scip-dual-bound"
-    assert payload["processes"] == 1 and payload["options"]["workers"] == 1
-    for summary in payload["scip_rounds"]:
+    details = payload["details"]
+    assert payload["lower_bound_m"] == pytest.approx(result.lower_bound_m)
+    assert details["a_priori_bound_m"] <= payload["lower_bound_m"] + 1e-9
+    assert details["a_priori_bound_name"] and payload["lower_bound_name"] == "scip-dual-bound"
+    assert details["processes"] == 1 and details["options"]["workers"] == 1
+    for summary in details["scip_rounds"]:
         assert {"t_min", "t_max", "dual_bound", "primal_bound"} <= set(summary)
         assert summary["t_min"] <= summary["t_max"]
 
@@ -66,16 +67,14 @@ def test_trace_follows_the_incumbent_and_the_bound(options):
     # SCIP's rounds alone, and the tree search before them: both feed the anytime record.
     result = solve_misocp(benchmark_instance(8, seed=3), time_limit=PROOF_TIME_LIMIT, **options)
     _check_trace(result)
-    assert result.to_dict()["trace"] == result.info["trace"]
+    assert result.to_dict()["details"]["trace"] == result.details.trace
 
 
 def test_trace_is_thinned_to_its_limit_keeping_its_ends():
-    from solvers.misocp.solve import TRACE_LIMIT, _Solve
+    from solvers.misocp.solve import TRACE_LIMIT, anytime_trace
 
-    solve = object.__new__(_Solve)
-    solve.start, solve.events = 0.0, [(0.1 * k, 100.0 - k, float(k)) for k in range(3 * TRACE_LIMIT)]
-    solve._elapsed = lambda: 1e3  # noqa: E731 - a fixed clock for the final event
-    trace = solve._trace(100.0 - 3 * TRACE_LIMIT, 3.0 * TRACE_LIMIT - 1)
+    events = [(0.1 * k, 100.0 - k, float(k)) for k in range(3 * TRACE_LIMIT)]
+    trace = anytime_trace(events, (1e3, 100.0 - 3 * TRACE_LIMIT, 3.0 * TRACE_LIMIT - 1))
     assert len(trace) == TRACE_LIMIT
     assert trace[0] == [0.0, 100.0, 0.0] and trace[-1][0] == 1e3
     # A thinned trace never shows a smaller gap than the full one at the same moment.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from usnet_opt.methods.base import PlannerController
 from usnet_opt.methods.gco import GCOPlanner
@@ -43,13 +44,15 @@ def test_plan_keeps_core_facts_apart_from_method_and_solver_facts():
     import pytest
 
     from usnet_opt.links import DEFAULT_LINK_MODEL
-    from usnet_opt.methods.base import Plan, SolverOutcome, checked_plan
+    from usnet_opt.methods.base import Plan, checked_plan
+    from usnet_opt.methods.solver_result import MisocpDetails, SolverResult
 
     positions = np.array([[0.0, 0, 0], [300, 0, 0]])
     targets = np.array([[90.0, 0, 0], [210, 0, 0]])
-    outcome = SolverOutcome(
-        status="time_limit", objective_m=90.0, lower_bound_m=80.0, gap=0.125, solver="SCIP",
-        formulation="misocp", wall_time_s=99.0, lower_bound_name="scip-dual-bound", details={"rounds": 2},
+    outcome = SolverResult(
+        status="time_limit", J_s_m=90.0, lower_bound_m=80.0, gap=0.125, solver="SCIP",
+        formulation="misocp", wall_time_s=99.0, lower_bound_name="scip-dual-bound",
+        details=MisocpDetails(processes=2),
     )
     plan = checked_plan(positions, targets, method="m", link_model=DEFAULT_LINK_MODEL, wall_time_s=1.5,
                         info={"k_star": 3}, solver=outcome)
@@ -61,7 +64,7 @@ def test_plan_keeps_core_facts_apart_from_method_and_solver_facts():
     assert again.solver == outcome and again.info == {"k_star": 3}
     assert np.array_equal(again.targets, targets) and again.connected and again.max_displacement == 90.0
     # An infinite gap travels as null and comes back infinite.
-    unknown = SolverOutcome.from_dict({**outcome.to_dict(), "gap": None})
+    unknown = SolverResult.from_dict({**outcome.to_dict(), "gap": None})
     assert math.isinf(unknown.gap)
     with pytest.raises(ValueError, match="wall_time_s"):
         checked_plan(positions, targets, method="m", link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0,
@@ -70,10 +73,23 @@ def test_plan_keeps_core_facts_apart_from_method_and_solver_facts():
         Plan.from_dict(plan.to_dict())
 
 
-def test_solver_outcome_certifies_only_finished_solves():
-    from usnet_opt.methods.base import SolverOutcome
+def test_solver_result_certifies_only_finished_solves():
+    from usnet_opt.methods.solver_result import SolverResult
 
-    base = dict(objective_m=1.0, lower_bound_m=1.0, gap=0.0, solver="S", formulation="f", wall_time_s=0.0)
-    assert SolverOutcome(status="optimal", **base).certifies
-    assert not SolverOutcome(status="error", **base).certifies
-    assert not SolverOutcome(status="feasible", **{**base, "lower_bound_m": float("nan")}).certifies
+    base = dict(J_s_m=1.0, lower_bound_m=1.0, gap=0.0, solver="S", formulation="f", wall_time_s=0.0)
+    assert SolverResult(status="optimal", **base).certifies
+    assert not SolverResult(status="error", **base).certifies
+    assert not SolverResult(status="feasible", **{**base, "lower_bound_m": float("nan")}).certifies
+
+
+def test_solver_outcome_is_a_deprecated_name_of_the_one_result():
+    import usnet_opt.methods
+    import usnet_opt.methods.base as base
+    from usnet_opt.methods.solver_result import SolverResult
+
+    with pytest.warns(DeprecationWarning, match="SolverOutcome"):
+        assert base.SolverOutcome is SolverResult
+    with pytest.warns(DeprecationWarning, match="SolverOutcome"):
+        assert usnet_opt.methods.SolverOutcome is SolverResult
+    with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+        base.Nope
