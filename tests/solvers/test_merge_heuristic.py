@@ -145,8 +145,8 @@ def test_ruins_reach_the_proven_optimum_of_a_hard_benchmark_instance():
     bound, _ = best_lower_bound(positions)
     start = starting_plan(positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=15.0)
     oracle = ForestOracle(positions, 120.0)
-    found = ruin_and_recreate(oracle, objective=start.objective, targets=start.positions,
-                              tree=[tuple(edge) for edge in start.info["edges"]], seconds=PROOF_TIME_LIMIT,
+    found = ruin_and_recreate(oracle, objective=start.J_s_m, targets=start.targets,
+                              tree=[tuple(edge) for edge in start.details.edges], seconds=PROOF_TIME_LIMIT,
                               max_iterations=80)
     assert found.objective == pytest.approx(121.360, abs=1e-3)
     assert is_connected(found.positions)

@@ -20,13 +20,13 @@ pytestmark = pytest.mark.solver
 def test_known_answers_through_scip(known_answer):
     name, positions, optimum = known_answer
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False)
-    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
+    assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
     assert result.status is Status.OPTIMAL
-    assert result.connected and is_connected(result.positions)
-    assert result.lower_bound <= result.objective + 1e-9
+    assert result.connected and is_connected(result.targets)
+    assert result.lower_bound_m <= result.J_s_m + 1e-9
     if optimum > 0:
         # With bound raising the last round may be an infeasibility proof of t <= tau.
-        assert result.solver == "SCIP" and result.info["scip_status"] in ("optimal", "gaplimit", "infeasible")
+        assert result.solver == "SCIP" and result.details.scip_status in ("optimal", "gaplimit", "infeasible")
         assert "SCIP Status" in result.log
 
 
@@ -36,7 +36,7 @@ def _brute_force_optimum(positions):
     best = np.inf
     for tree in nx.SpanningTreeIterator(nx.complete_graph(n)):
         edges = np.array(sorted(tuple(sorted(e)) for e in tree.edges()))
-        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).objective)
+        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).J_s_m)
     return best
 
 
@@ -45,7 +45,7 @@ def _brute_force_optimum(positions):
 def test_misocp_matches_enumeration_of_all_trees(positions):
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False)
     assert result.status is Status.OPTIMAL
-    assert result.objective == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
+    assert result.J_s_m == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
 
 
 @settings(max_examples=20)
@@ -56,12 +56,12 @@ def test_bound_below_misocp_below_heuristic_and_pruning_changes_nothing(position
     pruned = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, prune=True)
     full = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, prune=False)
     for result in (heuristic, pruned, full):
-        assert result.connected and is_connected(result.positions)
+        assert result.connected and is_connected(result.targets)
     assert pruned.status is Status.OPTIMAL and full.status is Status.OPTIMAL
-    assert bound <= pruned.objective + 1e-6
-    assert pruned.lower_bound <= pruned.objective + 1e-6
-    assert pruned.objective <= heuristic.objective + 1e-6
-    assert pruned.objective == pytest.approx(full.objective, rel=2e-4, abs=ANSWER_TOLERANCE)
+    assert bound <= pruned.J_s_m + 1e-6
+    assert pruned.lower_bound_m <= pruned.J_s_m + 1e-6
+    assert pruned.J_s_m <= heuristic.J_s_m + 1e-6
+    assert pruned.J_s_m == pytest.approx(full.J_s_m, rel=2e-4, abs=ANSWER_TOLERANCE)
 
 
 @pytest.mark.parametrize(
@@ -83,7 +83,7 @@ def test_formulation_variants_keep_the_known_optimum(name, options):
     positions, optimum = KNOWN_ANSWERS[name]
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, **options)
     assert result.status is Status.OPTIMAL
-    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
 
 
 @settings(max_examples=10)
@@ -92,7 +92,7 @@ def test_optional_cuts_do_not_cut_off_the_optimum(positions):
     plain = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False)
     cut = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, cuts=("two-hop", "coupled-cones"), connectivity="multi-flow")
     assert plain.status is Status.OPTIMAL and cut.status is Status.OPTIMAL
-    assert cut.objective == pytest.approx(plain.objective, rel=2e-4, abs=ANSWER_TOLERANCE)
+    assert cut.J_s_m == pytest.approx(plain.J_s_m, rel=2e-4, abs=ANSWER_TOLERANCE)
 
 
 def test_pruning_and_big_m_use_the_upper_bound():
@@ -115,10 +115,10 @@ def test_time_limit_is_reported_with_incumbent_and_gap_never_as_optimal():
     positions = swarm[np.sort(np.random.default_rng(0).choice(200, 20, replace=False))]
     result = solve_misocp(positions, tree_search=0, time_limit=2.0, shortcut=False)
     assert result.status is Status.TIME_LIMIT
-    assert result.positions is not None and result.connected
+    assert result.targets is not None and result.connected
     assert result.gap > 1e-4
-    assert result.lower_bound <= result.objective
-    assert result.info["scip_status"] == "timelimit"
+    assert result.lower_bound_m <= result.J_s_m
+    assert result.details.scip_status == "timelimit"
 
 
 def test_bad_inputs(monkeypatch):
@@ -146,15 +146,15 @@ def test_two_points_optimum_is_half_the_excess_in_every_formulation(connectivity
     positions = np.array([[0.0, 0.0, 0.0], [distance, 0.0, 0.0]])
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, connectivity=connectivity)
     assert result.status is Status.OPTIMAL
-    assert result.objective == pytest.approx((distance - 120.0) / 2, abs=ANSWER_TOLERANCE)
-    assert result.lower_bound <= result.objective + 1e-9
+    assert result.J_s_m == pytest.approx((distance - 120.0) / 2, abs=ANSWER_TOLERANCE)
+    assert result.lower_bound_m <= result.J_s_m + 1e-9
 
 
 @pytest.mark.parametrize("connectivity", ["cuts", "single-flow"])
 def test_connected_swarm_needs_no_move(connectivity):
     positions, _ = KNOWN_ANSWERS["connected"]
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, connectivity=connectivity)
-    assert result.status is Status.OPTIMAL and result.objective == pytest.approx(0.0, abs=1e-9)
+    assert result.status is Status.OPTIMAL and result.J_s_m == pytest.approx(0.0, abs=1e-9)
 
 
 def test_cut_formulation_has_no_flow_and_rejects_unknown_formulations():
@@ -170,10 +170,10 @@ def test_cut_handler_forces_a_spanning_tree_when_the_cheap_choice_is_disconnecte
     positions = np.array([[0.0, 0, 0], [10.0, 0, 0], [200.0, 0, 0], [400.0, 0, 0], [410.0, 0, 0]])
     for connectivity in ("cuts", "single-flow"):
         result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, bisection=False, connectivity=connectivity)
-        assert result.status is Status.OPTIMAL and is_connected(result.positions)
+        assert result.status is Status.OPTIMAL and is_connected(result.targets)
         # Exact on a line (solvers.bounds.line_optimum): (400 - 10 - 2 R) / 2 = 75.
-        assert result.objective == pytest.approx(75.0, abs=ANSWER_TOLERANCE)
-        assert result.info["options"]["connectivity"] == connectivity
+        assert result.J_s_m == pytest.approx(75.0, abs=ANSWER_TOLERANCE)
+        assert result.details.options["connectivity"] == connectivity
 
 
 @settings(max_examples=15)
@@ -181,8 +181,8 @@ def test_cut_handler_forces_a_spanning_tree_when_the_cheap_choice_is_disconnecte
 def test_cut_formulation_matches_enumeration_of_all_trees(positions):
     result = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, connectivity="cuts", cuts=("two-hop",))
     assert result.status is Status.OPTIMAL
-    assert result.lower_bound <= result.objective + 1e-6
-    assert result.objective == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
+    assert result.lower_bound_m <= result.J_s_m + 1e-6
+    assert result.J_s_m == pytest.approx(_brute_force_optimum(positions), rel=2e-4, abs=ANSWER_TOLERANCE)
 
 
 def test_time_limited_cut_formulation_is_never_called_optimal():
@@ -191,7 +191,7 @@ def test_time_limited_cut_formulation_is_never_called_optimal():
     result = solve_misocp(positions, tree_search=0, time_limit=2.0, shortcut=False, connectivity="cuts", cuts=("two-hop",))
     assert result.status is Status.TIME_LIMIT
     assert result.connected and result.gap > 1e-4
-    assert result.lower_bound <= result.objective
+    assert result.lower_bound_m <= result.J_s_m
 
 
 def test_forest_propagator_changes_no_optimum():
@@ -199,8 +199,8 @@ def test_forest_propagator_changes_no_optimum():
     with_propagator = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, propagate=True)
     without = solve_misocp(positions, tree_search=0, time_limit=PROOF_TIME_LIMIT, shortcut=False, propagate=False)
     assert with_propagator.status is Status.OPTIMAL and without.status is Status.OPTIMAL
-    assert with_propagator.objective == pytest.approx(without.objective, rel=2e-4)
-    assert with_propagator.info["options"]["propagate"] and not without.info["options"]["propagate"]
+    assert with_propagator.J_s_m == pytest.approx(without.J_s_m, rel=2e-4)
+    assert with_propagator.details.options["propagate"] and not without.details.options["propagate"]
 
 
 
@@ -208,9 +208,9 @@ def test_side_by_side_solve_agrees_with_one_process():
     positions = benchmark_instance(10, seed=0)
     parallel = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=2)
     sequential = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
-    assert parallel.info["processes"] == 2 and sequential.info["processes"] == 1
+    assert parallel.details.processes == 2 and sequential.details.processes == 1
     assert parallel.status is Status.OPTIMAL and sequential.status is Status.OPTIMAL
-    assert parallel.objective == pytest.approx(sequential.objective, rel=2e-4)
+    assert parallel.J_s_m == pytest.approx(sequential.J_s_m, rel=2e-4)
 
 
 def test_side_by_side_solve_stopped_by_time_is_not_called_optimal():
@@ -218,7 +218,7 @@ def test_side_by_side_solve_stopped_by_time_is_not_called_optimal():
     positions = benchmark_instance(20, seed=14)
     result = solve_misocp(positions, time_limit=4.0, workers=2)
     assert result.status is Status.TIME_LIMIT and result.gap > 1e-4
-    assert result.lower_bound <= result.objective and result.connected
+    assert result.lower_bound_m <= result.J_s_m and result.connected
 
 
 def test_unknown_scip_parameter_is_a_clear_error_in_both_modes():

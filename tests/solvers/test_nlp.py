@@ -51,7 +51,7 @@ def test_known_answers_threshold(known_answer):
     result = solve_nlp(positions, time_limit=30)
     assert result.connected
     assert result.local_optimum == (optimum > 0)  # a connected swarm needs no IPOPT at all
-    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
+    assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
     assert result.status is Status.OPTIMAL  # certified by the bound, not by IPOPT
 
 
@@ -61,16 +61,16 @@ def test_exact_clec_two_points(form):
     distance = 200.0 if form == "rician" else 2.0
     positions = np.array([[0, 0, 0], [distance, 0, 0]])
     result = solve_nlp(positions, link_model=link, time_limit=30)
-    assert result.connected and is_connected(result.positions, link)
-    assert result.objective == pytest.approx((distance - link.range) / 2, abs=1e-3)
-    assert clec_holds(pairwise_distances(result.positions)[0, 1], link.channel, form=form)
-    assert "local optimum" in result.info["note"]
+    assert result.connected and is_connected(result.targets, link)
+    assert result.J_s_m == pytest.approx((distance - link.range) / 2, abs=1e-3)
+    assert clec_holds(pairwise_distances(result.targets)[0, 1], link.channel, form=form)
+    assert "local optimum" in result.details.note
 
 
 def test_nlp_on_a_given_topology_and_start():
     positions = KNOWN_ANSWERS["three-collinear"][0]
     result = solve_nlp(positions, edges=np.array([[0, 1], [0, 2]]), time_limit=30)
-    assert result.objective == pytest.approx(140.0, abs=ANSWER_TOLERANCE)
+    assert result.J_s_m == pytest.approx(140.0, abs=ANSWER_TOLERANCE)
     assert result.status is Status.FEASIBLE
     with pytest.raises(InvalidParameterError):
         solve_nlp(positions, start=np.zeros((2, 3)))
@@ -82,7 +82,7 @@ def test_bonmin_known_answers(name):
     positions, optimum = KNOWN_ANSWERS[name]
     result = solve_minlp(positions, time_limit=30)
     assert result.connected
-    assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
 
 
 def test_bad_inputs(monkeypatch):

@@ -35,7 +35,7 @@ def test_improved_planner_and_describe():
     planner = MSTSOCPPlanner(improve=True, max_rounds=2)
     assert planner.describe()["improve"] is True
     plan = planner.plan(KNOWN_ANSWERS["uneven-collinear"][0])
-    assert plan.solver.details["tree"] in ("improved", "mst") and plan.connected
+    assert plan.solver.details.tree in ("improved", "mst") and plan.connected
 
 
 def test_bonmin_planner_option():

@@ -22,8 +22,8 @@ def _search(positions, **options):
     return tree_branch_and_bound(
         positions,
         link_range=120.0,
-        upper_objective=start.objective,
-        upper_positions=start.positions,
+        upper_objective=start.J_s_m,
+        upper_positions=start.targets,
         lower_bound=bound,
         **options,
     )
@@ -34,7 +34,7 @@ def _every_tree_optimum(positions):
     best = np.inf
     for tree in nx.SpanningTreeIterator(nx.complete_graph(len(positions))):
         edges = np.array(sorted(tuple(sorted(e)) for e in tree.edges()))
-        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).objective)
+        best = min(best, solve_tree_socp(positions, edges, lower_bound=0.0).J_s_m)
     return best
 
 
@@ -93,8 +93,8 @@ def test_a_tree_forced_whole_at_the_root_ends_the_search():
     assert outcome.lower_bound <= optimum
     # The solve that called it ran on (SCIP's bound holds up to the shrunk range, as everywhere).
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
-    assert result.connected and result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
-    assert result.lower_bound <= optimum + ANSWER_TOLERANCE
+    assert result.connected and result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert result.lower_bound_m <= optimum + ANSWER_TOLERANCE
 
 
 def test_a_shared_oracle_gives_the_same_answer_and_keeps_its_solves():
@@ -160,9 +160,9 @@ def test_misocp_uses_the_search_and_agrees_with_scip_alone():
     combined = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT)
     alone = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, tree_search=0)
     assert combined.status is Status.OPTIMAL and alone.status is Status.OPTIMAL
-    assert combined.objective == pytest.approx(alone.objective, rel=2e-4)
-    assert "tree_search" in combined.info and "tree_search" not in alone.info
-    assert alone.info["lower_bound_name"] == "scip-dual-bound"
+    assert combined.J_s_m == pytest.approx(alone.J_s_m, rel=2e-4)
+    assert combined.details.tree_search is not None and alone.details.tree_search is None
+    assert alone.lower_bound_name == "scip-dual-bound"
 
 
 @pytest.mark.slow
@@ -171,7 +171,7 @@ def test_misocp_proves_a_twenty_uav_instance_that_scip_alone_left_open():
     positions = benchmark_instance(20, seed=1)
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT)
     assert result.status is Status.OPTIMAL and result.gap <= 1e-4
-    assert result.info["lower_bound_name"] in ("tree-search", "scip-dual-bound")
+    assert result.lower_bound_name in ("tree-search", "scip-dual-bound")
     assert result.connected
 
 

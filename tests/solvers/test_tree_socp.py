@@ -27,15 +27,15 @@ def test_known_answers(known_answer):
     name, positions, optimum = known_answer
     for solve in (mst_socp, improved_tree_socp):
         result = solve(positions)
-        assert result.connected and is_connected(result.positions)
-        assert result.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
+        assert result.connected and is_connected(result.targets)
+        assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE), name
         assert result.status is Status.OPTIMAL  # the certified bound closes the gap on these
-        assert result.lower_bound <= result.objective + 1e-9
+        assert result.lower_bound_m <= result.J_s_m + 1e-9
 
 
 def test_shrunk_range_margin_makes_tight_links_pass_the_exact_check():
     result = mst_socp(KNOWN_ANSWERS["two-points"][0])
-    distance = pairwise_distances(result.positions)[0, 1]
+    distance = pairwise_distances(result.targets)[0, 1]
     assert distance <= 120.0
     assert distance == pytest.approx(shrunk_range(120.0), abs=1e-5)
 
@@ -44,9 +44,9 @@ def test_fixed_tree_on_the_wrong_topology_is_worse():
     positions = KNOWN_ANSWERS["three-collinear"][0]
     path = solve_tree_socp(positions, np.array([[0, 1], [1, 2]]))
     star_at_end = solve_tree_socp(positions, np.array([[0, 1], [0, 2]]))
-    assert path.objective == pytest.approx(80.0, abs=ANSWER_TOLERANCE)
+    assert path.J_s_m == pytest.approx(80.0, abs=ANSWER_TOLERANCE)
     # Linking a-c needs 400 - 2t <= 120 -> t >= 140.
-    assert star_at_end.objective == pytest.approx(140.0, abs=ANSWER_TOLERANCE)
+    assert star_at_end.J_s_m == pytest.approx(140.0, abs=ANSWER_TOLERANCE)
     assert star_at_end.status is Status.FEASIBLE and star_at_end.gap > 0.5
 
 
@@ -58,9 +58,9 @@ def test_improvement_heuristic_never_worse_and_respects_bound():
     better = improved_tree_socp(positions, max_rounds=3)
     bound = best_lower_bound(positions)[0]
     assert better.connected and base.connected
-    assert bound <= better.objective <= base.objective + 1e-9
-    assert better.info["mst_objective"] == pytest.approx(base.objective)
-    assert better.info["extra_socp_solves"] >= 1
+    assert bound <= better.J_s_m <= base.J_s_m + 1e-9
+    assert better.details.mst_J_s_m == pytest.approx(base.J_s_m)
+    assert better.details.extra_socp_solves >= 1
 
 
 @settings(max_examples=60)
@@ -84,14 +84,14 @@ def test_the_heuristic_keeps_to_its_time_budget_and_reports_the_gap():
     keep = np.sort(np.random.default_rng(7).choice(200, 60, replace=False))
     positions = swarm[keep]
     unlimited = improved_tree_socp(positions, max_rounds=2, time_limit=None)
-    assert unlimited.info["stopped_by"] in {"optimal", "no improvement", "max_rounds"}
+    assert unlimited.details.stopped_by in {"optimal", "no improvement", "max_rounds"}
     assert unlimited.details.time_limit_s is None
     # On a clock that ticks once per reading (one before each candidate tree), a limit of 3
     # ticks leaves time for 3 tree SOCPs on any machine.
     limited = improved_tree_socp(positions, max_rounds=50, time_limit=3, clock=ticking_clock())
-    assert limited.info["stopped_by"] == "time_limit" and limited.info["extra_socp_solves"] == 3
-    assert limited.info["time_limit_s"] == 3
-    assert limited.connected and limited.gap == pytest.approx(relative_gap(limited.objective, limited.lower_bound))
+    assert limited.details.stopped_by == "time_limit" and limited.details.extra_socp_solves == 3
+    assert limited.details.time_limit_s == 3
+    assert limited.connected and limited.gap == pytest.approx(relative_gap(limited.J_s_m, limited.lower_bound_m))
     assert limited.gap > 0.01  # this remnant's bound is not reached, and the result says so
     assert DEFAULT_TIME_BUDGET_S == 10.0
 

@@ -48,9 +48,9 @@ def test_scip_process_is_started_only_when_the_time_pays_for_its_start_up(open_i
 
     monkeypatch.setattr(solve.ScipMember, "start", start)
     short = solve_misocp(open_instance, time_limit=1.0, workers=2)
-    assert starts == [] and short.info["processes"] == 1
-    assert "less than twice the start-up of SCIP's process" in short.info["scip_process_skipped"]
-    assert short.status in (Status.TIME_LIMIT, Status.OPTIMAL) and is_connected(short.positions)
+    assert starts == [] and short.details.processes == 1
+    assert "less than twice the start-up of SCIP's process" in short.details.scip_process_skipped
+    assert short.status in (Status.TIME_LIMIT, Status.OPTIMAL) and is_connected(short.targets)
     with pytest.raises(_Started):
         solve_misocp(open_instance, time_limit=60.0, workers=2)
     # It gets the time left of the solve's deadline, which its own rounds end a grace before.
@@ -154,7 +154,7 @@ def test_a_search_cut_short_keeps_the_best_plan_and_the_solve_goes_on(open_insta
     # A hard deadline long past: the tree search's first tree SOCP ends it.
     monkeypatch.setattr(solve, "_slack_s", lambda time_limit: -1e9)
     result = solve_misocp(open_instance, time_limit=2.0, workers=1)
-    assert result.info["tree_search"]["stopped_by"] == "time_limit" and result.info["tree_search"]["nodes"] == 0
+    assert result.details.tree_search["stopped_by"] == "time_limit" and result.details.tree_search["nodes"] == 0
     # The solve goes on to SCIP's rounds with the heuristic's plan: certified, connected.
-    assert is_connected(result.positions) and result.lower_bound <= result.objective + 1e-9
-    assert np.isfinite(result.objective) and result.objective <= result.info["heuristic_objective"]
+    assert is_connected(result.targets) and result.lower_bound_m <= result.J_s_m + 1e-9
+    assert np.isfinite(result.J_s_m) and result.J_s_m <= result.details.heuristic_J_s_m

@@ -135,6 +135,6 @@ def test_options_object_and_keywords_give_the_same_solve():
     options = MisocpOptions(time_limit=30, tree_search=0, shortcut=False, connectivity="cuts")
     by_object = solve_misocp(positions, options=options)
     by_keywords = solve_misocp(positions, time_limit=30, tree_search=0, shortcut=False, connectivity="cuts")
-    assert by_object.objective == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
-    assert by_keywords.objective == pytest.approx(by_object.objective, abs=1e-9)
-    assert by_object.info["options"] == options.to_dict() == by_keywords.info["options"]
+    assert by_object.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert by_keywords.J_s_m == pytest.approx(by_object.J_s_m, abs=1e-9)
+    assert by_object.details.options == options.to_dict() == by_keywords.details.options

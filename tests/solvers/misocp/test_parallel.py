@@ -28,7 +28,7 @@ def _member(positions, incumbent_plan=None, **options):
     bound, _ = best_lower_bound(positions)
     if incumbent_plan is None:
         plan = starting_plan(positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=PROOF_TIME_LIMIT)
-        incumbent_plan = (plan.objective, plan.positions)
+        incumbent_plan = (plan.J_s_m, plan.targets)
     setting = RoundSetting(positions, DEFAULT_LINK_MODEL, MisocpOptions(**options), bound)
     incumbent = Incumbent(incumbent_plan[0], incumbent_plan[1], None, "given")
     return ScipMember.start(setting, incumbent=incumbent, lower=bound, seconds=PROOF_TIME_LIMIT), bound
@@ -80,7 +80,7 @@ def test_a_proving_scip_process_leaves_its_bisection_and_proves_the_plan():
     positions = benchmark_instance(10, seed=0)
     optimal = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
     assert optimal.status is Status.OPTIMAL
-    member, _ = _member(positions, (optimal.objective, optimal.positions))
+    member, _ = _member(positions, (optimal.J_s_m, optimal.targets))
     try:
         member.prove()
         _wait_until(member.done, "answer")
@@ -91,5 +91,5 @@ def test_a_proving_scip_process_leaves_its_bisection_and_proves_the_plan():
     assert [summary["scip_status"] for summary in outcome["rounds"] if not summary.get("raced")] == ["userinterrupt"]
     raced = [summary for summary in outcome["rounds"] if summary.get("raced")]
     assert len(raced) == 1 and raced[0]["proof_round"] and raced[0]["scip_status"] == "infeasible"
-    assert raced[0]["t_max"] == pytest.approx(optimal.objective / (1 + 0.5 * MisocpOptions().gap_limit))
-    assert outcome["lower"] <= optimal.objective
+    assert raced[0]["t_max"] == pytest.approx(optimal.J_s_m / (1 + 0.5 * MisocpOptions().gap_limit))
+    assert outcome["lower"] <= optimal.J_s_m

@@ -49,7 +49,7 @@ def test_a_priori_bound_and_proven_bound_have_distinct_names():
 def _check_trace(result):
     from solvers.misocp import solve as solve_module
 
-    trace = result.info["trace"]
+    trace = result.details.trace
     assert 2 <= len(trace) <= solve_module.TRACE_LIMIT
     times = [event[0] for event in trace]
     uppers = [event[1] for event in trace]
@@ -58,8 +58,8 @@ def _check_trace(result):
     assert all(a >= b for a, b in zip(uppers, uppers[1:])) and all(a <= b for a, b in zip(lowers, lowers[1:]))
     assert all(lower <= upper for _, upper, lower in trace)
     # It ends where the result does: the returned plan and the returned proven bound.
-    assert uppers[-1] == pytest.approx(result.objective) and lowers[-1] == pytest.approx(result.lower_bound)
-    assert lowers[0] == pytest.approx(result.info["a_priori_bound"])
+    assert uppers[-1] == pytest.approx(result.J_s_m) and lowers[-1] == pytest.approx(result.lower_bound_m)
+    assert lowers[0] == pytest.approx(result.details.a_priori_bound_m)
 
 
 @pytest.mark.parametrize("options", [{"tree_search": 0, "shortcut": False, "workers": 1}, {"workers": 1}])

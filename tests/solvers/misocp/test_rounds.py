@@ -37,37 +37,37 @@ def solved():
 def test_the_inbox_narrows_the_interval_and_a_bound_never_passes_the_plan(solved):
     positions, result = solved
     setting, bound = _setting(positions)
-    worse = Incumbent(2.0 * result.objective, positions + 0.0, None, "start")
+    worse = Incumbent(2.0 * result.J_s_m, positions + 0.0, None, "start")
     state = _Rounds(setting, worse, bound)
-    state.read_inbox(lambda: [{"incumbent": Incumbent(result.objective, result.positions, None, "other process")}])
-    assert state.best.objective == result.objective and state.best.source == "other process"
-    assert state.connected_best == result.objective
-    state.read_inbox(lambda: [{"lower": 0.5 * (bound + result.objective)}, {"lower": 3.0 * result.objective}])
-    assert state.lower == result.objective  # capped by the plan: a bound above it proves nothing more
+    state.read_inbox(lambda: [{"incumbent": Incumbent(result.J_s_m, result.targets, None, "other process")}])
+    assert state.best.objective == result.J_s_m and state.best.source == "other process"
+    assert state.connected_best == result.J_s_m
+    state.read_inbox(lambda: [{"lower": 0.5 * (bound + result.J_s_m)}, {"lower": 3.0 * result.J_s_m}])
+    assert state.lower == result.J_s_m  # capped by the plan: a bound above it proves nothing more
     state.read_inbox(lambda: [{"incumbent": worse}])
-    assert state.best.objective == result.objective  # a worse plan is not taken
+    assert state.best.objective == result.J_s_m  # a worse plan is not taken
     state.read_inbox(None)
-    assert state.lower == result.objective
+    assert state.lower == result.J_s_m
 
 
 def test_the_proof_round_proves_the_optimum_within_half_the_gap(solved):
     positions, result = solved
     setting, bound = _setting(positions)
-    incumbent = Incumbent(result.objective, result.positions, None, "solve")
+    incumbent = Incumbent(result.J_s_m, result.targets, None, "solve")
     outcome = proof_round(setting, incumbent=incumbent, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     (summary,) = outcome["rounds"]
     assert summary["proof_round"] and summary["scip_status"] == "infeasible"
-    assert summary["t_max"] == pytest.approx(result.objective / (1 + 0.5e-4))
+    assert summary["t_max"] == pytest.approx(result.J_s_m / (1 + 0.5e-4))
     assert outcome["lower"] == pytest.approx(summary["t_max"]) and outcome["closed"]
 
 
 def test_the_proof_round_of_a_poor_plan_finds_a_better_one(solved):
     positions, result = solved
     setting, bound = _setting(positions)
-    poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
+    poor = Incumbent(1.2 * result.J_s_m, positions + 0.0, None, "poor")
     outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     assert outcome["plans"] and min(objective for objective, _, _ in outcome["plans"]) < poor.objective
-    assert outcome["lower"] <= result.objective * (1 + 1e-6)
+    assert outcome["lower"] <= result.J_s_m * (1 + 1e-6)
     # Without proof_restarts (the default) the better plan does not restart it.
     assert len(outcome["rounds"]) == 1
 
@@ -76,7 +76,7 @@ def test_a_better_plan_restarts_the_proof_round_on_its_own_tau(solved):
     positions, result = solved
     setting, bound = _setting(positions)
     setting = dataclasses.replace(setting, options=MisocpOptions(proof_restarts=True))
-    poor = Incumbent(1.2 * result.objective, positions + 0.0, None, "poor")
+    poor = Incumbent(1.2 * result.J_s_m, positions + 0.0, None, "poor")
     messages = []
     outcome = proof_round(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT,
                           outbox=messages.append)
@@ -89,7 +89,7 @@ def test_a_better_plan_restarts_the_proof_round_on_its_own_tau(solved):
     assert all(later < earlier * (1 - PROOF_RESTART_GAIN) for earlier, later in zip(taus, taus[1:]))
     assert taus[0] == pytest.approx(poor.objective / (1 + 0.5e-4))
     # The last round proves the optimum (n = 10 seed 0 takes seconds), and no bound passes it.
-    assert outcome["closed"] and outcome["lower"] <= result.objective * (1 + 1e-6)
+    assert outcome["closed"] and outcome["lower"] <= result.J_s_m * (1 + 1e-6)
     # Each restart's plan was sent on before the next round: connected, better each time.
     sent = [message["incumbent"] for message in messages if "incumbent" in message]
     assert len(sent) >= len(rounds) - 1 and all(is_connected(plan.targets) for plan in sent)
@@ -100,7 +100,7 @@ def test_a_better_plan_restarts_the_proof_round_on_its_own_tau(solved):
 def test_a_restart_threshold_interrupts_scip_once_it_has_a_plan_below_it(solved):
     positions, result = solved
     setting, bound = _setting(positions)
-    upper = 1.2 * result.objective
+    upper = 1.2 * result.J_s_m
     outcome = scip_round(setting, upper=upper, lower=bound, warm=None, seconds=PROOF_TIME_LIMIT, restart_below=upper)
     assert outcome["status"] == "userinterrupt" and outcome["summary"]["primal_bound"] < upper
     assert outcome["plans"] and all(is_connected(targets) for _, targets, _ in outcome["plans"])
@@ -109,8 +109,8 @@ def test_a_restart_threshold_interrupts_scip_once_it_has_a_plan_below_it(solved)
 def test_the_proof_round_does_nothing_when_the_gap_is_closed(solved):
     positions, result = solved
     setting, _ = _setting(positions)
-    incumbent = Incumbent(result.objective, result.positions, None, "solve")
-    outcome = proof_round(setting, incumbent=incumbent, lower=result.objective, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
+    incumbent = Incumbent(result.J_s_m, result.targets, None, "solve")
+    outcome = proof_round(setting, incumbent=incumbent, lower=result.J_s_m, deadline=time.perf_counter() + PROOF_TIME_LIMIT)
     assert outcome["rounds"] == [] and outcome["closed"]
 
 
@@ -138,7 +138,7 @@ def test_should_stop_interrupts_scip():
 def test_the_rounds_report_each_higher_bound_and_better_connected_plan(solved):
     positions, result = solved
     setting, bound = _setting(positions)
-    poor = Incumbent(1.5 * result.objective, positions + 0.0, None, "poor")
+    poor = Incumbent(1.5 * result.J_s_m, positions + 0.0, None, "poor")
     messages = []
     outcome = scip_rounds(setting, incumbent=poor, lower=bound, deadline=time.perf_counter() + PROOF_TIME_LIMIT,
                           outbox=messages.append)
@@ -146,20 +146,20 @@ def test_the_rounds_report_each_higher_bound_and_better_connected_plan(solved):
     lowers = [message["lower"] for message in messages if "lower" in message]
     plans = [message["incumbent"] for message in messages if "incumbent" in message]
     assert lowers and lowers == sorted(set(lowers)) and lowers[0] > bound
-    assert lowers[-1] <= result.objective * (1 + 1e-6)
+    assert lowers[-1] <= result.J_s_m * (1 + 1e-6)
     assert plans and all(is_connected(plan.targets) for plan in plans)
     objectives = [plan.objective for plan in plans]
     assert objectives == sorted(set(objectives), reverse=True) and objectives[0] < poor.objective
-    assert objectives[-1] <= result.objective * (1 + 1e-4)
+    assert objectives[-1] <= result.J_s_m * (1 + 1e-4)
 
 
 def test_the_rounds_report_nothing_the_other_process_sent(solved):
     positions, result = solved
     setting, bound = _setting(positions)
     messages = []
-    state = _Rounds(setting, Incumbent(2.0 * result.objective, positions + 0.0, None, "start"), bound,
+    state = _Rounds(setting, Incumbent(2.0 * result.J_s_m, positions + 0.0, None, "start"), bound,
                     outbox=messages.append)
-    state.read_inbox(lambda: [{"incumbent": Incumbent(result.objective, result.positions, None, "other process"),
+    state.read_inbox(lambda: [{"incumbent": Incumbent(result.J_s_m, result.targets, None, "other process"),
                                "lower": bound + 1.0}])
     state._note()
     assert messages == []

@@ -54,23 +54,23 @@ def test_a_stalled_search_hands_over_to_the_merges_then_scip_in_one_process(coun
     positions = benchmark_instance(10, seed=0)
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=1)
     assert result.status is Status.OPTIMAL and result.gap <= 1e-4
-    assert result.positions is not None and is_connected(result.positions) and result.lower_bound <= result.objective
-    info = result.info
-    assert info["processes"] == 1 and info["lower_bound_name"] == "scip-dual-bound"
-    search = info["tree_search"]
+    assert result.targets is not None and is_connected(result.targets) and result.lower_bound_m <= result.J_s_m
+    info = result.details
+    assert info.processes == 1 and result.lower_bound_name == "scip-dual-bound"
+    search = info.tree_search
     assert (search["searches"], search["stopped_by"], search["nodes"]) == (1, "stall", 2)
-    assert (info["merges"]["constructions"], info["merges"]["ruins"]) == (3, 5)
-    assert [summary["scip_status"] for summary in info["scip_rounds"]] == ["optimal"]
-    assert not any(summary.get("proof_round") for summary in info["scip_rounds"])
+    assert (info.merges["constructions"], info.merges["ruins"]) == (3, 5)
+    assert [summary["scip_status"] for summary in info.scip_rounds] == ["optimal"]
+    assert not any(summary.get("proof_round") for summary in info.scip_rounds)
 
 
 def test_without_merges_the_search_beside_scip_never_stalls(counted_work):
     # Whichever process proves the optimum first, a solve without merges hands nothing over.
     positions = benchmark_instance(10, seed=0)
     result = solve_misocp(positions, time_limit=PROOF_TIME_LIMIT, workers=2, merges=0)
-    assert result.status is Status.OPTIMAL and result.info["processes"] == 2
-    assert "merges" not in result.info and result.info["tree_search"]["stopped_by"] != "stall"
-    assert not any(summary.get("proof_round") for summary in result.info.get("scip_rounds", ()))
+    assert result.status is Status.OPTIMAL and result.details.processes == 2
+    assert result.details.merges is None and result.details.tree_search["stopped_by"] != "stall"
+    assert not any(summary.get("proof_round") for summary in (result.details.scip_rounds or ()))
 
 
 @pytest.fixture(scope="module")
@@ -80,10 +80,10 @@ def hard_instance():
 
 
 def _checked(result, positions, optimum):
-    assert result.positions is not None and is_connected(result.positions)
-    assert result.lower_bound <= result.objective
+    assert result.targets is not None and is_connected(result.targets)
+    assert result.lower_bound_m <= result.J_s_m
     # Certified: no bound above the optimum, no plan below it (up to the shrunk range).
-    assert result.lower_bound <= optimum + 1e-3 and result.objective >= optimum - 1e-3
+    assert result.lower_bound_m <= optimum + 1e-3 and result.J_s_m >= optimum - 1e-3
 
 
 # The three studies below run on the hard instance for 8-30 s each: their hand-overs follow the
@@ -93,18 +93,18 @@ def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_inst
     # 30 s: the merges get 1.5 s of patience, enough under a loaded test run too.
     result = solve_misocp(hard_instance, time_limit=30, workers=2)
     _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
-    assert result.info["tree_search"]["searches"] == 1 and result.info["tree_search"]["stopped_by"] == "stall"
-    merges = result.info["merges"]
+    assert result.details.tree_search["searches"] == 1 and result.details.tree_search["stopped_by"] == "stall"
+    merges = result.details.merges
     assert merges["constructions"] > 0 and merges["improvements"]
     # The merges' first plans are better than the local search's.
-    assert result.objective < result.info["heuristic_objective"] - 1.0
-    proofs = [summary for summary in result.info["scip_rounds"] if summary.get("proof_round")]
+    assert result.J_s_m < result.details.heuristic_J_s_m - 1.0
+    proofs = [summary for summary in result.details.scip_rounds if summary.get("proof_round")]
     own = [summary for summary in proofs if not summary.get("raced")]
-    assert len(own) == 1 and own[0]["t_max"] < result.info["heuristic_objective"]
+    assert len(own) == 1 and own[0]["t_max"] < result.details.heuristic_J_s_m
     # SCIP's process races the proof round on a plan the merges or ruins sent it (under a loaded
     # test run its bisection may still be in its last round when the time runs out).
     raced = [summary for summary in proofs if summary.get("raced")]
-    assert len(raced) <= 1 and all(summary["t_max"] < result.info["heuristic_objective"] for summary in raced)
+    assert len(raced) <= 1 and all(summary["t_max"] < result.details.heuristic_J_s_m for summary in raced)
     assert merges["ruins"] > 0
 
 
@@ -112,17 +112,17 @@ def test_a_stalled_search_hands_over_to_the_merges_and_the_proof_round(hard_inst
 def test_without_merges_the_search_runs_beside_scip_to_the_end(hard_instance):
     result = solve_misocp(hard_instance, time_limit=8, workers=2, merges=0)
     _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
-    assert "merges" not in result.info
-    assert result.info["tree_search"]["stopped_by"] != "stall"
-    assert not any(summary.get("proof_round") for summary in result.info["scip_rounds"])
+    assert result.details.merges is None
+    assert result.details.tree_search["stopped_by"] != "stall"
+    assert not any(summary.get("proof_round") for summary in result.details.scip_rounds)
 
 
 @pytest.mark.slow
 def test_one_process_runs_the_merges_between_the_search_and_scip(hard_instance):
     result = solve_misocp(hard_instance, time_limit=20, workers=1)
     _checked(result, hard_instance, HARD_OPTIMA[(30, 90)])
-    assert result.info["processes"] == 1 and result.info["merges"]["constructions"] > 0
-    assert result.info["scip_rounds"] and not any(summary.get("proof_round") for summary in result.info["scip_rounds"])
+    assert result.details.processes == 1 and result.details.merges["constructions"] > 0
+    assert result.details.scip_rounds and not any(summary.get("proof_round") for summary in result.details.scip_rounds)
 
 
 @pytest.mark.slow
@@ -131,6 +131,6 @@ def test_hard_instances_are_proven_optimal(remaining, seed):
     positions = benchmark_instance(remaining, seed=seed)
     result = solve_misocp(positions, time_limit=120)
     _checked(result, positions, HARD_OPTIMA[(remaining, seed)])
-    assert result.objective == pytest.approx(HARD_OPTIMA[(remaining, seed)], abs=2e-3)
+    assert result.J_s_m == pytest.approx(HARD_OPTIMA[(remaining, seed)], abs=2e-3)
     if (remaining, seed) not in NOT_ALWAYS_PROVEN:
         assert result.status is Status.OPTIMAL
