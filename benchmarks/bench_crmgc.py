@@ -152,7 +152,7 @@ def _cen_displacement(positions, link_model):
     from usnet_opt.sim.planning import plan_with
 
     plan = plan_with(CEN(), positions, link_model=link_model, seed=0)
-    return plan.max_displacement, plan.connected
+    return plan.J_s_m, plan.connected
 
 
 def _cen_uncapped(positions, link_model, *, speed=1.0, max_steps=5000):
@@ -200,7 +200,7 @@ def section_oneoff(args) -> dict:
         for name, planner in planners.items():
             plan = planner.plan(inst.positions, seed=i)
             r = res[name]
-            r["J_s"].append(plan.max_displacement)
+            r["J_s"].append(plan.J_s_m)
             r["connected"].append(plan.connected)
             r["wall"].append(plan.wall_time_s)
             if name.startswith("crmgc"):
@@ -331,7 +331,7 @@ def section_options(args) -> dict:
         js, conn, fb, walls = [], [], [], []
         for i, inst in enumerate(instances):
             plan = planner.plan(inst.positions, seed=i)
-            js.append(plan.max_displacement)
+            js.append(plan.J_s_m)
             conn.append(plan.connected)
             fb.append(plan.info["fallback_used"])
             walls.append(plan.wall_time_s)
@@ -389,7 +389,7 @@ def section_default(args) -> dict:
         tick = time.process_time()
         plan = planner.plan(instance.positions, seed=i)
         cpu_all += time.process_time() - tick
-        js.append(float(plan.max_displacement))
+        js.append(float(plan.J_s_m))
         connected.append(bool(plan.connected))
         degenerate.append(_degenerate(plan))
         fallback.append(bool(plan.info.get("fallback_used")))
@@ -428,7 +428,7 @@ def section_presets(args) -> dict:
         js, degenerate, fallback, connected = [], [], [], []
         for i, inst in enumerate(instances):
             plan = planner.plan(inst.positions, seed=i)
-            js.append(plan.max_displacement)
+            js.append(plan.J_s_m)
             degenerate.append(_degenerate(plan))
             fallback.append(bool(plan.info.get("fallback_used")))
             connected.append(plan.connected)
@@ -679,7 +679,7 @@ def section_authors(args) -> dict:
                        "authors_J_s_m": float(np.linalg.norm(targets - instance.positions, axis=1).max()),
                        "authors_connected": bool(is_connected(targets)),
                        "toolkit_wall_s": wall, "toolkit_cpu_s": cpu, "toolkit_episodes": plan.info.get("episodes"),
-                       "toolkit_J_s_m": float(plan.max_displacement), "toolkit_connected": bool(plan.connected)}
+                       "toolkit_J_s_m": float(plan.J_s_m), "toolkit_connected": bool(plan.connected)}
                 rows.append(row)
                 print(f"[authors] {n:4d} {r:4d} {row['authors_wall_s']:10.3f} {row['authors_cpu_s']:7.3f} "
                       f"{row['authors_episodes']:5d} {row['authors_J_s_m']:7.1f} {str(row['authors_connected']):>5s} | "

@@ -70,7 +70,7 @@ def open_instances(n: int, count: int, first_seed: int, open_only: bool) -> Iter
             bound, _ = best_lower_bound(positions)
             # The heuristic of solve_misocp's first step, so that "open" means open for the solver.
             plan = starting_plan(positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=15.0)
-            if relative_gap(plan.objective, bound) <= PROVEN_GAP:
+            if relative_gap(plan.J_s_m, bound) <= PROVEN_GAP:
                 continue
         found += 1
         yield seed, positions
@@ -105,16 +105,16 @@ def solve_row(variant: str, n: int, seed: int, positions: np.ndarray, time_limit
     start = time.perf_counter()
     result = solve_misocp(positions, options=options)
     elapsed = time.perf_counter() - start
-    if result.positions is None or not is_connected(result.positions):
+    if result.targets is None or not is_connected(result.targets):
         raise RuntimeError(f"{variant} n={n} seed={seed}: the plan failed the connectivity re-check")
     return {
         "variant": variant, "n": n, "seed": seed, "time_limit": time_limit,
-        "status": result.status.value, "gap": float(result.gap), "objective": float(result.objective),
-        "lower_bound": float(result.lower_bound), "a_priori_bound": result.info.get("a_priori_bound"),
-        "heuristic": result.info.get("heuristic_objective"), "time_s": elapsed,
-        "lower_bound_name": result.info.get("lower_bound_name"), "plan_source": result.info.get("plan_source"),
-        "tree_search_nodes": (result.info.get("tree_search") or {}).get("nodes"),
-        "scip_nodes": result.info.get("scip_nodes"), "processes": result.info.get("processes"),
+        "status": result.status.value, "gap": float(result.gap), "objective": float(result.J_s_m),
+        "lower_bound": float(result.lower_bound_m), "a_priori_bound": result.details.a_priori_bound_m,
+        "heuristic": result.details.heuristic_J_s_m, "time_s": elapsed,
+        "lower_bound_name": result.lower_bound_name, "plan_source": result.details.plan_source,
+        "tree_search_nodes": (result.details.tree_search or {}).get("nodes"),
+        "scip_nodes": result.details.scip_nodes, "processes": result.details.processes,
     }
 
 

@@ -116,7 +116,7 @@ def _child_plan(spec: dict[str, Any]) -> dict[str, Any]:
     plan, cpu = plan_once(method, swarm, destroyed, spec["case"])
     wall = time.perf_counter() - wall
     remaining = np.delete(swarm, destroyed, axis=0)
-    return {"connected": bool(plan.connected), "J_s_m": float(plan.max_displacement), "wall_s": wall, "cpu_s": cpu,
+    return {"connected": bool(plan.connected), "J_s_m": float(plan.J_s_m), "wall_s": wall, "cpu_s": cpu,
             "remaining": int(len(remaining)), "spread_m": _spread(plan.targets), "swarm_spread_m": _spread(remaining),
             "details": {k: plan.info.get(k) for k in ("episodes", "fallback_used", "method_connected", "gcn_connected",
                                                       "hops", "steps_to_connect") if k in plan.info}}
@@ -230,7 +230,7 @@ def section_quality(args) -> dict[str, Any]:
         for count, seed, swarm, destroyed in cases:
             wall = time.perf_counter()
             plan, cpu = plan_once(method, swarm, destroyed, seed)
-            rows.append({"destroyed": count, "seed": seed, "J_s_m": float(plan.max_displacement),
+            rows.append({"destroyed": count, "seed": seed, "J_s_m": float(plan.J_s_m),
                          "connected": bool(plan.connected), "cpu_s": cpu, "wall_s": time.perf_counter() - wall})
         mean = statistics.fmean(r["J_s_m"] for r in rows)
         summary = {"cases": rows, "mean_J_s_m": mean, "connected": sum(r["connected"] for r in rows),

@@ -101,7 +101,7 @@ def run_set(name: str, count: int, starts: dict, episodes: int) -> dict:
             for m, planner in planners.items():
                 plan = planner.plan(x, seed=i)
                 assert plan.info["initialisation"] == ("random" if store is None else "meta"), plan.info
-                row[f"M{m}"] = {"J_s": float(plan.max_displacement), "gcn_connected": bool(plan.info["gcn_connected"]),
+                row[f"M{m}"] = {"J_s": float(plan.J_s_m), "gcn_connected": bool(plan.info["gcn_connected"]),
                                 "fallback": bool(plan.info["fallback_used"]), "wall_s": float(plan.wall_time_s),
                                 "gcn_loss": float(plan.info["gcn_loss"])}
             rows[label].append(row)

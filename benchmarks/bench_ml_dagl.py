@@ -126,7 +126,7 @@ def fidelity(args: argparse.Namespace) -> None:
                 "options": key, "seed": seed, "steps_to_connect": result.steps_to_connect,
                 "benchmark_steps": benchmark_step(result.steps_to_connect, benchmark),
                 "benchmark_healed": benchmark_healed(result.steps_to_connect, benchmark),
-                "plan_js_m": plan.max_displacement, "plan_connected": plan.connected,
+                "plan_J_s_m": plan.J_s_m, "plan_connected": plan.connected,
                 "plan_wall_s": plan.wall_time_s, "plan_cpu_s": timed.cpu_s[0], "run_wall_s": time.perf_counter() - start,
                 "episodes_run": plan.info.get("episodes_run"), "best_episode": plan.info.get("best_episode"),
                 "best_clusters": plan.info.get("best_clusters"), "hops": plan.info.get("hops"),
@@ -159,7 +159,7 @@ def fidelity(args: argparse.Namespace) -> None:
         loads = [load for r in mine for load in (r["load_before"], r["load_after"])]
         print(f"| {count} | {stats.n} | {[int(step) for step in steps]} | {stats.restricted_mean:.1f} [{low:.1f}, "
               f"{high:.1f}] | {median:.1f} [{q1:.1f}, {q3:.1f}] | {stats.failures}/{stats.n} | {theirs} | "
-              f"{'yes' if inside else 'no'} | {[round(r['plan_js_m'], 1) for r in mine]} | "
+              f"{'yes' if inside else 'no'} | {[round(r['plan_J_s_m'], 1) for r in mine]} | "
               f"{statistics.median(r['plan_cpu_s'] for r in mine):.1f} | {min(loads):.1f}-{max(loads):.1f} |")
     print(f"\nRMST inside the published 95% CI at {inside_count} of {len({r['destroyed'] for r in rows})} D")
 
@@ -248,7 +248,7 @@ def pretraining(args: argparse.Namespace) -> None:
                 cpu = time.process_time() - start
                 js = float(np.linalg.norm(trained.targets - swarm[alive], axis=1).max())
                 record = {"section": "pretraining", "n": args.n, "destroyed": count, "case": number, "start": name,
-                          "weights": str(weights), "js_m": js, "connected": trained.info["best_clusters"] == 1,
+                          "weights": str(weights), "J_s_m": js, "connected": trained.info["best_clusters"] == 1,
                           "cpu_s": cpu, "episodes_run": trained.info["episodes_run"],
                           "best_episode": trained.info["best_episode"], "load": _load(),
                           "pretraining_cpu_s": pretraining_cpu}
@@ -282,7 +282,7 @@ def eigen_count(args: argparse.Namespace) -> None:
             exact = np.linalg.eigvalsh(matrix)
             single = torch.linalg.eigvalsh(torch.as_tensor(matrix, dtype=torch.float32)).numpy()
             record = {"section": "eigen-count", "n": args.n, "destroyed": count, "case": number, "seed": seed,
-                      "plan_js_m": plan.max_displacement, "connected": plan.connected,
+                      "plan_J_s_m": plan.J_s_m, "connected": plan.connected,
                       "algebraic_connectivity": float(exact[1]) if len(exact) > 1 else None,
                       "code_cluster_count": int(np.sum(single < 1e-4)),
                       "code_smallest_eigenvalues": [float(value) for value in single[:3]], "load": _load()}

@@ -112,7 +112,7 @@ def scip_member_halt(_: list[float]) -> list[dict[str, Any]]:
 
     setting, bound = _round_setting(20, 94)
     plan = starting_plan(setting.positions, link_model=DEFAULT_LINK_MODEL, lower_bound=bound, time_limit=60.0)
-    member = ScipMember.start(setting, incumbent=Incumbent(plan.objective, plan.positions, None, "heuristic"),
+    member = ScipMember.start(setting, incumbent=Incumbent(plan.J_s_m, plan.targets, None, "heuristic"),
                               lower=bound, seconds=600.0)
     try:
         while not any("lower" in report for report in member.reports()):

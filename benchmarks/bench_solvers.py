@@ -106,13 +106,13 @@ def bench_ratios(instances: int, first_seed: int, counts: list[int], exact_max_n
             bound, name = best_lower_bound(positions)
             base = mst_socp(positions, lower_bound=bound)
             better = improved_tree_socp(positions, lower_bound=bound)
-            row = {"seed": seed, "mst_socp_ratio": base.objective / bound, "improved_ratio": better.objective / bound,
+            row = {"seed": seed, "mst_socp_ratio": base.J_s_m / bound, "improved_ratio": better.J_s_m / bound,
                    "improved_time_s": better.wall_time_s, "bound_name": name}
             if N_UAVS - k <= exact_max_n:
                 exact = solve_misocp(positions, time_limit=exact_time_limit)
-                proven = max(bound, exact.lower_bound)
+                proven = max(bound, exact.lower_bound_m)
                 row.update({"misocp_status": exact.status.value, "misocp_lower_bound": proven,
-                            "mst_socp_exact_ratio": base.objective / proven, "improved_exact_ratio": better.objective / proven})
+                            "mst_socp_exact_ratio": base.J_s_m / proven, "improved_exact_ratio": better.J_s_m / proven})
             rows.append(row)
         names = [r["bound_name"] for r in rows]
         line = (
@@ -160,19 +160,19 @@ def bench_misocp(
                     "seed": seed,
                     "status": result.status.value,
                     "gap": result.gap,
-                    "objective": result.objective,
-                    "lower_bound": result.lower_bound,
-                    "a_priori_bound": result.info.get("a_priori_bound"),
-                    "heuristic": result.info.get("heuristic_objective"),
+                    "objective": result.J_s_m,
+                    "lower_bound": result.lower_bound_m,
+                    "a_priori_bound": result.details.a_priori_bound_m,
+                    "heuristic": result.details.heuristic_J_s_m,
                     "time_s": result.wall_time_s,
-                    "nodes": result.info.get("scip_nodes"),
-                    "lower_bound_name": result.info.get("lower_bound_name"),
-                    "tree_search_nodes": (result.info.get("tree_search") or {}).get("nodes"),
+                    "nodes": result.details.scip_nodes,
+                    "lower_bound_name": result.lower_bound_name,
+                    "tree_search_nodes": (result.details.tree_search or {}).get("nodes"),
                 }
             )
             print(
-                f"[misocp]   n={n} seed={seed}: {result.status.value} J_s={result.objective:.3f} "
-                f"bound={result.lower_bound:.3f} gap={result.gap:.3g} heuristic={rows[-1]['heuristic']:.3f} "
+                f"[misocp]   n={n} seed={seed}: {result.status.value} J_s={result.J_s_m:.3f} "
+                f"bound={result.lower_bound_m:.3f} gap={result.gap:.3g} heuristic={rows[-1]['heuristic']:.3f} "
                 f"time={result.wall_time_s:.1f}s scip-nodes={rows[-1]['nodes']} tree-nodes={rows[-1]['tree_search_nodes']} "
                 f"bound-by={rows[-1]['lower_bound_name']}",
                 flush=True,

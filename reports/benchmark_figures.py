@@ -7,7 +7,7 @@ one-off sweep (``fig11``, whose instances are the pairs (destroyed count, seed):
 same pair faced the same destruction):
 
 * ``"bound"``: J_s [m] over the best certified lower bound on the optimal J_s of the instance
-  (the gap study's ``lower_bound``, the one-off record's ``lower_bound_m``); a ratio within
+  (the gap study's ``lower_bound_m``, the one-off record's ``lower_bound_m``); a ratio within
   :data:`solvers.result.OPTIMALITY_GAP` of 1 counts as 1, so rho_s(1) is the share proven optimal, and the curve stays below 1 wherever a ratio may still be the
   bound's fault rather than the plan's;
 * ``"best"``: J_s over the best J_s any method reached on the instance (Dolan and Moré's own
@@ -96,9 +96,9 @@ class BenchmarkEntry:
 
     Attributes
     ----------
-    js_m : float or None
+    J_s_m : float or None
         J_s [m] of a connected plan (a healed one-off run); None for a failure.
-    bound_m : float or None
+    lower_bound_m : float or None
         The best certified lower bound on the instance's optimal J_s [m].
     time_s : float or None
         Time to the plan [s], scored at ``time_limit_s`` when the run timed out; None when
@@ -108,8 +108,8 @@ class BenchmarkEntry:
     time_limit_s : float or None
     """
 
-    js_m: float | None
-    bound_m: float | None
+    J_s_m: float | None
+    lower_bound_m: float | None
     time_s: float | None
     timed_out: bool
     time_limit_s: float | None
@@ -121,11 +121,11 @@ def _gap_entry(row: Any) -> BenchmarkEntry:
     time_s = number(row.wall_time_s)
     if timed_out and limit is not None:
         time_s = limit
-    return BenchmarkEntry(number(row.J_s_m) if row.connected else None, number(row.lower_bound), time_s, timed_out, limit)
+    return BenchmarkEntry(number(row.J_s_m) if row.connected else None, number(row.lower_bound_m), time_s, timed_out, limit)
 
 
 def _one_off_entry(record: Any) -> BenchmarkEntry:
-    js = number(record.max_displacement_m) if record.healed else None
+    js = number(record.J_s_m) if record.healed else None
     return BenchmarkEntry(js, number(record.lower_bound_m), number(record.plan_time_s), False, None)
 
 
@@ -193,20 +193,20 @@ def profile_ratios(instances: Mapping[tuple, Mapping[str, BenchmarkEntry]], kind
             ratios = []
             for key in keys:
                 e = entry(key, method)
-                ok = e.js_m is not None and e.bound_m is not None and e.bound_m > 0
-                ratio = e.js_m / e.bound_m if ok else math.inf
+                ok = e.J_s_m is not None and e.lower_bound_m is not None and e.lower_bound_m > 0
+                ratio = e.J_s_m / e.lower_bound_m if ok else math.inf
                 # A plan within the optimality gap of its bound is proven optimal: it counts at
                 # tau = 1, as the solvers' own status would.
                 ratios.append(1.0 if ratio <= 1.0 + OPTIMALITY_GAP else ratio)
             out[method] = np.asarray(ratios, dtype=float)
         return out
     if kind == "best":
-        return performance_ratios({m: [entry(k, m).js_m for k in keys] for m in methods})
+        return performance_ratios({m: [entry(k, m).J_s_m for k in keys] for m in methods})
     # A failed plan is a failed solve, however fast; times of 0 (a clock's resolution) are
     # floored at 1 us so every ratio is defined.
     timed = [m for m in methods if any(entry(k, m).time_s is not None for k in keys)]
     return performance_ratios({
-        m: [None if entry(k, m).js_m is None or entry(k, m).time_s is None else max(entry(k, m).time_s, 1e-6) for k in keys]
+        m: [None if entry(k, m).J_s_m is None or entry(k, m).time_s is None else max(entry(k, m).time_s, 1e-6) for k in keys]
         for m in timed
     })
 

@@ -75,14 +75,14 @@ def benchmark_summary(records: Iterable[Mapping[str, Any]], experiment: str) -> 
         row: dict[str, Any] = {
             "method": method,
             "instances": n,
-            "connected": sum(e.js_m is not None for e in entries),
+            "connected": sum(e.J_s_m is not None for e in entries),
             "timeouts": sum(e.timed_out for e in entries),
             "timed_runs": len(times),
             # Timeouts are already scored at their limit (BenchmarkEntry.time_s); the cap also
             # scores any time past the limit at it.
             "sgm_time_s": shifted_geometric_mean(times, SGM_SHIFT_S, cap=max(limits) if limits else None) if times else math.nan,
         }
-        gaps = [relative_gap(e.js_m, e.bound_m) if e.js_m is not None and e.bound_m is not None else math.inf for e in entries]
+        gaps = [relative_gap(e.J_s_m, e.lower_bound_m) if e.J_s_m is not None and e.lower_bound_m is not None else math.inf for e in entries]
         for column, level, _ in GAP_LEVELS:
             count = sum(gap <= level for gap in gaps)
             low, high = wilson_interval(count, n)

@@ -43,12 +43,12 @@ __all__ = ["MetricChange", "Comparison", "compare_stores", "compare_records", "h
 _NOT_METRICS = frozenset({"key", "seed", "parameters", "destroyed", "n_remaining", "horizon", "n", "held",
                           "pretrain_episodes", "episode"})
 #: Metrics whose smaller value is better.
-_LOWER_IS_BETTER = frozenset({"J_s_script", "J_s_m", "max_displacement_m", "plan_max_displacement_m", "steps_to_connect",
+_LOWER_IS_BETTER = frozenset({"J_s_script", "J_s_m", "plan_J_s_m", "steps_to_connect",
                               "ratio_to_bound", "gap_to_best", "best_known_m", "longest_disconnected_stretch",
                               "fallback_used"})
 #: Metrics whose larger value is better.
 _HIGHER_IS_BETTER = frozenset({"J_c", "steps_connected", "healed", "connected", "plan_connected", "gcn_connected",
-                               "lower_bound", "solver_lower_bound", "lower_bound_m"})
+                               "lower_bound_m", "solver_lower_bound_m"})
 _PAIRED, _UNPAIRED, _TOO_FEW = "Wilcoxon signed-rank (paired)", "Mann-Whitney U", "too few values"
 
 

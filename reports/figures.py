@@ -698,7 +698,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax_steps.plot(x[censored], [means[i] for i in censored], linestyle="none", marker=style.get("marker") or "o",
                           markersize=5, markerfacecolor="white", markeredgecolor=style["color"], markeredgewidth=1.1,
                           label="_nolegend_")
-        metres = [[v for v in (number(row.record.max_displacement_m) for row in table[method][k]) if v is not None]
+        metres = [[v for v in (number(row.record.J_s_m) for row in table[method][k]) if v is not None]
                   for k in counts]
         m_mean = [float(np.mean(m)) if m else np.nan for m in metres]
         m_ci = [bootstrap_interval(m, np.mean, seed=0) if m else (np.nan, np.nan) for m in metres]
@@ -764,7 +764,7 @@ def _meta_effect(rows: Sequence[Row], label: str = "crmgc-meta", other: str = "c
     if not pairs:
         return None
     steps = [(js_steps(a), js_steps(b)) for a, b in pairs]
-    metres = [(number(a.max_displacement_m), number(b.max_displacement_m)) for a, b in pairs]
+    metres = [(number(a.J_s_m), number(b.J_s_m)) for a, b in pairs]
     metres = [(a, b) for a, b in metres if a is not None and b is not None]
     faster = sum(a < b for a, b in steps)
     slower = sum(a > b for a, b in steps)
@@ -879,7 +879,7 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         # The plan's largest flight and the displacement flown until the swarm reconnected (the
         # text's J_s [m]) differ when the UAVs reconnect before reaching their targets.
         trace = record.traces.get(method)
-        flown = None if trace is None else number(trace.max_displacement_m)
+        flown = None if trace is None else number(trace.J_s_m)
         ax_c.set_title(f"(c) {method_label(method)} flights: largest planned {largest:.0f} m, flown "
                        + (f"{flown:.0f} m until connected" if flown is not None else "n/a"), fontsize=9)
     else:
@@ -923,7 +923,7 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
         text += f"{method_label(method)} did not run"
     else:
         connected = trace.steps_to_connect
-        text += f"{method_label(method)} largest displacement {_fmt(number(trace.max_displacement_m))} m"
+        text += f"{method_label(method)} largest displacement {_fmt(number(trace.J_s_m))} m"
         text += f", connected at step {connected}" if connected is not None else ", connected never (not healed)"
     if healed:
         first = min(healed.values())
@@ -937,7 +937,7 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
         def said(name: str) -> str:
             trace = traces[name]
             connected = trace.steps_to_connect
-            return (f"{method_label(name)} {_fmt(number(trace.max_displacement_m))} m, "
+            return (f"{method_label(name)} {_fmt(number(trace.J_s_m))} m, "
                     + (f"step {connected}" if connected is not None else "not healed"))
 
         text += "; under the other settings (largest displacement, connected at): " + ", ".join(said(n) for n in variants)

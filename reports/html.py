@@ -179,7 +179,7 @@ _COLUMN_LABELS = {
     "gap_to_best": "gap to best (fraction)",
     "median_wall_time_s": "median wall time [s]",
     "wall_time_s": "wall time [s]",
-    "lower_bound": "lower bound [m]",
+    "lower_bound_m": "lower bound [m]",
     "lower_bound_name": "bound from",
     "mean_J_c": "mean J_c",
     "median_J_c": "median J_c",
@@ -398,7 +398,7 @@ def collect_report(
                 status if not isinstance(error, str) else f"{status}: {error}"
                 for status, error in zip(gap_rows.get("status", [None] * len(gap_rows)), gap_rows["error"])
             ]
-        keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound", "lower_bound_name",
+        keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound_m", "lower_bound_name",
                             "ratio_to_bound", "gap_to_best", "wall_time_s", "status") if c in gap_rows]
         gap_rows = _label_methods(gap_rows[keep], "planner")
         if "lower_bound_name" in gap_rows:
@@ -409,7 +409,7 @@ def collect_report(
     tables = {
         "js": _table(_tables.js_summary_wide(ok), labels={"destroyed": "destroyed"}),
         "js_censored": _table(_tables.js_censored_table(ok)),
-        "js_m": _table(_tables.js_summary_wide(ok, unit="m")),
+        "J_s_m": _table(_tables.js_summary_wide(ok, unit="m")),
         # Two tables of one frame: fourteen columns do not fit a printed page.
         "jc": _table(jc.drop(columns=list(_tables.RECONNECT_COLUMNS), errors="ignore")),
         "reconnect": _table(jc[[c for c in ("method", "information", *_tables.RECONNECT_COLUMNS) if c in jc]]),

@@ -66,8 +66,8 @@ def mdsg_comparison(records: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
         ours_h = [r.healed for r in items]
         theirs_t = [r.log_steps_same_case for r in items if r.log_steps_same_case is not None]
         theirs_h = [t < LOG_CAP for t in theirs_t]
-        ratios = [r.max_displacement_m / r.lower_bound_m for r in items
-                  if r.healed and r.max_displacement_m is not None and r.lower_bound_m > 0]
+        ratios = [r.J_s_m / r.lower_bound_m for r in items
+                  if r.healed and r.J_s_m is not None and r.lower_bound_m > 0]
         ours_median = median_iqr(ours_t, ours_h, LOG_CAP)[0]
         theirs_median = median_iqr(theirs_t, theirs_h, LOG_CAP)[0] if theirs_t else None
         ours_mean = capped_mean(ours_t, ours_h, LOG_CAP)

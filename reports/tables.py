@@ -79,7 +79,7 @@ def js_summary(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         for destroyed in sorted(k for m, k in table if m == method):
             rows = table[(method, destroyed)]
             steps = [js_steps(row) for row in rows]
-            metres = [v for v in (number(row.max_displacement_m) for row in rows) if v is not None]
+            metres = [v for v in (number(row.J_s_m) for row in rows) if v is not None]
             censored = js_censored(rows)
             out.append(
                 {

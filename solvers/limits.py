@@ -288,7 +288,7 @@ def _bracket(positions: np.ndarray, targets: np.ndarray, link_model: LinkModel, 
     plan = checked_plan(positions, targets, method=plan_name, link_model=link_model, wall_time_s=0.0)
     if not plan.connected:
         raise SolverError(f"certified_limit: the plan of {plan_name} fails the connectivity re-check.")
-    bound = min(bound, plan.max_displacement)  # rounding: a proof never exceeds the plan it brackets
-    gap = relative_gap(plan.max_displacement, bound)
-    return LimitBracket(float(bound), bound_name, float(plan.max_displacement), plan_name, plan.targets, gap,
+    bound = min(bound, plan.J_s_m)  # rounding: a proof never exceeds the plan it brackets
+    gap = relative_gap(plan.J_s_m, bound)
+    return LimitBracket(float(bound), bound_name, float(plan.J_s_m), plan_name, plan.targets, gap,
                         "optimal" if gap <= 1e-4 else "time_limit", time.perf_counter() - start)

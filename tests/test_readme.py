@@ -196,7 +196,7 @@ def test_readme_python_block_runs(tmp_path, monkeypatch, capsys):
     namespace: dict = {"__name__": "readme_example"}
     exec(compile(block, "README.md (Python)", "exec"), namespace)
     assert namespace["plan"].connected and namespace["result"].steps_to_connect is not None
-    assert namespace["plan"].solver.lower_bound_m <= namespace["plan"].max_displacement + 1e-6
+    assert namespace["plan"].solver.lower_bound_m <= namespace["plan"].J_s_m + 1e-6
 
 
 @pytest.mark.slow

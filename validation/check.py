@@ -33,6 +33,7 @@ from usnet_opt.errors import InvalidParameterError, InvalidPositionsError, param
 from usnet_opt.graph import cluster_labels, is_connected, minimum_spanning_tree_edges
 from usnet_opt.json_ready import to_json_ready
 from usnet_opt.links import DEFAULT_LINK_MODEL, LinkModel
+from usnet_opt.methods.solver_result import warn_renamed
 
 __all__ = ["EXACT_MAX_N", "GAP_DEFINITION", "MissingLink", "ExactCheck", "PlanCheck", "check_plan"]
 
@@ -76,7 +77,7 @@ class ExactCheck:
     status : str
         The solver's status (:class:`solvers.result.Status`): ``optimal`` when its own plan is
         certified within 1e-4, ``time_limit`` or ``feasible`` with an incumbent and a bound.
-    objective_m : float
+    J_s_m : float
         J_s of the MISOCP's plan: the optimum when ``status`` is ``optimal``, else its incumbent.
     lower_bound_m : float
         The proven lower bound on the optimal J_s, and ``lower_bound_name`` what proved it.
@@ -91,12 +92,18 @@ class ExactCheck:
 
     time_limit_s: float
     status: str
-    objective_m: float
+    J_s_m: float
     lower_bound_m: float
     lower_bound_name: str | None
     solver_gap: float
     plan_gap: float | None
     wall_time_s: float
+
+    @property
+    def objective_m(self) -> float:  # rename: keep
+        """Deprecated (one release, issue 31): :attr:`J_s_m`."""
+        warn_renamed("ExactCheck.objective_m", "ExactCheck.J_s_m")  # rename: keep
+        return self.J_s_m
 
 
 @dataclass(frozen=True)
@@ -397,7 +404,7 @@ def _exact_check(positions: np.ndarray, link_model: LinkModel, time_limit: float
     return ExactCheck(
         time_limit_s=float(time_limit),
         status=result.status.value,
-        objective_m=float(result.J_s_m),
+        J_s_m=float(result.J_s_m),
         lower_bound_m=float(result.lower_bound_m),
         lower_bound_name=result.lower_bound_name,
         solver_gap=float(result.gap),
@@ -432,7 +439,7 @@ def _verdict(
         return f"HEALED: connected; J_s {_metres(j_s)}, though the UAVs were already connected (optimal J_s 0 m)"
     reference, against = bound, f"the certified lower bound {_metres(bound)} ({bound_name})"
     if exact is not None and exact.status == "optimal":
-        reference, against = exact.objective_m, f"the MISOCP's proven optimum {_metres(exact.objective_m)}"
+        reference, against = exact.J_s_m, f"the MISOCP's proven optimum {_metres(exact.J_s_m)}"
     elif exact is not None and exact.lower_bound_m > bound:
         reference, against = exact.lower_bound_m, f"the MISOCP's proven bound {_metres(exact.lower_bound_m)}"
     gap = _gap(j_s, reference)

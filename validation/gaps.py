@@ -58,7 +58,7 @@ def gap_rows(
     Returns
     -------
     list of dict
-        ``planner, J_s_m, connected, wall_time_s, status, solver_lower_bound, lower_bound,
+        ``planner, J_s_m, connected, wall_time_s, status, solver_lower_bound_m, lower_bound_m,
         lower_bound_name, best_known_m, best_known_by, ratio_to_bound, gap_to_best, time_limit_s``
         (the planner's ``time_limit`` option, or None) and ``trace`` (the solver's anytime
         record, ``details["trace"]``, or None); a planner that raised gets ``error`` and
@@ -78,21 +78,21 @@ def gap_rows(
                              destroyed_positions=destroyed_positions)
             solver = plan.solver
             row.update(
-                J_s_m=float(plan.max_displacement),
+                J_s_m=float(plan.J_s_m),
                 connected=bool(plan.connected),
                 wall_time_s=float(plan.wall_time_s),
-                status=solver.status if solver is not None else None,
-                solver_lower_bound=_finite(solver.lower_bound_m) if solver is not None and solver.certifies else None,
+                status=solver.status.value if solver is not None else None,
+                solver_lower_bound_m=_finite(solver.lower_bound_m) if solver is not None and solver.certifies else None,
                 solver_bound_source=solver.lower_bound_name if solver is not None else None,
                 fallback_used=plan.info.get("fallback_used"),
                 # An anytime solver's record of its incumbent and bound (the MISOCP's).
-                trace=solver.details.get("trace") if solver is not None else None,
+                trace=getattr(solver.details, "trace", None) if solver is not None else None,
             )
         except Exception as exc:  # a failing planner is a result of the study, not a crash
-            row.update(J_s_m=None, connected=False, wall_time_s=None, status="error", solver_lower_bound=None, error=f"{type(exc).__name__}: {exc}")
+            row.update(J_s_m=None, connected=False, wall_time_s=None, status="error", solver_lower_bound_m=None, error=f"{type(exc).__name__}: {exc}")
         rows.append(row)
     for row in rows:
-        proven = row.get("solver_lower_bound")
+        proven = row.get("solver_lower_bound_m")
         # Only a solver's proven bound is certified; a heuristic's "lower bound" field is the same
         # certified bound from solvers.bounds, so taking the max never overstates.
         if proven is not None and proven > bound:
@@ -101,7 +101,7 @@ def gap_rows(
     connected = [row for row in rows if row["connected"] and row["J_s_m"] is not None]
     best = min(connected, key=lambda row: row["J_s_m"]) if connected else None
     for row in rows:
-        row["lower_bound"] = bound
+        row["lower_bound_m"] = bound
         row["lower_bound_name"] = bound_name
         row["best_known_m"] = best["J_s_m"] if best else None
         row["best_known_by"] = best["planner"] if best else None

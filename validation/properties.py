@@ -794,7 +794,7 @@ def check_plan_connected(
     holds = clusters <= 1
     details = {
         "clusters": clusters,
-        "max_displacement": float(np.linalg.norm(goal - start, axis=1).max()) if goal.size else 0.0,
+        "J_s_m": float(np.linalg.norm(goal - start, axis=1).max()) if goal.size else 0.0,
         "bottleneck": bottleneck,
         "link_margin": float(link_model.range - bottleneck),
         "n": goal.shape[0],
@@ -827,12 +827,12 @@ def check_reported_js(
     """Recompute what a :class:`usnet_opt.sim.simulator.SimulationResult` reports and compare.
 
     Uses the fields ``clusters_per_step``, ``healed``, ``steps_to_connect``,
-    ``max_displacement``, ``trajectory`` ((T + 1, N, 3), required), ``alive`` (final
+    ``J_s_m``, ``trajectory`` ((T + 1, N, 3), required), ``alive`` (final
     membership) and, when present, ``events``, ``remaining_per_step``, ``J_c`` and ``horizon``.
 
     Checked: the cluster count of the alive UAVs of each recorded frame under ``link_model``;
     ``healed`` iff some C_t = 1; ``steps_to_connect`` is the first t with C_t = 1;
-    ``max_displacement`` (J_s of P1) equals max over alive UAVs of ||p_i(t_heal) - p_i(0)||;
+    ``J_s_m`` (J_s of P1) equals max over alive UAVs of ||p_i(t_heal) - p_i(0)||;
     J_c = (1/T) #{t >= 1: C_t = 1}; no alive UAV moves more than ``speed`` per step (if given).
     For general UEDs (events after t = 0) the simulator reports no J_s; then only the cluster
     trace, J_c and the speed are checked.
@@ -870,11 +870,11 @@ def check_reported_js(
             final_alive = alive[first]
             moved = trajectory[first][final_alive] - trajectory[0][final_alive]
             js_expected = float(np.linalg.norm(moved, axis=1).max())
-            got = simulation_result.max_displacement
+            got = simulation_result.J_s_m
             if got is None or abs(float(got) - js_expected) > rtol * max(js_expected, 1.0):
-                problems.append("max_displacement")
-        elif simulation_result.max_displacement is not None:
-            problems.append("max_displacement")
+                problems.append("J_s_m")
+        elif simulation_result.J_s_m is not None:
+            problems.append("J_s_m")
     horizon = getattr(simulation_result, "horizon", frames - 1)
     jc_expected = float(np.count_nonzero(recomputed[1:] == 1)) / horizon if horizon else 0.0
     jc = getattr(simulation_result, "J_c", None)
@@ -895,7 +895,7 @@ def check_reported_js(
         "steps_to_connect": first,
         "reported_steps_to_connect": simulation_result.steps_to_connect,
         "J_s_m": js_expected,
-        "reported_J_s_m": simulation_result.max_displacement,
+        "reported_J_s_m": simulation_result.J_s_m,
         "J_c": jc_expected,
         "fastest_step_m": fastest,
         "general_ued": general,
@@ -956,9 +956,9 @@ def check_eigen_cluster_count(
     connected components.
 
     ``solver`` is "eigvalsh" (the core's :func:`usnet_opt.graph.eigen_cluster_count`) or "eig"
-    (the reference code's ``numpy.linalg.eig``). ``details['gap']`` is the smallest non-zero
+    (the reference code's ``numpy.linalg.eig``). ``details['spectral_gap']`` is the smallest non-zero
     Laplacian eigenvalue (the weakest cluster's algebraic connectivity): the count is right
-    while ``gap >= tolerance``.
+    while ``spectral_gap >= tolerance``.
     """
     if solver not in ("eigvalsh", "eig"):
         raise InvalidParameterError(
@@ -973,9 +973,9 @@ def check_eigen_cluster_count(
     spectrum = np.linalg.eigvalsh(laplacian(dense.astype(float))) if dense.size else np.zeros(0)
     gap = float(spectrum[components]) if components < spectrum.size else math.inf
     holds = count == components
-    details = {"eigen_count": count, "components": components, "gap": gap, "tolerance": tolerance,
+    details = {"eigen_count": count, "components": components, "spectral_gap": gap, "tolerance": tolerance,
                "solver": solver, "n": int(dense.shape[0])}
-    counter = None if holds else {"n": int(dense.shape[0]), "eigen_count": count, "components": components, "gap": gap}
+    counter = None if holds else {"n": int(dense.shape[0]), "eigen_count": count, "components": components, "spectral_gap": gap}
     return PropertyVerdict(f"eigen-count-equals-components-{solver}", holds, details, counter)
 
 

@@ -511,8 +511,8 @@ def _search(setting: _SolveSetting, state: SolveState, oracle: Any, member: Scip
     state.events += [(offset + elapsed, upper, bound) for elapsed, upper, bound in searched.trace]
     figures = state.tree_search
     figures.update({
-        "objective": searched.objective,
-        "lower_bound": searched.lower_bound,
+        "J_s_m": searched.objective,
+        "lower_bound_m": searched.lower_bound,
         "complete": searched.complete,
         "stopped_by": searched.stopped_by,
         "searches": figures["searches"] + 1,
@@ -621,12 +621,12 @@ def _merge(setting: _SolveSetting, state: SolveState, oracle: Any, member: ScipM
         "constructions": merged.constructions,
         "abandoned": merged.abandoned,
         "improvements": [[round(seconds, 3), value] for seconds, value in merged.improvements],
-        "objective": merged.objective,
+        "J_s_m": merged.objective,
         "constructions_s": constructions_s,
         "ruins": ruined.constructions if ruined is not None else 0,
         "ruin_improvements": [] if ruined is None else [
             [round(constructions_s + seconds, 3), value] for seconds, value in ruined.improvements],
-        "ruin_objective": None if ruined is None else ruined.objective,
+        "ruin_J_s_m": None if ruined is None else ruined.objective,
         "wall_time_s": time.perf_counter() - offset,
     }
 

@@ -65,7 +65,7 @@ def test_a_failure_is_within_no_tau(ok_records):
     """A one-off run that did not heal makes its method's curve end lower by 1 / instances."""
     rows = read_rows(ok_records, "fig11")
     first = next(row for row in rows if row.record.label == "mst-socp" and row.record.healed)
-    broken = replace(first.record, healed=False, steps_to_connect=None, max_displacement_m=None)
+    broken = replace(first.record, healed=False, steps_to_connect=None, J_s_m=None)
     records = [stored("fig11", row.record if row is not first else broken, seed=row.seed) for row in rows]
     before = bf.profile_curves(bf.profile_ratios(bf.benchmark_instances(ok_records, "fig11"), "best"))[1]["mst-socp"][-1]
     after = bf.profile_curves(bf.profile_ratios(bf.benchmark_instances(records, "fig11"), "best"))[1]["mst-socp"][-1]
@@ -114,7 +114,7 @@ def test_one_off_records_carry_a_bound_below_every_healed_js(ok_records):
     for row in read_rows(ok_records, "fig11"):
         assert row.record.lower_bound_m > 0 and row.record.lower_bound_name
         if row.record.healed:
-            assert row.record.max_displacement_m >= row.record.lower_bound_m * (1 - 1e-9)
+            assert row.record.J_s_m >= row.record.lower_bound_m * (1 - 1e-9)
 
 
 def test_misocp_trace_and_its_integrals(ok_records):
@@ -123,7 +123,7 @@ def test_misocp_trace_and_its_integrals(ok_records):
     assert misocp.trace and all(r.trace is None for r in record.rows if r.planner != "misocp")
     trace = np.asarray(misocp.trace)
     assert np.all(np.diff(trace[:, 0]) >= 0) and np.all(np.diff(trace[:, 1]) <= 0) and np.all(np.diff(trace[:, 2]) >= 0)
-    assert trace[-1, 1] == pytest.approx(misocp.J_s_m) and trace[-1, 2] == pytest.approx(misocp.solver_lower_bound)
+    assert trace[-1, 1] == pytest.approx(misocp.J_s_m) and trace[-1, 2] == pytest.approx(misocp.solver_lower_bound_m)
     (curve,) = bf.anytime_curves(ok_records)
     assert curve.horizon_s == MISOCP_TIME_LIMIT and curve.best_known_m == pytest.approx(misocp.best_known_m)
     # The integrals by brute force: the step functions sampled on a fine grid over [0, T].

@@ -53,7 +53,7 @@ def _one_off(base, label: str, destroyed: int, steps: int | None, seed: int) -> 
     healed = steps is not None
     record = replace(base, label=label, method=label, destroyed=destroyed, horizon=450, healed=healed,
                      steps_to_connect=steps, J_s_script=max(steps - 1, 0) if healed else 450,
-                     max_displacement_m=float(steps) if healed else None)
+                     J_s_m=float(steps) if healed else None)
     return stored("fig11", record, seed=seed)
 
 

@@ -378,9 +378,9 @@ def test_figure_functions_return_figures(ok_records):
 def test_a_renamed_metric_breaks_its_figure_loudly(ok_records, tmp_path):
     (record,) = [r for r in ok_records if r["experiment"] == "fig11"][:1]
     metrics = dict(record["metrics"])
-    metrics["J_s_m"] = metrics.pop("max_displacement_m")
+    metrics["J_s_m"] = metrics.pop("J_s_m")
     renamed = {**record, "metrics": metrics}
-    with pytest.raises(RecordSchemaError, match=r"one_off.Record .*missing: \['max_displacement_m'\]; unknown: \['J_s_m'\]"):
+    with pytest.raises(RecordSchemaError, match=r"one_off.Record .*missing: \['J_s_m'\]; unknown: \['J_s_m'\]"):
         figures.figure_11([renamed])
     with pytest.raises(RecordSchemaError):
         tables.js_summary([renamed])
@@ -396,12 +396,12 @@ def test_a_renamed_metric_breaks_its_figure_loudly(ok_records, tmp_path):
 
 def test_js_summary_counts_unhealed_as_horizon(ok_records, fixture_records):
     healed = next(r for r in _typed(ok_records, "fig11") if r.healed)  # the store's order is not the test's
-    unhealed = replace(healed, healed=False, steps_to_connect=None, J_s_script=healed.horizon, max_displacement_m=None)
+    unhealed = replace(healed, healed=False, steps_to_connect=None, J_s_script=healed.horizon, J_s_m=None)
     frame = tables.js_summary([stored("fig11", healed, seed=0), stored("fig11", unhealed, seed=1)])
     row = frame.iloc[0]
     assert (row["method"], row["destroyed"], row["runs"], row["healed"]) == (healed.label, healed.destroyed, 2, 1)
     assert row["mean_J_s_steps"] == pytest.approx((healed.horizon + healed.steps_to_connect) / 2)
-    assert row["mean_J_s_m"] == pytest.approx(healed.max_displacement_m)  # healed runs only
+    assert row["mean_J_s_m"] == pytest.approx(healed.J_s_m)  # healed runs only
     # the failed csds trial is not a run
     frame = tables.js_summary(fixture_records)
     assert frame[(frame["method"] == "csds") & (frame["destroyed"] == 190)].iloc[0]["runs"] == 2
@@ -566,7 +566,7 @@ def test_figures_tolerate_none_values(ok_records):
     sweep = replace(_typed(ok_records, "fig8")[0], grid=(1.0, 2.0), k_star=(None, None), L_max_m=(None, None),
                     reason=("max_iterations", "diverged"))
     one = replace(_typed(ok_records, "fig11")[0], healed=False, steps_to_connect=None, J_s_script=None,
-                  max_displacement_m=None)
+                  J_s_m=None)
     assert isinstance(figures.figure_13_14([stored("fig15_16", general)]), Figure)
     assert figures.figure_15_16([stored("fig15_16", general)]) is None  # no finite J_c to draw
     assert isinstance(figures.figure_8([stored("fig8", sweep)]), Figure)

@@ -56,7 +56,7 @@ def test_gap_study_has_one_row_per_planner_and_instance(data, ok_records):
     records = [r for r in ok_records if r["experiment"] == "gaps"]
     expected = sorted((r["key"], row["planner"]) for r in records for row in r["metrics"]["rows"])
     assert sorted(zip(gaps["key"], gaps["planner"])) == expected
-    assert {"destroyed", "n_remaining", "J_s_m", "lower_bound", "gap_to_best"} <= set(gaps.columns)
+    assert {"destroyed", "n_remaining", "J_s_m", "lower_bound_m", "gap_to_best"} <= set(gaps.columns)
     assert "rows" not in gaps.columns  # exploded, not a JSON column
 
 

@@ -139,7 +139,7 @@ def test_a_meta_label_that_started_at_random_is_said(ok_records):
     def run(label, seed, initialisation, steps):
         record = replace(base, label=label, meta_store=None if label == "crmgc" else "shipped", initialisation=initialisation,
                          destroyed=100, healed=True, steps_to_connect=steps, J_s_script=steps - 1,
-                         max_displacement_m=float(steps))
+                         J_s_m=float(steps))
         return stored("fig11", record, seed=seed)
 
     records = [run("crmgc", 0, "random", 50), run("crmgc-meta", 0, "meta", 50), run("crmgc", 1, "random", 80),

@@ -47,4 +47,4 @@ def test_plan_misocp_json(three_file, capsys):
     assert solver["status"] == "optimal" and solver["formulation"] == "misocp"
     assert solver["lower_bound_m"] == pytest.approx(80.0)
     assert solver["gap"] <= 1e-4
-    assert payload["max_displacement_m"] == pytest.approx(80.0, abs=1e-3)
+    assert payload["J_s_m"] == pytest.approx(80.0, abs=1e-3)

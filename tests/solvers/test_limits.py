@@ -38,7 +38,7 @@ def test_flying_the_certified_plan_reconnects_within_its_bracket(small_case):
     cen = simulate(benchmark.swarm(), get_method("cen"), destroyed=list(case.destroyed), seed=0,
                    horizon=benchmark.horizon, link_model=benchmark.link_model())
     assert not cen.healed or cen.steps_to_connect >= earliest
-    assert cen.max_displacement is None or cen.max_displacement >= bracket.lower_bound_m - 1e-6
+    assert cen.J_s_m is None or cen.J_s_m >= bracket.lower_bound_m - 1e-6
 
 
 def test_three_collinear_uavs_have_a_proven_limit():

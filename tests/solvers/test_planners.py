@@ -21,10 +21,10 @@ def test_registry_builds_planners_with_time_limit(name, cls):
     positions, optimum = KNOWN_ANSWERS["three-collinear"]
     plan = planner.plan(positions)
     assert plan.connected
-    assert plan.max_displacement == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert plan.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
     solver = plan.solver
     assert solver is not None and solver.status == "optimal" and plan.info == {}
-    assert solver.objective_m == pytest.approx(plan.max_displacement)
+    assert solver.J_s_m == pytest.approx(plan.J_s_m)
     assert solver.lower_bound_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE) and solver.gap <= 1e-3
     # The planner's wall time includes the solver's, and neither overwrites the other.
     payload = json.loads(json.dumps(plan.to_dict(), allow_nan=False))
@@ -45,7 +45,7 @@ def test_bonmin_planner_option():
         pytest.skip("this CasADi build has no Bonmin")
     plan = NLPPlanner(solver="bonmin", time_limit=20).plan(KNOWN_ANSWERS["two-points"][0])
     assert plan.solver.solver == "BONMIN"
-    assert plan.max_displacement == pytest.approx(40.0, abs=ANSWER_TOLERANCE)
+    assert plan.J_s_m == pytest.approx(40.0, abs=ANSWER_TOLERANCE)
 
 
 def test_planner_flies_as_controller():
@@ -59,7 +59,7 @@ def test_planner_flies_as_controller():
     # the link range: the swarm connects exactly when they land.
     assert result.healed and result.steps_to_connect == int(np.ceil(optimum - ANSWER_TOLERANCE))
     assert np.allclose(result.trajectory[result.steps_to_connect], controller.plans[0].targets, atol=1e-9)
-    assert result.max_displacement == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
+    assert result.J_s_m == pytest.approx(optimum, abs=ANSWER_TOLERANCE)
 
 
 def test_bad_options():

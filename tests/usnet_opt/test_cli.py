@@ -62,7 +62,7 @@ def test_plan_writes_targets_and_reports(tmp_path, capsys):
     assert status == 0 and payload["connected"] is True
     targets = load_positions(out)
     moved = np.linalg.norm(targets - load_positions(remaining), axis=1).max()
-    assert payload["max_displacement_m"] == pytest.approx(moved)
+    assert payload["J_s_m"] == pytest.approx(moved)
 
 
 def test_bad_file_gives_a_clear_error_and_status_2(tmp_path, capsys):

@@ -127,8 +127,8 @@ def test_the_exact_misocp_certifies_the_collinear_optimum():
     exact = record.exact
     assert exact is not None and record.exact_skipped is None
     assert exact.status == "optimal" and exact.time_limit_s == 10.0
-    assert exact.objective_m == pytest.approx(optimum, abs=1e-3)
-    assert exact.lower_bound_m == pytest.approx(optimum, abs=1e-3) and exact.lower_bound_m <= exact.objective_m
+    assert exact.J_s_m == pytest.approx(optimum, abs=1e-3)
+    assert exact.lower_bound_m == pytest.approx(optimum, abs=1e-3) and exact.lower_bound_m <= exact.J_s_m
     assert exact.plan_gap == pytest.approx(0.0, abs=1e-6)
     assert record.verdict == "HEALED: connected; J_s 80.0 m is optimal: it equals the MISOCP's proven optimum 80.0 m"
     assert json.loads(json.dumps(record.to_dict()))["exact"]["status"] == "optimal"
@@ -139,7 +139,7 @@ def test_the_exact_misocp_on_a_broken_plan_gives_no_plan_gap():
     positions = KNOWN_ANSWERS["three-collinear"][0]
     record = check_plan(positions, positions, exact_time_limit=10)
     assert not record.connected and record.exact.plan_gap is None
-    assert record.exact.objective_m == pytest.approx(80.0, abs=1e-3)
+    assert record.exact.J_s_m == pytest.approx(80.0, abs=1e-3)
 
 
 def test_more_than_fifty_uavs_skip_the_exact_solve():

@@ -12,7 +12,7 @@ def test_two_points_known_optimum():
     # Two UAVs 300 m apart: the optimum moves each (300 - 120) / 2 = 90 m towards the other.
     positions = np.array([[0.0, 0, 0], [300.0, 0, 0]])
     rows = {row["planner"]: row for row in gap_rows(positions, {"mst-socp": {}, "gco": {}, "cen": {}})}
-    assert rows["mst-socp"]["lower_bound"] == pytest.approx(90.0, rel=1e-6)
+    assert rows["mst-socp"]["lower_bound_m"] == pytest.approx(90.0, rel=1e-6)
     assert rows["mst-socp"]["J_s_m"] == pytest.approx(90.0, rel=1e-4)
     assert rows["mst-socp"]["ratio_to_bound"] == pytest.approx(1.0, rel=1e-4)
     assert rows["cen"]["J_s_m"] == pytest.approx(90.0, abs=1.0)
@@ -42,7 +42,7 @@ def test_table_and_summary():
     assert set(summary["planner"]) == {"mst-socp", "gco"}
     assert (summary["connected_share"] == 1.0).all()
     # No planner beats the certified bound.
-    assert (frame["J_s_m"] >= frame["lower_bound"] - 1e-6).all()
+    assert (frame["J_s_m"] >= frame["lower_bound_m"] - 1e-6).all()
 
 
 def test_planners_under_labels():

@@ -435,7 +435,7 @@ def test_gco_plans_satisfy_the_link_condition(positions, eta):
     assume(result.converged)
     verdict = prop.check_plan_connected(positions, result.positions)
     assert verdict.holds, verdict.explain()
-    assert verdict.details["max_displacement"] == pytest.approx(result.L_max)
+    assert verdict.details["J_s_m"] == pytest.approx(result.L_max)
     assert verdict.details["link_margin"] >= 0
 
 
@@ -463,8 +463,8 @@ def test_reported_js_match_the_trajectory():
     verdict = prop.check_reported_js(result, speed=1.0)
     assert verdict.holds, verdict.explain()
     assert result.healed and verdict.details["steps_to_connect"] == result.steps_to_connect
-    tampered = dataclasses.replace(result, max_displacement=result.max_displacement + 1.0)
-    assert "max_displacement" in prop.check_reported_js(tampered).details["mismatches"]
+    tampered = dataclasses.replace(result, J_s_m=result.J_s_m + 1.0)
+    assert "J_s_m" in prop.check_reported_js(tampered).details["mismatches"]
     clusters = result.clusters_per_step.copy()
     clusters[0] += 1
     broken = prop.check_reported_js(dataclasses.replace(result, clusters_per_step=clusters))
@@ -514,7 +514,7 @@ def test_eigen_count_equals_components_on_small_graphs(matrix):
     for solver in ("eigvalsh", "eig"):
         verdict = prop.check_eigen_cluster_count(matrix, solver=solver)
         assert verdict.holds, verdict.explain()
-        assert verdict.details["gap"] >= 1e-6
+        assert verdict.details["spectral_gap"] >= 1e-6
 
 
 def test_path_break_size_formula():
@@ -537,11 +537,11 @@ def test_numerical_path_break_matches_the_formula_at_coarse_tolerances(solver, t
 def test_eigen_count_breaks_on_a_path_of_3142_nodes():
     # Dense eigvalsh, the core's solver: 1-15 s per matrix on 2 cores, depending on load.
     fine = prop.check_eigen_cluster_count(prop._path_adjacency(3141))
-    assert fine.holds and fine.details["gap"] == pytest.approx(1.000377e-6, rel=1e-5)
+    assert fine.holds and fine.details["spectral_gap"] == pytest.approx(1.000377e-6, rel=1e-5)
     broken = prop.check_eigen_cluster_count(prop._path_adjacency(3142))
     assert not broken.holds
     assert broken.details["eigen_count"] == 2 and broken.details["components"] == 1
-    assert broken.details["gap"] == pytest.approx(9.99741e-7, rel=1e-5)
+    assert broken.details["spectral_gap"] == pytest.approx(9.99741e-7, rel=1e-5)
 
 
 @pytest.mark.slow

@@ -112,4 +112,4 @@ def _plan_J_s(positions, link_model, bound: float) -> float:
     plan = MSTSOCPPlanner(improve=True, time_limit=_PLAN_TIME_LIMIT_S).plan(positions, link_model=link_model)
     if not plan.connected:
         raise SolverError("The MST-SOCP plan of usnet-opt bound --speed failed the connectivity re-check.")
-    return float(plan.max_displacement)
+    return float(plan.J_s_m)

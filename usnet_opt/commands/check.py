@@ -128,7 +128,7 @@ def _lines(record: Any) -> list[str]:
     if record.exact is not None:
         exact = record.exact
         lines += [
-            f"MISOCP:            {exact.status} in {exact.wall_time_s:.1f} s: plan {exact.objective_m:.3f} m, "
+            f"MISOCP:            {exact.status} in {exact.wall_time_s:.1f} s: plan {exact.J_s_m:.3f} m, "
             f"proven bound {exact.lower_bound_m:.3f} m ({exact.lower_bound_name or 'solver'})",
             f"gap to MISOCP:     {_gap_text(exact.plan_gap)}",
         ]

@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     lines = [
         f"method:            {plan.method}",
         f"remaining UAVs:    {positions.shape[0]}",
-        f"J_s (max displ.):  {plan.max_displacement:.3f} m",
+        f"J_s (max displ.):  {plan.J_s_m:.3f} m",
         f"connected:         {'yes' if plan.connected else 'NO (not healed)'}",
         f"fallback used:     {plan.info.get('fallback_used', 'n/a')}",
     ]

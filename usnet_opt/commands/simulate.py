@@ -317,7 +317,7 @@ def run(args: argparse.Namespace) -> int:
             f"healed:              {'yes' if result.healed else 'NO'}",
             f"steps to connect:    {result.steps_to_connect if result.healed else 'not healed'} (J_s in steps: the first "
             "step after the moves with one cluster)",
-            f"J_s as flown:        {f'{result.max_displacement:.3f} m' if result.healed else 'not healed'} (the farthest "
+            f"J_s as flown:        {f'{result.J_s_m:.3f} m' if result.healed else 'not healed'} (the farthest "
             "UAV from its start at that step)",
             f"steps simulated:     {result.horizon}",
             f"clusters at end:     {int(result.clusters_per_step[-1])}",

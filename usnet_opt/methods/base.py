@@ -56,7 +56,9 @@ InformationModel = Literal["global", "monitoring"]
 
 
 #: The keys :meth:`Plan.to_dict` writes itself; a method's ``info`` may not use them.
-PLAN_FIELDS = frozenset({"method", "max_displacement_m", "connected", "wall_time_s", "solver", "info", "targets"})
+#: ``"J_s_m"`` is the last release's name of ``"J_s_m"`` (issue 31).
+PLAN_FIELDS = frozenset({"method", "J_s_m", "max_displacement_m", "connected", "wall_time_s", "solver", "info",  # rename: keep
+                         "targets"})
 
 
 @dataclass
@@ -70,8 +72,9 @@ class Plan:
     connected : bool
         Whether the targets form one connected network under the link model, as re-checked by
         ``usnet_opt.graph`` (never taken from the method's own claim).
-    max_displacement : float
-        J_s of problem P1 in metres: max_i ||target_i - p_i||.
+    J_s_m : float
+        J_s of problem P1 in metres: max_i ||target_i - p_i|| (``max_displacement`` is its
+        deprecated name, :mod:`usnet_opt.methods.solver_result` lists them all).
     wall_time_s : float
         The planner's wall time, solver included.
     method : str
@@ -87,26 +90,32 @@ class Plan:
     >>> from usnet_opt.links import DEFAULT_LINK_MODEL
     >>> plan = checked_plan(np.zeros((2, 3)), np.array([[0, 0, 0], [50, 0, 0.0]]), method="demo",
     ...                     link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0)
-    >>> plan.connected, plan.max_displacement
+    >>> plan.connected, plan.J_s_m
     (True, 50.0)
-    >>> Plan.from_dict(plan.to_dict(include_targets=True)).max_displacement
+    >>> Plan.from_dict(plan.to_dict(include_targets=True)).J_s_m
     50.0
     """
 
     targets: np.ndarray
     connected: bool
-    max_displacement: float
+    J_s_m: float
     wall_time_s: float
     method: str
     info: dict[str, Any] = field(default_factory=dict)
     solver: SolverResult | None = None
+
+    @property
+    def max_displacement(self) -> float:  # rename: keep
+        """Deprecated (one release): :attr:`J_s_m`."""
+        warn_renamed("Plan.max_displacement", "Plan.J_s_m")  # rename: keep
+        return self.J_s_m
 
     def to_dict(self, *, include_targets: bool = False) -> dict[str, Any]:
         """JSON-ready summary: the core's facts, the method's ``info`` (never overwriting the
         core's) and ``solver`` (the solver's account, or ``None``); targets when asked."""
         out: dict[str, Any] = {
             "method": self.method,
-            "max_displacement_m": float(self.max_displacement),
+            "J_s_m": float(self.J_s_m),
             "connected": bool(self.connected),
             "wall_time_s": float(self.wall_time_s),
             "info": to_json_ready(dict(self.info)),
@@ -122,10 +131,13 @@ class Plan:
         if "targets" not in data:
             raise ValueError("Plan.from_dict needs the targets: write the plan with to_dict(include_targets=True).")
         solver = data.get("solver")
+        if "J_s_m" not in data and "max_displacement_m" in data:  # rename: keep
+            warn_renamed("the plan key 'max_displacement_m'", "'J_s_m'")  # rename: keep
+            data = {**data, "J_s_m": data["max_displacement_m"]}  # rename: keep
         return cls(
             targets=np.asarray(data["targets"], dtype=float).reshape(-1, 3),
             connected=bool(data["connected"]),
-            max_displacement=float(data["max_displacement_m"]),
+            J_s_m=float(data["J_s_m"]),
             wall_time_s=float(data["wall_time_s"]),
             method=str(data["method"]),
             info=dict(data.get("info") or {}),
@@ -188,7 +200,7 @@ def checked_plan(
     return Plan(
         targets=targets,
         connected=is_connected(targets, link_model),
-        max_displacement=displacement,
+        J_s_m=displacement,
         wall_time_s=wall_time_s,
         method=method,
         info=details,

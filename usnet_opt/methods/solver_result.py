@@ -7,28 +7,39 @@ carries it as its ``solver`` account. What every solve reports is a named field 
 (:class:`TreeSocpDetails` for Clarabel's tree SOCP, :class:`MisocpDetails` for the MISOCP and
 SCIP, :class:`NlpDetails` for IPOPT, :class:`MinlpDetails` for Bonmin).
 
-Names. One quantity has one name in every layer (Python attribute, JSON key, CSV column); the
-old names are kept for one release and warn (:class:`DeprecationWarning`):
+Names. One quantity has one name in every layer (Python attribute, JSON key, record field, CSV
+column); the old names are kept for one release and warn (:class:`DeprecationWarning`), and
+``tools/rename_issue31.py`` moves code from the old names to these:
 
-=====================  =====================  ==================================================
-quantity               name (all layers)      deprecated aliases
-=====================  =====================  ==================================================
-J_s, max_i ||x_i-p_i|| ``J_s_m``              ``SolverResult.objective``, ``objective_m``,
-                                              ``Plan.max_displacement``, ``"max_displacement_m"``,
-                                              ``"objective"`` (JSON)
-proven lower bound     ``lower_bound_m``      ``SolverResult.lower_bound``, ``"lower_bound"``
-what proved it         ``lower_bound_name``   ``info["lower_bound_name"]``
-relative gap           ``gap``                (SCIP's ``|U - L| / min(|U|, |L|)``,
-                                              :func:`solvers.result.relative_gap`; a gap of
-                                              another meaning carries another name, e.g.
-                                              ``solver_gap``/``plan_gap`` of ``validation.check``)
-the plan               ``targets``            ``SolverResult.positions``
-status                 ``status``             one :class:`Status` enum (it compares equal to its
-                                              string, so ``status == "optimal"`` still holds)
-re-check               ``connected``,         ``info["status_before_recheck"]``
-                       ``status_before_recheck``
-backend facts          ``details``            ``SolverResult.info`` (a flat dict), ``SolverOutcome``
-=====================  =====================  ==================================================
+====================  ==========================  ==============================================
+quantity              name (all layers)           deprecated aliases (one release)
+====================  ==========================  ==============================================
+J_s in metres         ``J_s_m``                   ``SolverResult.objective``, ``objective_m``
+(max_i ||x_i - p_i||                              (``SolverOutcome``, ``ExactCheck``),
+of a plan, a solve                                ``Plan.max_displacement``,
+or a run)                                         ``SimulationResult.max_displacement``, JSON
+                                                  and record key ``"max_displacement_m"``
+a run's plan's J_s    ``plan_J_s_m``              record key ``"plan_max_displacement_m"``
+                                                  (the simulate command's JSON keeps this key)
+proven lower bound    ``lower_bound_m``           ``SolverResult.lower_bound``, ``"lower_bound"``
+what proved it        ``lower_bound_name``        ``info["lower_bound_name"]``
+relative gap          ``gap``                     one definition, SCIP's |U - L| / min(|U|, |L|)
+                                                  (:func:`solvers.result.relative_gap`); other
+                                                  meanings have other names: ``solver_gap`` and
+                                                  ``plan_gap`` (``validation.check``, the same
+                                                  formula on other pairs), ``spectral_gap`` (was
+                                                  ``"gap"`` of an eigenvalue check)
+the plan              ``targets``                 ``SolverResult.positions``
+status                ``status``: one             the core's status strings (a :class:`Status`
+                      :class:`Status` enum        compares equal to its string)
+the re-check          ``connected``,              ``info["status_before_recheck"]``
+                      ``status_before_recheck``
+backend facts         ``details`` (typed)         ``SolverResult.info`` (a flat dict),
+                                                  ``details["key"]``, ``SolverOutcome``
+====================  ==========================  ==============================================
+
+The simulate command's JSON names the run's J_s ``displacement_at_connection_m`` (its own
+deprecation of ``"J_s_m"`` there is its owner's, :data:`usnet_opt.sim.simulator.DEPRECATED_KEYS`).
 """
 
 from __future__ import annotations
@@ -276,6 +287,8 @@ def _details_from(formulation: str, data: Mapping[str, Any] | None) -> SolverDet
         return None
     kind = DETAILS_BY_FORMULATION.get(formulation)
     renamed = {_OLD_DETAIL_KEYS.get(key, key): value for key, value in data.items()}
+    if kind is None and not renamed:
+        return None
     if kind is None:
         raise ValueError(f"A solver account of formulation {formulation!r} has no details type "
                          f"(known: {sorted(DETAILS_BY_FORMULATION)}).")

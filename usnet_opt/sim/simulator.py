@@ -57,7 +57,7 @@ RESULT_KEYS: dict[str, str] = {
     "online_time_per_step_s": "the method's mean decision time over the disconnected steps [s] (Fig. 17)",
     "events": "the destructions as applied: [{step, destroyed: [UAV indices]}]",
     "clusters_per_step": "C_t for t = 0..T (0 when no UAV remains)",
-    "method_info": "facts the method gathered: a planner's plans (each with its max_displacement_m, the plan's J_s [m]), "
+    "method_info": "facts the method gathered: a planner's plans (each with its J_s_m, the plan's J_s [m]), "
                    "a controller's own counters",
     "deprecated_keys": "keys kept for older readers, each with the key that replaces it",
 }
@@ -90,7 +90,7 @@ class SimulationResult:
     steps_to_connect : int or None
         One-off J_s in steps: first t with C_t = 1 (0 when the UED did not disconnect); None
         when never connected, and always None under a general UED.
-    max_displacement : float or None
+    J_s_m : float or None
         One-off J_s of problem P1 in metres: max_i ||p_i(t_heal) - p_i(0)|| (None if not healed).
     J_c : float
         Connected time-step ratio (1/T) sum_{t=1..T} 1{C_t = 1} (eq. optimization).
@@ -117,7 +117,16 @@ class SimulationResult:
     remaining_per_step: np.ndarray
     healed: bool
     steps_to_connect: int | None
-    max_displacement: float | None
+    J_s_m: float | None
+
+    @property
+    def max_displacement(self) -> float | None:  # rename: keep
+        """Deprecated (one release, issue 31): :attr:`J_s_m`."""
+        from usnet_opt.methods.solver_result import warn_renamed
+
+        warn_renamed("SimulationResult.max_displacement", "SimulationResult.J_s_m")  # rename: keep
+        return self.J_s_m
+
     J_c: float
     horizon: int
     wall_time_s: float
@@ -165,9 +174,9 @@ class SimulationResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (without the trajectory): the keys of :data:`RESULT_KEYS`, and the
         deprecated aliases of :data:`DEPRECATED_KEYS`."""
-        flown = None if self.max_displacement is None else round(float(self.max_displacement), _DISTANCE_DECIMALS)
+        flown = None if self.J_s_m is None else round(float(self.J_s_m), _DISTANCE_DECIMALS)
         plans = self.method_info.get("plans") or []
-        planned = plans[0].get("max_displacement_m") if plans and isinstance(plans[0], dict) else None
+        planned = plans[0].get("J_s_m") if plans and isinstance(plans[0], dict) else None
         return {
             "method": self.method,
             "healed": bool(self.healed),
@@ -417,7 +426,7 @@ def simulate(
         remaining_per_step=remaining,
         healed=steps_to_connect is not None if one_off else bool(clusters[-1] == 1),
         steps_to_connect=steps_to_connect,
-        max_displacement=max_displacement,
+        J_s_m=max_displacement,
         J_c=connected_ratio,
         horizon=horizon,
         wall_time_s=time.perf_counter() - start,

@@ -75,7 +75,7 @@ def _cluster_term_facts(model, remaining: np.ndarray, settings, seed: int, trial
     return {
         "clusters_C_Q": full.clusters,
         "cluster_term_value": settings.tau * (full.clusters - 1),
-        "max_displacement_m": full.max_displacement,
+        "J_s_m": full.max_displacement,
         "parameter_tensors": len(parameters),
         "tensors_with_nonzero_cluster_term_gradient": nonzero,
         "tensors_with_no_cluster_term_gradient_path": sum(int(g is None) for g in cluster_grads),

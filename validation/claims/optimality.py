@@ -33,14 +33,14 @@ def _crmgc_minimises(seed: int) -> ClaimOutcome:
     for k, trial_seed, remaining in destroyed_instances([188, 190], 2, seed):
         rows = {row["planner"]: row for row in gap_rows(remaining, planners, seed=trial_seed)}
         optimum = rows["misocp"]["J_s_m"]
-        bound = rows["misocp"]["lower_bound"]
+        bound = rows["misocp"]["lower_bound_m"]
         entry: dict[str, Any] = {
             "destroyed": k, "seed": trial_seed, "n_remaining": int(remaining.shape[0]),
             "misocp_J_s_m": optimum, "misocp_status": rows["misocp"]["status"], "lower_bound_m": bound,
         }
         for setting, (options, _) in settings.items():
             plan = get_method("crmgc", **options).plan(remaining, seed=trial_seed)
-            js = float(plan.max_displacement)
+            js = float(plan.J_s_m)
             entry[setting] = {
                 "J_s_m": js, "connected": bool(plan.connected), "fallback_used": plan.info.get("fallback_used"),
                 "initialisation": plan.info.get("initialisation"),

@@ -34,9 +34,9 @@ class GapRow(ExperimentRecord):
     wall_time_s : float or None
     status : str or None
         A solver's status ("optimal", "time_limit", ...; "error" when the planner raised).
-    solver_lower_bound : float or None
+    solver_lower_bound_m : float or None
         A solver's own proven bound.
-    lower_bound : float
+    lower_bound_m : float
         The best certified lower bound on the instance's optimal J_s.
     lower_bound_name : str
         Which bound (or which part of which solver) gave it.
@@ -66,8 +66,8 @@ class GapRow(ExperimentRecord):
     connected: bool
     wall_time_s: float | None
     status: str | None
-    solver_lower_bound: float | None
-    lower_bound: float
+    solver_lower_bound_m: float | None
+    lower_bound_m: float
     lower_bound_name: str
     best_known_m: float | None
     best_known_by: str | None
@@ -113,7 +113,8 @@ SPECS = (
                    # Version 10: CR-MGC's on-line training of issue 30 changes its plans.
                    # Version 11: MDSG-GC trains at width 128 and learning rate 1e-3, DEMD diffuses
                    # its first layer once per plan (issue 30): the paper profile's rows of the two change.
-                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="11"),
+                   # Version 12: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.gap_study:optimality_gap_trial", Record, version="12"),
 )
 
 
@@ -169,8 +170,8 @@ def _row(row: dict[str, Any]) -> GapRow:
         connected=bool(row["connected"]),
         wall_time_s=row["wall_time_s"],
         status=row["status"],
-        solver_lower_bound=row["solver_lower_bound"],
-        lower_bound=float(row["lower_bound"]),
+        solver_lower_bound_m=row["solver_lower_bound_m"],
+        lower_bound_m=float(row["lower_bound_m"]),
         lower_bound_name=str(row["lower_bound_name"]),
         best_known_m=row["best_known_m"],
         best_known_by=row["best_known_by"],

@@ -74,9 +74,9 @@ class Record(ExperimentRecord):
         The toolkit's J_s in steps (first step with one cluster); None when not healed.
     logged_steps : int
         The logs' convention: steps_to_connect (at most 499), and 499 when not healed within 500 steps.
-    max_displacement_m : float or None
+    J_s_m : float or None
         J_s in metres when healed.
-    plan_connected, plan_max_displacement_m, fallback_used, plan_time_s
+    plan_connected, plan_J_s_m, fallback_used, plan_time_s
         Facts of the first plan (None for a controller that keeps none).
     lower_bound_m : float
         The certified lower bound on the instance's optimal J_s (:func:`solvers.bounds.best_lower_bound`).
@@ -100,9 +100,9 @@ class Record(ExperimentRecord):
     healed: bool
     steps_to_connect: int | None
     logged_steps: int
-    max_displacement_m: float | None
+    J_s_m: float | None
     plan_connected: bool | None
-    plan_max_displacement_m: float | None
+    plan_J_s_m: float | None
     fallback_used: bool | None
     plan_time_s: float | None
     lower_bound_m: float
@@ -119,7 +119,8 @@ SPECS = (
                    # Version 3: CR-MGC's and GCN-2017's on-line training runs the fused trainer (issue 30).
                    # Version 4: MDSG-GC trains at width 128 and learning rate 1e-3 with structured
                    # propagation, DEMD diffuses its first layer once per plan (issue 30): their plans change.
-                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="4"),
+                   # Version 5: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.mdsg_logs:mdsg_trial", Record, version="5"),
 )
 
 
@@ -264,9 +265,9 @@ def mdsg_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         healed=bool(result.healed),
         steps_to_connect=result.steps_to_connect,
         logged_steps=logged_step(result.steps_to_connect, int(result.horizon)),
-        max_displacement_m=result.max_displacement,
+        J_s_m=result.J_s_m,
         plan_connected=facts.get("connected"),
-        plan_max_displacement_m=facts.get("max_displacement_m"),
+        plan_J_s_m=facts.get("J_s_m"),
         fallback_used=facts.get("fallback_used"),
         plan_time_s=facts.get("wall_time_s"),
         lower_bound_m=float(bound),

@@ -98,9 +98,9 @@ class Record(ExperimentRecord):
         The toolkit's first step with one cluster (None when not healed).
     benchmark_steps : int
         The benchmark's logged step (``steps_to_connect - 1``, ``censor_step`` when not healed).
-    max_displacement_m : float or None
+    J_s_m : float or None
         J_s in metres when healed.
-    plan_connected, plan_max_displacement_m, fallback_used, plan_time_s
+    plan_connected, plan_J_s_m, fallback_used, plan_time_s
         Facts of a planner's first plan (None for controllers).
     lower_bound_m : float
         The a-priori certified lower bound on the case's optimal J_s (:func:`solvers.bounds.best_lower_bound`).
@@ -127,9 +127,9 @@ class Record(ExperimentRecord):
     healed: bool
     steps_to_connect: int | None
     benchmark_steps: int
-    max_displacement_m: float | None
+    J_s_m: float | None
     plan_connected: bool | None
-    plan_max_displacement_m: float | None
+    plan_J_s_m: float | None
     fallback_used: bool | None
     plan_time_s: float | None
     lower_bound_m: float
@@ -210,7 +210,8 @@ SPECS = (
                    # Version 2: CR-MGC's on-line training of issue 30 changes its plans. Version 3:
                    # DEMD's once-per-plan diffusion (issue 30) changes its plans, CEN and HERO fly
                    # the benchmark's rules (BENCHMARK_VARIANTS).
-                   "validation.experiments.morphica_n1000:method_trial", Record, version="3"),
+                   # Version 4: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.morphica_n1000:method_trial", Record, version="4"),
     ExperimentSpec("limits", "(ours)", "The physical limit of the N = 1,000 benchmark: certified recovery-step brackets",
                    "Not reported by the field: how far any method is from the best possible recovery time.",
                    "validation.experiments.morphica_n1000:limit_trial", LimitRecord, version="1"),
@@ -356,9 +357,9 @@ def method_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         healed=bool(result.healed),
         steps_to_connect=result.steps_to_connect,
         benchmark_steps=benchmark_step(result.steps_to_connect, setting),
-        max_displacement_m=result.max_displacement,
+        J_s_m=result.J_s_m,
         plan_connected=facts.get("connected"),
-        plan_max_displacement_m=facts.get("max_displacement_m"),
+        plan_J_s_m=facts.get("J_s_m"),
         fallback_used=facts.get("fallback_used"),
         plan_time_s=facts.get("wall_time_s"),
         lower_bound_m=float(bound),

@@ -50,9 +50,9 @@ class Record(ExperimentRecord):
         First step with one cluster; None when not healed.
     J_s_script : int
         J_s in steps in the published script's convention (steps to connect - 1; T when not healed).
-    max_displacement_m : float or None
+    J_s_m : float or None
         J_s in metres: the largest displacement when the network reconnects (None when not healed).
-    plan_connected, plan_max_displacement_m, fallback_used, gcn_connected, plan_time_s
+    plan_connected, plan_J_s_m, fallback_used, gcn_connected, plan_time_s
         Facts of a planner's first plan (None for controllers).
     online_time_per_step_s : float
         Mean decision time over the disconnected steps (Fig. 17).
@@ -78,9 +78,9 @@ class Record(ExperimentRecord):
     healed: bool
     steps_to_connect: int | None
     J_s_script: int
-    max_displacement_m: float | None
+    J_s_m: float | None
     plan_connected: bool | None
-    plan_max_displacement_m: float | None
+    plan_J_s_m: float | None
     fallback_used: bool | None
     gcn_connected: bool | None
     plan_time_s: float | None
@@ -105,7 +105,8 @@ SPECS = (
                    # MDSG-GC trains at width 128 and learning rate 1e-3 with structured propagation,
                    # DEMD diffuses its first layer once per plan (issue 30), so their plans change;
                    # the learned methods' area from the swarm leaves every other plan as it was.
-                   "validation.experiments.one_off:one_off_trial", Record, version="7"),
+                   # Version 8: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.one_off:one_off_trial", Record, version="8"),
 )
 
 
@@ -163,9 +164,9 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
         healed=bool(result.healed),
         steps_to_connect=result.steps_to_connect,
         J_s_script=int(result.script_js),
-        max_displacement_m=result.max_displacement,
+        J_s_m=result.J_s_m,
         plan_connected=first_plan.get("connected"),
-        plan_max_displacement_m=first_plan.get("max_displacement_m"),
+        plan_J_s_m=first_plan.get("J_s_m"),
         fallback_used=first_plan.get("fallback_used"),
         gcn_connected=first_plan.get("gcn_connected"),
         plan_time_s=first_plan.get("wall_time_s"),
@@ -181,7 +182,7 @@ def one_off_trial(parameters: dict[str, Any], seed: int) -> dict[str, Any]:
 def first_plan_facts(method_info: dict[str, Any]) -> dict[str, Any]:
     """The facts of a planner's first plan in a run's ``method_info`` ({} for a controller).
 
-    ``connected``, ``max_displacement_m`` and ``wall_time_s`` are the core's (every plan has
+    ``connected``, ``J_s_m`` and ``wall_time_s`` are the core's (every plan has
     them); ``preset``, ``initialisation``, ``fallback_used`` and ``gcn_connected`` are a GCN
     planner's own (None for other planners).
     """
@@ -192,7 +193,7 @@ def first_plan_facts(method_info: dict[str, Any]) -> dict[str, Any]:
     info = plan["info"]
     return {
         "connected": plan["connected"],
-        "max_displacement_m": plan["max_displacement_m"],
+        "J_s_m": plan["J_s_m"],
         "wall_time_s": plan["wall_time_s"],
         **{name: info.get(name) for name in ("preset", "initialisation", "fallback_used", "gcn_connected")},
     }

@@ -230,15 +230,15 @@ def measure_one_off_at_scale(
         verify_s=verify_s,
         lower_bound_m=float(bound.value),
         lower_bound_name=str(bound.name),
-        plan_J_s_m=float(plan.max_displacement),
+        plan_J_s_m=float(plan.J_s_m),
         plan_connected=bool(plan.connected),
         plan_gap=check.gap,
         verified_connected=bool(check.connected),
         heuristic_s=float(heuristic.wall_time_s),
         heuristic_time_limit_s=float(heuristic_time_limit_s),
-        heuristic_J_s_m=float(heuristic.objective),
+        heuristic_J_s_m=float(heuristic.J_s_m),
         heuristic_gap=float(heuristic.gap),
         # An already connected remnant is answered before any search: nothing stopped it.
-        heuristic_stopped_by=str(heuristic.info.get("stopped_by", "already connected")),
+        heuristic_stopped_by=str((heuristic.details.stopped_by or "already connected")),
         heuristic_connected=bool(heuristic.connected),
     )

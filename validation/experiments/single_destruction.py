@@ -33,7 +33,7 @@ class Trace(ExperimentRecord):
     clusters : tuple of int
         Clusters per time step, t = 0..T.
     steps_to_connect : int or None
-    max_displacement_m : float or None
+    J_s_m : float or None
     initialisation : str or None
         How a GCN planner's network started.
     """
@@ -43,7 +43,7 @@ class Trace(ExperimentRecord):
     method: str
     clusters: tuple[int, ...]
     steps_to_connect: int | None
-    max_displacement_m: float | None
+    J_s_m: float | None
     initialisation: str | None
 
 
@@ -90,7 +90,8 @@ SPECS = (
                    "it connects first.",
                    # Version 3: methods keyed by label, with the CR-MGC variants of Fig. 11.
                    # Version 4: CR-MGC's on-line training of issue 30 changes its plans.
-                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="4"),
+                   # Version 5: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="5"),
 )
 
 
@@ -146,7 +147,7 @@ def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str,
             method=name,
             clusters=tuple(int(c) for c in result.clusters_per_step),
             steps_to_connect=result.steps_to_connect,
-            max_displacement_m=result.max_displacement,
+            J_s_m=result.J_s_m,
             initialisation=first_plan.get("initialisation"),
         )
         if label == shown and first_plan:

@@ -198,7 +198,7 @@ def test_gco_reconnects_two_uavs_5_km_apart_at_once(tmp_path, capsys):
     status, captured = _run(["plan", "--positions", path, "--method", "gco", "--json"], capsys)
     plan = json.loads(captured.out)
     assert status == 0 and plan["connected"] is True
-    assert 2440.0 <= plan["max_displacement_m"] < 2600.0  # the optimum is (5000 - 120) / 2
+    assert 2440.0 <= plan["J_s_m"] < 2600.0  # the optimum is (5000 - 120) / 2
     assert plan["info"]["gco_oscillated"] is True and plan["info"]["epsilon_used"] == 0.99
 
 

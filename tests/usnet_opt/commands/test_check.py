@@ -37,7 +37,7 @@ def test_a_plan_from_any_method_checks_the_same(method, remaining, tmp_path, cap
     status, captured = _run(["check", "--positions", remaining, "--targets", targets, "--json"], capsys)
     record = json.loads(captured.out)
     assert status == 0 and record["connected"] is True and record["verdict"].startswith("HEALED")
-    assert record["J_s_m"] == pytest.approx(plan["max_displacement_m"])
+    assert record["J_s_m"] == pytest.approx(plan["J_s_m"])
     assert record["lower_bound_m"] <= record["J_s_m"] and record["gap"] >= 0
 
 
@@ -88,7 +88,7 @@ def test_the_exact_solve_in_json(tmp_path, capsys):
     status, captured = _run(argv, capsys)
     payload = json.loads(captured.out)
     assert status == 0 and payload["exact"]["status"] == "optimal"
-    assert payload["exact"]["objective_m"] == pytest.approx(80.0, abs=1e-3) and payload["exact_skipped"] is None
+    assert payload["exact"]["J_s_m"] == pytest.approx(80.0, abs=1e-3) and payload["exact_skipped"] is None
 
 
 def _refused(argv, capsys, *words):

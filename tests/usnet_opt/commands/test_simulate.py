@@ -46,7 +46,7 @@ def test_json_keys_say_what_they_hold(gco_run, capsys):
     # J_s as flown: at most the steps at the speed, at most the plan's farthest target (the swarm
     # connects on the way), and a measurement in micrometres, not float noise
     assert 0 < flown <= steps * MotionParameters().speed_m_per_step + 1e-6
-    assert flown <= planned + 1e-6 and planned == pytest.approx(payload["method_info"]["plans"][0]["max_displacement_m"])
+    assert flown <= planned + 1e-6 and planned == pytest.approx(payload["method_info"]["plans"][0]["J_s_m"])
     assert flown == round(flown, 6)
     # the old names stay for older readers, each with what replaces it
     assert payload["J_s_steps"] == steps and payload["J_s_m"] == flown

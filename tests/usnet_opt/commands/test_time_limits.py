@@ -52,7 +52,7 @@ def test_plan_passes_the_time_left_down_to_the_solver(two, monkeypatch, capsys):
     assert payload["time_limit_s"] == 10.0 and payload["solver_time_limit_s"] == pytest.approx(left)
     assert payload["time_before_solve_s"] == 4.0
     assert payload["solver"]["details"]["options"]["time_limit"] == pytest.approx(left)
-    assert payload["max_displacement_m"] == pytest.approx(40.0, abs=1e-3)
+    assert payload["J_s_m"] == pytest.approx(40.0, abs=1e-3)
 
 
 def test_check_passes_the_time_left_down_to_the_exact_solve(two, monkeypatch, capsys):

@@ -62,7 +62,7 @@ def test_plan_keeps_core_facts_apart_from_method_and_solver_facts():
     assert payload["info"] == {"k_star": 3} and payload["solver"]["lower_bound_m"] == 80.0
     again = Plan.from_dict(payload)
     assert again.solver == outcome and again.info == {"k_star": 3}
-    assert np.array_equal(again.targets, targets) and again.connected and again.max_displacement == 90.0
+    assert np.array_equal(again.targets, targets) and again.connected and again.J_s_m == 90.0
     # An infinite gap travels as null and comes back infinite.
     unknown = SolverResult.from_dict({**outcome.to_dict(), "gap": None})
     assert math.isinf(unknown.gap)

@@ -63,7 +63,7 @@ def test_every_method_keeps_the_plan_contract(name):
         assert np.all(np.isfinite(plan.targets)), where
         assert plan.connected == is_connected(plan.targets, DEFAULT_LINK_MODEL), where
         expected_js = float(np.linalg.norm(plan.targets - positions, axis=1).max())
-        assert plan.max_displacement == pytest.approx(expected_js), where
+        assert plan.J_s_m == pytest.approx(expected_js), where
         again = Plan.from_dict(json.loads(json.dumps(plan.to_dict(include_targets=True))))
         assert np.array_equal(again.targets, plan.targets) and again.solver == plan.solver, where
         assert again.info == json.loads(json.dumps(plan.info)), where

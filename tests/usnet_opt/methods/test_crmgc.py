@@ -49,7 +49,7 @@ def test_plan_reports_gcn_facts(remaining):
     assert plan.connected == is_connected(plan.targets)
     if info["gcn_connected"]:
         assert not info["fallback_used"]
-        assert plan.max_displacement == pytest.approx(info["gcn_max_displacement_m"], rel=1e-5)
+        assert plan.J_s_m == pytest.approx(info["gcn_max_displacement_m"], rel=1e-5)
     json.dumps(plan.to_dict())
 
 
@@ -70,7 +70,7 @@ def test_disconnected_gcn_output_falls_back_to_gco(remaining):
 def test_already_connected_input_is_left_alone():
     x = np.array([[0.0, 0, 0], [100, 0, 0], [200, 0, 0]])
     plan = CRMGC(**TINY).plan(x)
-    assert plan.connected and plan.max_displacement == 0.0 and plan.info["already_connected"]
+    assert plan.connected and plan.J_s_m == 0.0 and plan.info["already_connected"]
 
 
 def test_seed_makes_plans_reproducible(remaining):
@@ -120,7 +120,7 @@ def test_plan_command_with_crmgc(tmp_path, remaining, capsys):
     code = main(argv)
     payload = json.loads(capsys.readouterr().out)
     assert code == (0 if payload["connected"] else 1)
-    assert {"max_displacement_m", "connected", "wall_time_s", "info", "solver"} <= set(payload)
+    assert {"J_s_m", "connected", "wall_time_s", "info", "solver"} <= set(payload)
     assert {"fallback_used", "gcn_connected"} <= set(payload["info"]) and payload["solver"] is None
     assert load_positions(out).shape == remaining.shape
 
@@ -297,7 +297,7 @@ def test_the_gco_fallback_contracts_where_epsilon_one_swaps_two_uavs():
     plan = CRMGC(**dict(TINY, episodes=2, output="displacement", displacement_scale=1.0)).plan(apart, seed=0)
     assert plan.info["gcn_connected"] is False and plan.info["fallback_used"] is True
     assert plan.info["fallback_epsilon"] == 0.99 and plan.info["fallback_reason"] == "connected"
-    assert plan.connected and 2440.0 <= plan.max_displacement < 2600.0
+    assert plan.connected and 2440.0 <= plan.J_s_m < 2600.0
 
 
 # -- the default start: the shipped meta initialisation where it applies ------------------------

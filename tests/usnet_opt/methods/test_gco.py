@@ -18,7 +18,7 @@ def test_gco_plan_is_x_k_star_and_connected(swarm200):
     assert plan.connected
     assert np.allclose(plan.targets, reference.positions)
     assert plan.info["k_star"] == reference.k_star
-    assert plan.max_displacement == pytest.approx(reference.L_max)
+    assert plan.J_s_m == pytest.approx(reference.L_max)
 
 
 def test_reference_code_preset_uses_its_eta_and_epsilon():

@@ -98,7 +98,7 @@ def test_plans_on_small_swarms_are_connected_as_the_core_rechecks(seed):
     assert plan.connected and is_connected(plan.targets, DEFAULT_LINK_MODEL)
     # The network's own best iterate is used when it is connected; otherwise the shrink fallback.
     assert plan.info["fallback_used"] == (not plan.info["method_connected"])
-    assert plan.max_displacement == pytest.approx(float(np.linalg.norm(plan.targets - remaining, axis=1).max()))
+    assert plan.J_s_m == pytest.approx(float(np.linalg.norm(plan.targets - remaining, axis=1).max()))
 
 
 def test_without_fallback_the_networks_best_iterate_flies_and_the_core_decides():
@@ -223,4 +223,4 @@ def test_flown_by_the_simulator_it_reconnects_a_small_swarm():
     remaining, destroyed = _damaged_swarm(30, 12, 0)
     swarm = np.vstack([remaining, destroyed])
     result = simulate(swarm, MLDAGL(**LIGHT), destroyed=list(range(len(remaining), len(swarm))), horizon=800, seed=0)
-    assert result.healed and result.steps_to_connect <= int(np.ceil(result.method_info["plans"][0]["max_displacement_m"]))
+    assert result.healed and result.steps_to_connect <= int(np.ceil(result.method_info["plans"][0]["J_s_m"]))

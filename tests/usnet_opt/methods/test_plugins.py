@@ -112,7 +112,7 @@ def test_a_campaign_and_a_report_restricted_to_the_plugin(beacon_installed, tmp_
     # no UAV must fly farther than 450 m.
     for record in (r["metrics"] for r in records):
         assert record["plan_connected"] is True
-        assert record["healed"] == (record["plan_max_displacement_m"] <= record["horizon"] + 1e-9)
+        assert record["healed"] == (record["plan_J_s_m"] <= record["horizon"] + 1e-9)
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "Beacon (plugin)" in html
 

@@ -96,7 +96,7 @@ def test_checked_plan_recomputes_connectivity_and_displacement():
     plan = checked_plan(
         positions, positions + [[10, 0, 0], [-10, 0, 0]], method="x", link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0
     )
-    assert not plan.connected and plan.max_displacement == pytest.approx(10.0)
+    assert not plan.connected and plan.J_s_m == pytest.approx(10.0)
     with pytest.raises(ValueError, match="shape"):
         checked_plan(positions, positions[:1], method="x", link_model=DEFAULT_LINK_MODEL, wall_time_s=0.0)
 

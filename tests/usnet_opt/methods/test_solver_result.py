@@ -67,10 +67,11 @@ def test_details_of_each_formulation_are_read_back_by_their_type():
 
 
 def test_last_release_keys_are_read_with_a_warning():
-    old = {"status": "optimal", "objective_m": 50.0, "lower_bound_m": 50.0, "gap": 0.0, "solver": "SCIP",
+    # The last release's keys (rename: keep)
+    old = {"status": "optimal", "objective_m": 50.0, "lower_bound_m": 50.0, "gap": 0.0, "solver": "SCIP",  # rename: keep
            "formulation": "misocp", "wall_time_s": 2.0, "lower_bound_name": "tree-search", "local_optimum": False,
            "details": {"heuristic_objective": 51.0, "a_priori_bound": 40.0, "processes": 1, "lower_bound_name": "x"}}
-    with pytest.warns(DeprecationWarning, match="objective_m"):
+    with pytest.warns(DeprecationWarning, match="objective_m"):  # rename: keep
         result = SolverResult.from_dict(old)
     assert result.J_s_m == 50.0 and result.details.heuristic_J_s_m == 51.0 and result.details.a_priori_bound_m == 40.0
     assert result.details.processes == 1

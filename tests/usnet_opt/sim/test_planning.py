@@ -18,14 +18,14 @@ def test_a_controller_is_flown_until_connected():
     plan = plan_with(CEN(), TWO_APART)
     # Both fly 1 m per step towards the centroid: 300 - 2 t <= 120 from t = 90 on.
     assert plan.connected and plan.info == {"steps_to_connect": 90, "healed": True}
-    assert plan.max_displacement == pytest.approx(90.0)
+    assert plan.J_s_m == pytest.approx(90.0)
     assert plan.method == "cen" and plan.solver is None
 
 
 def test_a_short_horizon_is_reported_as_not_healed():
     plan = plan_with(CEN(), TWO_APART, motion=MotionParameters(horizon_steps=10))
     assert not plan.connected and plan.info == {"steps_to_connect": None, "healed": False}
-    assert plan.max_displacement == pytest.approx(10.0)
+    assert plan.J_s_m == pytest.approx(10.0)
 
 
 def test_a_planner_plans_itself():

@@ -25,7 +25,7 @@ def test_cen_two_uavs_on_a_line_known_js():
     result = simulate(_line(0, 300), CEN(), horizon=200)
     assert result.healed
     assert result.steps_to_connect == 90
-    assert result.max_displacement == pytest.approx(90.0)
+    assert result.J_s_m == pytest.approx(90.0)
     assert result.script_js == 89
     assert result.clusters_per_step[89] == 2 and result.clusters_per_step[90] == 1
     # CEN stops at connection: nothing moves afterwards and J_c counts steps 90..200.
@@ -42,12 +42,12 @@ def test_cen_after_one_off_destruction_of_the_middle():
     # the reported J_s matches the trajectory
     alive = result.alive
     moved = np.linalg.norm(result.trajectory[result.steps_to_connect][alive] - result.trajectory[0][alive], axis=1)
-    assert moved.max() == pytest.approx(result.max_displacement)
+    assert moved.max() == pytest.approx(result.J_s_m)
 
 
 def test_not_healed_when_the_horizon_is_too_short():
     result = simulate(_line(0, 300), CEN(), horizon=50)
-    assert not result.healed and result.steps_to_connect is None and result.max_displacement is None
+    assert not result.healed and result.steps_to_connect is None and result.J_s_m is None
     assert result.J_c == 0.0 and result.script_js == 50
     summary = result.to_dict()
     assert summary["steps_to_connect"] is None and summary["displacement_at_connection_m"] is None
@@ -56,7 +56,7 @@ def test_not_healed_when_the_horizon_is_too_short():
 
 def test_connected_destruction_gives_zero_js():
     result = simulate(_line(0, 100, 200), CEN(), destroyed=[2], horizon=10)
-    assert result.steps_to_connect == 0 and result.max_displacement == 0.0 and result.J_c == 1.0
+    assert result.steps_to_connect == 0 and result.J_s_m == 0.0 and result.J_c == 1.0
 
 
 def test_planner_is_flown_to_its_targets(swarm200):
@@ -66,7 +66,7 @@ def test_planner_is_flown_to_its_targets(swarm200):
     plan = planner.plan(swarm200[result.alive])
     # Flying straight at 1 m/step, the swarm connects no later than the longest flight.
     assert result.healed
-    assert result.steps_to_connect <= int(np.ceil(plan.max_displacement)) + 1
+    assert result.steps_to_connect <= int(np.ceil(plan.J_s_m)) + 1
     assert result.method_info["plans"][0]["connected"]
 
 

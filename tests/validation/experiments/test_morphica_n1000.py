@@ -38,8 +38,8 @@ def test_a_method_run_stores_the_benchmark_step_hashes_and_the_published_row():
     assert record.healed and record.benchmark_steps == record.steps_to_connect - 1
     assert record.published_method == "CEN" and record.published_rmst_steps == 1696.5
     # No run can beat the physical limit: J_s >= the certified bound, and steps >= J_s / (1 m per step).
-    assert record.max_displacement_m >= record.lower_bound_m - 1e-6
-    assert record.steps_to_connect >= record.max_displacement_m - 1e-6
+    assert record.J_s_m >= record.lower_bound_m - 1e-6
+    assert record.steps_to_connect >= record.J_s_m - 1e-6
 
 
 def test_a_limit_brackets_the_flown_plan_and_the_report_reads_it():

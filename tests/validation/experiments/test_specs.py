@@ -104,7 +104,7 @@ def test_hyper_parameter_trials_shapes():
 def test_one_off_trial_is_deterministic():
     parameters = {"n_uavs": 200, "swarm_seed": 0, "method": "cen", "options": {}, "destroyed": 100}
     first, second = one_off_trial(parameters, 3), one_off_trial(parameters, 3)
-    for key in ("steps_to_connect", "max_displacement_m", "healed", "clusters_at_start"):
+    for key in ("steps_to_connect", "J_s_m", "healed", "clusters_at_start"):
         assert first[key] == second[key]
     assert first["healed"] and first["clusters_at_start"] > 1
 
@@ -143,8 +143,8 @@ def test_changed_records_are_versioned():
     # reports and settings; mdsg: the logs' numbers of each case; claims: as gaps' MISOCP; fig10,
     # fig11, fig12, fig15_16, gaps, mdsg, morphica, claims: CR-MGC's on-line training of issue 30;
     # fig11, gaps, mdsg, morphica again: MDSG-GC's and DEMD's plans of issue 30)
-    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "7", "fig12": "4",
-                        "fig15_16": "6", "gaps": "11", "scale": "1", "mdsg": "4", "morphica": "3", "limits": "1",
+    assert versions == {"fig6": "3", "fig7": "4", "fig8": "4", "fig9": "3", "fig10": "5", "fig11": "8", "fig12": "5",
+                        "fig15_16": "6", "gaps": "12", "scale": "1", "mdsg": "5", "morphica": "4", "limits": "1",
                         "claims": "5"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
