@@ -72,11 +72,10 @@ RULES: list[tuple[re.Pattern[str], str, object]] = [
     _PLAN_KEY := (re.compile(_WORD + r"plan_max_displacement_m\b"), "plan_J_s_m", lambda path: path not in SIMULATE_JSON),
     _KEY := (re.compile(_WORD + r"max_displacement_m\b"), "J_s_m", None),
     (re.compile(r"\.max_displacement\b(?!_)"), ".J_s_m", lambda path: not path.startswith(GCN_PATHS)),
-    # SimulationResult's field and its constructor keyword (the local name stays).
+    # SimulationResult's (and its trace's) field and its constructor keyword (a local name stays).
     (re.compile(r"^(\s+)max_displacement: float \| None$", re.M), r"\1J_s_m: float | None",
      lambda path: path == "usnet_opt/sim/simulator.py"),
-    (re.compile(r"\bmax_displacement=max_displacement\b"), "J_s_m=max_displacement",
-     lambda path: path == "usnet_opt/sim/simulator.py"),
+    (re.compile(r"(?<![\w.])max_displacement=(?!=)"), "J_s_m=", lambda path: path == "usnet_opt/sim/simulator.py"),
     (re.compile(r"^(\s+)max_displacement : float or None$", re.M), r"\1J_s_m : float or None",
      lambda path: path == "usnet_opt/sim/simulator.py"),
     # ExactCheck's J_s (validation.check) and the solver account's last-release name.
