@@ -6,7 +6,8 @@
 * :mod:`solvers.misocp` -- the exact MISOCP as a package: options, formulation (build/recover),
   the SCIP bridge and its plugins, the bound-raising rounds, the parallel SCIP member;
 * :mod:`solvers.nlp` -- CasADi/IPOPT with the exact CLEC, and Bonmin on the MINLP;
-* :mod:`solvers.result` -- the shared result type and status enum;
+* :mod:`solvers.result` -- builds the one result type and its status enum (defined in the core,
+  :mod:`usnet_opt.methods.solver_result`, which a plan carries) and re-checks every plan;
 * :mod:`solvers.planners` -- the planners ``mst-socp``, ``misocp``, ``nlp``, registered with the
   core through the ``usnet_opt.methods`` entry-point group.
 

@@ -225,9 +225,24 @@ def _with_simulation_alias(text: str) -> str:
     return text[: field_line.end()] + _SIMULATION_ALIAS + "\n" + text[field_line.end():]
 
 
+#: Lines whose meaning the rename turns around, rewritten first and then kept: ``path -> [(pattern,
+#: replacement)]``. The report's test of a renamed metric renamed J_s_m away; now it renames the
+#: old name back in.
+TURNED_AROUND: dict[str, list[tuple[str, str]]] = {
+    "tests/reports/test_html.py": [
+        ('metrics["J_s_m"] = metrics.pop("max_displacement_m")', 'metrics["max_displacement_m"] = metrics.pop("J_s_m")'),
+        (r"missing: \['max_displacement_m'\]; unknown: \['J_s_m'\]", r"missing: \['J_s_m'\]; unknown: \['max_displacement_m'\]"),
+    ],
+}
+
+
 def _rewrite_line(line: str, path: str) -> str:
     if KEEP in line:
         return line
+    for old, new in TURNED_AROUND.get(path, ()):
+        if old in line:
+            ending = "\n" if line.endswith("\n") else ""
+            return line[: len(line) - len(ending)].replace(old, new) + f"  # {KEEP}" + ending
     for pattern, replacement, applies in RULES:
         if applies is None or applies(path):
             line = pattern.sub(replacement, line)

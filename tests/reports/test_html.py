@@ -378,9 +378,9 @@ def test_figure_functions_return_figures(ok_records):
 def test_a_renamed_metric_breaks_its_figure_loudly(ok_records, tmp_path):
     (record,) = [r for r in ok_records if r["experiment"] == "fig11"][:1]
     metrics = dict(record["metrics"])
-    metrics["J_s_m"] = metrics.pop("J_s_m")
+    metrics["max_displacement_m"] = metrics.pop("J_s_m")  # rename: keep
     renamed = {**record, "metrics": metrics}
-    with pytest.raises(RecordSchemaError, match=r"one_off.Record .*missing: \['J_s_m'\]; unknown: \['J_s_m'\]"):
+    with pytest.raises(RecordSchemaError, match=r"one_off.Record .*missing: \['J_s_m'\]; unknown: \['max_displacement_m'\]"):  # rename: keep
         figures.figure_11([renamed])
     with pytest.raises(RecordSchemaError):
         tables.js_summary([renamed])

@@ -31,6 +31,10 @@ def test_rules_rename_each_layer_and_leave_kept_lines_and_the_gcn_alone():
     assert rewrite('"gcn_max_displacement_m"\n', "usnet_opt/x.py") == '"gcn_max_displacement_m"\n'  # rename: keep
     kept = 'data["max_displacement_m"]  # rename: keep\n'
     assert rewrite(kept, "usnet_opt/methods/base.py") == kept
+    # A test that renamed J_s_m away now renames the old name back in, and is kept from then on.
+    turned = rewrite('    metrics["J_s_m"] = metrics.pop("max_displacement_m")\n', "tests/reports/test_html.py")
+    assert turned == '    metrics["max_displacement_m"] = metrics.pop("J_s_m")  # rename: keep\n'
+    assert rewrite(turned, "tests/reports/test_html.py") == turned
     # The simulate command's JSON keeps its key; the plans inside it are renamed.
     line = 'payload["plan_max_displacement_m"], plans[0]["max_displacement_m"]\n'  # rename: keep
     assert rewrite(line, "usnet_opt/commands/simulate.py") == 'payload["plan_max_displacement_m"], plans[0]["J_s_m"]\n'  # rename: keep
