@@ -28,8 +28,6 @@ REASON_MARKER = "long because"
 #: "path::qualified name". Remove an entry when its function is split: the test fails on an
 #: entry whose function is gone or no longer long, so that the list only shrinks.
 ALLOWED_LONG = {
-    # reports/ (branch experiments: an experiment is one module, the report discovers it)
-    "reports/html.py::collect_report",
     # validation/claims/ (no branch owns it in this round; the lead assigns the split)
     "validation/claims/gcn.py::_one_network",
 }

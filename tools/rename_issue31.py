@@ -201,6 +201,16 @@ def _bump_versions(text: str, path: str, bumped: dict[str, str]) -> str:
     return pattern.sub(bump, text)
 
 
+def _issue31_versions(text: str) -> dict[str, str]:
+    """The experiments of a module whose version carries this script's comment, and that version."""
+    found = {}
+    for match in re.finditer(r"^\s*# Version (\d+): issue 31's names.*\n.*version=\"(\d+)\"", text, re.M):
+        names = re.findall(r'ExperimentSpec\(\s*"([^"]+)"', text[: match.start()])
+        if names and match.group(1) == match.group(2):
+            found[names[-1]] = match.group(2)
+    return found
+
+
 def _pin_versions(text: str, bumped: dict[str, str]) -> str:
     """The versions pinned in tests/validation/experiments/test_specs.py, moved to ``bumped``."""
     for name, version in bumped.items():
@@ -280,6 +290,10 @@ def main(argv: list[str] | None = None) -> int:
                 changed.append(relative)
                 if not args.check:
                     file.write_text(new, encoding="utf-8")
+    # The pins follow every version this script set, also one a merge brought in unchanged.
+    for module in sorted((root / "validation" / "experiments").glob("*.py")):
+        for name, version in _issue31_versions(module.read_text(encoding="utf-8")).items():
+            bumped.setdefault(name, version)
     pins = root / "tests" / "validation" / "experiments" / "test_specs.py"
     if bumped and pins.is_file():
         text = pins.read_text(encoding="utf-8")
