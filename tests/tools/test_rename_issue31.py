@@ -51,6 +51,9 @@ def test_versions_are_bumped_only_for_the_records_that_change_and_the_pins_follo
     bumped = {}
     only = script._bump_versions(text, "validation/experiments/morphica_n1000.py", bumped)
     assert 'Record, version="4"' in only and 'LimitRecord, version="1"' in only and bumped == {"a": "4"}
+    # A version this script set is found again, also in a module a merge brought in unchanged.
+    assert script._issue31_versions(once) == {"a": "4", "b": "2"}
+    assert script._issue31_versions(text) == {}
     pins = 'assert versions == {"a": "3", "b": "1", "c": "2"}\n'
     assert script._pin_versions(pins, {"a": "4"}) == 'assert versions == {"a": "4", "b": "1", "c": "2"}\n'
 
