@@ -444,7 +444,7 @@ def _gap_rows(ok: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
                 status if not isinstance(error, str) else f"{status}: {error}"
                 for status, error in zip(gap_rows.get("status", [None] * len(gap_rows)), gap_rows["error"])
             ]
-        keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound", "lower_bound_name",
+        keep = [c for c in ("destroyed", "seed", "planner", "J_s_m", "connected", "lower_bound_m", "lower_bound_name",
                             "ratio_to_bound", "gap_to_best", "wall_time_s", "status") if c in gap_rows]
         gap_rows = _label_methods(gap_rows[keep], "planner")
         if "lower_bound_name" in gap_rows:

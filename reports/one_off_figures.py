@@ -105,7 +105,7 @@ def figure_11(records: Iterable[Mapping[str, Any]]) -> Figure | None:
             ax_steps.plot(x[censored], [means[i] for i in censored], linestyle="none", marker=style.get("marker") or "o",
                           markersize=5, markerfacecolor="white", markeredgecolor=style["color"], markeredgewidth=1.1,
                           label="_nolegend_")
-        metres = [[v for v in (number(row.record.max_displacement_m) for row in table[method][k]) if v is not None]
+        metres = [[v for v in (number(row.record.J_s_m) for row in table[method][k]) if v is not None]
                   for k in counts]
         m_mean = [float(np.mean(m)) if m else np.nan for m in metres]
         m_ci = [bootstrap_interval(m, np.mean, seed=0) if m else (np.nan, np.nan) for m in metres]
@@ -171,7 +171,7 @@ def _meta_effect(rows: Sequence[Row], label: str = "crmgc-meta", other: str = "c
     if not pairs:
         return None
     steps = [(js_steps(a), js_steps(b)) for a, b in pairs]
-    metres = [(number(a.max_displacement_m), number(b.max_displacement_m)) for a, b in pairs]
+    metres = [(number(a.J_s_m), number(b.J_s_m)) for a, b in pairs]
     metres = [(a, b) for a, b in metres if a is not None and b is not None]
     faster = sum(a < b for a, b in steps)
     slower = sum(a > b for a, b in steps)

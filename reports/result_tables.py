@@ -43,7 +43,7 @@ JS_CENSORED_TABLE = TableSpec(
            "censored at T the restricted and the capped mean are the same number; the restricted mean says what it is."),
     "No Fig. 11 records.")
 JS_METRE_TABLE = TableSpec(
-    "js_m", "J_s [m] per destroyed count and method (Fig. 11)", ("fig11",),
+    "J_s_m", "J_s [m] per destroyed count and method (Fig. 11)", ("fig11",),
     lambda records: tables.js_summary_wide(records, unit="m"),
     "Mean largest displacement at reconnection, over healed runs only (an en dash: no run healed).",
     "No Fig. 11 records.")

@@ -62,7 +62,7 @@ def figure_12(records: Iterable[Mapping[str, Any]]) -> Figure | None:
         # The plan's largest flight and the displacement flown until the swarm reconnected (the
         # text's J_s [m]) differ when the UAVs reconnect before reaching their targets.
         trace = record.traces.get(method)
-        flown = None if trace is None else number(trace.max_displacement_m)
+        flown = None if trace is None else number(trace.J_s_m)
         ax_c.set_title(f"(c) {method_label(method)} flights: largest planned {largest:.0f} m, flown "
                        + (f"{flown:.0f} m until connected" if flown is not None else "n/a"), fontsize=9)
     else:
@@ -106,7 +106,7 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
         text += f"{method_label(method)} did not run"
     else:
         connected = trace.steps_to_connect
-        text += f"{method_label(method)} largest displacement {format_value(number(trace.max_displacement_m))} m"
+        text += f"{method_label(method)} largest displacement {format_value(number(trace.J_s_m))} m"
         text += f", connected at step {connected}" if connected is not None else ", connected never (not healed)"
     if healed:
         first = min(healed.values())
@@ -120,7 +120,7 @@ def measure_12(records: Iterable[Mapping[str, Any]]) -> str:
         def said(name: str) -> str:
             trace = traces[name]
             connected = trace.steps_to_connect
-            return (f"{method_label(name)} {format_value(number(trace.max_displacement_m))} m, "
+            return (f"{method_label(name)} {format_value(number(trace.J_s_m))} m, "
                     + (f"step {connected}" if connected is not None else "not healed"))
 
         text += "; under the other settings (largest displacement, connected at): " + ", ".join(said(n) for n in variants)

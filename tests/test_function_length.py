@@ -28,10 +28,6 @@ REASON_MARKER = "long because"
 #: "path::qualified name". Remove an entry when its function is split: the test fails on an
 #: entry whose function is gone or no longer long, so that the list only shrinks.
 ALLOWED_LONG = {
-    # solvers/ (branch solver-results: typed solver results and the MISOCP's explicit state)
-    "solvers/nlp.py::solve_nlp",
-    "solvers/nlp.py::solve_minlp",
-    "solvers/tree_search.py::tree_branch_and_bound",
     # validation/claims/ (no branch owns it in this round; the lead assigns the split)
     "validation/claims/gcn.py::_one_network",
 }

@@ -33,7 +33,7 @@ class Trace(ExperimentRecord):
     clusters : tuple of int
         Clusters per time step, t = 0..T.
     steps_to_connect : int or None
-    max_displacement_m : float or None
+    J_s_m : float or None
     initialisation : str or None
         How a GCN planner's network started.
     """
@@ -43,7 +43,7 @@ class Trace(ExperimentRecord):
     method: str
     clusters: tuple[int, ...]
     steps_to_connect: int | None
-    max_displacement_m: float | None
+    J_s_m: float | None
     initialisation: str | None
 
 
@@ -95,7 +95,8 @@ SPECS = (
                    # Version 3: methods keyed by label, with the CR-MGC variants of Fig. 11.
                    # Version 4: CR-MGC's on-line training of issue 30 changes its plans.
                    # Version 5: the record stores the hashes of its instance, which the report's manifest reads.
-                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="5"),
+                   # Version 6: issue 31's names (J_s_m, plan_J_s_m, lower_bound_m).
+                   "validation.experiments.single_destruction:single_destruction_trial", Record, version="6"),
 )
 
 
@@ -151,7 +152,7 @@ def single_destruction_trial(parameters: dict[str, Any], seed: int) -> dict[str,
             method=name,
             clusters=tuple(int(c) for c in result.clusters_per_step),
             steps_to_connect=result.steps_to_connect,
-            max_displacement_m=result.max_displacement,
+            J_s_m=result.J_s_m,
             initialisation=first_plan.get("initialisation"),
         )
         if label == shown and first_plan:
