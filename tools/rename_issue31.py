@@ -56,8 +56,8 @@ KEEP = "rename: keep"
 #: Paths whose ``.max_displacement`` is the GCN's objects' field, not a plan's or a run's.
 GCN_PATHS = ("usnet_opt/gcn/", "tests/usnet_opt/gcn/", "validation/claims/gcn.py")
 
-#: The simulate command's JSON keeps its key ``plan_max_displacement_m`` (its owner, usnet_opt/sim,
-#: deprecates keys through ``DEPRECATED_KEYS``); the plans inside it are renamed.
+#: The simulate command's JSON prints ``plan_J_s_m`` and keeps ``plan_max_displacement_m`` as a
+#: deprecated alias (``DEPRECATED_KEYS``), so these files name the old key on purpose.
 SIMULATE_JSON = ("usnet_opt/sim/simulator.py", "usnet_opt/commands/simulate.py", "tests/usnet_opt/commands/test_simulate.py")
 
 #: Where ``"lower_bound"`` is the gap study's column (its rows, tables and claims).

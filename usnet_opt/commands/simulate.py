@@ -338,8 +338,8 @@ def _one_off_lines(result: SimulationResult, payload: dict[str, Any], args: argp
         f"clusters at end:     {int(result.clusters_per_step[-1])}",
         f"wall time:           {result.wall_time_s:.3f} s",
     ]
-    if payload["plan_max_displacement_m"] is not None:
-        lines.insert(5, f"plan's J_s:          {payload['plan_max_displacement_m']:.3f} m (its farthest target; the "
+    if payload["plan_J_s_m"] is not None:
+        lines.insert(5, f"plan's J_s:          {payload['plan_J_s_m']:.3f} m (its farthest target; the "
                         "swarm may connect before the UAVs reach their targets)")
     if found is not None:
         benchmark, case = found

@@ -40,8 +40,8 @@ RESULT_KEYS: dict[str, str] = {
     "displacement_at_connection_m": "one-off J_s in metres as flown: the largest distance [m] any remaining UAV is from "
                                     "its start at that step (null when not healed); at most steps_to_connect x the speed "
                                     "(1 m per step) and, for a planner flown straight to its one plan, at most "
-                                    "plan_max_displacement_m: the swarm may connect before the UAVs reach their targets",
-    "plan_max_displacement_m": "a planner's first plan: its J_s [m], the farthest target from its UAV's start (null for "
+                                    "plan_J_s_m: the swarm may connect before the UAVs reach their targets",
+    "plan_J_s_m": "a planner's first plan: its J_s [m], the farthest target from its UAV's start (null for "
                                "a controller, which keeps no plan); the plans themselves are in method_info.plans",
     "J_c": "connected time-step ratio (1/T) sum_t 1{C_t = 1} over t = 1..T, eq. (11)",
     "steps_connected": "time steps t in 1..T with one cluster",
@@ -66,6 +66,7 @@ RESULT_KEYS: dict[str, str] = {
 DEPRECATED_KEYS: dict[str, str] = {
     "J_s_steps": "steps_to_connect (the same number; J_s_steps will be removed)",
     "J_s_m": "displacement_at_connection_m (the same distance; J_s_m will be removed)",
+    "plan_max_displacement_m": "plan_J_s_m (the same distance; plan_max_displacement_m will be removed)",
 }
 
 #: Decimal places of the distances in :meth:`SimulationResult.to_dict` (micrometres: the
@@ -177,12 +178,13 @@ class SimulationResult:
         flown = None if self.J_s_m is None else round(float(self.J_s_m), _DISTANCE_DECIMALS)
         plans = self.method_info.get("plans") or []
         planned = plans[0].get("J_s_m") if plans and isinstance(plans[0], dict) else None
+        plan_J_s = None if planned is None else round(float(planned), _DISTANCE_DECIMALS)
         return {
             "method": self.method,
             "healed": bool(self.healed),
             "steps_to_connect": self.steps_to_connect,
             "displacement_at_connection_m": flown,
-            "plan_max_displacement_m": None if planned is None else round(float(planned), _DISTANCE_DECIMALS),
+            "plan_J_s_m": plan_J_s,
             "J_c": float(self.J_c),
             "steps_connected": self.steps_connected,
             "longest_disconnected_stretch": self.longest_disconnected_stretch,
@@ -200,6 +202,7 @@ class SimulationResult:
             "method_info": self.method_info,
             "J_s_steps": self.steps_to_connect,
             "J_s_m": flown,
+            "plan_max_displacement_m": plan_J_s,
             "deprecated_keys": dict(DEPRECATED_KEYS),
         }
 

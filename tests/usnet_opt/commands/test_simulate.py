@@ -42,15 +42,16 @@ def test_json_keys_say_what_they_hold(gco_run, capsys):
     payload = json.loads(_run([*gco_run, "--json"], capsys))
     assert "J_s_script" not in payload  # the published script's count is not the toolkit's
     steps, flown = payload["steps_to_connect"], payload["displacement_at_connection_m"]
-    planned = payload["plan_max_displacement_m"]
+    planned = payload["plan_J_s_m"]
     # J_s as flown: at most the steps at the speed, at most the plan's farthest target (the swarm
     # connects on the way), and a measurement in micrometres, not float noise
     assert 0 < flown <= steps * MotionParameters().speed_m_per_step + 1e-6
     assert flown <= planned + 1e-6 and planned == pytest.approx(payload["method_info"]["plans"][0]["J_s_m"])
     assert flown == round(flown, 6)
     # the old names stay for older readers, each with what replaces it
-    assert payload["J_s_steps"] == steps and payload["J_s_m"] == flown
-    assert set(payload["deprecated_keys"]) == set(DEPRECATED_KEYS) == {"J_s_steps", "J_s_m"}
+    assert payload["J_s_steps"] == steps and payload["J_s_m"] == flown and payload["plan_max_displacement_m"] == planned
+    assert set(payload["deprecated_keys"]) == set(DEPRECATED_KEYS) == {"J_s_steps", "J_s_m", "plan_max_displacement_m"}
+    assert "plan_J_s_m" in payload["deprecated_keys"]["plan_max_displacement_m"]
     assert "steps_to_connect" in payload["deprecated_keys"]["J_s_steps"]
     assert "displacement_at_connection_m" in payload["deprecated_keys"]["J_s_m"]
 
@@ -66,7 +67,7 @@ def test_every_json_key_is_documented_in_help(gco_run, capsys):
     assert set(payload) <= set(documented)
     # units and the convention are stated where they matter
     for key, words in (("steps_to_connect", "the first step, counted after the UAVs' moves"),
-                       ("displacement_at_connection_m", "[m]"), ("plan_max_displacement_m", "farthest target"),
+                       ("displacement_at_connection_m", "[m]"), ("plan_J_s_m", "farthest target"),
                        ("J_s_steps", "deprecated: use steps_to_connect")):
         entry = re.search(rf"^  {key}: (.*?)(?=^  \w+: |\Z)", keys, flags=re.M | re.S).group(1)
         assert words in " ".join(entry.split()), key
@@ -77,7 +78,7 @@ def test_text_output_names_each_number(gco_run, capsys):
     payload = json.loads(_run([*gco_run, "--json"], capsys))
     assert f"steps to connect:    {payload['steps_to_connect']} (J_s in steps" in out
     assert f"J_s as flown:        {payload['displacement_at_connection_m']:.3f} m (the farthest UAV from its start" in out
-    assert f"plan's J_s:          {payload['plan_max_displacement_m']:.3f} m (its farthest target" in out
+    assert f"plan's J_s:          {payload['plan_J_s_m']:.3f} m (its farthest target" in out
 
 
 def test_a_controller_has_no_plan(tmp_path, capsys):
@@ -85,4 +86,4 @@ def test_a_controller_has_no_plan(tmp_path, capsys):
     save_positions(swarm, np.array([[0, 0, 0], [300, 0, 0], [0, 300, 0.0]]))
     payload = json.loads(_run(["simulate", "--positions", str(swarm), "--destroy", "0", "--method", "hero",
                                "--no-progress", "--json", "--horizon", "50"], capsys))
-    assert payload["plan_max_displacement_m"] is None and "plans" not in payload["method_info"]
+    assert payload["plan_J_s_m"] is None and "plans" not in payload["method_info"]
