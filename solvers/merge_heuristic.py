@@ -546,10 +546,18 @@ def _local_ruins(
         _, planned = local.plan(candidate)
         if float(np.linalg.norm(planned[members] - positions[members], axis=1).max()) >= ceiling * (1.0 - 1e-9):
             continue
+        value = float(np.linalg.norm(planned - positions, axis=1).max())
+        if value > best:
+            # Another region holds the largest displacement, and this plan would raise it by a
+            # rounding error: the plan returned must be the plan whose J_s is reported.
+            continue
         best_targets, best_tree = planned, candidate
-        value = float(np.linalg.norm(best_targets - positions, axis=1).max())
         if value >= best * (1.0 - 1e-9):
-            best = min(best, value)  # another region still holds the largest displacement
+            # A move along the plateau (another region still holds the largest displacement); a
+            # rounding error's gain is recorded, so the reported J_s stays the held plan's.
+            if value < best:
+                best = value
+                improvements.append((time.perf_counter() - start, best))
             continue
         # Every UAV free on the new tree: the held plan is one of its solutions, so no worse.
         whole, replanned = oracle.plan(candidate)

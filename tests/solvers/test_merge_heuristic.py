@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from solvers.bounds import best_lower_bound
@@ -187,6 +187,9 @@ def test_bad_ruin_parameters_are_named(name, value):
 
 @settings(max_examples=15, deadline=None)
 @given(small_swarms(min_size=3, max_size=5, box=(700.0, 700.0, 60.0)))
+# A plateau move whose J_s was a rounding error above the best once left the reported J_s 3e-8 m
+# below the returned plan's.
+@example(np.array([[87.0, 636.0, 37.0], [380.0, 347.0, 45.0], [0.0, 0.0, 0.0], [155.0, 10.0, 0.0]]))
 def test_local_ruins_only_lower_j_s_and_never_below_the_optimum(positions):
     oracle, objective, targets, tree = _star_start(positions)
     found = ruin_and_recreate(oracle, objective=objective, targets=targets, tree=tree, seconds=20.0, region=3,
