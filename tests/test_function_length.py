@@ -35,7 +35,6 @@ ALLOWED_LONG = {
     # reports/ (branch experiments: an experiment is one module, the report discovers it)
     "reports/html.py::collect_report",
     # validation/claims/ (no branch owns it in this round; the lead assigns the split)
-    "validation/claims/gcn.py::_one_network",
 }
 
 

@@ -159,8 +159,18 @@ def test_verify_prints_a_table_and_exits_zero(tmp_path, capsys):
 # --------------------------------------------------------------------------- eq. (d_range)
 
 
-def test_eta_reading_swapped_reproduces_the_text_and_printed_does_not():
+#: The sweeps' repetitions per destroyed count: the claim's own (5), slow; one in the default run,
+#: where the trends and the mirror image hold as well.
+SWEEP_REPETITIONS = [pytest.param(5, marks=pytest.mark.slow, id="claim"), pytest.param(1, id="small")]
+
+
+@pytest.mark.parametrize("repetitions", SWEEP_REPETITIONS)
+def test_eta_reading_swapped_reproduces_the_text_and_printed_does_not(repetitions, monkeypatch):
+    from validation.claims import hyperparameters
+
+    monkeypatch.setattr(hyperparameters, "_SWEEP_REPETITIONS", repetitions)
     record = run_claim("eta-reading")
+    assert f"x {repetitions} seeded one-off UEDs" in record["size_note"]
     assert record["status"] == "ok", record.get("traceback")
     assert record["verdict"] == "holds with correction"
     assert record["verdict_by_setting"] is None
@@ -182,9 +192,12 @@ def test_eta_reading_swapped_reproduces_the_text_and_printed_does_not():
     assert "(1 - eta) d_min + eta d_max" in record["corrected_statement"]
 
 
-def test_eta_epsilon_choice_runs_under_the_settled_reading():
+@pytest.mark.parametrize("repetitions", SWEEP_REPETITIONS)
+def test_eta_epsilon_choice_runs_under_the_settled_reading(repetitions, monkeypatch):
     from usnet_opt.params import DEFAULT_ETA_READING
+    from validation.claims import hyperparameters
 
+    monkeypatch.setattr(hyperparameters, "_SWEEP_REPETITIONS", repetitions)
     record = run_claim("eta-epsilon-choice")
     assert record["status"] == "ok", record.get("traceback")
     evidence = record["evidence"]
@@ -239,9 +252,13 @@ def test_cluster_term_check_detects_a_differentiable_cluster_term(monkeypatch):
     assert facts["tensors_with_nonzero_cluster_term_gradient"] == facts["parameter_tensors"]
 
 
-def test_cluster_term_claim_holds_on_fresh_trained_and_split_networks():
+@pytest.mark.parametrize("counts", [pytest.param([50, 100, 150], marks=pytest.mark.slow), [150]], ids=["claim", "small"])
+def test_cluster_term_claim_holds_on_fresh_trained_and_split_networks(counts, monkeypatch):
+    # The small size: one UED (n = 50 remaining), which has a split on-line iterate too.
+    monkeypatch.setattr(claims_gcn, "CLUSTER_TERM_COUNTS", counts)
     record = run_claim("cluster-term-zero-gradient")
     assert record["status"] == "ok", record.get("traceback")
+    assert [c["destroyed"] for c in record["evidence"]["cases"] if c["network"] == "fresh"] == counts
     assert record["verdict"] == "holds"
     evidence = record["evidence"]
     cases = evidence["cases"]

@@ -42,7 +42,9 @@ class TreePlanner:
         self.tag = tag
 
     def plan(self, positions, *, seed=0):
-        return mst_socp(np.asarray(positions)).positions
+        # Only the targets are returned, and the tree SOCP's targets do not depend on the lower
+        # bound it reports (the suite certifies J_s with its own): skip computing that bound.
+        return mst_socp(np.asarray(positions), lower_bound=0.0).positions
 
 
 def returns_input(positions, *, seed=0):

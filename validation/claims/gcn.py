@@ -3,6 +3,7 @@ network (one meta initialisation) can serve every number n of remaining UAVs."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,12 @@ from validation.claims.settings import shipped_meta_state, shipped_store_facts
 from validation.claims.shared import destroyed_instances
 
 __all__: list[str] = []
+
+#: The claim's size: the destroyed counts of the seeded one-off UEDs of the seed-0 swarm (one each;
+#: every one of them has a split on-line iterate), and the perturbations per network (the tests run
+#: the same check at a smaller size).
+CLUSTER_TERM_COUNTS = [50, 100, 150]
+CLUSTER_TERM_TRIALS = 20
 
 
 def _disconnected_iterate(remaining: np.ndarray, settings, seed: int):
@@ -104,9 +111,9 @@ def _cluster_term(seed: int) -> ClaimOutcome:
     from usnet_opt.gcn.presets import gcn_settings
 
     settings = gcn_settings("fair")
-    trials, scale, partly = 20, 1e-3, 20
+    trials, scale, partly = CLUSTER_TERM_TRIALS, 1e-3, 20
     cases = []
-    for k, trial_seed, remaining in destroyed_instances([50, 100, 150], 1, seed):
+    for k, trial_seed, remaining in destroyed_instances(CLUSTER_TERM_COUNTS, 1, seed):
         networks = {
             "fresh": build_model(settings, seed=trial_seed),
             f"trained {partly} episodes": train_online(remaining, settings=settings, seed=trial_seed, episodes=partly).model,
@@ -140,7 +147,8 @@ def _cluster_term(seed: int) -> ClaimOutcome:
         "was) and cannot 'guarantee the CCN'. A differentiable connectivity surrogate (usnet_opt.gcn.loss, "
         "surrogate='mst' or 'algebraic') is needed for the network to be trained towards connectivity."
         if holds else "The cluster term carries a gradient in this loss code; see the cases.",
-        size_note=f"3 seeded one-off UEDs (50, 100, 150 destroyed) of the seed-0 swarm; fair preset (width "
+        size_note=f"{len(CLUSTER_TERM_COUNTS)} seeded one-off UEDs ({', '.join(map(str, CLUSTER_TERM_COUNTS))} destroyed) "
+        f"of the seed-0 swarm; fair preset (width "
         f"{settings.width}); networks: fresh, after {partly} on-line episodes, and the first split on-line iterate "
         f"(of M = {settings.episodes}) where one occurs; {trials} perturbations each.",
     )
@@ -171,15 +179,61 @@ _SHARING_REPS = 2
     quick=False,
 )
 def _one_network(seed: int) -> ClaimOutcome:
-    from usnet_opt.gcn.meta import meta_train
-    from usnet_opt.gcn.online import train_online
-    from usnet_opt.gcn.presets import REFERENCE_WIDTH, gcn_settings
-    from usnet_opt.gcn.store import expected_shapes
-    from validation.claim_helpers import relative_difference
+    from usnet_opt.gcn.presets import gcn_settings
 
     settings = gcn_settings("paper")
     instances = destroyed_instances(_SHARING_COUNTS, _SHARING_REPS, seed)
     ns = sorted({int(r.shape[0]) for _, _, r in instances})
+    starts = _sharing_starts(ns, settings, seed)
+    shapes = _parameter_shape_facts(starts, settings)
+    cases = _sharing_cases(instances, starts, settings)
+    comparison = _sharing_comparison(cases, starts.labels)
+    evidence = {
+        **shapes,
+        "n_values_served_by_the_shared_network": ns,
+        "shared_initialisation": starts.shared_source,
+        **(shipped_store_facts() if starts.shipped_shared else {}),
+        "shared_equal_budget_minus_per_n_over_per_n": comparison.pop("equal_budget_gap"),
+        "cases": cases,
+        **comparison,
+        "tolerance": _SHARING_TOLERANCE,
+        "storage": _storage_facts(settings),
+    }
+    verdict, corrected = _sharing_verdict(evidence, len(cases))
+    return ClaimOutcome(
+        verdict,
+        evidence,
+        corrected,
+        size_note=f"Preset paper (width {settings.width}, M = {settings.episodes}); {_SHARING_META_EPISODES} meta "
+        f"episodes for the shared initialisation and for each per-n one (the paper: U0 = 400); {len(instances)} seeded "
+        f"one-off UEDs ({', '.join(map(str, _SHARING_COUNTS))} destroyed x {_SHARING_REPS}) of the seed-0 swarm; "
+        f"shared side: {starts.shared_source}"
+        + (f" (and the in-check one, {_SHARING_META_EPISODES} episodes, beside it)." if starts.shipped_shared else "."),
+    )
+
+
+@dataclass(frozen=True)
+class _SharingStarts:
+    """The initialisations compared by one-network-for-every-n."""
+
+    #: The shared initialisation (the shipped one where its store hands every n the same tensors).
+    shared: dict
+    shared_source: str
+    #: A shared initialisation meta-trained in the check with the budget of each per-n one.
+    equal_budget: dict
+    per_n: dict[int, dict]
+    shipped_shared: bool
+
+    @property
+    def labels(self) -> list[str]:
+        """The starts trained on-line on every instance ("random": no initialisation)."""
+        return ["shared", "per_n", "random"] + (["shared_equal_budget"] if self.shipped_shared else [])
+
+
+def _sharing_starts(ns: list[int], settings, seed: int) -> _SharingStarts:
+    """Meta-train the shared (n from 2..200) and the per-n initialisations, same budget each."""
+    from usnet_opt.gcn.meta import meta_train
+
     shipped = {n: shipped_meta_state(n) for n in ns}
     # Only a store that hands every n the same tensors is one shared network.
     first = shipped[ns[0]]
@@ -195,78 +249,85 @@ def _one_network(seed: int) -> ClaimOutcome:
     else:
         shared_state, shared_source = equal_budget, in_check
     per_n = {n: meta_train(n, settings=settings, seed=seed, episodes=_SHARING_META_EPISODES).state for n in ns}
+    return _SharingStarts(shared_state, shared_source, equal_budget, per_n, shipped_shared)
 
-    shapes = {f"n = {n}": {k: list(v.shape) for k, v in state.items()} for n, state in per_n.items()}
-    shapes["shared"] = {k: list(v.shape) for k, v in shared_state.items()}
+
+def _parameter_shape_facts(starts: _SharingStarts, settings) -> dict[str, Any]:
+    """Which networks have the parameter shapes of the preset (whatever their n)."""
+    from usnet_opt.gcn.store import expected_shapes
+
+    shapes = {f"n = {n}": {k: list(v.shape) for k, v in state.items()} for n, state in starts.per_n.items()}
+    shapes["shared"] = {k: list(v.shape) for k, v in starts.shared.items()}
     reference = expected_shapes(width=settings.width, layers=settings.layers, bias=settings.bias)
-    identical = all(s == reference for s in shapes.values())
+    return {
+        "parameter_shapes_identical_for_every_n": all(s == reference for s in shapes.values()),
+        "parameter_shapes": reference,
+        "networks_with_these_shapes": [label for label, s in shapes.items() if s == reference],
+        "networks_with_other_shapes": {label: s for label, s in shapes.items() if s != reference},
+    }
 
-    labels = ["shared", "per_n", "random"] + (["shared_equal_budget"] if shipped_shared else [])
+
+def _sharing_cases(instances, starts: _SharingStarts, settings) -> list[dict[str, Any]]:
+    """One row per seeded UED: J_s, connectivity and output shape after on-line training from each start."""
+    from usnet_opt.gcn.online import train_online
+
     cases = []
     for k, trial_seed, remaining in instances:
-        starts = {"shared": shared_state, "per_n": per_n[int(remaining.shape[0])], "random": None,
-                  "shared_equal_budget": equal_budget}
+        initial = {"shared": starts.shared, "per_n": starts.per_n[int(remaining.shape[0])], "random": None,
+                   "shared_equal_budget": starts.equal_budget}
         row: dict[str, Any] = {"destroyed": k, "seed": trial_seed, "n_remaining": int(remaining.shape[0])}
-        for label in labels:
-            result = train_online(remaining, settings=settings, initial_state=starts[label], seed=trial_seed)
+        for label in starts.labels:
+            result = train_online(remaining, settings=settings, initial_state=initial[label], seed=trial_seed)
             row[f"{label}_J_s_m"] = result.max_displacement
             row[f"{label}_connected"] = result.connected
             row[f"{label}_output_shape"] = list(result.targets.shape)
         cases.append(row)
+    return cases
+
+
+def _sharing_comparison(cases: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
+    """Mean J_s over the cases every initialised start connects, connected counts and the gaps."""
+    from validation.claim_helpers import relative_difference
+
     both = [c for c in cases if all(c[f"{label}_connected"] for label in labels if label != "random")]
     mean = {label: float(np.mean([c[f"{label}_J_s_m"] for c in both])) if both else None for label in labels}
-    connected = {label: sum(int(c[f"{label}_connected"]) for c in cases) for label in labels}
     gap = relative_difference(mean["shared"], mean["per_n"]) if both else None
+    equal_budget = "shared_equal_budget" in labels
+    return {
+        "equal_budget_gap": relative_difference(mean["shared_equal_budget"], mean["per_n"]) if equal_budget and both else gap,
+        "mean_J_s_m_over_compared_cases": mean,
+        "connected_outputs": {label: sum(int(c[f"{label}_connected"]) for c in cases) for label in labels},
+        "cases_compared": len(both),
+        "shared_minus_per_n_over_per_n": gap,
+        "cases_shared_at_most_per_n": sum(int(c["shared_J_s_m"] <= c["per_n_J_s_m"]) for c in both),
+    }
+
+
+def _storage_facts(settings) -> dict[str, dict[str, float]]:
+    """Parameters and float32 megabytes of 199 per-n networks against one, at the preset's and the reference width."""
+    from usnet_opt.gcn.presets import REFERENCE_WIDTH
+    from usnet_opt.gcn.store import expected_shapes
 
     def parameters(width: int) -> int:
         return int(sum(np.prod(s) for s in expected_shapes(width=width, layers=settings.layers, bias=settings.bias).values()))
 
-    storage = {
+    return {
         f"width {w}": {"parameters_per_network": parameters(w), "per_n_networks": 199,
                        "per_n_megabytes_float32": 199 * 4 * parameters(w) / 1e6, "shared_megabytes_float32": 4 * parameters(w) / 1e6}
         for w in (settings.width, REFERENCE_WIDTH)
     }
-    evidence = {
-        "parameter_shapes_identical_for_every_n": identical,
-        "parameter_shapes": reference,
-        "networks_with_these_shapes": [label for label, s in shapes.items() if s == reference],
-        "networks_with_other_shapes": {label: s for label, s in shapes.items() if s != reference},
-        "n_values_served_by_the_shared_network": ns,
-        "shared_initialisation": shared_source,
-        **(shipped_store_facts() if shipped_shared else {}),
-        "shared_equal_budget_minus_per_n_over_per_n": (
-            relative_difference(mean["shared_equal_budget"], mean["per_n"]) if shipped_shared and both else gap
-        ),
-        "cases": cases,
-        "mean_J_s_m_over_compared_cases": mean,
-        "connected_outputs": connected,
-        "cases_compared": len(both),
-        "shared_minus_per_n_over_per_n": gap,
-        "cases_shared_at_most_per_n": sum(int(c["shared_J_s_m"] <= c["per_n_J_s_m"]) for c in both),
-        "tolerance": _SHARING_TOLERANCE,
-        "storage": storage,
-    }
-    as_good = gap is not None and gap <= _SHARING_TOLERANCE and connected["shared"] >= connected["per_n"]
-    if not identical:
-        verdict = "fails"
-        corrected = "The parameter shapes differ between n; see parameter_shapes."
-    elif as_good:
-        verdict = "holds"
-        corrected = None
-    else:
-        verdict = "holds with correction"
-        corrected = (
-            "The network's parameters do not depend on n, so one network can serve every n, but at this budget the "
-            f"shared initialisation is worse than per-n ones (mean J_s {mean['shared']} m against {mean['per_n']} m; "
-            f"connected {connected['shared']} against {connected['per_n']} of {len(cases)}): per-n meta parameters "
-            "buy quality, not feasibility."
-        )
-    return ClaimOutcome(
-        verdict,
-        evidence,
-        corrected,
-        size_note=f"Preset paper (width {settings.width}, M = {settings.episodes}); {_SHARING_META_EPISODES} meta "
-        f"episodes for the shared initialisation and for each per-n one (the paper: U0 = 400); {len(instances)} seeded "
-        f"one-off UEDs ({', '.join(map(str, _SHARING_COUNTS))} destroyed x {_SHARING_REPS}) of the seed-0 swarm; "
-        f"shared side: {shared_source}" + (f" (and the in-check one, {_SHARING_META_EPISODES} episodes, beside it)." if shipped_shared else "."),
+
+
+def _sharing_verdict(evidence: dict[str, Any], case_count: int) -> tuple[str, str | None]:
+    """Fails on differing shapes; holds when the shared start is within the tolerance and connects as often."""
+    gap, mean, connected = evidence["shared_minus_per_n_over_per_n"], evidence["mean_J_s_m_over_compared_cases"], evidence["connected_outputs"]
+    if not evidence["parameter_shapes_identical_for_every_n"]:
+        return "fails", "The parameter shapes differ between n; see parameter_shapes."
+    if gap is not None and gap <= _SHARING_TOLERANCE and connected["shared"] >= connected["per_n"]:
+        return "holds", None
+    return "holds with correction", (
+        "The network's parameters do not depend on n, so one network can serve every n, but at this budget the "
+        f"shared initialisation is worse than per-n ones (mean J_s {mean['shared']} m against {mean['per_n']} m; "
+        f"connected {connected['shared']} against {connected['per_n']} of {case_count}): per-n meta parameters "
+        "buy quality, not feasibility."
     )

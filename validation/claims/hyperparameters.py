@@ -13,7 +13,7 @@ from validation.claims.shared import CACHE, destroyed_instances
 __all__: list[str] = []
 
 #: Fig. 7 / Fig. 8 grids and the small seeded size of the in-process sweeps (the paper: 100 runs
-#: per destroyed count).
+#: per destroyed count; the tests also run the checks at one repetition).
 _ETA_VALUES = [round(0.1 * i, 1) for i in range(11)]
 _EPSILON_VALUES = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
 _SWEEP_COUNTS = (10, 50, 100, 150)
@@ -31,7 +31,8 @@ def _sweep(parameter: str, seed: int, eta_reading: str):
     ``eta_reading`` of eq. (15), from :mod:`usnet_opt.hyperparameters`, cached per seed."""
     from usnet_opt.hyperparameters import epsilon_study, eta_study
 
-    key = f"{parameter}-sweep-{seed}-{eta_reading}"
+    # The size is part of the key: a check run at another size must not reuse these sweeps.
+    key = f"{parameter}-sweep-{seed}-{eta_reading}-{_SWEEP_COUNTS}x{_SWEEP_REPETITIONS}"
     if key not in CACHE:
         study, values, fixed = (eta_study, _ETA_VALUES, {"epsilon": 1.0}) if parameter == "eta" else (
             epsilon_study, _EPSILON_VALUES, {"eta": 0.3})
@@ -92,12 +93,14 @@ def _code_eta(seed: int) -> dict[str, float]:
     }
 
 
-_SWEEP_SIZE = (
-    f"Fig. 7 / Fig. 8 sweeps by usnet_opt.hyperparameters.eta_study / epsilon_study: destroyed "
-    f"{', '.join(map(str, _SWEEP_COUNTS))} x {_SWEEP_REPETITIONS} seeded one-off UEDs of fresh seeded 200-UAV swarms "
-    f"(the paper: 100 each), eta = 0, 0.1, ..., 1 at epsilon = 1; epsilon = {', '.join(map(str, _EPSILON_VALUES))} "
-    "at eta = 0.3."
-)
+def _sweep_size() -> str:
+    """The size note of the sweeps at the current size."""
+    return (
+        f"Fig. 7 / Fig. 8 sweeps by usnet_opt.hyperparameters.eta_study / epsilon_study: destroyed "
+        f"{', '.join(map(str, _SWEEP_COUNTS))} x {_SWEEP_REPETITIONS} seeded one-off UEDs of fresh seeded 200-UAV "
+        f"swarms (the paper: 100 each), eta = 0, 0.1, ..., 1 at epsilon = 1; epsilon = "
+        f"{', '.join(map(str, _EPSILON_VALUES))} at eta = 0.3."
+    )
 
 
 @register_claim(
@@ -152,7 +155,7 @@ def _eta_reading(seed: int) -> ClaimOutcome:
     else:
         verdict = "not reproducible"
         corrected = "Neither reading of eq. (15) reproduces both trends of Sec. V-B at this size; see the curves."
-    return ClaimOutcome(verdict, evidence, corrected, size_note=_SWEEP_SIZE + " Both readings.")
+    return ClaimOutcome(verdict, evidence, corrected, size_note=_sweep_size() + " Both readings.")
 
 
 @register_claim(
@@ -214,4 +217,4 @@ def _eta_epsilon(seed: int) -> ClaimOutcome:
         verdict = "not reproducible"
         failed = [name for name, ok in trends.items() if not ok]
         corrected = f"Under the settled reading of eq. (15) these trends of Sec. V-B do not hold at this size: {failed}."
-    return ClaimOutcome(verdict, evidence, corrected, size_note=_SWEEP_SIZE + f" Reading of eq. (15): {reading}.")
+    return ClaimOutcome(verdict, evidence, corrected, size_note=_sweep_size() + f" Reading of eq. (15): {reading}.")
