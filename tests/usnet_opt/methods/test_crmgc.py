@@ -215,7 +215,9 @@ def _largest_distance_to_centroid(targets: np.ndarray) -> float:
     return float(np.linalg.norm(targets - targets.mean(axis=0), axis=1).max())
 
 
-@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Two drawn cases: the degenerate default collapsed every swarm, whatever the seed and count (and
+# the test below shows the property catching it on a fixed one).
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), destroyed=st.integers(10, 150))
 def test_default_crmgc_is_not_degenerate(seed, destroyed):
     # The degenerate default (eq. d_range as printed, eta = 0.3: a nearly complete VRG) sent
