@@ -119,8 +119,9 @@ def _assert_not_collapsed(name: str, n: int, seed: int, share: float) -> None:
 
 @pytest.mark.parametrize("name", sorted(BRIEF))
 @given(seed=st.integers(0, 10_000), share=st.sampled_from([0.3, 0.5, 0.7]))
-# One drawn case each (a collapse does not depend on the seed or share: the fixed box is
-# smaller than any swarm of this size); the slow 2,000-UAV test draws two.
+# One drawn case each: the collapse came from the networks' fixed 1,000 m frame, which every
+# 1,000-UAV swarm of the paper's density (2,236 m wide) outgrows, whatever the seed or share;
+# the slow 2,000-UAV test draws two.
 @settings(deadline=None, max_examples=1)
 def test_learned_methods_do_not_collapse_on_1000_uavs(name, seed, share):
     _assert_not_collapsed(name, 1000, seed, share)
