@@ -29,7 +29,6 @@ REASON_MARKER = "long because"
 #: entry whose function is gone or no longer long, so that the list only shrinks.
 ALLOWED_LONG = {
     # validation/claims/ (no branch owns it in this round; the lead assigns the split)
-    "validation/claims/gcn.py::_one_network",
 }
 
 
