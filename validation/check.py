@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -350,30 +349,6 @@ def _certified_bound(positions: np.ndarray, link_model: LinkModel, seed: int | N
     # One UAV is a connected network by itself (the optimum is 0), and the bounds need two.
     if positions.shape[0] < 2:
         return 0.0, "connected"
-    # Without a seed the projection directions are random: a fresh bound each time.
-    if seed is None or not _hashable(link_model):
-        return _best_lower_bound(positions, link_model, seed)
-    positions = np.ascontiguousarray(positions, dtype=float)
-    return _seeded_bound(positions.tobytes(), positions.shape[0], link_model, seed)
-
-
-@lru_cache(maxsize=64)
-def _seeded_bound(data: bytes, n: int, link_model: LinkModel, seed: int) -> tuple[float, str]:
-    """The bound of the positions held in ``data``, once per instance: the bounds are a function of
-    the positions, the link model and the seed, and one instance is checked many times (each
-    check of the conformance suite, each run of it on the same seeded swarms)."""
-    return _best_lower_bound(np.frombuffer(data, dtype=float).reshape(n, 3).copy(), link_model, seed)
-
-
-def _hashable(value: Any) -> bool:
-    try:
-        hash(value)
-    except TypeError:
-        return False
-    return True
-
-
-def _best_lower_bound(positions: np.ndarray, link_model: LinkModel, seed: int | None) -> tuple[float, str]:
     from solvers.bounds import best_lower_bound
 
     value, name = best_lower_bound(positions, link_model=link_model, seed=seed)

@@ -238,29 +238,3 @@ def test_connected_plans_never_beat_the_certified_bound(plan):
         assert record.missing_links == () and record.verdict.startswith("HEALED")
     else:
         assert len(record.missing_links) == len(record.components) - 1 and record.verdict.startswith("NOT HEALED")
-
-
-def test_the_bound_of_an_instance_is_computed_once_per_seed(monkeypatch):
-    from solvers import bounds
-
-    calls = []
-    original = bounds.best_lower_bound
-
-    def counted(positions, **kwargs):
-        calls.append(kwargs["seed"])
-        return original(positions, **kwargs)
-
-    monkeypatch.setattr(bounds, "best_lower_bound", counted)
-    # An instance no other test checks (the cache lives for the process).
-    positions = np.array([[0.0, 0, 0], [300.0, 0, 0], [0.0, 417.0, 3.0]])
-    targets = np.array([[60.0, 0, 0], [240.0, 0, 0], [10.0, 300.0, 3.0]])
-    first = check_plan(positions, targets, seed=11)
-    again = check_plan(positions.copy(), targets, seed=11)
-    assert calls == [11] and again.lower_bound_m == first.lower_bound_m and again.lower_bound_name == first.lower_bound_name
-    check_plan(positions, targets, seed=12)  # another seed, another bound
-    check_plan(positions, targets, seed=None)  # random directions: never reused
-    check_plan(positions, targets, seed=None)
-    assert calls == [11, 12, None, None]
-    # Another link model is another instance.
-    check_plan(positions, targets, seed=11, link_model=DistanceThreshold(150.0))
-    assert calls == [11, 12, None, None, 11]
