@@ -81,7 +81,7 @@ def _fig11(seed: int) -> ClaimOutcome:
             "setting": crmgc_options(setting)[1],
             "crmgc_mean_steps_to_connect": crmgc,
             "crmgc_fastest_per_count": fastest,
-            "crmgc_mean_plan_max_displacement_m": {
+            "crmgc_mean_plan_J_s_m": {
                 k: float(np.mean([r["plan_J_s_m"] for r in rows if r["destroyed"] == k])) for k in _SMALL_COUNTS
             },
             "gcn_output_connected": sum(int(bool(r["gcn_connected"])) for r in rows),

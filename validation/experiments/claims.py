@@ -59,7 +59,9 @@ SPECS = (
                    # round when its tree search stalls (issue 12). Version 4: SCIP's MPEC
                    # heuristic is off and SCIP's process reports its bounds to the search.
                    # Version 5: CR-MGC's on-line training of issue 30 changes the claims that run it.
-                   "validation.experiments.claims:claim_trial", Record, version="5"),
+                   # Version 6: evidence keys under the one-name table (J_s_m, plan_J_s_m) and the
+                   # relay bound among the optimality claims' bounds (issues 29 and 31).
+                   "validation.experiments.claims:claim_trial", Record, version="6"),
 )
 
 

@@ -146,7 +146,7 @@ def test_changed_records_are_versioned():
     # with a swarm but morphica and limits, which had them: the instance's hashes of issue 31)
     assert versions == {"fig6": "4", "fig7": "5", "fig8": "5", "fig9": "3", "fig10": "6", "fig11": "9", "fig12": "6",
                         "fig15_16": "7", "gaps": "13", "scale": "2", "mdsg": "6", "morphica": "4", "limits": "1",
-                        "claims": "5"}
+                        "claims": "6"}
     for trial in campaign_trials("quick"):
         assert trial.version == versions[trial.experiment]
 
