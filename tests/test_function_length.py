@@ -24,12 +24,10 @@ MAX_CODE_LINES = 80
 #: The words that give the reason (matched without regard to case).
 REASON_MARKER = "long because"
 
-#: Long functions of today's code that other branches are splitting now (issue 31, point 5), as
-#: "path::qualified name". Remove an entry when its function is split: the test fails on an
-#: entry whose function is gone or no longer long, so that the list only shrinks.
-ALLOWED_LONG = {
-    # validation/claims/ (no branch owns it in this round; the lead assigns the split)
-}
+#: Long functions that a branch is splitting now, as "path::qualified name" (empty since every
+#: split of issue 31, point 5 landed). The test fails on an entry whose function is gone or no
+#: longer long, so that the list only shrinks.
+ALLOWED_LONG: frozenset[str] = frozenset()
 
 
 def _docstring_lines(node: ast.AST) -> set[int]:
