@@ -27,7 +27,7 @@ def _one_off_path(n: int, seed: int):
     remaining = np.delete(swarm, destroy_random(n, n // 2, seed=seed), axis=0)
     bound = lower_bounds(remaining)
     plan = improved_tree_socp(remaining, lower_bound=bound.value, max_rounds=1, time_limit=60)
-    return remaining, check_plan(remaining, plan.positions)
+    return remaining, check_plan(remaining, plan.targets)
 
 
 def _peak_bytes(function, *args):
