@@ -191,6 +191,11 @@ def _scenario(args: argparse.Namespace, n: int):
         try:
             scenario = scenario_by_name(args.scenario)
         except InvalidParameterError as exc:
+            if args.scenario.lower().endswith(".json") or Path(args.scenario).is_file():
+                # A file given where a shipped scenario's name is meant: say which option reads files.
+                raise InvalidParameterError(option_message(
+                    "--scenario", "simulate", "a shipped scenario's name (general-01 .. general-10)", args.scenario,
+                    because="a scenario file is read by --scenario-file FILE")) from exc
             raise reworded(exc, "simulate", {"scenario": ("--scenario", args.scenario)}) from exc
     else:
         option, given = "--scenario-file", args.scenario_file

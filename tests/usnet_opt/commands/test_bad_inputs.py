@@ -136,6 +136,14 @@ def test_a_spreadsheet_csv_with_a_byte_order_mark_and_crlf_is_read(tmp_path, cap
 # ------------------------------------------------------------------------------ other input files
 
 
+def test_a_scenario_file_given_to_scenario_names_the_option_that_reads_files(triangle, tmp_path, capsys):
+    path = tmp_path / "mine.json"
+    path.write_text("{}")
+    for given in (str(path), "absent.json"):
+        _refused(["simulate", "--positions", triangle, "--scenario", given, "--method", "cen"], capsys,
+                 "The '--scenario' option of usnet-opt simulate must be a shipped scenario's name", "--scenario-file FILE")
+
+
 def test_an_empty_scenario_file_is_refused_with_its_layout(triangle, tmp_path, capsys):
     for name, content, words in [
         ("empty.json", " \n", ("Got an empty file instead",)),
