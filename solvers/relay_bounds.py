@@ -142,7 +142,8 @@ def region_relay_bound(positions: np.ndarray, region: np.ndarray, *, link_range:
     if not inside.any() or inside.all():
         raise InvalidParameterError(parameter_message("region", "region_relay_bound",
                                                       "at least one UAV and not all of them", f"{int(inside.sum())} of {n}"))
-    gaps = np.linalg.norm(positions[inside][:, None, :] - positions[~inside][None, :, :], axis=2).min(axis=1)
+    # Each region UAV's nearest UAV of the rest, from SciPy's KD-tree: no |W| x |L| array.
+    gaps = np.asarray(cKDTree(positions[~inside]).query(positions[inside])[0], dtype=float).reshape(-1)
     value = float(_best_over_counts(np.sort(gaps), link_range))
     return max(0.0, value - _safety(positions, link_range))
 
