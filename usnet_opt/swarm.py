@@ -229,51 +229,17 @@ def swarm_memory_shortfall(
     )
 
 
-#: The rejection construction screens its draws in batches of at most this many distance
-#: coordinates (draws x n x n x 3): 2 MiB of float64.
-_SCREEN_ENTRIES = 1 << 18
-
-
 def _rejection(n: int, box: tuple[float, float, float], link_model: LinkModel, rng: np.random.Generator,
                max_attempts: int) -> np.ndarray:
-    # One draw of (k, n, 3) is the stream of k calls of uniform_positions, so the first connected
-    # draw, and so the swarm, is the one drawn one at a time. The batches grow from one draw, so
-    # a box that connects at the first draws pays for no screen.
-    sides = np.asarray(box, dtype=float)
-    drawn, batch = 0, 1
-    largest = max(1, _SCREEN_ENTRIES // (3 * n * n))
-    while drawn < max_attempts:
-        size = min(batch, max_attempts - drawn)
-        draws = rng.uniform(0.0, 1.0, size=(size, n, 3)) * sides
-        for positions in draws[_may_connect(draws, link_model)] if size > 1 else draws:
-            if is_connected(positions, link_model):
-                return positions.copy()
-        drawn += size
-        batch = min(2 * batch, largest)
+    for _ in range(max_attempts):
+        positions = uniform_positions(n, box, rng)
+        if is_connected(positions, link_model):
+            return positions
     raise DestructionNotFoundError(
         f"generate_connected_swarm found no connected swarm of {n} UAVs in a box {tuple(box)} "
         f"with link range {link_model.range:g} m after {max_attempts} draws; use more UAVs, a smaller box "
         f"or method='joined'."
     )
-
-
-def _may_connect(draws: np.ndarray, link_model: LinkModel) -> np.ndarray:
-    """False for the draws (k, n, 3) with a UAV that links to no other (so never connected).
-
-    The nearest-neighbour distances are summed in the order of ``pdist``; shrinking them by
-    1e-12 before the link test keeps every draw whose UAVs might link under the last-bit
-    differences, since a link model links every distance shorter than a linked one.
-    """
-    k, n, _ = draws.shape
-    if n < 2:
-        return np.ones(k, dtype=bool)
-    difference = draws[:, :, None, :] - draws[:, None, :, :]
-    squares = difference * difference
-    distances = np.sqrt((squares[..., 0] + squares[..., 1]) + squares[..., 2])
-    distances[:, np.arange(n), np.arange(n)] = np.inf
-    nearest = distances.min(axis=2).ravel() * (1.0 - 1e-12)
-    isolated = ~np.asarray(link_model.linked(nearest), dtype=bool).reshape(k, n)
-    return ~isolated.any(axis=1)
 
 
 def _joined(n: int, box: tuple[float, float, float], link_model: LinkModel, rng: np.random.Generator) -> np.ndarray:

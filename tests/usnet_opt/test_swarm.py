@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from usnet_opt.errors import DataFileError, DestructionNotFoundError, InvalidParameterError, InvalidPositionsError
 from usnet_opt.graph import cluster_labels, is_connected
-from usnet_opt.links import DEFAULT_LINK_MODEL, DistanceThreshold
+from usnet_opt.links import DistanceThreshold
 from usnet_opt.swarm import (
     available_memory_bytes,
     generate_connected_swarm,
@@ -295,30 +295,3 @@ def test_an_oversized_joined_request_is_refused_before_any_work(monkeypatch):
     with pytest.raises(InvalidParameterError, match=r"Got 100000000 instead: generating 100000000 UAVs .* needs about"):
         generate_connected_swarm(100_000_000, box=paper_density_box(100_000_000))
     assert asked == [1]  # refused on the estimate alone: the memory was read once, nothing was drawn
-
-
-@pytest.mark.parametrize("n, box, seed", [(12, (500.0, 500.0, 100.0), 0), (8, (400.0, 400.0, 100.0), 1), (3, (50.0, 50.0, 10.0), 0)])
-def test_rejection_in_batches_keeps_the_first_connected_draw_of_the_seeded_stream(n, box, seed):
-    # The screened batches must give the swarm that drawing one swarm at a time gives (the stored
-    # results were drawn so); these cases take 1 to 595 draws.
-    from usnet_opt.swarm import uniform_positions
-
-    rng = np.random.default_rng(seed)
-    reference = uniform_positions(n, box, rng)
-    while not is_connected(reference):
-        reference = uniform_positions(n, box, rng)
-    swarm = generate_connected_swarm(n, box=box, seed=seed, method="rejection")
-    assert np.array_equal(swarm, reference)
-
-
-def test_rejection_screen_keeps_every_draw_that_may_connect():
-    from usnet_opt.swarm import _may_connect
-
-    # Two UAVs at exactly the link range link (the threshold is inclusive); one farther do not.
-    at_range = np.array([[[0.0, 0.0, 0.0], [120.0, 0.0, 0.0]], [[0.0, 0.0, 0.0], [120.0 + 1e-9, 0.0, 0.0]]])
-    assert _may_connect(at_range, DEFAULT_LINK_MODEL).tolist() == [True, False]
-    # A draw with an isolated UAV is screened out; one whose UAVs all have a neighbour is kept
-    # even when it is not connected (two linked pairs far apart).
-    pairs = np.array([[[0.0, 0, 0], [100.0, 0, 0], [900.0, 0, 0], [1000.0, 0, 0]],
-                      [[0.0, 0, 0], [100.0, 0, 0], [900.0, 0, 0], [500.0, 500, 0]]])
-    assert _may_connect(pairs, DEFAULT_LINK_MODEL).tolist() == [True, False]
