@@ -497,14 +497,19 @@ def _minlp_model(casadi: Any, positions: np.ndarray, link_model: LinkModel, pair
     displacement = casadi.sum2((x - casadi.DM(positions)) ** 2) - s
     offsets = x[pairs[:, 0].tolist(), :] - x[pairs[:, 1].tolist(), :]
     links = casadi.sum2(offsets**2) - radius**2 - casadi.DM(big_m) * (1 - y)
-    balance = []
-    for node in range(n):
-        out_arcs = [a for a in range(m) if pairs[a, 0] == node] + [a + m for a in range(m) if pairs[a, 1] == node]
-        in_arcs = [a for a in range(m) if pairs[a, 1] == node] + [a + m for a in range(m) if pairs[a, 0] == node]
-        net = sum((f[a] for a in out_arcs), casadi.SX(0)) - sum((f[a] for a in in_arcs), casadi.SX(0))
-        balance.append(net - ((n - 1.0) if node == 0 else -1.0))
+    # Arc a runs pairs[a, 0] -> pairs[a, 1] and arc a + m back: each node's outflow minus inflow
+    # is one product with the node-arc incidence matrix.
+    arcs = np.arange(m)
+    incidence = np.zeros((n, 2 * m))
+    incidence[pairs[:, 0], arcs] += 1.0
+    incidence[pairs[:, 1], arcs] -= 1.0
+    incidence[pairs[:, 1], arcs + m] += 1.0
+    incidence[pairs[:, 0], arcs + m] -= 1.0
+    supply = np.full(n, -1.0)
+    supply[0] = n - 1.0
+    balance = casadi.mtimes(casadi.DM(incidence), f) - casadi.DM(supply)
     capacity = f - (n - 1.0) * casadi.vertcat(y, y)
-    g = casadi.vertcat(displacement, links, casadi.vertcat(*balance), capacity, casadi.sum1(y) - (n - 1.0))
+    g = casadi.vertcat(displacement, links, balance, capacity, casadi.sum1(y) - (n - 1.0))
     variables = casadi.vertcat(casadi.reshape(x, -1, 1), s, y, f)
     return {
         "problem": {"x": variables, "f": s, "g": g},
